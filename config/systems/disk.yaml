@@ -1,0 +1,46 @@
+# Unbalanced disk, paper Section V-B, eq. (disc), Table I; weights: design.md 2.
+name: disk
+title: Unbalanced disk
+parameters:       # Table I of the paper
+  g: 9.8          # m/s^2
+  J: 2.4e-4       # kg m^2
+  Km: 11          # rad/(V s^2) * s (motor gain)
+  l: 0.041        # m
+  M: 0.076        # kg
+  tau: 0.40       # s
+states:
+  theta: {unit: rad, description: angle}
+  omega: {unit: rad/s, description: angular velocity}
+input: {name: V, unit: V, description: motor voltage}
+output: {expression: theta, unit: rad}
+dynamics:
+  theta: omega
+  omega: M*g*l/J*sin(theta) - omega/tau + Km/tau*V
+state_region:
+  theta: [-2*pi, 2*pi]
+  omega: [-50, 50]
+embedding:
+  incremental:      # eq. (discincrLPV): psi = cos(theta)
+    scheduling: {p: cos(theta)}
+    range: {p: [-1, 1]}
+  standard:         # eq. (discLPV): psi_s = sinc(theta) = sin(theta)/theta, sinc(0) = 1
+    scheduling: {p: sinc(theta)}
+    range: {p: [-0.22, 1]}
+weights:
+  W1: 0.5012*(s + 4)/(s + pi)
+  W2: (s + 40)/(s + 4000)
+  W3: 0.5
+  M: (s + pi)/s
+targets:
+  gamma: {standard: 1.1, incremental: 1.2}
+scenarios:
+  undisturbed:
+    horizon: 40
+    reference: [[0, 0.0], [5, pi/2], [15, 0.0], [25, -pi/2], [35, 0.0]]
+    disturbance: 0.0
+    saturation: 10                       # |V| <= 10 V at the plant input
+  disturbed:
+    horizon: 50
+    reference: [[0, 0.0], [15, pi/2], [25, 0.0], [35, -pi/2], [45, 0.0]]
+    disturbance: 100                     # W3*d_i = 50 V, added before saturation
+    saturation: 10

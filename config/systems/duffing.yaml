@@ -1,0 +1,43 @@
+# Duffing oscillator, paper Section V-A, eq. (duffNL); weights and targets: design.md 1-2.
+name: duffing
+title: Duffing oscillator
+parameters:
+  m: 1.0      # kg
+  k1: 0.5     # N/m
+  k2: 5.0     # N/m^3
+  d: 0.2      # N s/m
+states:
+  q: {unit: m, description: position}
+  v: {unit: m/s, description: velocity}
+input: {name: F, unit: N, description: force}
+output: {expression: q, unit: m}
+dynamics:
+  q: v
+  v: (-k1*q - k2*q**3 - d*v + F)/m
+# The compact region X_p on which the embeddings must hold: |q| <= sqrt(2) keeps q^2 in P.
+state_region:
+  q: [-sqrt(2), sqrt(2)]
+  v: [-10, 10]
+embedding:
+  incremental:      # differential embedding: df/dx = A(psi(x)), eq. (duffincr)
+    scheduling: {p: q**2}
+    range: {p: [0, 2]}
+  standard:         # primal embedding: f(x) = A_s(psi_s(x)) x, eq. (duffLPV)
+    scheduling: {p: q**2}
+    range: {p: [0, 2]}
+weights:
+  W1: 0.501*(s + 3)/(s + 2*pi)
+  W2: 10*(s + 50)/(s + 5e4)
+  W3: 1.5
+  M: (s + 2*pi)/s
+targets:
+  gamma: {standard: 0.94, incremental: 1.2}
+scenarios:
+  undisturbed:
+    horizon: 30
+    reference: [[0, 0.0], [5, 0.5]]     # (time s, value m), piecewise constant
+    disturbance: 0.0
+  disturbed:
+    horizon: 30
+    reference: [[0, 0.0], [5, 0.5]]
+    disturbance: -32/3                   # d_i; W3*d_i = -16 N at the plant input

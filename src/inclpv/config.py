@@ -1,0 +1,385 @@
+"""Loading and validation of the configuration: ``config/config.yaml`` and one file per
+system under ``config/systems/``.
+
+Each file is checked against its JSON schema in ``workflow/schemas/`` and then
+semantically (names, expressions, intervals). Every problem is reported as one
+:class:`ConfigError` whose message names the file and the key, e.g.
+``config/systems/duffing.yaml: dynamics.v: unknown name 'qq' (declared names: ...)``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import sympy as sp
+import yaml
+
+from .expressions import ExpressionError, parse_expression, parse_transfer_function
+
+__all__ = [
+    "ConfigError",
+    "EmbeddingSettings",
+    "GlobalConfig",
+    "EmbeddingSpec",
+    "ScenarioSpec",
+    "SystemSpec",
+    "KINDS",
+    "WEIGHTS",
+    "load_global_config",
+    "load_system",
+    "load_systems",
+    "config_hash",
+    "SCHEMA_DIR",
+]
+
+#: Controller kinds: the standard LPV controller (primal embedding) and the incremental one.
+KINDS = ("standard", "incremental")
+#: The weighting filters of the generalized plant (design.md section 2).
+WEIGHTS = ("W1", "W2", "W3", "M")
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+SCHEMA_DIR = REPO_ROOT / "workflow" / "schemas"
+
+
+class ConfigError(ValueError):
+    """A configuration file is missing, malformed, or semantically wrong."""
+
+
+@dataclass(frozen=True)
+class EmbeddingSettings:
+    """Numerical settings of the embedding stage (``embedding:`` in config.yaml)."""
+
+    verify_samples: int
+    verify_tolerance: float
+    range_grid: int
+    quadrature_nodes: int
+    seed: int
+
+
+@dataclass(frozen=True)
+class GlobalConfig:
+    """The global settings of ``config/config.yaml``."""
+
+    path: Path
+    systems_dir: Path
+    results_dir: Path
+    embedding: EmbeddingSettings
+    raw: dict = field(repr=False)
+
+
+@dataclass(frozen=True)
+class EmbeddingSpec:
+    """A scheduling map psi and its range P (a box), for one controller kind."""
+
+    kind: str
+    scheduling: dict[str, sp.Expr]
+    range: dict[str, tuple[float, float]]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.scheduling)
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A simulation scenario: piecewise-constant reference, constant input disturbance."""
+
+    name: str
+    horizon: float
+    reference: tuple[tuple[float, float], ...]
+    disturbance: float
+    saturation: float | None = None
+    prefilter: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+
+
+@dataclass(frozen=True)
+class SystemSpec:
+    """Everything the config says about one nonlinear plant.
+
+    The dynamics are ``dx/dt = f(x, u)`` with ``f`` given per state as sympy expressions
+    in which the parameters are already substituted by their values.
+    """
+
+    name: str
+    title: str
+    path: Path
+    parameters: dict[str, float]
+    state_symbols: tuple[sp.Symbol, ...]
+    state_units: dict[str, str]
+    input_symbol: sp.Symbol
+    input_unit: str
+    output: sp.Expr
+    output_unit: str
+    dynamics: tuple[sp.Expr, ...]
+    state_region: dict[str, tuple[float, float]]
+    allow_range_excess: bool
+    embeddings: dict[str, EmbeddingSpec]
+    weights: dict[str, tuple[tuple[float, ...], tuple[float, ...]]]
+    targets: dict[str, float]
+    scenarios: dict[str, ScenarioSpec]
+    raw: dict = field(repr=False)
+
+    @property
+    def states(self) -> tuple[str, ...]:
+        return tuple(str(s) for s in self.state_symbols)
+
+    @property
+    def input_name(self) -> str:
+        return str(self.input_symbol)
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def load_global_config(path: str | Path = "config/config.yaml") -> GlobalConfig:
+    """Load and validate the global configuration file."""
+    path = Path(path)
+    raw = _read_yaml(path)
+    _validate_schema(raw, "config.schema.yaml", path)
+    root = path.resolve().parent.parent if path.resolve().parent.name == "config" else Path.cwd()
+    return GlobalConfig(
+        path=path,
+        systems_dir=_resolve(root, raw["systems_dir"]),
+        results_dir=_resolve(root, raw["results_dir"]),
+        embedding=EmbeddingSettings(**raw["embedding"]),
+        raw=raw,
+    )
+
+
+def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
+    """Load every ``*.yaml`` system file of ``systems_dir``, sorted by name."""
+    systems_dir = Path(systems_dir)
+    if not systems_dir.is_dir():
+        raise ConfigError(f"{systems_dir}: the systems folder does not exist")
+    files = sorted(systems_dir.glob("*.yaml"))
+    if not files:
+        raise ConfigError(f"{systems_dir}: no system files (*.yaml) found")
+    return {spec.name: spec for spec in map(load_system, files)}
+
+
+def load_system(path: str | Path) -> SystemSpec:
+    """Load and validate one system file (schema, then names, expressions and intervals)."""
+    path = Path(path)
+    raw = _read_yaml(path)
+    _validate_schema(raw, "system.schema.yaml", path)
+    return _build_system(path, raw)
+
+
+def config_hash(subtree: Any) -> str:
+    """SHA-256 of a config subtree in canonical JSON form (sorted keys)."""
+    text = json.dumps(subtree, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+# --------------------------------------------------------------------------- internals
+
+
+def _resolve(root: Path, value: str) -> Path:
+    p = Path(value)
+    return p if p.is_absolute() else root / p
+
+
+def _read_yaml(path: Path) -> dict:
+    if not path.is_file():
+        raise ConfigError(f"{path}: file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        problem = getattr(err, "problem", None) or str(err)
+        raise ConfigError(f"{path}: not valid YAML{where}: {problem}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
+@cache
+def _schema(name: str) -> dict:
+    return yaml.safe_load((SCHEMA_DIR / name).read_text())
+
+
+def _validate_schema(data: dict, schema_name: str, path: Path) -> None:
+    validator = jsonschema.Draft202012Validator(_schema(schema_name))
+    errors = sorted(validator.iter_errors(data), key=lambda e: (list(map(str, e.absolute_path)), e.message))
+    if errors:
+        lines = [f"{_key(e.absolute_path) or '(top level)'}: {_schema_message(e)}" for e in errors]
+        raise ConfigError(f"{path}: " + ("\n  ".join(lines) if len(lines) == 1 else "\n  " + "\n  ".join(lines)))
+
+
+def _schema_message(error: jsonschema.ValidationError) -> str:
+    if error.validator == "additionalProperties":
+        allowed = sorted(error.schema.get("properties", {}))
+        hint = f" (allowed keys: {', '.join(allowed)})" if allowed else ""
+        return error.message.replace("Additional properties are not allowed", "unknown key") + hint
+    if error.validator == "oneOf" and "$defs" not in str(error.schema):
+        return f"{error.instance!r} is not a number or an expression string"
+    return error.message
+
+
+def _key(path) -> str:
+    return ".".join(str(p) for p in path)
+
+
+class _Checker:
+    """Collects the context (file, key) for semantic errors of one system file."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, key: str, message: str) -> ConfigError:
+        return ConfigError(f"{self.path}: {key}: {message}")
+
+    def expr(self, key: str, text, names) -> sp.Expr:
+        try:
+            return parse_expression(text, names)
+        except ExpressionError as err:
+            raise self.fail(key, str(err)) from None
+
+    def constant(self, key: str, text, names) -> sp.Expr:
+        value = self.expr(key, text, names)
+        if value.free_symbols or not value.is_real:
+            raise self.fail(key, f"{text!r} must be a constant real number")
+        return value
+
+    def number(self, key: str, text, names) -> float:
+        return float(self.constant(key, text, names))
+
+    def interval(self, key: str, pair, names, strict: bool = False) -> tuple[float, float]:
+        lo, hi = (self.number(f"{key}[{i}]", v, names) for i, v in enumerate(pair))
+        if lo > hi or (strict and lo == hi):
+            raise self.fail(key, f"min {lo:g} > max {hi:g}" if lo > hi else f"empty interval [{lo:g}, {hi:g}]")
+        return lo, hi
+
+    def tf(self, key: str, text, names):
+        try:
+            num, den = parse_transfer_function(text, names)
+        except ExpressionError as err:
+            raise self.fail(key, str(err)) from None
+        return tuple(num), tuple(den)
+
+
+def _build_system(path: Path, raw: dict) -> SystemSpec:
+    check = _Checker(path)
+    if raw["name"] != path.stem:
+        raise check.fail("name", f"{raw['name']!r} must equal the file name {path.stem!r}")
+
+    parameters: dict[str, sp.Expr] = {}
+    for key, value in raw["parameters"].items():
+        parameters[key] = check.constant(f"parameters.{key}", value, parameters)
+
+    state_names = list(raw["states"])
+    input_name = raw["input"]["name"]
+    _check_unique(check, state_names, input_name, parameters)
+    states = tuple(sp.Symbol(n, real=True) for n in state_names)
+    u = sp.Symbol(input_name, real=True)
+    state_scope = {**parameters, **dict(zip(state_names, states))}
+    plant_scope = {**state_scope, input_name: u}
+
+    missing = [n for n in state_names if n not in raw["dynamics"]]
+    extra = [n for n in raw["dynamics"] if n not in state_names]
+    if missing or extra:
+        raise check.fail("dynamics", _mismatch("states", missing, extra))
+    dynamics = tuple(check.expr(f"dynamics.{n}", raw["dynamics"][n], plant_scope) for n in state_names)
+    output = check.expr("output.expression", raw["output"]["expression"], state_scope)
+
+    missing = [n for n in state_names if n not in raw["state_region"]]
+    extra = [n for n in raw["state_region"] if n not in state_names]
+    if missing or extra:
+        raise check.fail("state_region", _mismatch("states", missing, extra))
+    region = {n: check.interval(f"state_region.{n}", raw["state_region"][n], parameters, strict=True)
+              for n in state_names}
+
+    embeddings = {}
+    for kind in ("standard", "incremental"):
+        spec = raw["embedding"][kind]
+        key = f"embedding.{kind}"
+        names = list(spec["scheduling"])
+        clash = [n for n in names if n in plant_scope]
+        if clash:
+            raise check.fail(f"{key}.scheduling", f"scheduling names {clash} clash with states, input or parameters")
+        missing = [n for n in names if n not in spec["range"]]
+        extra = [n for n in spec["range"] if n not in names]
+        if missing or extra:
+            raise check.fail(f"{key}.range", _mismatch("scheduling variables", missing, extra))
+        scheduling = {n: check.expr(f"{key}.scheduling.{n}", spec["scheduling"][n], state_scope) for n in names}
+        for n, expr in scheduling.items():
+            if not expr.free_symbols & set(states):
+                raise check.fail(f"{key}.scheduling.{n}", "the scheduling map must depend on the states")
+        ranges = {n: check.interval(f"{key}.range.{n}", spec["range"][n], parameters) for n in names}
+        embeddings[kind] = EmbeddingSpec(kind=kind, scheduling=scheduling, range=ranges)
+
+    weights = {w: check.tf(f"weights.{w}", raw["weights"][w], parameters) for w in raw["weights"]}
+    scenarios = {name: _scenario(check, name, sc, parameters) for name, sc in raw["scenarios"].items()}
+
+    return SystemSpec(
+        name=raw["name"],
+        title=raw.get("title", raw["name"]),
+        path=path,
+        parameters={k: float(v) for k, v in parameters.items()},
+        state_symbols=states,
+        state_units={n: raw["states"][n].get("unit", "") for n in state_names},
+        input_symbol=u,
+        input_unit=raw["input"].get("unit", ""),
+        output=output,
+        output_unit=raw["output"].get("unit", ""),
+        dynamics=dynamics,
+        state_region=region,
+        allow_range_excess=bool(raw.get("allow_range_excess", False)),
+        embeddings=embeddings,
+        weights=weights,
+        targets=dict(raw["targets"]["gamma"]),
+        scenarios=scenarios,
+        raw=raw,
+    )
+
+
+def _scenario(check: _Checker, name: str, raw: dict, parameters) -> ScenarioSpec:
+    key = f"scenarios.{name}"
+    horizon = float(raw["horizon"])
+    reference = tuple(
+        (check.number(f"{key}.reference[{i}][0]", t, parameters), check.number(f"{key}.reference[{i}][1]", v, parameters))
+        for i, (t, v) in enumerate(raw["reference"])
+    )
+    times = [t for t, _ in reference]
+    if times[0] != 0:
+        raise check.fail(f"{key}.reference", f"the first step must be at t = 0, got {times[0]:g}")
+    if any(b <= a for a, b in zip(times, times[1:])):
+        raise check.fail(f"{key}.reference", f"step times must increase strictly, got {times}")
+    if times[-1] >= horizon:
+        raise check.fail(f"{key}.reference", f"last step at t = {times[-1]:g} is not before the horizon {horizon:g}")
+    prefilter = check.tf(f"{key}.prefilter", raw["prefilter"], parameters) if "prefilter" in raw else None
+    return ScenarioSpec(
+        name=name,
+        horizon=horizon,
+        reference=reference,
+        disturbance=check.number(f"{key}.disturbance", raw["disturbance"], parameters),
+        saturation=float(raw["saturation"]) if "saturation" in raw else None,
+        prefilter=prefilter,
+    )
+
+
+def _check_unique(check: _Checker, states, input_name, parameters) -> None:
+    seen: dict[str, str] = {}
+    for role, names in (("parameter", parameters), ("state", states), ("input", [input_name])):
+        for n in names:
+            if n in seen:
+                raise check.fail(role + "s" if role != "input" else "input", f"name {n!r} is both a {seen[n]} and a {role}")
+            seen[n] = role
+    if "s" in seen:
+        raise check.fail(seen["s"] + "s", "the name 's' is reserved for the Laplace variable of the weights")
+
+
+def _mismatch(what: str, missing, extra) -> str:
+    parts = []
+    if missing:
+        parts.append(f"missing {what} {missing}")
+    if extra:
+        parts.append(f"unknown {what} {extra}")
+    return "; ".join(parts)

@@ -1,0 +1,97 @@
+"""The nonlinear plant of a system config, symbolically (sympy) and numerically.
+
+The plants of the paper are input affine with a constant input vector and a linear
+output, ``dx/dt = f(x) + B u``, ``y = C x``; :class:`NonlinearPlant` checks that and
+offers the differential form ``df/dx`` (paper eq. (genplantincr)).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from .config import SystemSpec
+
+__all__ = ["PlantError", "NonlinearPlant", "vectorize"]
+
+
+class PlantError(ValueError):
+    """The plant of a system config is outside the class this toolkit handles."""
+
+
+def vectorize(exprs, symbols):
+    """Numerical function of ``exprs`` (a sequence of sympy expressions) over ``symbols``.
+
+    The returned function maps an array ``X`` of shape ``(..., len(symbols))`` to an array
+    of shape ``(..., len(exprs))``; constant expressions broadcast.
+    """
+    exprs = list(exprs)
+    fn = sp.lambdify(list(symbols), exprs, modules="numpy")
+
+    def evaluate(X):
+        X = np.asarray(X, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            values = fn(*np.moveaxis(X, -1, 0))
+        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), X.shape[:-1]) for v in values], axis=-1)
+
+    return evaluate
+
+
+@dataclass(frozen=True)
+class NonlinearPlant:
+    """``dx/dt = f(x) + B u``, ``y = C x`` built from a :class:`SystemSpec`.
+
+    Attributes
+    ----------
+    drift : sympy.Matrix
+        ``f(x)``, the dynamics at ``u = 0``.
+    jacobian : sympy.Matrix
+        ``df/dx``, the state matrix of the differential form.
+    B, C : ndarray
+        Constant input vector ``(n, 1)`` and output row ``(1, n)``.
+    """
+
+    spec: SystemSpec
+    drift: sp.Matrix
+    jacobian: sp.Matrix
+    B: np.ndarray
+    C: np.ndarray
+    _drift_fn: object = field(repr=False, compare=False, default=None)
+
+    @classmethod
+    def from_spec(cls, spec: SystemSpec) -> "NonlinearPlant":
+        x, u = sp.Matrix(spec.state_symbols), spec.input_symbol
+        f = sp.Matrix(spec.dynamics)
+        B = f.diff(u)
+        if B.free_symbols:
+            raise PlantError(
+                f"{spec.name}: the input {u} must enter affinely with a constant gain, but df/d{u} = {list(B)}"
+            )
+        drift = f.subs(u, 0)
+        C = sp.Matrix([spec.output]).jacobian(x)
+        if C.free_symbols or sp.simplify(spec.output - (C * x)[0]) != 0:
+            raise PlantError(f"{spec.name}: the output {spec.output} must be a linear function of the states")
+        return cls(
+            spec=spec,
+            drift=drift,
+            # derivatives of sign/Abs/Piecewise are taken almost everywhere (no DiracDelta)
+            jacobian=drift.jacobian(x).replace(sp.DiracDelta, lambda *args: sp.Integer(0)),
+            B=np.array(B, dtype=float).reshape(-1, 1),
+            C=np.array(C, dtype=float).reshape(1, -1),
+            _drift_fn=vectorize(drift, spec.state_symbols),
+        )
+
+    @property
+    def n_states(self) -> int:
+        return len(self.spec.state_symbols)
+
+    def f(self, x, u=0.0):
+        """``f(x) + B u`` for states ``x`` of shape ``(..., n)``."""
+        x = np.asarray(x, dtype=float)
+        return self._drift_fn(x) + np.multiply.outer(np.asarray(u, dtype=float), self.B[:, 0])
+
+    def output(self, x):
+        """``y = C x`` for states of shape ``(..., n)``."""
+        return np.asarray(x, dtype=float) @ self.C[0]

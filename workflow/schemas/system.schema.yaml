@@ -1,0 +1,129 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: inclpv system configuration (config/systems/NAME.yaml)
+description: >
+  One nonlinear plant with its embeddings, weights, targets and scenarios. Expressions are
+  strings (or numbers) in the whitelisted grammar of inclpv.expressions.
+$defs:
+  expression:
+    description: a number or an expression string (numbers, declared names, + - * / **, whitelisted functions)
+    oneOf:
+      - {type: number}
+      - {type: string, minLength: 1}
+  identifier: {type: string, pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+  interval:
+    type: array
+    minItems: 2
+    maxItems: 2
+    items: {$ref: "#/$defs/expression"}
+  signal:
+    type: object
+    additionalProperties: false
+    properties:
+      unit: {type: string}
+      description: {type: string}
+  embedding:
+    type: object
+    additionalProperties: false
+    required: [scheduling, range]
+    properties:
+      scheduling:
+        description: scheduling map psi, one expression of the states per scheduling variable
+        type: object
+        minProperties: 1
+        propertyNames: {$ref: "#/$defs/identifier"}
+        additionalProperties: {$ref: "#/$defs/expression"}
+      range:
+        description: the box P, an interval [min, max] per scheduling variable
+        type: object
+        minProperties: 1
+        propertyNames: {$ref: "#/$defs/identifier"}
+        additionalProperties: {$ref: "#/$defs/interval"}
+  scenario:
+    type: object
+    additionalProperties: false
+    required: [horizon, reference, disturbance]
+    properties:
+      horizon: {type: number, exclusiveMinimum: 0, description: simulated time in s}
+      reference:
+        description: piecewise-constant reference as [time, value] pairs, times increasing from 0
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/interval"}
+      disturbance: {$ref: "#/$defs/expression", description: constant input disturbance d_i}
+      saturation: {type: number, exclusiveMinimum: 0, description: symmetric limit of the plant input}
+      prefilter: {$ref: "#/$defs/expression", description: reference prefilter F(s) for the steady state}
+type: object
+additionalProperties: false
+required: [name, parameters, states, input, output, dynamics, state_region, embedding, weights, targets, scenarios]
+properties:
+  name: {$ref: "#/$defs/identifier"}
+  title: {type: string}
+  parameters:
+    type: object
+    propertyNames: {$ref: "#/$defs/identifier"}
+    additionalProperties: {$ref: "#/$defs/expression"}
+  states:
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/identifier"}
+    additionalProperties: {$ref: "#/$defs/signal"}
+  input:
+    type: object
+    additionalProperties: false
+    required: [name]
+    properties:
+      name: {$ref: "#/$defs/identifier"}
+      unit: {type: string}
+      description: {type: string}
+  output:
+    type: object
+    additionalProperties: false
+    required: [expression]
+    properties:
+      expression: {$ref: "#/$defs/expression"}
+      unit: {type: string}
+  dynamics:
+    description: the time derivative of each state, keyed by state name
+    type: object
+    minProperties: 1
+    additionalProperties: {$ref: "#/$defs/expression"}
+  state_region:
+    description: the compact box X_p on which the embeddings must hold
+    type: object
+    additionalProperties: {$ref: "#/$defs/interval"}
+  allow_range_excess:
+    type: boolean
+    description: report, instead of refusing, a psi(X_p) that leaves the range P
+  embedding:
+    type: object
+    additionalProperties: false
+    required: [incremental, standard]
+    properties:
+      incremental: {$ref: "#/$defs/embedding"}
+      standard: {$ref: "#/$defs/embedding"}
+  weights:
+    type: object
+    additionalProperties: false
+    required: [W1, W2, W3, M]
+    properties:
+      W1: {$ref: "#/$defs/expression", description: tracking weight W1(s)}
+      W2: {$ref: "#/$defs/expression", description: control-effort weight W2(s)}
+      W3: {$ref: "#/$defs/expression", description: input-disturbance weight W3(s)}
+      M: {$ref: "#/$defs/expression", description: integral-action filter M(s)}
+  targets:
+    type: object
+    additionalProperties: false
+    required: [gamma]
+    properties:
+      gamma:
+        description: the paper's reported gains (targets to compare with, never outputs)
+        type: object
+        additionalProperties: false
+        properties:
+          standard: {type: number, exclusiveMinimum: 0}
+          incremental: {type: number, exclusiveMinimum: 0}
+  scenarios:
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/identifier"}
+    additionalProperties: {$ref: "#/$defs/scenario"}
