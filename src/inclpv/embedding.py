@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
+from scipy.integrate import quad
 from scipy.optimize import minimize
 
 from .config import EmbeddingSettings, SystemSpec
@@ -338,6 +339,17 @@ class PathScheduling:
         path = x_star[..., None, :] + self.nodes[:, None] * (x - x_star)[..., None, :]
         return np.tensordot(self._psi_fn(path), self.weights, axes=([-2], [0]))
 
+    def adaptive(self, x, x_star, tol: float = 1e-12) -> np.ndarray:
+        """Reference values by adaptive quadrature (:func:`scipy.integrate.quad`), for checks:
+        accurate also where psi has kinks along the path, but slow (one call per pair)."""
+        x, x_star = (np.atleast_2d(np.asarray(a, float)) for a in np.broadcast_arrays(x, x_star))
+        out = np.empty((len(x), len(self.psi)))
+        for k, (a, b) in enumerate(zip(x, x_star)):
+            for i in range(len(self.psi)):
+                integrand = lambda lam: self._psi_fn(b + lam * (a - b))[i]  # noqa: E731
+                out[k, i] = quad(integrand, 0.0, 1.0, epsabs=tol, epsrel=tol, limit=200)[0]
+        return out
+
     def _closed_form(self, expr):
         deps = [s for s in self.symbols if s in expr.free_symbols]
         if expr.is_polynomial(*self.symbols):
@@ -352,13 +364,20 @@ class PathScheduling:
         if len(deps) == 1:
             s = deps[0]
             antiderivative = sp.integrate(sp.piecewise_fold(expr.rewrite(sp.Piecewise)), s)
-            if not antiderivative.has(sp.Integral):
-                G = sp.lambdify([s], antiderivative, modules="numpy")
+            G = sp.lambdify([s], antiderivative, modules=["scipy", "numpy"])
+            if not antiderivative.has(sp.Integral) and self._evaluates(G):
                 j = self.symbols.index(s)
                 self.methods.append("divided_difference")
                 return lambda x, xs, i: self._divided_difference(G, j, x, xs, i)
         self.methods.append("quadrature")
         return None
+
+    @staticmethod
+    def _evaluates(G) -> bool:
+        try:
+            return bool(np.all(np.isfinite(np.asarray(G(np.linspace(-3.0, 3.0, 7)), float))))
+        except Exception:  # noqa: BLE001 - any failure means: use quadrature instead
+            return False
 
     def _divided_difference(self, G, j, x, xs, i):
         a, b = x[..., j], xs[..., j]

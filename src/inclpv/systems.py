@@ -28,7 +28,7 @@ def vectorize(exprs, symbols):
     of shape ``(..., len(exprs))``; constant expressions broadcast.
     """
     exprs = list(exprs)
-    fn = sp.lambdify(list(symbols), exprs, modules="numpy")
+    fn = sp.lambdify(list(symbols), exprs, modules=["scipy", "numpy"])
 
     def evaluate(X):
         X = np.asarray(X, dtype=float)

@@ -1,0 +1,23 @@
+# inclpv: replication of "Nonlinear Tracking and Rejection using LPV Control".
+# Thin by design: config + validation, one rule file per stage, and the default target.
+# Run: snakemake --cores 2   (or `make replicate` on a fresh machine)
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/embedding.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        embedding_artifacts(),
+        tables("embedding"),

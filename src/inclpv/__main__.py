@@ -1,0 +1,56 @@
+"""Command line of the pipeline stages: ``python -m inclpv STAGE ...`` (see ``--help``).
+
+Errors in the config, an embedding that does not hold, or a bad artifact end the process
+with one readable message and exit code 1, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m inclpv", description=__doc__.splitlines()[0])
+    parser.add_argument("--config", default="config/config.yaml", help="global config file")
+    sub = parser.add_subparsers(dest="stage", required=True)
+
+    p = sub.add_parser("check-config", help="validate config.yaml and every system file")
+
+    p = sub.add_parser("embedding", help="LPV embedding + generalized plant of one system and kind")
+    p.add_argument("--system", required=True)
+    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("embedding-table", help="summary table of embedding artifacts")
+    p.add_argument("--output", required=True)
+    p.add_argument("inputs", nargs="+")
+
+    args = parser.parse_args(argv)
+    from . import errors
+
+    try:
+        return _run(args)
+    except errors.USER_ERRORS as err:
+        print(f"inclpv {args.stage}: error: {err}", file=sys.stderr)
+        return 1
+
+
+def _run(args) -> int:
+    from . import stages
+
+    if args.stage == "check-config":
+        from .config import load_global_config, load_systems
+
+        settings = load_global_config(args.config)
+        names = list(load_systems(settings.systems_dir))
+        print(f"config OK: {args.config} and systems {', '.join(names)}")
+    elif args.stage == "embedding":
+        stages.embedding_stage(args.config, args.system, args.kind, args.output)
+    elif args.stage == "embedding-table":
+        stages.embedding_table_stage(args.inputs, args.output)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,43 @@
+# Shared helpers: the systems found in config/systems (each validated by inclpv.config),
+# the interpreter, and the source files each stage depends on (so a code change reruns
+# exactly the stages that use it).
+import sys
+from pathlib import Path
+
+from inclpv.config import KINDS, ConfigError, load_systems
+
+PY = sys.executable
+RESULTS = config["results_dir"]
+SYSTEMS_DIR = config["systems_dir"]
+
+try:
+    SYSTEMS = sorted(load_systems(SYSTEMS_DIR))
+except ConfigError as err:
+    sys.exit(f"inclpv: configuration error: {err}")
+
+
+wildcard_constraints:
+    system="|".join(SYSTEMS),
+    kind="|".join(KINDS),
+
+
+def code(*modules):
+    """The inclpv modules a rule runs, always with the command line and artifact layer."""
+    base = ("__main__", "errors", "stages", "config", "expressions", "artifacts")
+    return [f"src/inclpv/{m}.py" for m in dict.fromkeys(base + modules)]
+
+
+def system_config(wildcards):
+    return [config_file(), f"{SYSTEMS_DIR}/{wildcards.system}.yaml"]
+
+
+def config_file():
+    return "config/config.yaml"
+
+
+def embedding_artifacts():
+    return expand(f"{RESULTS}/embedding/{{system}}/{{kind}}.npz", system=SYSTEMS, kind=KINDS)
+
+
+def tables(name):
+    return [f"{RESULTS}/tables/{name}.{ext}" for ext in ("csv", "md", "tex")]
