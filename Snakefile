@@ -1,7 +1,7 @@
 # inclpv: replication of "Nonlinear Tracking and Rejection using LPV Control".
 # Thin by design: config + validation, one rule file per stage, and the default target.
 # Run: snakemake --cores 2   (or `make replicate` on a fresh machine)
-from snakemake.utils import min_version, validate
+from snakemake.utils import min_version
 
 min_version("9.0")
 
@@ -9,9 +9,7 @@ min_version("9.0")
 configfile: "config/config.yaml"
 
 
-validate(config, "workflow/schemas/config.schema.yaml")
-
-
+# common.smk validates the config against workflow/schemas/ and finds the systems
 include: "workflow/rules/common.smk"
 include: "workflow/rules/embedding.smk"
 

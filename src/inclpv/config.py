@@ -32,6 +32,7 @@ __all__ = [
     "KINDS",
     "WEIGHTS",
     "load_global_config",
+    "global_config_from_dict",
     "load_system",
     "load_systems",
     "config_hash",
@@ -140,7 +141,12 @@ class SystemSpec:
 def load_global_config(path: str | Path = "config/config.yaml") -> GlobalConfig:
     """Load and validate the global configuration file."""
     path = Path(path)
-    raw = _read_yaml(path)
+    return global_config_from_dict(_read_yaml(path), path)
+
+
+def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") -> GlobalConfig:
+    """Validate an already parsed global config (e.g. Snakemake's ``config``)."""
+    path = Path(path)
     _validate_schema(raw, "config.schema.yaml", path)
     root = path.resolve().parent.parent if path.resolve().parent.name == "config" else Path.cwd()
     return GlobalConfig(

@@ -179,10 +179,12 @@ class _Translator:
         raise self.reject(node, f"the operator {type(node.op).__name__}")
 
     def visit_Call(self, node: ast.Call):
-        if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
-            name = node.func.id if isinstance(node.func, ast.Name) else _describe(node.func)
+        if not isinstance(node.func, ast.Name):
+            raise self.reject(node.func, _describe(node.func))
+        if node.func.id not in FUNCTIONS:
             raise ExpressionError(
-                f"{self.text!r}: calling {name!r} is not allowed (allowed functions: {', '.join(sorted(FUNCTIONS))})"
+                f"{self.text!r}: calling {node.func.id!r} is not allowed "
+                f"(allowed functions: {', '.join(sorted(FUNCTIONS))})"
             )
         if node.keywords or any(isinstance(a, ast.Starred) for a in node.args):
             raise self.reject(node, "keyword or starred arguments")

@@ -128,9 +128,10 @@ def build_generalized_plant(spec: SystemSpec, model: LPVModel) -> GeneralizedPla
             if not np.array_equal(getattr(sys, name), getattr(base, name)):
                 raise AssertionError(f"{spec.name}: generalized plant {name} depends on p")
         A.append(np.asarray(sys.A))
-    A = np.stack(A)
-    if not np.allclose(A, A0 + np.tensordot(vertices, Ap, axes=([1], [0])), rtol=1e-12, atol=1e-12):
+    affine = A0 + np.tensordot(vertices, Ap, axes=([1], [0]))
+    if not np.allclose(np.stack(A), affine, rtol=1e-12, atol=1e-12):
         raise AssertionError(f"{spec.name}: generalized plant A(p) is not affine in p")
+    A = affine  # the vertex matrices, bit-identical to state_matrix(vertex)
     B, C, D = (np.asarray(m) for m in (base.B, base.C, base.D))
     return GeneralizedPlant(
         system=spec.name,

@@ -4,16 +4,18 @@
 import sys
 from pathlib import Path
 
-from inclpv.config import KINDS, ConfigError, load_systems
+from inclpv.config import KINDS, ConfigError, global_config_from_dict, load_systems
 
 PY = sys.executable
-RESULTS = config["results_dir"]
-SYSTEMS_DIR = config["systems_dir"]
 
-try:
-    SYSTEMS = sorted(load_systems(SYSTEMS_DIR))
+try:  # schema + semantic validation; one readable message, no traceback
+    global_config_from_dict(config, "config/config.yaml")
+    SYSTEMS = sorted(load_systems(config["systems_dir"]))
 except ConfigError as err:
     sys.exit(f"inclpv: configuration error: {err}")
+
+RESULTS = config["results_dir"]
+SYSTEMS_DIR = config["systems_dir"]
 
 
 wildcard_constraints:

@@ -1,0 +1,73 @@
+"""The generalized plant (design.md section 2): its transfer functions are the weighted
+interconnection of Fig. 4, only A depends on p, and the weights are balanced."""
+
+import control as ct
+import numpy as np
+import pytest
+
+from inclpv.config import KINDS
+from inclpv.plant import realize_weight
+
+from .conftest import SYSTEM_NAMES
+
+FREQUENCIES = np.array([1e-2, 0.3, 2.0, 17.0, 400.0, 1e4])
+
+
+def tf_value(numden, s):
+    num, den = numden
+    return np.polyval(num, s) / np.polyval(den, s)
+
+
+@pytest.mark.parametrize("name", SYSTEM_NAMES)
+@pytest.mark.parametrize("kind", KINDS)
+def test_frozen_transfer_functions_are_the_weighted_loop(name, kind, specs, models, generalized):
+    spec, model, plant = specs[name], models[name, kind], generalized[name, kind]
+    W1, W2, W3, M = (spec.weights[w] for w in ("W1", "W2", "W3", "M"))
+    for p in (model.range_min, (model.range_min + model.range_max) / 2, model.range_max):
+        G = ct.ss(model.state_matrix(p), model.B, model.C, 0)
+        for s in 1j * FREQUENCIES:
+            H = plant.at(p)(s)  # rows z1, z2, ytilde; columns r, d_i, u
+            g = G(s)
+            m, w1, w2, w3 = (tf_value(f, s) for f in (M, W1, W2, W3))
+            expected = np.array([
+                [w1 * m, -w1 * m * g * w3, -w1 * m * g],
+                [0, 0, w2],
+                [m, -m * g * w3, -m * g],
+            ])
+            np.testing.assert_allclose(H, expected, rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize("key", [(n, k) for n in SYSTEM_NAMES for k in KINDS])
+def test_only_A_depends_on_p(key, models, generalized):
+    plant = generalized[key]
+    vertex_systems = plant.vertex_systems()
+    assert len(vertex_systems) == len(plant.vertices) == 2
+    for sys, A in zip(vertex_systems, plant.A):
+        assert isinstance(sys, ct.StateSpace)
+        np.testing.assert_array_equal(sys.A, A)
+        np.testing.assert_array_equal(sys.B, vertex_systems[0].B)
+        np.testing.assert_array_equal(sys.C, vertex_systems[0].C)
+    np.testing.assert_allclose(plant.A, plant.state_matrix(plant.vertices), atol=1e-12)
+    # the plant block of A(p) is the LPV model's, the rest is LTI
+    n = len(models[key].state_names)
+    np.testing.assert_allclose(plant.Ap[0][:n, :n], models[key].A[0])
+    assert np.count_nonzero(plant.Ap[0][n:, :]) == 0 and np.count_nonzero(plant.Ap[0][:, n:]) == 0
+    np.testing.assert_array_equal(plant.Dyw, [[1.0, 0.0]])
+    np.testing.assert_array_equal(plant.Dyu, [[0.0]])
+    assert plant.vertex_systems()[0].input_labels == ["r", "d_i", "u"]
+    assert plant.vertex_systems()[0].output_labels == ["z1", "z2", "ytilde"]
+
+
+@pytest.mark.parametrize("tf", [([10.0, 500.0], [1.0, 5e4]), ([1.0, 2 * np.pi], [1.0, 0.0]),
+                                ([50.0], [1.0, 2 * np.pi])])
+def test_weights_are_realized_balanced(tf):
+    sys = realize_weight(*tf, "W", "in", "out")
+    assert abs(sys.B[0, 0]) == pytest.approx(abs(sys.C[0, 0]), rel=1e-12)
+    s = 3.7j
+    assert sys(s) == pytest.approx(tf_value(tf, s), rel=1e-12)
+
+
+def test_duffing_plant_block_is_eq_duffincr(generalized):
+    plant = generalized["duffing", "incremental"]
+    for p in (0.0, 0.8, 2.0):
+        np.testing.assert_allclose(plant.state_matrix([p])[:2, :2], [[0, 1], [-0.5 - 15 * p, -0.2]], atol=1e-12)
