@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.inclpv-installed
 CORES  ?= 2
 
-.PHONY: replicate test env lock benchmark clean
+.PHONY: replicate test env lock clean
 
 replicate: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
@@ -26,9 +26,6 @@ $(STAMP): environment.lock pyproject.toml
 # Regenerate environment.lock from pyproject.toml (needs uv: `pip install uv`).
 lock:
 	uv pip compile pyproject.toml --universal --python-version 3.11 --generate-hashes -o environment.lock
-
-benchmark: $(STAMP)
-	$(BIN)/python benchmarks/run.py
 
 clean:
 	rm -rf results/embedding results/synthesis results/simulation results/tables results/figures .snakemake

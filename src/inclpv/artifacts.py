@@ -46,6 +46,8 @@ ARTIFACT_SCHEMA_VERSION = 1
 
 KEY_PACKAGES = ("numpy", "scipy", "sympy", "control", "cvxpy", "clarabel", "pandas", "matplotlib", "snakemake")
 REPO_ROOT = Path(__file__).resolve().parents[2]
+_UMASK = os.umask(0)
+os.umask(_UMASK)
 
 
 class ArtifactError(RuntimeError):
@@ -172,6 +174,7 @@ def _deserialize(path: Path, payload: bytes):
 def _atomic_write(path: Path, payload: bytes) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp creates 0600; artifacts are ordinary files
         with os.fdopen(fd, "wb") as fh:
             fh.write(payload)
             fh.flush()
