@@ -25,6 +25,8 @@ from .expressions import ExpressionError, parse_expression, parse_transfer_funct
 __all__ = [
     "ConfigError",
     "EmbeddingSettings",
+    "SynthesisSettings",
+    "AnalysisSettings",
     "GlobalConfig",
     "EmbeddingSpec",
     "ScenarioSpec",
@@ -64,6 +66,30 @@ class EmbeddingSettings:
 
 
 @dataclass(frozen=True)
+class SynthesisSettings:
+    """Solver and accuracy settings of the synthesis stage (``synthesis:`` in config.yaml)."""
+
+    solver: str
+    solver_options: dict
+    lmi_margin: float
+    check_tolerance: float
+    reconstruction_tolerance: float
+    max_refinements: int
+    improvement_tolerance: float
+    patience: int
+    backoff: float
+
+
+@dataclass(frozen=True)
+class AnalysisSettings:
+    """Grids and tolerances of the certificates (``analysis:`` in config.yaml)."""
+
+    frozen_grid: int
+    lti_grid: int
+    certificate_tolerance: float
+
+
+@dataclass(frozen=True)
 class GlobalConfig:
     """The global settings of ``config/config.yaml``."""
 
@@ -71,6 +97,8 @@ class GlobalConfig:
     systems_dir: Path
     results_dir: Path
     embedding: EmbeddingSettings
+    synthesis: SynthesisSettings
+    analysis: AnalysisSettings
     raw: dict = field(repr=False)
 
 
@@ -154,6 +182,8 @@ def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") 
         systems_dir=_resolve(root, raw["systems_dir"]),
         results_dir=_resolve(root, raw["results_dir"]),
         embedding=EmbeddingSettings(**raw["embedding"]),
+        synthesis=SynthesisSettings(**raw["synthesis"]),
+        analysis=AnalysisSettings(**raw["analysis"]),
         raw=raw,
     )
 

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: inclpv global configuration (config/config.yaml)
 type: object
 additionalProperties: false
-required: [systems_dir, results_dir, embedding]
+required: [systems_dir, results_dir, embedding, synthesis, analysis]
 properties:
   systems_dir: {type: string, description: folder of the per-system YAML files}
   results_dir: {type: string, description: where the pipeline writes its artifacts}
@@ -16,3 +16,26 @@ properties:
       range_grid: {type: integer, minimum: 3}
       quadrature_nodes: {type: integer, minimum: 1, maximum: 200}
       seed: {type: integer, minimum: 0}
+  synthesis:
+    type: object
+    additionalProperties: false
+    required: [solver, solver_options, lmi_margin, check_tolerance, reconstruction_tolerance, max_refinements,
+               improvement_tolerance, patience, backoff]
+    properties:
+      solver: {type: string, enum: [CLARABEL, SCS, CVXOPT, MOSEK]}
+      solver_options: {type: object}
+      lmi_margin: {type: number, minimum: 0}
+      check_tolerance: {type: number, exclusiveMinimum: 0}
+      reconstruction_tolerance: {type: number, exclusiveMinimum: 0}
+      max_refinements: {type: integer, minimum: 0, maximum: 50}
+      improvement_tolerance: {type: number, minimum: 0}
+      patience: {type: integer, minimum: 1}
+      backoff: {type: number, minimum: 0, maximum: 1}
+  analysis:
+    type: object
+    additionalProperties: false
+    required: [frozen_grid, lti_grid, certificate_tolerance]
+    properties:
+      frozen_grid: {type: integer, minimum: 2}
+      lti_grid: {type: integer, minimum: 2}
+      certificate_tolerance: {type: number, exclusiveMinimum: 0}
