@@ -18,21 +18,25 @@ embedding:
 
 synthesis:
   solver: CLARABEL
-  # passed to the solver through cvxpy (Clarabel's names)
-  solver_options: {tol_gap_abs: 1.0e-9, tol_gap_rel: 1.0e-9, tol_feas: 1.0e-9, max_iter: 400}
-  # strictness margin of the LMIs: bounded-real block <= -margin I, [[X, I], [I, Y]] >= margin I
-  lmi_margin: 1.0e-7
-  # the returned point is accepted when no LMI is violated by more than this (relative eigenvalue)
-  check_tolerance: 1.0e-6
+  # passed to the solver through cvxpy (Clarabel's option names)
+  solver_options: {tol_gap_abs: 1.0e-8, tol_gap_rel: 1.0e-8, tol_feas: 1.0e-8, max_iter: 200}
+  # strictness margin of the LMIs when minimising gamma (scaled LMIs, see inclpv.synthesis)
+  lmi_margin: 1.0e-8
+  # a returned point counts only if no LMI is violated by more than this (relative eigenvalue)
+  check_tolerance: 1.0e-7
   # the reconstructed closed loop must satisfy the bounded-real LMI to this (relative eigenvalue)
   reconstruction_tolerance: 1.0e-6
-  # re-solves in coordinates balancing the last X, Y; stop when gamma improves by less than
+  # re-solves in the geometry of the last point; stop after `patience` solves that improve
+  # gamma by less than improvement_tolerance (relative)
   max_refinements: 8
-  improvement_tolerance: 1.0e-5
-  # ... for this many consecutive solves (the best checked point is kept)
+  improvement_tolerance: 1.0e-6
   patience: 2
-  # delivered controller: gamma = (1 + backoff) gamma_opt, minimising the size of X and Y
+  # the delivered controller: gamma = (1 + backoff) gamma_opt, X and Y of least size with a
+  # margin on the scaled LMIs and [[X, mu I], [mu I, Y]] >= 0 for mu = coupling_ratio
   backoff: 0.03
+  backoff_margin: 1.0e-4
+  coupling_ratio: 1.01
+  conditioning_iterations: 3
 
 analysis:
   # frozen-parameter grids over P (points per scheduling variable)

@@ -68,46 +68,56 @@ def _dual_lmi(A, B, C, D, Q, gamma):
                   [C @ Q, D, -gamma * np.eye(nz)]])
 
 
-def certify_polytopic(plant: GeneralizedPlant, controller, settings, margin: float = 1e-8) -> dict:
+def certify_polytopic(plant: GeneralizedPlant, controller, settings, margin: float = 1e-9,
+                      iterations: int = 6) -> dict:
     """Minimise gamma such that one ``Q > 0`` satisfies the dual bounded-real LMI at every
-    vertex of P, and check the point. The closed loop is affine in p (constant B_u, C_y),
-    so the vertex LMIs certify the whole box. Returns ``gamma_certified`` and the record."""
+    vertex of P; the closed loop is affine in p (constant B_u, C_y), so the vertex LMIs
+    certify the whole box. Each re-solve is posed in closed-loop coordinates in which the
+    previous Q is the identity (``x = L x_new``, ``Q = L L'``), starting from scipy's
+    ``matrix_balance`` scaling; the best point that passes the eigenvalue check counts.
+    Returns ``gamma_certified`` and the record."""
     loops = [closed_loop_matrices(plant, controller, v) for v in plant.vertices]
     n = loops[0][0].shape[0]
-    # scale the closed-loop coordinates so Q is well conditioned: balance by a Lyapunov solve
-    # of the first vertex (coordinates do not change the L2 gain)
-    T = _scaling(loops)
-    Ti = np.linalg.inv(T)
-    loops = [(Ti @ A @ T, Ti @ B, C @ T, D) for A, B, C, D in loops]
-    Q = cp.Variable((n, n), symmetric=True)
-    gamma = cp.Variable(nonneg=True)
-    constraints = [Q >> margin * np.eye(n)]
-    for A, B, C, D in loops:
-        lmi = _dual_lmi(A, B, C, D, Q, gamma)
-        constraints.append((lmi + lmi.T) / 2 << -margin * np.eye(lmi.shape[0]))
-    problem = cp.Problem(cp.Minimize(gamma), constraints)
-    start = time.perf_counter()
-    try:
-        problem.solve(solver=settings.solver, **settings.solver_options)
-    except cp.error.SolverError as err:
-        raise AnalysisError(f"{plant.system} ({plant.kind}): analysis LMI: solver failed: {err}") from None
-    if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-        raise AnalysisError(f"{plant.system} ({plant.kind}): analysis LMI has no solution (status {problem.status!r})")
-    g, Qv = float(gamma.value), (Q.value + Q.value.T) / 2
-    worst = max(np.linalg.eigvalsh((m + m.T) / 2)[-1] / max(1.0, np.abs(m).max())
-                for m in (_dual_lmi(A, B, C, D, Qv, g) for A, B, C, D in loops))
-    q_min = float(np.linalg.eigvalsh(Qv)[0])
-    return {"gamma_certified": g, "status": problem.status, "seconds": time.perf_counter() - start,
-            "max_relative_eigenvalue": float(worst), "min_eig_Q": q_min, "cond_Q": float(np.linalg.cond(Qv)),
-            "holds": bool(worst <= settings.certificate_tolerance and q_min > 0)}
+    _, (scale, _) = matrix_balance(np.max([np.abs(a) for a, *_ in loops], axis=0), permute=False, separate=True)
+    T = np.diag(scale)
+    best, history, start = None, [], time.perf_counter()
+    for _ in range(iterations):
+        Ti = np.linalg.inv(T)
+        scaled = [(Ti @ A @ T, Ti @ B, C @ T, D) for A, B, C, D in loops]
+        Q = cp.Variable((n, n), symmetric=True)
+        gamma = cp.Variable(nonneg=True)
+        constraints = [Q >> margin * np.eye(n)]
+        for A, B, C, D in scaled:
+            lmi = _dual_lmi(A, B, C, D, Q, gamma)
+            constraints.append((lmi + lmi.T) / 2 << -margin * np.eye(lmi.shape[0]))
+        problem = cp.Problem(cp.Minimize(gamma), constraints)
+        try:
+            problem.solve(solver=settings.solver, **settings.solver_options)
+        except cp.error.SolverError:
+            break
+        if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+            break
+        g = float(gamma.value)
+        Qv = T @ _sym(Q.value) @ T.T  # back to the original closed-loop coordinates
+        worst = max(np.linalg.eigvalsh(_sym(m))[-1] / max(1.0, np.abs(m).max())
+                    for m in (_dual_lmi(A, B, C, D, Qv, g) for A, B, C, D in loops))
+        q_min = float(np.linalg.eigvalsh(Qv)[0])
+        history.append(g)
+        if worst <= settings.certificate_tolerance and q_min > 0 and (best is None or g < best["gamma_certified"]):
+            best = {"gamma_certified": g, "status": problem.status, "max_relative_eigenvalue": float(worst),
+                    "min_eig_Q": q_min, "cond_Q": float(np.linalg.cond(Qv))}
+        try:
+            T = np.linalg.cholesky(Qv)
+        except np.linalg.LinAlgError:
+            break
+    if best is None:
+        raise AnalysisError(f"{plant.system} ({plant.kind}): the closed-loop analysis LMI gave no point that passes "
+                            f"the eigenvalue check (gammas tried: {history})")
+    return best | {"gamma_history": history, "seconds": time.perf_counter() - start}
 
 
-def _scaling(loops) -> np.ndarray:
-    """Diagonal state scaling that balances the closed-loop A matrices (scipy's
-    ``matrix_balance`` on the entrywise maximum over the vertices)."""
-    A = np.max([np.abs(a) for a, *_ in loops], axis=0)
-    _, (scale, _) = matrix_balance(A, permute=False, separate=True)
-    return np.diag(scale)
+def _sym(m):
+    return (m + m.T) / 2
 
 
 def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> dict:

@@ -78,6 +78,9 @@ class SynthesisSettings:
     improvement_tolerance: float
     patience: int
     backoff: float
+    backoff_margin: float
+    coupling_ratio: float
+    conditioning_iterations: int
 
 
 @dataclass(frozen=True)

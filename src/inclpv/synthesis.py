@@ -1,32 +1,38 @@
 """Polytopic L2-gain LPV output-feedback synthesis (paper Section IV-D, Theorem 3,
-Assumption 1; Apkarian & Gahinet 1995, Scherer, Gahinet & Chilali 1997).
+Assumption 1; Apkarian & Gahinet 1995; Scherer, Gahinet & Chilali 1997).
 
 Constant Lyapunov matrices X, Y (Assumption 1: the storage function must not depend on
 the state for the realization of Section IV-E) and controller variables affine in p:
 ``Ahat(p) = Ahat_0 + sum_i p_i Ahat_i`` and likewise Bhat, Chat, Dhat. Because only A of
 the generalized plant depends on p (affinely) and B_u, C_y, D_zu, D_yw are constant, every
-product in the LMI is affine in p; the LMI is therefore affine in p and holding it at the
-vertices of the box P is exact. :func:`synthesize` checks that structure before solving.
+product in the LMIs is affine in p; the LMIs are therefore affine in p and holding them at
+the vertices of the box P is exact. :func:`synthesize` checks that structure first.
 
-The solve is made accurate and its result is never trusted (design.md section 6):
+What a naive solve gets wrong (design.md section 6) and what is done instead:
 
-1. minimise gamma over the *reduced* LMIs in X and Y alone (the controller variables
-   eliminated by the projection lemma, Gahinet & Apkarian 1994; exact vertexwise because
-   B_u, C_y, D_zu, D_yw are constant). Clarabel creeps and stalls on the full LMI, whose
-   controller variables are unbounded near the optimum; on the reduced one it converges;
-2. re-solve after changing the plant's state coordinates so that the last X, Y are
-   balanced (equal and diagonal), keeping the best *checked* point, until gamma stops
-   improving (``patience`` solves without improvement);
-3. check every returned point: the eigenvalues of every LMI block at every vertex;
-4. deliver the controller from a second solve of the full LMI (controller variables affine
-   in p) at ``gamma = (1 + backoff) * gamma_opt`` that minimises the size of X and Y,
-   which keeps I - XY well conditioned and the controller poles moderate;
-5. reconstruct the controller at every vertex and check that the closed loop satisfies the
-   bounded-real LMI with the reconstructed closed-loop Lyapunov matrix.
+* The optimum is singular (the optimal controller has a pole at -infinity; hinfsyn's LTI
+  controller has one near -4e8 on the Duffing plant), so an interior-point solver creeps
+  towards it and stops "inaccurate", and the W2 pole at -5e4 makes the LMI entries span
+  eight orders of magnitude. gamma is therefore minimised over the *reduced* LMIs in X and
+  Y alone (controller variables eliminated by the projection lemma), each posed in its own
+  state coordinates: X = Tx^-T Xs Tx^-1 and Y = Ty Ys Ty' with Tx, Ty from Cholesky factors
+  of the previous X, Y, so that Xs, Ys are near identity. Re-solve until gamma stops
+  improving. On the Duffing plant at frozen p this reaches python-control's ``hinfsyn`` to
+  about 1e-6 (a plain solve is 0.3 % high).
+* Every returned point is checked (eigenvalues of every LMI block at every vertex); only
+  checked points count.
+* The delivered controller comes from X, Y at ``gamma = (1 + backoff) gamma_opt`` of
+  least size (trace in the geometry of the previous solve, starting at the optimum's),
+  with a strictness margin on the reduced LMIs and
+  ``[[X, mu I], [mu I, Y]] >= 0`` (``mu = coupling_ratio > 1``, so I - XY stays away from
+  singular), then the controller variables from the full LMI at those X, Y, maximising
+  its margin. The controller is reconstructed at every vertex and the closed loop is
+  checked against the bounded-real LMI with the reconstructed closed-loop Lyapunov matrix.
 
 With one scheduling variable (a segment P) vertexwise controller variables are affine, so
-step 1's optimum is the affine controller's. With more, step 1 is a relaxation and the
-back-off solve says so if the affine controller cannot reach ``(1 + backoff) gamma_opt``.
+the reduced optimum is the affine controller's. With more, the reduced LMIs are a
+relaxation, and the controller step says so if the affine controller cannot reach
+``(1 + backoff) gamma_opt``.
 """
 
 from __future__ import annotations
@@ -186,15 +192,6 @@ def _new_variables(plant: GeneralizedPlant) -> _Variables:
     )
 
 
-def _constraints(plant, v: _Variables, gamma, margin: float) -> list:
-    constraints = []
-    for vertex in plant.vertices:
-        bounded_real, coupling = synthesis_lmis(plant, v.X, v.Y, v.Ahat, v.Bhat, v.Chat, v.Dhat, gamma, vertex)
-        constraints += [_sym(bounded_real) << -margin * np.eye(bounded_real.shape[0]),
-                        _sym(coupling) >> margin * np.eye(coupling.shape[0])]
-    return constraints
-
-
 def _sym(expr):
     return (expr + expr.T) / 2
 
@@ -214,47 +211,163 @@ def _solve(problem: cp.Problem, settings: SynthesisSettings, what: str) -> dict:
         raise SynthesisError(f"{what}: the LMIs are infeasible (solver status {status!r})")
     if status in (cp.UNBOUNDED, cp.UNBOUNDED_INACCURATE) or problem.value is None:
         raise SynthesisError(f"{what}: solver {settings.solver} returned no solution (status {status!r})")
-    return {"status": status, "seconds": seconds, "iterations": problem.solver_stats.num_iters}
+    return {"status": status, "seconds": round(seconds, 4), "iterations": problem.solver_stats.num_iters}
 
 
-def _values(v: _Variables) -> dict:
-    return {"X": v.X.value, "Y": v.Y.value, "Ahat": [c.value for c in v.Ahat], "Bhat": [c.value for c in v.Bhat],
-            "Chat": [c.value for c in v.Chat], "Dhat": [c.value for c in v.Dhat]}
-
-
-def _check_point(plant, point: dict, gamma: float, tolerance: float, what: str) -> float:
-    """Largest eigenvalue violation of the LMIs at the returned point, relative to the
-    block's size; raises if any exceeds ``tolerance``."""
+def _violation(lmis, plant, X, Y, gamma) -> float:
+    """Largest relative eigenvalue violation of ``lmis(plant, X, Y, gamma, vertex)`` over
+    all vertices (negative: strictly satisfied). The last block must be positive definite,
+    the others negative definite."""
     worst = -np.inf
-    for k, vertex in enumerate(plant.vertices):
-        blocks = synthesis_lmis(plant, point["X"], point["Y"], point["Ahat"], point["Bhat"], point["Chat"],
-                                point["Dhat"], gamma, vertex)
-        for name, block, sign in (("bounded-real", blocks[0], 1.0), ("[[X, I], [I, Y]]", blocks[1], -1.0)):
-            block = (block + block.T) / 2
-            violation = sign * np.linalg.eigvalsh(block)[-1 if sign > 0 else 0] / max(1.0, np.abs(block).max())
-            worst = max(worst, violation)
-            if violation > tolerance:
-                raise SynthesisError(
-                    f"{what}: the solver's point violates the {name} LMI at vertex p = {vertex.tolist()} "
-                    f"(relative eigenvalue {violation:.3g} > tolerance {tolerance:g})"
-                )
+    for vertex in plant.vertices:
+        blocks = lmis(plant, X, Y, gamma, vertex)
+        for k, block in enumerate(blocks):
+            block = _sym(block)
+            eig = np.linalg.eigvalsh(block)
+            value = -eig[0] if k == len(blocks) - 1 else eig[-1]
+            worst = max(worst, value / max(1.0, np.abs(block).max()))
     return float(worst)
 
 
-def _balancing(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """T with ``T' X T = inv(T) Y inv(T)' = diagonal``: balanced coordinates for X, Y."""
-    R = np.linalg.cholesky((Y + Y.T) / 2)
-    U, s, _ = np.linalg.svd(R.T @ ((X + X.T) / 2) @ R)
-    return R @ U @ np.diag(s**-0.25)
+@dataclass(frozen=True)
+class _Geometry:
+    """Separate state coordinates for the X and the Y inequality: ``X = Tx^-T Xs Tx^-1``,
+    ``Y = Ty Ys Ty'``. From Cholesky factors of a previous X, Y, the scaled variables are
+    near identity and the LMI entries near unit size."""
+
+    Tx: np.ndarray
+    Ty: np.ndarray
+
+    @classmethod
+    def identity(cls, n: int) -> "_Geometry":
+        return cls(np.eye(n), np.eye(n))
+
+    @classmethod
+    def around(cls, X: np.ndarray, Y: np.ndarray) -> "_Geometry":
+        return cls(np.linalg.inv(np.linalg.cholesky(X)).T, np.linalg.cholesky(Y))
+
+    def unscale(self, Xs, Ys):
+        """X, Y (numpy or cvxpy) from the scaled variables."""
+        Txi = np.linalg.inv(self.Tx)
+        return Txi.T @ Xs @ Txi, self.Ty @ Ys @ self.Ty.T
+
+    def reduced_lmis(self, plant: GeneralizedPlant, Xs, Ys, gamma, vertex, mu: float = 1.0) -> list:
+        """:func:`reduced_lmis` posed in the scaled variables (congruence-transformed):
+        the X inequality in coordinates Tx, the Y inequality in coordinates Ty, and the
+        coupling ``[[X, mu I], [mu I, Y]]``."""
+        def coordinates(T):
+            Ti = np.linalg.inv(T)
+            return Ti @ plant.state_matrix(vertex) @ T, Ti @ plant.Bw, Ti @ plant.Bu, plant.Cz @ T, plant.Cy @ T
+
+        nw, nz = plant.Bw.shape[1], plant.Cz.shape[0]
+        stack = cp.bmat if isinstance(Xs, cp.Expression) else np.block
+        A, B1, _, C1, C2 = coordinates(self.Tx)
+        NX = block_diag(null_space(np.hstack([C2, plant.Dyw])), np.eye(nz))
+        LX = stack([[A.T @ Xs + Xs @ A, Xs @ B1, C1.T], [B1.T @ Xs, -gamma * np.eye(nw), plant.Dzw.T],
+                    [C1, plant.Dzw, -gamma * np.eye(nz)]])
+        A, B1, B2, C1, _ = coordinates(self.Ty)
+        NY = block_diag(null_space(np.hstack([B2.T, plant.Dzu.T])), np.eye(nw))
+        LY = stack([[A @ Ys + Ys @ A.T, Ys @ C1.T, B1], [C1 @ Ys, -gamma * np.eye(nz), plant.Dzw],
+                    [B1.T, plant.Dzw.T, -gamma * np.eye(nw)]])
+        K = mu * self.Tx.T @ np.linalg.inv(self.Ty).T
+        return [NX.T @ LX @ NX, NY.T @ LY @ NY, stack([[Xs, K], [K.T, Ys]])]
 
 
-def _transformed(plant: GeneralizedPlant, T: np.ndarray) -> GeneralizedPlant:
-    """The plant in coordinates ``x = T x_new``."""
-    from dataclasses import replace
+def reduced_lmis(plant: GeneralizedPlant, X, Y, gamma, vertex) -> list:
+    """The controller-free LMIs at one vertex (projection lemma, Gahinet & Apkarian 1994):
+    ``N_X' L_X N_X < 0`` with N_X a basis of ker [C_y, D_yw], ``N_Y' L_Y N_Y < 0`` with
+    N_Y a basis of ker [B_u', D_zu'], and ``[[X, I], [I, Y]] > 0`` (numpy or cvxpy)."""
+    return _Geometry.identity(plant.n_states).reduced_lmis(plant, X, Y, gamma, vertex)
 
-    Ti = np.linalg.inv(T)
-    return replace(plant, A=Ti @ plant.A @ T, A0=Ti @ plant.A0 @ T, Ap=Ti @ plant.Ap @ T,
-                   Bw=Ti @ plant.Bw, Bu=Ti @ plant.Bu, Cz=plant.Cz @ T, Cy=plant.Cy @ T)
+
+def _reduced_problem(plant, geometry: _Geometry, gamma, margin: float, mu: float = 1.0):
+    n = plant.n_states
+    Xs, Ys = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True)
+    constraints = []
+    for vertex in plant.vertices:
+        lx, ly, coupling = geometry.reduced_lmis(plant, Xs, Ys, gamma, vertex, mu)
+        constraints += [_sym(lx) << -margin * np.eye(lx.shape[0]), _sym(ly) << -margin * np.eye(ly.shape[0]),
+                        _sym(coupling) >> margin * np.eye(2 * n)]
+    return Xs, Ys, constraints
+
+
+def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
+    """Minimise gamma over the reduced LMIs, re-solving in the geometry of the last point;
+    returns the best checked (gamma, X, Y), the gamma history and the solver records."""
+    geometry = _Geometry.identity(plant.n_states)
+    best, history, solves, stale = None, [], [], 0
+    for _ in range(settings.max_refinements + 1):
+        gamma = cp.Variable(nonneg=True)
+        Xs, Ys, constraints = _reduced_problem(plant, geometry, gamma, settings.lmi_margin)
+        try:
+            record = _solve(cp.Problem(cp.Minimize(gamma), constraints), settings, f"{what}: minimising gamma")
+        except SynthesisError as err:
+            if best is None or "infeasible" in str(err):
+                raise
+            solves.append({"status": "solver_error", "seconds": 0.0, "iterations": 0})
+            break  # a failed refinement: keep the best checked point
+        X, Y = (_sym(m) for m in geometry.unscale(Xs.value, Ys.value))
+        value = float(gamma.value)
+        record["gamma"] = value
+        record["checked"] = _violation(reduced_lmis, plant, X, Y, value) <= settings.check_tolerance
+        solves.append(record)
+        history.append(value)
+        improved = best is None or value < best[0] * (1 - settings.improvement_tolerance)
+        if record["checked"] and improved:
+            best, stale = (value, X, Y), 0
+        else:
+            stale += 1
+            if stale >= settings.patience:
+                break
+        try:
+            geometry = _Geometry.around(X, Y)
+        except np.linalg.LinAlgError:
+            break  # X or Y not positive definite: no better geometry to offer
+    if best is None:
+        raise SynthesisError(f"{what}: minimising gamma: no solver point passed the LMI check "
+                             f"(tolerance {settings.check_tolerance:g}); gammas returned: {history}")
+    return best, history, solves
+
+
+def _conditioned_XY(plant: GeneralizedPlant, gamma: float, X, Y, settings: SynthesisSettings, what: str,
+                    solves: list):
+    """X, Y at a fixed (backed-off) gamma, with a strictness margin on the scaled LMIs and
+    ``[[X, mu I], [mu I, Y]] >= 0``, of least size: starting in the geometry of the optimum
+    (X, Y), each solve minimises ``trace(Xs) + trace(Ys)`` in the geometry of the previous
+    one, which shrinks the directions in which X, Y grew without bound near the optimum
+    while every solve stays well scaled. Returns X, Y and the geometry they were found in."""
+    geometry = _Geometry.around(X, Y)
+    for _ in range(settings.conditioning_iterations):
+        Xs, Ys, constraints = _reduced_problem(plant, geometry, gamma, settings.backoff_margin, settings.coupling_ratio)
+        solves.append(_solve(cp.Problem(cp.Minimize(cp.trace(Xs) + cp.trace(Ys)), constraints), settings,
+                             f"{what}: well-conditioned X, Y at gamma = {gamma:.6g}"))
+        X, Y = (_sym(m) for m in geometry.unscale(Xs.value, Ys.value))
+        found_in, geometry = geometry, _Geometry.around(X, Y)
+    return X, Y, found_in
+
+
+def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geometry, settings, what, solves) -> dict:
+    """Ahat, Bhat, Chat, Dhat (affine in p) satisfying the full LMI at fixed X, Y, with the
+    largest margin; the LMI rows (Y part, X part, w, z) scaled by the geometry's congruence."""
+    v = _new_variables(plant)
+    Txi_t = np.linalg.inv(geometry.Tx).T
+    Ahat = [Txi_t @ a @ geometry.Ty.T for a in v.Ahat]
+    Bhat = [Txi_t @ b for b in v.Bhat]
+    Chat = [c @ geometry.Ty.T for c in v.Chat]
+    congruence = block_diag(np.linalg.inv(geometry.Ty).T, geometry.Tx, np.eye(plant.Bw.shape[1]),
+                            np.eye(plant.Cz.shape[0]))
+    margin = cp.Variable()
+    constraints = [margin <= settings.backoff_margin]
+    for vertex in plant.vertices:
+        bounded_real, _ = synthesis_lmis(plant, X, Y, Ahat, Bhat, Chat, v.Dhat, gamma, vertex)
+        scaled = congruence.T @ bounded_real @ congruence
+        constraints.append(_sym(scaled) << -margin * np.eye(scaled.shape[0]))
+    solves.append(_solve(cp.Problem(cp.Maximize(margin), constraints), settings, f"{what}: controller variables"))
+    if margin.value <= 0:
+        raise SynthesisError(f"{what}: no affine controller reaches gamma = {gamma:.6g} with these X, Y "
+                             f"(largest margin {margin.value:.3g}); increase synthesis.backoff")
+    return {"X": X, "Y": Y, "Ahat": [a.value for a in Ahat], "Bhat": [b.value for b in Bhat],
+            "Chat": [c.value for c in Chat], "Dhat": [d.value for d in v.Dhat], "margin": float(margin.value)}
 
 
 def _check_structure(plant: GeneralizedPlant, what: str) -> None:
@@ -263,84 +376,6 @@ def _check_structure(plant: GeneralizedPlant, what: str) -> None:
         raise SynthesisError(f"{what}: the vertex matrices A are not A0 + sum p_i Ap[i]; vertex LMIs would not be exact")
     if np.any(plant.Dyu != 0):
         raise SynthesisError(f"{what}: D_yu must be 0 (the controller reconstruction assumes it)")
-
-
-def reduced_lmis(plant: GeneralizedPlant, X, Y, gamma, vertex) -> list:
-    """The controller-free LMIs at one vertex (projection lemma): ``N_X' L_X N_X < 0`` with
-    ``N_X`` a basis of ker [C_y, D_yw], ``N_Y' L_Y N_Y < 0`` with ``N_Y`` a basis of
-    ker [B_u', D_zu'], and ``[[X, I], [I, Y]] > 0``. Works on cvxpy and numpy values."""
-    A = plant.state_matrix(vertex)
-    B1, C1, D11 = plant.Bw, plant.Cz, plant.Dzw
-    n, nw, nz = A.shape[0], B1.shape[1], C1.shape[0]
-    stack = cp.bmat if isinstance(X, cp.Expression) else np.block
-    NX = null_space(np.hstack([plant.Cy, plant.Dyw]))
-    NY = null_space(np.hstack([plant.Bu.T, plant.Dzu.T]))
-    TX = block_diag(NX, np.eye(nz))
-    TY = block_diag(NY, np.eye(nw))
-    LX = stack([[A.T @ X + X @ A, X @ B1, C1.T], [B1.T @ X, -gamma * np.eye(nw), D11.T],
-                [C1, D11, -gamma * np.eye(nz)]])
-    LY = stack([[A @ Y + Y @ A.T, Y @ C1.T, B1], [C1 @ Y, -gamma * np.eye(nz), D11],
-                [B1.T, D11.T, -gamma * np.eye(nw)]])
-    coupling = stack([[X, np.eye(n)], [np.eye(n), Y]])
-    return [TX.T @ LX @ TX, TY.T @ LY @ TY, coupling]
-
-
-def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
-    """Minimise gamma over the reduced LMIs, re-solving in balanced coordinates; returns
-    the best checked (gamma, X, Y, T) with X, Y in the coordinates ``x = T x_new``."""
-    T = np.eye(plant.n_states)
-    best, history, solves, stale = None, [], [], 0
-    for _ in range(settings.max_refinements + 1):
-        coords = _transformed(plant, T)
-        n = coords.n_states
-        X, Y = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True)
-        gamma = cp.Variable(nonneg=True)
-        constraints = []
-        for vertex in coords.vertices:
-            lx, ly, coupling = reduced_lmis(coords, X, Y, gamma, vertex)
-            constraints += [_sym(lx) << -settings.lmi_margin * np.eye(lx.shape[0]),
-                            _sym(ly) << -settings.lmi_margin * np.eye(ly.shape[0]),
-                            _sym(coupling) >> settings.lmi_margin * np.eye(2 * n)]
-        try:
-            solves.append(_solve(cp.Problem(cp.Minimize(gamma), constraints), settings, f"{what}: minimising gamma"))
-        except SynthesisError:
-            if best is None:
-                raise
-            solves.append({"status": "solver_error", "seconds": 0.0, "iterations": 0})
-            break  # a failed refinement: keep the best checked point so far
-        value, Xv, Yv = float(gamma.value), _sym(X.value), _sym(Y.value)
-        checked = _violation(reduced_lmis, coords, Xv, Yv, value) <= settings.check_tolerance
-        solves[-1]["checked"] = bool(checked)
-        history.append(value)
-        if checked and (best is None or value < best[0] * (1 - settings.improvement_tolerance)):
-            best, stale = (value, Xv, Yv, T), 0
-        else:
-            stale += 1
-            if stale >= settings.patience:
-                break
-        if np.linalg.eigvalsh(Yv)[0] <= 0 or np.linalg.eigvalsh(Xv)[0] <= 0:
-            break
-        T = T @ _balancing(Xv, Yv)
-    if best is None:
-        raise SynthesisError(
-            f"{what}: minimising gamma: no solver point passed the LMI check (tolerance {settings.check_tolerance:g}); "
-            f"gammas returned: {history}"
-        )
-    return best, history, solves
-
-
-def _violation(lmis, plant, X, Y, gamma) -> float:
-    """Largest relative eigenvalue violation of the LMIs ``lmis(plant, X, Y, gamma, vertex)``
-    over all vertices (negative: strictly satisfied). The last block must be positive."""
-    worst = -np.inf
-    for vertex in plant.vertices:
-        blocks = lmis(plant, X, Y, gamma, vertex)
-        for k, block in enumerate(blocks):
-            block = _sym(block)
-            sign = -1.0 if k == len(blocks) - 1 else 1.0
-            eig = np.linalg.eigvalsh(block)
-            worst = max(worst, sign * (eig[0] if sign < 0 else eig[-1]) / max(1.0, np.abs(block).max()))
-    return float(worst)
 
 
 def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower: float | None = None) -> SynthesisResult:
@@ -365,32 +400,25 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
     what = f"{plant.system} ({plant.kind})"
     _check_structure(plant, what)
     started = time.perf_counter()
-    (gamma_opt, _, _, T), history, solves = _min_gamma(plant, settings, what)
+    (gamma_opt, X_opt, Y_opt), history, solves = _min_gamma(plant, settings, what)
     if gamma_lower is not None and gamma_opt < gamma_lower * (1 - 10 * settings.check_tolerance):
         raise SynthesisError(
             f"{what}: gamma_opt = {gamma_opt:.6g} is below the frozen-parameter lower bound {gamma_lower:.6g}: "
             "the solver's answer cannot be right"
         )
-
-    # back-off: the delivered controller, from well-conditioned X, Y in balanced coordinates
-    gamma_delivered = gamma_opt * (1 + settings.backoff)
-    coords = _transformed(plant, T)
-    v = _new_variables(coords)
-    size = cp.Variable(nonneg=True)
-    n = coords.n_states
-    constraints = _constraints(coords, v, gamma_delivered, settings.lmi_margin)
-    constraints += [v.X << size * np.eye(n), v.Y << size * np.eye(n)]
-    try:
-        solves.append(_solve(cp.Problem(cp.Minimize(size), constraints), settings, f"{what}: back-off solve"))
-    except SynthesisError as err:
-        raise SynthesisError(f"{err} at gamma = {gamma_delivered:.6g} = (1 + backoff) gamma_opt; "
-                             "with several scheduling variables the affine controller may need a larger backoff") from None
-    point = _values(v)
-    worst = _check_point(coords, point, gamma_delivered, settings.check_tolerance, f"{what}: back-off solve")
-
-    controller, X, Y, M, N = _reconstruct(coords, point)
-    reconstruction = _check_reconstruction(coords, controller, X, Y, M, N, gamma_delivered, settings, what)
+    gamma = gamma_opt * (1 + settings.backoff)
+    X, Y, geometry = _conditioned_XY(plant, gamma, X_opt, Y_opt, settings, what, solves)
+    point = _controller_variables(plant, X, Y, gamma, geometry, settings, what, solves)
+    worst = _violation(lambda pl, X_, Y_, g, v: synthesis_lmis(pl, X_, Y_, point["Ahat"], point["Bhat"],
+                                                                 point["Chat"], point["Dhat"], g, v),
+                       plant, X, Y, gamma)
+    if worst > settings.check_tolerance:
+        raise SynthesisError(f"{what}: the controller step's point violates the synthesis LMI "
+                             f"(relative eigenvalue {worst:.3g} > {settings.check_tolerance:g})")
+    controller, X, Y, M, N = _reconstruct(plant, point)
+    reconstruction = _check_reconstruction(plant, controller, X, Y, M, N, gamma, settings, what)
     poles = np.concatenate([np.linalg.eigvals(a) for a in controller.Ak])
+    n = plant.n_states
     info = {
         "gamma_history": history,
         "refinements": len(history) - 1,
@@ -398,8 +426,11 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
         "solver": settings.solver,
         "statuses": [s["status"] for s in solves],
         "lmi_max_relative_eigenvalue": worst,
+        "controller_lmi_margin": point["margin"],
         "reconstruction_max_relative_eigenvalue": reconstruction,
         "cond_I_minus_XY": float(np.linalg.cond(np.eye(n) - X @ Y)),
+        "cond_I_minus_XY_at_optimum": float(np.linalg.cond(np.eye(n) - X_opt @ Y_opt)),
+        "sqrt_eig_XY_min": float(np.sqrt(np.abs(np.linalg.eigvals(X @ Y))).min()),
         "cond_X": float(np.linalg.cond(X)),
         "cond_Y": float(np.linalg.cond(Y)),
         "fastest_controller_pole": float(poles.real.min()),
@@ -407,11 +438,7 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
         "solve_seconds": time.perf_counter() - started,
         "backoff": settings.backoff,
     }
-    # the controller's input-output map does not depend on the plant's state coordinates;
-    # X, Y are returned in the original ones
-    Ti = np.linalg.inv(T)
-    return SynthesisResult(controller=controller, gamma=gamma_delivered, gamma_opt=gamma_opt,
-                           X=Ti.T @ X @ Ti, Y=T @ Y @ T.T, info=info)
+    return SynthesisResult(controller=controller, gamma=gamma, gamma_opt=gamma_opt, X=X, Y=Y, info=info)
 
 
 # --------------------------------------------------------------------------- reconstruction
@@ -420,7 +447,7 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
 def _reconstruct(plant: GeneralizedPlant, point: dict):
     """Controller matrices from the LMI variables, affine coefficient by coefficient.
 
-    With ``M N' = I - X Y`` (balanced split of its SVD):
+    With ``N M' = I - X Y`` (balanced split of its SVD), ``X_cl = [[X, N], [N', *]]``:
     ``Dk = Dhat``, ``Ck = (Chat - Dk Cy Y) M'^-1``, ``Bk = N^-1 (Bhat - X Bu Dk)``,
     ``Ak = N^-1 (Ahat - X (A + Bu Dk Cy) Y - N Bk Cy Y - X Bu Ck M') M'^-1``.
     Every term is affine in p, so the controller is affine in p too.
@@ -429,7 +456,7 @@ def _reconstruct(plant: GeneralizedPlant, point: dict):
     X, Y = (X + X.T) / 2, (Y + Y.T) / 2
     n = X.shape[0]
     U, s, Vt = np.linalg.svd(np.eye(n) - X @ Y)
-    M, N = U * np.sqrt(s), Vt.T * np.sqrt(s)
+    N, M = U * np.sqrt(s), Vt.T * np.sqrt(s)  # N M' = I - X Y, so that X_cl Pi1 = Pi2
     Mti, Ni = np.linalg.inv(M.T), np.linalg.inv(N)
     B2, C2 = plant.Bu, plant.Cy
     A_terms = [plant.A0, *plant.Ap]

@@ -20,7 +20,8 @@ properties:
     type: object
     additionalProperties: false
     required: [solver, solver_options, lmi_margin, check_tolerance, reconstruction_tolerance, max_refinements,
-               improvement_tolerance, patience, backoff]
+               improvement_tolerance, patience, backoff, backoff_margin, coupling_ratio,
+               conditioning_iterations]
     properties:
       solver: {type: string, enum: [CLARABEL, SCS, CVXOPT, MOSEK]}
       solver_options: {type: object}
@@ -31,6 +32,9 @@ properties:
       improvement_tolerance: {type: number, minimum: 0}
       patience: {type: integer, minimum: 1}
       backoff: {type: number, minimum: 0, maximum: 1}
+      backoff_margin: {type: number, exclusiveMinimum: 0}
+      coupling_ratio: {type: number, minimum: 1}
+      conditioning_iterations: {type: integer, minimum: 1, maximum: 20}
   analysis:
     type: object
     additionalProperties: false
