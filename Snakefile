@@ -12,6 +12,7 @@ configfile: "config/config.yaml"
 # common.smk validates the config against workflow/schemas/ and finds the systems
 include: "workflow/rules/common.smk"
 include: "workflow/rules/embedding.smk"
+include: "workflow/rules/synthesis.smk"
 
 
 rule all:
@@ -19,3 +20,4 @@ rule all:
     input:
         embedding_artifacts(),
         tables("embedding"),
+        tables("gamma"),

@@ -142,6 +142,7 @@ embedding:
   incremental: {scheduling: {p: cos(phi)}, range: {p: [-1, 1]}}
   standard: {scheduling: {p: sinc(phi)}, range: {p: [0, 1]}}
 weights: {W1: 0.5*(s + 4)/(s + pi), W2: (s + 40)/(s + 4000), W3: 0.5, M: (s + pi)/s}
+observer: {decay_rate: 20}
 targets: {gamma: {}}
 scenarios:
   undisturbed: {horizon: 10, reference: [[0, 0], [1, 0.5]], disturbance: 0}

@@ -31,6 +31,8 @@ weights:
   W2: (s + 40)/(s + 4000)
   W3: 0.5
   M: (s + pi)/s
+# disturbance observer (Theorem 5): decay rate of the estimation error, 1/s (design.md 8)
+observer: {decay_rate: 100}
 targets:
   gamma: {standard: 1.1, incremental: 1.2}
 scenarios:

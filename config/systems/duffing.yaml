@@ -30,6 +30,8 @@ weights:
   W2: 10*(s + 50)/(s + 5e4)
   W3: 1.5
   M: (s + 2*pi)/s
+# disturbance observer (Theorem 5): decay rate of the estimation error, 1/s (design.md 8)
+observer: {decay_rate: 10}
 targets:
   gamma: {standard: 0.94, incremental: 1.2}
 scenarios:

@@ -31,6 +31,8 @@ weights:
   W2: 10*(s + 10)/(s + 1000)
   W3: 0.1
   M: (s + 2*pi)/s
+# disturbance observer (Theorem 5): decay rate of the estimation error, 1/s (design.md 8)
+observer: {decay_rate: 300}
 targets:
   gamma: {incremental: 1.0}
 scenarios:

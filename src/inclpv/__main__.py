@@ -26,6 +26,23 @@ def main(argv=None) -> int:
     p.add_argument("--output", required=True)
     p.add_argument("inputs", nargs="+")
 
+    p = sub.add_parser("synthesis", help="LPV controller synthesis on one generalized plant")
+    p.add_argument("--embedding", required=True)
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("certificate", help="independent certificates of one controller")
+    p.add_argument("--synthesis", required=True)
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("observer", help="disturbance observer (Theorem 5) of one system")
+    p.add_argument("--system", required=True)
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("gamma-table", help="the gain table")
+    p.add_argument("--output", required=True)
+    p.add_argument("--synthesis", nargs="+", required=True)
+    p.add_argument("--certificate", nargs="+", required=True)
+
     args = parser.parse_args(argv)
     from . import errors
 
@@ -49,6 +66,14 @@ def _run(args) -> int:
         stages.embedding_stage(args.config, args.system, args.kind, args.output)
     elif args.stage == "embedding-table":
         stages.embedding_table_stage(args.inputs, args.output)
+    elif args.stage == "synthesis":
+        stages.synthesis_stage(args.config, args.embedding, args.output)
+    elif args.stage == "certificate":
+        stages.certificate_stage(args.config, args.synthesis, args.output)
+    elif args.stage == "observer":
+        stages.observer_stage(args.config, args.system, args.output)
+    elif args.stage == "gamma-table":
+        stages.gamma_table_stage(args.config, args.synthesis, args.certificate, args.output)
     return 0
 
 

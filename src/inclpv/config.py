@@ -153,6 +153,7 @@ class SystemSpec:
     allow_range_excess: bool
     embeddings: dict[str, EmbeddingSpec]
     weights: dict[str, tuple[tuple[float, ...], tuple[float, ...]]]
+    observer_decay_rate: float
     targets: dict[str, float]
     scenarios: dict[str, ScenarioSpec]
     raw: dict = field(repr=False)
@@ -373,6 +374,7 @@ def _build_system(path: Path, raw: dict) -> SystemSpec:
         allow_range_excess=bool(raw.get("allow_range_excess", False)),
         embeddings=embeddings,
         weights=weights,
+        observer_decay_rate=float(raw["observer"]["decay_rate"]),
         targets=dict(raw["targets"]["gamma"]),
         scenarios=scenarios,
         raw=raw,

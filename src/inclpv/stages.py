@@ -11,7 +11,8 @@ import numpy as np
 from .artifacts import read_artifact, write_artifact
 from .config import KINDS, load_global_config, load_system
 
-__all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant"]
+__all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant", "synthesis_stage", "load_controller",
+           "certificate_stage", "observer_stage", "gamma_table_stage"]
 
 
 def _system(config_path: str | Path, system: str):
@@ -74,6 +75,125 @@ def load_generalized_plant(path: str | Path):
     info = artifact.meta["info"]
     return GeneralizedPlant.from_arrays(artifact.data, info["system"], info["kind"],
                                         list(info["scheduling"]), info["plant_states"])
+
+
+def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str | Path) -> dict:
+    """Polytopic L2-gain synthesis on one generalized plant (Section IV-D) with the
+    frozen-parameter LTI lower bound -> ``results/synthesis/{system}/{kind}.npz``."""
+    from .analysis import frozen_lti_lower_bound, parameter_grid
+    from .synthesis import synthesize
+
+    settings = load_global_config(config_path)
+    plant = load_generalized_plant(embedding)
+    grid = parameter_grid(plant.vertices.min(axis=0), plant.vertices.max(axis=0), settings.analysis.lti_grid)
+    lower = frozen_lti_lower_bound(plant, grid)
+    result = synthesize(plant, settings.synthesis, lower["gamma_lti_lower"])
+    arrays = plant.arrays() | result.controller.arrays() | {
+        "Ak": result.controller.Ak, "Bk": result.controller.Bk, "Ck": result.controller.Ck, "Dk": result.controller.Dk,
+        "gamma": np.float64(result.gamma), "gamma_opt": np.float64(result.gamma_opt),
+        "gamma_lti_lower": np.float64(lower["gamma_lti_lower"]), "lti_grid": lower["grid"],
+        "gamma_lti": lower["gamma_lti"], "X": result.X, "Y": result.Y,
+    }
+    info = {"system": plant.system, "kind": plant.kind, "scheduling": list(plant.scheduling_names),
+            "plant_states": list(plant.state_names), "gamma": result.gamma, "gamma_opt": result.gamma_opt,
+            "gamma_lti_lower": lower["gamma_lti_lower"], "p_lti_worst": lower["p_worst"]} | result.info
+    config = {"synthesis": settings.raw["synthesis"], "lti_grid": settings.analysis.lti_grid}
+    return write_artifact(output, arrays, stage="synthesis", config=config, inputs=[embedding], info=info)
+
+
+def load_controller(path: str | Path):
+    """``(LPVController, GeneralizedPlant, meta)`` from a synthesis artifact."""
+    from .plant import GeneralizedPlant
+    from .synthesis import LPVController
+
+    artifact = read_artifact(path, stage="synthesis")
+    info = artifact.meta["info"]
+    plant = GeneralizedPlant.from_arrays(artifact.data, info["system"], info["kind"], info["scheduling"],
+                                         info["plant_states"])
+    return LPVController.from_arrays(artifact.data), plant, artifact.meta
+
+
+def certificate_stage(config_path: str | Path, synthesis: str | Path, output: str | Path) -> dict:
+    """Independent certificates of a delivered controller (inclpv.analysis): the
+    closed-loop analysis LMI and the frozen-parameter H-infinity norms over P."""
+    from .analysis import certify_polytopic, frozen_gains, parameter_grid
+
+    settings = load_global_config(config_path)
+    controller, plant, meta = load_controller(synthesis)
+    certificate = certify_polytopic(plant, controller, _CertifySettings(settings))
+    grid = parameter_grid(plant.vertices.min(axis=0), plant.vertices.max(axis=0), settings.analysis.frozen_grid)
+    frozen = frozen_gains(plant, controller, grid)
+    gamma = meta["info"]["gamma"]
+    arrays = {"grid": frozen["grid"], "gains": frozen["gains"], "stable": frozen["stable"],
+              "spectral_abscissa": frozen["spectral_abscissa"], "gamma": np.float64(gamma),
+              "gamma_certified": np.float64(certificate["gamma_certified"]),
+              "gamma_frozen_max": np.float64(frozen["gamma_frozen_max"])}
+    info = {"system": plant.system, "kind": plant.kind, "gamma": gamma, **certificate,
+            "gamma_frozen_max": frozen["gamma_frozen_max"], "p_frozen_worst": frozen["p_worst"],
+            "all_stable": frozen["all_stable"],
+            "certified_within_5_percent": certificate["gamma_certified"] <= 1.05 * gamma,
+            "frozen_below_gamma": frozen["gamma_frozen_max"] <= gamma}
+    config = {"analysis": settings.raw["analysis"], "solver": settings.raw["synthesis"]["solver"]}
+    return write_artifact(output, arrays, stage="certificate", config=config, inputs=[synthesis], info=info)
+
+
+class _CertifySettings:
+    """The solver of the synthesis settings with the analysis tolerance."""
+
+    def __init__(self, settings):
+        self.solver = settings.synthesis.solver
+        self.solver_options = settings.synthesis.solver_options
+        self.certificate_tolerance = settings.analysis.certificate_tolerance
+
+
+def observer_stage(config_path: str | Path, system: str, output: str | Path) -> dict:
+    """Disturbance observer of Theorem 5 on the incremental embedding over P."""
+    from .config import ConfigError
+    from .embedding import derive_embedding
+    from .observer import design_observer
+    from .systems import NonlinearPlant
+
+    settings, spec = _system(config_path, system)
+    num, den = spec.weights["W3"]
+    if len(num) != 1 or len(den) != 1:
+        raise ConfigError(f"{spec.path}: weights.W3: the disturbance observer needs a static W3, got {num}/{den}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
+        model = derive_embedding(NonlinearPlant.from_spec(spec), "incremental", settings.embedding)
+    observer = design_observer(model, num[0] / den[0], spec.observer_decay_rate, settings.synthesis.solver,
+                               settings.synthesis.solver_options)
+    poles = observer.error_poles()
+    info = {"system": system, "decay_rate": observer.decay_rate, "certified_decay_rate": observer.certified_decay_rate,
+            "error_poles_real": poles.real.tolist(), "error_poles_imag": poles.imag.tolist(),
+            "states": list(spec.states) + ["d"]} | observer.info
+    config = {"system": spec.raw, "solver": settings.raw["synthesis"]["solver"]}
+    return write_artifact(output, observer.arrays(), stage="observer", config=config, info=info)
+
+
+def gamma_table_stage(config_path: str | Path, syntheses, certificates, output: str | Path) -> None:
+    """The gain table: per system and kind the optimum, the delivered bound, the
+    certificates, the lower bound and the paper's value (from config ``targets``)."""
+    import pandas as pd
+
+    settings = load_global_config(config_path)
+    rows = []
+    for synthesis, certificate in zip(syntheses, certificates):
+        s = read_artifact(synthesis, stage="synthesis").meta["info"]
+        c = read_artifact(certificate, stage="certificate").meta["info"]
+        if (s["system"], s["kind"]) != (c["system"], c["kind"]):
+            raise ValueError(f"{certificate} does not certify {synthesis}")
+        target = load_system(settings.systems_dir / f"{s['system']}.yaml").targets.get(s["kind"])
+        rows.append({
+            "system": s["system"], "kind": s["kind"],
+            "gamma_opt": s["gamma_opt"], "gamma": s["gamma"], "gamma_certified": c["gamma_certified"],
+            "gamma_frozen_max": c["gamma_frozen_max"], "gamma_lti_lower": s["gamma_lti_lower"],
+            "gamma_paper": target, "deviation_from_paper": (s["gamma_opt"] / target - 1) if target else None,
+            "cond_I_minus_XY": s["cond_I_minus_XY"], "fastest_controller_pole": s["fastest_controller_pole"],
+            "solve_seconds": s["solve_seconds"],
+        })
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=[*syntheses, *certificates])
+    _write_renderings(table, Path(output))
 
 
 def embedding_table_stage(inputs, output: str | Path) -> None:

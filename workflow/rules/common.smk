@@ -37,8 +37,13 @@ def config_file():
     return "config/config.yaml"
 
 
+def artifacts(stage):
+    """One artifact per system and controller kind of a stage, e.g. results/synthesis/duffing/incremental.npz."""
+    return expand(f"{RESULTS}/{stage}/{{system}}/{{kind}}.npz", system=SYSTEMS, kind=KINDS)
+
+
 def embedding_artifacts():
-    return expand(f"{RESULTS}/embedding/{{system}}/{{kind}}.npz", system=SYSTEMS, kind=KINDS)
+    return artifacts("embedding")
 
 
 def tables(name):

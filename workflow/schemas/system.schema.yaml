@@ -54,7 +54,8 @@ $defs:
       prefilter: {$ref: "#/$defs/expression", description: reference prefilter F(s) for the steady state}
 type: object
 additionalProperties: false
-required: [name, parameters, states, input, output, dynamics, state_region, embedding, weights, targets, scenarios]
+required: [name, parameters, states, input, output, dynamics, state_region, embedding, weights, observer, targets,
+           scenarios]
 properties:
   name: {$ref: "#/$defs/identifier"}
   title: {type: string}
@@ -110,6 +111,12 @@ properties:
       W2: {$ref: "#/$defs/expression", description: control-effort weight W2(s)}
       W3: {$ref: "#/$defs/expression", description: input-disturbance weight W3(s)}
       M: {$ref: "#/$defs/expression", description: integral-action filter M(s)}
+  observer:
+    type: object
+    additionalProperties: false
+    required: [decay_rate]
+    properties:
+      decay_rate: {type: number, exclusiveMinimum: 0, description: decay rate alpha of Theorem 5's LMI, 1/s}
   targets:
     type: object
     additionalProperties: false

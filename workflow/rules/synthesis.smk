@@ -1,0 +1,65 @@
+# Stage 2: polytopic L2-gain LPV synthesis (paper Section IV-D), its independent
+# certificates (inclpv.analysis), the disturbance observers (Theorem 5), the gain table.
+
+
+rule synthesis:
+    input:
+        embedding=f"{RESULTS}/embedding/{{system}}/{{kind}}.npz",
+        config=config_file(),
+        code=code("synthesis", "analysis", "plant"),
+    output:
+        data=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
+        meta=f"{RESULTS}/synthesis/{{system}}/{{kind}}.meta.json",
+    log:
+        f"{RESULTS}/logs/synthesis/{{system}}/{{kind}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/synthesis/{{system}}/{{kind}}.tsv"
+    shell:
+        '"{PY}" -m inclpv synthesis --embedding {input.embedding} --output {output.data} '
+        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+
+
+rule certificate:
+    input:
+        synthesis=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
+        config=config_file(),
+        code=code("synthesis", "analysis", "plant"),
+    output:
+        data=f"{RESULTS}/certificates/{{system}}/{{kind}}.npz",
+        meta=f"{RESULTS}/certificates/{{system}}/{{kind}}.meta.json",
+    log:
+        f"{RESULTS}/logs/certificates/{{system}}/{{kind}}.log",
+    shell:
+        '"{PY}" -m inclpv certificate --synthesis {input.synthesis} --output {output.data} '
+        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+
+
+rule observer:
+    input:
+        config=system_config,
+        code=code("observer", "systems", "embedding"),
+    output:
+        data=f"{RESULTS}/synthesis/{{system}}/observer.npz",
+        meta=f"{RESULTS}/synthesis/{{system}}/observer.meta.json",
+    log:
+        f"{RESULTS}/logs/synthesis/{{system}}/observer.log",
+    shell:
+        '"{PY}" -m inclpv observer --system {wildcards.system} --output {output.data} '
+        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+
+
+rule gamma_table:
+    input:
+        synthesis=artifacts("synthesis"),
+        certificates=artifacts("certificates"),
+        observers=expand(f"{RESULTS}/synthesis/{{system}}/observer.npz", system=SYSTEMS),
+        systems=expand(f"{SYSTEMS_DIR}/{{system}}.yaml", system=SYSTEMS),
+        code=code(),
+    output:
+        tables("gamma"),
+        meta=f"{RESULTS}/tables/gamma.meta.json",
+    log:
+        f"{RESULTS}/logs/tables/gamma.log",
+    shell:
+        '"{PY}" -m inclpv gamma-table --output {output[0]} --synthesis {input.synthesis} '
+        "--certificate {input.certificates} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
