@@ -75,7 +75,7 @@ def certify_polytopic(plant: GeneralizedPlant, controller, settings, margin: flo
     certify the whole box. Each re-solve is posed in closed-loop coordinates in which the
     previous Q is the identity (``x = L x_new``, ``Q = L L'``), starting from scipy's
     ``matrix_balance`` scaling; the best point that passes the eigenvalue check counts.
-    Returns ``gamma_certified`` and the record."""
+    Returns ``gamma_certified``, the certificate ``Q`` and the record."""
     loops = [closed_loop_matrices(plant, controller, v) for v in plant.vertices]
     n = loops[0][0].shape[0]
     _, (scale, _) = matrix_balance(np.max([np.abs(a) for a, *_ in loops], axis=0), permute=False, separate=True)
@@ -105,7 +105,7 @@ def certify_polytopic(plant: GeneralizedPlant, controller, settings, margin: flo
         history.append(g)
         if worst <= settings.certificate_tolerance and q_min > 0 and (best is None or g < best["gamma_certified"]):
             best = {"gamma_certified": g, "status": problem.status, "max_relative_eigenvalue": float(worst),
-                    "min_eig_Q": q_min, "cond_Q": float(np.linalg.cond(Qv))}
+                    "min_eig_Q": q_min, "cond_Q": float(np.linalg.cond(Qv)), "Q": Qv}
         try:
             T = np.linalg.cholesky(Qv)
         except np.linalg.LinAlgError:

@@ -121,13 +121,14 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
     settings = load_global_config(config_path)
     controller, plant, meta = load_controller(synthesis)
     certificate = certify_polytopic(plant, controller, _CertifySettings(settings))
+    Q = certificate.pop("Q")
     grid = parameter_grid(plant.vertices.min(axis=0), plant.vertices.max(axis=0), settings.analysis.frozen_grid)
     frozen = frozen_gains(plant, controller, grid)
     gamma = meta["info"]["gamma"]
     arrays = {"grid": frozen["grid"], "gains": frozen["gains"], "stable": frozen["stable"],
               "spectral_abscissa": frozen["spectral_abscissa"], "gamma": np.float64(gamma),
               "gamma_certified": np.float64(certificate["gamma_certified"]),
-              "gamma_frozen_max": np.float64(frozen["gamma_frozen_max"])}
+              "gamma_frozen_max": np.float64(frozen["gamma_frozen_max"]), "Q": Q}
     info = {"system": plant.system, "kind": plant.kind, "gamma": gamma, **certificate,
             "gamma_frozen_max": frozen["gamma_frozen_max"], "p_frozen_worst": frozen["p_worst"],
             "all_stable": frozen["all_stable"],

@@ -48,7 +48,8 @@ from scipy.linalg import block_diag, null_space
 from .config import SynthesisSettings
 from .plant import GeneralizedPlant
 
-__all__ = ["SynthesisError", "LPVController", "SynthesisResult", "synthesize", "synthesis_lmis", "reduced_lmis",
+__all__ = ["SynthesisError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at", "synthesis_lmis",
+           "reduced_lmis",
            "closed_loop_lyapunov", "CONTROLLER_ARRAYS"]
 
 #: Controller arrays in the artifact (design.md section 5), plus the affine coefficients.
@@ -376,6 +377,62 @@ def _check_structure(plant: GeneralizedPlant, what: str) -> None:
         raise SynthesisError(f"{what}: the vertex matrices A are not A0 + sum p_i Ap[i]; vertex LMIs would not be exact")
     if np.any(plant.Dyu != 0):
         raise SynthesisError(f"{what}: D_yu must be 0 (the controller reconstruction assumes it)")
+    for vertex, A in zip(plant.vertices, plant.A):
+        for mode in np.linalg.eigvals(A):
+            if mode.real < -1e-9 * max(1.0, abs(mode)):
+                continue
+            shifted = A - mode * np.eye(A.shape[0])
+            for name, test in (("stabilizable from u", np.hstack([shifted, plant.Bu])),
+                               ("detectable from y", np.vstack([shifted, plant.Cy]))):
+                sv = np.linalg.svd(test, compute_uv=False)
+                if sv[-1] < 1e-10 * sv[0]:  # PBH test
+                    raise SynthesisError(f"{what}: infeasible: the generalized plant is not {name} at "
+                                         f"p = {vertex.tolist()} (mode s = {mode:.4g}); no controller exists")
+
+
+def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSettings, X=None, Y=None) -> SynthesisResult:
+    """A controller with closed-loop L2-gain bound ``gamma`` (a feasibility problem).
+
+    X, Y of least size with margins (started in the geometry of the given X, Y, e.g. the
+    optimum's, else of the identity), then the affine controller variables, reconstruction
+    and its check. ``SynthesisError`` if no such controller exists (infeasible)."""
+    what = f"{plant.system} ({plant.kind})"
+    _check_structure(plant, what)
+    solves: list = []
+    n = plant.n_states
+    try:
+        X, Y, geometry = _conditioned_XY(plant, gamma, np.eye(n) if X is None else X, np.eye(n) if Y is None else Y,
+                                         settings, what, solves)
+    except SynthesisError as err:
+        # a failed or inconclusive solve at fixed gamma: decide by the optimum what it means
+        (gamma_opt, _, _), _, _ = _min_gamma(plant, settings, what)
+        if gamma <= gamma_opt:
+            raise SynthesisError(f"{what}: infeasible: no controller reaches gamma = {gamma:.6g}; the optimum of "
+                                 f"the synthesis LMIs is {gamma_opt:.6g}") from None
+        raise err
+    point = _controller_variables(plant, X, Y, gamma, geometry, settings, what, solves)
+    worst = _violation(lambda pl, X_, Y_, g, v: synthesis_lmis(pl, X_, Y_, point["Ahat"], point["Bhat"],
+                                                                 point["Chat"], point["Dhat"], g, v),
+                       plant, X, Y, gamma)
+    if worst > settings.check_tolerance:
+        raise SynthesisError(f"{what}: the controller step's point violates the synthesis LMI "
+                             f"(relative eigenvalue {worst:.3g} > {settings.check_tolerance:g})")
+    controller, X, Y, M, N = _reconstruct(plant, point)
+    reconstruction = _check_reconstruction(plant, controller, X, Y, M, N, gamma, settings, what)
+    poles = np.concatenate([np.linalg.eigvals(a) for a in controller.Ak])
+    info = {
+        "solves": solves,
+        "lmi_max_relative_eigenvalue": worst,
+        "controller_lmi_margin": point["margin"],
+        "reconstruction_max_relative_eigenvalue": reconstruction,
+        "cond_I_minus_XY": float(np.linalg.cond(np.eye(n) - X @ Y)),
+        "sqrt_eig_XY_min": float(np.sqrt(np.abs(np.linalg.eigvals(X @ Y))).min()),
+        "cond_X": float(np.linalg.cond(X)),
+        "cond_Y": float(np.linalg.cond(Y)),
+        "fastest_controller_pole": float(poles.real.min()),
+        "slowest_controller_pole": float(poles.real.max()),
+    }
+    return SynthesisResult(controller=controller, gamma=gamma, gamma_opt=float("nan"), X=X, Y=Y, info=info)
 
 
 def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower: float | None = None) -> SynthesisResult:
@@ -406,39 +463,20 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
             f"{what}: gamma_opt = {gamma_opt:.6g} is below the frozen-parameter lower bound {gamma_lower:.6g}: "
             "the solver's answer cannot be right"
         )
-    gamma = gamma_opt * (1 + settings.backoff)
-    X, Y, geometry = _conditioned_XY(plant, gamma, X_opt, Y_opt, settings, what, solves)
-    point = _controller_variables(plant, X, Y, gamma, geometry, settings, what, solves)
-    worst = _violation(lambda pl, X_, Y_, g, v: synthesis_lmis(pl, X_, Y_, point["Ahat"], point["Bhat"],
-                                                                 point["Chat"], point["Dhat"], g, v),
-                       plant, X, Y, gamma)
-    if worst > settings.check_tolerance:
-        raise SynthesisError(f"{what}: the controller step's point violates the synthesis LMI "
-                             f"(relative eigenvalue {worst:.3g} > {settings.check_tolerance:g})")
-    controller, X, Y, M, N = _reconstruct(plant, point)
-    reconstruction = _check_reconstruction(plant, controller, X, Y, M, N, gamma, settings, what)
-    poles = np.concatenate([np.linalg.eigvals(a) for a in controller.Ak])
-    n = plant.n_states
+    result = synthesize_at(plant, gamma_opt * (1 + settings.backoff), settings, X_opt, Y_opt)
     info = {
         "gamma_history": history,
         "refinements": len(history) - 1,
-        "solves": solves,
+        "solves": solves + result.info.pop("solves"),
         "solver": settings.solver,
-        "statuses": [s["status"] for s in solves],
-        "lmi_max_relative_eigenvalue": worst,
-        "controller_lmi_margin": point["margin"],
-        "reconstruction_max_relative_eigenvalue": reconstruction,
-        "cond_I_minus_XY": float(np.linalg.cond(np.eye(n) - X @ Y)),
-        "cond_I_minus_XY_at_optimum": float(np.linalg.cond(np.eye(n) - X_opt @ Y_opt)),
-        "sqrt_eig_XY_min": float(np.sqrt(np.abs(np.linalg.eigvals(X @ Y))).min()),
-        "cond_X": float(np.linalg.cond(X)),
-        "cond_Y": float(np.linalg.cond(Y)),
-        "fastest_controller_pole": float(poles.real.min()),
-        "slowest_controller_pole": float(poles.real.max()),
+        "cond_I_minus_XY_at_optimum": float(np.linalg.cond(np.eye(plant.n_states) - X_opt @ Y_opt)),
+        **result.info,
         "solve_seconds": time.perf_counter() - started,
         "backoff": settings.backoff,
     }
-    return SynthesisResult(controller=controller, gamma=gamma, gamma_opt=gamma_opt, X=X, Y=Y, info=info)
+    info["statuses"] = [s["status"] for s in info["solves"]]
+    return SynthesisResult(controller=result.controller, gamma=result.gamma, gamma_opt=gamma_opt, X=result.X,
+                           Y=result.Y, info=info)
 
 
 # --------------------------------------------------------------------------- reconstruction
