@@ -49,7 +49,7 @@ from .config import SynthesisSettings
 from .plant import GeneralizedPlant
 
 __all__ = ["SynthesisError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at", "synthesis_lmis",
-           "reduced_lmis",
+           "reduced_lmis", "reduced_violation",
            "closed_loop_lyapunov", "CONTROLLER_ARRAYS"]
 
 #: Controller arrays in the artifact (design.md section 5), plus the affine coefficients.
@@ -230,6 +230,20 @@ def _violation(lmis, plant, X, Y, gamma) -> float:
     return float(worst)
 
 
+def reduced_violation(plant: GeneralizedPlant, X, Y, gamma) -> float:
+    """Largest relative eigenvalue violation of the reduced LMIs at (X, Y, gamma), measured
+    in the point's own geometry (where X, Y become identities), so that entries of very
+    different size cannot hide a violation behind a relative tolerance. ``inf`` if X or Y
+    is not positive definite."""
+    try:
+        geometry = _Geometry.around(X, Y)
+    except np.linalg.LinAlgError:
+        return float("inf")
+    n = plant.n_states
+    return _violation(lambda pl, Xs, Ys, g, v: geometry.reduced_lmis(pl, Xs, Ys, g, v), plant, np.eye(n), np.eye(n),
+                      gamma)
+
+
 @dataclass(frozen=True)
 class _Geometry:
     """Separate state coordinates for the X and the Y inequality: ``X = Tx^-T Xs Tx^-1``,
@@ -310,7 +324,7 @@ def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
         X, Y = (_sym(m) for m in geometry.unscale(Xs.value, Ys.value))
         value = float(gamma.value)
         record["gamma"] = value
-        record["checked"] = _violation(reduced_lmis, plant, X, Y, value) <= settings.check_tolerance
+        record["checked"] = reduced_violation(plant, X, Y, value) <= settings.check_tolerance
         solves.append(record)
         history.append(value)
         improved = best is None or value < best[0] * (1 - settings.improvement_tolerance)
