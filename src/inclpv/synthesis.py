@@ -330,7 +330,7 @@ def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
         improved = best is None or value < best[0] * (1 - settings.improvement_tolerance)
         if record["checked"] and improved:
             best, stale = (value, X, Y), 0
-        else:
+        elif record["checked"]:  # an unchecked point says nothing about convergence: refine on
             stale += 1
             if stale >= settings.patience:
                 break
