@@ -44,3 +44,18 @@ analysis:
   lti_grid: 21
   # relative tolerance of the certified checks
   certificate_tolerance: 1.0e-6
+
+simulation:
+  # a stiff-capable scipy integrator: the loops have poles from about -1 to -1e4 (BDF,
+  # Radau or LSODA; RK45 takes minutes, design.md 8)
+  method: BDF
+  rtol: 1.0e-6
+  atol: 1.0e-8
+  # rate of the logged signals, Hz
+  output_rate: 100
+
+metrics:
+  # settling band, relative to the step
+  settling_band: 0.02
+  # oscillation window: the last fraction of the horizon (and of each reference segment)
+  oscillation_window: 0.3

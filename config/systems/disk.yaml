@@ -36,13 +36,15 @@ observer: {decay_rate: 100}
 targets:
   gamma: {standard: 1.1, incremental: 1.2}
 scenarios:
+  # both scenarios use the same reference, which starts at t = 10 s as in the paper's
+  # disturbed experiment (time to compensate d_i), so the runs compare sample by sample
   undisturbed:
-    horizon: 40
-    reference: [[0, 0.0], [5, pi/2], [15, 0.0], [25, -pi/2], [35, 0.0]]
+    horizon: 50
+    reference: [[0, 0.0], [10, pi/2], [20, 0.0], [30, -pi/2], [40, 0.0]]
     disturbance: 0.0
     saturation: 10                       # |V| <= 10 V at the plant input
   disturbed:
     horizon: 50
-    reference: [[0, 0.0], [15, pi/2], [25, 0.0], [35, -pi/2], [45, 0.0]]
+    reference: [[0, 0.0], [10, pi/2], [20, 0.0], [30, -pi/2], [40, 0.0]]
     disturbance: 100                     # W3*d_i = 50 V, added before saturation
     saturation: 10

@@ -44,11 +44,11 @@ def main(argv=None) -> int:
     p.add_argument("--certificate", nargs="+", required=True)
 
     args = parser.parse_args(argv)
-    from . import errors
+    from .errors import InclpvError
 
     try:
         return _run(args)
-    except errors.USER_ERRORS as err:
+    except InclpvError as err:
         print(f"inclpv {args.stage}: error: {err}", file=sys.stderr)
         return 1
 

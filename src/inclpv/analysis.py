@@ -25,13 +25,14 @@ import cvxpy as cp
 import numpy as np
 from scipy.linalg import matrix_balance
 
+from .errors import InclpvError
 from .plant import GeneralizedPlant
 
 __all__ = ["AnalysisError", "closed_loop", "closed_loop_matrices", "bounded_real_lmi", "certify_polytopic",
            "frozen_gains", "frozen_lti_lower_bound", "parameter_grid"]
 
 
-class AnalysisError(RuntimeError):
+class AnalysisError(InclpvError, RuntimeError):
     """A certificate could not be computed or does not hold."""
 
 

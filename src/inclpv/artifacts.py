@@ -30,6 +30,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from .config import config_hash
+from .errors import InclpvError
 
 __all__ = [
     "ARTIFACT_SCHEMA_VERSION",
@@ -50,7 +51,7 @@ _UMASK = os.umask(0)
 os.umask(_UMASK)
 
 
-class ArtifactError(RuntimeError):
+class ArtifactError(InclpvError, RuntimeError):
     """An artifact is missing, corrupted, or from an incompatible version."""
 
 

@@ -20,6 +20,7 @@ import jsonschema
 import sympy as sp
 import yaml
 
+from .errors import InclpvError
 from .expressions import ExpressionError, parse_expression, parse_transfer_function
 
 __all__ = [
@@ -27,6 +28,8 @@ __all__ = [
     "EmbeddingSettings",
     "SynthesisSettings",
     "AnalysisSettings",
+    "SimulationSettings",
+    "MetricsSettings",
     "GlobalConfig",
     "EmbeddingSpec",
     "ScenarioSpec",
@@ -50,7 +53,7 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 SCHEMA_DIR = REPO_ROOT / "workflow" / "schemas"
 
 
-class ConfigError(ValueError):
+class ConfigError(InclpvError, ValueError):
     """A configuration file is missing, malformed, or semantically wrong."""
 
 
@@ -93,6 +96,24 @@ class AnalysisSettings:
 
 
 @dataclass(frozen=True)
+class SimulationSettings:
+    """Integrator settings of the simulation stage (``simulation:`` in config.yaml)."""
+
+    method: str
+    rtol: float
+    atol: float
+    output_rate: float
+
+
+@dataclass(frozen=True)
+class MetricsSettings:
+    """Settling band and oscillation window of the metrics (``metrics:`` in config.yaml)."""
+
+    settling_band: float
+    oscillation_window: float
+
+
+@dataclass(frozen=True)
 class GlobalConfig:
     """The global settings of ``config/config.yaml``."""
 
@@ -102,6 +123,8 @@ class GlobalConfig:
     embedding: EmbeddingSettings
     synthesis: SynthesisSettings
     analysis: AnalysisSettings
+    simulation: SimulationSettings
+    metrics: MetricsSettings
     raw: dict = field(repr=False)
 
 
@@ -128,6 +151,7 @@ class ScenarioSpec:
     disturbance: float
     saturation: float | None = None
     prefilter: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    observer: str = "estimated"
 
 
 @dataclass(frozen=True)
@@ -188,6 +212,8 @@ def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") 
         embedding=EmbeddingSettings(**raw["embedding"]),
         synthesis=SynthesisSettings(**raw["synthesis"]),
         analysis=AnalysisSettings(**raw["analysis"]),
+        simulation=SimulationSettings(**raw["simulation"]),
+        metrics=MetricsSettings(**raw["metrics"]),
         raw=raw,
     )
 
@@ -403,6 +429,7 @@ def _scenario(check: _Checker, name: str, raw: dict, parameters) -> ScenarioSpec
         disturbance=check.number(f"{key}.disturbance", raw["disturbance"], parameters),
         saturation=float(raw["saturation"]) if "saturation" in raw else None,
         prefilter=prefilter,
+        observer=raw.get("observer", "estimated"),
     )
 
 

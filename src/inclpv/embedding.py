@@ -26,12 +26,13 @@ from scipy.integrate import quad
 from scipy.optimize import minimize
 
 from .config import EmbeddingSettings, SystemSpec
+from .errors import InclpvError
 from .systems import NonlinearPlant, vectorize
 
 __all__ = ["EmbeddingError", "LPVModel", "derive_embedding", "box_vertices", "PathScheduling"]
 
 
-class EmbeddingError(ValueError):
+class EmbeddingError(InclpvError, ValueError):
     """A scheduling map does not give a valid affine LPV embedding."""
 
 

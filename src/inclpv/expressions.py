@@ -16,6 +16,8 @@ from collections.abc import Mapping
 
 import sympy as sp
 
+from .errors import InclpvError
+
 __all__ = ["ExpressionError", "FUNCTIONS", "CONSTANTS", "parse_expression", "parse_transfer_function"]
 
 #: Functions an expression may call, by the name used in the config.
@@ -44,7 +46,7 @@ _BINARY = {
 _COMPARE = {ast.Lt: sp.Lt, ast.LtE: sp.Le, ast.Gt: sp.Gt, ast.GtE: sp.Ge}
 
 
-class ExpressionError(ValueError):
+class ExpressionError(InclpvError, ValueError):
     """An expression from the config does not parse or uses something not allowed."""
 
 

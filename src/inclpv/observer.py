@@ -22,11 +22,12 @@ import cvxpy as cp
 import numpy as np
 
 from .embedding import LPVModel
+from .errors import InclpvError
 
 __all__ = ["ObserverError", "DisturbanceObserver", "design_observer", "certified_decay_rate"]
 
 
-class ObserverError(RuntimeError):
+class ObserverError(InclpvError, RuntimeError):
     """The observer LMI is infeasible, the solver failed, or the point does not certify."""
 
 

@@ -103,8 +103,8 @@ def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str 
 
 def load_controller(path: str | Path):
     """``(LPVController, GeneralizedPlant, meta)`` from a synthesis artifact."""
+    from .controller import LPVController
     from .plant import GeneralizedPlant
-    from .synthesis import LPVController
 
     artifact = read_artifact(path, stage="synthesis")
     info = artifact.meta["info"]

@@ -40,80 +40,23 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-import control as ct
 import cvxpy as cp
 import numpy as np
 from scipy.linalg import block_diag, null_space
 
 from .config import SynthesisSettings
+from .controller import LPVController
+from .errors import InclpvError
 from .plant import GeneralizedPlant
 
 __all__ = ["SynthesisError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at", "synthesis_lmis",
            "reduced_lmis", "reduced_violation",
-           "closed_loop_lyapunov", "CONTROLLER_ARRAYS"]
-
-#: Controller arrays in the artifact (design.md section 5), plus the affine coefficients.
-CONTROLLER_ARRAYS = ("vertices", "Ak", "Bk", "Ck", "Dk", "Ak0", "Akp", "Bk0", "Bkp", "Ck0", "Ckp", "Dk0", "Dkp")
+           "closed_loop_lyapunov"]
 
 
-class SynthesisError(RuntimeError):
+
+class SynthesisError(InclpvError, RuntimeError):
     """The synthesis LMIs are infeasible, the solver failed, or its point does not check."""
-
-
-@dataclass(frozen=True)
-class LPVController:
-    """Affine LPV controller ``dxk = Ak(p) xk + Bk(p) uk``, ``yk = Ck(p) xk + Dk(p) uk``
-    (eq. (incrContr)), input ytilde, output u. ``Ak(p) = Ak0 + sum_i p_i Akp[i]``; ``Ak``
-    etc. are the matrices at ``vertices``."""
-
-    vertices: np.ndarray
-    Ak0: np.ndarray
-    Akp: np.ndarray
-    Bk0: np.ndarray
-    Bkp: np.ndarray
-    Ck0: np.ndarray
-    Ckp: np.ndarray
-    Dk0: np.ndarray
-    Dkp: np.ndarray
-
-    def matrices(self, p):
-        """``(Ak, Bk, Ck, Dk)`` at a point p (or a stack of points, shape ``(..., n_p)``)."""
-        p = np.asarray(p, dtype=float)
-        return tuple(base + np.tensordot(p, slope, axes=([-1], [0]))
-                     for base, slope in ((self.Ak0, self.Akp), (self.Bk0, self.Bkp),
-                                         (self.Ck0, self.Ckp), (self.Dk0, self.Dkp)))
-
-    @property
-    def Ak(self):
-        return self.matrices(self.vertices)[0]
-
-    @property
-    def Bk(self):
-        return self.matrices(self.vertices)[1]
-
-    @property
-    def Ck(self):
-        return self.matrices(self.vertices)[2]
-
-    @property
-    def Dk(self):
-        return self.matrices(self.vertices)[3]
-
-    def at(self, p) -> ct.StateSpace:
-        """The frozen controller at p as a python-control object (input ytilde, output u)."""
-        A, B, C, D = self.matrices(p)
-        return ct.ss(A, B, C, D, inputs=["ytilde"], outputs=["u"], name="K")
-
-    def vertex_systems(self) -> list[ct.StateSpace]:
-        return [self.at(v) for v in self.vertices]
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        return {name: getattr(self, name) for name in CONTROLLER_ARRAYS}
-
-    @classmethod
-    def from_arrays(cls, arrays) -> "LPVController":
-        names = ("vertices", "Ak0", "Akp", "Bk0", "Bkp", "Ck0", "Ckp", "Dk0", "Dkp")
-        return cls(**{n: np.asarray(arrays[n], dtype=float) for n in names})
 
 
 @dataclass(frozen=True)

@@ -13,11 +13,12 @@ import numpy as np
 import sympy as sp
 
 from .config import SystemSpec
+from .errors import InclpvError
 
 __all__ = ["PlantError", "NonlinearPlant", "vectorize"]
 
 
-class PlantError(ValueError):
+class PlantError(InclpvError, ValueError):
     """The plant of a system config is outside the class this toolkit handles."""
 
 

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: inclpv global configuration (config/config.yaml)
 type: object
 additionalProperties: false
-required: [systems_dir, results_dir, embedding, synthesis, analysis]
+required: [systems_dir, results_dir, embedding, synthesis, analysis, simulation, metrics]
 properties:
   systems_dir: {type: string, description: folder of the per-system YAML files}
   results_dir: {type: string, description: where the pipeline writes its artifacts}
@@ -43,3 +43,19 @@ properties:
       frozen_grid: {type: integer, minimum: 2}
       lti_grid: {type: integer, minimum: 2}
       certificate_tolerance: {type: number, exclusiveMinimum: 0}
+  simulation:
+    type: object
+    additionalProperties: false
+    required: [method, rtol, atol, output_rate]
+    properties:
+      method: {type: string, enum: [BDF, Radau, LSODA, RK45, DOP853]}
+      rtol: {type: number, exclusiveMinimum: 0}
+      atol: {type: number, exclusiveMinimum: 0}
+      output_rate: {type: number, exclusiveMinimum: 0}
+  metrics:
+    type: object
+    additionalProperties: false
+    required: [settling_band, oscillation_window]
+    properties:
+      settling_band: {type: number, exclusiveMinimum: 0, maximum: 1}
+      oscillation_window: {type: number, exclusiveMinimum: 0, maximum: 1}

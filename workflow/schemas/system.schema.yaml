@@ -52,6 +52,9 @@ $defs:
       disturbance: {$ref: "#/$defs/expression", description: constant input disturbance d_i}
       saturation: {type: number, exclusiveMinimum: 0, description: symmetric limit of the plant input}
       prefilter: {$ref: "#/$defs/expression", description: reference prefilter F(s) for the steady state}
+      observer:
+        enum: [estimated, ideal]
+        description: "the incremental controller's d_hat: from the observer (default) or the true d_i"
 type: object
 additionalProperties: false
 required: [name, parameters, states, input, output, dynamics, state_region, embedding, weights, observer, targets,
