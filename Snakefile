@@ -13,6 +13,7 @@ configfile: "config/config.yaml"
 include: "workflow/rules/common.smk"
 include: "workflow/rules/embedding.smk"
 include: "workflow/rules/synthesis.smk"
+include: "workflow/rules/simulation.smk"
 
 
 rule all:
@@ -21,3 +22,4 @@ rule all:
         embedding_artifacts(),
         tables("embedding"),
         tables("gamma"),
+        tables("metrics"),

@@ -43,6 +43,18 @@ def main(argv=None) -> int:
     p.add_argument("--synthesis", nargs="+", required=True)
     p.add_argument("--certificate", nargs="+", required=True)
 
+    p = sub.add_parser("simulation", help="one closed-loop run of a scenario")
+    p.add_argument("--system", required=True)
+    p.add_argument("--scenario", required=True)
+    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--synthesis", required=True)
+    p.add_argument("--observer")
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("metrics", help="the metrics table of simulation runs")
+    p.add_argument("--output", required=True)
+    p.add_argument("inputs", nargs="+")
+
     args = parser.parse_args(argv)
     from .errors import InclpvError
 
@@ -72,6 +84,11 @@ def _run(args) -> int:
         stages.certificate_stage(args.config, args.synthesis, args.output)
     elif args.stage == "observer":
         stages.observer_stage(args.config, args.system, args.output)
+    elif args.stage == "simulation":
+        stages.simulation_stage(args.config, args.system, args.scenario, args.kind, args.synthesis, args.output,
+                                args.observer)
+    elif args.stage == "metrics":
+        stages.metrics_stage(args.config, args.inputs, args.output)
     elif args.stage == "gamma-table":
         stages.gamma_table_stage(args.config, args.synthesis, args.certificate, args.output)
     return 0

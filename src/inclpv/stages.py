@@ -12,7 +12,7 @@ from .artifacts import read_artifact, write_artifact
 from .config import KINDS, load_global_config, load_system
 
 __all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant", "synthesis_stage", "load_controller",
-           "certificate_stage", "observer_stage", "gamma_table_stage"]
+           "certificate_stage", "observer_stage", "gamma_table_stage", "simulation_stage", "metrics_stage"]
 
 
 def _system(config_path: str | Path, system: str):
@@ -194,6 +194,65 @@ def gamma_table_stage(config_path: str | Path, syntheses, certificates, output: 
         })
     table = pd.DataFrame(rows)
     write_artifact(output, table, stage="tables", inputs=[*syntheses, *certificates])
+    _write_renderings(table, Path(output))
+
+
+def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: str, synthesis: str | Path,
+                     output: str | Path, observer: str | Path | None = None) -> dict:
+    """One closed-loop run (Section V) -> ``results/simulation/{system}/{scenario}/{kind}.csv``."""
+    from .config import ConfigError
+    from .simulation import build_closed_loop, simulate
+
+    settings, spec = _system(config_path, system)
+    if scenario not in spec.scenarios:
+        raise ConfigError(f"{spec.path}: scenarios: no scenario {scenario!r} (have {sorted(spec.scenarios)})")
+    lpv, _, _ = load_controller(synthesis)
+    gain = None
+    if kind == "incremental":
+        if observer is None:
+            raise ValueError("the incremental controller needs the observer artifact")
+        gain = read_artifact(observer, stage="observer").data["L"]
+    sc = spec.scenarios[scenario]
+    loop = build_closed_loop(spec, kind, lpv, sc, gain, ideal_observer=sc.observer == "ideal",
+                             quadrature_nodes=settings.embedding.quadrature_nodes)
+    frame, record = simulate(loop, settings.simulation, spec)
+    info = {"system": system, "scenario": scenario, "kind": kind, "observer": sc.observer if kind == "incremental"
+            else None, "reference": [list(step) for step in sc.reference], "horizon": sc.horizon,
+            "disturbance": sc.disturbance, "saturation": sc.saturation, "states": list(spec.states)} | record
+    config = {"system": spec.raw, "simulation": settings.raw["simulation"],
+              "quadrature_nodes": settings.embedding.quadrature_nodes}
+    inputs = [synthesis] + ([observer] if kind == "incremental" else [])
+    return write_artifact(output, frame, stage="simulation", config=config, inputs=inputs, info=info)
+
+
+def metrics_stage(config_path: str | Path, simulations, output: str | Path) -> None:
+    """The metrics of every run, and for each disturbed run how far its plant input and
+    output stray from the undisturbed run after the first reference step."""
+    import pandas as pd
+
+    from .metrics import input_deviation, run_metrics
+
+    settings = load_global_config(config_path)
+    runs = {}
+    for path in simulations:
+        artifact = read_artifact(path, stage="simulation")
+        info = artifact.meta["info"]
+        runs[info["system"], info["scenario"], info["kind"]] = (artifact.data, info)
+    rows = []
+    for (system, scenario, kind), (frame, info) in sorted(runs.items()):
+        spec = load_system(settings.systems_dir / f"{system}.yaml")
+        P = next(iter(spec.embeddings[kind].range.values()))
+        reference = [tuple(step) for step in info["reference"]]
+        row = {"system": system, "scenario": scenario, "kind": kind,
+               **run_metrics(frame, reference, info["horizon"], P, info["saturation"],
+                             settings.metrics.settling_band, settings.metrics.oscillation_window),
+               "wall_seconds": info["wall_seconds"], "simulated_seconds_per_second": info["simulated_seconds_per_second"]}
+        baseline = runs.get((system, "undisturbed", kind))
+        if scenario != "undisturbed" and baseline is not None and len(reference) > 1:
+            row |= input_deviation(frame, baseline[0], t_from=reference[1][0])
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=list(simulations))
     _write_renderings(table, Path(output))
 
 

@@ -10,7 +10,8 @@ PY = sys.executable
 
 try:  # schema + semantic validation; one readable message, no traceback
     global_config_from_dict(config, "config/config.yaml")
-    SYSTEMS = sorted(load_systems(config["systems_dir"]))
+    SPECS = load_systems(config["systems_dir"])
+    SYSTEMS = sorted(SPECS)
 except ConfigError as err:
     sys.exit(f"inclpv: configuration error: {err}")
 
@@ -44,6 +45,12 @@ def artifacts(stage):
 
 def embedding_artifacts():
     return artifacts("embedding")
+
+
+def runs():
+    """Every simulation run: each system's scenarios, with both controller kinds."""
+    return [f"{RESULTS}/simulation/{system}/{scenario}/{kind}.csv"
+            for system in SYSTEMS for scenario in SPECS[system].scenarios for kind in KINDS]
 
 
 def tables(name):

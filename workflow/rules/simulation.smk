@@ -1,0 +1,45 @@
+# Stages 3-4: the controllers realized for the nonlinear plant (Section IV-E, Corollary 1)
+# in closed loop, every scenario of the paper, and the metrics the claims are checked by.
+
+
+def simulation_inputs(wildcards):
+    inputs = {"synthesis": f"{RESULTS}/synthesis/{wildcards.system}/{wildcards.kind}.npz"}
+    if wildcards.kind == "incremental":
+        inputs["observer"] = f"{RESULTS}/synthesis/{wildcards.system}/observer.npz"
+    return inputs
+
+
+rule simulation:
+    input:
+        unpack(simulation_inputs),
+        config=system_config,
+        code=code("simulation", "realization", "controller", "systems", "embedding", "plant"),
+    output:
+        data=f"{RESULTS}/simulation/{{system}}/{{scenario}}/{{kind}}.csv",
+        meta=f"{RESULTS}/simulation/{{system}}/{{scenario}}/{{kind}}.meta.json",
+    log:
+        f"{RESULTS}/logs/simulation/{{system}}/{{scenario}}/{{kind}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/simulation/{{system}}/{{scenario}}/{{kind}}.tsv"
+    params:
+        observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
+    shell:
+        '"{PY}" -m inclpv simulation --system {wildcards.system} --scenario {wildcards.scenario} '
+        "--kind {wildcards.kind} --synthesis {input.synthesis} {params.observer} --output {output.data} "
+        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+
+
+rule metrics:
+    input:
+        runs(),
+        systems=expand(f"{SYSTEMS_DIR}/{{system}}.yaml", system=SYSTEMS),
+        code=code("metrics"),
+    output:
+        tables("metrics"),
+        meta=f"{RESULTS}/tables/metrics.meta.json",
+    log:
+        f"{RESULTS}/logs/tables/metrics.log",
+    params:
+        runs=runs(),
+    shell:
+        '"{PY}" -m inclpv metrics --output {output[0]} {params.runs} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}'
