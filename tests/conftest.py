@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -50,4 +53,25 @@ def system_dir(tmp_path):
     """A writable copy of config/systems for tests that edit or add system files."""
     target = tmp_path / "systems"
     shutil.copytree(ROOT / "config" / "systems", target)
+    return target
+
+
+def snakemake(workdir, *args, check=True):
+    """Run Snakemake in ``workdir`` with this interpreter; raise with its output on failure."""
+    env = {**os.environ, "PYTHONPATH": str(workdir / "src")}
+    run = subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=workdir, capture_output=True, text=True,
+                         env=env, timeout=1800)
+    if check and run.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{run.stdout}\n{run.stderr}")
+    return run
+
+
+@pytest.fixture(scope="session")
+def pipeline(tmp_path_factory):
+    """A copy of the repository in which `snakemake --cores 2` has run the whole pipeline."""
+    target = tmp_path_factory.mktemp("repo")
+    for item in ("Snakefile", "workflow", "config", "src"):
+        source = ROOT / item
+        (shutil.copytree if source.is_dir() else shutil.copy2)(source, target / item)
+    snakemake(target, "--cores", "2", "--quiet")
     return target

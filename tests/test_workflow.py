@@ -1,49 +1,37 @@
 """The Snakemake workflow end to end, in a copy of the repository: it builds every
-embedding artifact, reruns exactly what a change touches, and refuses a bad config with
+artifact, reruns exactly what a change touches, and refuses a bad config with
 one readable message."""
 
-import os
 import shutil
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
 
 from inclpv.artifacts import read_artifact
 
-from .conftest import ROOT, SYSTEM_NAMES
-
-SNAKEMAKE = [sys.executable, "-m", "snakemake"]
-
-
-def snakemake(workdir, *args, check=True):
-    env = {**os.environ, "PYTHONPATH": str(workdir / "src")}
-    run = subprocess.run([*SNAKEMAKE, *args], cwd=workdir, capture_output=True, text=True, env=env, timeout=600)
-    if check and run.returncode != 0:
-        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{run.stdout}\n{run.stderr}")
-    return run
+from .conftest import SYSTEM_NAMES, snakemake
 
 
 @pytest.fixture(scope="module")
-def workdir(tmp_path_factory):
-    target = tmp_path_factory.mktemp("repo")
-    for item in ("Snakefile", "workflow", "config", "src"):
-        source = ROOT / item
-        (shutil.copytree if source.is_dir() else shutil.copy2)(source, target / item)
-    snakemake(target, "--cores", "2", "--quiet")
-    return target
+def workdir(pipeline):
+    return pipeline
 
 
-def test_full_run_builds_every_embedding(workdir):
+def test_full_run_builds_every_artifact(workdir):
     for system in SYSTEM_NAMES:
         for kind in ("standard", "incremental"):
             art = read_artifact(workdir / "results" / "embedding" / system / f"{kind}.npz", stage="embedding")
             assert art.data["A"].shape == (2, 5, 5)
             assert art.meta["info"]["verification"]["symbolic"]
+            read_artifact(workdir / "results" / "synthesis" / system / f"{kind}.npz", stage="synthesis")
+            read_artifact(workdir / "results" / "certificates" / system / f"{kind}.npz", stage="certificate")
+            for scenario in ("undisturbed", "disturbed"):
+                read_artifact(workdir / "results" / "simulation" / system / scenario / f"{kind}.csv", stage="simulation")
+        read_artifact(workdir / "results" / "synthesis" / system / "observer.npz", stage="observer")
     table = read_artifact(workdir / "results" / "tables" / "embedding.csv").data
     assert len(table) == 6
+    assert len(read_artifact(workdir / "results" / "tables" / "gamma.csv").data) == 6
+    assert len(read_artifact(workdir / "results" / "tables" / "metrics.csv").data) == 12
     assert (workdir / "results" / "tables" / "embedding.md").read_text().startswith("| system")
 
 

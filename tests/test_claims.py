@@ -1,0 +1,92 @@
+"""The paper's claims of Section V, as tests on the numbers of a pipeline run
+(results/tables/metrics.csv and the simulation artifacts). Each threshold says why."""
+
+import numpy as np
+import pytest
+
+from inclpv.artifacts import read_artifact
+
+
+@pytest.fixture(scope="module")
+def metrics(pipeline):
+    table = read_artifact(pipeline / "results" / "tables" / "metrics.csv").data
+    return {(r.system, r.scenario, r.kind): r for r in table.itertuples()}
+
+
+def run(pipeline, system, scenario, kind):
+    return read_artifact(pipeline / "results" / "simulation" / system / scenario / f"{kind}.csv").data
+
+
+@pytest.mark.parametrize("kind", ["standard", "incremental"])
+def test_duffing_undisturbed_both_track_and_settle(metrics, kind):
+    m = metrics["duffing", "undisturbed", kind]
+    assert m.settled_all_steps
+    # the open-loop plant needs ~40 s to settle (damping 0.2): 5 s means the controller does it
+    assert m.settling_time < 5.0
+    assert m.steady_state_error < 1e-4  # integral action through M: no offset
+
+
+def test_duffing_incremental_settles_faster_with_more_overshoot(metrics):
+    """Paper: 'slightly more overshoot, but a lower settling time' for the incremental one."""
+    std, inc = metrics["duffing", "undisturbed", "standard"], metrics["duffing", "undisturbed", "incremental"]
+    assert inc.settling_time < std.settling_time
+    assert inc.overshoot_pct > std.overshoot_pct
+
+
+def test_duffing_disturbed_standard_oscillates_incremental_does_not(metrics):
+    std, inc = metrics["duffing", "disturbed", "standard"], metrics["duffing", "disturbed", "incremental"]
+    # a sustained oscillation of more than 20 % of the 0.5 m step over the last 9 s
+    assert std.oscillation_p2p > 0.1 and not std.settled_all_steps
+    # the incremental loop ends as undisturbed: no oscillation, no offset, same response
+    assert inc.oscillation_p2p < 1e-4 and inc.steady_state_error < 1e-4
+    assert inc.y_deviation < 1e-3
+
+
+def test_duffing_scheduling_stays_in_P(metrics):
+    """Paper: 'q^2(t) in [0, 2]' in both cases."""
+    for scenario in ("undisturbed", "disturbed"):
+        for kind in ("standard", "incremental"):
+            m = metrics["duffing", scenario, kind]
+            assert m.p_inside_P and 0 <= m.p_min and m.p_max <= 2
+
+
+@pytest.mark.parametrize("kind", ["standard", "incremental"])
+def test_disk_undisturbed_both_track(metrics, kind):
+    m = metrics["disk", "undisturbed", kind]
+    assert m.settled_all_steps
+    assert m.max_segment_end_error < 1e-3  # every level 0, +-pi/2 reached to a milliradian
+
+
+def test_disk_disturbed_standard_degrades_incremental_unchanged(metrics):
+    std, inc = metrics["disk", "disturbed", "standard"], metrics["disk", "disturbed", "incremental"]
+    # the standard loop does not settle on every level, oscillating by more than 0.1 rad
+    assert not std.settled_all_steps and std.max_segment_oscillation_p2p > 0.1
+    # its plant input differs from the undisturbed one by more than 20 % of that input's peak
+    assert std.u_plant_deviation > 0.2
+    # the incremental loop's plant input is the undisturbed one to 0.1 %, after t = 10 s
+    assert inc.u_plant_deviation < 1e-3 and inc.y_deviation < 1e-3
+    assert inc.settled_all_steps
+
+
+@pytest.mark.parametrize("scenario", ["undisturbed", "disturbed"])
+def test_scorletti_incremental_tracks_the_staircase(metrics, scenario):
+    m = metrics["scorletti", scenario, "incremental"]
+    assert m.settled_all_steps
+    assert m.settling_time < 0.5  # steps every 2 s
+    assert m.max_segment_end_error < 1e-3
+    assert m.rho_inside_P
+
+
+@pytest.mark.parametrize("system", ["duffing", "disk", "scorletti"])
+def test_observer_converges_to_the_disturbance(pipeline, system, specs):
+    frame = run(pipeline, system, "disturbed", "incremental")
+    d_i = specs[system].scenarios["disturbed"].disturbance
+    assert frame["d_hat"].iloc[-1] == pytest.approx(d_i, rel=1e-6)
+    # converged long before the end: within 1 % over the last half of the horizon
+    late = frame[frame["t"] > frame["t"].iloc[-1] / 2]
+    assert np.abs(late["d_hat"] - d_i).max() <= 0.01 * abs(d_i)
+
+
+def test_runs_record_their_cost(pipeline):
+    meta = read_artifact(pipeline / "results" / "simulation" / "disk" / "disturbed" / "incremental.csv").meta
+    assert meta["info"]["method"] == "BDF" and meta["info"]["nfev"] > 0
