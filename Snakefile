@@ -14,6 +14,7 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/embedding.smk"
 include: "workflow/rules/synthesis.smk"
 include: "workflow/rules/simulation.smk"
+include: "workflow/rules/figures.smk"
 
 
 rule all:
@@ -23,3 +24,4 @@ rule all:
         tables("embedding"),
         tables("gamma"),
         tables("metrics"),
+        all_figures(),

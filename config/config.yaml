@@ -59,3 +59,9 @@ metrics:
   settling_band: 0.02
   # oscillation window: the last fraction of the horizon (and of each reference segment)
   oscillation_window: 0.3
+
+figures:
+  # width, height in inches; resolution of the PNGs
+  size: [6.4, 4.6]
+  dpi: 200
+  font_size: 9

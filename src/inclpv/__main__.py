@@ -55,6 +55,15 @@ def main(argv=None) -> int:
     p.add_argument("--output", required=True)
     p.add_argument("inputs", nargs="+")
 
+    p = sub.add_parser("figure", help="one figure from the artifacts (never recomputes a stage)")
+    p.add_argument("--kind", required=True, choices=("paper", "scheduling", "frozen-gain"))
+    p.add_argument("--name", help="paper figure name, e.g. duffing_disturbed")
+    p.add_argument("--system")
+    p.add_argument("--scenarios", nargs="*", default=())
+    p.add_argument("--results", default="results")
+    p.add_argument("--options", default="{}", help="plotting options as JSON (config.yaml figures:)")
+    p.add_argument("--output", required=True, help="output stem; .pdf and .png are written")
+
     args = parser.parse_args(argv)
     from .errors import InclpvError
 
@@ -66,6 +75,19 @@ def main(argv=None) -> int:
 
 
 def _run(args) -> int:
+    if args.stage == "figure":  # light path: no sympy, no solver
+        import json
+
+        from . import figures
+
+        options = json.loads(args.options)
+        if args.kind == "paper":
+            figures.paper_figure_stage(args.results, args.name, options, args.output)
+        elif args.kind == "scheduling":
+            figures.scheduling_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
+        else:
+            figures.frozen_gain_figure_stage(args.results, args.system, options, args.output)
+        return 0
     from . import stages
 
     if args.stage == "check-config":

@@ -29,7 +29,6 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from .config import config_hash
 from .errors import InclpvError
 
 __all__ = [
@@ -40,6 +39,7 @@ __all__ = [
     "read_artifact",
     "sidecar_path",
     "file_sha256",
+    "config_hash",
 ]
 
 #: Bump when the layout of any artifact changes; older artifacts are then refused.
@@ -62,6 +62,12 @@ class Artifact:
     path: Path
     data: Any
     meta: dict
+
+
+def config_hash(subtree: Any) -> str:
+    """SHA-256 of a config subtree in canonical JSON form (sorted keys)."""
+    text = json.dumps(subtree, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def sidecar_path(path: str | Path) -> Path:

@@ -9,17 +9,15 @@ semantically (names, expressions, intervals). Every problem is reported as one
 
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import Any
 
 import jsonschema
 import sympy as sp
 import yaml
 
+from .artifacts import config_hash  # noqa: F401 - re-exported
 from .errors import InclpvError
 from .expressions import ExpressionError, parse_expression, parse_transfer_function
 
@@ -235,12 +233,6 @@ def load_system(path: str | Path) -> SystemSpec:
     raw = _read_yaml(path)
     _validate_schema(raw, "system.schema.yaml", path)
     return _build_system(path, raw)
-
-
-def config_hash(subtree: Any) -> str:
-    """SHA-256 of a config subtree in canonical JSON form (sorted keys)."""
-    text = json.dumps(subtree, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(text.encode()).hexdigest()
 
 
 # --------------------------------------------------------------------------- internals

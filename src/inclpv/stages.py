@@ -216,9 +216,12 @@ def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: 
     loop = build_closed_loop(spec, kind, lpv, sc, gain, ideal_observer=sc.observer == "ideal",
                              quadrature_nodes=settings.embedding.quadrature_nodes)
     frame, record = simulate(loop, settings.simulation, spec)
+    P = next(iter(spec.embeddings[kind].range.values()))
     info = {"system": system, "scenario": scenario, "kind": kind, "observer": sc.observer if kind == "incremental"
             else None, "reference": [list(step) for step in sc.reference], "horizon": sc.horizon,
-            "disturbance": sc.disturbance, "saturation": sc.saturation, "states": list(spec.states)} | record
+            "disturbance": sc.disturbance, "saturation": sc.saturation, "states": list(spec.states),
+            "P": list(P), "units": {"output_name": str(spec.output), "output": spec.output_unit,
+                                    "input_name": spec.input_name, "input": spec.input_unit}} | record
     config = {"system": spec.raw, "simulation": settings.raw["simulation"],
               "quadrature_nodes": settings.embedding.quadrature_nodes}
     inputs = [synthesis] + ([observer] if kind == "incremental" else [])

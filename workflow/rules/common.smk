@@ -31,11 +31,14 @@ def code(*modules):
 
 
 def system_config(wildcards):
-    return [config_file(), f"{SYSTEMS_DIR}/{wildcards.system}.yaml"]
+    return f"{SYSTEMS_DIR}/{wildcards.system}.yaml"
 
 
-def config_file():
-    return "config/config.yaml"
+def settings(*sections):
+    """The config.yaml sections a rule uses, as a param: Snakemake reruns a job when its
+    params change, so editing one section reruns only the stages that read it (rules do
+    not declare config.yaml itself as an input)."""
+    return {name: config[name] for name in sections}
 
 
 def artifacts(stage):

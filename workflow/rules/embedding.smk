@@ -12,6 +12,8 @@ rule embedding:
         meta=f"{RESULTS}/embedding/{{system}}/{{kind}}.meta.json",
     log:
         f"{RESULTS}/logs/embedding/{{system}}/{{kind}}.log",
+    params:
+        settings=settings("embedding"),
     shell:
         '"{PY}" -m inclpv embedding --system {wildcards.system} --kind {wildcards.kind} '
         "--output {output.data} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"

@@ -23,6 +23,7 @@ rule simulation:
         f"{RESULTS}/benchmarks/simulation/{{system}}/{{scenario}}/{{kind}}.tsv"
     params:
         observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
+        settings=settings("simulation", "embedding"),
     shell:
         '"{PY}" -m inclpv simulation --system {wildcards.system} --scenario {wildcards.scenario} '
         "--kind {wildcards.kind} --synthesis {input.synthesis} {params.observer} --output {output.data} "
@@ -41,5 +42,6 @@ rule metrics:
         f"{RESULTS}/logs/tables/metrics.log",
     params:
         runs=runs(),
+        settings=settings("metrics"),
     shell:
         '"{PY}" -m inclpv metrics --output {output[0]} {params.runs} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}'

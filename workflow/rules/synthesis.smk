@@ -5,7 +5,6 @@
 rule synthesis:
     input:
         embedding=f"{RESULTS}/embedding/{{system}}/{{kind}}.npz",
-        config=config_file(),
         code=code("synthesis", "analysis", "plant"),
     output:
         data=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
@@ -14,6 +13,8 @@ rule synthesis:
         f"{RESULTS}/logs/synthesis/{{system}}/{{kind}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/synthesis/{{system}}/{{kind}}.tsv"
+    params:
+        settings=settings("synthesis", "analysis"),
     shell:
         '"{PY}" -m inclpv synthesis --embedding {input.embedding} --output {output.data} '
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
@@ -22,13 +23,14 @@ rule synthesis:
 rule certificate:
     input:
         synthesis=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
-        config=config_file(),
         code=code("synthesis", "analysis", "plant"),
     output:
         data=f"{RESULTS}/certificates/{{system}}/{{kind}}.npz",
         meta=f"{RESULTS}/certificates/{{system}}/{{kind}}.meta.json",
     log:
         f"{RESULTS}/logs/certificates/{{system}}/{{kind}}.log",
+    params:
+        settings=settings("synthesis", "analysis"),
     shell:
         '"{PY}" -m inclpv certificate --synthesis {input.synthesis} --output {output.data} '
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
@@ -43,6 +45,8 @@ rule observer:
         meta=f"{RESULTS}/synthesis/{{system}}/observer.meta.json",
     log:
         f"{RESULTS}/logs/synthesis/{{system}}/observer.log",
+    params:
+        settings=settings("embedding", "synthesis"),
     shell:
         '"{PY}" -m inclpv observer --system {wildcards.system} --output {output.data} '
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"

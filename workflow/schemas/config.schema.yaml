@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: inclpv global configuration (config/config.yaml)
 type: object
 additionalProperties: false
-required: [systems_dir, results_dir, embedding, synthesis, analysis, simulation, metrics]
+required: [systems_dir, results_dir, embedding, synthesis, analysis, simulation, metrics, figures]
 properties:
   systems_dir: {type: string, description: folder of the per-system YAML files}
   results_dir: {type: string, description: where the pipeline writes its artifacts}
@@ -59,3 +59,11 @@ properties:
     properties:
       settling_band: {type: number, exclusiveMinimum: 0, maximum: 1}
       oscillation_window: {type: number, exclusiveMinimum: 0, maximum: 1}
+  figures:
+    type: object
+    additionalProperties: false
+    required: [size, dpi, font_size]
+    properties:
+      size: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2}
+      dpi: {type: integer, minimum: 50, maximum: 1200}
+      font_size: {type: number, minimum: 4, maximum: 30}

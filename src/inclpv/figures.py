@@ -1,0 +1,185 @@
+"""Figures: the paper's data figures (Figs. 5, 6, 8, 9, 10) and, beyond the paper, the
+scheduling trajectories against P and the frozen-parameter gains over P.
+
+Figures read simulation and certificate artifacts only; they never recompute a stage
+(and import neither a solver nor sympy). Colours are the paper's (design.md section 1).
+PDF and PNG metadata are fixed so that two runs give identical files.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .artifacts import read_artifact  # noqa: E402
+
+__all__ = ["PaperFigure", "PAPER_FIGURES", "COLORS", "paper_figure", "scheduling_figure", "frozen_gain_figure",
+           "save"]
+
+COLORS = {"standard": (0.0, 0.447, 0.741), "incremental": (0.85, 0.325, 0.098), "reference": (0.929, 0.694, 0.125)}
+LABELS = {"standard": "standard LPV", "incremental": "incremental"}
+
+
+@dataclass(frozen=True)
+class PaperFigure:
+    """One of the paper's data figures: which run(s), which input signal, the caption."""
+
+    system: str
+    scenario: str
+    number: str
+    kinds: tuple[str, ...]
+    input_signal: str  # "u" (controller output) or "u_plant" (what reaches the plant)
+    caption: str
+
+
+PAPER_FIGURES = {
+    "duffing_undisturbed": PaperFigure(
+        "duffing", "undisturbed", "Fig. 5", ("standard", "incremental"), "u",
+        "Position of the Duffing oscillator (top) with the standard LPV and the incremental controller, reference "
+        "0 -> 0.5 m at 5 s, no input disturbance; control inputs (bottom)."),
+    "duffing_disturbed": PaperFigure(
+        "duffing", "disturbed", "Fig. 6", ("standard", "incremental"), "u",
+        "As Fig. 5 with the input disturbance d_i = -10 2/3 (-16 N at the plant input)."),
+    "disk_undisturbed": PaperFigure(
+        "disk", "undisturbed", "Fig. 8", ("standard", "incremental"), "u_plant",
+        "Angle of the unbalanced disk (top, simulated) with the standard LPV and the incremental controller, "
+        "no input disturbance; input voltage to the plant (bottom), saturated at +-10 V."),
+    "disk_disturbed": PaperFigure(
+        "disk", "disturbed", "Fig. 9", ("standard", "incremental"), "u_plant",
+        "As Fig. 8 with the input disturbance d_i = 100 (50 V added before the saturation)."),
+    "scorletti": PaperFigure(
+        "scorletti", "undisturbed", "Fig. 10", ("incremental",), "u",
+        "Output of the Scorletti et al. system (top) with the incremental controller under the staircase reference "
+        "(the curve of Scorletti et al., Fig. 7, is not available and not shown); plant input (bottom)."),
+}
+
+
+def _style(options: dict):
+    plt.rcParams.update({"font.size": options.get("font_size", 9), "axes.grid": True, "grid.alpha": 0.3,
+                         "legend.fontsize": options.get("font_size", 9) - 1, "svg.hashsalt": "inclpv"})
+
+
+def paper_figure(figure: PaperFigure, runs: dict, units: dict, options: dict):
+    """Output with the reference (top) and the input (bottom); ``runs`` maps kind -> DataFrame."""
+    _style(options)
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=tuple(options.get("size", (6.4, 4.6))),
+                                      constrained_layout=True)
+    single = len(figure.kinds) == 1
+    for kind in figure.kinds:
+        frame = runs[kind]
+        color = COLORS["standard"] if single else COLORS[kind]  # Fig. 10 draws the incremental run in blue
+        top.plot(frame["t"], frame["y"], color=color, lw=1.3, label=LABELS[kind])
+        bottom.plot(frame["t"], frame[figure.input_signal], color=color, lw=1.1, label=LABELS[kind])
+    reference = runs[figure.kinds[0]]
+    ref_color = COLORS["incremental"] if single else COLORS["reference"]
+    top.plot(reference["t"], reference["r"], color=ref_color, ls="--", lw=1.3, label="reference")
+    top.set_ylabel(f"{units['output_name']} [{units['output']}]")
+    input_name = "plant input" if figure.input_signal == "u_plant" else "control input"
+    bottom.set_ylabel(f"{input_name} [{units['input']}]")
+    bottom.set_xlabel("time [s]")
+    top.legend(loc="best", framealpha=0.9)
+    top.set_title(f"{figure.number} (replicated): {figure.system}, {figure.scenario}", fontsize=options.get("font_size", 9))
+    bottom.set_xlim(float(reference["t"].iloc[0]), float(reference["t"].iloc[-1]))
+    return fig
+
+
+def scheduling_figure(system: str, runs: dict, ranges: dict, options: dict):
+    """p = psi_s(x) of the standard and rho(x, x*) of the incremental controller over time,
+    for each scenario, against their ranges P; ``runs[(scenario, kind)]`` are DataFrames."""
+    _style(options)
+    scenarios = sorted({s for s, _ in runs}, key=lambda s: (s != "undisturbed", s))
+    fig, axes = plt.subplots(len(scenarios), 1, sharex=True, squeeze=False,
+                             figsize=(options.get("size", (6.4, 4.6))[0], 2.2 * len(scenarios)), constrained_layout=True)
+    for ax, scenario in zip(axes[:, 0], scenarios):
+        for kind, column, label in (("standard", "p", "p_s = psi_s(x), standard"),
+                                    ("incremental", "rho", "rho(x, x*), incremental")):
+            frame = runs.get((scenario, kind))
+            if frame is None:
+                continue
+            lo, hi = ranges[kind]
+            ax.plot(frame["t"], frame[column], color=COLORS[kind], lw=1.2, label=label)
+            ax.axhspan(lo, hi, color=COLORS[kind], alpha=0.08)
+            ax.axhline(lo, color=COLORS[kind], lw=0.6, ls=":")
+            ax.axhline(hi, color=COLORS[kind], lw=0.6, ls=":")
+        ax.set_ylabel("scheduling")
+        ax.set_title(f"{system}, {scenario} (shaded: P of each controller)", fontsize=options.get("font_size", 9))
+        ax.legend(loc="best", framealpha=0.9)
+    axes[-1, 0].set_xlabel("time [s]")
+    return fig
+
+
+def frozen_gain_figure(system: str, certificates: dict, options: dict):
+    """Frozen-parameter closed-loop H-infinity norm over P for each controller, against its
+    delivered gamma and its certified gamma; ``certificates[kind]`` is the artifact data."""
+    _style(options)
+    fig, ax = plt.subplots(figsize=tuple(options.get("size", (6.4, 4.6))), layout="constrained")
+    for kind, data in certificates.items():
+        grid = np.asarray(data["grid"])[:, 0]
+        ax.plot(grid, data["gains"], color=COLORS[kind], lw=1.4, label=f"{LABELS[kind]}: frozen ||.||_inf")
+        ax.axhline(float(data["gamma"]), color=COLORS[kind], ls="--", lw=1.0, label=f"{LABELS[kind]}: gamma")
+        ax.axhline(float(data["gamma_certified"]), color=COLORS[kind], ls=":", lw=1.0,
+                   label=f"{LABELS[kind]}: gamma certified")
+    ax.set_xlabel("frozen scheduling parameter p")
+    ax.set_ylabel("closed-loop L2 gain")
+    ax.set_title(f"{system}: frozen-parameter gains over P (each controller on its own P)",
+                 fontsize=options.get("font_size", 9))
+    fig.legend(loc="outside lower center", ncol=2, fontsize=options.get("font_size", 9) - 1, frameon=False)
+    return fig
+
+
+def save(fig, stem: str | Path, dpi: int = 200) -> list[Path]:
+    """Write ``stem.pdf`` and ``stem.png`` with fixed metadata (reproducible bytes), atomically."""
+    from .artifacts import _atomic_write
+    import io
+
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    written = []
+    for suffix, metadata in ((".pdf", {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None}),
+                             (".png", {"Software": None})):
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format=suffix[1:], dpi=dpi, metadata=metadata)
+        _atomic_write(stem.with_suffix(suffix), buffer.getvalue())
+        written.append(stem.with_suffix(suffix))
+    plt.close(fig)
+    return written
+
+
+def load_runs(results: Path, system: str, scenarios, kinds) -> dict:
+    """Simulation DataFrames, verified, by (scenario, kind)."""
+    return {(scenario, kind): read_artifact(results / "simulation" / system / scenario / f"{kind}.csv",
+                                            stage="simulation").data
+            for scenario in scenarios for kind in kinds}
+
+
+# --------------------------------------------------------------------------- stages
+
+
+def paper_figure_stage(results: str | Path, name: str, options: dict, output: str | Path) -> None:
+    """One of the paper's figures from the simulation artifacts -> ``{output}.pdf/.png``."""
+    figure = PAPER_FIGURES[name]
+    runs = {kind: frame for (_, kind), frame in load_runs(Path(results), figure.system, [figure.scenario],
+                                                          figure.kinds).items()}
+    units = read_artifact(Path(results) / "simulation" / figure.system / figure.scenario / f"{figure.kinds[0]}.csv",
+                          stage="simulation").meta["info"]["units"]
+    save(paper_figure(figure, runs, units, options), output, options.get("dpi", 200))
+
+
+def scheduling_figure_stage(results: str | Path, system: str, scenarios, options: dict, output: str | Path) -> None:
+    results = Path(results)
+    runs = load_runs(results, system, scenarios, ("standard", "incremental"))
+    ranges = {kind: tuple(read_artifact(results / "simulation" / system / scenarios[0] / f"{kind}.csv",
+                                        stage="simulation").meta["info"]["P"]) for kind in ("standard", "incremental")}
+    save(scheduling_figure(system, runs, ranges, options), output, options.get("dpi", 200))
+
+
+def frozen_gain_figure_stage(results: str | Path, system: str, options: dict, output: str | Path) -> None:
+    certificates = {kind: read_artifact(Path(results) / "certificates" / system / f"{kind}.npz",
+                                        stage="certificate").data for kind in ("standard", "incremental")}
+    save(frozen_gain_figure(system, certificates, options), output, options.get("dpi", 200))
