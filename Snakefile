@@ -25,3 +25,5 @@ rule all:
         tables("gamma"),
         tables("metrics"),
         all_figures(),
+        f"{RESULTS}/tables/table1_disk_parameters.csv",
+        f"{RESULTS}/replication.md",

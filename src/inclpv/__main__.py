@@ -64,6 +64,16 @@ def main(argv=None) -> int:
     p.add_argument("--options", default="{}", help="plotting options as JSON (config.yaml figures:)")
     p.add_argument("--output", required=True, help="output stem; .pdf and .png are written")
 
+    p = sub.add_parser("table-one", help="Table I of the paper (disk parameters) from a system file")
+    p.add_argument("--system-file", required=True)
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("replication", help="the replication summary results/replication.md")
+    p.add_argument("--gamma", required=True)
+    p.add_argument("--metrics", required=True)
+    p.add_argument("--output", required=True)
+    p.add_argument("figures", nargs="*")
+
     args = parser.parse_args(argv)
     from .errors import InclpvError
 
@@ -87,6 +97,14 @@ def _run(args) -> int:
             figures.scheduling_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
         else:
             figures.frozen_gain_figure_stage(args.results, args.system, options, args.output)
+        return 0
+    if args.stage in ("table-one", "replication"):
+        from . import report
+
+        if args.stage == "table-one":
+            report.table_one_stage(args.system_file, args.output)
+        else:
+            report.replication_stage(args.gamma, args.metrics, args.figures, args.output)
         return 0
     from . import stages
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
 
 __all__ = ["LPVController", "CONTROLLER_ARRAYS"]
@@ -53,12 +52,14 @@ class LPVController:
     def Dk(self):
         return self.matrices(self.vertices)[3]
 
-    def at(self, p) -> ct.StateSpace:
-        """The frozen controller at p as a python-control object (input ytilde, output u)."""
+    def at(self, p):
+        """The frozen controller at p as a python-control ``StateSpace`` (input ytilde, output u)."""
+        import control as ct
+
         A, B, C, D = self.matrices(p)
         return ct.ss(A, B, C, D, inputs=["ytilde"], outputs=["u"], name="K")
 
-    def vertex_systems(self) -> list[ct.StateSpace]:
+    def vertex_systems(self) -> list:
         return [self.at(v) for v in self.vertices]
 
     def arrays(self) -> dict[str, np.ndarray]:

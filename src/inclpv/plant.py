@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
 
 from .config import WEIGHTS, SystemSpec
@@ -32,14 +31,29 @@ Y_NAMES = ("ytilde",)
 PLANT_ARRAYS = ("vertices", "A", "A0", "Ap", "Bw", "Bu", "Cz", "Dzw", "Dzu", "Cy", "Dyw", "Dyu")
 
 
-def realize_weight(num, den, name: str, inputs: str, outputs: str) -> ct.StateSpace:
-    """State-space realization of ``num/den`` with each state scaled so ``|B_i| = |C_i|``."""
-    sys = ct.ss(ct.tf(list(num), list(den)))
-    A, B, C, D = (np.array(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+def balanced_realization(num, den):
+    """``(A, B, C, D)`` of the SISO transfer function ``num/den`` (scipy's ``tf2ss``), each
+    state scaled so that ``|B_i| = |C_i|`` (exact balance for first-order weights)."""
+    from scipy.signal import tf2ss
+
+    num, den = np.trim_zeros(np.asarray(num, float), "f"), np.trim_zeros(np.asarray(den, float), "f")
+    if len(den) == 1:  # a static gain: no states
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[-1] / den[0] if len(num) else 0.0]])
+    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in tf2ss(num, den))
     if A.size:
         b, c = np.abs(B[:, 0]), np.abs(C[0, :])
         t = np.where((b > 0) & (c > 0), np.sqrt(np.divide(c, b, out=np.ones_like(c), where=b > 0)), 1.0)
         A, B, C = (t[:, None] * A) / t[None, :], t[:, None] * B, C / t[None, :]
+    else:
+        A, B, C = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0))
+    return A, B, C, D.reshape(1, 1)
+
+
+def realize_weight(num, den, name: str, inputs: str, outputs: str):
+    """python-control state-space realization of ``num/den`` with ``|B_i| = |C_i|``."""
+    import control as ct
+
+    A, B, C, D = balanced_realization(num, den)
     return ct.ss(A, B, C, D, inputs=inputs, outputs=outputs, states=[f"x{i}" for i in range(A.shape[0])],
                  name=name)
 
@@ -77,9 +91,11 @@ class GeneralizedPlant:
         """``A(p)`` at a point (or stack of points) p."""
         return self.A0 + np.tensordot(np.asarray(p, dtype=float), self.Ap, axes=([-1], [0]))
 
-    def at(self, p) -> ct.StateSpace:
-        """The frozen-parameter LTI generalized plant at ``p`` as a python-control object,
-        inputs ``(r, d_i, u)`` and outputs ``(z1, z2, ytilde)``."""
+    def at(self, p):
+        """The frozen-parameter LTI generalized plant at ``p`` as a python-control
+        ``StateSpace``, inputs ``(r, d_i, u)`` and outputs ``(z1, z2, ytilde)``."""
+        import control as ct
+
         B = np.hstack([self.Bw, self.Bu])
         C = np.vstack([self.Cz, self.Cy])
         D = np.block([[self.Dzw, self.Dzu], [self.Dyw, self.Dyu]])
@@ -87,7 +103,7 @@ class GeneralizedPlant:
                      outputs=list(Z_NAMES + Y_NAMES), states=list(self.state_names),
                      name=f"{self.system}_{self.kind}")
 
-    def vertex_systems(self) -> list[ct.StateSpace]:
+    def vertex_systems(self) -> list:
         """python-control ``StateSpace`` objects at the vertices of P."""
         return [self.at(v) for v in self.vertices]
 
@@ -103,6 +119,8 @@ class GeneralizedPlant:
 
 def build_generalized_plant(spec: SystemSpec, model: LPVModel) -> GeneralizedPlant:
     """Interconnect the LPV model with the weights W1, W2, W3 and the filter M."""
+    import control as ct
+
     blocks = [realize_weight(*spec.weights["W3"], "W3", "d_i", "dw"),
               realize_weight(*spec.weights["M"], "M", "e", "ytilde"),
               realize_weight(*spec.weights["W1"], "W1", "ytilde", "z1"),

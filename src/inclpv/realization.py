@@ -27,7 +27,7 @@ import sympy as sp
 from .config import SystemSpec
 from .embedding import PathScheduling
 from .errors import InclpvError
-from .plant import realize_weight
+from .plant import balanced_realization
 from .controller import LPVController
 from .systems import NonlinearPlant, vectorize
 
@@ -50,9 +50,8 @@ class LTIFilter:
 
     @classmethod
     def from_tf(cls, num, den) -> "LTIFilter":
-        sys = realize_weight(num, den, "F", "in", "out")
-        return cls(np.asarray(sys.A, float), np.asarray(sys.B, float)[:, 0], np.asarray(sys.C, float)[0],
-                   float(np.asarray(sys.D)[0, 0]))
+        A, B, C, D = balanced_realization(num, den)
+        return cls(A, B[:, 0], C[0], float(D[0, 0]))
 
     @property
     def n(self) -> int:

@@ -83,3 +83,34 @@ for _name in list(PAPER_FIGURES) + [f"{s}_{k}" for s in SYSTEMS for k in ("sched
         input:
             f"{RESULTS}/figures/{_name}.pdf",
             f"{RESULTS}/figures/{_name}.png",
+
+
+rule table_one:
+    input:
+        system=f"{SYSTEMS_DIR}/disk.yaml",
+        code="src/inclpv/report.py",
+    output:
+        report(f"{RESULTS}/tables/table1_disk_parameters.csv", caption="../report/table.rst", category="Tables"),
+        f"{RESULTS}/tables/table1_disk_parameters.md",
+        f"{RESULTS}/tables/table1_disk_parameters.tex",
+        meta=f"{RESULTS}/tables/table1_disk_parameters.meta.json",
+    log:
+        f"{RESULTS}/logs/tables/table1.log",
+    shell:
+        '"{PY}" -m inclpv table-one --system-file {input.system} --output {output[0]} > {log} 2>&1 '
+        "|| {{ cat {log} >&2; exit 1; }}"
+
+
+rule replication:
+    input:
+        gamma=f"{RESULTS}/tables/gamma.csv",
+        metrics=f"{RESULTS}/tables/metrics.csv",
+        figures=[f for f in all_figures() if f.endswith(".png")],
+        code="src/inclpv/report.py",
+    output:
+        report(f"{RESULTS}/replication.md", caption="../report/table.rst", category="Summary"),
+    log:
+        f"{RESULTS}/logs/replication.log",
+    shell:
+        '"{PY}" -m inclpv replication --gamma {input.gamma} --metrics {input.metrics} --output {output} '
+        "{input.figures} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"

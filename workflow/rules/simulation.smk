@@ -36,7 +36,9 @@ rule metrics:
         systems=expand(f"{SYSTEMS_DIR}/{{system}}.yaml", system=SYSTEMS),
         code=code("metrics"),
     output:
-        tables("metrics"),
+        report(f"{RESULTS}/tables/metrics.csv", caption="../report/table.rst", category="Tables"),
+        f"{RESULTS}/tables/metrics.md",
+        f"{RESULTS}/tables/metrics.tex",
         meta=f"{RESULTS}/tables/metrics.meta.json",
     log:
         f"{RESULTS}/logs/tables/metrics.log",

@@ -60,7 +60,9 @@ rule gamma_table:
         systems=expand(f"{SYSTEMS_DIR}/{{system}}.yaml", system=SYSTEMS),
         code=code(),
     output:
-        tables("gamma"),
+        report(f"{RESULTS}/tables/gamma.csv", caption="../report/table.rst", category="Tables"),
+        f"{RESULTS}/tables/gamma.md",
+        f"{RESULTS}/tables/gamma.tex",
         meta=f"{RESULTS}/tables/gamma.meta.json",
     log:
         f"{RESULTS}/logs/tables/gamma.log",
