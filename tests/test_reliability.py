@@ -1,0 +1,115 @@
+"""The pipeline as a whole: interrupted runs recover, two runs from scratch give identical
+tables and figures, a corrupted artifact is refused by the next stage, and the notebooks
+run headlessly on the artifacts."""
+
+import hashlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from inclpv.artifacts import read_artifact, sidecar_path
+
+from .conftest import ROOT, snakemake
+
+
+def fresh_copy(tmp_path: Path) -> Path:
+    target = tmp_path / "repo"
+    target.mkdir()
+    for item in ("Snakefile", "workflow", "config", "src"):
+        source = ROOT / item
+        (shutil.copytree if source.is_dir() else shutil.copy2)(source, target / item)
+    return target
+
+
+def artifacts_in(workdir: Path):
+    for meta in (workdir / "results").rglob("*.meta.json"):
+        data = meta.with_name(json.loads(meta.read_text())["file"])
+        yield data
+
+
+def test_two_runs_from_scratch_are_identical(pipeline, tmp_path):
+    second = fresh_copy(tmp_path)
+    snakemake(second, "--cores", "2", "--quiet")
+    for name in ("gamma", "metrics", "embedding", "table1_disk_parameters"):
+        a = pd.read_csv(pipeline / "results" / "tables" / f"{name}.csv")
+        b = pd.read_csv(second / "results" / "tables" / f"{name}.csv")
+        assert list(a.columns) == list(b.columns)
+        for column in a.columns:
+            if a[column].dtype.kind == "f":
+                np.testing.assert_allclose(a[column], b[column], rtol=1e-9, atol=0, equal_nan=True, err_msg=column)
+            else:
+                assert a[column].equals(b[column]), column
+    for figure in (pipeline / "results" / "figures").iterdir():
+        other = second / "results" / "figures" / figure.name
+        assert hashlib.sha256(figure.read_bytes()).digest() == hashlib.sha256(other.read_bytes()).digest(), figure.name
+
+
+@pytest.mark.parametrize("kill", [signal.SIGTERM, signal.SIGKILL])
+def test_killed_run_recovers_and_every_artifact_verifies(tmp_path, kill):
+    workdir = fresh_copy(tmp_path)
+    env = {**os.environ, "PYTHONPATH": str(workdir / "src")}
+    rng = np.random.default_rng(int(kill))
+    for delay in rng.uniform(4.0, 25.0, size=2):  # two interruptions at random points of the run
+        run = subprocess.Popen([sys.executable, "-m", "snakemake", "--cores", "2", "--quiet"], cwd=workdir, env=env,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        time.sleep(delay)
+        os.killpg(run.pid, kill)  # the whole process group: snakemake and its running jobs
+        run.wait(timeout=60)
+        if kill == signal.SIGKILL:
+            shutil.rmtree(workdir / ".snakemake" / "locks", ignore_errors=True)  # a SIGKILL leaves the lock
+    # every artifact on disk at this point verifies against its sidecar: none is half-written
+    for data in artifacts_in(workdir):
+        read_artifact(data)
+    snakemake(workdir, "--cores", "2", "--quiet", "--rerun-incomplete")
+    assert "Nothing to be done" in snakemake(workdir, "-n").stdout
+    for data in artifacts_in(workdir):
+        read_artifact(data)
+    assert (workdir / "results" / "replication.md").exists()
+
+
+@pytest.mark.parametrize("damage, message", [
+    ("bytes", "does not match the SHA-256"),
+    ("sidecar", "sidecar incremental.meta.json missing"),
+    ("version", "artifact schema version"),
+])
+def test_next_stage_refuses_a_corrupted_artifact(pipeline, tmp_path, damage, message):
+    results = tmp_path / "results"
+    shutil.copytree(pipeline / "results" / "synthesis", results / "synthesis")
+    target = results / "synthesis" / "duffing" / "incremental.npz"
+    if damage == "bytes":
+        payload = bytearray(target.read_bytes())
+        payload[-100] ^= 0x01
+        target.write_bytes(bytes(payload))
+    elif damage == "sidecar":
+        sidecar_path(target).unlink()
+    else:
+        meta = json.loads(sidecar_path(target).read_text())
+        meta["artifact_schema_version"] += 1
+        sidecar_path(target).write_text(json.dumps(meta))
+    run = subprocess.run([sys.executable, "-m", "inclpv", "--config", str(pipeline / "config" / "config.yaml"),
+                          "certificate", "--synthesis", str(target), "--output", str(tmp_path / "c.npz")],
+                         capture_output=True, text=True, cwd=pipeline)
+    assert run.returncode == 1
+    assert "Traceback" not in run.stderr
+    assert message in run.stderr and "rebuild it: snakemake --cores 2 --forcerun" in run.stderr
+    assert not (tmp_path / "c.npz").exists()
+
+
+@pytest.mark.parametrize("notebook", sorted(p.name for p in (ROOT / "notebooks").glob("*.py")))
+def test_notebooks_run_headlessly_on_the_artifacts(pipeline, tmp_path, notebook):
+    import jupytext
+    from nbclient import NotebookClient
+
+    nb = jupytext.read(ROOT / "notebooks" / notebook)
+    NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(pipeline)}}).execute()
+    errors = [o for cell in nb.cells for o in cell.get("outputs", []) if o.get("output_type") == "error"]
+    assert not errors
