@@ -11,6 +11,11 @@ configfile: "config/config.yaml"
 
 # common.smk validates the config against workflow/schemas/ and finds the systems
 include: "workflow/rules/common.smk"
+wildcard_constraints:
+    system="|".join(SYSTEMS),
+    kind="|".join(KINDS),
+
+
 include: "workflow/rules/embedding.smk"
 include: "workflow/rules/synthesis.smk"
 include: "workflow/rules/simulation.smk"

@@ -62,7 +62,7 @@ def main(argv=None) -> int:
     p.add_argument("--scenarios", nargs="*", default=())
     p.add_argument("--results", default="results")
     p.add_argument("--options", default="{}", help="plotting options as JSON (config.yaml figures:)")
-    p.add_argument("--output", required=True, help="output stem; .pdf and .png are written")
+    p.add_argument("--output", required=True, help="the PDF to write; the PNG is written beside it")
 
     p = sub.add_parser("table-one", help="Table I of the paper (disk parameters) from a system file")
     p.add_argument("--system-file", required=True)
@@ -90,7 +90,10 @@ def _run(args) -> int:
 
         from . import figures
 
+        from pathlib import Path
+
         options = json.loads(args.options)
+        args.output = Path(args.output).with_suffix("")
         if args.kind == "paper":
             figures.paper_figure_stage(args.results, args.name, options, args.output)
         elif args.kind == "scheduling":

@@ -19,9 +19,6 @@ RESULTS = config["results_dir"]
 SYSTEMS_DIR = config["systems_dir"]
 
 
-wildcard_constraints:
-    system="|".join(SYSTEMS),
-    kind="|".join(KINDS),
 
 
 def code(*modules):
@@ -35,9 +32,9 @@ def system_config(wildcards):
 
 
 def settings(*sections):
-    """The config.yaml sections a rule uses, as a param: Snakemake reruns a job when its
-    params change, so editing one section reruns only the stages that read it (rules do
-    not declare config.yaml itself as an input)."""
+    """The config.yaml sections that a job reads, as a param. Snakemake reruns a job when its
+    params change, so editing one section reruns only the stages that read it; the rules do
+    not declare config.yaml itself as an input."""
     return {name: config[name] for name in sections}
 
 
@@ -58,3 +55,41 @@ def runs():
 
 def tables(name):
     return [f"{RESULTS}/tables/{name}.{ext}" for ext in ("csv", "md", "tex")]
+
+
+def table_outputs(name, in_report=True):
+    """Named outputs of a table rule: the CSV (in the HTML report) and its renderings."""
+    csv = f"{RESULTS}/tables/{name}.csv"
+    return {"csv": report(csv, caption="../report/table.rst", category="Tables") if in_report else csv,
+            "md": f"{RESULTS}/tables/{name}.md", "tex": f"{RESULTS}/tables/{name}.tex",
+            "meta": f"{RESULTS}/tables/{name}.meta.json"}
+
+
+def simulation_inputs(wildcards):
+    inputs = {"synthesis": f"{RESULTS}/synthesis/{wildcards.system}/{wildcards.kind}.npz"}
+    if wildcards.kind == "incremental":
+        inputs["observer"] = f"{RESULTS}/synthesis/{wildcards.system}/observer.npz"
+    return inputs
+
+
+# --- figures (workflow/rules/figures.smk)
+import json
+
+from inclpv.figures import PAPER_FIGURES
+
+FIGURE_OPTIONS = json.dumps(config["figures"])
+FIGURES = list(PAPER_FIGURES) + [f"{s}_{k}" for s in SYSTEMS for k in ("scheduling", "frozen_gain")]
+
+
+def figure_files(name, caption, category):
+    return {"png": report(f"{RESULTS}/figures/{name}.png", caption=f"../report/{caption}.rst", category=category),
+            "pdf": f"{RESULTS}/figures/{name}.pdf"}
+
+
+def paper_figure_inputs(wildcards):
+    figure = PAPER_FIGURES[wildcards.name]
+    return [f"{RESULTS}/simulation/{figure.system}/{figure.scenario}/{kind}.csv" for kind in figure.kinds]
+
+
+def all_figures():
+    return [f"{RESULTS}/figures/{name}.{ext}" for name in FIGURES for ext in ("pdf", "png")]

@@ -13,9 +13,10 @@ rule embedding:
     log:
         f"{RESULTS}/logs/embedding/{{system}}/{{kind}}.log",
     params:
+        py=PY,
         settings=settings("embedding"),
     shell:
-        '"{PY}" -m inclpv embedding --system {wildcards.system} --kind {wildcards.kind} '
+        '"{params.py}" -m inclpv embedding --system {wildcards.system} --kind {wildcards.kind} '
         "--output {output.data} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 
@@ -24,12 +25,12 @@ rule embedding_table:
         embedding_artifacts(),
         code=code(),
     output:
-        tables("embedding"),
-        meta=f"{RESULTS}/tables/embedding.meta.json",
+        **table_outputs("embedding"),
     log:
         f"{RESULTS}/logs/tables/embedding.log",
     params:
+        py=PY,
         artifacts=embedding_artifacts(),
     shell:
-        '"{PY}" -m inclpv embedding-table --output {output[0]} {params.artifacts} > {log} 2>&1 '
+        '"{params.py}" -m inclpv embedding-table --output {output.csv} {params.artifacts} > {log} 2>&1 '
         "|| {{ cat {log} >&2; exit 1; }}"

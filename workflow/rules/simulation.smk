@@ -2,13 +2,6 @@
 # in closed loop, every scenario of the paper, and the metrics the claims are checked by.
 
 
-def simulation_inputs(wildcards):
-    inputs = {"synthesis": f"{RESULTS}/synthesis/{wildcards.system}/{wildcards.kind}.npz"}
-    if wildcards.kind == "incremental":
-        inputs["observer"] = f"{RESULTS}/synthesis/{wildcards.system}/observer.npz"
-    return inputs
-
-
 rule simulation:
     input:
         unpack(simulation_inputs),
@@ -22,10 +15,11 @@ rule simulation:
     benchmark:
         f"{RESULTS}/benchmarks/simulation/{{system}}/{{scenario}}/{{kind}}.tsv"
     params:
+        py=PY,
         observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
         settings=settings("simulation", "embedding"),
     shell:
-        '"{PY}" -m inclpv simulation --system {wildcards.system} --scenario {wildcards.scenario} '
+        '"{params.py}" -m inclpv simulation --system {wildcards.system} --scenario {wildcards.scenario} '
         "--kind {wildcards.kind} --synthesis {input.synthesis} {params.observer} --output {output.data} "
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
@@ -36,14 +30,12 @@ rule metrics:
         systems=expand(f"{SYSTEMS_DIR}/{{system}}.yaml", system=SYSTEMS),
         code=code("metrics"),
     output:
-        report(f"{RESULTS}/tables/metrics.csv", caption="../report/table.rst", category="Tables"),
-        f"{RESULTS}/tables/metrics.md",
-        f"{RESULTS}/tables/metrics.tex",
-        meta=f"{RESULTS}/tables/metrics.meta.json",
+        **table_outputs("metrics"),
     log:
         f"{RESULTS}/logs/tables/metrics.log",
     params:
+        py=PY,
         runs=runs(),
         settings=settings("metrics"),
     shell:
-        '"{PY}" -m inclpv metrics --output {output[0]} {params.runs} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}'
+        '"{params.py}" -m inclpv metrics --output {output.csv} {params.runs} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}'

@@ -14,9 +14,10 @@ rule synthesis:
     benchmark:
         f"{RESULTS}/benchmarks/synthesis/{{system}}/{{kind}}.tsv"
     params:
+        py=PY,
         settings=settings("synthesis", "analysis"),
     shell:
-        '"{PY}" -m inclpv synthesis --embedding {input.embedding} --output {output.data} '
+        '"{params.py}" -m inclpv synthesis --embedding {input.embedding} --output {output.data} '
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 
@@ -30,9 +31,10 @@ rule certificate:
     log:
         f"{RESULTS}/logs/certificates/{{system}}/{{kind}}.log",
     params:
+        py=PY,
         settings=settings("synthesis", "analysis"),
     shell:
-        '"{PY}" -m inclpv certificate --synthesis {input.synthesis} --output {output.data} '
+        '"{params.py}" -m inclpv certificate --synthesis {input.synthesis} --output {output.data} '
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 
@@ -46,9 +48,10 @@ rule observer:
     log:
         f"{RESULTS}/logs/synthesis/{{system}}/observer.log",
     params:
+        py=PY,
         settings=settings("embedding", "synthesis"),
     shell:
-        '"{PY}" -m inclpv observer --system {wildcards.system} --output {output.data} '
+        '"{params.py}" -m inclpv observer --system {wildcards.system} --output {output.data} '
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 
@@ -60,12 +63,11 @@ rule gamma_table:
         systems=expand(f"{SYSTEMS_DIR}/{{system}}.yaml", system=SYSTEMS),
         code=code(),
     output:
-        report(f"{RESULTS}/tables/gamma.csv", caption="../report/table.rst", category="Tables"),
-        f"{RESULTS}/tables/gamma.md",
-        f"{RESULTS}/tables/gamma.tex",
-        meta=f"{RESULTS}/tables/gamma.meta.json",
+        **table_outputs("gamma"),
     log:
         f"{RESULTS}/logs/tables/gamma.log",
+    params:
+        py=PY,
     shell:
-        '"{PY}" -m inclpv gamma-table --output {output[0]} --synthesis {input.synthesis} '
+        '"{params.py}" -m inclpv gamma-table --output {output.csv} --synthesis {input.synthesis} '
         "--certificate {input.certificates} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
