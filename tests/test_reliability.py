@@ -44,6 +44,8 @@ def test_two_runs_from_scratch_are_identical(pipeline, tmp_path):
         b = pd.read_csv(second / "results" / "tables" / f"{name}.csv")
         assert list(a.columns) == list(b.columns)
         for column in a.columns:
+            if "seconds" in column:  # wall-clock measurements, not results
+                continue
             if a[column].dtype.kind == "f":
                 np.testing.assert_allclose(a[column], b[column], rtol=1e-9, atol=0, equal_nan=True, err_msg=column)
             else:

@@ -94,8 +94,8 @@ def scheduling_figure(system: str, runs: dict, ranges: dict, options: dict):
     for each scenario, against their ranges P; ``runs[(scenario, kind)]`` are DataFrames."""
     _style(options)
     scenarios = sorted({s for s, _ in runs}, key=lambda s: (s != "undisturbed", s))
-    fig, axes = plt.subplots(len(scenarios), 1, sharex=True, squeeze=False,
-                             figsize=(options.get("size", (6.4, 4.6))[0], 2.2 * len(scenarios)), constrained_layout=True)
+    fig, axes = plt.subplots(len(scenarios), 1, sharex=True, squeeze=False, layout="constrained",
+                             figsize=(options.get("size", (6.4, 4.6))[0], 0.6 + 2.2 * len(scenarios)))
     for ax, scenario in zip(axes[:, 0], scenarios):
         for kind, column, label in (("standard", "p", "p_s = psi_s(x), standard"),
                                     ("incremental", "rho", "rho(x, x*), incremental")):
@@ -109,8 +109,9 @@ def scheduling_figure(system: str, runs: dict, ranges: dict, options: dict):
             ax.axhline(hi, color=COLORS[kind], lw=0.6, ls=":")
         ax.set_ylabel("scheduling")
         ax.set_title(f"{system}, {scenario} (shaded: P of each controller)", fontsize=options.get("font_size", 9))
-        ax.legend(loc="best", framealpha=0.9)
     axes[-1, 0].set_xlabel("time [s]")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, frameon=False)
     return fig
 
 
