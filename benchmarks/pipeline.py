@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def snakemake(workdir: Path, *args) -> float:
     start = time.perf_counter()
     env = {**os.environ, "PYTHONPATH": str(workdir / "src")}
-    subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", "--quiet", *args], cwd=workdir, env=env,
+    subprocess.run([sys.executable, "-m", "snakemake", *args, "--cores", "2", "--quiet"], cwd=workdir, env=env,
                    check=True, capture_output=True)
     return time.perf_counter() - start
 

@@ -104,8 +104,9 @@ class IncrementalController:
         p = self.rho._psi_fn(x_star + lam[:, None] * (x - x_star))  # (nodes, n_p)
         return tuple(np.tensordot(w, m, axes=(0, 0)) for m in self.lpv.matrices(p))
 
-    def output_and_derivative(self, dxk, du, x, x_star, u_star):
-        Ak, Bk, Ck, Dk = self.matrices(x, x_star)
+    def output_and_derivative(self, dxk, du, rho, u_star):
+        """``u`` and ``dDxk/dt`` at the path-integrated scheduling ``rho = rho(x, x*)``."""
+        Ak, Bk, Ck, Dk = self.lpv.matrices(rho)
         return float(u_star + Ck[0] @ dxk + Dk[0, 0] * du), Ak @ dxk + Bk[:, 0] * du
 
 

@@ -74,7 +74,7 @@ class ClosedLoop:
             z[self.slices["s"]] = self.steady.initial(r0, z[self.slices["x"]])
         return z
 
-    def _evaluate(self, z, r):
+    def _evaluate(self, z, r, log: bool = False):
         s = self.slices
         x, xm, xk = z[s["x"]], z[s["m"]], z[s["k"]]
         y = float(self.plant.output(x))
@@ -86,9 +86,9 @@ class ClosedLoop:
             y_star = float(self.plant.output(x_star))
             e = y_star - y  # e - e*: the incremental controller acts on the increment
             du = self.controller.M.output(xm, e)
-            u, dxk = self.controller.output_and_derivative(xk, du, x, x_star, ubar - self.W3 * d_hat)
             rho = self.controller.rho(x, x_star)
-            p = self.controller.rho._psi_fn(x)
+            u, dxk = self.controller.output_and_derivative(xk, du, rho, ubar - self.W3 * d_hat)
+            p = self.controller.rho._psi_fn(x) if log else None  # logged only
         else:
             x_star, y_star, d_hat, rho, dzs = np.full_like(x, np.nan), np.nan, np.nan, np.array([np.nan]), None
             e = r - y
@@ -115,7 +115,7 @@ class ClosedLoop:
         return self._evaluate(z, r)[0]
 
     def signals(self, z, r) -> dict:
-        return self._evaluate(z, r)[1]
+        return self._evaluate(z, r, log=True)[1]
 
 
 def simulate(loop: ClosedLoop, settings: SimulationSettings, spec: SystemSpec):
