@@ -60,3 +60,20 @@ def test_bad_config_stops_with_one_message(workdir, tmp_path):
     assert "Traceback" not in output
     assert "inclpv: configuration error: config/systems/duffing.yaml: embedding.incremental.range.p: min 2 > max 0" \
         in output
+
+
+def test_a_plotting_option_reruns_only_the_figures(workdir, tmp_path):
+    copy = tmp_path / "repo"
+    shutil.copytree(workdir, copy, ignore=shutil.ignore_patterns(".snakemake"))
+    shutil.copytree(workdir / ".snakemake", copy / ".snakemake", ignore=shutil.ignore_patterns("locks"))
+    config = copy / "config" / "config.yaml"
+    config.write_text(config.read_text().replace("dpi: 200", "dpi: 150"))
+    plan = snakemake(copy, "-n", "--printshellcmds").stdout
+    shell = [line for line in plan.splitlines() if "-m inclpv" in line]
+    assert shell and all(" -m inclpv figure " in line or " -m inclpv replication " in line for line in shell), plan
+
+
+def test_the_html_report_builds(workdir):
+    snakemake(workdir, "--report", "results/report.html")
+    html = (workdir / "results" / "report.html").read_text(errors="ignore")
+    assert "duffing_disturbed" in html and "gamma.csv" in html
