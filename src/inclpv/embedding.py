@@ -365,7 +365,7 @@ class PathScheduling:
         if len(deps) == 1:
             s = deps[0]
             antiderivative = sp.integrate(sp.piecewise_fold(expr.rewrite(sp.Piecewise)), s)
-            G = sp.lambdify([s], antiderivative, modules=["scipy", "numpy"])
+            G = vectorize([antiderivative], [s])
             if not antiderivative.has(sp.Integral) and self._evaluates(G):
                 j = self.symbols.index(s)
                 self.methods.append("divided_difference")
@@ -376,7 +376,7 @@ class PathScheduling:
     @staticmethod
     def _evaluates(G) -> bool:
         try:
-            return bool(np.all(np.isfinite(np.asarray(G(np.linspace(-3.0, 3.0, 7)), float))))
+            return bool(np.all(np.isfinite(G(np.linspace(-3.0, 3.0, 7)[:, None]))))
         except Exception:  # noqa: BLE001 - any failure means: use quadrature instead
             return False
 
@@ -384,8 +384,12 @@ class PathScheduling:
         a, b = x[..., j], xs[..., j]
         delta = a - b
         small = np.abs(delta) < self.SMALL * (1 + np.abs(a) + np.abs(b))
+        if x.ndim == 1:  # one point (an integrator's right-hand side): no array work
+            if small:
+                return self.quadrature(x, xs)[i]
+            return (G(a[None])[0] - G(b[None])[0]) / delta
         with np.errstate(divide="ignore", invalid="ignore"):
-            rho = (np.asarray(G(a), float) - np.asarray(G(b), float)) / delta
+            rho = (G(a[..., None])[..., 0] - G(b[..., None])[..., 0]) / delta
         if np.any(small):
             rho = np.where(small, self.quadrature(x, xs)[..., i], rho)
         return rho

@@ -26,13 +26,26 @@ def vectorize(exprs, symbols):
     """Numerical function of ``exprs`` (a sequence of sympy expressions) over ``symbols``.
 
     The returned function maps an array ``X`` of shape ``(..., len(symbols))`` to an array
-    of shape ``(..., len(exprs))``; constant expressions broadcast.
+    of shape ``(..., len(exprs))``; constant expressions broadcast. A single point (1-D
+    ``X``, as inside an integrator's right-hand side) is evaluated by a ``math``-module
+    function, an order of magnitude faster than numpy on 0-d arrays; where an expression
+    has no ``math`` form, numpy serves that case too.
     """
     exprs = list(exprs)
     fn = sp.lambdify(list(symbols), exprs, modules=["scipy", "numpy"])
+    try:
+        scalar = sp.lambdify(list(symbols), exprs, modules="math")
+        scalar(*[0.5] * len(symbols))
+    except Exception:  # noqa: BLE001 - no math form (e.g. a special function): numpy only
+        scalar = None
 
     def evaluate(X):
         X = np.asarray(X, dtype=float)
+        if scalar is not None and X.ndim == 1:
+            try:
+                return np.array(scalar(*X), dtype=float)
+            except (ValueError, ZeroDivisionError, OverflowError):
+                pass  # e.g. a removable singularity at this point: numpy handles it
         with np.errstate(divide="ignore", invalid="ignore"):
             values = fn(*np.moveaxis(X, -1, 0))
         return np.stack([np.broadcast_to(np.asarray(v, dtype=float), X.shape[:-1]) for v in values], axis=-1)
