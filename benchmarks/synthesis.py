@@ -13,11 +13,9 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import replace
 from pathlib import Path
 
 import cvxpy as cp
-import numpy as np
 
 from inclpv.analysis import certify_polytopic, frozen_gains, frozen_lti_lower_bound, parameter_grid
 from inclpv.config import KINDS, load_global_config

@@ -1,7 +1,5 @@
 """Differential and standard embeddings: identities, ranges, refusals, and rho."""
 
-import warnings
-
 import numpy as np
 import pytest
 import sympy as sp

@@ -3,7 +3,6 @@ closed-loop equilibrium."""
 
 import numpy as np
 import pytest
-import sympy as sp
 
 from inclpv.realization import RealizationError, steady_state_generator
 from inclpv.simulation import build_closed_loop

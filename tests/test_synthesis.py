@@ -14,8 +14,7 @@ from inclpv.analysis import (bounded_real_lmi, certify_polytopic, closed_loop_ma
 from inclpv.config import KINDS
 from inclpv.observer import certified_decay_rate, design_observer
 from inclpv.stages import _CertifySettings
-from inclpv.synthesis import (SynthesisError, _reconstruct, closed_loop_lyapunov, reduced_lmis, synthesize,
-                              synthesize_at)
+from inclpv.synthesis import SynthesisError, closed_loop_lyapunov, reduced_lmis, synthesize, synthesize_at
 
 from .conftest import SYSTEM_NAMES
 
@@ -44,15 +43,11 @@ def test_reconstructed_controller_satisfies_the_closed_loop_lmi(key, generalized
     N, M = U * np.sqrt(s), Vt.T * np.sqrt(s)
     Xcl = closed_loop_lyapunov(result.X, result.Y, M, N)
     assert np.linalg.eigvalsh(Xcl)[0] > 0
-    # the controller realisation depends on M, N only through a state similarity: use its own
-    point = {"X": result.X, "Y": result.Y}
     for vertex in plant.vertices:
         A, B, C, D = closed_loop_matrices(plant, result.controller, vertex)
         assert np.linalg.eigvals(A).real.max() < 0
-    # rebuild from the LMI variables implied by the controller and check the LMI with X_cl
-    info = result.info
-    assert info["reconstruction_max_relative_eigenvalue"] < 1e-8
-    assert info["lmi_max_relative_eigenvalue"] < 0
+        lmi = bounded_real_lmi(A, B, C, D, Xcl, result.gamma)
+        assert np.linalg.eigvalsh(lmi).max() / np.abs(lmi).max() < 1e-12
 
 
 @pytest.mark.parametrize("key", KEYS)

@@ -360,7 +360,6 @@ class PathScheduling:
             path = {s: st + lam * (s - st) for s, st in zip(self.symbols, stars)}
             integral = sp.expand(sp.integrate(sp.expand(expr.xreplace(path)), (lam, 0, 1)))
             fn = sp.lambdify([*self.symbols, *stars], integral, modules="numpy")
-            n = len(self.symbols)
             return lambda x, xs, i: np.broadcast_to(fn(*np.moveaxis(x, -1, 0), *np.moveaxis(xs, -1, 0)), x.shape[:-1])
         if len(deps) == 1:
             s = deps[0]
