@@ -39,11 +39,20 @@ def test_rerun_has_nothing_to_do(workdir):
     assert "Nothing to be done" in snakemake(workdir, "-n").stdout
 
 
-def test_changing_one_system_reruns_only_that_system(workdir):
+def copy_of_the_run(workdir, tmp_path):
+    """A copy of a finished run with its Snakemake metadata: edits to it leave the shared run intact."""
+    copy = tmp_path / "repo"
+    shutil.copytree(workdir, copy, ignore=shutil.ignore_patterns(".snakemake"))
+    shutil.copytree(workdir / ".snakemake", copy / ".snakemake", ignore=shutil.ignore_patterns("locks"))
+    return copy
+
+
+def test_changing_one_system_reruns_only_that_system(workdir, tmp_path):
+    copy = copy_of_the_run(workdir, tmp_path)
     time.sleep(1.1)
-    path = workdir / "config" / "systems" / "disk.yaml"
+    path = copy / "config" / "systems" / "disk.yaml"
     path.write_text(path.read_text() + "# edited\n")  # content, not just mtime: snakemake checksums inputs
-    plan = snakemake(workdir, "-n", "--printshellcmds").stdout
+    plan = snakemake(copy, "-n", "--printshellcmds").stdout
     assert "--system disk" in plan
     assert "--system duffing" not in plan and "--system scorletti" not in plan
     assert "embedding-table" in plan
@@ -63,9 +72,7 @@ def test_bad_config_stops_with_one_message(workdir, tmp_path):
 
 
 def test_a_plotting_option_reruns_only_the_figures(workdir, tmp_path):
-    copy = tmp_path / "repo"
-    shutil.copytree(workdir, copy, ignore=shutil.ignore_patterns(".snakemake"))
-    shutil.copytree(workdir / ".snakemake", copy / ".snakemake", ignore=shutil.ignore_patterns("locks"))
+    copy = copy_of_the_run(workdir, tmp_path)
     config = copy / "config" / "config.yaml"
     config.write_text(config.read_text().replace("dpi: 200", "dpi: 150"))
     plan = snakemake(copy, "-n", "--printshellcmds").stdout
