@@ -32,6 +32,12 @@ class LPVController:
     def matrices(self, p):
         """``(Ak, Bk, Ck, Dk)`` at a point p (or a stack of points, shape ``(..., n_p)``)."""
         p = np.asarray(p, dtype=float)
+        if p.ndim == 1:  # one point (inside an integrator's right-hand side): no tensordot overhead
+            out = [self.Ak0.copy(), self.Bk0.copy(), self.Ck0.copy(), self.Dk0.copy()]
+            for i, value in enumerate(p.tolist()):
+                for m, slope in zip(out, (self.Akp, self.Bkp, self.Ckp, self.Dkp)):
+                    m += value * slope[i]
+            return tuple(out)
         return tuple(base + np.tensordot(p, slope, axes=([-1], [0]))
                      for base, slope in ((self.Ak0, self.Akp), (self.Bk0, self.Bkp),
                                          (self.Ck0, self.Ckp), (self.Dk0, self.Dkp)))

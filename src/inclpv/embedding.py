@@ -323,7 +323,10 @@ class PathScheduling:
         self._forms = [self._closed_form(expr) for expr in self.psi]
 
     def __call__(self, x, x_star) -> np.ndarray:
-        x, x_star = np.broadcast_arrays(np.asarray(x, float), np.asarray(x_star, float))
+        x, x_star = np.asarray(x, float), np.asarray(x_star, float)
+        if x.ndim == 1 and x_star.ndim == 1 and None not in self._forms:  # one point: no array work
+            return np.array([form(x, x_star, i) for i, form in enumerate(self._forms)], dtype=float)
+        x, x_star = np.broadcast_arrays(x, x_star)
         quad = None
         out = []
         for i, form in enumerate(self._forms):
@@ -360,7 +363,14 @@ class PathScheduling:
             path = {s: st + lam * (s - st) for s, st in zip(self.symbols, stars)}
             integral = sp.expand(sp.integrate(sp.expand(expr.xreplace(path)), (lam, 0, 1)))
             fn = sp.lambdify([*self.symbols, *stars], integral, modules="numpy")
-            return lambda x, xs, i: np.broadcast_to(fn(*np.moveaxis(x, -1, 0), *np.moveaxis(xs, -1, 0)), x.shape[:-1])
+            scalar = sp.lambdify([*self.symbols, *stars], integral, modules="math")
+
+            def polynomial(x, xs, i):
+                if x.ndim == 1:  # one point: math, not numpy on 0-d arrays
+                    return scalar(*x.tolist(), *xs.tolist())
+                return np.broadcast_to(fn(*np.moveaxis(x, -1, 0), *np.moveaxis(xs, -1, 0)), x.shape[:-1])
+
+            return polynomial
         if len(deps) == 1:
             s = deps[0]
             antiderivative = sp.integrate(sp.piecewise_fold(expr.rewrite(sp.Piecewise)), s)
