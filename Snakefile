@@ -20,6 +20,8 @@ include: "workflow/rules/embedding.smk"
 include: "workflow/rules/synthesis.smk"
 include: "workflow/rules/simulation.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/incremental_gain.smk"
+include: "workflow/rules/sweep.smk"
 
 
 rule all:

@@ -65,3 +65,31 @@ figures:
   size: [6.4, 4.6]
   dpi: 200
   font_size: 9
+
+incremental_gain:
+  # Empirical incremental L2-gain ||z - z~|| / ||w - w~|| (snakemake --cores 2 incremental_gain):
+  # seeded random pairs per system and controller kind, five families in turn
+  pairs: 20
+  seed: 20212
+  # Nelder-Mead evaluations of each of the two worst-case searches (from the best random
+  # pair, and from the worst linearized rest point)
+  search_evaluations: 20
+  # the local search's first change of w: this fraction of the half ranges of r and d_i
+  search_amplitude: 0.05
+  # rest points (r, d_i) at which the closed loop is linearized: points along r and d_i
+  operating_grid: [9, 3]
+  # integrator of the pairs (both runs in one ODE): LSODA; scipy's BDF takes 50x more
+  # steps on these loops near rest
+  method: LSODA
+  rtol: 1.0e-7
+  atol: 1.0e-10
+
+sweep:
+  # snakemake --cores 2 sweep: the scenario's input disturbance d_i and reference levels
+  # scaled by every pair of factors, for these systems and both controller kinds
+  systems: [duffing, disk]
+  scenario: disturbed
+  disturbance_factors: {start: 0.0, stop: 2.0, count: 9}
+  reference_factors: {start: 0.5, stop: 1.5, count: 3}
+  # sweep points simulated by one job (one SLURM job on a cluster)
+  points_per_job: 9

@@ -48,3 +48,11 @@ scenarios:
     reference: [[0, 0.0], [10, pi/2], [20, 0.0], [30, -pi/2], [40, 0.0]]
     disturbance: 100                     # W3*d_i = 50 V, added before saturation
     saturation: 10
+# Empirical incremental gain (inclpv.incremental_gain): no input saturation in the
+# generalized plant; r in [-2, 2] rad, d_i in [-20, 20] (W3 d_i up to 10 V).
+incremental_gain:
+  horizon: 10
+  operating_point: 0
+  reference: [-2, 2]
+  disturbance: [-20, 20]
+  bandwidth: 20

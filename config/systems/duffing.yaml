@@ -43,3 +43,11 @@ scenarios:
     horizon: 30
     reference: [[0, 0.0], [5, 0.5]]
     disturbance: -32/3                   # d_i; W3*d_i = -16 N at the plant input
+# Empirical incremental gain (inclpv.incremental_gain): pairs of runs of 10 s from rest at
+# r* = 0, r drawn in [-0.8, 0.8] m, d_i in [-8, 8] (W3 d_i up to 12 N), noise up to 20 rad/s.
+incremental_gain:
+  horizon: 10
+  operating_point: 0
+  reference: [-0.8, 0.8]
+  disturbance: [-8, 8]
+  bandwidth: 20

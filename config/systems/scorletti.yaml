@@ -47,3 +47,11 @@ scenarios:
     reference: [[0, 0.0], [1, 1.0], [3, 2.5], [5, 1.0], [7, -1.0], [9, -2.5], [11, 0.0]]
     disturbance: 5                       # W3*d_i = 0.5 at the plant input
     prefilter: 1000/(s + 1000)
+# Empirical incremental gain (inclpv.incremental_gain): a faster loop, shorter runs; r kept
+# in |x1| <= 1.5, below the band 1.66 < |x1| < 5/3 where psi leaves P = [-0.3, 2].
+incremental_gain:
+  horizon: 3
+  operating_point: 0
+  reference: [-1.5, 1.5]
+  disturbance: [-2, 2]
+  bandwidth: 200

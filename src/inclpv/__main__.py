@@ -55,8 +55,33 @@ def main(argv=None) -> int:
     p.add_argument("--output", required=True)
     p.add_argument("inputs", nargs="+")
 
+    p = sub.add_parser("incremental-gain", help="empirical incremental gain of one closed loop")
+    p.add_argument("--system", required=True)
+    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--synthesis", required=True)
+    p.add_argument("--certificate", required=True)
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("incremental-gain-table", help="the incremental-gain table")
+    p.add_argument("--output", required=True)
+    p.add_argument("inputs", nargs="+")
+
+    p = sub.add_parser("sweep", help="one chunk of the disturbance/reference sweep")
+    p.add_argument("--system", required=True)
+    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--chunk", required=True, type=int)
+    p.add_argument("--synthesis", required=True)
+    p.add_argument("--observer")
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("sweep-table", help="the sweep table and its failure onsets")
+    p.add_argument("--output", required=True)
+    p.add_argument("--summary", required=True)
+    p.add_argument("inputs", nargs="+")
+
     p = sub.add_parser("figure", help="one figure from the artifacts (never recomputes a stage)")
-    p.add_argument("--kind", required=True, choices=("paper", "scheduling", "frozen-gain"))
+    p.add_argument("--kind", required=True, choices=("paper", "scheduling", "frozen-gain", "incremental-gain",
+                                                     "sweep"))
     p.add_argument("--name", help="paper figure name, e.g. duffing_disturbed")
     p.add_argument("--system")
     p.add_argument("--scenarios", nargs="*", default=())
@@ -98,6 +123,10 @@ def _run(args) -> int:
             figures.paper_figure_stage(args.results, args.name, options, args.output)
         elif args.kind == "scheduling":
             figures.scheduling_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
+        elif args.kind == "incremental-gain":
+            figures.incremental_gain_figure_stage(args.results, options, args.output)
+        elif args.kind == "sweep":
+            figures.sweep_figure_stage(args.results, options, args.output)
         else:
             figures.frozen_gain_figure_stage(args.results, args.system, options, args.output)
         return 0
@@ -132,6 +161,16 @@ def _run(args) -> int:
                                 args.observer)
     elif args.stage == "metrics":
         stages.metrics_stage(args.config, args.inputs, args.output)
+    elif args.stage == "incremental-gain":
+        stages.incremental_gain_stage(args.config, args.system, args.kind, args.synthesis, args.certificate,
+                                      args.output)
+    elif args.stage == "incremental-gain-table":
+        stages.incremental_gain_table_stage(args.inputs, args.output)
+    elif args.stage == "sweep":
+        stages.sweep_stage(args.config, args.system, args.kind, args.chunk, args.synthesis, args.output,
+                           args.observer)
+    elif args.stage == "sweep-table":
+        stages.sweep_table_stage(args.config, args.inputs, args.output, args.summary)
     elif args.stage == "gamma-table":
         stages.gamma_table_stage(args.config, args.synthesis, args.certificate, args.output)
     return 0

@@ -14,6 +14,7 @@ from functools import cache
 from pathlib import Path
 
 import jsonschema
+import numpy as np
 import sympy as sp
 import yaml
 
@@ -112,6 +113,69 @@ class MetricsSettings:
 
 
 @dataclass(frozen=True)
+class GainSettings:
+    """The incremental-gain measurement (``incremental_gain:`` in config.yaml)."""
+
+    pairs: int
+    seed: int
+    search_evaluations: int
+    search_amplitude: float
+    operating_grid: tuple[int, int]
+    method: str
+    rtol: float
+    atol: float
+
+
+@dataclass(frozen=True)
+class FactorRange:
+    """``count`` factors evenly from ``start`` to ``stop``."""
+
+    start: float
+    stop: float
+    count: int
+
+    def values(self) -> list[float]:
+        return [float(v) for v in np.linspace(self.start, self.stop, self.count)]
+
+
+@dataclass(frozen=True)
+class SweepSettings:
+    """The disturbance/reference sweep (``sweep:`` in config.yaml): the scenario's d_i and
+    reference levels times every pair of factors, ``points_per_job`` points per job."""
+
+    systems: tuple[str, ...]
+    scenario: str
+    disturbance_factors: FactorRange
+    reference_factors: FactorRange
+    points_per_job: int
+
+    def points(self) -> list[tuple[int, float, float]]:
+        """``(index, disturbance factor, reference factor)`` of every sweep point."""
+        grid = [(d, r) for r in self.reference_factors.values() for d in self.disturbance_factors.values()]
+        return [(k, d, r) for k, (d, r) in enumerate(grid)]
+
+    @property
+    def jobs(self) -> int:
+        return -(-len(self.points()) // self.points_per_job)
+
+    def chunk(self, index: int) -> list[tuple[int, float, float]]:
+        if not 0 <= index < self.jobs:
+            raise ConfigError(f"sweep: no chunk {index} (have 0 .. {self.jobs - 1})")
+        return self.points()[index * self.points_per_job:(index + 1) * self.points_per_job]
+
+
+@dataclass(frozen=True)
+class GainExcitation:
+    """A system's ``incremental_gain:`` section: what the test pairs are drawn from."""
+
+    horizon: float
+    operating_point: float
+    reference: tuple[float, float]
+    disturbance: tuple[float, float]
+    bandwidth: float
+
+
+@dataclass(frozen=True)
 class GlobalConfig:
     """The global settings of ``config/config.yaml``."""
 
@@ -123,6 +187,8 @@ class GlobalConfig:
     analysis: AnalysisSettings
     simulation: SimulationSettings
     metrics: MetricsSettings
+    incremental_gain: GainSettings
+    sweep: SweepSettings
     raw: dict = field(repr=False)
 
 
@@ -179,6 +245,7 @@ class SystemSpec:
     targets: dict[str, float]
     scenarios: dict[str, ScenarioSpec]
     raw: dict = field(repr=False)
+    incremental_gain: GainExcitation | None = None
 
     @property
     def states(self) -> tuple[str, ...]:
@@ -212,6 +279,12 @@ def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") 
         analysis=AnalysisSettings(**raw["analysis"]),
         simulation=SimulationSettings(**raw["simulation"]),
         metrics=MetricsSettings(**raw["metrics"]),
+        incremental_gain=GainSettings(**(raw["incremental_gain"] | {"operating_grid":
+                                                                   tuple(raw["incremental_gain"]["operating_grid"])})),
+        sweep=SweepSettings(systems=tuple(raw["sweep"]["systems"]), scenario=raw["sweep"]["scenario"],
+                            disturbance_factors=FactorRange(**raw["sweep"]["disturbance_factors"]),
+                            reference_factors=FactorRange(**raw["sweep"]["reference_factors"]),
+                            points_per_job=raw["sweep"]["points_per_job"]),
         raw=raw,
     )
 
@@ -225,6 +298,17 @@ def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
     if not files:
         raise ConfigError(f"{systems_dir}: no system files (*.yaml) found")
     return {spec.name: spec for spec in map(load_system, files)}
+
+
+def check_sweep(sweep: SweepSettings, specs: dict[str, SystemSpec], only: str | None = None) -> None:
+    """The sweep's systems (or just ``only``, which must be one of them) exist and have its scenario."""
+    if only is not None and only not in sweep.systems:
+        raise ConfigError(f"config.yaml: sweep.systems: {only!r} is not swept (sweep.systems = {list(sweep.systems)})")
+    for name in [only] if only is not None else sweep.systems:
+        if name not in specs:
+            raise ConfigError(f"config.yaml: sweep.systems: no system {name!r} (have {sorted(specs)})")
+        if sweep.scenario not in specs[name].scenarios:
+            raise ConfigError(f"config.yaml: sweep.scenario: system {name!r} has no scenario {sweep.scenario!r}")
 
 
 def load_system(path: str | Path) -> SystemSpec:
@@ -396,6 +480,20 @@ def _build_system(path: Path, raw: dict) -> SystemSpec:
         targets=dict(raw["targets"]["gamma"]),
         scenarios=scenarios,
         raw=raw,
+        incremental_gain=_gain_excitation(check, raw.get("incremental_gain"), parameters),
+    )
+
+
+def _gain_excitation(check: _Checker, raw: dict | None, parameters) -> GainExcitation | None:
+    if raw is None:
+        return None
+    key = "incremental_gain"
+    return GainExcitation(
+        horizon=float(raw["horizon"]),
+        operating_point=check.number(f"{key}.operating_point", raw.get("operating_point", 0), parameters),
+        reference=check.interval(f"{key}.reference", raw["reference"], parameters, strict=True),
+        disturbance=check.interval(f"{key}.disturbance", raw["disturbance"], parameters, strict=True),
+        bandwidth=float(raw["bandwidth"]),
     )
 
 

@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 from .artifacts import read_artifact  # noqa: E402
 
 __all__ = ["PaperFigure", "PAPER_FIGURES", "COLORS", "paper_figure", "scheduling_figure", "frozen_gain_figure",
-           "save"]
+           "incremental_gain_figure", "sweep_figure", "save"]
 
 COLORS = {"standard": (0.0, 0.447, 0.741), "incremental": (0.85, 0.325, 0.098), "reference": (0.929, 0.694, 0.125)}
 LABELS = {"standard": "standard LPV", "incremental": "incremental"}
@@ -134,6 +134,82 @@ def frozen_gain_figure(system: str, certificates: dict, options: dict):
     return fig
 
 
+FAMILY_MARKERS = {"step": "o", "ramp": "s", "noise": "^", "offset": "D", "steady_state": "v",
+                  "search_random": "x", "search_local": "+"}
+
+
+def incremental_gain_figure(summary, pairs: dict, options: dict):
+    """Ratios ``||z - z~|| / ||w - w~||`` of every valid pair (by family) per system and
+    controller, against the certified (solid) and delivered (dashed) gamma, with the
+    largest gain of the linearized loop at a rest point (star)."""
+    _style(options)
+    systems = list(dict.fromkeys(summary["system"]))
+    fig, axes = plt.subplots(1, len(systems), figsize=tuple(options.get("size", (6.4, 4.6))), layout="constrained",
+                             squeeze=False)
+    rng = np.random.default_rng(0)  # jitter only; fixed for identical files
+    for ax, system in zip(axes[0], systems):
+        for x, kind in enumerate(("standard", "incremental")):
+            row = summary[(summary["system"] == system) & (summary["kind"] == kind)]
+            if not len(row):
+                continue
+            row = row.iloc[0]
+            frame = pairs[system, kind]
+            frame = frame[frame["valid"].astype(bool)]
+            for family, group in frame.groupby("family"):
+                ax.scatter(x + rng.uniform(-0.25, 0.25, len(group)), group["ratio"], s=9, lw=0.8,
+                           marker=FAMILY_MARKERS.get(family, "."), color=COLORS[kind], alpha=0.7,
+                           label=family if x == 0 and ax is axes[0][0] else None)
+            ax.hlines(row["gamma_certified"], x - 0.4, x + 0.4, color=COLORS[kind], lw=1.6)
+            ax.hlines(row["gamma"], x - 0.4, x + 0.4, color=COLORS[kind], lw=1.0, ls="--")
+            if np.isfinite(row["max_local_gain"]):
+                ax.plot(x, row["max_local_gain"], marker="*", ms=10, color="black", ls="none")
+        ax.set_xticks([0, 1], [LABELS["standard"], LABELS["incremental"]])
+        ax.set_xlim(-0.6, 1.6)
+        ax.set_title(system, fontsize=options.get("font_size", 9))
+    axes[0][0].set_ylabel("||z - z~||_2 / ||w - w~||_2")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    handles += [plt.Line2D([], [], color="gray", lw=1.6), plt.Line2D([], [], color="gray", lw=1.0, ls="--"),
+                plt.Line2D([], [], color="black", marker="*", ls="none")]
+    labels += ["gamma certified", "gamma delivered", "max gain of the linearized loop"]
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, frameon=False,
+               fontsize=options.get("font_size", 9) - 1)
+    return fig
+
+
+def sweep_figure(table, options: dict):
+    """Tail oscillation (peak-to-peak of y - r, log scale) against the input disturbance,
+    per system; one line per controller and reference factor; open markers where a run
+    does not settle on every step."""
+    _style(options)
+    systems = list(dict.fromkeys(table["system"]))
+    fig, axes = plt.subplots(len(systems), 1, figsize=tuple(options.get("size", (6.4, 4.6))), layout="constrained",
+                             squeeze=False)
+    styles = ["-", "--", ":", "-."]
+    for ax, system in zip(axes[:, 0], systems):
+        data = table[table["system"] == system]
+        factors = sorted(data["reference_factor"].unique())
+        for kind in ("standard", "incremental"):
+            for k, factor in enumerate(factors):
+                group = data[(data["kind"] == kind) & (data["reference_factor"] == factor)].sort_values("disturbance")
+                p2p = np.maximum(group["oscillation_p2p"].to_numpy(float), 1e-12)
+                settled = group["settled_all_steps"].astype(bool).to_numpy()
+                ax.plot(group["disturbance"], p2p, color=COLORS[kind], ls=styles[k % len(styles)], lw=1.1,
+                        label=f"{LABELS[kind]}, reference x {factor:g}")
+                ax.scatter(group["disturbance"][settled], p2p[settled], color=COLORS[kind], s=12)
+                ax.scatter(group["disturbance"][~settled], p2p[~settled], facecolors="none", edgecolors=COLORS[kind],
+                           s=22)
+        ax.set_yscale("log")
+        ax.set_ylabel("tail p2p of y - r")
+        ax.set_title(system, fontsize=options.get("font_size", 9))
+    axes[-1, 0].set_xlabel("input disturbance d_i")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    handles.append(plt.Line2D([], [], color="gray", marker="o", mfc="none", ls="none"))
+    labels.append("does not settle on every step")
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, frameon=False,
+               fontsize=options.get("font_size", 9) - 1)
+    return fig
+
+
 def save(fig, stem: str | Path, dpi: int = 200) -> list[Path]:
     """Write ``stem.pdf`` and ``stem.png`` with fixed metadata (reproducible bytes), atomically."""
     from .artifacts import _atomic_write
@@ -184,3 +260,16 @@ def frozen_gain_figure_stage(results: str | Path, system: str, options: dict, ou
     certificates = {kind: read_artifact(Path(results) / "certificates" / system / f"{kind}.npz",
                                         stage="certificate").data for kind in ("standard", "incremental")}
     save(frozen_gain_figure(system, certificates, options), output, options.get("dpi", 200))
+
+
+def incremental_gain_figure_stage(results: str | Path, options: dict, output: str | Path) -> None:
+    results = Path(results)
+    summary = read_artifact(results / "tables" / "incremental_gain.csv", stage="tables").data
+    pairs = {(s, k): read_artifact(results / "incremental_gain" / s / f"{k}.csv", stage="incremental_gain").data
+             for s, k in zip(summary["system"], summary["kind"])}
+    save(incremental_gain_figure(summary, pairs, options), output, options.get("dpi", 200))
+
+
+def sweep_figure_stage(results: str | Path, options: dict, output: str | Path) -> None:
+    table = read_artifact(Path(results) / "tables" / "sweep.csv", stage="tables").data
+    save(sweep_figure(table, options), output, options.get("dpi", 200))

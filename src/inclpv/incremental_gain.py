@@ -32,9 +32,12 @@ from .errors import InclpvError
 from .realization import IncrementalController, LTIFilter, StandardController
 
 __all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "measure_pair", "random_pairs",
-           "worst_case_search", "build_generalized_loop", "FAMILIES"]
+           "worst_case_search", "measure_incremental_gain", "build_generalized_loop", "FAMILIES"]
 
-FAMILIES = ("step", "ramp", "noise", "offset")
+#: Random pair families: a change of w added at a random time (step, ramp, band-limited
+#: noise), a constant disturbance offset, and a pair whose first run is w = w* from chi*
+#: (the comparison Theorem 4's path integral is built on).
+FAMILIES = ("step", "ramp", "noise", "offset", "steady_state")
 
 
 class GainError(InclpvError, RuntimeError):
@@ -170,25 +173,63 @@ class GeneralizedLoop:
         out[s["k"]] = dxk
         return out, (self.W1.output(x1, ytilde), self.W2.output(x2, u))
 
-    def rest_state(self, r: float) -> np.ndarray:
-        """The closed loop at rest for ``w = (r, 0)``: exactly chi* for the incremental
-        loop (r = r*); a root of the vector field for the standard one."""
+    def rest_state(self, r: float, d: float = 0.0) -> np.ndarray:
+        """The closed loop at rest for the constant ``w = (r, d)``: a root of the vector
+        field, started from chi* (which it is, for the incremental loop at w*)."""
         from scipy.optimize import root
 
         guess = np.zeros(self.size)
         guess[self.slices["x"]] = self.x_star
         if self.W2.n:  # W2 at rest at u*
             guess[self.slices["w2"]] = -np.linalg.solve(self.W2.A, self.W2.B) * self.u_star
-        if self.incremental:
-            state = guess
-        else:
-            sol = root(lambda z: self.derivative(z, r, 0.0)[0], guess, method="hybr", tol=1e-13)
-            state = sol.x
-        residual = float(np.abs(self.derivative(state, r, 0.0)[0]).max())
+        state = root(lambda z: self.derivative(z, r, d)[0], guess, method="hybr", tol=1e-13).x
+        residual = float(np.abs(self.derivative(state, r, d)[0]).max())
         if not residual < 1e-8 * (1 + float(np.abs(state).max())):
-            raise GainError(f"{self.plant.spec.name}: no rest state of the closed loop at r = {r:g} "
+            raise GainError(f"{self.plant.spec.name}: no rest state of the closed loop at r = {r:g}, d_i = {d:g} "
                             f"(residual {residual:.2e})")
         return state
+
+    def linearization(self, state, r: float, d: float):
+        """``(A, B, C, D)`` of the loop linearized at ``(state, w)`` by central differences:
+        the differential form of ``F_l(P, K)`` along that point (eq. (difform))."""
+        n = self.size
+
+        def evaluate(v):
+            dz, z = self.derivative(v[:n], v[n], v[n + 1])
+            return np.concatenate([dz, z])
+
+        v0 = np.concatenate([state, [r, d]])
+        J = np.empty((n + 2, n + 2))
+        for j in range(n + 2):
+            h = 1e-6 * (1.0 + abs(v0[j]))
+            e = np.zeros(n + 2)
+            e[j] = h
+            J[:, j] = (evaluate(v0 + e) - evaluate(v0 - e)) / (2 * h)
+        return J[:n, :n], J[:n, n:], J[n:, :n], J[n:, n:]
+
+    def local_gain(self, r: float, d: float) -> dict:
+        """The H-infinity norm of the linearization at the rest state for ``w = (r, d)``:
+        a lower bound of the incremental L2-gain wherever that rest state lies in the region.
+        Also the peak frequency and the worst input direction (right singular vector)."""
+        import control as ct
+
+        try:
+            state = self.rest_state(r, d)
+        except GainError:  # e.g. the loop has no equilibrium near chi* at this point
+            return {"r": r, "d": d, "stable": False, "inside": False, "spectral_abscissa": math.nan,
+                    "gain": math.nan, "omega": math.nan, "direction": None, "state": None}
+        A, B, C, D = self.linearization(state, r, d)
+        poles = np.linalg.eigvals(A)
+        stable = bool(poles.real.max() < 0)
+        inside = self.region_excess(state[None, self.slices["x"]], state[None, self.slices["x"]]) == 0.0
+        row = {"r": r, "d": d, "stable": stable, "inside": inside, "spectral_abscissa": float(poles.real.max())}
+        if not stable:
+            return row | {"gain": math.inf, "omega": math.nan, "direction": None, "state": state}
+        gain, omega = ct.linfnorm(ct.ss(A, B, C, D), tol=1e-8)
+        omega = float(omega)
+        G = C @ np.linalg.solve(1j * omega * np.eye(len(A)) - A, B) + D
+        direction = np.linalg.svd(G)[2][0].conj()  # the input direction of the largest singular value
+        return row | {"gain": float(gain), "omega": omega, "direction": direction, "state": state}
 
     def region_excess(self, x_a: np.ndarray, x_b: np.ndarray, points: int = 9) -> float:
         """How far the straight paths between the plant states of two runs (rows: times)
@@ -223,7 +264,7 @@ class PairResult:
 
 
 def measure_pair(loop: GeneralizedLoop, x0: np.ndarray, w: Excitation, w_tilde: Excitation, horizon: float,
-                 rtol: float = 1e-8, atol: float = 1e-10, method: str = "BDF",
+                 rtol: float = 1e-7, atol: float = 1e-10, method: str = "LSODA",
                  region_tolerance: float = 1e-9) -> PairResult:
     """Integrate both runs from ``x0`` as one ODE (plus the two squared norms) and
     return the ratio of the L2 norms of the differences over ``[0, horizon]``."""
@@ -285,19 +326,23 @@ def _noise(rng, amplitude, bandwidth, components: int = 6) -> Signal:
 
 def random_pairs(rng, count: int, horizon: float, r_star: float, r_range, d_range, bandwidth: float):
     """``count`` seeded pairs ``(family, w, w~)``, the families in turn: a step, a ramp or
-    band-limited noise added to r and/or d_i at a random time, or a constant
-    disturbance offset from t = 0 (the tracking/rejection case). The base ``w`` is a random
-    staircase of r around r* with a random constant d_i."""
+    band-limited noise added to r and/or d_i at a random time, a constant disturbance
+    offset from t = 0 (the tracking/rejection case), or ``w = w*`` against a random w~.
+    The base ``w`` is a random staircase of r from r* with a random constant d_i; both runs
+    start at rest at ``w* = (r*, 0)``."""
     r_half, d_half = 0.5 * (r_range[1] - r_range[0]), 0.5 * (d_range[1] - d_range[0])
+    w_star = Excitation(Signal(steps=((0.0, float(r_star)),)))  # the rest state's w: r = r*, d_i = 0
     pairs = []
     for k in range(count):
         family = FAMILIES[k % len(FAMILIES)]
-        base_r = _level_steps(rng, *r_range, r_star, horizon, int(rng.integers(0, 3)))
+        base_r = _level_steps(rng, *r_range, r_star, horizon, int(rng.integers(family == "steady_state", 3)))
         base_d = Signal(steps=((0.0, float(rng.uniform(*d_range))),)) if rng.random() < 0.5 else Signal()
-        w = Excitation(base_r, base_d)
+        w = w_star + Excitation(base_r, base_d) if family != "steady_state" else w_star
         channels = rng.choice(["r", "d", "rd"]) if family != "offset" else "d"
         kr, kd = float("r" in channels), float("d" in channels)
-        if family == "step":
+        if family == "steady_state":  # w~ = a random staircase and disturbance, w = w*
+            delta = Excitation(base_r, base_d)
+        elif family == "step":
             t0 = float(rng.uniform(0.0, 0.5 * horizon))
             delta = Excitation(Signal(steps=((t0, float(rng.uniform(-r_half, r_half))),)),
                                Signal(steps=((t0, float(rng.uniform(-d_half, d_half))),)))
@@ -348,6 +393,85 @@ def worst_case_search(evaluate, w: Excitation, delta: Excitation, r_half: float,
         minimize(objective, theta0, method="Nelder-Mead",
                  options={"maxfev": evaluations, "initial_simplex": simplex, "xatol": 1e-3, "fatol": 1e-5})
     return tried
+
+
+# --------------------------------------------------------------------------- the measurement
+
+
+def _local_start(local: dict, r_half: float, d_half: float, amplitude: float):
+    """``(x0, w, delta)`` at the worst rest point: w constant there, delta a sinusoid at the
+    peak frequency in the worst input direction (a step where the peak is at DC), scaled
+    so its larger channel is ``amplitude`` of that channel's half range."""
+    v = np.asarray(local["direction"])
+    scale = amplitude / max(abs(v[0]) / r_half, abs(v[1]) / d_half)
+    w = Excitation(Signal(steps=((0.0, local["r"]),)), Signal(steps=((0.0, local["d"]),)))
+    if local["omega"] < 1e-6:
+        v = v.real * np.sign(v.real[np.argmax(np.abs(v.real))])
+        delta = Excitation(Signal(steps=((0.0, scale * v[0]),)), Signal(steps=((0.0, scale * v[1]),)))
+    else:  # Re(v e^{j omega t}) = |v| sin(omega t + arg v + pi/2)
+        om = local["omega"]
+        delta = Excitation(Signal(sines=((scale * abs(v[0]), om, float(np.angle(v[0])) + np.pi / 2),)),
+                           Signal(sines=((scale * abs(v[1]), om, float(np.angle(v[1])) + np.pi / 2),)))
+    return local["state"], w, delta
+
+
+def operating_grid(loop: GeneralizedLoop, excitation, points) -> list[tuple[float, float]]:
+    """Rest points ``(r, d_i)`` of the linearization: ``points[0]`` levels of r strictly
+    inside the output's range over the state region (the whole region where the embedding
+    holds, not just the random pairs' range), times ``points[1]`` disturbances spanning
+    the excitation's range (d_i = 0 if one)."""
+    j = int(np.flatnonzero(loop.plant.C[0])[0])
+    c = float(loop.plant.C[0, j])
+    lo, hi = sorted((c * loop.region[0][j], c * loop.region[1][j]))
+    n_r, n_d = points
+    levels = np.linspace(lo, hi, n_r + 2)[1:-1]
+    disturbances = np.linspace(*excitation.disturbance, n_d) if n_d > 1 else [0.0]
+    return [(float(r), float(d)) for r in levels for d in disturbances]
+
+
+def measure_incremental_gain(loop: GeneralizedLoop, excitation, settings):
+    """The whole measurement for one loop (rows of a table, linearized gains, summary).
+
+    1. the linearized loop's H-infinity norm at rest points on a grid of (r, d_i);
+    2. ``settings.pairs`` random pairs from rest at ``w*`` (:func:`random_pairs`);
+    3. two Nelder-Mead searches (:func:`worst_case_search`): from the best random pair,
+       and from a small sinusoid in the worst direction at the worst rest point.
+    """
+    r_lo, r_hi = excitation.reference
+    d_lo, d_hi = excitation.disturbance
+    r_half, d_half = 0.5 * (r_hi - r_lo), 0.5 * (d_hi - d_lo)
+    horizon = excitation.horizon
+    local = [loop.local_gain(r, d) for r, d in operating_grid(loop, excitation, settings.operating_grid)]
+    rows = []
+
+    def evaluate(family, x0, w, w_tilde, origin):
+        result = measure_pair(loop, x0, w, w_tilde, horizon, settings.rtol, settings.atol, settings.method)
+        rows.append({"pair": len(rows), "family": family, "ratio": result.ratio, "norm_z": result.norm_z,
+                     "norm_w": result.norm_w, "valid": result.valid, "reason": result.reason,
+                     "excess": result.excess, "seconds": result.seconds, "r0": origin[0], "d0": origin[1],
+                     "w": w.to_json(), "w_tilde": w_tilde.to_json()})
+        return result
+
+    rng = np.random.default_rng(settings.seed)
+    r_star = excitation.operating_point
+    x_rest = loop.rest_state(r_star)
+    for family, w, w_tilde in random_pairs(rng, settings.pairs, horizon, r_star, excitation.reference,
+                                           excitation.disturbance, excitation.bandwidth):
+        evaluate(family, x_rest, w, w_tilde, (r_star, 0.0))
+    valid = [row for row in rows if row["valid"]]
+    if valid and settings.search_evaluations:
+        best = max(valid, key=lambda row: row["ratio"])
+        w, w_tilde = Excitation.from_json(best["w"]), Excitation.from_json(best["w_tilde"])
+        worst_case_search(lambda a, b: evaluate("search_random", x_rest, a, b, (r_star, 0.0)), w,
+                          w_tilde + w.scaled(-1.0, -1.0), r_half, d_half, excitation.bandwidth,
+                          settings.search_evaluations)
+    candidates = [g for g in local if g["stable"] and g["inside"]]
+    if candidates and settings.search_evaluations:
+        worst = max(candidates, key=lambda g: g["gain"])
+        x0, w, delta = _local_start(worst, r_half, d_half, settings.search_amplitude)
+        worst_case_search(lambda a, b: evaluate("search_local", x0, a, b, (worst["r"], worst["d"])), w, delta,
+                          r_half, d_half, excitation.bandwidth, settings.search_evaluations)
+    return rows, [{k: v for k, v in g.items() if k not in ("state", "direction")} for g in local]
 
 
 # --------------------------------------------------------------------------- assembly

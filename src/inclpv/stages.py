@@ -293,3 +293,125 @@ def _write_renderings(table, output: Path) -> None:
 
     _atomic_write(output.with_suffix(".md"), (table.to_markdown(index=False, floatfmt=".6g") + "\n").encode())
     _atomic_write(output.with_suffix(".tex"), table.to_latex(index=False, float_format="%.6g").encode())
+
+
+# --------------------------------------------------------------------------- beyond the paper
+
+
+def incremental_gain_stage(config_path: str | Path, system: str, kind: str, synthesis: str | Path,
+                           certificate: str | Path, output: str | Path) -> dict:
+    """The empirical incremental gain of one closed loop (inclpv.incremental_gain) ->
+    ``results/incremental_gain/{system}/{kind}.csv``, one row per pair tried."""
+    import pandas as pd
+
+    from .config import ConfigError
+    from .incremental_gain import build_generalized_loop, measure_incremental_gain
+
+    settings, spec = _system(config_path, system)
+    if spec.incremental_gain is None:
+        raise ConfigError(f"{spec.path}: no incremental_gain section (horizon, reference, disturbance, bandwidth)")
+    lpv, _, meta = load_controller(synthesis)
+    certified = read_artifact(certificate, stage="certificate").meta["info"]["gamma_certified"]
+    loop = build_generalized_loop(spec, kind, lpv, spec.incremental_gain.operating_point,
+                                  settings.embedding.quadrature_nodes)
+    rows, local = measure_incremental_gain(loop, spec.incremental_gain, settings.incremental_gain)
+    table = pd.DataFrame(rows)
+    valid = table[table["valid"]]
+    worst = valid.loc[valid["ratio"].idxmax()] if len(valid) else None
+    gamma = meta["info"]["gamma"]
+    inside = [g for g in local if g["inside"]]
+    peak = max(inside, key=lambda g: g["gain"]) if inside else None
+    info = {"system": system, "kind": kind, "gamma": gamma, "gamma_certified": certified,
+            "operating_point": spec.incremental_gain.operating_point,
+            "pairs_tried": len(table), "pairs_valid": len(valid),
+            "pairs_left_region": int((table["reason"] == "left the region").sum()),
+            "max_ratio": float(worst["ratio"]) if worst is not None else None,
+            "max_ratio_family": str(worst["family"]) if worst is not None else None,
+            "max_ratio_by_family": {f: float(g["ratio"].max()) for f, g in valid.groupby("family")},
+            "worst_pair": {k: (worst[k] if isinstance(worst[k], str) else float(worst[k]))
+                           for k in ("r0", "d0", "w", "w_tilde")} if worst is not None else None,
+            "exceeds_gamma_certified": bool(worst is not None and worst["ratio"] > certified),
+            "max_local_gain": peak["gain"] if peak else None,
+            "local_gain_at": {k: peak[k] for k in ("r", "d", "omega")} if peak else None,
+            "local_gains": local,
+            "seconds": float(table["seconds"].sum())}
+    config = {"system": spec.raw, "incremental_gain": settings.raw["incremental_gain"],
+              "quadrature_nodes": settings.embedding.quadrature_nodes}
+    return write_artifact(output, table, stage="incremental_gain", config=config, inputs=[synthesis, certificate],
+                          info=info)
+
+
+def incremental_gain_table_stage(inputs, output: str | Path) -> None:
+    """One row per controller: the largest ratio found against gamma, and where."""
+    import pandas as pd
+
+    rows = []
+    for path in inputs:
+        info = read_artifact(path, stage="incremental_gain").meta["info"]
+        by_family = info["max_ratio_by_family"]
+        rows.append({
+            "system": info["system"], "kind": info["kind"], "gamma": info["gamma"],
+            "gamma_certified": info["gamma_certified"], "max_ratio": info["max_ratio"],
+            "max_ratio_over_gamma": info["max_ratio"] / info["gamma_certified"] if info["max_ratio"] else None,
+            "exceeds_gamma": info["exceeds_gamma_certified"], "max_ratio_family": info["max_ratio_family"],
+            "pairs_tried": info["pairs_tried"], "pairs_valid": info["pairs_valid"],
+            "pairs_left_region": info["pairs_left_region"],
+            "max_random_ratio": max((v for k, v in by_family.items() if not k.startswith("search")), default=None),
+            "max_steady_state_ratio": by_family.get("steady_state"),
+            "max_local_gain": info["max_local_gain"],
+            "local_gain_r": (info["local_gain_at"] or {}).get("r"), "local_gain_d": (info["local_gain_at"] or {}).get("d"),
+            "local_gain_omega": (info["local_gain_at"] or {}).get("omega"),
+            "worst_r0": (info["worst_pair"] or {}).get("r0"), "worst_d0": (info["worst_pair"] or {}).get("d0"),
+            "worst_w": (info["worst_pair"] or {}).get("w"), "worst_w_tilde": (info["worst_pair"] or {}).get("w_tilde"),
+            "seconds": info["seconds"],
+        })
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=list(inputs))
+    _write_renderings(table.drop(columns=["worst_w", "worst_w_tilde"]), Path(output))
+
+
+def sweep_stage(config_path: str | Path, system: str, kind: str, chunk: int, synthesis: str | Path,
+                output: str | Path, observer: str | Path | None = None) -> dict:
+    """One chunk of the disturbance/reference sweep (inclpv.sweep) ->
+    ``results/sweep/{system}/{kind}/{chunk}.csv``, one row of metrics per point."""
+    import pandas as pd
+
+    from .config import check_sweep
+    from .simulation import build_closed_loop, simulate
+    from .sweep import scaled_scenario, sweep_row
+
+    settings, spec = _system(config_path, system)
+    check_sweep(settings.sweep, {system: spec}, only=system)
+    lpv, _, _ = load_controller(synthesis)
+    gain = read_artifact(observer, stage="observer").data["L"] if kind == "incremental" else None
+    base = spec.scenarios[settings.sweep.scenario]
+    P = next(iter(spec.embeddings[kind].range.values()))
+    rows = []
+    for point in settings.sweep.chunk(chunk):
+        scenario = scaled_scenario(base, point[1], point[2])
+        loop = build_closed_loop(spec, kind, lpv, scenario, gain, ideal_observer=scenario.observer == "ideal",
+                                 quadrature_nodes=settings.embedding.quadrature_nodes)
+        frame, record = simulate(loop, settings.simulation, spec)
+        rows.append({"system": system, "kind": kind, **sweep_row(point, scenario, frame, P, settings.metrics, record)})
+    config = {"system": spec.raw, "sweep": settings.raw["sweep"], "simulation": settings.raw["simulation"],
+              "metrics": settings.raw["metrics"], "quadrature_nodes": settings.embedding.quadrature_nodes}
+    inputs = [synthesis] + ([observer] if kind == "incremental" else [])
+    info = {"system": system, "kind": kind, "chunk": chunk, "scenario": settings.sweep.scenario, "points": len(rows)}
+    return write_artifact(output, pd.DataFrame(rows), stage="sweep", config=config, inputs=inputs, info=info)
+
+
+def sweep_table_stage(config_path: str | Path, chunks, output: str | Path, summary: str | Path) -> None:
+    """All sweep points in one table, and per system, kind and reference factor where the
+    runs start to fail (inclpv.sweep.failure_onsets)."""
+    import pandas as pd
+
+    from .sweep import failure_onsets
+
+    settings = load_global_config(config_path)
+    table = pd.concat([read_artifact(path, stage="sweep").data for path in chunks], ignore_index=True)
+    table = table.sort_values(["system", "kind", "point"], ignore_index=True)
+    write_artifact(output, table, stage="tables", inputs=list(chunks))
+    _write_renderings(table, Path(output))
+    onsets = failure_onsets(table, settings.metrics.settling_band)
+    write_artifact(summary, onsets, stage="tables", inputs=[output])
+    _write_renderings(onsets, Path(summary))

@@ -4,14 +4,15 @@
 import sys
 from pathlib import Path
 
-from inclpv.config import KINDS, ConfigError, global_config_from_dict, load_systems
+from inclpv.config import KINDS, ConfigError, check_sweep, global_config_from_dict, load_systems
 
 PY = sys.executable
 
 try:  # schema + semantic validation; one readable message, no traceback
-    global_config_from_dict(config, "config/config.yaml")
+    SETTINGS = global_config_from_dict(config, "config/config.yaml")
     SPECS = load_systems(config["systems_dir"])
     SYSTEMS = sorted(SPECS)
+    check_sweep(SETTINGS.sweep, SPECS)
 except ConfigError as err:
     sys.exit(f"inclpv: configuration error: {err}")
 
@@ -93,3 +94,13 @@ def paper_figure_inputs(wildcards):
 
 def all_figures():
     return [f"{RESULTS}/figures/{name}.{ext}" for name in FIGURES for ext in ("pdf", "png")]
+
+
+# --- beyond the paper (workflow/rules/incremental_gain.smk, sweep.smk)
+GAIN_SYSTEMS = [s for s in SYSTEMS if SPECS[s].incremental_gain is not None]
+
+
+def sweep_chunks():
+    """One CSV per sweep job: ``results/sweep/{system}/{kind}/{chunk}.csv``."""
+    return [f"{RESULTS}/sweep/{system}/{kind}/{chunk}.csv"
+            for system in SETTINGS.sweep.systems for kind in KINDS for chunk in range(SETTINGS.sweep.jobs)]

@@ -2,7 +2,8 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: inclpv global configuration (config/config.yaml)
 type: object
 additionalProperties: false
-required: [systems_dir, results_dir, embedding, synthesis, analysis, simulation, metrics, figures]
+required: [systems_dir, results_dir, embedding, synthesis, analysis, simulation, metrics, figures, incremental_gain,
+           sweep]
 properties:
   systems_dir: {type: string, description: folder of the per-system YAML files}
   results_dir: {type: string, description: where the pipeline writes its artifacts}
@@ -67,3 +68,44 @@ properties:
       size: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2}
       dpi: {type: integer, minimum: 50, maximum: 1200}
       font_size: {type: number, minimum: 4, maximum: 30}
+  incremental_gain:
+    description: the empirical incremental-gain measurement (snakemake target incremental_gain)
+    type: object
+    additionalProperties: false
+    required: [pairs, seed, search_evaluations, search_amplitude, operating_grid, method, rtol, atol]
+    properties:
+      pairs: {type: integer, minimum: 1, description: random pairs per system and controller kind}
+      seed: {type: integer, minimum: 0}
+      search_evaluations: {type: integer, minimum: 0, description: pair evaluations of each of the two searches}
+      search_amplitude: {type: number, exclusiveMinimum: 0, maximum: 1,
+                         description: size of the local search's start change of w, relative to the ranges}
+      operating_grid:
+        description: rest points (r, d_i) at which the loop is linearized, points per axis
+        type: array
+        items: {type: integer, minimum: 1}
+        minItems: 2
+        maxItems: 2
+      method: {type: string, enum: [BDF, Radau, LSODA]}
+      rtol: {type: number, exclusiveMinimum: 0}
+      atol: {type: number, exclusiveMinimum: 0}
+  sweep:
+    description: the disturbance/reference sweep (snakemake target sweep)
+    type: object
+    additionalProperties: false
+    required: [systems, scenario, disturbance_factors, reference_factors, points_per_job]
+    properties:
+      systems: {type: array, items: {type: string}, minItems: 1}
+      scenario: {type: string, description: the scenario whose disturbance and reference are scaled}
+      disturbance_factors: {$ref: "#/$defs/range"}
+      reference_factors: {$ref: "#/$defs/range"}
+      points_per_job: {type: integer, minimum: 1, description: sweep points simulated by one job}
+$defs:
+  range:
+    description: "factors start + k (stop - start) / (count - 1), k = 0 .. count - 1, times the scenario's value"
+    type: object
+    additionalProperties: false
+    required: [start, stop, count]
+    properties:
+      start: {type: number}
+      stop: {type: number}
+      count: {type: integer, minimum: 1}

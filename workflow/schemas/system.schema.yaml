@@ -137,3 +137,16 @@ properties:
     minProperties: 1
     propertyNames: {$ref: "#/$defs/identifier"}
     additionalProperties: {$ref: "#/$defs/scenario"}
+  incremental_gain:
+    description: the excitation of the empirical incremental-gain measurement (inclpv.incremental_gain)
+    type: object
+    additionalProperties: false
+    required: [horizon, reference, disturbance, bandwidth]
+    properties:
+      horizon: {type: number, exclusiveMinimum: 0, description: length of each run of a pair, s}
+      operating_point:
+        $ref: "#/$defs/expression"
+        description: "r* of the steady state chi* the incremental controller is realized about (default 0)"
+      reference: {$ref: "#/$defs/interval", description: values the reference r is drawn from}
+      disturbance: {$ref: "#/$defs/interval", description: values the input disturbance d_i is drawn from}
+      bandwidth: {type: number, exclusiveMinimum: 0, description: highest frequency of the test noise, rad/s}

@@ -1,0 +1,64 @@
+"""The disturbance/reference sweep: where the standard controller stops rejecting a
+constant input disturbance and the incremental one does not (beyond the paper's two
+scenarios).
+
+A sweep point scales a scenario: its input disturbance d_i by one factor, its reference
+levels by another. Each point is one closed-loop run of :mod:`inclpv.simulation`, reduced
+to the metrics of :mod:`inclpv.metrics`; the points are split into chunks, one job each
+(one SLURM job on a cluster), so the sweep's size comes from config alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .config import ScenarioSpec
+
+__all__ = ["scaled_scenario", "sweep_row", "failure_onsets"]
+
+
+def scaled_scenario(scenario: ScenarioSpec, disturbance_factor: float, reference_factor: float) -> ScenarioSpec:
+    """The scenario with ``d_i`` times ``disturbance_factor`` and every reference level
+    times ``reference_factor`` (step times unchanged)."""
+    return replace(scenario, disturbance=scenario.disturbance * disturbance_factor,
+                   reference=tuple((t, v * reference_factor) for t, v in scenario.reference))
+
+
+def sweep_row(point, scenario: ScenarioSpec, frame, P, metrics_settings, info: dict) -> dict:
+    """The metrics of one sweep point's run, with its factors and magnitudes."""
+    from .metrics import run_metrics
+
+    index, d_factor, r_factor = point
+    metrics = run_metrics(frame, list(scenario.reference), scenario.horizon, P, scenario.saturation,
+                          metrics_settings.settling_band, metrics_settings.oscillation_window)
+    keep = ("settled_all_steps", "oscillation_p2p", "max_segment_oscillation_p2p", "steady_state_error",
+            "max_segment_end_error", "iae", "overshoot_pct", "settling_time", "p_inside_P", "rho_inside_P",
+            "saturation_share")
+    return {"point": index, "disturbance_factor": d_factor, "reference_factor": r_factor,
+            "disturbance": scenario.disturbance, "reference_max": max(abs(v) for _, v in scenario.reference),
+            **{k: metrics[k] for k in keep}, "wall_seconds": info["wall_seconds"]}
+
+
+def failure_onsets(table, tolerance: float):
+    """Per system, kind and reference factor: the smallest disturbance magnitude at which
+    the run fails (does not settle within the band on every step, or keeps oscillating by
+    more than ``tolerance`` times the largest reference level), and the largest at which
+    it still succeeds. ``None`` where no point fails."""
+    import pandas as pd
+
+    table = table.assign(failed=~table["settled_all_steps"].astype(bool)
+                         | (table["oscillation_p2p"] > tolerance * table["reference_max"].clip(lower=1e-12)))
+    rows = []
+    for (system, kind, r_factor), group in table.groupby(["system", "kind", "reference_factor"], sort=True):
+        group = group.sort_values("disturbance_factor")
+        failed = group[group["failed"]]
+        passed = group[~group["failed"]]
+        rows.append({"system": system, "kind": kind, "reference_factor": r_factor,
+                     "points": len(group), "failed_points": len(failed),
+                     "first_failing_disturbance": float(failed["disturbance"].abs().min()) if len(failed) else None,
+                     "first_failing_factor": float(failed["disturbance_factor"].min()) if len(failed) else None,
+                     "largest_passing_factor": float(passed["disturbance_factor"].max()) if len(passed) else None,
+                     "max_oscillation_p2p": float(np.nanmax(group["oscillation_p2p"]))})
+    return pd.DataFrame(rows)

@@ -1,0 +1,64 @@
+# Beyond the paper: the empirical incremental L2-gain of every closed loop against its
+# gamma (inclpv.incremental_gain). Not part of `rule all`: `snakemake --cores 2 incremental_gain`.
+
+
+rule incremental_gain_pairs:
+    input:
+        synthesis=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
+        certificate=f"{RESULTS}/certificates/{{system}}/{{kind}}.npz",
+        config=system_config,
+        code=code("incremental_gain", "realization", "controller", "systems", "embedding"),
+    output:
+        data=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv",
+        meta=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.meta.json",
+    log:
+        f"{RESULTS}/logs/incremental_gain/{{system}}/{{kind}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/incremental_gain/{{system}}/{{kind}}.tsv"
+    params:
+        py=PY,
+        settings=settings("incremental_gain", "embedding"),
+    shell:
+        '"{params.py}" -m inclpv incremental-gain --system {wildcards.system} --kind {wildcards.kind} '
+        "--synthesis {input.synthesis} --certificate {input.certificate} --output {output.data} "
+        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+
+
+rule incremental_gain_table:
+    input:
+        pairs=expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=KINDS),
+        code=code(),
+    output:
+        **table_outputs("incremental_gain"),
+    log:
+        f"{RESULTS}/logs/tables/incremental_gain.log",
+    params:
+        py=PY,
+    shell:
+        '"{params.py}" -m inclpv incremental-gain-table --output {output.csv} {input.pairs} '
+        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+
+
+rule incremental_gain_figure:
+    input:
+        f"{RESULTS}/tables/incremental_gain.csv",
+        expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=KINDS),
+        code="src/inclpv/figures.py",
+    output:
+        **figure_files("incremental_gain", "incremental_gain", "Beyond the paper"),
+    log:
+        f"{RESULTS}/logs/figures/incremental_gain.log",
+    params:
+        py=PY,
+        results=RESULTS,
+        options=FIGURE_OPTIONS,
+    shell:
+        "\"{params.py}\" -m inclpv figure --kind incremental-gain --results {params.results} "
+        "--options '{params.options}' --output {output.pdf} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+
+
+rule incremental_gain:
+    input:
+        tables("incremental_gain"),
+        f"{RESULTS}/figures/incremental_gain.pdf",
+        f"{RESULTS}/figures/incremental_gain.png",
