@@ -6,13 +6,18 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.inclpv-installed
 CORES  ?= 2
 
-.PHONY: replicate test env lock clean
+.PHONY: replicate test test-cluster env lock clean
 
 replicate: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -m "not cluster"
+
+# The sweep through workflow/profiles/slurm on a single-node SLURM cluster that the test
+# installs (Debian's slurm-wlm, munge) and starts on this machine; needs root and apt.
+test-cluster: $(STAMP)
+	$(BIN)/python -m pytest -m cluster -s
 
 env: $(STAMP)
 

@@ -24,6 +24,12 @@ include: "workflow/rules/incremental_gain.smk"
 include: "workflow/rules/sweep.smk"
 
 
+localrules:
+    all,
+    incremental_gain,
+    sweep,
+
+
 rule all:
     default_target: True
     input:

@@ -43,13 +43,14 @@ def sweep_row(point, scenario: ScenarioSpec, frame, P, metrics_settings, info: d
 
 def failure_onsets(table, tolerance: float):
     """Per system, kind and reference factor: the smallest disturbance magnitude at which
-    the run fails (does not settle within the band on every step, or keeps oscillating by
-    more than ``tolerance`` times the largest reference level), and the largest at which
-    it still succeeds. ``None`` where no point fails."""
+    the run fails (does not settle within the band on every step, or keeps oscillating at
+    the end of some reference segment by more than ``tolerance`` times the largest
+    reference level), and the largest at which it still succeeds. ``None`` where no point fails."""
     import pandas as pd
 
+    oscillation = table["max_segment_oscillation_p2p"]
     table = table.assign(failed=~table["settled_all_steps"].astype(bool)
-                         | (table["oscillation_p2p"] > tolerance * table["reference_max"].clip(lower=1e-12)))
+                         | (oscillation > tolerance * table["reference_max"].clip(lower=1e-12)))
     rows = []
     for (system, kind, r_factor), group in table.groupby(["system", "kind", "reference_factor"], sort=True):
         group = group.sort_values("disturbance_factor")
@@ -60,5 +61,5 @@ def failure_onsets(table, tolerance: float):
                      "first_failing_disturbance": float(failed["disturbance"].abs().min()) if len(failed) else None,
                      "first_failing_factor": float(failed["disturbance_factor"].min()) if len(failed) else None,
                      "largest_passing_factor": float(passed["disturbance_factor"].max()) if len(passed) else None,
-                     "max_oscillation_p2p": float(np.nanmax(group["oscillation_p2p"]))})
+                     "max_oscillation_p2p": float(np.nanmax(group["max_segment_oscillation_p2p"]))})
     return pd.DataFrame(rows)

@@ -1,0 +1,137 @@
+"""Beyond the paper: the incremental-gain measurement and the disturbance sweep.
+
+Unit tests of the signals and the pair measurement, a frequency-domain/time-domain
+consistency check on the real loops, and the two Snakemake targets on a small config
+(tests/data/small_sweep.yaml) in the pipeline's copy of the repository."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from inclpv.analysis import frozen_gains
+from inclpv.artifacts import read_artifact
+from inclpv.config import load_system
+from inclpv.incremental_gain import Excitation, Signal, build_generalized_loop, measure_pair
+from inclpv.stages import load_controller
+from inclpv.sweep import failure_onsets
+
+from .conftest import ROOT, snakemake
+
+SMALL = ROOT / "tests" / "data" / "small_sweep.yaml"
+
+
+def test_signal_values_breakpoints_and_round_trip():
+    s = Signal(steps=((0.0, 1.0), (2.0, -0.5)), ramps=((1.0, 3.0, 2.0),), sines=((0.1, 2.0, 0.3),))
+    assert s(0.5, 0.5) == pytest.approx(1.0 + 0.1 * math.sin(1.0 + 0.3))
+    assert s(2.0, 2.5) == pytest.approx(0.5 + 1.0 + 0.1 * math.sin(4.0 + 0.3))  # step at 2 on, ramp half way
+    assert s(2.0, 1.5) == pytest.approx(1.0 + 1.0 + 0.1 * math.sin(4.0 + 0.3))  # the segment before the step
+    assert s.breakpoints() == {0.0, 1.0, 2.0, 3.0}
+    w = Excitation(s, Signal(steps=((0.0, 3.0),)))
+    assert Excitation.from_json(w.to_json()) == w
+    doubled = w + w.scaled(1.0, -1.0)
+    assert doubled(5.0, 5.0) == pytest.approx((2 * s(5.0, 5.0), 0.0))
+
+
+@pytest.fixture(scope="module")
+def loops(pipeline):
+    out = {}
+    for system in ("duffing", "disk"):
+        spec = load_system(ROOT / "config" / "systems" / f"{system}.yaml")
+        for kind in ("standard", "incremental"):
+            lpv, plant, _ = load_controller(pipeline / "results" / "synthesis" / system / f"{kind}.npz")
+            certified = read_artifact(pipeline / "results" / "certificates" / system / f"{kind}.npz",
+                                      stage="certificate").data["gamma_certified"]
+            out[system, kind] = (build_generalized_loop(spec, kind, lpv), plant, lpv, float(certified))
+    return out
+
+
+@pytest.mark.parametrize("system", ["duffing", "disk"])
+@pytest.mark.parametrize("kind", ["standard", "incremental"])
+def test_loop_linearized_at_chi_star_is_the_frozen_lpv_loop(loops, system, kind):
+    """At chi* (the origin) the nonlinear loop's linearization is the LPV closed loop frozen
+    at p = psi(x*): its H-infinity norm matches python-control's, and stays below gamma."""
+    loop, plant, lpv, certified = loops[system, kind]
+    local = loop.local_gain(0.0, 0.0)
+    p = np.atleast_1d(loop.psi(loop.x_star))
+    frozen = frozen_gains(plant, lpv, p[None, :])["gains"][0]
+    assert local["stable"] and local["inside"]
+    assert local["gain"] == pytest.approx(frozen, rel=1e-4)
+    assert local["gain"] <= certified
+
+
+def test_time_domain_ratio_approaches_the_linearized_gain(loops):
+    """A small sinusoid at the peak frequency in the worst direction: the measured ratio
+    tends to the H-infinity norm of the linearization from below (finite horizon)."""
+    loop, *_ = loops["duffing", "incremental"]
+    local = loop.local_gain(0.0, 0.0)
+    v, omega = local["direction"], local["omega"]
+    eps = 1e-3
+    delta = Excitation(Signal(sines=((eps * abs(v[0]), omega, float(np.angle(v[0])) + np.pi / 2),)),
+                       Signal(sines=((eps * abs(v[1]), omega, float(np.angle(v[1])) + np.pi / 2),)))
+    result = measure_pair(loop, local["state"], Excitation(), delta, 30.0, rtol=1e-9, atol=1e-13)
+    assert result.valid
+    assert 0.9 * local["gain"] < result.ratio < local["gain"] * (1 + 1e-3)
+    same = measure_pair(loop, local["state"], Excitation(), Excitation(), 1.0)
+    assert not same.valid and same.reason == "w = w~"
+
+
+def test_a_pair_that_leaves_the_region_is_not_counted(loops):
+    loop, *_ = loops["duffing", "standard"]
+    far = Excitation(Signal(steps=((0.0, 3.0),)))  # |q| -> 3 m, outside |q| <= sqrt(2)
+    result = measure_pair(loop, loop.rest_state(0.0), Excitation(), far, 5.0)
+    assert not result.valid and result.reason == "left the region" and result.excess > 0
+
+
+def test_failure_onsets_from_a_table():
+    table = pd.DataFrame({"system": "s", "kind": "k", "reference_factor": 1.0, "disturbance_factor": [0.0, 1.0, 2.0],
+                          "disturbance": [0.0, -5.0, -10.0], "reference_max": 0.5,
+                          "settled_all_steps": [True, True, False],
+                          "max_segment_oscillation_p2p": [0.0, 0.02, 0.3]})
+    row = failure_onsets(table, 0.02).iloc[0]
+    assert row["failed_points"] == 2  # 0.02 > 0.02 * 0.5 oscillates, factor 2 does not settle
+    assert row["first_failing_factor"] == 1.0 and row["first_failing_disturbance"] == 5.0
+    assert row["largest_passing_factor"] == 0.0
+
+
+@pytest.fixture(scope="module")
+def beyond(pipeline):
+    snakemake(pipeline, "--cores", "2", "--quiet", "--configfile", str(SMALL), "incremental_gain", "sweep")
+    return pipeline
+
+
+def test_incremental_gain_table(beyond):
+    table = read_artifact(beyond / "results" / "tables" / "incremental_gain.csv", stage="tables").data
+    assert set(zip(table["system"], table["kind"])) == {(s, k) for s in ("duffing", "disk", "scorletti")
+                                                       for k in ("standard", "incremental")}
+    for row in table.itertuples():
+        pairs = read_artifact(beyond / "results" / "incremental_gain" / row.system / f"{row.kind}.csv",
+                              stage="incremental_gain").data
+        assert row.pairs_tried == len(pairs) and 5 <= len(pairs) <= 5 + 2 * 4
+        valid = pairs[pairs["valid"]]
+        assert row.max_ratio == pytest.approx(valid["ratio"].max())
+        assert (valid["ratio"] > 0).all()
+    inc = table[table["kind"] == "incremental"]
+    # against chi* (w = w*), the incremental controller's ratio stays below its certified gamma (Theorem 7)
+    assert (inc["max_steady_state_ratio"].fillna(0) <= inc["gamma_certified"]).all()
+    duffing_std = table[(table["system"] == "duffing") & (table["kind"] == "standard")].iloc[0]
+    # the standard controller's L2 bound does not bound its incremental gain
+    assert duffing_std["max_local_gain"] > duffing_std["gamma_certified"]
+    assert duffing_std["max_ratio"] > duffing_std["gamma_certified"]
+    assert (beyond / "results" / "figures" / "incremental_gain.png").stat().st_size > 10_000
+
+
+def test_sweep_table_and_onsets(beyond):
+    table = read_artifact(beyond / "results" / "tables" / "sweep.csv", stage="tables").data
+    assert len(table) == 3 * 2 * 2
+    base = {"duffing": -32 / 3, "disk": 100.0}
+    np.testing.assert_allclose(table["disturbance"], table["disturbance_factor"] * table["system"].map(base))
+    summary = read_artifact(beyond / "results" / "tables" / "sweep_summary.csv", stage="tables").data
+    std = summary[(summary["kind"] == "standard") & (summary["system"] == "duffing")].iloc[0]
+    assert std["first_failing_factor"] <= 1.0  # the paper's disturbance makes the standard loop oscillate
+    inc = summary[summary["kind"] == "incremental"]
+    assert (inc["failed_points"] == 0).all()
+    assert (beyond / "results" / "figures" / "sweep.png").stat().st_size > 10_000
