@@ -69,6 +69,7 @@ figures:
 incremental_gain:
   # Empirical incremental L2-gain ||z - z~|| / ||w - w~|| (snakemake --cores 2 incremental_gain):
   # seeded random pairs per system and controller kind, five families in turn
+  systems: [duffing, disk, scorletti]
   pairs: 20
   seed: 20212
   # Nelder-Mead evaluations of each of the two worst-case searches (from the best random

@@ -99,13 +99,13 @@ def test_failure_onsets_from_a_table():
 
 @pytest.fixture(scope="module")
 def beyond(pipeline):
-    snakemake(pipeline, "--cores", "2", "--quiet", "--configfile", str(SMALL), "incremental_gain", "sweep")
+    snakemake(pipeline, "incremental_gain", "sweep", "--cores", "2", "--quiet", "--configfile", str(SMALL))
     return pipeline
 
 
 def test_incremental_gain_table(beyond):
     table = read_artifact(beyond / "results" / "tables" / "incremental_gain.csv", stage="tables").data
-    assert set(zip(table["system"], table["kind"])) == {(s, k) for s in ("duffing", "disk", "scorletti")
+    assert set(zip(table["system"], table["kind"])) == {(s, k) for s in ("duffing", "disk")
                                                        for k in ("standard", "incremental")}
     for row in table.itertuples():
         pairs = read_artifact(beyond / "results" / "incremental_gain" / row.system / f"{row.kind}.csv",

@@ -13,6 +13,7 @@ import subprocess
 import time
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from inclpv.artifacts import read_artifact
@@ -43,6 +44,7 @@ def cluster(tmp_path_factory):
 
 
 def _copy_repo(target):
+    target.mkdir(parents=True)
     for item in ("Snakefile", "workflow", "config", "src", "tests"):
         source = ROOT / item
         (shutil.copytree if source.is_dir() else shutil.copy2)(source, target / item)
@@ -53,7 +55,7 @@ def test_sweep_on_slurm_equals_local_run(cluster, tmp_path, monkeypatch):
     local = _copy_repo(tmp_path / "local")
     remote = _copy_repo(tmp_path / "slurm")
     started = time.perf_counter()
-    snakemake(local, "--cores", "2", "--quiet", "--configfile", str(OVERLAY), "sweep")
+    snakemake(local, "sweep", "--cores", "2", "--quiet", "--configfile", str(OVERLAY))
     local_seconds = time.perf_counter() - started
     # the cluster run starts from the local run's upstream artifacts (synthesis, observer),
     # so the SLURM jobs are the sweep itself
@@ -64,18 +66,17 @@ def test_sweep_on_slurm_equals_local_run(cluster, tmp_path, monkeypatch):
     for name, value in cluster.items():
         monkeypatch.setenv(name, value)
     started = time.perf_counter()
-    run = snakemake(remote, "sweep", "--profile", "workflow/profiles/slurm", "--configfile", str(OVERLAY),
-                    "--slurm-keep-successful-logs")
+    run = snakemake(remote, "sweep", "--profile", "workflow/profiles/slurm", "--slurm-keep-successful-logs",
+                    "--configfile", str(OVERLAY))
     slurm_seconds = time.perf_counter() - started
-    submitted = run.stdout.count("Job ") + run.stderr.count("has been submitted with SLURM jobid")
-    assert "SLURM" in run.stderr + run.stdout, "the jobs did not go through the SLURM executor"
-    jobs = run.stderr.count("has been submitted with SLURM jobid")
+    log = run.stdout + run.stderr
+    jobs = log.count("has been submitted with SLURM jobid")
     assert jobs >= 4, f"expected the 4 sweep chunks as SLURM jobs, saw {jobs}:\n{run.stderr[-3000:]}"
     a = read_artifact(local / "results" / "tables" / "sweep.csv", stage="tables").data
     b = read_artifact(remote / "results" / "tables" / "sweep.csv", stage="tables").data
     assert len(a) == len(b) == 8
-    numeric = [c for c in a.columns if c != "wall_seconds" and np.issubdtype(a[c].dtype, np.number)]
+    numeric = [c for c in a.columns if c != "wall_seconds" and pd.api.types.is_numeric_dtype(a[c])]
     np.testing.assert_allclose(b[numeric].to_numpy(float), a[numeric].to_numpy(float), rtol=1e-9, atol=1e-12)
     assert (a.drop(columns=numeric + ["wall_seconds"]) == b.drop(columns=numeric + ["wall_seconds"])).all().all()
     print(f"\nsweep: local {local_seconds:.1f} s; SLURM {slurm_seconds:.1f} s for {jobs} jobs "
-          f"({60 * jobs / slurm_seconds:.1f} jobs/min); submitted lines {submitted}")
+          f"({60 * jobs / slurm_seconds:.1f} jobs/min)")

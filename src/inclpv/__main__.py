@@ -7,12 +7,15 @@ with one readable message and exit code 1, never a traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m inclpv", description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default="config/config.yaml", help="global config file")
+    parser.add_argument("--config", default=os.environ.get("INCLPV_CONFIG", "config/config.yaml"),
+                        help="global config file (default: $INCLPV_CONFIG, set by the workflow for config "
+                             "overlays, else config/config.yaml)")
     sub = parser.add_subparsers(dest="stage", required=True)
 
     p = sub.add_parser("check-config", help="validate config.yaml and every system file")

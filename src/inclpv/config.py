@@ -116,6 +116,7 @@ class MetricsSettings:
 class GainSettings:
     """The incremental-gain measurement (``incremental_gain:`` in config.yaml)."""
 
+    systems: tuple[str, ...]
     pairs: int
     seed: int
     search_evaluations: int
@@ -279,8 +280,9 @@ def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") 
         analysis=AnalysisSettings(**raw["analysis"]),
         simulation=SimulationSettings(**raw["simulation"]),
         metrics=MetricsSettings(**raw["metrics"]),
-        incremental_gain=GainSettings(**(raw["incremental_gain"] | {"operating_grid":
-                                                                   tuple(raw["incremental_gain"]["operating_grid"])})),
+        incremental_gain=GainSettings(**(raw["incremental_gain"] | {
+            "systems": tuple(raw["incremental_gain"]["systems"]),
+            "operating_grid": tuple(raw["incremental_gain"]["operating_grid"])})),
         sweep=SweepSettings(systems=tuple(raw["sweep"]["systems"]), scenario=raw["sweep"]["scenario"],
                             disturbance_factors=FactorRange(**raw["sweep"]["disturbance_factors"]),
                             reference_factors=FactorRange(**raw["sweep"]["reference_factors"]),
@@ -298,6 +300,16 @@ def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
     if not files:
         raise ConfigError(f"{systems_dir}: no system files (*.yaml) found")
     return {spec.name: spec for spec in map(load_system, files)}
+
+
+def check_gain_systems(gain: GainSettings, specs: dict[str, SystemSpec]) -> None:
+    """The measured systems exist and have an ``incremental_gain`` section."""
+    for name in gain.systems:
+        if name not in specs:
+            raise ConfigError(f"config.yaml: incremental_gain.systems: no system {name!r} (have {sorted(specs)})")
+        if specs[name].incremental_gain is None:
+            raise ConfigError(f"{specs[name].path}: incremental_gain: missing (listed in config.yaml "
+                              f"incremental_gain.systems); give horizon, reference, disturbance, bandwidth")
 
 
 def check_sweep(sweep: SweepSettings, specs: dict[str, SystemSpec], only: str | None = None) -> None:

@@ -30,6 +30,7 @@ from scipy.integrate import solve_ivp
 
 from .errors import InclpvError
 from .realization import IncrementalController, LTIFilter, StandardController
+from .simulation import state_layout
 
 __all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "measure_pair", "random_pairs",
            "worst_case_search", "measure_incremental_gain", "build_generalized_loop", "FAMILIES"]
@@ -140,11 +141,7 @@ class GeneralizedLoop:
     def __post_init__(self):
         sizes = {"x": self.plant.n_states, "m": self.M.n, "w1": self.W1.n, "w2": self.W2.n,
                  "k": self.controller.lpv.Ak0.shape[0]}
-        self.slices, start = {}, 0
-        for name, size in sizes.items():
-            self.slices[name] = slice(start, start + size)
-            start += size
-        self.size = start
+        self.slices, self.size = state_layout(sizes)
 
     @property
     def M(self) -> LTIFilter:

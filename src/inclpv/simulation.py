@@ -28,6 +28,15 @@ class SimulationError(InclpvError, RuntimeError):
     """The integrator failed."""
 
 
+def state_layout(sizes: dict[str, int]) -> tuple[dict[str, slice], int]:
+    """Consecutive slices of a stacked state vector, one per named block, and its size."""
+    slices, start = {}, 0
+    for name, size in sizes.items():
+        slices[name] = slice(start, start + size)
+        start += size
+    return slices, start
+
+
 @dataclass(frozen=True)
 class Observer:
     """The disturbance observer of Theorem 5 in the loop: ``L`` for col(x, d)."""
@@ -54,11 +63,7 @@ class ClosedLoop:
         if self.incremental:
             sizes["o"] = 0 if self.observer.ideal else n + 1
             sizes["s"] = self.steady.n
-        self.slices, start = {}, 0
-        for name, size in sizes.items():
-            self.slices[name] = slice(start, start + size)
-            start += size
-        self.size = start
+        self.slices, self.size = state_layout(sizes)
 
     @property
     def incremental(self) -> bool:

@@ -1,6 +1,7 @@
 # A small sweep and incremental-gain measurement for the tests (overlaid on config/config.yaml
 # with --configfile): the same code paths, a fraction of the points.
 incremental_gain:
+  systems: [duffing, disk]
   pairs: 5
   seed: 20212
   search_evaluations: 4

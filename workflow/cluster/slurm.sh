@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # A single-node SLURM cluster on this machine, for the cluster integration test
 # (`make test-cluster`): controller and node on loopback, every file under one run
-# directory, nothing written to /etc/slurm. design.md section 9 records the facts behind it.
+# directory; /etc/slurm/slurm.conf is a link to the generated config while the cluster
+# runs (srun inside a job reads the default path, not $SLURM_CONF of the submitting
+# shell). design.md section 9 records the facts behind it.
 #
 #   workflow/cluster/slurm.sh install   # Debian's slurm-wlm and munge (needs root and apt)
 #   workflow/cluster/slurm.sh start     # munged, slurmctld, slurmd; waits until a job runs
@@ -93,6 +95,8 @@ start() {
     write_conf
     start_munge
     export SLURM_CONF="$CONF"
+    mkdir -p /etc/slurm && ln -sf "$CONF" /etc/slurm/slurm.conf \
+        || fail "cannot link /etc/slurm/slurm.conf to $CONF (needs root)"
     /usr/sbin/slurmctld -f "$CONF" || fail "slurmctld did not start (see $RUN_DIR/log/slurmctld.log)"
     /usr/sbin/slurmd -f "$CONF" || fail "slurmd did not start (see $RUN_DIR/log/slurmd.log)"
     # sinfo may say idle before slurmd is ready: wait until a job really runs
@@ -119,6 +123,7 @@ stop_daemons() {
         fi
         rm -f "$pidfile"
     done
+    if [ "$(readlink /etc/slurm/slurm.conf 2>/dev/null)" = "$CONF" ]; then rm -f /etc/slurm/slurm.conf; fi
     [ "${1:-}" = quiet ] || echo "slurm.sh: cluster stopped"
 }
 

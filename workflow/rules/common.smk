@@ -4,7 +4,7 @@
 import sys
 from pathlib import Path
 
-from inclpv.config import KINDS, ConfigError, check_sweep, global_config_from_dict, load_systems
+from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict, load_systems
 
 PY = sys.executable
 
@@ -13,8 +13,29 @@ try:  # schema + semantic validation; one readable message, no traceback
     SPECS = load_systems(config["systems_dir"])
     SYSTEMS = sorted(SPECS)
     check_sweep(SETTINGS.sweep, SPECS)
+    check_gain_systems(SETTINGS.incremental_gain, SPECS)
 except ConfigError as err:
     sys.exit(f"inclpv: configuration error: {err}")
+
+# Stages read their settings from a file (python -m inclpv --config FILE); where Snakemake's
+# config differs from config/config.yaml (--configfile overlays, --config KEY=VALUE), the
+# merged config is written once and handed to every job through INCLPV_CONFIG.
+import hashlib
+import os
+
+import yaml
+
+if config != yaml.safe_load(Path("config/config.yaml").read_text()):
+    _merged = yaml.safe_dump(config, sort_keys=True)
+    _path = Path(".snakemake/inclpv") / f"config-{hashlib.sha256(_merged.encode()).hexdigest()[:16]}.yaml"
+    if not _path.exists():
+        _path.parent.mkdir(parents=True, exist_ok=True)
+        _tmp = _path.with_suffix(f".{os.getpid()}.tmp")
+        _tmp.write_text(_merged)
+        _tmp.replace(_path)
+    os.environ["INCLPV_CONFIG"] = str(_path.resolve())
+else:
+    os.environ.pop("INCLPV_CONFIG", None)
 
 RESULTS = config["results_dir"]
 SYSTEMS_DIR = config["systems_dir"]
@@ -97,7 +118,7 @@ def all_figures():
 
 
 # --- beyond the paper (workflow/rules/incremental_gain.smk, sweep.smk)
-GAIN_SYSTEMS = [s for s in SYSTEMS if SPECS[s].incremental_gain is not None]
+GAIN_SYSTEMS = list(SETTINGS.incremental_gain.systems)
 
 
 def sweep_chunks():

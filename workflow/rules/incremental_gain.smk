@@ -7,7 +7,7 @@ rule incremental_gain_pairs:
         synthesis=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
         certificate=f"{RESULTS}/certificates/{{system}}/{{kind}}.npz",
         config=system_config,
-        code=code("incremental_gain", "realization", "controller", "systems", "embedding"),
+        code=code("incremental_gain", "simulation", "realization", "controller", "systems", "embedding"),
     output:
         data=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv",
         meta=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.meta.json",

@@ -72,8 +72,10 @@ properties:
     description: the empirical incremental-gain measurement (snakemake target incremental_gain)
     type: object
     additionalProperties: false
-    required: [pairs, seed, search_evaluations, search_amplitude, operating_grid, method, rtol, atol]
+    required: [systems, pairs, seed, search_evaluations, search_amplitude, operating_grid, method, rtol, atol]
     properties:
+      systems: {type: array, items: {type: string}, minItems: 1,
+                description: the systems measured (each needs an incremental_gain section)}
       pairs: {type: integer, minimum: 1, description: random pairs per system and controller kind}
       seed: {type: integer, minimum: 0}
       search_evaluations: {type: integer, minimum: 0, description: pair evaluations of each of the two searches}
