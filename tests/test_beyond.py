@@ -90,7 +90,7 @@ def test_failure_onsets_from_a_table():
     table = pd.DataFrame({"system": "s", "kind": "k", "reference_factor": 1.0, "disturbance_factor": [0.0, 1.0, 2.0],
                           "disturbance": [0.0, -5.0, -10.0], "reference_max": 0.5,
                           "settled_all_steps": [True, True, False],
-                          "max_segment_oscillation_p2p": [0.0, 0.02, 0.3]})
+                          "final_oscillation_p2p": [0.0, 0.02, 0.3]})
     row = failure_onsets(table, 0.02).iloc[0]
     assert row["failed_points"] == 2  # 0.02 > 0.02 * 0.5 oscillates, factor 2 does not settle
     assert row["first_failing_factor"] == 1.0 and row["first_failing_disturbance"] == 5.0
@@ -135,3 +135,27 @@ def test_sweep_table_and_onsets(beyond):
     inc = summary[summary["kind"] == "incremental"]
     assert (inc["failed_points"] == 0).all()
     assert (beyond / "results" / "figures" / "sweep.png").stat().st_size > 10_000
+
+
+def test_bad_sweep_and_gain_config_gives_one_message(settings, specs):
+    from dataclasses import replace
+
+    from inclpv.config import ConfigError, check_gain_systems, check_sweep
+
+    with pytest.raises(ConfigError, match="sweep.systems: no system 'pendulum'"):
+        check_sweep(replace(settings.sweep, systems=("pendulum",)), specs)
+    with pytest.raises(ConfigError, match="has no scenario 'windy'"):
+        check_sweep(replace(settings.sweep, scenario="windy"), specs)
+    with pytest.raises(ConfigError, match="no chunk 99"):
+        settings.sweep.chunk(99)
+    bare = {**specs, "duffing": replace(specs["duffing"], incremental_gain=None)}
+    with pytest.raises(ConfigError, match="incremental_gain: missing"):
+        check_gain_systems(settings.incremental_gain, bare)
+
+
+def test_sweep_points_cover_the_grid(settings):
+    sweep = settings.sweep
+    points = sweep.points()
+    assert len(points) == sweep.disturbance_factors.count * sweep.reference_factors.count
+    chunks = [p for k in range(sweep.jobs) for p in sweep.chunk(k)]
+    assert chunks == points  # every point in exactly one job, in order

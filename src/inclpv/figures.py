@@ -177,9 +177,9 @@ def incremental_gain_figure(summary, pairs: dict, options: dict):
 
 
 def sweep_figure(table, options: dict):
-    """Residual oscillation (the largest peak-to-peak of y - r over the last 30 % of a
-    reference segment, log scale) against the input disturbance, per system; one line per
-    controller and reference factor; open markers where a run does not settle on every step."""
+    """The largest tracking error at the end of a reference segment (mean |y - r| over its
+    last 5 %, log scale) against the input disturbance, per system; one line per controller
+    and reference factor; open markers where a run does not settle on every step."""
     _style(options)
     systems = list(dict.fromkeys(table["system"]))
     fig, axes = plt.subplots(len(systems), 1, figsize=tuple(options.get("size", (6.4, 4.6))), layout="constrained",
@@ -191,7 +191,7 @@ def sweep_figure(table, options: dict):
         for kind in ("standard", "incremental"):
             for k, factor in enumerate(factors):
                 group = data[(data["kind"] == kind) & (data["reference_factor"] == factor)].sort_values("disturbance")
-                p2p = np.maximum(group["max_segment_oscillation_p2p"].to_numpy(float), 1e-12)
+                p2p = np.maximum(group["max_segment_end_error"].to_numpy(float), 1e-12)
                 settled = group["settled_all_steps"].astype(bool).to_numpy()
                 ax.plot(group["disturbance"], p2p, color=COLORS[kind], ls=styles[k % len(styles)], lw=1.1,
                         label=f"{LABELS[kind]}, reference x {factor:g}")
@@ -199,7 +199,7 @@ def sweep_figure(table, options: dict):
                 ax.scatter(group["disturbance"][~settled], p2p[~settled], facecolors="none", edgecolors=COLORS[kind],
                            s=22)
         ax.set_yscale("log")
-        ax.set_ylabel("residual p2p of y - r")
+        ax.set_ylabel("max |y - r| at segment ends")
         ax.set_title(system, fontsize=options.get("font_size", 9))
     axes[-1, 0].set_xlabel("input disturbance d_i")
     handles, labels = axes[0, 0].get_legend_handles_labels()

@@ -28,27 +28,31 @@ def scaled_scenario(scenario: ScenarioSpec, disturbance_factor: float, reference
 
 def sweep_row(point, scenario: ScenarioSpec, frame, P, metrics_settings, info: dict) -> dict:
     """The metrics of one sweep point's run, with its factors and magnitudes."""
-    from .metrics import run_metrics
+    from .metrics import run_metrics, segment_metrics
 
     index, d_factor, r_factor = point
-    metrics = run_metrics(frame, list(scenario.reference), scenario.horizon, P, scenario.saturation,
-                          metrics_settings.settling_band, metrics_settings.oscillation_window)
+    reference = list(scenario.reference)
+    band, window = metrics_settings.settling_band, metrics_settings.oscillation_window
+    metrics = run_metrics(frame, reference, scenario.horizon, P, scenario.saturation, band, window)
+    final = segment_metrics(frame, reference, band, window)[-1]
     keep = ("settled_all_steps", "oscillation_p2p", "max_segment_oscillation_p2p", "steady_state_error",
             "max_segment_end_error", "iae", "overshoot_pct", "settling_time", "p_inside_P", "rho_inside_P",
             "saturation_share")
     return {"point": index, "disturbance_factor": d_factor, "reference_factor": r_factor,
             "disturbance": scenario.disturbance, "reference_max": max(abs(v) for _, v in scenario.reference),
-            **{k: metrics[k] for k in keep}, "wall_seconds": info["wall_seconds"]}
+            "final_oscillation_p2p": final["oscillation_p2p"], **{k: metrics[k] for k in keep},
+            "wall_seconds": info["wall_seconds"]}
 
 
 def failure_onsets(table, tolerance: float):
     """Per system, kind and reference factor: the smallest disturbance magnitude at which
-    the run fails (does not settle within the band on every step, or keeps oscillating at
-    the end of some reference segment by more than ``tolerance`` times the largest
-    reference level), and the largest at which it still succeeds. ``None`` where no point fails."""
+    the run fails (does not settle within the band on every step, or still oscillates at
+    the end of the run, over the last part of the final reference segment, by more than
+    ``tolerance`` times the largest reference level), and the largest at which it still
+    succeeds. ``None`` where no point fails."""
     import pandas as pd
 
-    oscillation = table["max_segment_oscillation_p2p"]
+    oscillation = table["final_oscillation_p2p"]
     table = table.assign(failed=~table["settled_all_steps"].astype(bool)
                          | (oscillation > tolerance * table["reference_max"].clip(lower=1e-12)))
     rows = []
@@ -61,5 +65,5 @@ def failure_onsets(table, tolerance: float):
                      "first_failing_disturbance": float(failed["disturbance"].abs().min()) if len(failed) else None,
                      "first_failing_factor": float(failed["disturbance_factor"].min()) if len(failed) else None,
                      "largest_passing_factor": float(passed["disturbance_factor"].max()) if len(passed) else None,
-                     "max_oscillation_p2p": float(np.nanmax(group["max_segment_oscillation_p2p"]))})
+                     "max_final_oscillation_p2p": float(np.nanmax(group["final_oscillation_p2p"]))})
     return pd.DataFrame(rows)

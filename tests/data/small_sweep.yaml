@@ -13,6 +13,6 @@ incremental_gain:
 sweep:
   systems: [duffing, disk]
   scenario: disturbed
-  disturbance_factors: {start: 0.0, stop: 1.5, count: 3}
+  disturbance_factors: {start: 0.0, stop: 2.0, count: 3}
   reference_factors: {start: 1.0, stop: 1.0, count: 1}
   points_per_job: 2

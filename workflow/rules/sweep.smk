@@ -22,6 +22,8 @@ rule sweep_chunk:
         chunk=r"\d+",
     log:
         f"{RESULTS}/logs/sweep/{{system}}/{{kind}}/{{chunk}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/sweep/{{system}}/{{kind}}/{{chunk}}.tsv"
     params:
         py=PY,
         observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
