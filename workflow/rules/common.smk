@@ -33,7 +33,7 @@ if config != yaml.safe_load(Path("config/config.yaml").read_text()):
         _tmp = _path.with_suffix(f".{os.getpid()}.tmp")
         _tmp.write_text(_merged)
         _tmp.replace(_path)
-    os.environ["INCLPV_CONFIG"] = str(_path.resolve())
+    os.environ.update(INCLPV_CONFIG=str(_path.resolve()))
 else:
     os.environ.pop("INCLPV_CONFIG", None)
 

@@ -50,7 +50,7 @@ rule incremental_gain_figure:
         f"{RESULTS}/logs/figures/incremental_gain.log",
     params:
         py=PY,
-        results=RESULTS,
+        results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
         options=FIGURE_OPTIONS,
     shell:
         "\"{params.py}\" -m inclpv figure --kind incremental-gain --results {params.results} "

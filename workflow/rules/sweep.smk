@@ -3,16 +3,9 @@
 # with `--profile workflow/profiles/slurm`). Not part of `rule all`: `snakemake --cores 2 sweep`.
 
 
-def sweep_inputs(wildcards):
-    inputs = {"synthesis": f"{RESULTS}/synthesis/{wildcards.system}/{wildcards.kind}.npz"}
-    if wildcards.kind == "incremental":
-        inputs["observer"] = f"{RESULTS}/synthesis/{wildcards.system}/observer.npz"
-    return inputs
-
-
 rule sweep_chunk:
     input:
-        unpack(sweep_inputs),
+        unpack(simulation_inputs),  # the controller, and the observer for the incremental one
         config=system_config,
         code=code("sweep", "simulation", "realization", "controller", "systems", "embedding", "metrics"),
     output:
@@ -64,7 +57,7 @@ rule sweep_figure:
         f"{RESULTS}/logs/figures/sweep.log",
     params:
         py=PY,
-        results=RESULTS,
+        results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
         options=FIGURE_OPTIONS,
     shell:
         "\"{params.py}\" -m inclpv figure --kind sweep --results {params.results} "
