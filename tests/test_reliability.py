@@ -50,8 +50,10 @@ def test_two_runs_from_scratch_are_identical(pipeline, tmp_path):
                 np.testing.assert_allclose(a[column], b[column], rtol=1e-9, atol=0, equal_nan=True, err_msg=column)
             else:
                 assert a[column].equals(b[column]), column
-    for figure in (pipeline / "results" / "figures").iterdir():
-        other = second / "results" / "figures" / figure.name
+    figures = sorted((second / "results" / "figures").iterdir())  # the default target's (the shared run has more)
+    assert figures
+    for other in figures:
+        figure = pipeline / "results" / "figures" / other.name
         assert hashlib.sha256(figure.read_bytes()).digest() == hashlib.sha256(other.read_bytes()).digest(), figure.name
 
 
