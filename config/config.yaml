@@ -37,11 +37,21 @@ synthesis:
   backoff_margin: 1.0e-4
   coupling_ratio: 1.01
   conditioning_iterations: 3
+  # when the controller step fails at (backoff, coupling_ratio): first the same X, Y with
+  # bounded controller variables, then X, Y anew at each of these back-offs, each with each
+  # coupling ratio, in this order; every attempt is recorded in the synthesis sidecar
+  recovery:
+    backoffs: [0.05, 0.08, 0.12, 0.2]
+    coupling_ratios: [1.01, 1.1]
 
 analysis:
   # frozen-parameter grids over P (points per scheduling variable)
   frozen_grid: 41
   lti_grid: 21
+  # with more than two scheduling variables the grids are the vertices of P plus this many
+  # random points of P (tensor grids for one or two variables)
+  sampled_points: 64
+  seed: 20213
   # relative tolerance of the certified checks
   certificate_tolerance: 1.0e-6
 
@@ -53,6 +63,9 @@ simulation:
   atol: 1.0e-8
   # rate of the logged signals, Hz
   output_rate: 100
+  # a run that leaves the state region scaled by this factor about its centre stops there
+  # and is recorded with status left_region (a diverging loop is a result, not a crash)
+  divergence_bound: 10
 
 metrics:
   # settling band, relative to the step

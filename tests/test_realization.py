@@ -40,7 +40,7 @@ def test_corollary_1_equals_the_path_integral(name, specs, loops):
 def test_at_the_steady_state_the_controller_is_the_lpv_controller(name, specs, loops):
     inc = loops[name].controller
     for x in random_states(specs[name], 20, 13):
-        p = inc.rho._psi_fn(x)
+        p = inc.rho.psi_values(x)
         for got, expected in zip(inc.matrices(x, x), inc.lpv.matrices(p)):
             np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-9)
 

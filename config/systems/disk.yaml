@@ -11,8 +11,10 @@ parameters:       # Table I of the paper
 states:
   theta: {unit: rad, description: angle}
   omega: {unit: rad/s, description: angular velocity}
-input: {name: V, unit: V, description: motor voltage}
-output: {expression: theta, unit: rad}
+inputs:
+  - {name: V, unit: V, description: motor voltage}
+outputs:
+  - {name: theta, expression: theta, unit: rad}
 dynamics:
   theta: omega
   omega: M*g*l/J*sin(theta) - omega/tau + Km/tau*V

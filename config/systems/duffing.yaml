@@ -9,8 +9,10 @@ parameters:
 states:
   q: {unit: m, description: position}
   v: {unit: m/s, description: velocity}
-input: {name: F, unit: N, description: force}
-output: {expression: q, unit: m}
+inputs:
+  - {name: F, unit: N, description: force}
+outputs:
+  - {name: q, expression: q, unit: m}
 dynamics:
   q: v
   v: (-k1*q - k2*q**3 - d*v + F)/m

@@ -8,8 +8,10 @@ parameters:
 states:
   x1: {unit: "-", description: first state (output)}
   x2: {unit: "-", description: second state}
-input: {name: u, unit: "-", description: input}
-output: {expression: x1, unit: "-"}
+inputs:
+  - {name: u, unit: "-", description: input}
+outputs:
+  - {name: x1, expression: x1, unit: "-"}
 dynamics:
   x1: -100*Piecewise((0.9*x1**3 - 2*Abs(x1)*x1 + 1.2*x1, Abs(x1) < 5/3), (2*x1 - c, x1 > 0), (2*x1 + c, True)) - 70*x2 + 300*u
   x2: 70*x1 - 14*x2

@@ -54,8 +54,9 @@ def main(argv=None) -> int:
     p.add_argument("--observer")
     p.add_argument("--output", required=True)
 
-    p = sub.add_parser("metrics", help="the metrics table of simulation runs")
+    p = sub.add_parser("metrics", help="the metrics and scheduling tables of simulation runs")
     p.add_argument("--output", required=True)
+    p.add_argument("--scheduling", required=True, help="the scheduling-range table (CSV)")
     p.add_argument("inputs", nargs="+")
 
     p = sub.add_parser("incremental-gain", help="empirical incremental gain of one closed loop")
@@ -99,6 +100,7 @@ def main(argv=None) -> int:
     p = sub.add_parser("replication", help="the replication summary results/replication.md")
     p.add_argument("--gamma", required=True)
     p.add_argument("--metrics", required=True)
+    p.add_argument("--scheduling", required=True)
     p.add_argument("--output", required=True)
     p.add_argument("figures", nargs="*")
 
@@ -139,7 +141,7 @@ def _run(args) -> int:
         if args.stage == "table-one":
             report.table_one_stage(args.system_file, args.output)
         else:
-            report.replication_stage(args.gamma, args.metrics, args.figures, args.output)
+            report.replication_stage(args.gamma, args.metrics, args.scheduling, args.figures, args.output)
         return 0
     from . import stages
 
@@ -163,7 +165,7 @@ def _run(args) -> int:
         stages.simulation_stage(args.config, args.system, args.scenario, args.kind, args.synthesis, args.output,
                                 args.observer)
     elif args.stage == "metrics":
-        stages.metrics_stage(args.config, args.inputs, args.output)
+        stages.metrics_stage(args.config, args.inputs, args.output, args.scheduling)
     elif args.stage == "incremental-gain":
         stages.incremental_gain_stage(args.config, args.system, args.kind, args.synthesis, args.certificate,
                                       args.output)

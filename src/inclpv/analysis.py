@@ -36,15 +36,27 @@ class AnalysisError(InclpvError, RuntimeError):
     """A certificate could not be computed or does not hold."""
 
 
-def parameter_grid(lower, upper, points: int) -> np.ndarray:
-    """A grid over the box P with ``points`` per (non-degenerate) scheduling variable."""
-    axes = [np.array([lo]) if lo == hi else np.linspace(lo, hi, points) for lo, hi in zip(lower, upper)]
-    return np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(axes))
+#: Tensor grids up to this many scheduling variables; beyond, the vertices plus random points.
+TENSOR_GRID_MAX_VARIABLES = 2
+
+
+def parameter_grid(lower, upper, points: int, sampled: int = 64, seed: int = 0) -> np.ndarray:
+    """Frozen points of the box P: a tensor grid with ``points`` per (non-degenerate)
+    scheduling variable for up to two variables; for more, the ``2**n_p`` vertices plus
+    ``sampled`` seeded uniform points of P (a tensor grid would grow as points**n_p)."""
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    if len(lower) <= TENSOR_GRID_MAX_VARIABLES:
+        axes = [np.array([lo]) if lo == hi else np.linspace(lo, hi, points) for lo, hi in zip(lower, upper)]
+        return np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(axes))
+    from .embedding import box_vertices
+
+    rng = np.random.default_rng(seed)
+    return np.vstack([box_vertices(lower, upper), lower + (upper - lower) * rng.random((sampled, len(lower)))])
 
 
 def closed_loop(plant: GeneralizedPlant, controller, p) -> ct.StateSpace:
     """The frozen closed loop ``F_l(P(p), K(p))`` from w = (r, d_i) to z = (z1, z2)."""
-    return plant.at(p).lft(controller.at(p), nu=1, ny=1)
+    return plant.at(p).lft(controller.at(p), nu=plant.n_u, ny=plant.n_y)
 
 
 def closed_loop_matrices(plant: GeneralizedPlant, controller, p):
@@ -141,7 +153,7 @@ def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
     values = []
     for p in grid:
         try:
-            _, _, gam, _ = ct.hinfsyn(plant.at(p), 1, 1)
+            _, _, gam, _ = ct.hinfsyn(plant.at(p), plant.n_y, plant.n_u)
             values.append(float(gam))
         except Exception as err:  # noqa: BLE001 - slycot raises several types; say where
             raise AnalysisError(f"{plant.system} ({plant.kind}): hinfsyn failed at p = {p.tolist()}: {err}") from None

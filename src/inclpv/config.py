@@ -83,6 +83,27 @@ class SynthesisSettings:
     backoff_margin: float
     coupling_ratio: float
     conditioning_iterations: int
+    recovery: "RecoverySettings" = None
+
+    def __post_init__(self):
+        if isinstance(self.recovery, dict):
+            object.__setattr__(self, "recovery", RecoverySettings(**self.recovery))
+        elif self.recovery is None:
+            object.__setattr__(self, "recovery", RecoverySettings())
+
+
+@dataclass(frozen=True)
+class RecoverySettings:
+    """What the controller step tries after a failure (``synthesis.recovery``): bounded
+    controller variables at the same X, Y, then X, Y anew at each back-off with each
+    coupling ratio."""
+
+    backoffs: tuple[float, ...] = ()
+    coupling_ratios: tuple[float, ...] = (1.01,)
+
+    def __post_init__(self):
+        object.__setattr__(self, "backoffs", tuple(float(b) for b in self.backoffs))
+        object.__setattr__(self, "coupling_ratios", tuple(float(c) for c in self.coupling_ratios))
 
 
 @dataclass(frozen=True)
@@ -92,6 +113,8 @@ class AnalysisSettings:
     frozen_grid: int
     lti_grid: int
     certificate_tolerance: float
+    sampled_points: int = 64
+    seed: int = 0
 
 
 @dataclass(frozen=True)
@@ -102,6 +125,7 @@ class SimulationSettings:
     rtol: float
     atol: float
     output_rate: float
+    divergence_bound: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -208,15 +232,21 @@ class EmbeddingSpec:
 
 @dataclass(frozen=True)
 class ScenarioSpec:
-    """A simulation scenario: piecewise-constant reference, constant input disturbance."""
+    """A simulation scenario: a piecewise-constant reference (``(time, levels)`` with one
+    level per output), a constant input disturbance (one per input), an optional symmetric
+    saturation of each plant input."""
 
     name: str
     horizon: float
-    reference: tuple[tuple[float, float], ...]
-    disturbance: float
-    saturation: float | None = None
+    reference: tuple[tuple[float, tuple[float, ...]], ...]
+    disturbance: tuple[float, ...]
+    saturation: tuple[float, ...] | None = None
     prefilter: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     observer: str = "estimated"
+
+    @property
+    def step_times(self) -> tuple[float, ...]:
+        return tuple(t for t, _ in self.reference)
 
 
 @dataclass(frozen=True)
@@ -233,15 +263,17 @@ class SystemSpec:
     parameters: dict[str, float]
     state_symbols: tuple[sp.Symbol, ...]
     state_units: dict[str, str]
-    input_symbol: sp.Symbol
-    input_unit: str
-    output: sp.Expr
-    output_unit: str
+    input_symbols: tuple[sp.Symbol, ...]
+    input_units: tuple[str, ...]
+    outputs: tuple[sp.Expr, ...]
+    output_names: tuple[str, ...]
+    output_units: tuple[str, ...]
     dynamics: tuple[sp.Expr, ...]
     state_region: dict[str, tuple[float, float]]
     allow_range_excess: bool
     embeddings: dict[str, EmbeddingSpec]
-    weights: dict[str, tuple[tuple[float, ...], tuple[float, ...]]]
+    #: per weight, one ``(num, den)`` per channel (W1, M: outputs; W2, W3: inputs)
+    weights: dict[str, tuple[tuple[tuple[float, ...], tuple[float, ...]], ...]]
     observer_decay_rate: float
     targets: dict[str, float]
     scenarios: dict[str, ScenarioSpec]
@@ -253,8 +285,27 @@ class SystemSpec:
         return tuple(str(s) for s in self.state_symbols)
 
     @property
-    def input_name(self) -> str:
-        return str(self.input_symbol)
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(str(u) for u in self.input_symbols)
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.input_symbols)
+
+    @property
+    def n_outputs(self) -> int:
+        return len(self.outputs)
+
+    def static_W3(self) -> np.ndarray:
+        """The diagonal W3 as a vector of gains; a dynamic W3 is refused (the observer and
+        the realized loops need a static one)."""
+        gains = []
+        for k, (num, den) in enumerate(self.weights["W3"]):
+            if len(num) != 1 or len(den) != 1:
+                raise ConfigError(f"{self.path}: weights.W3[{k}]: the disturbance observer and the realized loops "
+                                  f"need a static W3, got {num}/{den}")
+            gains.append(num[0] / den[0])
+        return np.array(gains, dtype=float)
 
 
 # --------------------------------------------------------------------------- loading
@@ -429,19 +480,23 @@ def _build_system(path: Path, raw: dict) -> SystemSpec:
         parameters[key] = check.constant(f"parameters.{key}", value, parameters)
 
     state_names = list(raw["states"])
-    input_name = raw["input"]["name"]
-    _check_unique(check, state_names, input_name, parameters)
+    input_names = [item["name"] for item in raw["inputs"]]
+    _check_unique(check, state_names, input_names, parameters)
     states = tuple(sp.Symbol(n, real=True) for n in state_names)
-    u = sp.Symbol(input_name, real=True)
+    inputs = tuple(sp.Symbol(n, real=True) for n in input_names)
     state_scope = {**parameters, **dict(zip(state_names, states))}
-    plant_scope = {**state_scope, input_name: u}
+    plant_scope = {**state_scope, **dict(zip(input_names, inputs))}
+    output_names = [item["name"] for item in raw["outputs"]]
+    if len(set(output_names)) != len(output_names):
+        raise check.fail("outputs", f"output names must be unique, got {output_names}")
 
     missing = [n for n in state_names if n not in raw["dynamics"]]
     extra = [n for n in raw["dynamics"] if n not in state_names]
     if missing or extra:
         raise check.fail("dynamics", _mismatch("states", missing, extra))
     dynamics = tuple(check.expr(f"dynamics.{n}", raw["dynamics"][n], plant_scope) for n in state_names)
-    output = check.expr("output.expression", raw["output"]["expression"], state_scope)
+    outputs = tuple(check.expr(f"outputs[{k}].expression", item["expression"], state_scope)
+                    for k, item in enumerate(raw["outputs"]))
 
     missing = [n for n in state_names if n not in raw["state_region"]]
     extra = [n for n in raw["state_region"] if n not in state_names]
@@ -469,8 +524,12 @@ def _build_system(path: Path, raw: dict) -> SystemSpec:
         ranges = {n: check.interval(f"{key}.range.{n}", spec["range"][n], parameters) for n in names}
         embeddings[kind] = EmbeddingSpec(kind=kind, scheduling=scheduling, range=ranges)
 
-    weights = {w: check.tf(f"weights.{w}", raw["weights"][w], parameters) for w in raw["weights"]}
-    scenarios = {name: _scenario(check, name, sc, parameters) for name, sc in raw["scenarios"].items()}
+    channels = {"W1": len(outputs), "M": len(outputs), "W2": len(inputs), "W3": len(inputs)}
+    weights = {w: _per_channel(check, f"weights.{w}", raw["weights"][w], channels[w], check.tf, parameters,
+                               "outputs" if w in ("W1", "M") else "inputs")
+               for w in raw["weights"]}
+    scenarios = {name: _scenario(check, name, sc, parameters, len(outputs), len(inputs))
+                 for name, sc in raw["scenarios"].items()}
 
     return SystemSpec(
         name=raw["name"],
@@ -479,10 +538,11 @@ def _build_system(path: Path, raw: dict) -> SystemSpec:
         parameters={k: float(v) for k, v in parameters.items()},
         state_symbols=states,
         state_units={n: raw["states"][n].get("unit", "") for n in state_names},
-        input_symbol=u,
-        input_unit=raw["input"].get("unit", ""),
-        output=output,
-        output_unit=raw["output"].get("unit", ""),
+        input_symbols=inputs,
+        input_units=tuple(item.get("unit", "") for item in raw["inputs"]),
+        outputs=outputs,
+        output_names=tuple(output_names),
+        output_units=tuple(item.get("unit", "") for item in raw["outputs"]),
         dynamics=dynamics,
         state_region=region,
         allow_range_excess=bool(raw.get("allow_range_excess", False)),
@@ -509,11 +569,29 @@ def _gain_excitation(check: _Checker, raw: dict | None, parameters) -> GainExcit
     )
 
 
-def _scenario(check: _Checker, name: str, raw: dict, parameters) -> ScenarioSpec:
+def _per_channel(check: _Checker, key: str, value, count: int, convert, parameters, what: str) -> tuple:
+    """One converted value per channel: a list of ``count`` entries, or one entry for all."""
+    if not isinstance(value, list):
+        return (convert(key, value, parameters),) * count
+    if len(value) != count:
+        raise check.fail(key, f"expected one entry per {what[:-1]} ({count} {what}), got {len(value)}; "
+                              "or give one value for all")
+    return tuple(convert(f"{key}[{k}]", v, parameters) for k, v in enumerate(value))
+
+
+def _levels(check: _Checker, key: str, value, count: int, parameters) -> tuple[float, ...]:
+    """Reference levels (one per output): a list, or a number for a single output."""
+    if not isinstance(value, list) and count != 1:
+        raise check.fail(key, f"give a list of {count} levels, one per output")
+    return _per_channel(check, key, value, count, check.number, parameters, "outputs")
+
+
+def _scenario(check: _Checker, name: str, raw: dict, parameters, n_outputs: int, n_inputs: int) -> ScenarioSpec:
     key = f"scenarios.{name}"
     horizon = float(raw["horizon"])
     reference = tuple(
-        (check.number(f"{key}.reference[{i}][0]", t, parameters), check.number(f"{key}.reference[{i}][1]", v, parameters))
+        (check.number(f"{key}.reference[{i}][0]", t, parameters),
+         _levels(check, f"{key}.reference[{i}][1]", v, n_outputs, parameters))
         for i, (t, v) in enumerate(raw["reference"])
     )
     times = [t for t, _ in reference]
@@ -524,23 +602,28 @@ def _scenario(check: _Checker, name: str, raw: dict, parameters) -> ScenarioSpec
     if times[-1] >= horizon:
         raise check.fail(f"{key}.reference", f"last step at t = {times[-1]:g} is not before the horizon {horizon:g}")
     prefilter = check.tf(f"{key}.prefilter", raw["prefilter"], parameters) if "prefilter" in raw else None
+    saturation = None
+    if "saturation" in raw:
+        saturation = _per_channel(check, f"{key}.saturation", raw["saturation"], n_inputs,
+                                  lambda _k, v, _p: float(v), parameters, "inputs")
     return ScenarioSpec(
         name=name,
         horizon=horizon,
         reference=reference,
-        disturbance=check.number(f"{key}.disturbance", raw["disturbance"], parameters),
-        saturation=float(raw["saturation"]) if "saturation" in raw else None,
+        disturbance=_per_channel(check, f"{key}.disturbance", raw["disturbance"], n_inputs, check.number,
+                                 parameters, "inputs"),
+        saturation=saturation,
         prefilter=prefilter,
         observer=raw.get("observer", "estimated"),
     )
 
 
-def _check_unique(check: _Checker, states, input_name, parameters) -> None:
+def _check_unique(check: _Checker, states, inputs, parameters) -> None:
     seen: dict[str, str] = {}
-    for role, names in (("parameter", parameters), ("state", states), ("input", [input_name])):
+    for role, names in (("parameter", parameters), ("state", states), ("input", inputs)):
         for n in names:
             if n in seen:
-                raise check.fail(role + "s" if role != "input" else "input", f"name {n!r} is both a {seen[n]} and a {role}")
+                raise check.fail(role + "s", f"name {n!r} is both a {seen[n]} and a {role}")
             seen[n] = role
     if "s" in seen:
         raise check.fail(seen["s"] + "s", "the name 's' is reserved for the Laplace variable of the weights")

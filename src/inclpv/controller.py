@@ -43,6 +43,20 @@ class LPVController:
                                          (self.Ck0, self.Ckp), (self.Dk0, self.Dkp)))
 
     @property
+    def n_states(self) -> int:
+        return self.Ak0.shape[0]
+
+    @property
+    def n_inputs(self) -> int:
+        """Controller inputs (the measured ytilde, one per plant output)."""
+        return self.Bk0.shape[1]
+
+    @property
+    def n_outputs(self) -> int:
+        """Controller outputs (u, one per plant input)."""
+        return self.Ck0.shape[0]
+
+    @property
     def Ak(self):
         return self.matrices(self.vertices)[0]
 
@@ -63,7 +77,9 @@ class LPVController:
         import control as ct
 
         A, B, C, D = self.matrices(p)
-        return ct.ss(A, B, C, D, inputs=["ytilde"], outputs=["u"], name="K")
+        def labels(name, count):
+            return [name if count == 1 else f"{name}[{k}]" for k in range(count)]
+        return ct.ss(A, B, C, D, inputs=labels("ytilde", self.n_inputs), outputs=labels("u", self.n_outputs), name="K")
 
     def vertex_systems(self) -> list:
         return [self.at(v) for v in self.vertices]

@@ -337,6 +337,10 @@ class PathScheduling:
                 out.append(form(x, x_star, i))
         return np.stack(out, axis=-1)
 
+    def psi_values(self, states) -> np.ndarray:
+        """``psi(x)`` itself for states of shape ``(..., n)``; returns ``(..., n_p)``."""
+        return self._psi_fn(states)
+
     def quadrature(self, x, x_star) -> np.ndarray:
         """Gauss-Legendre quadrature of psi along the straight path, for every variable."""
         x, x_star = np.broadcast_arrays(np.asarray(x, float), np.asarray(x_star, float))

@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .artifacts import read_artifact  # noqa: E402
+from .signals import columns  # noqa: E402
 
 __all__ = ["PaperFigure", "PAPER_FIGURES", "COLORS", "paper_figure", "scheduling_figure", "frozen_gain_figure",
            "incremental_gain_figure", "sweep_figure", "save"]
@@ -65,49 +66,76 @@ def _style(options: dict):
                          "legend.fontsize": options.get("font_size", 9) - 1, "svg.hashsalt": "inclpv"})
 
 
-def paper_figure(figure: PaperFigure, runs: dict, units: dict, options: dict):
-    """Output with the reference (top) and the input (bottom); ``runs`` maps kind -> DataFrame."""
+def _mark_end(ax, info: dict, color) -> None:
+    """Where a run stopped before its horizon: a vertical line and its status."""
+    if info.get("status", "completed") != "completed":
+        ax.axvline(info["ended_at"], color=color, lw=0.9, ls="-.")
+        ax.annotate(f"{info['status']} at {info['ended_at']:.3g} s", (info["ended_at"], 0.95),
+                    xycoords=("data", "axes fraction"), ha="right", va="top", fontsize=7, color=color)
+
+
+def paper_figure(figure: PaperFigure, runs: dict, infos: dict, options: dict):
+    """A panel per output with its reference (top), then a panel per input (bottom);
+    ``runs`` maps kind -> DataFrame, ``infos`` kind -> the run's sidecar info (channel
+    names, units, status: a run that stopped early is marked where it ended)."""
     _style(options)
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=tuple(options.get("size", (6.4, 4.6))),
-                                      constrained_layout=True)
+    info = infos[figure.kinds[0]]
+    outputs, inputs = info["outputs"], info["inputs"]
+    n_y, n_u = len(outputs), len(inputs)
+    width, height = tuple(options.get("size", (6.4, 4.6)))
+    fig, axes = plt.subplots(n_y + n_u, 1, sharex=True, figsize=(width, height * (n_y + n_u) / 2),
+                             constrained_layout=True)
     single = len(figure.kinds) == 1
+    y_cols, u_cols = columns("y", n_y), columns(figure.input_signal, n_u)
     for kind in figure.kinds:
         frame = runs[kind]
         color = COLORS["standard"] if single else COLORS[kind]  # Fig. 10 draws the incremental run in blue
-        top.plot(frame["t"], frame["y"], color=color, lw=1.3, label=LABELS[kind])
-        bottom.plot(frame["t"], frame[figure.input_signal], color=color, lw=1.1, label=LABELS[kind])
+        for ax, column in zip(axes[:n_y], y_cols):
+            ax.plot(frame["t"], frame[column], color=color, lw=1.3, label=LABELS[kind])
+        for ax, column in zip(axes[n_y:], u_cols):
+            ax.plot(frame["t"], frame[column], color=color, lw=1.1, label=LABELS[kind])
+        for ax in axes:
+            _mark_end(ax, infos[kind], color)
     reference = runs[figure.kinds[0]]
     ref_color = COLORS["incremental"] if single else COLORS["reference"]
-    top.plot(reference["t"], reference["r"], color=ref_color, ls="--", lw=1.3, label="reference")
-    top.set_ylabel(f"{units['output_name']} [{units['output']}]")
+    for ax, column, name, unit in zip(axes[:n_y], columns("r", n_y), outputs, info["units"]["outputs"]):
+        ax.plot(reference["t"], reference[column], color=ref_color, ls="--", lw=1.3, label="reference")
+        ax.set_ylabel(f"{name} [{unit}]")
     input_name = "plant input" if figure.input_signal == "u_plant" else "control input"
-    bottom.set_ylabel(f"{input_name} [{units['input']}]")
-    bottom.set_xlabel("time [s]")
-    top.legend(loc="best", framealpha=0.9)
-    top.set_title(f"{figure.number} (replicated): {figure.system}, {figure.scenario}", fontsize=options.get("font_size", 9))
-    bottom.set_xlim(float(reference["t"].iloc[0]), float(reference["t"].iloc[-1]))
+    for ax, name, unit in zip(axes[n_y:], inputs, info["units"]["inputs"]):
+        ax.set_ylabel(f"{input_name} [{unit}]" if n_u == 1 else f"{input_name} {name} [{unit}]")
+    axes[-1].set_xlabel("time [s]")
+    axes[0].legend(loc="best", framealpha=0.9)
+    axes[0].set_title(f"{figure.number} (replicated): {figure.system}, {figure.scenario}",
+                      fontsize=options.get("font_size", 9))
+    axes[-1].set_xlim(float(reference["t"].iloc[0]), float(reference["t"].iloc[-1]))
     return fig
 
 
 def scheduling_figure(system: str, runs: dict, ranges: dict, options: dict):
-    """p = psi_s(x) of the standard and rho(x, x*) of the incremental controller over time,
-    for each scenario, against their ranges P; ``runs[(scenario, kind)]`` are DataFrames."""
+    """Each scheduling variable over time, for each scenario, against its interval of P:
+    p = psi_s(x) of the standard and rho(x, x*) of the incremental controller;
+    ``runs[(scenario, kind)]`` are DataFrames, ``ranges[kind]`` P by scheduling variable."""
     _style(options)
     scenarios = sorted({s for s, _ in runs}, key=lambda s: (s != "undisturbed", s))
-    fig, axes = plt.subplots(len(scenarios), 1, sharex=True, squeeze=False, layout="constrained",
-                             figsize=(options.get("size", (6.4, 4.6))[0], 0.6 + 2.2 * len(scenarios)))
-    for ax, scenario in zip(axes[:, 0], scenarios):
+    n_p = max(len(r) for r in ranges.values())
+    rows = [(scenario, i) for scenario in scenarios for i in range(n_p)]
+    fig, axes = plt.subplots(len(rows), 1, sharex=True, squeeze=False, layout="constrained",
+                             figsize=(options.get("size", (6.4, 4.6))[0], 0.6 + 2.2 * len(rows)))
+    for ax, (scenario, i) in zip(axes[:, 0], rows):
+        names = []
         for kind, column, label in (("standard", "p", "p_s = psi_s(x), standard"),
                                     ("incremental", "rho", "rho(x, x*), incremental")):
             frame = runs.get((scenario, kind))
-            if frame is None:
+            if frame is None or i >= len(ranges[kind]):
                 continue
-            lo, hi = ranges[kind]
-            ax.plot(frame["t"], frame[column], color=COLORS[kind], lw=1.2, label=label)
+            name, (lo, hi) = list(ranges[kind].items())[i]
+            names.append(name)
+            ax.plot(frame["t"], frame[columns(column, len(ranges[kind]))[i]], color=COLORS[kind], lw=1.2, label=label)
             ax.axhspan(lo, hi, color=COLORS[kind], alpha=0.08)
             ax.axhline(lo, color=COLORS[kind], lw=0.6, ls=":")
             ax.axhline(hi, color=COLORS[kind], lw=0.6, ls=":")
-        ax.set_ylabel("scheduling")
+        ax.set_ylabel("scheduling" if n_p == 1 else " / ".join(dict.fromkeys(names)))
         ax.set_title(f"{system}, {scenario} (shaded: P of each controller)", fontsize=options.get("font_size", 9))
     axes[-1, 0].set_xlabel("time [s]")
     handles, labels = axes[0, 0].get_legend_handles_labels()
@@ -117,16 +145,24 @@ def scheduling_figure(system: str, runs: dict, ranges: dict, options: dict):
 
 def frozen_gain_figure(system: str, certificates: dict, options: dict):
     """Frozen-parameter closed-loop H-infinity norm over P for each controller, against its
-    delivered gamma and its certified gamma; ``certificates[kind]`` is the artifact data."""
+    delivered gamma and its certified gamma; ``certificates[kind]`` is the artifact data.
+    With one scheduling variable the gains are drawn over p; with several, over the frozen
+    points sorted by gain (the grid is multi-dimensional)."""
     _style(options)
     fig, ax = plt.subplots(figsize=tuple(options.get("size", (6.4, 4.6))), layout="constrained")
+    several = any(np.asarray(data["grid"]).shape[1] > 1 for data in certificates.values())
     for kind, data in certificates.items():
-        grid = np.asarray(data["grid"])[:, 0]
-        ax.plot(grid, data["gains"], color=COLORS[kind], lw=1.4, label=f"{LABELS[kind]}: frozen ||.||_inf")
+        grid, gains = np.asarray(data["grid"]), np.asarray(data["gains"])
+        if several:
+            order = np.argsort(gains)
+            x, y = np.linspace(0.0, 1.0, len(gains)), gains[order]
+        else:
+            x, y = grid[:, 0], gains
+        ax.plot(x, y, color=COLORS[kind], lw=1.4, label=f"{LABELS[kind]}: frozen ||.||_inf")
         ax.axhline(float(data["gamma"]), color=COLORS[kind], ls="--", lw=1.0, label=f"{LABELS[kind]}: gamma")
         ax.axhline(float(data["gamma_certified"]), color=COLORS[kind], ls=":", lw=1.0,
                    label=f"{LABELS[kind]}: gamma certified")
-    ax.set_xlabel("frozen scheduling parameter p")
+    ax.set_xlabel("share of the frozen points of P (sorted by gain)" if several else "frozen scheduling parameter p")
     ax.set_ylabel("closed-loop L2 gain")
     ax.set_title(f"{system}: frozen-parameter gains over P (each controller on its own P)",
                  fontsize=options.get("font_size", 9))
@@ -241,18 +277,17 @@ def load_runs(results: Path, system: str, scenarios, kinds) -> dict:
 def paper_figure_stage(results: str | Path, name: str, options: dict, output: str | Path) -> None:
     """One of the paper's figures from the simulation artifacts -> ``{output}.pdf/.png``."""
     figure = PAPER_FIGURES[name]
-    runs = {kind: frame for (_, kind), frame in load_runs(Path(results), figure.system, [figure.scenario],
-                                                          figure.kinds).items()}
-    units = read_artifact(Path(results) / "simulation" / figure.system / figure.scenario / f"{figure.kinds[0]}.csv",
-                          stage="simulation").meta["info"]["units"]
-    save(paper_figure(figure, runs, units, options), output, options.get("dpi", 200))
+    artifacts = {kind: read_artifact(Path(results) / "simulation" / figure.system / figure.scenario / f"{kind}.csv",
+                                     stage="simulation") for kind in figure.kinds}
+    save(paper_figure(figure, {k: a.data for k, a in artifacts.items()}, {k: a.meta["info"] for k, a in artifacts.items()},
+                      options), output, options.get("dpi", 200))
 
 
 def scheduling_figure_stage(results: str | Path, system: str, scenarios, options: dict, output: str | Path) -> None:
     results = Path(results)
     runs = load_runs(results, system, scenarios, ("standard", "incremental"))
-    ranges = {kind: tuple(read_artifact(results / "simulation" / system / scenarios[0] / f"{kind}.csv",
-                                        stage="simulation").meta["info"]["P"]) for kind in ("standard", "incremental")}
+    ranges = {kind: read_artifact(results / "simulation" / system / scenarios[0] / f"{kind}.csv",
+                                  stage="simulation").meta["info"]["ranges"] for kind in ("standard", "incremental")}
     save(scheduling_figure(system, runs, ranges, options), output, options.get("dpi", 200))
 
 

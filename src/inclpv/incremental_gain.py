@@ -131,9 +131,9 @@ class GeneralizedLoop:
     controller: StandardController | IncrementalController
     W1: LTIFilter
     W2: LTIFilter
-    W3: float
+    W3: np.ndarray
     x_star: np.ndarray
-    u_star: float
+    u_star: np.ndarray
     region: tuple[np.ndarray, np.ndarray]  # state box on which the embedding holds
     P: tuple[np.ndarray, np.ndarray]  # scheduling box of the controller's kind
     psi: object  # the kind's scheduling map, states (..., n) -> (..., n_p)
@@ -155,7 +155,7 @@ class GeneralizedLoop:
         """``(dstate/dt, z)`` at a state and ``w = (r, d)``."""
         s = self.slices
         x, xm, x1, x2, xk = (state[s[n]] for n in ("x", "m", "w1", "w2", "k"))
-        e = r - float(self.plant.output(x))
+        e = r - self.plant.output(x)  # one channel (build_generalized_loop checks)
         ytilde = self.M.output(xm, e)
         if self.incremental:
             u, dxk = self.controller.output_and_derivative(xk, ytilde, self.controller.rho(x, self.x_star),
@@ -168,7 +168,7 @@ class GeneralizedLoop:
         out[s["w1"]] = self.W1.derivative(x1, ytilde)
         out[s["w2"]] = self.W2.derivative(x2, u)
         out[s["k"]] = dxk
-        return out, (self.W1.output(x1, ytilde), self.W2.output(x2, u))
+        return out, (float(self.W1.output(x1, ytilde)[0]), float(self.W2.output(x2, u)[0]))
 
     def rest_state(self, r: float, d: float = 0.0) -> np.ndarray:
         """The closed loop at rest for the constant ``w = (r, d)``: a root of the vector
@@ -178,7 +178,7 @@ class GeneralizedLoop:
         guess = np.zeros(self.size)
         guess[self.slices["x"]] = self.x_star
         if self.W2.n:  # W2 at rest at u*
-            guess[self.slices["w2"]] = -np.linalg.solve(self.W2.A, self.W2.B) * self.u_star
+            guess[self.slices["w2"]] = -np.linalg.solve(self.W2.A, self.W2.B) @ self.u_star
         state = root(lambda z: self.derivative(z, r, d)[0], guess, method="hybr", tol=1e-13).x
         residual = float(np.abs(self.derivative(state, r, d)[0]).max())
         if not residual < 1e-8 * (1 + float(np.abs(state).max())):
@@ -483,11 +483,12 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
     from .systems import NonlinearPlant, vectorize
 
     plant = NonlinearPlant.from_spec(spec)
-    M, W1, W2 = (LTIFilter.from_tf(*spec.weights[name]) for name in ("M", "W1", "W2"))
-    num, den = spec.weights["W3"]
-    if len(num) != 1 or len(den) != 1:
-        raise GainError(f"{spec.name}: the incremental-gain loop needs a static W3, got {num}/{den}")
-    x_star, u_star = steady_state_generator(spec, plant)._equilibrium(operating_point)
+    if plant.n_inputs != 1 or plant.n_outputs != 1:
+        raise GainError(f"{spec.name}: the incremental-gain measurement is implemented for one input and one output "
+                        f"(this plant has {plant.n_inputs} and {plant.n_outputs})")
+    M, W1, W2 = (LTIFilter.diagonal(spec.weights[name]) for name in ("M", "W1", "W2"))
+    W3 = spec.static_W3()
+    x_star, u_star = steady_state_generator(spec, plant).equilibrium([operating_point])
     embedding = spec.embeddings[kind]
     psi_exprs = tuple(embedding.scheduling.values())
     psi = vectorize(psi_exprs, spec.state_symbols)
@@ -498,6 +499,7 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
                                                                        quadrature_nodes), M=M)
     region = tuple(np.array([spec.state_region[s][i] for s in spec.states]) for i in (0, 1))
     P = tuple(np.array([embedding.range[n][i] for n in embedding.names]) for i in (0, 1))
-    return GeneralizedLoop(plant=plant, controller=controller, W1=W1, W2=W2, W3=num[0] / den[0],
-                           x_star=np.asarray(x_star, float), u_star=float(u_star), region=region, P=P, psi=psi)
+    return GeneralizedLoop(plant=plant, controller=controller, W1=W1, W2=W2, W3=W3,
+                           x_star=np.asarray(x_star, float), u_star=np.asarray(u_star, float), region=region, P=P,
+                           psi=psi)
 

@@ -1,9 +1,12 @@
 """Disturbance observer (paper Section IV-G, Theorem 5) for the constant input
 disturbance model (eq. (constdistmodel)).
 
-The extended state is ``x_e = col(x_g, d)`` with ``dx_g/dt = f(x_g) + B (u + W3 d)`` and
-``dd/dt = 0``, measured ``y = C x_g``. Its differential form is embedded with the
-incremental scheduling map over P: ``A_e(p) = [[A(p), B W3], [0, 0]]``, ``C_e = [C, 0]``.
+The extended state is ``x_e = col(x_g, d)`` with one disturbance per input,
+``dx_g/dt = f(x_g) + B (u + W3 d)`` (W3 diagonal) and ``dd/dt = 0``, measured
+``y = C x_g``. Its differential form is embedded with the incremental scheduling map over
+P: ``A_e(p) = [[A(p), B W3], [0, 0]]``, ``C_e = [C, 0]``. The disturbances are observable
+only if the plant has no transmission zero at s = 0 from u to y and ``n_y >= n_u``; the
+LMI is infeasible otherwise.
 The gain comes from the LMI of Theorem 5 with a decay rate alpha, held at the vertices of
 P (affine in p, so exact on the box):
 
@@ -33,15 +36,15 @@ class ObserverError(InclpvError, RuntimeError):
 
 @dataclass(frozen=True)
 class DisturbanceObserver:
-    """Gain ``L`` for ``col(x_g, d)``; ``Ae`` at the vertices, ``Be`` the input column of
-    ``u``, ``Ce`` the output row; ``P`` the certificate, ``decay_rate`` the requested and
-    ``certified_decay_rate`` the verified alpha."""
+    """Gain ``L`` for ``col(x_g, d)``; ``Ae`` at the vertices, ``Be`` the input columns of
+    ``u``, ``Ce`` the output rows; ``W3`` the diagonal of W3; ``P`` the certificate,
+    ``decay_rate`` the requested and ``certified_decay_rate`` the verified alpha."""
 
     vertices: np.ndarray
     Ae: np.ndarray
     Be: np.ndarray
     Ce: np.ndarray
-    W3: float
+    W3: np.ndarray
     L: np.ndarray
     P: np.ndarray
     decay_rate: float
@@ -53,7 +56,7 @@ class DisturbanceObserver:
         return np.array([np.linalg.eigvals(A - self.L @ self.Ce) for A in self.Ae])
 
     def arrays(self) -> dict:
-        return {"vertices": self.vertices, "Ae": self.Ae, "Be": self.Be, "Ce": self.Ce, "W3": np.float64(self.W3),
+        return {"vertices": self.vertices, "Ae": self.Ae, "Be": self.Be, "Ce": self.Ce, "W3": np.asarray(self.W3, float),
                 "L": self.L, "P": self.P, "decay_rate": np.float64(self.decay_rate),
                 "certified_decay_rate": np.float64(self.certified_decay_rate)}
 
@@ -70,7 +73,7 @@ def certified_decay_rate(Ae, Ce, L, P) -> float:
     return float(min(rates))
 
 
-def design_observer(model: LPVModel, W3: float, decay_rate: float, solver: str = "CLARABEL",
+def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARABEL",
                     solver_options: dict | None = None,
                     margin: float = 1e-3) -> DisturbanceObserver:
     """Solve the LMI of Theorem 5 on the incremental embedding ``model`` over P.
@@ -78,14 +81,17 @@ def design_observer(model: LPVModel, W3: float, decay_rate: float, solver: str =
     Among the gains with decay rate ``decay_rate`` the one of least ``||F||`` with
     ``P >= I`` is taken, which keeps the gain and the error poles moderate (a fast observer
     peaks when d_i steps, design.md section 8); minimising trace(P) instead gives poles
-    near -5e5 on the Duffing plant."""
+    near -5e5 on the Duffing plant. ``W3``: the diagonal of the static W3 (a number for
+    one input)."""
     what = f"{model.system}: disturbance observer"
     n = len(model.state_names)
     B, C = model.B, model.C
+    n_u = B.shape[1]
+    W3 = np.broadcast_to(np.asarray(W3, dtype=float).reshape(-1), (n_u,))
     vertices = model.vertices()
-    Ae = np.stack([np.block([[model.state_matrix(v), W3 * B], [np.zeros((1, n + 1))]]) for v in vertices])
-    Ce = np.hstack([C, np.zeros((C.shape[0], 1))])
-    ne = n + 1
+    Ae = np.stack([np.block([[model.state_matrix(v), B * W3], [np.zeros((n_u, n + n_u))]]) for v in vertices])
+    Ce = np.hstack([C, np.zeros((C.shape[0], n_u))])
+    ne = n + n_u
     P = cp.Variable((ne, ne), symmetric=True)
     F = cp.Variable((ne, Ce.shape[0]))
     constraints = [P >> np.eye(ne)]
@@ -108,7 +114,8 @@ def design_observer(model: LPVModel, W3: float, decay_rate: float, solver: str =
     if certified < decay_rate:
         raise ObserverError(f"{what}: the solver's point certifies decay rate {certified:.6g}, "
                             f"below the requested {decay_rate:g}")
-    return DisturbanceObserver(vertices=vertices, Ae=Ae, Be=np.vstack([B, [[0.0]]]), Ce=Ce, W3=W3, L=L, P=Pv,
+    return DisturbanceObserver(vertices=vertices, Ae=Ae, Be=np.vstack([B, np.zeros((n_u, n_u))]), Ce=Ce,
+                               W3=np.array(W3), L=L, P=Pv,
                                decay_rate=decay_rate, certified_decay_rate=certified,
                                info={"status": problem.status, "iterations": problem.solver_stats.num_iters,
                                      "cond_P": float(np.linalg.cond(Pv))})

@@ -1,13 +1,16 @@
-"""The generalized plant of the paper's Fig. 4 (reconstructed in design.md section 2).
+"""The generalized plant of the paper's Fig. 4 (reconstructed in design.md section 2),
+for ``n_u`` inputs and ``n_y`` measured outputs:
 
     w = col(r, d_i),  plant input u + W3 d_i,  e = r - y,  ytilde = M e,
-    z1 = W1 ytilde,   z2 = W2 u,               measured output ytilde.
+    z1 = W1 ytilde,   z2 = W2 u,               measured output ytilde,
 
-The state is col(x_g, x_W3, x_M, x_W1, x_W2). The interconnection is built with
-python-control at each vertex of P; only ``A`` depends on p (affinely), ``B_u`` and
-``C_y`` are constant, which is what makes vertex LMIs exact in the synthesis stage.
-Every weight is realized with a diagonal state scaling that balances ``|B| = |C|``
-(design.md section 6: the plain realization of W2 makes Clarabel fail).
+with r, e, ytilde, z1 of size n_y and d_i, u, z2 of size n_u; W1, W2, W3 and M are
+diagonal, one SISO filter per channel. The state is col(x_g, x_W3, x_M, x_W1, x_W2)
+(channel by channel inside each weight). The interconnection is built with python-control
+at each vertex of P; only ``A`` depends on p (affinely), ``B_u`` and ``C_y`` are
+constant, which is what makes vertex LMIs exact in the synthesis stage. Every weight is
+realized with a diagonal state scaling that balances ``|B| = |C|`` (design.md section 6:
+the plain realization of W2 makes Clarabel fail).
 """
 
 from __future__ import annotations
@@ -18,17 +21,30 @@ import numpy as np
 
 from .config import WEIGHTS, SystemSpec
 from .embedding import LPVModel
+from .errors import InclpvError
 
-__all__ = ["GeneralizedPlant", "build_generalized_plant", "realize_weight", "PLANT_ARRAYS",
-           "W_NAMES", "Z_NAMES", "U_NAMES", "Y_NAMES"]
-
-W_NAMES = ("r", "d_i")
-Z_NAMES = ("z1", "z2")
-U_NAMES = ("u",)
-Y_NAMES = ("ytilde",)
+__all__ = ["GeneralizedPlant", "GeneralizedPlantError", "build_generalized_plant", "realize_weight",
+           "PLANT_ARRAYS", "signal_names"]
 
 #: The array names of a generalized plant inside an artifact (design.md section 5).
 PLANT_ARRAYS = ("vertices", "A", "A0", "Ap", "Bw", "Bu", "Cz", "Dzw", "Dzu", "Cy", "Dyw", "Dyu")
+
+
+class GeneralizedPlantError(InclpvError, ValueError):
+    """The weights do not fit the plant's channels, or the interconnection is not affine in p."""
+
+
+def _channel(name: str, k: int, count: int) -> str:
+    return name if count == 1 else f"{name}[{k}]"
+
+
+def signal_names(n_y: int, n_u: int) -> dict[str, list[str]]:
+    """The labels of w, z, u and y of the generalized plant (``r``, ``d_i``, ... for one
+    channel, ``r[0]``, ``r[1]``, ... for several)."""
+    def labels(name, count):
+        return [_channel(name, k, count) for k in range(count)]
+    return {"w": labels("r", n_y) + labels("d_i", n_u), "z": labels("z1", n_y) + labels("z2", n_u),
+            "u": labels("u", n_u), "y": labels("ytilde", n_y)}
 
 
 def balanced_realization(num, den):
@@ -87,6 +103,16 @@ class GeneralizedPlant:
     def n_states(self) -> int:
         return self.A0.shape[0]
 
+    @property
+    def n_u(self) -> int:
+        """Number of control inputs (= plant inputs)."""
+        return self.Bu.shape[1]
+
+    @property
+    def n_y(self) -> int:
+        """Number of measured outputs ytilde (= plant outputs)."""
+        return self.Cy.shape[0]
+
     def state_matrix(self, p) -> np.ndarray:
         """``A(p)`` at a point (or stack of points) p."""
         return self.A0 + np.tensordot(np.asarray(p, dtype=float), self.Ap, axes=([-1], [0]))
@@ -99,8 +125,9 @@ class GeneralizedPlant:
         B = np.hstack([self.Bw, self.Bu])
         C = np.vstack([self.Cz, self.Cy])
         D = np.block([[self.Dzw, self.Dzu], [self.Dyw, self.Dyu]])
-        return ct.ss(self.state_matrix(p), B, C, D, inputs=list(W_NAMES + U_NAMES),
-                     outputs=list(Z_NAMES + Y_NAMES), states=list(self.state_names),
+        names = signal_names(self.n_y, self.n_u)
+        return ct.ss(self.state_matrix(p), B, C, D, inputs=names["w"] + names["u"],
+                     outputs=names["z"] + names["y"], states=list(self.state_names),
                      name=f"{self.system}_{self.kind}")
 
     def vertex_systems(self) -> list:
@@ -118,38 +145,46 @@ class GeneralizedPlant:
 
 
 def build_generalized_plant(spec: SystemSpec, model: LPVModel) -> GeneralizedPlant:
-    """Interconnect the LPV model with the weights W1, W2, W3 and the filter M."""
+    """Interconnect the LPV model with the diagonal weights W1, W2, W3 and the filter M."""
     import control as ct
 
-    blocks = [realize_weight(*spec.weights["W3"], "W3", "d_i", "dw"),
-              realize_weight(*spec.weights["M"], "M", "e", "ytilde"),
-              realize_weight(*spec.weights["W1"], "W1", "ytilde", "z1"),
-              realize_weight(*spec.weights["W2"], "W2", "u", "z2"),
-              ct.summing_junction(["u", "dw"], "ug", name="plant_input"),
-              ct.summing_junction(["r", "-yg"], "e", name="error")]
-    assert set(spec.weights) == set(WEIGHTS)
+    if set(spec.weights) != set(WEIGHTS):
+        raise GeneralizedPlantError(f"{spec.name}: weights must be exactly {list(WEIGHTS)}, got {sorted(spec.weights)}")
+    n_y, n_u = model.C.shape[0], model.B.shape[1]
+    y_of, u_of = (lambda name, k: _channel(name, k, n_y)), (lambda name, k: _channel(name, k, n_u))
+    blocks = []
+    for weight, count, signal, source, target in (("W3", n_u, u_of, "d_i", "dw"), ("M", n_y, y_of, "e", "ytilde"),
+                                                  ("W1", n_y, y_of, "ytilde", "z1"), ("W2", n_u, u_of, "u", "z2")):
+        if len(spec.weights[weight]) != count:
+            raise GeneralizedPlantError(f"{spec.name}: weights.{weight} has {len(spec.weights[weight])} channels, "
+                                        f"the plant {count}")
+        blocks += [realize_weight(*spec.weights[weight][k], signal(weight, k), signal(source, k), signal(target, k))
+                   for k in range(count)]
+    blocks += [ct.summing_junction([u_of("u", k), u_of("dw", k)], u_of("ug", k), name=u_of("plant_input", k))
+               for k in range(n_u)]
+    blocks += [ct.summing_junction([y_of("r", k), "-" + y_of("yg", k)], y_of("e", k), name=y_of("error", k))
+               for k in range(n_y)]
+    names = signal_names(n_y, n_u)
+    inputs, outputs = names["w"] + names["u"], names["z"] + names["y"]
 
     def interconnect(p):
-        G = ct.ss(model.state_matrix(p), model.B, model.C, 0, inputs="ug", outputs="yg",
-                  states=list(model.state_names), name="G")
-        return ct.interconnect([G, *blocks], inplist=list(W_NAMES + U_NAMES), outlist=list(Z_NAMES + Y_NAMES))
+        G = ct.ss(model.state_matrix(p), model.B, model.C, 0, inputs=[u_of("ug", k) for k in range(n_u)],
+                  outputs=[y_of("yg", k) for k in range(n_y)], states=list(model.state_names), name="G")
+        return ct.interconnect([G, *blocks], inplist=inputs, outlist=outputs, inputs=inputs, outputs=outputs)
 
-    n_w, n_z = len(W_NAMES), len(Z_NAMES)
+    n_w, n_z = n_y + n_u, n_y + n_u
     base = interconnect(np.zeros(model.n_p))
     A0 = np.asarray(base.A)
     Ap = np.stack([np.asarray(interconnect(np.eye(model.n_p)[i]).A) - A0 for i in range(model.n_p)])
     vertices = model.vertices()
-    A = []
     for v in vertices:
         sys = interconnect(v)
         for name in ("B", "C", "D"):
             if not np.array_equal(getattr(sys, name), getattr(base, name)):
-                raise AssertionError(f"{spec.name}: generalized plant {name} depends on p")
-        A.append(np.asarray(sys.A))
-    affine = A0 + np.tensordot(vertices, Ap, axes=([1], [0]))
-    if not np.allclose(np.stack(A), affine, rtol=1e-12, atol=1e-12):
-        raise AssertionError(f"{spec.name}: generalized plant A(p) is not affine in p")
-    A = affine  # the vertex matrices, bit-identical to state_matrix(vertex)
+                raise GeneralizedPlantError(f"{spec.name}: generalized plant {name} depends on p")
+        if not np.allclose(np.asarray(sys.A), A0 + np.tensordot(v, Ap, axes=([0], [0])), rtol=1e-12, atol=1e-12):
+            raise GeneralizedPlantError(f"{spec.name}: generalized plant A(p) is not affine in p")
+    A = A0 + np.tensordot(vertices, Ap, axes=([1], [0]))  # the vertex matrices, bit-identical to state_matrix(vertex)
     B, C, D = (np.asarray(m) for m in (base.B, base.C, base.D))
     return GeneralizedPlant(
         system=spec.name,

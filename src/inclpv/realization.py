@@ -41,27 +41,39 @@ class RealizationError(InclpvError, ValueError):
 
 @dataclass(frozen=True)
 class LTIFilter:
-    """``dz = A z + B e``, ``out = C z + D e`` (SISO)."""
+    """``dz = A z + B e``, ``out = C z + D e`` with vector ``e`` and ``out`` (a diagonal
+    weight: one SISO filter per channel, :meth:`diagonal`)."""
 
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
-    D: float
+    D: np.ndarray
 
     @classmethod
     def from_tf(cls, num, den) -> "LTIFilter":
-        A, B, C, D = balanced_realization(num, den)
-        return cls(A, B[:, 0], C[0], float(D[0, 0]))
+        """One SISO filter ``num/den`` (balanced realization)."""
+        return cls(*balanced_realization(num, den))
+
+    @classmethod
+    def diagonal(cls, tfs) -> "LTIFilter":
+        """``diag(num_k/den_k)``: one balanced SISO filter per channel, block diagonal."""
+        from scipy.linalg import block_diag
+
+        parts = [balanced_realization(num, den) for num, den in tfs]
+        return cls(*(block_diag(*(part[i] for part in parts)) for i in range(4)))
 
     @property
     def n(self) -> int:
         return self.A.shape[0]
 
     def derivative(self, z, e):
-        return self.A @ z + self.B * e
+        return self.A @ z + self.B @ e
 
     def output(self, z, e):
-        return self.C @ z + self.D * e
+        return self.C @ z + self.D @ e
+
+    def dc_gain(self) -> np.ndarray:
+        return self.D - self.C @ np.linalg.solve(self.A, self.B) if self.n else self.D
 
 
 @dataclass(frozen=True)
@@ -77,8 +89,9 @@ class StandardController:
         return self.psi(x)
 
     def output_and_derivative(self, xk, ytilde, x):
+        """``u`` (n_u) and ``dxk/dt`` for the measured ``ytilde`` (n_y) at plant state x."""
         Ak, Bk, Ck, Dk = self.lpv.matrices(self.scheduling(x))
-        return float(Ck[0] @ xk + Dk[0, 0] * ytilde), Ak @ xk + Bk[:, 0] * ytilde
+        return Ck @ xk + Dk @ ytilde, Ak @ xk + Bk @ ytilde
 
 
 @dataclass(frozen=True)
@@ -101,13 +114,13 @@ class IncrementalController:
         lam, w = np.polynomial.legendre.leggauss(nodes)
         lam, w = (lam + 1) / 2, w / 2
         x, x_star = np.asarray(x, float), np.asarray(x_star, float)
-        p = self.rho._psi_fn(x_star + lam[:, None] * (x - x_star))  # (nodes, n_p)
+        p = self.rho.psi_values(x_star + lam[:, None] * (x - x_star))  # (nodes, n_p)
         return tuple(np.tensordot(w, m, axes=(0, 0)) for m in self.lpv.matrices(p))
 
     def output_and_derivative(self, dxk, du, rho, u_star):
-        """``u`` and ``dDxk/dt`` at the path-integrated scheduling ``rho = rho(x, x*)``."""
+        """``u`` (n_u) and ``dDxk/dt`` at the path-integrated scheduling ``rho = rho(x, x*)``."""
         Ak, Bk, Ck, Dk = self.lpv.matrices(rho)
-        return float(u_star + Ck[0] @ dxk + Dk[0, 0] * du), Ak @ dxk + Bk[:, 0] * du
+        return u_star + Ck @ dxk + Dk @ du, Ak @ dxk + Bk @ du
 
 
 # --------------------------------------------------------------------------- steady state
@@ -118,95 +131,114 @@ class SteadyState:
     """Steady-state trajectory (x*, ubar*) for a reference, with ``ubar* = u* + W3 d*``.
 
     ``equilibrium``: for piecewise-constant references, the equilibrium with output r
-    (``states`` is empty). ``prefiltered``: y* = F(s) r and the plant inverted along it;
-    the generator then has states (F's state and the non-output plant states).
+    (``n = 0``: the generator has no states). ``prefiltered`` (one input, one output):
+    y* = F(s) r and the plant inverted along it; the generator then has states (F's state
+    and the non-output plant states).
     """
 
     mode: str
     n: int
-    _equilibrium: object = None
-    _prefilter: LTIFilter | None = None
-    _output_index: int = 0
-    _output_gain: float = 1.0
-    _drift: object = None
-    _B: np.ndarray | None = None
+    equilibrium: object = None  # callable: levels r (n_y) -> (x*, ubar*)
+    prefilter: LTIFilter | None = None
+    output_index: int = 0
+    output_gain: float = 1.0
+    drift: object = None
+    B: np.ndarray | None = None
 
-    def initial(self, r0: float, x0: np.ndarray) -> np.ndarray:
+    def initial(self, r0, x0: np.ndarray) -> np.ndarray:
         """Generator state at t = 0 for a plant at rest in x0 with reference r0."""
         if self.mode == "equilibrium":
             return np.zeros(0)
-        z_f = np.zeros(self._prefilter.n)
-        if self._prefilter.n:  # start the filter at rest at the output of x0
-            dc = -self._prefilter.C @ np.linalg.solve(self._prefilter.A, self._prefilter.B) + self._prefilter.D
-            z_f = -np.linalg.solve(self._prefilter.A, self._prefilter.B) * (self._output_gain * x0[self._output_index] / dc)
-        others = np.delete(x0, self._output_index)
-        return np.concatenate([z_f, others])
+        F = self.prefilter
+        z_f = np.zeros(F.n)
+        if F.n:  # start the filter at rest at the output of x0
+            z_f = -np.linalg.solve(F.A, F.B[:, 0]) * (self.output_gain * x0[self.output_index] / F.dc_gain()[0, 0])
+        return np.concatenate([z_f, np.delete(x0, self.output_index)])
 
     def evaluate(self, z, r):
-        """``(x*, ubar*, dz/dt)`` at generator state z and reference r."""
+        """``(x*, ubar*, dz/dt)`` at generator state z and reference levels r (n_y)."""
         if self.mode == "equilibrium":
-            x_star, ubar = self._equilibrium(r)
+            x_star, ubar = self.equilibrium(r)
             return x_star, ubar, np.zeros(0)
-        F, j = self._prefilter, self._output_index
+        F, j = self.prefilter, self.output_index
         zf, others = z[:F.n], z[F.n:]
-        y_star = F.output(zf, r)
+        r = np.atleast_1d(r)
+        y_star = (F.C @ zf + F.D @ r)[0]
         dzf = F.derivative(zf, r)
-        dy_star = F.C @ dzf  # F strictly proper: dy*/dt = C dz_F
-        x_star = np.insert(others, j, y_star / self._output_gain)
-        f = self._drift(x_star)
-        ubar = (dy_star / self._output_gain - f[j]) / self._B[j]
-        dx = f + self._B * ubar
-        return x_star, ubar, np.concatenate([dzf, np.delete(dx, j)])
+        dy_star = (F.C @ dzf)[0]  # F strictly proper: dy*/dt = C dz_F
+        x_star = np.insert(others, j, y_star / self.output_gain)
+        f = self.drift(x_star)
+        ubar = (dy_star / self.output_gain - f[j]) / self.B[j]
+        dx = f + self.B * ubar
+        return x_star, np.array([ubar]), np.concatenate([dzf, np.delete(dx, j)])
 
 
-def _output_index(plant: NonlinearPlant) -> tuple[int, float]:
-    C = plant.C[0]
-    nonzero = np.flatnonzero(C)
-    if len(nonzero) != 1:
-        raise RealizationError(f"{plant.spec.name}: the steady-state generator needs y = c x_j for one state j, "
-                               f"got C = {C.tolist()}")
-    return int(nonzero[0]), float(C[nonzero[0]])
+def _output_states(plant: NonlinearPlant) -> list[tuple[int, float]]:
+    """``(j_k, c_k)`` with ``y_k = c_k x_{j_k}`` for every output (distinct states)."""
+    pairs = []
+    for k, row in enumerate(plant.C):
+        nonzero = np.flatnonzero(row)
+        if len(nonzero) != 1:
+            raise RealizationError(f"{plant.spec.name}: the steady-state generator needs each output to be "
+                                   f"c x_j for one state j; output {plant.spec.output_names[k]} has C = {row.tolist()}")
+        pairs.append((int(nonzero[0]), float(row[nonzero[0]])))
+    if len({j for j, _ in pairs}) != len(pairs):
+        raise RealizationError(f"{plant.spec.name}: the steady-state generator needs the outputs to measure "
+                               f"distinct states, got C = {plant.C.tolist()}")
+    return pairs
 
 
 def steady_state_generator(spec: SystemSpec, plant: NonlinearPlant, prefilter=None) -> SteadyState:
     """Build x*, ubar* from the plant's expressions (no system-specific code).
 
-    Without a prefilter: solve ``f(x*) + B ubar = 0`` with ``C x* = r`` symbolically; the
-    equations must be linear in the non-output states and ubar (true when the
-    nonlinearity sits in the output state, as in all three systems of the paper). With a
-    strictly proper prefilter F(s): ``y* = F r``; the output must have relative degree
-    one (the input acts on the output state), ``ubar = (dy*/dt - f_j(x*)) / B_j``, and the
-    other states of x* follow the plant's dynamics.
+    Without a prefilter: solve ``f(x*) + B ubar = 0`` with ``C x* = r`` symbolically, for a
+    square plant (``n_u = n_y``) whose outputs measure states; the equations must be linear
+    in the non-output states and ubar (true when the nonlinearity sits in the output states,
+    as in all three systems of the paper). With a strictly proper prefilter F(s) (one input,
+    one output): ``y* = F r``; the output must have relative degree one (the input acts on
+    the output state), ``ubar = (dy*/dt - f_j(x*)) / B_j``, and the other states of x*
+    follow the plant's dynamics.
     """
-    j, c = _output_index(plant)
+    outputs = _output_states(plant)
     states = list(spec.state_symbols)
+    n_u, n_y = plant.n_inputs, plant.n_outputs
+    if n_u != n_y:
+        raise RealizationError(f"{spec.name}: the steady-state generator needs as many inputs as outputs "
+                               f"(n_u = {n_u}, n_y = {n_y}): the equilibria f(x*) + B u* = 0, C x* = r* are not unique")
     if prefilter is None:
-        r, ubar = sp.Symbol("r", real=True), sp.Symbol("ubar", real=True)
-        unknowns = [s for k, s in enumerate(states) if k != j] + [ubar]
-        f = plant.drift.subs(states[j], r / c) + sp.Matrix(plant.B) * ubar
+        r = [sp.Symbol(f"r_{k}", real=True) for k in range(n_y)]
+        ubar = [sp.Symbol(f"ubar_{k}", real=True) for k in range(n_u)]
+        output_state = {j: r[k] / c for k, (j, c) in enumerate(outputs)}
+        unknowns = [s for k, s in enumerate(states) if k not in output_state] + ubar
+        f = plant.drift.subs({states[j]: value for j, value in output_state.items()}) + sp.Matrix(plant.B) * sp.Matrix(ubar)
         J = f.jacobian(unknowns)
         if J.free_symbols & set(unknowns):
             raise RealizationError(
                 f"{spec.name}: cannot invert the plant for its equilibria: the equations are not linear in "
-                f"{[str(u) for u in unknowns]} (the steady state needs a nonlinearity in the output state only)")
+                f"{[str(u) for u in unknowns]} (the steady state needs a nonlinearity in the output states only)")
         b = -(f - J * sp.Matrix(unknowns)).applyfunc(sp.expand)
         if sp.simplify(J.det()) == 0:
             raise RealizationError(f"{spec.name}: the equilibrium with output r is not unique (singular equations)")
         solution = J.LUsolve(b)
-        x_star = [r / c if k == j else solution[unknowns.index(s)] for k, s in enumerate(states)]
-        fn = vectorize([*x_star, solution[-1]], [r])
+        x_star = [output_state[k] if k in output_state else solution[unknowns.index(s)] for k, s in enumerate(states)]
+        fn = vectorize([*x_star, *solution[-n_u:]], r)
+        n = len(states)
 
-        def equilibrium(value):
-            out = fn(np.array([float(value)]))
-            return out[:-1], float(out[-1])
+        def equilibrium(levels):
+            out = fn(np.asarray(levels, dtype=float).reshape(n_y))
+            return out[:n], out[n:]
 
-        return SteadyState(mode="equilibrium", n=0, _equilibrium=equilibrium)
+        return SteadyState(mode="equilibrium", n=0, equilibrium=equilibrium)
+    if n_y != 1:
+        raise RealizationError(f"{spec.name}: a reference prefilter is supported for one input and one output only "
+                               f"(this plant has {n_u} and {n_y})")
+    (j, c), = outputs
     F = LTIFilter.from_tf(*prefilter)
-    if F.D != 0:
+    if np.any(F.D != 0):
         raise RealizationError(f"{spec.name}: the reference prefilter must be strictly proper")
     if plant.B[j, 0] == 0:
         raise RealizationError(
             f"{spec.name}: a prefiltered reference needs an output of relative degree one (the input must act "
             f"on {states[j]} directly)")
-    return SteadyState(mode="prefiltered", n=F.n + len(states) - 1, _prefilter=F, _output_index=j, _output_gain=c,
-                       _drift=lambda x: plant.f(x), _B=plant.B[:, 0])
+    return SteadyState(mode="prefiltered", n=F.n + len(states) - 1, prefilter=F, output_index=j, output_gain=c,
+                       drift=lambda x: plant.f(x), B=plant.B[:, 0])

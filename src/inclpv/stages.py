@@ -10,9 +10,15 @@ import numpy as np
 
 from .artifacts import read_artifact, write_artifact
 from .config import KINDS, load_global_config, load_system
+from .errors import InclpvError
+from .signals import columns
 
 __all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant", "synthesis_stage", "load_controller",
            "certificate_stage", "observer_stage", "gamma_table_stage", "simulation_stage", "metrics_stage"]
+
+
+class StageError(InclpvError, ValueError):
+    """A stage was called with inputs that do not fit together."""
 
 
 def _system(config_path: str | Path, system: str):
@@ -28,7 +34,7 @@ def embedding_stage(config_path: str | Path, system: str, kind: str, output: str
     from .systems import NonlinearPlant
 
     if kind not in KINDS:
-        raise ValueError(f"unknown controller kind {kind!r}; expected one of {KINDS}")
+        raise StageError(f"unknown controller kind {kind!r}; expected one of {KINDS}")
     settings, spec = _system(config_path, system)
     plant = NonlinearPlant.from_spec(spec)
     with warnings.catch_warnings(record=True) as caught:
@@ -61,7 +67,7 @@ def embedding_stage(config_path: str | Path, system: str, kind: str, output: str
         "verification": model.verification,
         "rho_methods": dict(zip(model.scheduling_names, rho.methods)),
         "rho_vs_adaptive_quadrature_max_abs": rho_check,
-        "weights": {k: {"num": list(v[0]), "den": list(v[1])} for k, v in spec.weights.items()},
+        "weights": {k: [{"num": list(num), "den": list(den)} for num, den in v] for k, v in spec.weights.items()},
     }
     config = {"system": spec.raw, "embedding": settings.raw["embedding"]}
     return write_artifact(output, arrays, stage="embedding", config=config, info=info)
@@ -80,12 +86,12 @@ def load_generalized_plant(path: str | Path):
 def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str | Path) -> dict:
     """Polytopic L2-gain synthesis on one generalized plant (Section IV-D) with the
     frozen-parameter LTI lower bound -> ``results/synthesis/{system}/{kind}.npz``."""
-    from .analysis import frozen_lti_lower_bound, parameter_grid
+    from .analysis import frozen_lti_lower_bound
     from .synthesis import synthesize
 
     settings = load_global_config(config_path)
     plant = load_generalized_plant(embedding)
-    grid = parameter_grid(plant.vertices.min(axis=0), plant.vertices.max(axis=0), settings.analysis.lti_grid)
+    grid = _grid(plant, settings.analysis, settings.analysis.lti_grid)
     lower = frozen_lti_lower_bound(plant, grid)
     result = synthesize(plant, settings.synthesis, lower["gamma_lti_lower"])
     arrays = plant.arrays() | result.controller.arrays() | {
@@ -99,6 +105,14 @@ def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str 
             "gamma_lti_lower": lower["gamma_lti_lower"], "p_lti_worst": lower["p_worst"]} | result.info
     config = {"synthesis": settings.raw["synthesis"], "lti_grid": settings.analysis.lti_grid}
     return write_artifact(output, arrays, stage="synthesis", config=config, inputs=[embedding], info=info)
+
+
+def _grid(plant, analysis, points: int):
+    """The frozen-parameter grid of P for the certificates and the lower bound."""
+    from .analysis import parameter_grid
+
+    return parameter_grid(plant.vertices.min(axis=0), plant.vertices.max(axis=0), points, analysis.sampled_points,
+                          analysis.seed)
 
 
 def load_controller(path: str | Path):
@@ -116,13 +130,13 @@ def load_controller(path: str | Path):
 def certificate_stage(config_path: str | Path, synthesis: str | Path, output: str | Path) -> dict:
     """Independent certificates of a delivered controller (inclpv.analysis): the
     closed-loop analysis LMI and the frozen-parameter H-infinity norms over P."""
-    from .analysis import certify_polytopic, frozen_gains, parameter_grid
+    from .analysis import certify_polytopic, frozen_gains
 
     settings = load_global_config(config_path)
     controller, plant, meta = load_controller(synthesis)
     certificate = certify_polytopic(plant, controller, _CertifySettings(settings))
     Q = certificate.pop("Q")
-    grid = parameter_grid(plant.vertices.min(axis=0), plant.vertices.max(axis=0), settings.analysis.frozen_grid)
+    grid = _grid(plant, settings.analysis, settings.analysis.frozen_grid)
     frozen = frozen_gains(plant, controller, grid)
     gamma = meta["info"]["gamma"]
     arrays = {"grid": frozen["grid"], "gains": frozen["gains"], "stable": frozen["stable"],
@@ -149,24 +163,21 @@ class _CertifySettings:
 
 def observer_stage(config_path: str | Path, system: str, output: str | Path) -> dict:
     """Disturbance observer of Theorem 5 on the incremental embedding over P."""
-    from .config import ConfigError
     from .embedding import derive_embedding
     from .observer import design_observer
     from .systems import NonlinearPlant
 
     settings, spec = _system(config_path, system)
-    num, den = spec.weights["W3"]
-    if len(num) != 1 or len(den) != 1:
-        raise ConfigError(f"{spec.path}: weights.W3: the disturbance observer needs a static W3, got {num}/{den}")
+    W3 = spec.static_W3()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
         model = derive_embedding(NonlinearPlant.from_spec(spec), "incremental", settings.embedding)
-    observer = design_observer(model, num[0] / den[0], spec.observer_decay_rate, settings.synthesis.solver,
+    observer = design_observer(model, W3, spec.observer_decay_rate, settings.synthesis.solver,
                                settings.synthesis.solver_options)
     poles = observer.error_poles()
     info = {"system": system, "decay_rate": observer.decay_rate, "certified_decay_rate": observer.certified_decay_rate,
             "error_poles_real": poles.real.tolist(), "error_poles_imag": poles.imag.tolist(),
-            "states": list(spec.states) + ["d"]} | observer.info
+            "states": list(spec.states) + columns("d", spec.n_inputs)} | observer.info
     config = {"system": spec.raw, "solver": settings.raw["synthesis"]["solver"]}
     return write_artifact(output, observer.arrays(), stage="observer", config=config, info=info)
 
@@ -182,7 +193,7 @@ def gamma_table_stage(config_path: str | Path, syntheses, certificates, output: 
         s = read_artifact(synthesis, stage="synthesis").meta["info"]
         c = read_artifact(certificate, stage="certificate").meta["info"]
         if (s["system"], s["kind"]) != (c["system"], c["kind"]):
-            raise ValueError(f"{certificate} does not certify {synthesis}")
+            raise StageError(f"{certificate} does not certify {synthesis}")
         target = load_system(settings.systems_dir / f"{s['system']}.yaml").targets.get(s["kind"])
         rows.append({
             "system": s["system"], "kind": s["kind"],
@@ -197,9 +208,15 @@ def gamma_table_stage(config_path: str | Path, syntheses, certificates, output: 
     _write_renderings(table, Path(output))
 
 
+def _ranges(spec, kind: str) -> dict[str, list[float]]:
+    """The box P of a controller kind, by scheduling variable."""
+    return {name: list(interval) for name, interval in spec.embeddings[kind].range.items()}
+
+
 def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: str, synthesis: str | Path,
                      output: str | Path, observer: str | Path | None = None) -> dict:
-    """One closed-loop run (Section V) -> ``results/simulation/{system}/{scenario}/{kind}.csv``."""
+    """One closed-loop run (Section V) -> ``results/simulation/{system}/{scenario}/{kind}.csv``.
+    A run that diverges is written with its status (``info["status"]``), not raised."""
     from .config import ConfigError
     from .simulation import build_closed_loop, simulate
 
@@ -210,30 +227,31 @@ def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: 
     gain = None
     if kind == "incremental":
         if observer is None:
-            raise ValueError("the incremental controller needs the observer artifact")
+            raise StageError("the incremental controller needs the observer artifact (--observer)")
         gain = read_artifact(observer, stage="observer").data["L"]
     sc = spec.scenarios[scenario]
     loop = build_closed_loop(spec, kind, lpv, sc, gain, ideal_observer=sc.observer == "ideal",
                              quadrature_nodes=settings.embedding.quadrature_nodes)
     frame, record = simulate(loop, settings.simulation, spec)
-    P = next(iter(spec.embeddings[kind].range.values()))
     info = {"system": system, "scenario": scenario, "kind": kind, "observer": sc.observer if kind == "incremental"
-            else None, "reference": [list(step) for step in sc.reference], "horizon": sc.horizon,
-            "disturbance": sc.disturbance, "saturation": sc.saturation, "states": list(spec.states),
-            "P": list(P), "units": {"output_name": str(spec.output), "output": spec.output_unit,
-                                    "input_name": spec.input_name, "input": spec.input_unit}} | record
+            else None, "reference": [[t, list(levels)] for t, levels in sc.reference], "horizon": sc.horizon,
+            "disturbance": list(sc.disturbance), "saturation": None if sc.saturation is None else list(sc.saturation),
+            "states": list(spec.states), "ranges": _ranges(spec, kind),
+            "outputs": list(spec.output_names), "inputs": list(spec.input_names),
+            "units": {"outputs": list(spec.output_units), "inputs": list(spec.input_units)}} | record
     config = {"system": spec.raw, "simulation": settings.raw["simulation"],
               "quadrature_nodes": settings.embedding.quadrature_nodes}
     inputs = [synthesis] + ([observer] if kind == "incremental" else [])
     return write_artifact(output, frame, stage="simulation", config=config, inputs=inputs, info=info)
 
 
-def metrics_stage(config_path: str | Path, simulations, output: str | Path) -> None:
-    """The metrics of every run, and for each disturbed run how far its plant input and
-    output stray from the undisturbed run after the first reference step."""
+def metrics_stage(config_path: str | Path, simulations, output: str | Path, scheduling: str | Path) -> None:
+    """The metrics of every run and output channel, and for each disturbed run how far its
+    plant input and output stray from the undisturbed run after the first reference step;
+    the scheduling table: the range of every p_i and rho_i of every run against P."""
     import pandas as pd
 
-    from .metrics import input_deviation, run_metrics
+    from .metrics import input_deviation, run_metrics, scheduling_ranges
 
     settings = load_global_config(config_path)
     runs = {}
@@ -241,22 +259,30 @@ def metrics_stage(config_path: str | Path, simulations, output: str | Path) -> N
         artifact = read_artifact(path, stage="simulation")
         info = artifact.meta["info"]
         runs[info["system"], info["scenario"], info["kind"]] = (artifact.data, info)
-    rows = []
+    rows, ranges = [], []
     for (system, scenario, kind), (frame, info) in sorted(runs.items()):
-        spec = load_system(settings.systems_dir / f"{system}.yaml")
-        P = next(iter(spec.embeddings[kind].range.values()))
-        reference = [tuple(step) for step in info["reference"]]
-        row = {"system": system, "scenario": scenario, "kind": kind,
-               **run_metrics(frame, reference, info["horizon"], P, info["saturation"],
-                             settings.metrics.settling_band, settings.metrics.oscillation_window),
-               "wall_seconds": info["wall_seconds"], "simulated_seconds_per_second": info["simulated_seconds_per_second"]}
+        reference = [(t, tuple(levels)) for t, levels in info["reference"]]
         baseline = runs.get((system, "undisturbed", kind))
-        if scenario != "undisturbed" and baseline is not None and len(reference) > 1:
-            row |= input_deviation(frame, baseline[0], t_from=reference[1][0])
-        rows.append(row)
+        compare = scenario != "undisturbed" and baseline is not None and len(reference) > 1
+        for k, output_name in enumerate(info["outputs"]):
+            row = {"system": system, "scenario": scenario, "kind": kind, "output": output_name,
+                   **run_metrics(frame, reference, info["horizon"], info["ranges"], info["saturation"],
+                                 settings.metrics.settling_band, settings.metrics.oscillation_window, output=k,
+                                 status=info["status"], ended_at=info["ended_at"]),
+                   "wall_seconds": info["wall_seconds"],
+                   "simulated_seconds_per_second": info["simulated_seconds_per_second"]}
+            if compare:
+                row |= input_deviation(frame, baseline[0], t_from=reference[1][0], output=k,
+                                       statuses=(info["status"], baseline[1]["status"]))
+            rows.append(row)
+        ranges += [{"system": system, "scenario": scenario, "kind": kind, **r}
+                   for r in scheduling_ranges(frame, info["ranges"])]
     table = pd.DataFrame(rows)
     write_artifact(output, table, stage="tables", inputs=list(simulations))
     _write_renderings(table, Path(output))
+    table = pd.DataFrame(ranges)
+    write_artifact(scheduling, table, stage="tables", inputs=list(simulations))
+    _write_renderings(table, Path(scheduling))
 
 
 def embedding_table_stage(inputs, output: str | Path) -> None:
@@ -385,14 +411,15 @@ def sweep_stage(config_path: str | Path, system: str, kind: str, chunk: int, syn
     lpv, _, _ = load_controller(synthesis)
     gain = read_artifact(observer, stage="observer").data["L"] if kind == "incremental" else None
     base = spec.scenarios[settings.sweep.scenario]
-    P = next(iter(spec.embeddings[kind].range.values()))
+    ranges = _ranges(spec, kind)
     rows = []
     for point in settings.sweep.chunk(chunk):
         scenario = scaled_scenario(base, point[1], point[2])
         loop = build_closed_loop(spec, kind, lpv, scenario, gain, ideal_observer=scenario.observer == "ideal",
                                  quadrature_nodes=settings.embedding.quadrature_nodes)
         frame, record = simulate(loop, settings.simulation, spec)
-        rows.append({"system": system, "kind": kind, **sweep_row(point, scenario, frame, P, settings.metrics, record)})
+        rows.append({"system": system, "kind": kind, **sweep_row(point, scenario, frame, ranges, settings.metrics,
+                                                                 record)})
     config = {"system": spec.raw, "sweep": settings.raw["sweep"], "simulation": settings.raw["simulation"],
               "metrics": settings.raw["metrics"], "quadrature_nodes": settings.embedding.quadrature_nodes}
     inputs = [synthesis] + ([observer] if kind == "incremental" else [])

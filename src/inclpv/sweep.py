@@ -22,24 +22,31 @@ __all__ = ["scaled_scenario", "sweep_row", "failure_onsets"]
 def scaled_scenario(scenario: ScenarioSpec, disturbance_factor: float, reference_factor: float) -> ScenarioSpec:
     """The scenario with ``d_i`` times ``disturbance_factor`` and every reference level
     times ``reference_factor`` (step times unchanged)."""
-    return replace(scenario, disturbance=scenario.disturbance * disturbance_factor,
-                   reference=tuple((t, v * reference_factor) for t, v in scenario.reference))
+    return replace(scenario, disturbance=tuple(d * disturbance_factor for d in scenario.disturbance),
+                   reference=tuple((t, tuple(v * reference_factor for v in levels)) for t, levels in scenario.reference))
 
 
-def sweep_row(point, scenario: ScenarioSpec, frame, P, metrics_settings, info: dict) -> dict:
-    """The metrics of one sweep point's run, with its factors and magnitudes."""
+def sweep_row(point, scenario: ScenarioSpec, frame, ranges, metrics_settings, info: dict) -> dict:
+    """The metrics of one sweep point's run (the first output channel), with its factors,
+    magnitudes and the run's status; a run that did not complete counts as failed."""
+    import math
+
     from .metrics import run_metrics, segment_metrics
+    from .signals import COMPLETED
 
     index, d_factor, r_factor = point
     reference = list(scenario.reference)
     band, window = metrics_settings.settling_band, metrics_settings.oscillation_window
-    metrics = run_metrics(frame, reference, scenario.horizon, P, scenario.saturation, band, window)
-    final = segment_metrics(frame, reference, band, window)[-1]
-    keep = ("settled_all_steps", "oscillation_p2p", "max_segment_oscillation_p2p", "steady_state_error",
-            "max_segment_end_error", "iae", "overshoot_pct", "settling_time", "p_inside_P", "rho_inside_P",
-            "saturation_share")
+    metrics = run_metrics(frame, reference, scenario.horizon, ranges, scenario.saturation, band, window,
+                          status=info["status"], ended_at=info["ended_at"])
+    final = segment_metrics(frame, reference, band, window)[-1] if info["status"] == COMPLETED \
+        else {"oscillation_p2p": math.nan}
+    keep = ("status", "ended_at", "settled_all_steps", "oscillation_p2p", "max_segment_oscillation_p2p",
+            "steady_state_error", "max_segment_end_error", "iae", "overshoot_pct", "settling_time", "p_inside_P",
+            "rho_inside_P", "saturation_share")
     return {"point": index, "disturbance_factor": d_factor, "reference_factor": r_factor,
-            "disturbance": scenario.disturbance, "reference_max": max(abs(v) for _, v in scenario.reference),
+            "disturbance": max(scenario.disturbance, key=abs),
+            "reference_max": max(abs(v) for _, levels in scenario.reference for v in levels),
             "final_oscillation_p2p": final["oscillation_p2p"], **{k: metrics[k] for k in keep},
             "wall_seconds": info["wall_seconds"]}
 

@@ -37,8 +37,9 @@ relaxation, and the controller step says so if the affine controller cannot reac
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cvxpy as cp
 import numpy as np
@@ -49,7 +50,7 @@ from .controller import LPVController
 from .errors import InclpvError
 from .plant import GeneralizedPlant
 
-__all__ = ["SynthesisError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at", "synthesis_lmis",
+__all__ = ["SynthesisError", "InfeasibleError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at", "synthesis_lmis",
            "reduced_lmis", "reduced_violation",
            "closed_loop_lyapunov"]
 
@@ -57,6 +58,10 @@ __all__ = ["SynthesisError", "LPVController", "SynthesisResult", "synthesize", "
 
 class SynthesisError(InclpvError, RuntimeError):
     """The synthesis LMIs are infeasible, the solver failed, or its point does not check."""
+
+
+class InfeasibleError(SynthesisError):
+    """The LMIs have no solution (the solver's certificate, or a failed PBH test)."""
 
 
 @dataclass(frozen=True)
@@ -152,7 +157,7 @@ def _solve(problem: cp.Problem, settings: SynthesisSettings, what: str) -> dict:
     seconds = time.perf_counter() - start
     status = problem.status
     if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-        raise SynthesisError(f"{what}: the LMIs are infeasible (solver status {status!r})")
+        raise InfeasibleError(f"{what}: the LMIs are infeasible (solver status {status!r})")
     if status in (cp.UNBOUNDED, cp.UNBOUNDED_INACCURATE) or problem.value is None:
         raise SynthesisError(f"{what}: solver {settings.solver} returned no solution (status {status!r})")
     return {"status": status, "seconds": round(seconds, 4), "iterations": problem.solver_stats.num_iters}
@@ -260,7 +265,7 @@ def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
         try:
             record = _solve(cp.Problem(cp.Minimize(gamma), constraints), settings, f"{what}: minimising gamma")
         except SynthesisError as err:
-            if best is None or "infeasible" in str(err):
+            if best is None or isinstance(err, InfeasibleError):
                 raise
             solves.append({"status": "solver_error", "seconds": 0.0, "iterations": 0})
             break  # a failed refinement: keep the best checked point
@@ -304,9 +309,21 @@ def _conditioned_XY(plant: GeneralizedPlant, gamma: float, X, Y, settings: Synth
     return X, Y, found_in
 
 
-def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geometry, settings, what, solves) -> dict:
-    """Ahat, Bhat, Chat, Dhat (affine in p) satisfying the full LMI at fixed X, Y, with the
-    largest margin; the LMI rows (Y part, X part, w, z) scaled by the geometry's congruence."""
+#: Strategies of the controller-variables step, in the order they are tried at one X, Y.
+CONTROLLER_STRATEGIES = ("largest_margin", "bounded")
+#: The bounded strategy's fixed margin, as a fraction of ``backoff_margin``.
+BOUNDED_MARGIN_FRACTION = 0.1
+
+
+def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geometry, settings, what, solves,
+                          strategy: str = "largest_margin") -> dict:
+    """Ahat, Bhat, Chat, Dhat (affine in p) satisfying the full LMI at fixed X, Y; the LMI
+    rows (Y part, X part, w, z) scaled by the geometry's congruence.
+
+    ``largest_margin`` maximises the LMI margin (capped at ``backoff_margin``); once the cap
+    is reached the optimal set is unbounded, which can stall the solver. ``bounded`` holds a
+    fixed margin (``BOUNDED_MARGIN_FRACTION`` of the cap) and minimises the size of the
+    scaled variables instead, a problem with a bounded, unique optimum."""
     v = _new_variables(plant)
     Txi_t = np.linalg.inv(geometry.Tx).T
     Ahat = [Txi_t @ a @ geometry.Ty.T for a in v.Ahat]
@@ -314,13 +331,21 @@ def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geome
     Chat = [c @ geometry.Ty.T for c in v.Chat]
     congruence = block_diag(np.linalg.inv(geometry.Ty).T, geometry.Tx, np.eye(plant.Bw.shape[1]),
                             np.eye(plant.Cz.shape[0]))
-    margin = cp.Variable()
-    constraints = [margin <= settings.backoff_margin]
+    if strategy == "largest_margin":
+        margin = cp.Variable()
+        constraints = [margin <= settings.backoff_margin]
+        objective = cp.Maximize(margin)
+    elif strategy == "bounded":
+        margin = cp.Constant(BOUNDED_MARGIN_FRACTION * settings.backoff_margin)
+        constraints = []
+        objective = cp.Minimize(sum(cp.norm(m, "fro") for m in (*v.Ahat, *v.Bhat, *v.Chat, *v.Dhat)))
+    else:
+        raise ValueError(f"unknown controller strategy {strategy!r}; expected one of {CONTROLLER_STRATEGIES}")
     for vertex in plant.vertices:
         bounded_real, _ = synthesis_lmis(plant, X, Y, Ahat, Bhat, Chat, v.Dhat, gamma, vertex)
         scaled = congruence.T @ bounded_real @ congruence
         constraints.append(_sym(scaled) << -margin * np.eye(scaled.shape[0]))
-    solves.append(_solve(cp.Problem(cp.Maximize(margin), constraints), settings, f"{what}: controller variables"))
+    solves.append(_solve(cp.Problem(objective, constraints), settings, f"{what}: controller variables ({strategy})"))
     if margin.value <= 0:
         raise SynthesisError(f"{what}: no affine controller reaches gamma = {gamma:.6g} with these X, Y "
                              f"(largest margin {margin.value:.3g}); increase synthesis.backoff")
@@ -343,31 +368,14 @@ def _check_structure(plant: GeneralizedPlant, what: str) -> None:
                                ("detectable from y", np.vstack([shifted, plant.Cy]))):
                 sv = np.linalg.svd(test, compute_uv=False)
                 if sv[-1] < 1e-10 * sv[0]:  # PBH test
-                    raise SynthesisError(f"{what}: infeasible: the generalized plant is not {name} at "
+                    raise InfeasibleError(f"{what}: infeasible: the generalized plant is not {name} at "
                                          f"p = {vertex.tolist()} (mode s = {mode:.4g}); no controller exists")
 
 
-def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSettings, X=None, Y=None) -> SynthesisResult:
-    """A controller with closed-loop L2-gain bound ``gamma`` (a feasibility problem).
-
-    X, Y of least size with margins (started in the geometry of the given X, Y, e.g. the
-    optimum's, else of the identity), then the affine controller variables, reconstruction
-    and its check. ``SynthesisError`` if no such controller exists (infeasible)."""
-    what = f"{plant.system} ({plant.kind})"
-    _check_structure(plant, what)
-    solves: list = []
-    n = plant.n_states
-    try:
-        X, Y, geometry = _conditioned_XY(plant, gamma, np.eye(n) if X is None else X, np.eye(n) if Y is None else Y,
-                                         settings, what, solves)
-    except SynthesisError as err:
-        # a failed or inconclusive solve at fixed gamma: decide by the optimum what it means
-        (gamma_opt, _, _), _, _ = _min_gamma(plant, settings, what)
-        if gamma <= gamma_opt:
-            raise SynthesisError(f"{what}: infeasible: no controller reaches gamma = {gamma:.6g}; the optimum of "
-                                 f"the synthesis LMIs is {gamma_opt:.6g}") from None
-        raise err
-    point = _controller_variables(plant, X, Y, gamma, geometry, settings, what, solves)
+def _controller_at(plant, gamma, X, Y, geometry, settings, what, solves, strategy):
+    """One attempt of the controller step at fixed X, Y: controller variables, their LMI
+    check, reconstruction and its closed-loop check. Returns the controller and its record."""
+    point = _controller_variables(plant, X, Y, gamma, geometry, settings, what, solves, strategy)
     worst = _violation(lambda pl, X_, Y_, g, v: synthesis_lmis(pl, X_, Y_, point["Ahat"], point["Bhat"],
                                                                  point["Chat"], point["Dhat"], g, v),
                        plant, X, Y, gamma)
@@ -376,31 +384,94 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
                              f"(relative eigenvalue {worst:.3g} > {settings.check_tolerance:g})")
     controller, X, Y, M, N = _reconstruct(plant, point)
     reconstruction = _check_reconstruction(plant, controller, X, Y, M, N, gamma, settings, what)
-    poles = np.concatenate([np.linalg.eigvals(a) for a in controller.Ak])
-    info = {
-        "solves": solves,
-        "lmi_max_relative_eigenvalue": worst,
-        "controller_lmi_margin": point["margin"],
-        "reconstruction_max_relative_eigenvalue": reconstruction,
-        "cond_I_minus_XY": float(np.linalg.cond(np.eye(n) - X @ Y)),
-        "sqrt_eig_XY_min": float(np.sqrt(np.abs(np.linalg.eigvals(X @ Y))).min()),
-        "cond_X": float(np.linalg.cond(X)),
-        "cond_Y": float(np.linalg.cond(Y)),
-        "fastest_controller_pole": float(poles.real.min()),
-        "slowest_controller_pole": float(poles.real.max()),
-    }
-    return SynthesisResult(controller=controller, gamma=gamma, gamma_opt=float("nan"), X=X, Y=Y, info=info)
+    return controller, X, Y, {"lmi_max_relative_eigenvalue": worst, "controller_lmi_margin": point["margin"],
+                              "reconstruction_max_relative_eigenvalue": reconstruction}
+
+
+def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSettings, X=None, Y=None) -> SynthesisResult:
+    """A controller with closed-loop L2-gain bound ``gamma`` (a feasibility problem).
+
+    X, Y of least size with margins (started in the geometry of the given X, Y, e.g. the
+    optimum's, else of the identity), then the affine controller variables, reconstruction
+    and its check. Where the controller step fails it is retried: with bounded controller
+    variables at the same X, Y, then with X, Y anew for each coupling ratio of
+    ``settings.recovery``; every attempt is recorded in ``info["attempts"]``.
+
+    Raises
+    ------
+    InfeasibleError
+        No controller reaches ``gamma`` (below the optimum of the synthesis LMIs).
+    SynthesisError
+        Every attempt failed; the message lists them.
+    """
+    what = f"{plant.system} ({plant.kind})"
+    _check_structure(plant, what)
+    solves: list = []
+    attempts: list = []
+    n = plant.n_states
+    X0, Y0 = (np.eye(n) if X is None else X), (np.eye(n) if Y is None else Y)
+    for coupling in dict.fromkeys((settings.coupling_ratio, *settings.recovery.coupling_ratios)):
+        try:
+            Xc, Yc, geometry = _conditioned_XY(plant, gamma, X0, Y0, replace(settings, coupling_ratio=coupling),
+                                               what, solves)
+        except SynthesisError as err:
+            attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": "conditioned_XY",
+                             "status": "failed", "message": str(err)})
+            if isinstance(err, InfeasibleError) or not attempts[:-1]:
+                # a failed or inconclusive solve at fixed gamma: decide by the optimum what it means
+                (gamma_opt, _, _), _, _ = _min_gamma(plant, settings, what)
+                if gamma <= gamma_opt:
+                    raise InfeasibleError(f"{what}: infeasible: no controller reaches gamma = {gamma:.6g}; the "
+                                          f"optimum of the synthesis LMIs is {gamma_opt:.6g}") from None
+            continue
+        for strategy in CONTROLLER_STRATEGIES:
+            try:
+                controller, Xr, Yr, checks = _controller_at(plant, gamma, Xc, Yc, geometry, settings, what, solves,
+                                                            strategy)
+            except SynthesisError as err:
+                attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy,
+                                 "status": "failed", "message": str(err)})
+                continue
+            attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy, "status": "ok"})
+            poles = np.concatenate([np.linalg.eigvals(a) for a in controller.Ak])
+            info = {
+                "solves": solves,
+                "attempts": attempts,
+                **checks,
+                "coupling_ratio_used": coupling,
+                "controller_strategy": strategy,
+                "cond_I_minus_XY": float(np.linalg.cond(np.eye(n) - Xr @ Yr)),
+                "sqrt_eig_XY_min": float(np.sqrt(np.abs(np.linalg.eigvals(Xr @ Yr))).min()),
+                "cond_X": float(np.linalg.cond(Xr)),
+                "cond_Y": float(np.linalg.cond(Yr)),
+                "fastest_controller_pole": float(poles.real.min()),
+                "slowest_controller_pole": float(poles.real.max()),
+            }
+            return SynthesisResult(controller=controller, gamma=gamma, gamma_opt=float("nan"), X=Xr, Y=Yr, info=info)
+    raise _all_failed(what, attempts)
+
+
+def _all_failed(what: str, attempts: list) -> SynthesisError:
+    tried = "; ".join(f"gamma {a['gamma']:.6g}, coupling {a['coupling_ratio']:g}, {a['strategy']}: "
+                      f"{a['message'].removeprefix(what + ': ')}" for a in attempts)
+    error = SynthesisError(f"{what}: no controller came out of {len(attempts)} attempts ({tried})")
+    error.attempts = attempts
+    return error
 
 
 def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower: float | None = None) -> SynthesisResult:
     """Minimise gamma over the vertices of P, back off, reconstruct the controller.
+
+    The delivered gamma is ``(1 + backoff) gamma_opt``; if no controller comes out there
+    (:func:`synthesize_at` with its own retries), the larger back-offs of
+    ``settings.recovery.backoffs`` are tried in turn. Every attempt is in ``info["attempts"]``.
 
     Parameters
     ----------
     plant : GeneralizedPlant
         The LPV generalized plant (vertices of the box P).
     settings : SynthesisSettings
-        Solver, tolerances, refinement and back-off (``synthesis:`` in config.yaml).
+        Solver, tolerances, refinement, back-off and recovery (``synthesis:`` in config.yaml).
     gamma_lower : float, optional
         A known lower bound (the frozen-parameter LTI optimum); a ``gamma_opt`` below it
         is an error.
@@ -408,8 +479,8 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
     Raises
     ------
     SynthesisError
-        Infeasible LMIs, a failed solve, a point that fails the checks, or a gamma below
-        the lower bound. The message names the system and kind.
+        Infeasible LMIs, a failed solve, every recovery failed, or a gamma below the lower
+        bound. The message names the system and kind.
     """
     what = f"{plant.system} ({plant.kind})"
     _check_structure(plant, what)
@@ -420,7 +491,22 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
             f"{what}: gamma_opt = {gamma_opt:.6g} is below the frozen-parameter lower bound {gamma_lower:.6g}: "
             "the solver's answer cannot be right"
         )
-    result = synthesize_at(plant, gamma_opt * (1 + settings.backoff), settings, X_opt, Y_opt)
+    attempts: list = []
+    backoffs = [settings.backoff] + sorted(b for b in set(settings.recovery.backoffs) if b > settings.backoff)
+    for backoff in backoffs:
+        try:
+            result = synthesize_at(plant, gamma_opt * (1 + backoff), settings, X_opt, Y_opt)
+        except InfeasibleError:
+            raise
+        except SynthesisError as err:
+            attempts += getattr(err, "attempts", [{"gamma": gamma_opt * (1 + backoff), "coupling_ratio": math.nan,
+                                                   "strategy": "synthesize_at", "status": "failed",
+                                                   "message": str(err)}])
+            continue
+        break
+    else:
+        raise _all_failed(what, attempts)
+    attempts += result.info.pop("attempts")
     info = {
         "gamma_history": history,
         "refinements": len(history) - 1,
@@ -429,7 +515,10 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
         "cond_I_minus_XY_at_optimum": float(np.linalg.cond(np.eye(plant.n_states) - X_opt @ Y_opt)),
         **result.info,
         "solve_seconds": time.perf_counter() - started,
-        "backoff": settings.backoff,
+        "backoff": backoff,
+        "backoff_requested": settings.backoff,
+        "attempts": attempts,
+        "recovered": len(attempts) > 1,
     }
     info["statuses"] = [s["status"] for s in info["solves"]]
     return SynthesisResult(controller=result.controller, gamma=result.gamma, gamma_opt=gamma_opt, X=result.X,

@@ -1,8 +1,9 @@
 """The nonlinear plant of a system config, symbolically (sympy) and numerically.
 
-The plants of the paper are input affine with a constant input vector and a linear
-output, ``dx/dt = f(x) + B u``, ``y = C x``; :class:`NonlinearPlant` checks that and
-offers the differential form ``df/dx`` (paper eq. (genplantincr)).
+The plants of the method's class are input affine with a constant input matrix and a
+linear output, ``dx/dt = f(x) + B u``, ``y = C x`` with ``n_u >= 1`` inputs and
+``n_y >= 1`` outputs; :class:`NonlinearPlant` checks that and offers the differential
+form ``df/dx`` (paper eq. (genplantincr)).
 """
 
 from __future__ import annotations
@@ -64,7 +65,7 @@ class NonlinearPlant:
     jacobian : sympy.Matrix
         ``df/dx``, the state matrix of the differential form.
     B, C : ndarray
-        Constant input vector ``(n, 1)`` and output row ``(1, n)``.
+        Constant input matrix ``(n, n_u)`` and output matrix ``(n_y, n)``.
     """
 
     spec: SystemSpec
@@ -76,24 +77,26 @@ class NonlinearPlant:
 
     @classmethod
     def from_spec(cls, spec: SystemSpec) -> "NonlinearPlant":
-        x, u = sp.Matrix(spec.state_symbols), spec.input_symbol
+        x, u = sp.Matrix(spec.state_symbols), sp.Matrix(spec.input_symbols)
         f = sp.Matrix(spec.dynamics)
-        B = f.diff(u)
-        if B.free_symbols:
-            raise PlantError(
-                f"{spec.name}: the input {u} must enter affinely with a constant gain, but df/d{u} = {list(B)}"
-            )
-        drift = f.subs(u, 0)
-        C = sp.Matrix([spec.output]).jacobian(x)
-        if C.free_symbols or sp.simplify(spec.output - (C * x)[0]) != 0:
-            raise PlantError(f"{spec.name}: the output {spec.output} must be a linear function of the states")
+        B = f.jacobian(u)
+        for k, symbol in enumerate(spec.input_symbols):
+            if B[:, k].free_symbols:
+                raise PlantError(f"{spec.name}: the input {symbol} must enter affinely with a constant gain, "
+                                 f"but df/d{symbol} = {list(B[:, k])}")
+        drift = f.subs({symbol: 0 for symbol in spec.input_symbols})
+        y = sp.Matrix(spec.outputs)
+        C = y.jacobian(x)
+        for k, (name, expr) in enumerate(zip(spec.output_names, spec.outputs)):
+            if C[k, :].free_symbols or sp.simplify(expr - (C[k, :] * x)[0]) != 0:
+                raise PlantError(f"{spec.name}: the output {name} = {expr} must be a linear function of the states")
         return cls(
             spec=spec,
             drift=drift,
             # derivatives of sign/Abs/Piecewise are taken almost everywhere (no DiracDelta)
             jacobian=drift.jacobian(x).replace(sp.DiracDelta, lambda *args: sp.Integer(0)),
-            B=np.array(B, dtype=float).reshape(-1, 1),
-            C=np.array(C, dtype=float).reshape(1, -1),
+            B=np.array(B, dtype=float).reshape(len(x), len(u)),
+            C=np.array(C, dtype=float).reshape(len(y), len(x)),
             _drift_fn=vectorize(drift, spec.state_symbols),
         )
 
@@ -101,11 +104,22 @@ class NonlinearPlant:
     def n_states(self) -> int:
         return len(self.spec.state_symbols)
 
-    def f(self, x, u=0.0):
-        """``f(x) + B u`` for states ``x`` of shape ``(..., n)``."""
+    @property
+    def n_inputs(self) -> int:
+        return self.B.shape[1]
+
+    @property
+    def n_outputs(self) -> int:
+        return self.C.shape[0]
+
+    def f(self, x, u=None):
+        """``f(x) + B u`` for states ``x`` of shape ``(..., n)`` and inputs ``u`` of shape
+        ``(..., n_u)`` (``None``: the drift)."""
         x = np.asarray(x, dtype=float)
-        return self._drift_fn(x) + np.multiply.outer(np.asarray(u, dtype=float), self.B[:, 0])
+        if u is None:
+            return self._drift_fn(x)
+        return self._drift_fn(x) + np.asarray(u, dtype=float) @ self.B.T
 
     def output(self, x):
-        """``y = C x`` for states of shape ``(..., n)``."""
-        return np.asarray(x, dtype=float) @ self.C[0]
+        """``y = C x`` for states of shape ``(..., n)``; returns ``(..., n_y)``."""
+        return np.asarray(x, dtype=float) @ self.C.T

@@ -45,7 +45,7 @@ SYSTEMS_DIR = config["systems_dir"]
 
 def code(*modules):
     """The inclpv modules a rule runs, always with the command line and artifact layer."""
-    base = ("__main__", "errors", "stages", "config", "expressions", "artifacts")
+    base = ("__main__", "errors", "stages", "config", "expressions", "artifacts", "signals")
     return [f"src/inclpv/{m}.py" for m in dict.fromkeys(base + modules)]
 
 

@@ -7,7 +7,7 @@ import os
 rule paper_figure:
     input:
         paper_figure_inputs,
-        code="src/inclpv/figures.py",
+        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
     output:
         **figure_files("{name}", "paper_figure", "Paper figures"),
     wildcard_constraints:
@@ -28,7 +28,7 @@ rule scheduling_figure:
     input:
         lambda wildcards: [f"{RESULTS}/simulation/{wildcards.system}/{scenario}/{kind}.csv"
                            for scenario in SPECS[wildcards.system].scenarios for kind in KINDS],
-        code="src/inclpv/figures.py",
+        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
     output:
         **figure_files("{system}_scheduling", "scheduling", "Scheduling trajectories"),
     log:
@@ -47,7 +47,7 @@ rule scheduling_figure:
 rule frozen_gain_figure:
     input:
         expand(f"{RESULTS}/certificates/{{{{system}}}}/{{kind}}.npz", kind=KINDS),
-        code="src/inclpv/figures.py",
+        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
     output:
         **figure_files("{system}_frozen_gain", "frozen_gain", "Frozen-parameter gains"),
     log:
@@ -76,7 +76,7 @@ for _name in FIGURES:
 rule table_one:
     input:
         system=f"{SYSTEMS_DIR}/disk.yaml",
-        code="src/inclpv/report.py",
+        code=["src/inclpv/report.py", "src/inclpv/signals.py"],
     output:
         csv=report(f"{RESULTS}/tables/table1_disk_parameters.csv", caption="../report/table.rst", category="Tables"),
         md=f"{RESULTS}/tables/table1_disk_parameters.md",
@@ -95,8 +95,9 @@ rule replication:
     input:
         gamma=f"{RESULTS}/tables/gamma.csv",
         metrics=f"{RESULTS}/tables/metrics.csv",
+        scheduling=f"{RESULTS}/tables/scheduling.csv",
         figures=[f for f in all_figures() if f.endswith(".png")],
-        code="src/inclpv/report.py",
+        code=["src/inclpv/report.py", "src/inclpv/signals.py"],
     output:
         report(f"{RESULTS}/replication.md", caption="../report/table.rst", category="Summary"),
     log:
@@ -104,5 +105,5 @@ rule replication:
     params:
         py=PY,
     shell:
-        '"{params.py}" -m inclpv replication --gamma {input.gamma} --metrics {input.metrics} --output {output} '
+        '"{params.py}" -m inclpv replication --gamma {input.gamma} --metrics {input.metrics} --scheduling {input.scheduling} --output {output} '
         "{input.figures} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"

@@ -43,7 +43,7 @@ rule incremental_gain_figure:
     input:
         f"{RESULTS}/tables/incremental_gain.csv",
         expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=KINDS),
-        code="src/inclpv/figures.py",
+        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
     output:
         **figure_files("incremental_gain", "incremental_gain", "Beyond the paper"),
     log:

@@ -31,6 +31,8 @@ rule metrics:
         code=code("metrics"),
     output:
         **table_outputs("metrics"),
+        scheduling=f"{RESULTS}/tables/scheduling.csv",
+        scheduling_renderings=multiext(f"{RESULTS}/tables/scheduling", ".md", ".tex", ".meta.json"),
     log:
         f"{RESULTS}/logs/tables/metrics.log",
     params:
@@ -38,4 +40,4 @@ rule metrics:
         runs=runs(),
         settings=settings("metrics"),
     shell:
-        '"{params.py}" -m inclpv metrics --output {output.csv} {params.runs} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}'
+        '"{params.py}" -m inclpv metrics --output {output.csv} --scheduling {output.scheduling} {params.runs} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}'

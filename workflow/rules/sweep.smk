@@ -50,7 +50,7 @@ rule sweep_table:
 rule sweep_figure:
     input:
         f"{RESULTS}/tables/sweep.csv",
-        code="src/inclpv/figures.py",
+        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
     output:
         **figure_files("sweep", "sweep", "Beyond the paper"),
     log:

@@ -5,7 +5,7 @@
 rule synthesis:
     input:
         embedding=f"{RESULTS}/embedding/{{system}}/{{kind}}.npz",
-        code=code("synthesis", "analysis", "plant"),
+        code=code("synthesis", "analysis", "plant", "controller", "embedding", "systems"),
     output:
         data=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
         meta=f"{RESULTS}/synthesis/{{system}}/{{kind}}.meta.json",
@@ -24,7 +24,7 @@ rule synthesis:
 rule certificate:
     input:
         synthesis=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
-        code=code("synthesis", "analysis", "plant"),
+        code=code("synthesis", "analysis", "plant", "controller", "embedding", "systems"),
     output:
         data=f"{RESULTS}/certificates/{{system}}/{{kind}}.npz",
         meta=f"{RESULTS}/certificates/{{system}}/{{kind}}.meta.json",

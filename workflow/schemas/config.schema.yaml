@@ -22,7 +22,7 @@ properties:
     additionalProperties: false
     required: [solver, solver_options, lmi_margin, check_tolerance, reconstruction_tolerance, max_refinements,
                improvement_tolerance, patience, backoff, backoff_margin, coupling_ratio,
-               conditioning_iterations]
+               conditioning_iterations, recovery]
     properties:
       solver: {type: string, enum: [CLARABEL, SCS, CVXOPT, MOSEK]}
       solver_options: {type: object}
@@ -36,23 +36,42 @@ properties:
       backoff_margin: {type: number, exclusiveMinimum: 0}
       coupling_ratio: {type: number, minimum: 1}
       conditioning_iterations: {type: integer, minimum: 1, maximum: 20}
+      recovery:
+        description: >
+          what the controller step tries when it fails at (backoff, coupling_ratio): the same X, Y with
+          bounded controller variables, then these back-offs, each with these coupling ratios
+        type: object
+        additionalProperties: false
+        required: [backoffs, coupling_ratios]
+        properties:
+          backoffs: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 1}}
+          coupling_ratios: {type: array, minItems: 1, items: {type: number, minimum: 1}}
   analysis:
     type: object
     additionalProperties: false
-    required: [frozen_grid, lti_grid, certificate_tolerance]
+    required: [frozen_grid, lti_grid, certificate_tolerance, sampled_points, seed]
     properties:
       frozen_grid: {type: integer, minimum: 2}
       lti_grid: {type: integer, minimum: 2}
+      sampled_points:
+        type: integer
+        minimum: 1
+        description: with more than two scheduling variables, random points of P (besides its vertices) per grid
+      seed: {type: integer}
       certificate_tolerance: {type: number, exclusiveMinimum: 0}
   simulation:
     type: object
     additionalProperties: false
-    required: [method, rtol, atol, output_rate]
+    required: [method, rtol, atol, output_rate, divergence_bound]
     properties:
       method: {type: string, enum: [BDF, Radau, LSODA, RK45, DOP853]}
       rtol: {type: number, exclusiveMinimum: 0}
       atol: {type: number, exclusiveMinimum: 0}
       output_rate: {type: number, exclusiveMinimum: 0}
+      divergence_bound:
+        type: number
+        exclusiveMinimum: 1
+        description: a run stops as left_region when a plant state leaves the state region scaled by this about its centre
   metrics:
     type: object
     additionalProperties: false

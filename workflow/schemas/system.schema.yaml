@@ -21,6 +21,19 @@ $defs:
     properties:
       unit: {type: string}
       description: {type: string}
+  channels:
+    description: "one value per channel (a list), or one value for every channel"
+    oneOf:
+      - {$ref: "#/$defs/expression"}
+      - {type: array, minItems: 1, items: {$ref: "#/$defs/expression"}}
+  reference_step:
+    description: "[time, value]; the value is a list with one level per output, or one number for a single output"
+    type: array
+    minItems: 2
+    maxItems: 2
+    prefixItems:
+      - {$ref: "#/$defs/expression"}
+      - {$ref: "#/$defs/channels"}
   embedding:
     type: object
     additionalProperties: false
@@ -48,16 +61,20 @@ $defs:
         description: piecewise-constant reference as [time, value] pairs, times increasing from 0
         type: array
         minItems: 1
-        items: {$ref: "#/$defs/interval"}
-      disturbance: {$ref: "#/$defs/expression", description: constant input disturbance d_i}
-      saturation: {type: number, exclusiveMinimum: 0, description: symmetric limit of the plant input}
+        items: {$ref: "#/$defs/reference_step"}
+      disturbance: {$ref: "#/$defs/channels", description: "constant input disturbance d_i, one per input"}
+      saturation:
+        description: symmetric limit of each plant input (one number for all inputs, or one per input)
+        oneOf:
+          - {type: number, exclusiveMinimum: 0}
+          - {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
       prefilter: {$ref: "#/$defs/expression", description: reference prefilter F(s) for the steady state}
       observer:
         enum: [estimated, ideal]
         description: "the incremental controller's d_hat: from the observer (default) or the true d_i"
 type: object
 additionalProperties: false
-required: [name, parameters, states, input, output, dynamics, state_region, embedding, weights, observer, targets,
+required: [name, parameters, states, inputs, outputs, dynamics, state_region, embedding, weights, observer, targets,
            scenarios]
 properties:
   name: {$ref: "#/$defs/identifier"}
@@ -71,21 +88,31 @@ properties:
     minProperties: 1
     propertyNames: {$ref: "#/$defs/identifier"}
     additionalProperties: {$ref: "#/$defs/signal"}
-  input:
-    type: object
-    additionalProperties: false
-    required: [name]
-    properties:
-      name: {$ref: "#/$defs/identifier"}
-      unit: {type: string}
-      description: {type: string}
-  output:
-    type: object
-    additionalProperties: false
-    required: [expression]
-    properties:
-      expression: {$ref: "#/$defs/expression"}
-      unit: {type: string}
+  inputs:
+    description: the plant inputs u (the input matrix df/du must be constant)
+    type: array
+    minItems: 1
+    items:
+      type: object
+      additionalProperties: false
+      required: [name]
+      properties:
+        name: {$ref: "#/$defs/identifier"}
+        unit: {type: string}
+        description: {type: string}
+  outputs:
+    description: the measured outputs y, each a linear expression of the states
+    type: array
+    minItems: 1
+    items:
+      type: object
+      additionalProperties: false
+      required: [name, expression]
+      properties:
+        name: {$ref: "#/$defs/identifier"}
+        expression: {$ref: "#/$defs/expression"}
+        unit: {type: string}
+        description: {type: string}
   dynamics:
     description: the time derivative of each state, keyed by state name
     type: object
@@ -110,10 +137,10 @@ properties:
     additionalProperties: false
     required: [W1, W2, W3, M]
     properties:
-      W1: {$ref: "#/$defs/expression", description: tracking weight W1(s)}
-      W2: {$ref: "#/$defs/expression", description: control-effort weight W2(s)}
-      W3: {$ref: "#/$defs/expression", description: input-disturbance weight W3(s)}
-      M: {$ref: "#/$defs/expression", description: integral-action filter M(s)}
+      W1: {$ref: "#/$defs/channels", description: "tracking weight W1(s), per output (diagonal)"}
+      W2: {$ref: "#/$defs/channels", description: "control-effort weight W2(s), per input (diagonal)"}
+      W3: {$ref: "#/$defs/channels", description: "input-disturbance weight W3(s), per input (diagonal)"}
+      M: {$ref: "#/$defs/channels", description: "integral-action filter M(s), per output (diagonal)"}
   observer:
     type: object
     additionalProperties: false
