@@ -20,7 +20,10 @@ def test_shipped_systems_load(specs):
     duffing = specs["duffing"]
     assert duffing.states == ("q", "v")
     assert duffing.embeddings["incremental"].range == {"p": (0.0, 2.0)}
-    assert duffing.scenarios["disturbed"].disturbance == pytest.approx(-32 / 3)
+    assert duffing.scenarios["disturbed"].disturbance == pytest.approx((-32 / 3,))
+    assert duffing.scenarios["disturbed"].reference == ((0.0, (0.0,)), (5.0, (0.5,)))
+    assert duffing.input_names == ("F",) and duffing.output_names == ("q",)
+    assert len(duffing.weights["W1"]) == 1 and duffing.static_W3() == pytest.approx([1.5])
     assert specs["disk"].parameters["J"] == pytest.approx(2.4e-4)
     assert specs["scorletti"].parameters["c"] == pytest.approx(49 / 18)
 
@@ -73,6 +76,26 @@ BAD_SYSTEMS = [
      "scenarios.undisturbed.reference: step times must increase strictly"),
     ("weight missing", lambda d: d["weights"].pop("W3"), "weights: 'W3' is a required property"),
     ("state as a number", _set("states", value=["q", "v"]), "states: ['q', 'v'] is not of type 'object'"),
+    # the several-channel keys (inputs, outputs, per-channel weights, levels, disturbances)
+    ("the old single input key", lambda d: d.update(input={"name": "F"}),
+     "(top level): unknown key ('input' was unexpected)"),
+    ("no outputs", _set("outputs", value=[]), "outputs: [] should be non-empty"),
+    ("an output without expression", _set("outputs", value=[{"name": "q"}]),
+     "outputs.0: 'expression' is a required property"),
+    ("duplicate output names", _set("outputs", value=[{"name": "y", "expression": "q"}, {"name": "y", "expression": "v"}]),
+     "outputs: output names must be unique"),
+    ("an input clashes with a state", _set("inputs", value=[{"name": "q"}]), "name 'q' is both a state and an input"),
+    ("weight channels", _set("weights", "W2", value=["(s + 40)/(s + 4000)", "1"]),
+     "weights.W2: expected one entry per input (1 inputs), got 2"),
+    ("reference levels per output", _set("scenarios", "undisturbed", "reference", value=[[0, [0, 1]], [5, [1, 1]]]),
+     "scenarios.undisturbed.reference[0][1]: expected one entry per output (1 outputs), got 2"),
+    ("disturbance per input", _set("scenarios", "disturbed", "disturbance", value=[1, 2]),
+     "scenarios.disturbed.disturbance: expected one entry per input (1 inputs), got 2"),
+    ("saturation per input", _set("scenarios", "disturbed", "saturation", value=[1, 2]),
+     "scenarios.disturbed.saturation: expected one entry per input (1 inputs), got 2"),
+    ("a negative saturation", _set("scenarios", "disturbed", "saturation", value=-1),
+     "scenarios.disturbed.saturation"),
+    ("a dynamic W3", _set("weights", "W3", value="1/(s + 1)"), None),
 ]
 
 
@@ -80,8 +103,10 @@ BAD_SYSTEMS = [
 def test_bad_system_file_is_refused_with_file_and_key(system_dir, case, edit, message):
     path = _edit(system_dir, edit)
     with pytest.raises(ConfigError) as info:
-        load_system(path)
+        spec = load_system(path)
+        spec.static_W3()  # refused where it is used: the observer and the realized loops need a static W3
     text = str(info.value)
+    message = message or "weights.W3[0]: the disturbance observer and the realized loops need a static W3"
     assert text.startswith(str(path)), text
     assert message in text, text
 
@@ -99,6 +124,11 @@ def test_yaml_syntax_error_names_line(system_dir):
         (lambda d: d.update(colour="blue"), "unknown key ('colour' was unexpected)"),
         (lambda d: d["embedding"].update(verify_samples="many"), "embedding.verify_samples: 'many' is not of type"),
         (lambda d: d["embedding"].pop("seed"), "embedding: 'seed' is a required property"),
+        (lambda d: d["simulation"].update(divergence_bound=0.5), "simulation.divergence_bound: 0.5 is less than or equal"),
+        (lambda d: d["synthesis"]["recovery"].update(backoffs=[-0.1]), "synthesis.recovery.backoffs.0: -0.1 is less than"),
+        (lambda d: d["synthesis"]["recovery"].pop("coupling_ratios"),
+         "synthesis.recovery: 'coupling_ratios' is a required property"),
+        (lambda d: d["analysis"].update(sampled_points=0), "analysis.sampled_points: 0 is less than the minimum"),
     ],
 )
 def test_bad_global_config_is_refused(tmp_path, edit, message):
@@ -132,8 +162,8 @@ parameters: {g: 9.81, l: 0.5, b: 0.3}
 states:
   phi: {unit: rad}
   w: {unit: rad/s}
-input: {name: tq}
-output: {expression: phi}
+inputs: [{name: tq}]
+outputs: [{name: phi, expression: phi}]
 dynamics:
   phi: w
   w: -g/l*sin(phi) - b*w + tq

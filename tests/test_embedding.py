@@ -149,7 +149,7 @@ def test_two_scheduling_variables(specs, settings):
     q, v = spec.state_symbols
     from dataclasses import replace
 
-    dyn = (v, -0.5 * q - 5 * q**3 - 0.2 * v - v**3 + spec.input_symbol)
+    dyn = (v, -0.5 * q - 5 * q**3 - 0.2 * v - v**3 + spec.input_symbols[0])
     two = _variant(replace(spec, dynamics=dyn), "incremental", {"p": q**2, "s": v**2}, {"p": (0, 2), "s": (0, 100)})
     model = derive_embedding(NonlinearPlant.from_spec(two), "incremental", settings.embedding)
     assert model.vertices().shape == (4, 2)

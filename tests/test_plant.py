@@ -22,7 +22,7 @@ def tf_value(numden, s):
 @pytest.mark.parametrize("kind", KINDS)
 def test_frozen_transfer_functions_are_the_weighted_loop(name, kind, specs, models, generalized):
     spec, model, plant = specs[name], models[name, kind], generalized[name, kind]
-    W1, W2, W3, M = (spec.weights[w] for w in ("W1", "W2", "W3", "M"))
+    W1, W2, W3, M = (spec.weights[w][0] for w in ("W1", "W2", "W3", "M"))  # one channel each
     for p in (model.range_min, (model.range_min + model.range_max) / 2, model.range_max):
         G = ct.ss(model.state_matrix(p), model.B, model.C, 0)
         for s in 1j * FREQUENCIES:

@@ -62,7 +62,7 @@ def test_steady_state_formulas_of_design_md(specs, plants):
 def test_prefiltered_steady_state_inverts_the_plant(specs, plants):
     """Scorletti: x1* = F r, x2* follows 70 x1* - 14 x2*, u* from the x1 equation."""
     gen = steady_state_generator(specs["scorletti"], plants["scorletti"], specs["scorletti"].scenarios["undisturbed"].prefilter)
-    z = np.array([0.3 / gen._prefilter.C[0], 1.1])  # a filter state with y* = 0.3, and x2* = 1.1
+    z = np.array([0.3 / gen.prefilter.C[0, 0], 1.1])  # a filter state with y* = 0.3, and x2* = 1.1
     r = 2.0
     x, ubar, dz = gen.evaluate(z, r)
     assert x[0] == pytest.approx(0.3) and x[1] == pytest.approx(1.1)
@@ -80,7 +80,7 @@ def test_a_plant_that_cannot_be_inverted_is_refused(specs, plants):
 
     spec = specs["duffing"]
     q, v = spec.state_symbols
-    coupled = replace(spec, dynamics=(v, -0.5 * q - 5 * v**3 + spec.input_symbol))  # nonlinear in v as well
+    coupled = replace(spec, dynamics=(v, -0.5 * q - 5 * v**3 + spec.input_symbols[0]))  # nonlinear in v as well
     with pytest.raises(RealizationError, match="not linear in"):
         steady_state_generator(coupled, NonlinearPlant.from_spec(coupled))
     with pytest.raises(RealizationError, match="relative degree one"):
@@ -96,19 +96,19 @@ def test_the_steady_state_is_an_equilibrium_of_the_closed_loop(name, loops):
     steady = loop.steady
     zs = steady.initial(r, np.zeros(loop.plant.n_states))
     if steady.mode == "prefiltered":  # put the generator at rest at y* = r
-        F = steady._prefilter
-        zf = -np.linalg.solve(F.A, F.B) * r
+        F = steady.prefilter
+        zf = -np.linalg.solve(F.A, F.B[:, 0]) * r
         x_eq = steady_state_generator(loop.plant.spec, loop.plant).evaluate(np.zeros(0), r)[0]
-        zs = np.concatenate([zf, np.delete(x_eq, steady._output_index)])
+        zs = np.concatenate([zf, np.delete(x_eq, steady.output_index)])
     x_star, ubar, _ = steady.evaluate(zs, r)
     z = np.zeros(loop.size)
     s = loop.slices
     z[s["x"]] = x_star
-    z[s["o"]] = np.concatenate([x_star, [loop.scenario.disturbance]])
+    z[s["o"]] = np.concatenate([x_star, loop.scenario.disturbance])
     z[s["s"]] = zs
     derivative = loop.rhs(0.0, z, r)
     scale = max(1.0, np.abs(loop.plant.f(x_star)).max())
     assert np.abs(derivative).max() <= 1e-9 * scale
     sig = loop.signals(z, r)
-    assert sig["y"] == pytest.approx(r) and sig["y_star"] == pytest.approx(r)
-    assert sig["u"] == pytest.approx(ubar - loop.W3 * loop.scenario.disturbance, abs=1e-9)
+    assert sig["y"] == pytest.approx([r]) and sig["y_star"] == pytest.approx([r])
+    assert sig["u"] == pytest.approx(ubar - loop.W3 * np.array(loop.scenario.disturbance), abs=1e-9)

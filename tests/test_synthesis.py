@@ -160,7 +160,7 @@ def test_observer_decays_at_the_configured_rate(name, specs, models):
     spec = specs[name]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        observer = design_observer(models[name, "incremental"], spec.weights["W3"][0][0], spec.observer_decay_rate)
+        observer = design_observer(models[name, "incremental"], spec.static_W3(), spec.observer_decay_rate)
     assert observer.certified_decay_rate >= spec.observer_decay_rate
     assert observer.error_poles().real.max() <= -spec.observer_decay_rate
     # the certificate holds on the whole segment P, not only at the vertices

@@ -623,10 +623,14 @@ def _check_unique(check: _Checker, states, inputs, parameters) -> None:
     for role, names in (("parameter", parameters), ("state", states), ("input", inputs)):
         for n in names:
             if n in seen:
-                raise check.fail(role + "s", f"name {n!r} is both a {seen[n]} and a {role}")
+                raise check.fail(role + "s", f"name {n!r} is both {_article(seen[n])} and {_article(role)}")
             seen[n] = role
     if "s" in seen:
         raise check.fail(seen["s"] + "s", "the name 's' is reserved for the Laplace variable of the weights")
+
+
+def _article(word: str) -> str:
+    return f"{'an' if word[0] in 'aeiou' else 'a'} {word}"
 
 
 def _mismatch(what: str, missing, extra) -> str:
