@@ -81,52 +81,88 @@ def _dual_lmi(A, B, C, D, Q, gamma):
                   [C @ Q, D, -gamma * np.eye(nz)]])
 
 
+#: Regularisation of the controllability-Gramian start of the certificate, relative to I.
+GRAMIAN_REGULARISATION = 1e-6
+
+
+def _starting_scalings(loops) -> list[tuple[str, object]]:
+    """Closed-loop coordinates to pose the first analysis LMI in: scipy's ``matrix_balance``
+    of the vertex matrices, then (computed only if needed) the Cholesky factor of the
+    the sum of the vertex loops' controllability Gramians, which is near a solution Q when
+    the loop's states span many orders of magnitude."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    def balance():
+        _, (scale, _) = matrix_balance(np.max([np.abs(a) for a, *_ in loops], axis=0), permute=False, separate=True)
+        return np.diag(scale)
+
+    def gramian():
+        W = sum(solve_continuous_lyapunov(A, -B @ B.T - GRAMIAN_REGULARISATION * np.eye(len(A)))
+                for A, B, *_ in loops)
+        return np.linalg.cholesky(_sym(W))
+
+    return [("matrix_balance", balance), ("controllability_gramian", gramian)]
+
+
 def certify_polytopic(plant: GeneralizedPlant, controller, settings, margin: float = 1e-9,
                       iterations: int = 6) -> dict:
     """Minimise gamma such that one ``Q > 0`` satisfies the dual bounded-real LMI at every
     vertex of P; the closed loop is affine in p (constant B_u, C_y), so the vertex LMIs
     certify the whole box. Each re-solve is posed in closed-loop coordinates in which the
     previous Q is the identity (``x = L x_new``, ``Q = L L'``), starting from scipy's
-    ``matrix_balance`` scaling; the best point that passes the eigenvalue check counts.
-    Returns ``gamma_certified``, the certificate ``Q`` and the record."""
+    ``matrix_balance`` scaling (and, if no point passes from there, from the sum of the
+    vertex loops' controllability Gramians); the best point that passes the eigenvalue check counts.
+    Returns ``gamma_certified``, the certificate ``Q`` and the record (``starts``: each
+    starting scaling with its solver failures)."""
     loops = [closed_loop_matrices(plant, controller, v) for v in plant.vertices]
     n = loops[0][0].shape[0]
-    _, (scale, _) = matrix_balance(np.max([np.abs(a) for a, *_ in loops], axis=0), permute=False, separate=True)
-    T = np.diag(scale)
-    best, history, start = None, [], time.perf_counter()
-    for _ in range(iterations):
-        Ti = np.linalg.inv(T)
-        scaled = [(Ti @ A @ T, Ti @ B, C @ T, D) for A, B, C, D in loops]
-        Q = cp.Variable((n, n), symmetric=True)
-        gamma = cp.Variable(nonneg=True)
-        constraints = [Q >> margin * np.eye(n)]
-        for A, B, C, D in scaled:
-            lmi = _dual_lmi(A, B, C, D, Q, gamma)
-            constraints.append((lmi + lmi.T) / 2 << -margin * np.eye(lmi.shape[0]))
-        problem = cp.Problem(cp.Minimize(gamma), constraints)
+    best, history, starts, start = None, [], [], time.perf_counter()
+    for name, scaling in _starting_scalings(loops):
+        failures = []
         try:
-            problem.solve(solver=settings.solver, **settings.solver_options)
-        except cp.error.SolverError:
-            break
-        if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            break
-        g = float(gamma.value)
-        Qv = T @ _sym(Q.value) @ T.T  # back to the original closed-loop coordinates
-        worst = max(np.linalg.eigvalsh(_sym(m))[-1] / max(1.0, np.abs(m).max())
-                    for m in (_dual_lmi(A, B, C, D, Qv, g) for A, B, C, D in loops))
-        q_min = float(np.linalg.eigvalsh(Qv)[0])
-        history.append(g)
-        if worst <= settings.certificate_tolerance and q_min > 0 and (best is None or g < best["gamma_certified"]):
-            best = {"gamma_certified": g, "status": problem.status, "max_relative_eigenvalue": float(worst),
-                    "min_eig_Q": q_min, "cond_Q": float(np.linalg.cond(Qv)), "Q": Qv}
-        try:
-            T = np.linalg.cholesky(Qv)
-        except np.linalg.LinAlgError:
+            T = scaling()
+        except np.linalg.LinAlgError as err:
+            starts.append({"start": name, "failures": [f"no such scaling: {err}"]})
+            continue
+        for _ in range(iterations):
+            Ti = np.linalg.inv(T)
+            scaled = [(Ti @ A @ T, Ti @ B, C @ T, D) for A, B, C, D in loops]
+            Q = cp.Variable((n, n), symmetric=True)
+            gamma = cp.Variable(nonneg=True)
+            constraints = [Q >> margin * np.eye(n)]
+            for A, B, C, D in scaled:
+                lmi = _dual_lmi(A, B, C, D, Q, gamma)
+                constraints.append((lmi + lmi.T) / 2 << -margin * np.eye(lmi.shape[0]))
+            problem = cp.Problem(cp.Minimize(gamma), constraints)
+            try:
+                problem.solve(solver=settings.solver, **settings.solver_options)
+            except cp.error.SolverError as err:
+                failures.append(f"solver {settings.solver} failed: {err}")
+                break
+            if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+                failures.append(f"solver status {problem.status!r}")
+                break
+            g = float(gamma.value)
+            Qv = T @ _sym(Q.value) @ T.T  # back to the original closed-loop coordinates
+            worst = max(np.linalg.eigvalsh(_sym(m))[-1] / max(1.0, np.abs(m).max())
+                        for m in (_dual_lmi(A, B, C, D, Qv, g) for A, B, C, D in loops))
+            q_min = float(np.linalg.eigvalsh(Qv)[0])
+            history.append(g)
+            if worst <= settings.certificate_tolerance and q_min > 0 and (best is None or g < best["gamma_certified"]):
+                best = {"gamma_certified": g, "status": problem.status, "max_relative_eigenvalue": float(worst),
+                        "min_eig_Q": q_min, "cond_Q": float(np.linalg.cond(Qv)), "Q": Qv, "start": name}
+            try:
+                T = np.linalg.cholesky(Qv)
+            except np.linalg.LinAlgError:
+                break
+        starts.append({"start": name, "failures": failures})
+        if best is not None:
             break
     if best is None:
+        tried = "; ".join(f"from {s['start']}: {', '.join(s['failures']) or 'no point passed'}" for s in starts)
         raise AnalysisError(f"{plant.system} ({plant.kind}): the closed-loop analysis LMI gave no point that passes "
-                            f"the eigenvalue check (gammas tried: {history})")
-    return best | {"gamma_history": history, "seconds": time.perf_counter() - start}
+                            f"the eigenvalue check (gammas tried: {history}; {tried})")
+    return best | {"gamma_history": history, "starts": starts, "seconds": time.perf_counter() - start}
 
 
 def _sym(m):
