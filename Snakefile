@@ -12,7 +12,7 @@ configfile: "config/config.yaml"
 # common.smk validates the config against workflow/schemas/ and finds the systems
 include: "workflow/rules/common.smk"
 wildcard_constraints:
-    system="|".join(SYSTEMS),
+    system="|".join(ALL_SPECS),
     kind="|".join(KINDS),
 
 
@@ -22,12 +22,14 @@ include: "workflow/rules/simulation.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/incremental_gain.smk"
 include: "workflow/rules/sweep.smk"
+include: "workflow/rules/examples.smk"
 
 
 localrules:
     all,
     incremental_gain,
     sweep,
+    examples,
 
 
 rule all:
@@ -37,6 +39,9 @@ rule all:
         tables("embedding"),
         tables("gamma"),
         tables("metrics"),
+        tables("scheduling"),
         all_figures(),
-        f"{RESULTS}/tables/table1_disk_parameters.csv",
+        own_run_figures(),
+        # Table I of the paper: the disk's parameters (when the disk is among the systems)
+        [f"{RESULTS}/tables/table1_disk_parameters.csv"] if "disk" in SPECS else [],
         f"{RESULTS}/replication.md",

@@ -2,6 +2,9 @@
 # config/systems/; the pipeline picks up every *.yaml there. Validated against
 # workflow/schemas/config.schema.yaml.
 systems_dir: config/systems
+# example systems beyond the paper (several inputs and outputs, several scheduling
+# variables): built by `snakemake --cores 2 examples`, not by the default target
+examples_dir: config/examples
 results_dir: results
 
 embedding:

@@ -73,18 +73,40 @@ def test_prefiltered_steady_state_inverts_the_plant(specs, plants):
     assert plants["scorletti"].f(x, ubar)[0] == pytest.approx(dy, rel=1e-10)
 
 
-def test_a_plant_that_cannot_be_inverted_is_refused(specs, plants):
+def test_equilibria_nonlinear_in_an_unmeasured_state_are_found_numerically(specs):
+    """-5 v^3 - v q^2 makes the equilibrium equations nonlinear in the unmeasured v: no closed
+    form, Newton's method on f(x) + B u = 0, C x = r instead; its point is an equilibrium."""
     from dataclasses import replace
 
     from inclpv.systems import NonlinearPlant
 
     spec = specs["duffing"]
     q, v = spec.state_symbols
-    coupled = replace(spec, dynamics=(v, -0.5 * q - 5 * v**3 + spec.input_symbols[0]))  # nonlinear in v as well
-    with pytest.raises(RealizationError, match="not linear in"):
-        steady_state_generator(coupled, NonlinearPlant.from_spec(coupled))
+    F = spec.input_symbols[0]
+    coupled = replace(spec, dynamics=(v + 0.1 * q**3 - 0.2 * F, -0.5 * q - 5 * v**3 - v * q**2 + F))
+    plant = NonlinearPlant.from_spec(coupled)
+    generator = steady_state_generator(coupled, plant)
+    assert generator.method == "newton"
+    for r in (-0.9, 0.0, 0.4, 1.3):
+        x, u, _ = generator.evaluate(np.zeros(0), [r])
+        assert x[0] == pytest.approx(r, abs=1e-12)
+        assert np.abs(plant.f(x, u)).max() <= 1e-10 * (1 + np.abs(x).max())
+    closed = steady_state_generator(spec, NonlinearPlant.from_spec(spec))
+    assert closed.method == "closed_form"
+
+
+def test_steady_state_refusals(specs, plants):
+    from dataclasses import replace
+
+    from inclpv.systems import NonlinearPlant
+
+    spec = specs["duffing"]
     with pytest.raises(RealizationError, match="relative degree one"):
         steady_state_generator(spec, plants["duffing"], ((1000.0,), (1.0, 1000.0)))
+    q, v = spec.state_symbols
+    two_outputs = replace(spec, outputs=(q, v), output_names=("q", "v"), output_units=("m", "m/s"))
+    with pytest.raises(RealizationError, match="as many inputs as outputs"):
+        steady_state_generator(two_outputs, NonlinearPlant.from_spec(two_outputs))
 
 
 @pytest.mark.parametrize("name", SYSTEM_NAMES)

@@ -84,7 +84,7 @@ def main(argv=None) -> int:
     p.add_argument("inputs", nargs="+")
 
     p = sub.add_parser("figure", help="one figure from the artifacts (never recomputes a stage)")
-    p.add_argument("--kind", required=True, choices=("paper", "scheduling", "frozen-gain", "incremental-gain",
+    p.add_argument("--kind", required=True, choices=("paper", "run", "scheduling", "frozen-gain", "incremental-gain",
                                                      "sweep"))
     p.add_argument("--name", help="paper figure name, e.g. duffing_disturbed")
     p.add_argument("--system")
@@ -126,6 +126,8 @@ def _run(args) -> int:
         args.output = Path(args.output).with_suffix("")
         if args.kind == "paper":
             figures.paper_figure_stage(args.results, args.name, options, args.output)
+        elif args.kind == "run":
+            figures.run_figure_stage(args.results, args.system, args.scenarios[0], options, args.output)
         elif args.kind == "scheduling":
             figures.scheduling_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
         elif args.kind == "incremental-gain":

@@ -215,6 +215,15 @@ class GlobalConfig:
     incremental_gain: GainSettings
     sweep: SweepSettings
     raw: dict = field(repr=False)
+    examples_dir: Path | None = None
+
+    def system_file(self, name: str) -> Path:
+        """The file of system ``name``: in ``systems_dir``, else in ``examples_dir``."""
+        for folder in (self.systems_dir, self.examples_dir):
+            if folder is not None and (folder / f"{name}.yaml").is_file():
+                return folder / f"{name}.yaml"
+        where = " or ".join(str(f) for f in (self.systems_dir, self.examples_dir) if f is not None)
+        raise ConfigError(f"no system {name!r}: no file {name}.yaml in {where}")
 
 
 @dataclass(frozen=True)
@@ -326,6 +335,7 @@ def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") 
         path=path,
         systems_dir=_resolve(root, raw["systems_dir"]),
         results_dir=_resolve(root, raw["results_dir"]),
+        examples_dir=_resolve(root, raw["examples_dir"]) if raw.get("examples_dir") else None,
         embedding=EmbeddingSettings(**raw["embedding"]),
         synthesis=SynthesisSettings(**raw["synthesis"]),
         analysis=AnalysisSettings(**raw["analysis"]),

@@ -106,8 +106,8 @@ def paper_figure(figure: PaperFigure, runs: dict, infos: dict, options: dict):
         ax.set_ylabel(f"{input_name} [{unit}]" if n_u == 1 else f"{input_name} {name} [{unit}]")
     axes[-1].set_xlabel("time [s]")
     axes[0].legend(loc="best", framealpha=0.9)
-    axes[0].set_title(f"{figure.number} (replicated): {figure.system}, {figure.scenario}",
-                      fontsize=options.get("font_size", 9))
+    title = f"{figure.number} (replicated): " if figure.number else ""
+    axes[0].set_title(f"{title}{figure.system}, {figure.scenario}", fontsize=options.get("font_size", 9))
     axes[-1].set_xlim(float(reference["t"].iloc[0]), float(reference["t"].iloc[-1]))
     return fig
 
@@ -276,7 +276,17 @@ def load_runs(results: Path, system: str, scenarios, kinds) -> dict:
 
 def paper_figure_stage(results: str | Path, name: str, options: dict, output: str | Path) -> None:
     """One of the paper's figures from the simulation artifacts -> ``{output}.pdf/.png``."""
-    figure = PAPER_FIGURES[name]
+    _run_figure(results, PAPER_FIGURES[name], options, output)
+
+
+def run_figure_stage(results: str | Path, system: str, scenario: str, options: dict, output: str | Path) -> None:
+    """Both controllers' runs of any system and scenario, drawn as the paper's figures are
+    (outputs with references, then the plant inputs) -> ``{output}.pdf/.png``."""
+    figure = PaperFigure(system, scenario, "", ("standard", "incremental"), "u_plant", "")
+    _run_figure(results, figure, options, output)
+
+
+def _run_figure(results: str | Path, figure: PaperFigure, options: dict, output: str | Path) -> None:
     artifacts = {kind: read_artifact(Path(results) / "simulation" / figure.system / figure.scenario / f"{kind}.csv",
                                      stage="simulation") for kind in figure.kinds}
     save(paper_figure(figure, {k: a.data for k, a in artifacts.items()}, {k: a.meta["info"] for k, a in artifacts.items()},

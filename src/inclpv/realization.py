@@ -139,6 +139,7 @@ class SteadyState:
     mode: str
     n: int
     equilibrium: object = None  # callable: levels r (n_y) -> (x*, ubar*)
+    method: str = "closed_form"  # of the equilibria: closed_form (sympy) or newton
     prefilter: LTIFilter | None = None
     output_index: int = 0
     output_gain: float = 1.0
@@ -173,65 +174,118 @@ class SteadyState:
         return x_star, np.array([ubar]), np.concatenate([dzf, np.delete(dx, j)])
 
 
-def _output_states(plant: NonlinearPlant) -> list[tuple[int, float]]:
-    """``(j_k, c_k)`` with ``y_k = c_k x_{j_k}`` for every output (distinct states)."""
+def _output_states(plant: NonlinearPlant) -> list[tuple[int, float]] | None:
+    """``(j_k, c_k)`` with ``y_k = c_k x_{j_k}`` for every output (distinct states), or
+    None where an output is not a multiple of one state."""
     pairs = []
-    for k, row in enumerate(plant.C):
+    for row in plant.C:
         nonzero = np.flatnonzero(row)
         if len(nonzero) != 1:
-            raise RealizationError(f"{plant.spec.name}: the steady-state generator needs each output to be "
-                                   f"c x_j for one state j; output {plant.spec.output_names[k]} has C = {row.tolist()}")
+            return None
         pairs.append((int(nonzero[0]), float(row[nonzero[0]])))
-    if len({j for j, _ in pairs}) != len(pairs):
-        raise RealizationError(f"{plant.spec.name}: the steady-state generator needs the outputs to measure "
-                               f"distinct states, got C = {plant.C.tolist()}")
-    return pairs
+    return pairs if len({j for j, _ in pairs}) == len(pairs) else None
+
+
+def _symbolic_equilibrium(spec: SystemSpec, plant: NonlinearPlant, outputs):
+    """The equilibrium as a closed form of r, where the equations are linear in the
+    non-output states and ubar; None where they are not."""
+    states = list(spec.state_symbols)
+    n_u, n_y = plant.n_inputs, plant.n_outputs
+    r = [sp.Symbol(f"r_{k}", real=True) for k in range(n_y)]
+    ubar = [sp.Symbol(f"ubar_{k}", real=True) for k in range(n_u)]
+    output_state = {j: r[k] / c for k, (j, c) in enumerate(outputs)}
+    unknowns = [s for k, s in enumerate(states) if k not in output_state] + ubar
+    f = plant.drift.subs({states[j]: value for j, value in output_state.items()}) + sp.Matrix(plant.B) * sp.Matrix(ubar)
+    J = f.jacobian(unknowns)
+    if J.free_symbols & set(unknowns):
+        return None
+    b = -(f - J * sp.Matrix(unknowns)).applyfunc(sp.expand)
+    if sp.simplify(J.det()) == 0:
+        raise RealizationError(f"{spec.name}: the equilibrium with output r is not unique (singular equations)")
+    solution = J.LUsolve(b)
+    x_star = [output_state[k] if k in output_state else solution[unknowns.index(s)] for k, s in enumerate(states)]
+    fn = vectorize([*x_star, *solution[-n_u:]], r)
+    n = len(states)
+
+    def equilibrium(levels):
+        out = fn(np.asarray(levels, dtype=float).reshape(n_y))
+        return out[:n], out[n:]
+
+    return equilibrium
+
+
+#: Residual (relative to the scale of f) below which a numerical equilibrium is accepted.
+EQUILIBRIUM_TOLERANCE = 1e-10
+
+
+def _numerical_equilibrium(spec: SystemSpec, plant: NonlinearPlant):
+    """The equilibrium by Newton's method (scipy ``root`` with the exact Jacobian
+    ``[[df/dx, B], [C, 0]]``) on ``f(x) + B u = 0``, ``C x = r``, started from the last
+    solution found (the references are piecewise constant: each level is solved once and
+    cached)."""
+    from scipy.optimize import root
+
+    n, n_u = plant.n_states, plant.n_inputs
+    jacobian = vectorize(list(plant.jacobian), spec.state_symbols)
+    lower = np.vstack([plant.C, np.zeros((0, n))])
+    cache: dict = {}
+    last = [np.concatenate([np.linalg.pinv(plant.C) @ np.zeros(plant.n_outputs), np.zeros(n_u)])]
+
+    def residual(w, r):
+        x, u = w[:n], w[n:]
+        return np.concatenate([plant.f(x, u), plant.C @ x - r])
+
+    def jac(w, r):
+        top = np.hstack([jacobian(w[:n]).reshape(n, n), plant.B])
+        return np.vstack([top, np.hstack([lower, np.zeros((len(lower), n_u))])])
+
+    def equilibrium(levels):
+        key = tuple(np.asarray(levels, dtype=float).reshape(-1).tolist())
+        if key not in cache:
+            r = np.array(key)
+            for start in (last[0], np.concatenate([np.linalg.pinv(plant.C) @ r, np.zeros(n_u)])):
+                sol = root(residual, start, args=(r,), jac=jac, method="hybr", tol=1e-14)
+                scale = 1.0 + float(np.abs(sol.x).max())
+                if np.abs(residual(sol.x, r)).max() <= EQUILIBRIUM_TOLERANCE * scale:
+                    break
+            else:
+                raise RealizationError(f"{spec.name}: no equilibrium with output r = {list(key)} found "
+                                       f"(scipy root: {sol.message})")
+            cache[key] = (sol.x[:n].copy(), sol.x[n:].copy())
+            last[0] = sol.x
+        x, u = cache[key]
+        return x.copy(), u.copy()
+
+    return equilibrium
 
 
 def steady_state_generator(spec: SystemSpec, plant: NonlinearPlant, prefilter=None) -> SteadyState:
     """Build x*, ubar* from the plant's expressions (no system-specific code).
 
-    Without a prefilter: solve ``f(x*) + B ubar = 0`` with ``C x* = r`` symbolically, for a
-    square plant (``n_u = n_y``) whose outputs measure states; the equations must be linear
-    in the non-output states and ubar (true when the nonlinearity sits in the output states,
-    as in all three systems of the paper). With a strictly proper prefilter F(s) (one input,
-    one output): ``y* = F r``; the output must have relative degree one (the input acts on
-    the output state), ``ubar = (dy*/dt - f_j(x*)) / B_j``, and the other states of x*
-    follow the plant's dynamics.
+    Without a prefilter, for a square plant (``n_u = n_y``): the equilibrium
+    ``f(x*) + B ubar = 0`` with ``C x* = r``, in closed form where the outputs measure
+    states and the equations are linear in the other states and ubar (all three systems
+    of the paper), else by Newton's method (:func:`_numerical_equilibrium`). With a
+    strictly proper prefilter F(s) (one input, one output): ``y* = F r``; the output must
+    have relative degree one (the input acts on the output state),
+    ``ubar = (dy*/dt - f_j(x*)) / B_j``, and the other states of x* follow the plant's
+    dynamics.
     """
-    outputs = _output_states(plant)
     states = list(spec.state_symbols)
     n_u, n_y = plant.n_inputs, plant.n_outputs
     if n_u != n_y:
         raise RealizationError(f"{spec.name}: the steady-state generator needs as many inputs as outputs "
                                f"(n_u = {n_u}, n_y = {n_y}): the equilibria f(x*) + B u* = 0, C x* = r* are not unique")
+    outputs = _output_states(plant)
     if prefilter is None:
-        r = [sp.Symbol(f"r_{k}", real=True) for k in range(n_y)]
-        ubar = [sp.Symbol(f"ubar_{k}", real=True) for k in range(n_u)]
-        output_state = {j: r[k] / c for k, (j, c) in enumerate(outputs)}
-        unknowns = [s for k, s in enumerate(states) if k not in output_state] + ubar
-        f = plant.drift.subs({states[j]: value for j, value in output_state.items()}) + sp.Matrix(plant.B) * sp.Matrix(ubar)
-        J = f.jacobian(unknowns)
-        if J.free_symbols & set(unknowns):
-            raise RealizationError(
-                f"{spec.name}: cannot invert the plant for its equilibria: the equations are not linear in "
-                f"{[str(u) for u in unknowns]} (the steady state needs a nonlinearity in the output states only)")
-        b = -(f - J * sp.Matrix(unknowns)).applyfunc(sp.expand)
-        if sp.simplify(J.det()) == 0:
-            raise RealizationError(f"{spec.name}: the equilibrium with output r is not unique (singular equations)")
-        solution = J.LUsolve(b)
-        x_star = [output_state[k] if k in output_state else solution[unknowns.index(s)] for k, s in enumerate(states)]
-        fn = vectorize([*x_star, *solution[-n_u:]], r)
-        n = len(states)
-
-        def equilibrium(levels):
-            out = fn(np.asarray(levels, dtype=float).reshape(n_y))
-            return out[:n], out[n:]
-
-        return SteadyState(mode="equilibrium", n=0, equilibrium=equilibrium)
-    if n_y != 1:
-        raise RealizationError(f"{spec.name}: a reference prefilter is supported for one input and one output only "
-                               f"(this plant has {n_u} and {n_y})")
+        equilibrium = _symbolic_equilibrium(spec, plant, outputs) if outputs is not None else None
+        method = "closed_form"
+        if equilibrium is None:
+            equilibrium, method = _numerical_equilibrium(spec, plant), "newton"
+        return SteadyState(mode="equilibrium", n=0, equilibrium=equilibrium, method=method)
+    if n_y != 1 or outputs is None:
+        raise RealizationError(f"{spec.name}: a reference prefilter is supported for one input and one output that "
+                               f"measures one state only (this plant has {n_u} inputs, C = {plant.C.tolist()})")
     (j, c), = outputs
     F = LTIFilter.from_tf(*prefilter)
     if np.any(F.D != 0):

@@ -91,6 +91,8 @@ def replication_stage(gamma: str | Path, metrics: str | Path, scheduling: str | 
         claim("Scorletti et al.: the incremental controller tracks the reference (Fig. 10)",
               f"largest error at the end of a level {s_inc.max_segment_end_error:.2g}, settling within "
               f"{s_inc.settling_time:.3g} s of each step", bool(s_inc.settled_all_steps and s_inc.max_segment_end_error < 1e-3))
+    if lines[-1] == "":
+        lines.append("None of the paper's systems is in this run.")
     stopped = m[m["status"] != "completed"].drop_duplicates(["system", "scenario", "kind"])
     lines += ["", "## Runs that did not complete", ""]
     if len(stopped):
@@ -100,6 +102,7 @@ def replication_stage(gamma: str | Path, metrics: str | Path, scheduling: str | 
         lines.append("None: every run reached its horizon.")
     lines += ["", "## Figures", ""]
     for path in figures:
-        name = Path(path).stem
-        lines.append(f"![{name}](figures/{Path(path).name})")
+        parts = Path(path).parts
+        relative = Path(*parts[len(parts) - 1 - parts[::-1].index("figures"):])  # figures/NAME.png, figures/runs/...
+        lines.append(f"![{relative.relative_to('figures').with_suffix('').as_posix()}]({relative.as_posix()})")
     _atomic_write(Path(output), ("\n".join(lines) + "\n").encode())

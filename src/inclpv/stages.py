@@ -23,7 +23,7 @@ class StageError(InclpvError, ValueError):
 
 def _system(config_path: str | Path, system: str):
     settings = load_global_config(config_path)
-    return settings, load_system(settings.systems_dir / f"{system}.yaml")
+    return settings, load_system(settings.system_file(system))
 
 
 def embedding_stage(config_path: str | Path, system: str, kind: str, output: str | Path) -> dict:
@@ -194,7 +194,7 @@ def gamma_table_stage(config_path: str | Path, syntheses, certificates, output: 
         c = read_artifact(certificate, stage="certificate").meta["info"]
         if (s["system"], s["kind"]) != (c["system"], c["kind"]):
             raise StageError(f"{certificate} does not certify {synthesis}")
-        target = load_system(settings.systems_dir / f"{s['system']}.yaml").targets.get(s["kind"])
+        target = load_system(settings.system_file(s["system"])).targets.get(s["kind"])
         rows.append({
             "system": s["system"], "kind": s["kind"],
             "gamma_opt": s["gamma_opt"], "gamma": s["gamma"], "gamma_certified": c["gamma_certified"],

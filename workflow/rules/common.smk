@@ -10,10 +10,17 @@ PY = sys.executable
 
 try:  # schema + semantic validation; one readable message, no traceback
     SETTINGS = global_config_from_dict(config, "config/config.yaml")
-    SPECS = load_systems(config["systems_dir"])
+    SPECS = load_systems(config["systems_dir"])  # the paper's systems: the default target
+    EXAMPLE_SPECS = load_systems(config["examples_dir"]) if config.get("examples_dir") else {}
+    clash = sorted(set(SPECS) & set(EXAMPLE_SPECS))
+    if clash:
+        raise ConfigError(f"{config['examples_dir']}: example systems {clash} have the names of systems in "
+                          f"{config['systems_dir']}")
     SYSTEMS = sorted(SPECS)
-    check_sweep(SETTINGS.sweep, SPECS)
-    check_gain_systems(SETTINGS.incremental_gain, SPECS)
+    EXAMPLES = sorted(EXAMPLE_SPECS)
+    ALL_SPECS = {**SPECS, **EXAMPLE_SPECS}
+    check_sweep(SETTINGS.sweep, ALL_SPECS)
+    check_gain_systems(SETTINGS.incremental_gain, ALL_SPECS)
 except ConfigError as err:
     sys.exit(f"inclpv: configuration error: {err}")
 
@@ -50,7 +57,11 @@ def code(*modules):
 
 
 def system_config(wildcards):
-    return f"{SYSTEMS_DIR}/{wildcards.system}.yaml"
+    return str(ALL_SPECS[wildcards.system].path)
+
+
+def system_files(systems):
+    return [str(ALL_SPECS[system].path) for system in systems]
 
 
 def settings(*sections):
@@ -60,19 +71,27 @@ def settings(*sections):
     return {name: config[name] for name in sections}
 
 
-def artifacts(stage):
-    """One artifact per system and controller kind of a stage, e.g. results/synthesis/duffing/incremental.npz."""
-    return expand(f"{RESULTS}/{stage}/{{system}}/{{kind}}.npz", system=SYSTEMS, kind=KINDS)
+def artifacts(stage, systems=None):
+    """One artifact per system (the paper's by default) and controller kind of a stage,
+    e.g. results/synthesis/duffing/incremental.npz."""
+    return expand(f"{RESULTS}/{stage}/{{system}}/{{kind}}.npz", system=SYSTEMS if systems is None else systems,
+                  kind=KINDS)
 
 
-def embedding_artifacts():
-    return artifacts("embedding")
+def embedding_artifacts(systems=None):
+    return artifacts("embedding", systems)
 
 
-def runs():
+def runs(systems=None):
     """Every simulation run: each system's scenarios, with both controller kinds."""
     return [f"{RESULTS}/simulation/{system}/{scenario}/{kind}.csv"
-            for system in SYSTEMS for scenario in SPECS[system].scenarios for kind in KINDS]
+            for system in (SYSTEMS if systems is None else systems) for scenario in ALL_SPECS[system].scenarios
+            for kind in KINDS]
+
+
+#: The two collections of systems: the paper's (tables gamma, metrics, ...) and the examples
+#: (tables examples_gamma, examples_metrics, ...).
+COLLECTIONS = {"": SYSTEMS, "examples_": EXAMPLES}
 
 
 def tables(name):
@@ -100,7 +119,10 @@ import json
 from inclpv.figures import PAPER_FIGURES
 
 FIGURE_OPTIONS = json.dumps(config["figures"])
-FIGURES = list(PAPER_FIGURES) + [f"{s}_{k}" for s in SYSTEMS for k in ("scheduling", "frozen_gain")]
+# the paper's figures of the paper's systems present in systems_dir, and ours of every system
+PRESENT_PAPER_FIGURES = [name for name, figure in PAPER_FIGURES.items() if figure.system in SPECS]
+FIGURES = PRESENT_PAPER_FIGURES + [f"{s}_{k}" for s in SYSTEMS for k in ("scheduling", "frozen_gain")]
+EXAMPLE_FIGURES = [f"{s}_{k}" for s in EXAMPLES for k in ("scheduling", "frozen_gain")]
 
 
 def figure_files(name, caption, category):
@@ -113,8 +135,19 @@ def paper_figure_inputs(wildcards):
     return [f"{RESULTS}/simulation/{figure.system}/{figure.scenario}/{kind}.csv" for kind in figure.kinds]
 
 
-def all_figures():
-    return [f"{RESULTS}/figures/{name}.{ext}" for name in FIGURES for ext in ("pdf", "png")]
+def all_figures(names=None):
+    return [f"{RESULTS}/figures/{name}.{ext}" for name in (FIGURES if names is None else names) for ext in ("pdf", "png")]
+
+
+def own_run_figures():
+    """Run figures of the systems in systems_dir that have no paper figure (a user's own)."""
+    return run_figures([s for s in SYSTEMS if s not in {f.system for f in PAPER_FIGURES.values()}])
+
+
+def run_figures(systems):
+    """One figure per run pair (both controllers) of each system and scenario."""
+    return [f"{RESULTS}/figures/runs/{system}/{scenario}.{ext}" for system in systems
+            for scenario in ALL_SPECS[system].scenarios for ext in ("pdf", "png")]
 
 
 # --- beyond the paper (workflow/rules/incremental_gain.smk, sweep.smk)

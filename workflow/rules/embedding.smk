@@ -20,17 +20,22 @@ rule embedding:
         "--output {output.data} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 
-rule embedding_table:
-    input:
-        embedding_artifacts(),
-        code=code(),
-    output:
-        **table_outputs("embedding"),
-    log:
-        f"{RESULTS}/logs/tables/embedding.log",
-    params:
-        py=PY,
-        artifacts=embedding_artifacts(),
-    shell:
-        '"{params.py}" -m inclpv embedding-table --output {output.csv} {params.artifacts} > {log} 2>&1 '
-        "|| {{ cat {log} >&2; exit 1; }}"
+# one row per embedding: the paper's systems (embedding) and the examples (examples_embedding)
+for _prefix, _systems in COLLECTIONS.items():
+
+    rule:
+        name:
+            f"{_prefix}embedding_table"
+        input:
+            embedding_artifacts(_systems),
+            code=code(),
+        output:
+            **table_outputs(f"{_prefix}embedding"),
+        log:
+            f"{RESULTS}/logs/tables/{_prefix}embedding.log",
+        params:
+            py=PY,
+            artifacts=embedding_artifacts(_systems),
+        shell:
+            '"{params.py}" -m inclpv embedding-table --output {output.csv} {params.artifacts} > {log} 2>&1 '
+            "|| {{ cat {log} >&2; exit 1; }}"

@@ -11,7 +11,7 @@ rule paper_figure:
     output:
         **figure_files("{name}", "paper_figure", "Paper figures"),
     wildcard_constraints:
-        name="|".join(PAPER_FIGURES),
+        name="|".join(PRESENT_PAPER_FIGURES) or "^$",
     log:
         f"{RESULTS}/logs/figures/{{name}}.log",
     params:
@@ -27,7 +27,7 @@ rule paper_figure:
 rule scheduling_figure:
     input:
         lambda wildcards: [f"{RESULTS}/simulation/{wildcards.system}/{scenario}/{kind}.csv"
-                           for scenario in SPECS[wildcards.system].scenarios for kind in KINDS],
+                           for scenario in ALL_SPECS[wildcards.system].scenarios for kind in KINDS],
         code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
     output:
         **figure_files("{system}_scheduling", "scheduling", "Scheduling trajectories"),
@@ -37,7 +37,7 @@ rule scheduling_figure:
         py=PY,
         results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
         options=FIGURE_OPTIONS,
-        scenarios=lambda wildcards: " ".join(SPECS[wildcards.system].scenarios),
+        scenarios=lambda wildcards: " ".join(ALL_SPECS[wildcards.system].scenarios),
     shell:
         "\"{params.py}\" -m inclpv figure --kind scheduling --system {wildcards.system} --scenarios {params.scenarios} "
         "--results {params.results} --options '{params.options}' --output {output.pdf} "
@@ -63,7 +63,7 @@ rule frozen_gain_figure:
 
 
 # one named target per figure: `snakemake --cores 2 duffing_disturbed`
-for _name in FIGURES:
+for _name in FIGURES + EXAMPLE_FIGURES:
 
     rule:
         name:
@@ -96,7 +96,7 @@ rule replication:
         gamma=f"{RESULTS}/tables/gamma.csv",
         metrics=f"{RESULTS}/tables/metrics.csv",
         scheduling=f"{RESULTS}/tables/scheduling.csv",
-        figures=[f for f in all_figures() if f.endswith(".png")],
+        figures=[f for f in all_figures() + own_run_figures() if f.endswith(".png")],
         code=["src/inclpv/report.py", "src/inclpv/signals.py"],
     output:
         report(f"{RESULTS}/replication.md", caption="../report/table.rst", category="Summary"),

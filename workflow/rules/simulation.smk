@@ -24,20 +24,27 @@ rule simulation:
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 
-rule metrics:
-    input:
-        runs(),
-        systems=expand(f"{SYSTEMS_DIR}/{{system}}.yaml", system=SYSTEMS),
-        code=code("metrics"),
-    output:
-        **table_outputs("metrics"),
-        scheduling=f"{RESULTS}/tables/scheduling.csv",
-        scheduling_renderings=multiext(f"{RESULTS}/tables/scheduling", ".md", ".tex", ".meta.json"),
-    log:
-        f"{RESULTS}/logs/tables/metrics.log",
-    params:
-        py=PY,
-        runs=runs(),
-        settings=settings("metrics"),
-    shell:
-        '"{params.py}" -m inclpv metrics --output {output.csv} --scheduling {output.scheduling} {params.runs} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}'
+# the metrics and scheduling tables of the paper's runs (metrics, scheduling) and of the
+# examples' runs (examples_metrics, examples_scheduling)
+for _prefix, _systems in COLLECTIONS.items():
+
+    rule:
+        name:
+            f"{_prefix}metrics"
+        input:
+            runs(_systems),
+            systems=system_files(_systems),
+            code=code("metrics"),
+        output:
+            **table_outputs(f"{_prefix}metrics"),
+            scheduling=f"{RESULTS}/tables/{_prefix}scheduling.csv",
+            scheduling_renderings=multiext(f"{RESULTS}/tables/{_prefix}scheduling", ".md", ".tex", ".meta.json"),
+        log:
+            f"{RESULTS}/logs/tables/{_prefix}metrics.log",
+        params:
+            py=PY,
+            runs=runs(_systems),
+            settings=settings("metrics"),
+        shell:
+            '"{params.py}" -m inclpv metrics --output {output.csv} --scheduling {output.scheduling} {params.runs} '
+            "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"

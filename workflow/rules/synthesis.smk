@@ -55,19 +55,24 @@ rule observer:
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 
-rule gamma_table:
-    input:
-        synthesis=artifacts("synthesis"),
-        certificates=artifacts("certificates"),
-        observers=expand(f"{RESULTS}/synthesis/{{system}}/observer.npz", system=SYSTEMS),
-        systems=expand(f"{SYSTEMS_DIR}/{{system}}.yaml", system=SYSTEMS),
-        code=code(),
-    output:
-        **table_outputs("gamma"),
-    log:
-        f"{RESULTS}/logs/tables/gamma.log",
-    params:
-        py=PY,
-    shell:
-        '"{params.py}" -m inclpv gamma-table --output {output.csv} --synthesis {input.synthesis} '
-        "--certificate {input.certificates} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+# the gain table of the paper's systems (gamma) and of the examples (examples_gamma)
+for _prefix, _systems in COLLECTIONS.items():
+
+    rule:
+        name:
+            f"{_prefix}gamma_table"
+        input:
+            synthesis=artifacts("synthesis", _systems),
+            certificates=artifacts("certificates", _systems),
+            observers=expand(f"{RESULTS}/synthesis/{{system}}/observer.npz", system=_systems),
+            systems=system_files(_systems),
+            code=code(),
+        output:
+            **table_outputs(f"{_prefix}gamma"),
+        log:
+            f"{RESULTS}/logs/tables/{_prefix}gamma.log",
+        params:
+            py=PY,
+        shell:
+            '"{params.py}" -m inclpv gamma-table --output {output.csv} --synthesis {input.synthesis} '
+            "--certificate {input.certificates} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"

@@ -6,6 +6,9 @@ required: [systems_dir, results_dir, embedding, synthesis, analysis, simulation,
            sweep]
 properties:
   systems_dir: {type: string, description: folder of the per-system YAML files}
+  examples_dir:
+    type: [string, "null"]
+    description: folder of the example systems beyond the paper (snakemake examples; not in the default target)
   results_dir: {type: string, description: where the pipeline writes its artifacts}
   embedding:
     type: object
