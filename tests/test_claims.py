@@ -10,7 +10,14 @@ from inclpv.artifacts import read_artifact
 @pytest.fixture(scope="module")
 def metrics(pipeline):
     table = read_artifact(pipeline / "results" / "tables" / "metrics.csv").data
+    assert (table["status"] == "completed").all()  # every run of the paper reaches its horizon
+    assert table.groupby(["system", "scenario", "kind"]).size().eq(1).all()  # one output each
     return {(r.system, r.scenario, r.kind): r for r in table.itertuples()}
+
+
+@pytest.fixture(scope="module")
+def scheduling(pipeline):
+    return read_artifact(pipeline / "results" / "tables" / "scheduling.csv").data
 
 
 def run(pipeline, system, scenario, kind):
@@ -42,12 +49,14 @@ def test_duffing_disturbed_standard_oscillates_incremental_does_not(metrics):
     assert inc.y_deviation < 1e-3
 
 
-def test_duffing_scheduling_stays_in_P(metrics):
+def test_duffing_scheduling_stays_in_P(metrics, scheduling):
     """Paper: 'q^2(t) in [0, 2]' in both cases."""
     for scenario in ("undisturbed", "disturbed"):
         for kind in ("standard", "incremental"):
-            m = metrics["duffing", scenario, kind]
-            assert m.p_inside_P and 0 <= m.p_min and m.p_max <= 2
+            assert metrics["duffing", scenario, kind].p_inside_P
+    duffing = scheduling[(scheduling["system"] == "duffing") & (scheduling["signal"] == "p")]
+    assert len(duffing) == 4 and duffing["inside_P"].all()
+    assert duffing["min"].min() >= 0 and duffing["max"].max() <= 2
 
 
 @pytest.mark.parametrize("kind", ["standard", "incremental"])

@@ -150,11 +150,60 @@ def _region_event(loop: ClosedLoop, spec: SystemSpec, bound: float):
     return event
 
 
+class _NonFinite(Exception):
+    """The closed loop's vector field is not finite at time ``t``."""
+
+    def __init__(self, t: float):
+        super().__init__(f"the closed loop's vector field is not finite at t = {t:.6g} s")
+        self.t = t
+
+
+def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, r, grid, settings: SimulationSettings, event):
+    """One segment with ``solve_ivp``. Returns ``(sol, failure)``: on a failure of the
+    integrator (status, exception, or a non-finite vector field) the segment is integrated
+    again up to the last time the vector field was evaluated finite before the failure, so
+    that the samples up to there are kept; ``failure`` is then ``(time, message)``."""
+    finite_times: list[float] = []
+
+    def rhs(t, state, level):
+        derivative = loop.rhs(t, state, level)
+        if not np.all(np.isfinite(derivative)):
+            raise _NonFinite(t)
+        finite_times.append(t)
+        return derivative
+
+    def run(t_end):
+        with np.errstate(all="ignore"):
+            return solve_ivp(rhs, (t0, t_end), z, method=settings.method, t_eval=grid[grid <= t_end], args=(r,),
+                             rtol=settings.rtol, atol=settings.atol, events=event)
+
+    try:
+        sol = run(t1)
+    except (_NonFinite, ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+        failed_at = err.t if isinstance(err, _NonFinite) else max(finite_times, default=t0)
+        message = str(err)
+    else:
+        if sol.success:
+            return sol, None
+        failed_at, message = float(sol.t[-1]), sol.message
+        return sol, (failed_at, message)
+    t_ok = max((t for t in finite_times if t < failed_at), default=t0)
+    if t_ok <= t0:
+        return None, (t0, message)
+    try:
+        finite_times.clear()
+        return run(t_ok), (t_ok, message)
+    except (_NonFinite, ValueError, ArithmeticError, np.linalg.LinAlgError):
+        return None, (t0, message)
+
+
 def simulate(loop: ClosedLoop, settings: SimulationSettings, spec: SystemSpec):
     """Integrate the closed loop over the scenario's horizon; returns a DataFrame of the
     logged signals at ``output_rate`` and a record: solver, evaluations, wall time, and the
     run's ``status`` (``completed``, ``left_region`` or ``integrator_failed``) with
-    ``ended_at`` (the time the run stopped) and ``message``."""
+    ``ended_at`` (the time the run stopped) and ``message``. A run that stops early keeps
+    its samples up to that time; one that left the region ends with the state where it
+    reached the bound."""
     import pandas as pd
 
     scenario = loop.scenario
@@ -166,22 +215,20 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings, spec: SystemSpec):
     status, ended_at, message = COMPLETED, scenario.horizon, ""
     for (t0, r), (t1, _) in zip(steps[:-1], steps[1:]):
         grid = np.arange(np.ceil(t0 / dt - 1e-9), np.floor(t1 / dt + 1e-9) + 1) * dt
-        grid = grid[(grid >= t0) & (grid < t1)]
-        with np.errstate(all="ignore"):
-            sol = solve_ivp(loop.rhs, (t0, t1), z, method=settings.method, t_eval=np.append(grid, t1), args=(r,),
-                            rtol=settings.rtol, atol=settings.atol, events=event)
-        nfev += sol.nfev
-        finite = np.all(np.isfinite(sol.y), axis=0)
-        last = np.flatnonzero(~finite)[0] if not finite.all() else len(sol.t)
-        if not sol.success or not finite.all():
-            status, message = INTEGRATOR_FAILED, sol.message if not sol.success else "non-finite state"
-            ended_at = float(sol.t[last - 1]) if last else t0
-            rows += [(t, r, state) for t, state in zip(sol.t[:last], sol.y.T[:last])]
+        grid = np.append(grid[(grid >= t0) & (grid < t1)], t1)
+        sol, failure = _solve_segment(loop, t0, t1, z, r, grid, settings, event)
+        if failure is not None:
+            status, (ended_at, message) = INTEGRATOR_FAILED, failure
+            if sol is not None:
+                nfev += sol.nfev
+                rows += [(t, r, state) for t, state in zip(sol.t, sol.y.T)]
             break
+        nfev += sol.nfev
         if sol.status == 1:  # the region event: the loop diverged
             status, ended_at = LEFT_REGION, float(sol.t_events[0][0])
             message = f"a plant state left the state region x {settings.divergence_bound:g} at t = {ended_at:.6g} s"
-            rows += [(t, r, state) for t, state in zip(sol.t, sol.y.T)]
+            rows += [(t, r, state) for t, state in zip(sol.t, sol.y.T) if t < ended_at]
+            rows.append((ended_at, r, sol.y_events[0][0]))  # the state where it left, as the last row
             break
         keep = len(sol.t) if np.isclose(t1, scenario.horizon) else len(sol.t) - 1
         rows += [(t, r, state) for t, state in zip(sol.t[:keep], sol.y.T[:keep])]

@@ -375,7 +375,7 @@ def _check_structure(plant: GeneralizedPlant, what: str) -> None:
 def _controller_at(plant, gamma, X, Y, geometry, settings, what, solves, strategy):
     """One attempt of the controller step at fixed X, Y: controller variables, their LMI
     check, reconstruction and its closed-loop check. Returns the controller and its record."""
-    point = _controller_variables(plant, X, Y, gamma, geometry, settings, what, solves, strategy)
+    point = _controller_variables(plant, X, Y, gamma, geometry, settings, what, solves, strategy=strategy)
     worst = _violation(lambda pl, X_, Y_, g, v: synthesis_lmis(pl, X_, Y_, point["Ahat"], point["Bhat"],
                                                                  point["Chat"], point["Dhat"], g, v),
                        plant, X, Y, gamma)
