@@ -89,7 +89,7 @@ def test_scorletti_incremental_tracks_the_staircase(metrics, scenario):
 @pytest.mark.parametrize("system", ["duffing", "disk", "scorletti"])
 def test_observer_converges_to_the_disturbance(pipeline, system, specs):
     frame = run(pipeline, system, "disturbed", "incremental")
-    d_i = specs[system].scenarios["disturbed"].disturbance
+    (d_i,) = specs[system].scenarios["disturbed"].disturbance  # one input
     assert frame["d_hat"].iloc[-1] == pytest.approx(d_i, rel=1e-6)
     # converged long before the end: within 1 % over the last half of the horizon
     late = frame[frame["t"] > frame["t"].iloc[-1] / 2]

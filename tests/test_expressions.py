@@ -47,11 +47,42 @@ def test_accepts_the_whitelisted_grammar(text, expected):
         ("sin", "must be called"),
         ("x // 2", "operator FloorDiv"),
         ("1/0", "division by zero"),
+        # comprehensions, containers, starred and keyword arguments, other calls and syntax
+        ("[v for v in x]", "a comprehension is not allowed"),
+        ("(v for v in y)", "a generator is not allowed"),
+        ("{v for v in y}", "the construct SetComp is not allowed"),
+        ("{x: 1}", "a dict is not allowed"),
+        ("[1, 2]", "a list is not allowed"),
+        ("(1, 2)", "a tuple is not allowed"),
+        ("sin(*[x])", "keyword or starred arguments is not allowed"),
+        ("sin(x=1)", "keyword or starred arguments is not allowed"),
+        ("Max(x, key=y)", "keyword or starred arguments is not allowed"),
+        ("x.__class__", "attribute access is not allowed"),
+        ("globals()", "calling 'globals' is not allowed"),
+        ("eval('1')", "calling 'eval' is not allowed"),
+        ("sin(x)(y)", "the construct Call is not allowed"),
+        ("x @ y", "the operator MatMult is not allowed"),
+        ("not x", "the operator Not is not allowed"),
+        ("x and y", "'and'/'or' outside a Piecewise condition"),
+        ("x is y", "a comparison outside a Piecewise condition"),
+        ("(x := 1)", "an assignment expression is not allowed"),
+        ("f'{x}'", "an f-string is not allowed"),
+        ("b'x'", "the literal b'x' is not allowed"),
+        ("...", "the literal Ellipsis is not allowed"),
+        ("True", "the boolean True is not allowed"),
+        ("1e400", "the non-finite number inf is not allowed"),
+        ("x ** y ** 2 ** 99", "exponent 99 exceeds"),
     ],
 )
 def test_refuses_everything_else(text, message):
-    with pytest.raises(ExpressionError, match=message.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(ExpressionError, match=message.replace("(", r"\(").replace(")", r"\)")) as info:
         parse_expression(text, NAMES)
+    assert str(info.value).count("\n") == 0  # one message, one line
+
+
+@pytest.mark.parametrize("text", ["x", "1", 2, 0.5, "pi", "x*y - k", "Piecewise((x, x > 0), (0, True))", "sinc(x)"])
+def test_always_returns_a_sympy_expression(text):
+    assert isinstance(parse_expression(text, NAMES), sp.Expr)
 
 
 def test_refused_code_never_runs(tmp_path):

@@ -76,10 +76,11 @@ class LPVController:
         """The frozen controller at p as a python-control ``StateSpace`` (input ytilde, output u)."""
         import control as ct
 
+        from .signals import columns
+
         A, B, C, D = self.matrices(p)
-        def labels(name, count):
-            return [name if count == 1 else f"{name}[{k}]" for k in range(count)]
-        return ct.ss(A, B, C, D, inputs=labels("ytilde", self.n_inputs), outputs=labels("u", self.n_outputs), name="K")
+        return ct.ss(A, B, C, D, inputs=columns("ytilde", self.n_inputs), outputs=columns("u", self.n_outputs),
+                     name="K")
 
     def vertex_systems(self) -> list:
         return [self.at(v) for v in self.vertices]

@@ -12,6 +12,7 @@ comparisons ``< <= > >=`` and ``and``/``or`` in its conditions.
 from __future__ import annotations
 
 import ast
+import math
 from collections.abc import Mapping
 
 import sympy as sp
@@ -149,6 +150,8 @@ class _Translator:
                 return sp.true
             raise self.reject(node, f"the boolean {node.value}")
         if isinstance(node.value, (int, float)):
+            if isinstance(node.value, float) and not math.isfinite(node.value):
+                raise self.reject(node, f"the non-finite number {node.value}")
             return _number(node.value)
         raise self.reject(node, f"the literal {node.value!r}")
 

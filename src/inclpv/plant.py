@@ -22,6 +22,7 @@ import numpy as np
 from .config import WEIGHTS, SystemSpec
 from .embedding import LPVModel
 from .errors import InclpvError
+from .signals import columns
 
 __all__ = ["GeneralizedPlant", "GeneralizedPlantError", "build_generalized_plant", "realize_weight",
            "PLANT_ARRAYS", "signal_names"]
@@ -35,16 +36,14 @@ class GeneralizedPlantError(InclpvError, ValueError):
 
 
 def _channel(name: str, k: int, count: int) -> str:
-    return name if count == 1 else f"{name}[{k}]"
+    return columns(name, count)[k]
 
 
 def signal_names(n_y: int, n_u: int) -> dict[str, list[str]]:
     """The labels of w, z, u and y of the generalized plant (``r``, ``d_i``, ... for one
     channel, ``r[0]``, ``r[1]``, ... for several)."""
-    def labels(name, count):
-        return [_channel(name, k, count) for k in range(count)]
-    return {"w": labels("r", n_y) + labels("d_i", n_u), "z": labels("z1", n_y) + labels("z2", n_u),
-            "u": labels("u", n_u), "y": labels("ytilde", n_y)}
+    return {"w": columns("r", n_y) + columns("d_i", n_u), "z": columns("z1", n_y) + columns("z2", n_u),
+            "u": columns("u", n_u), "y": columns("ytilde", n_y)}
 
 
 def balanced_realization(num, den):

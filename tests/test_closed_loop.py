@@ -1,0 +1,164 @@
+"""The closed loop's vector field away from the steady state, block by block, against the
+formulas computed independently here (issue: tests that pin the mechanism). Random states
+x != x*, random controller, filter and observer states, a random affine LPV controller and
+observer gain: the loop must schedule the incremental controller on rho(x, x*) (Corollary 1),
+the standard one on psi_s(x), and assemble plant, filter, controller, observer and
+steady-state generator exactly as the method says."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from inclpv.config import load_system
+from inclpv.controller import LPVController
+from inclpv.embedding import PathScheduling
+from inclpv.simulation import build_closed_loop
+
+from .conftest import ROOT
+
+CASES = [("duffing", "disturbed"), ("disk", "disturbed"), ("scorletti", "disturbed"), ("two_masses", "disturbed")]
+
+
+def _spec(name):
+    folder = "examples" if name == "two_masses" else "systems"
+    return load_system(ROOT / "config" / folder / f"{name}.yaml")
+
+
+def _random_controller(rng, n_k, n_y, n_u, n_p):
+    """An affine LPV controller with random coefficients (the loop's formulas do not care
+    whether it was designed)."""
+    def coefficients(rows, cols):
+        return rng.normal(size=(rows, cols)), rng.normal(size=(n_p, rows, cols))
+    (Ak0, Akp), (Bk0, Bkp), (Ck0, Ckp), (Dk0, Dkp) = (coefficients(n_k, n_k), coefficients(n_k, n_y),
+                                                     coefficients(n_u, n_k), coefficients(n_u, n_y))
+    return LPVController(vertices=np.zeros((1, n_p)), Ak0=Ak0, Akp=Akp, Bk0=Bk0, Bkp=Bkp, Ck0=Ck0, Ckp=Ckp,
+                         Dk0=Dk0, Dkp=Dkp)
+
+
+def _at(lpv, p):
+    """The controller matrices at p, by the affine formula (not LPVController.matrices)."""
+    return tuple(base + np.einsum("i,ijk->jk", p, slope) for base, slope in
+                 ((lpv.Ak0, lpv.Akp), (lpv.Bk0, lpv.Bkp), (lpv.Ck0, lpv.Ckp), (lpv.Dk0, lpv.Dkp)))
+
+
+def _plant_function(spec):
+    """f(x, u) straight from the config's expressions (not NonlinearPlant)."""
+    fn = sp.lambdify([*spec.state_symbols, *spec.input_symbols], list(spec.dynamics), "numpy")
+    return lambda x, u: np.array(fn(*x, *u), dtype=float)
+
+
+def _random_state(rng, spec, loop):
+    z = np.zeros(loop.size)
+    s = loop.slices
+    lo, hi = (np.array([spec.state_region[n][i] for n in spec.states]) for i in (0, 1))
+    z[s["x"]] = lo + (hi - lo) * rng.uniform(0.15, 0.85, len(lo))
+    for block in ("m", "k"):
+        z[s[block]] = rng.normal(size=s[block].stop - s[block].start)
+    if loop.incremental:
+        n = loop.plant.n_states
+        z[s["o"]] = np.concatenate([z[s["x"]] + 0.1 * rng.normal(size=n), rng.normal(size=loop.plant.n_inputs)])
+        if loop.steady.mode == "prefiltered":  # a filter state and the non-output states of x*
+            F = loop.steady.prefilter
+            z[s["s"]] = np.concatenate([rng.normal(size=F.n) * 0.5, rng.normal(size=loop.steady.n - F.n)])
+    return z
+
+
+@pytest.mark.parametrize("name, scenario", CASES)
+@pytest.mark.parametrize("kind", ["standard", "incremental"])
+def test_the_vector_field_is_the_method_block_by_block(name, scenario, kind):
+    rng = np.random.default_rng(hash((name, kind)) % 2**32)
+    spec = _spec(name)
+    sc = spec.scenarios[scenario]
+    if name == "two_masses":  # a saturation on both inputs, so that the clip is exercised with two channels
+        sc = replace(sc, saturation=(3.0, 4.0))
+    n_y, n_u = spec.n_outputs, spec.n_inputs
+    psi = list(spec.embeddings[kind].scheduling.values())
+    n_p = len(psi)
+    M_states = sum(len(den) - 1 for _, den in spec.weights["M"])
+    lpv = _random_controller(rng, 5, n_y, n_u, n_p)
+    L = rng.normal(size=(len(spec.states) + n_u, n_y))
+    loop = build_closed_loop(spec, kind, lpv, sc, L)
+    assert loop.controller.M.n == M_states
+    f = _plant_function(spec)
+    psi_fn = sp.lambdify(list(spec.state_symbols), psi, "numpy")
+    C = np.array(sp.Matrix(spec.outputs).jacobian(spec.state_symbols), dtype=float)
+    B = np.array(sp.Matrix(spec.dynamics).jacobian(spec.input_symbols), dtype=float)
+    W3 = spec.static_W3()
+    d_i = np.array(sc.disturbance)
+    limit = None if sc.saturation is None else np.array(sc.saturation)
+    path = PathScheduling(spec.state_symbols, psi)
+    s = loop.slices
+    saturated = 0
+    for _ in range(8):
+        z = _random_state(rng, spec, loop)
+        r = np.array(sc.reference[-1][1]) * rng.uniform(0.5, 1.5)
+        x, xm, xk = z[s["x"]], z[s["m"]], z[s["k"]]
+        y = C @ x
+        if kind == "incremental":
+            x_star, ubar, dzs = loop.steady.evaluate(z[s["s"]], r)
+            assert np.abs(x - x_star).max() > 1e-3  # away from the steady state, where rho != psi
+            e = C @ x_star - y
+            p = path(x, x_star)  # Corollary 1: rho(x, x*) of PathScheduling ...
+            np.testing.assert_allclose(p, path.adaptive(x, x_star)[0], atol=1e-6)  # ... which is the path integral
+            d_hat = z[s["o"]][len(x):]
+        else:
+            e = r - y
+            p = np.atleast_1d(psi_fn(*x)).astype(float)  # psi_s(x)
+        nu = loop.controller.M.C @ xm + loop.controller.M.D @ e
+        Ak, Bk, Ck, Dk = _at(lpv, p)
+        u = Ck @ xk + Dk @ nu + (ubar - W3 * d_hat if kind == "incremental" else 0.0)
+        v = u + W3 * d_i
+        u_plant = v if limit is None else np.clip(v, -limit, limit)
+        saturated += limit is not None and bool(np.any(np.abs(v) > limit))
+        expected = {"x": f(x, u_plant), "m": loop.controller.M.A @ xm + loop.controller.M.B @ e, "k": Ak @ xk + Bk @ nu}
+        if kind == "incremental":
+            x_hat = z[s["o"]][:len(x)]
+            model_input = u + W3 * d_hat if limit is None else np.clip(u + W3 * d_hat, -limit, limit)
+            expected["o"] = np.concatenate([f(x_hat, model_input), np.zeros(n_u)]) + L @ (y - C @ x_hat)
+            expected["s"] = dzs
+        derivative = loop.rhs(0.0, z, r)
+        for block, value in expected.items():
+            scale = 1.0 + np.abs(value).max(initial=0.0)
+            np.testing.assert_allclose(derivative[s[block]], value, rtol=0, atol=1e-9 * scale, err_msg=block)
+        signals = loop.signals(z, r)
+        np.testing.assert_allclose(signals["u"], u, atol=1e-9 * (1 + np.abs(u).max()))
+        np.testing.assert_allclose(signals["u_plant"], u_plant, atol=1e-9 * (1 + np.abs(u_plant).max()))
+        if kind == "incremental":
+            np.testing.assert_allclose(signals["rho"], p, atol=1e-9)
+            np.testing.assert_allclose(signals["p"], np.atleast_1d(psi_fn(*x)), atol=1e-12)  # logged psi(x)
+        else:
+            np.testing.assert_allclose(signals["p"], p, atol=1e-12)
+    if limit is not None:
+        assert saturated  # the samples reached the saturation
+
+
+def test_the_steady_state_generators_give_equilibria_and_follow_the_prefilter():
+    """x*, ubar* of the equilibrium generators solve f(x*) + B ubar* = 0 with C x* = r; the
+    prefiltered generator's derivative is F's state equation and the plant along x*."""
+    rng = np.random.default_rng(5)
+    for name in ("duffing", "disk", "two_masses"):
+        spec = _spec(name)
+        loop = build_closed_loop(spec, "incremental", _random_controller(rng, 3, spec.n_outputs, spec.n_inputs, 1),
+                                 spec.scenarios["undisturbed"], np.zeros((len(spec.states) + spec.n_inputs, spec.n_outputs)))
+        f = _plant_function(spec)
+        C = np.array(sp.Matrix(spec.outputs).jacobian(spec.state_symbols), dtype=float)
+        for _ in range(5):
+            r = rng.uniform(-0.8, 0.8, spec.n_outputs)
+            x_star, ubar, dz = loop.steady.evaluate(np.zeros(0), r)
+            np.testing.assert_allclose(C @ x_star, r, atol=1e-12)
+            assert np.abs(f(x_star, ubar)).max() < 1e-9 and dz.size == 0
+    spec = _spec("scorletti")
+    loop = build_closed_loop(spec, "incremental", _random_controller(rng, 3, 1, 1, 1), spec.scenarios["undisturbed"],
+                             np.zeros((3, 1)))
+    F, f = loop.steady.prefilter, _plant_function(spec)
+    zf, x2 = rng.normal(size=F.n), rng.normal()
+    r = np.array([1.7])
+    x_star, ubar, dz = loop.steady.evaluate(np.concatenate([zf, [x2]]), r)
+    y_star, dy_star = (F.C @ zf)[0], (F.C @ (F.A @ zf + F.B @ r))[0]
+    assert x_star[0] == pytest.approx(y_star) and x_star[1] == x2
+    assert f(x_star, ubar)[0] == pytest.approx(dy_star)  # the output follows y* exactly
+    np.testing.assert_allclose(dz, np.concatenate([F.A @ zf + F.B @ r, [f(x_star, ubar)[1]]]))
