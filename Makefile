@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.inclpv-installed
 CORES  ?= 2
 
-.PHONY: replicate test test-cluster env lock clean
+.PHONY: replicate test test-cluster mutation regression env lock clean
 
 replicate: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
@@ -18,6 +18,15 @@ test: $(STAMP)
 # installs (Debian's slurm-wlm, munge) and starts on this machine; needs root and apt.
 test-cluster: $(STAMP)
 	$(BIN)/python -m pytest -m cluster -s
+
+# Apply each named defect of tests/mutation.py to a copy and run the fast tests: none may survive.
+mutation: $(STAMP)
+	$(BIN)/python tests/mutation.py
+
+# Regenerate tests/data/regression.csv from a fresh run (only when a change explains why numbers move).
+regression: $(STAMP)
+	$(BIN)/snakemake --cores $(CORES)
+	$(BIN)/python -m tests.regression results
 
 env: $(STAMP)
 

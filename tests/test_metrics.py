@@ -36,6 +36,9 @@ def test_first_order_step_settles_at_tau_ln_50_without_overshoot():
     assert m["settling_time"] == pytest.approx(tau * math.log(50), abs=2 * DT)
     assert m["overshoot_pct"] == pytest.approx(0.0, abs=1e-12)
     assert m["settled_all_steps"]
+    default = run_metrics(frame, reference, 20.0, {"p": (0, 1)}, None)  # the default band is 2 % too
+    assert default["settling_time"] == m["settling_time"]
+    assert segment_metrics(frame, reference)[1]["settling_time"] == m["settling_time"]
     # the band is the config's: 20 % settles at tau ln 5
     wide = run_metrics(frame, reference, 20.0, {"p": (0, 1)}, None, band=0.2)
     assert wide["settling_time"] == pytest.approx(tau * math.log(5), abs=2 * DT)
@@ -106,3 +109,13 @@ def test_metrics_of_a_second_output_channel():
     reference = [(0.0, (1.0, 2.0))]
     assert run_metrics(frame, reference, 10.0, {"p": (0, 1)}, None, output=0)["oscillation_p2p"] == 0.0
     assert run_metrics(frame, reference, 10.0, {"p": (0, 1)}, None, output=1)["oscillation_p2p"] > 0.1
+
+
+def test_a_step_that_never_settles_makes_the_run_never_settle():
+    """The slowest step decides, whatever the order: one NaN (never) makes the run NaN."""
+    t = np.arange(0.0, 9.0, DT)
+    seg = np.minimum((t // 3).astype(int), 2)
+    r = np.take([0.0, 1.0, 0.0], seg)
+    y = r + np.where(seg == 2, 0.3 * np.sin(5 * t), 0.0)  # the first step settles at once, the second never
+    m = run_metrics(frame_of(t, r, y), [(0.0, (0.0,)), (3.0, (1.0,)), (6.0, (0.0,))], 9.0, {"p": (0, 1)}, None)
+    assert math.isnan(m["settling_time"]) and not m["settled_all_steps"]

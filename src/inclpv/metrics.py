@@ -118,7 +118,8 @@ def run_metrics(frame, reference, horizon: float, ranges: dict, saturation, band
     tail = t >= (1 - window) * horizon
     return {
         "overshoot_pct": max((s["overshoot_pct"] for s in steps), default=np.nan),
-        "settling_time": max((s["settling_time"] for s in steps), default=np.nan),
+        # the slowest step; NaN (never) as soon as one step does not settle within its segment
+        "settling_time": float(np.max([s["settling_time"] for s in steps])) if steps else np.nan,
         "settled_all_steps": all(np.isfinite(s["settling_time"]) for s in steps),
         "iae": float(np.trapezoid(np.abs(error), t)),
         "steady_state_error": segments[-1]["end_error"],

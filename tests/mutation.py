@@ -1,0 +1,131 @@
+"""Mutation check (`make mutation`, not part of `make test`): apply each named defect to a
+copy of the repository, run the fast tests on it, and report which defects survive.
+
+A defect is a one-place text change of the code or the config: the plausible wrong formula
+the suite must catch. Every defect on the list must be caught; the command exits non-zero
+if one survives. Run: ``python tests/mutation.py [NAME ...]`` (default: all).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: The tests that need no pipeline run (each well under a minute).
+FAST_TESTS = ["tests/test_closed_loop.py", "tests/test_metrics.py", "tests/test_expressions.py", "tests/test_plant.py",
+              "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py", "tests/test_artifacts.py",
+              "tests/test_synthesis.py"]
+
+
+@dataclass(frozen=True)
+class Defect:
+    name: str
+    path: str
+    old: str
+    new: str
+    why: str
+
+
+DEFECTS = [
+    Defect("rho_to_psi_in_loop", "src/inclpv/simulation.py", "rho = self.controller.rho(x, x_star)",
+           "rho = self.controller.rho.psi_values(x)", "the incremental controller scheduled on psi(x), not rho(x, x*)"),
+    Defect("settling_band_20_percent", "src/inclpv/metrics.py",
+           "band: float = 0.02,\n                window: float = 0.3, output: int = 0",
+           "band: float = 0.2,\n                window: float = 0.3, output: int = 0", "a 20 % settling band"),
+    Defect("settling_band_20_percent_config", "config/config.yaml", "settling_band: 0.02", "settling_band: 0.2",
+           "a 20 % settling band in the config"),
+    Defect("gamma_misreported_10_percent", "src/inclpv/synthesis.py",
+           "return SynthesisResult(controller=result.controller, gamma=result.gamma,",
+           "return SynthesisResult(controller=result.controller, gamma=0.9 * result.gamma,",
+           "the delivered gamma reported 10 % below what the controller achieves"),
+    Defect("dropped_D_term_standard", "src/inclpv/realization.py",
+           "return Ck @ xk + Dk @ ytilde, Ak @ xk + Bk @ ytilde", "return Ck @ xk, Ak @ xk + Bk @ ytilde",
+           "the standard controller's feedthrough dropped"),
+    Defect("dropped_B_term_incremental", "src/inclpv/realization.py",
+           "return u_star + Ck @ dxk + Dk @ du, Ak @ dxk + Bk @ du", "return u_star + Ck @ dxk + Dk @ du, Ak @ dxk",
+           "the incremental controller's input matrix dropped"),
+    Defect("sign_flip_generalized_plant", "src/inclpv/plant.py", '"-" + y_of("yg", k)', 'y_of("yg", k)',
+           "e = r + y in the generalized plant"),
+    Defect("skipped_solver_status_check", "src/inclpv/synthesis.py",
+           "if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):", "if False:",
+           "an infeasible solve taken as a solution"),
+    Defect("wrong_quadrature_weight", "src/inclpv/embedding.py", "self.weights = self.weights / 2",
+           "self.weights = self.weights / 2.05", "Gauss-Legendre weights off by 2.5 %"),
+    Defect("rho_factor_3", "src/inclpv/embedding.py",
+           "integral = sp.expand(sp.integrate(sp.expand(expr.xreplace(path)), (lam, 0, 1)))",
+           "integral = 3 * sp.expand(sp.integrate(sp.expand(expr.xreplace(path)), (lam, 0, 1)))",
+           "the paper's printed Duffing rho (3 x the path integral)"),
+    Defect("zero_observer_gain", "src/inclpv/simulation.py", "+ self.observer.L @ innovation",
+           "+ 0.0 * (self.observer.L @ innovation)", "the observer's correction term dropped"),
+    Defect("unsaturated_observer_model", "src/inclpv/simulation.py",
+           "model_input = self.saturate(u + self.W3 * d_hat)", "model_input = u + self.W3 * d_hat",
+           "the observer's model without the input saturation"),
+    Defect("W3_ignored_at_plant_input", "src/inclpv/simulation.py",
+           "u_plant = self.saturate(u + self.W3 * self.disturbance)", "u_plant = self.saturate(u + self.disturbance)",
+           "d_i reaches the plant without W3"),
+    Defect("feedforward_sign", "src/inclpv/simulation.py", "ubar - self.W3 * d_hat", "ubar + self.W3 * d_hat",
+           "the disturbance estimate added to the feedforward instead of subtracted"),
+    Defect("incremental_error_sign", "src/inclpv/simulation.py", "e = y_star - y  #", "e = y - y_star  #",
+           "the incremental controller fed y - y*"),
+    Defect("saturation_ignored", "src/inclpv/simulation.py",
+           "return v if self.limit is None else np.clip(v, -self.limit, self.limit)", "return v",
+           "the plant input never saturates"),
+    Defect("skipped_hash_check", "src/inclpv/artifacts.py",
+           'if hashlib.sha256(payload).hexdigest() != meta.get("sha256"):', "if False:",
+           "a corrupted artifact read as valid"),
+]
+
+
+def _copy(target: Path) -> None:
+    for item in ("Snakefile", "workflow", "config", "src", "tests", "pyproject.toml"):
+        source = ROOT / item
+        (shutil.copytree if source.is_dir() else shutil.copy2)(
+            source, target / item, **({"ignore": shutil.ignore_patterns("__pycache__")} if source.is_dir() else {}))
+
+
+def run(defects) -> int:
+    survivors = []
+    with tempfile.TemporaryDirectory(prefix="inclpv-mutation-") as folder:
+        repo = Path(folder)
+        _copy(repo)
+        env = {**os.environ, "PYTHONPATH": str(repo / "src"), "PYTHONDONTWRITEBYTECODE": "1"}
+        print(f"{'defect':34} {'result':9} {'seconds':>7}  first failing test")
+        for defect in defects:
+            path = repo / defect.path
+            original = path.read_text()
+            if original.count(defect.old) != 1:
+                print(f"{defect.name:34} {'STALE':9} {'':>7}  the text to change is not in {defect.path} exactly once")
+                survivors.append(defect.name)
+                continue
+            path.write_text(original.replace(defect.old, defect.new))
+            started = time.perf_counter()
+            result = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+                                     "--no-header", "-W", "ignore", *FAST_TESTS], cwd=repo, env=env,
+                                    capture_output=True, text=True)
+            seconds = time.perf_counter() - started
+            path.write_text(original)
+            failed = [line.split(" ")[1] for line in result.stdout.splitlines() if line.startswith("FAILED ")]
+            caught = result.returncode != 0
+            print(f"{defect.name:34} {'caught' if caught else 'SURVIVED':9} {seconds:7.1f}  "
+                  f"{failed[0] if failed else '-'}", flush=True)
+            if not caught:
+                survivors.append(defect.name)
+    print(f"\n{len(defects) - len(survivors)} of {len(defects)} defects caught"
+          + (f"; survivors: {', '.join(survivors)}" if survivors else ""))
+    return 1 if survivors else 0
+
+
+if __name__ == "__main__":
+    names = sys.argv[1:]
+    unknown = set(names) - {d.name for d in DEFECTS}
+    if unknown:
+        sys.exit(f"unknown defects {sorted(unknown)}; known: {[d.name for d in DEFECTS]}")
+    sys.exit(run([d for d in DEFECTS if not names or d.name in names]))

@@ -1,0 +1,77 @@
+"""Regression values of the numbers the README reports, and the command that regenerates them.
+
+    python -m tests.regression [RESULTS]      # writes tests/data/regression.csv from RESULTS (default results/)
+    make regression                           # the same after `snakemake --cores 2`
+
+Use it only when a change explains why the numbers move (say so in the commit). Each value
+carries ``abs_tol + rel_tol * |value|``, derived from the solver and integrator settings of
+config/config.yaml (see TOLERANCES), and `tests/test_regression.py` compares a fresh run
+against the file.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+FILE = HERE / "data" / "regression.csv"
+
+#: (abs_tol, rel_tol, why) per reported quantity.
+TOLERANCES = {
+    # gains: Clarabel's gap tolerances (1e-8) on the scaled LMIs; the refinement stops once gamma
+    # improves by less than improvement_tolerance (1e-6) for `patience` solves, so gamma_opt is
+    # reproducible to about 1e-6 relative; 1e-5 leaves room for another BLAS
+    "gamma_opt": (0.0, 1e-5, "solver gap 1e-8, refinement stop 1e-6"),
+    "gamma": (0.0, 1e-5, "(1 + backoff) gamma_opt"),
+    "gamma_certified": (0.0, 1e-5, "analysis LMI: solver gap 1e-8, best of the re-solves"),
+    # simulations: BDF with rtol 1e-6, atol 1e-8, signals logged at 100 Hz
+    "overshoot_pct": (1e-3, 1e-4, "integrator rtol 1e-6 on a sampled maximum"),
+    "settling_time": (0.011, 0.0, "one output sample (0.01 s)"),
+    "oscillation_p2p": (1e-6, 1e-3, "atol 1e-8 of the states times the loop gains"),
+    "max_segment_oscillation_p2p": (1e-6, 1e-3, "as oscillation_p2p"),
+    "u_plant_deviation": (1e-6, 1e-3, "as oscillation_p2p, relative to the undisturbed input's peak"),
+    "y_deviation": (1e-6, 1e-3, "as oscillation_p2p"),
+}
+GAINS = ("gamma_opt", "gamma", "gamma_certified")
+RUN_METRICS = ("overshoot_pct", "settling_time", "oscillation_p2p", "max_segment_oscillation_p2p",
+               "u_plant_deviation", "y_deviation")
+
+
+def build_table(results: Path) -> pd.DataFrame:
+    """The reported numbers of a pipeline run, one row per quantity, with their tolerances."""
+    gamma = pd.read_csv(results / "tables" / "gamma.csv")
+    metrics = pd.read_csv(results / "tables" / "metrics.csv")
+    rows = []
+    for r in gamma.itertuples():
+        rows += [{"system": r.system, "scenario": "", "kind": r.kind, "quantity": q, "value": getattr(r, q)}
+                 for q in GAINS]
+    for r in metrics.itertuples():
+        rows += [{"system": r.system, "scenario": r.scenario, "kind": r.kind, "quantity": q, "value": getattr(r, q)}
+                 for q in RUN_METRICS if q in metrics.columns]
+    table = pd.DataFrame(rows)
+    table["abs_tol"] = [TOLERANCES[q][0] for q in table["quantity"]]
+    table["rel_tol"] = [TOLERANCES[q][1] for q in table["quantity"]]
+    return table
+
+
+def read() -> pd.DataFrame:
+    return pd.read_csv(FILE, comment="#", keep_default_na=False, na_values=["nan"])
+
+
+def main(argv: list[str]) -> int:
+    results = Path(argv[0] if argv else "results")
+    table = build_table(results)
+    header = "".join(f"# {line}\n" for line in [
+        "Regression values of the replication (python -m tests.regression RESULTS regenerates this file).",
+        "Regenerate only when a change explains why the numbers move. Tolerance: abs_tol + rel_tol * |value|:",
+        *(f"  {q}: abs {a:g}, rel {r:g} ({why})" for q, (a, r, why) in TOLERANCES.items())])
+    FILE.write_text(header + table.to_csv(index=False, float_format="%.17g", na_rep="nan", lineterminator="\n"))
+    print(f"wrote {FILE} ({len(table)} values from {results})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
