@@ -131,6 +131,19 @@ def test_impossible_gamma_ceiling_is_infeasible(generalized, lower_bounds, setti
         synthesize_at(plant, too_small, settings.synthesis)
 
 
+def test_an_infeasible_solve_is_an_infeasibility_not_a_solution(settings):
+    """The solver's own infeasibility certificate is read as such (InfeasibleError), and
+    a solved point always carries its status."""
+    from inclpv.synthesis import InfeasibleError, _solve
+
+    X = cp.Variable((2, 2), symmetric=True)
+    infeasible = cp.Problem(cp.Minimize(cp.trace(X)), [X >> np.eye(2), X << -np.eye(2)])
+    with pytest.raises(InfeasibleError, match="the LMIs are infeasible \\(solver status 'infeasible"):
+        _solve(infeasible, settings.synthesis, "a test")
+    record = _solve(cp.Problem(cp.Minimize(cp.trace(X)), [X >> np.eye(2)]), settings.synthesis, "a test")
+    assert record["status"] == "optimal" and X.value == pytest.approx(np.eye(2), abs=1e-6)
+
+
 def test_gamma_below_the_lower_bound_is_refused(generalized, settings):
     with pytest.raises(SynthesisError, match="below the frozen-parameter lower bound"):
         synthesize(generalized["scorletti", "incremental"], settings.synthesis, gamma_lower=5.0)
