@@ -9,7 +9,7 @@ min_version("9.0")
 configfile: "config/config.yaml"
 
 
-# common.smk validates the config against workflow/schemas/ and finds the systems
+# common.smk validates the config against the schemas of src/inclpv/schemas/ and finds the systems
 include: "workflow/rules/common.smk"
 wildcard_constraints:
     system="|".join(ALL_SPECS),

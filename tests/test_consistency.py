@@ -33,7 +33,8 @@ def test_logged_signals_are_the_method_at_the_logged_states(runs, specs, system,
     np.testing.assert_allclose(frame["p"].to_numpy(), vectorize(psi, spec.state_symbols)(x)[:, 0], atol=1e-12)
     if kind == "incremental":
         x_star = frame[[f"{s}_star" for s in spec.states]].to_numpy()
-        assert np.abs(x - x_star).max() > 1e-2  # the runs do leave the steady state
+        if system != "scorletti":  # Duffing and the disk leave x* on every step (Scorletti's prefiltered
+            assert np.abs(x - x_star).max() > 1e-2  # x* is tracked to 1e-8): rho != psi is exercised
         rho = PathScheduling(spec.state_symbols, psi).adaptive(x[::10], x_star[::10])[:, 0]
         np.testing.assert_allclose(frame["rho"].to_numpy()[::10], rho, atol=1e-8)  # Corollary 1 at the logged states
         np.testing.assert_allclose(frame["y_star"], x_star @ np.array([1.0, 0.0]), atol=0)  # y* = C x*

@@ -84,3 +84,42 @@ def test_the_html_report_builds(workdir):
     snakemake(workdir, "--report", "results/report.html")
     html = (workdir / "results" / "report.html").read_text(errors="ignore")
     assert "duffing_disturbed" in html and "gamma.csv" in html
+
+
+def _planned_stages(copy) -> set[str]:
+    plan = snakemake(copy, "-n", "--printshellcmds").stdout
+    return {line.split(" -m inclpv ")[1].split()[0] for line in plan.splitlines() if " -m inclpv " in line}
+
+
+@pytest.mark.parametrize("module, runs, not_runs", [
+    # controller.py is run by the synthesis (reconstruction) and the certificate and simulation
+    # stages, but not by the embedding, the observer or the tables of artifacts it never opens
+    ("controller", {"synthesis", "certificate", "simulation"}, {"embedding", "observer", "table-one"}),
+    # metrics.py only by the metrics stage (and what reads its table)
+    ("metrics", {"metrics", "replication"}, {"embedding", "synthesis", "certificate", "observer", "simulation"}),
+])
+def test_editing_a_module_reruns_exactly_the_stages_that_run_it(workdir, tmp_path, module, runs, not_runs):
+    from inclpv.code_dependencies import stage_sources
+
+    assert f"src/inclpv/{module}.py" in stage_sources(f"stages.{next(iter(sorted(runs - {'replication'})))}_stage")
+    copy = copy_of_the_run(workdir, tmp_path)
+    time.sleep(1.1)
+    path = copy / "src" / "inclpv" / f"{module}.py"
+    path.write_text(path.read_text() + "\n# edited\n")
+    planned = _planned_stages(copy)
+    assert runs <= planned and not planned & not_runs, planned
+
+
+def test_stage_sources_follow_the_imports():
+    """Derived from the imports: the synthesis stage runs the controller and the analysis (for
+    its lower bound), not the figures or the simulation; the figures run no solver module."""
+    from inclpv.code_dependencies import stage_sources
+
+    synthesis = set(stage_sources("stages.synthesis_stage"))
+    assert {"src/inclpv/synthesis.py", "src/inclpv/controller.py", "src/inclpv/analysis.py",
+            "src/inclpv/embedding.py", "src/inclpv/__main__.py"} <= synthesis
+    assert not {"src/inclpv/figures.py", "src/inclpv/simulation.py", "src/inclpv/observer.py"} & synthesis
+    figure = set(stage_sources("figures.paper_figure_stage"))
+    assert "src/inclpv/figures.py" in figure and not {"src/inclpv/synthesis.py", "src/inclpv/systems.py"} & figure
+    with pytest.raises(KeyError, match="no function or class 'nothing'"):
+        stage_sources("stages.nothing")

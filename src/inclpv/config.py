@@ -1,7 +1,7 @@
 """Loading and validation of the configuration: ``config/config.yaml`` and one file per
 system under ``config/systems/``.
 
-Each file is checked against its JSON schema in ``workflow/schemas/`` and then
+Each file is checked against its JSON schema (package data: ``inclpv/schemas/``) and then
 semantically (names, expressions, intervals). Every problem is reported as one
 :class:`ConfigError` whose message names the file and the key, e.g.
 ``config/systems/duffing.yaml: dynamics.v: unknown name 'qq' (declared names: ...)``.
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cache
+from importlib import resources
 from pathlib import Path
 
 import jsonschema
@@ -48,8 +49,8 @@ KINDS = ("standard", "incremental")
 #: The weighting filters of the generalized plant (design.md section 2).
 WEIGHTS = ("W1", "W2", "W3", "M")
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-SCHEMA_DIR = REPO_ROOT / "workflow" / "schemas"
+#: The JSON schemas (YAML) of config.yaml and of a system file, shipped inside the package.
+SCHEMA_DIR = resources.files("inclpv") / "schemas"
 
 
 class ConfigError(InclpvError, ValueError):

@@ -121,7 +121,7 @@ def derive_embedding(plant: NonlinearPlant, kind: str, settings: EmbeddingSettin
     elif kind == "standard":
         A0, A, fitted = _fit_primal(plant, psi_fn, fit_states, emb.names)
     else:
-        raise ValueError(f"unknown kind {kind!r}")
+        raise EmbeddingError(f"{spec.name}: unknown embedding kind {kind!r}; expected 'incremental' or 'standard'")
 
     max_residual = _verify_numerically(plant, kind, psi_fn, A0, A, check_states, settings.verify_tolerance)
     symbolic = _verify_symbolically(plant, kind, psi, A0, A)

@@ -340,7 +340,7 @@ def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geome
         constraints = []
         objective = cp.Minimize(sum(cp.norm(m, "fro") for m in (*v.Ahat, *v.Bhat, *v.Chat, *v.Dhat)))
     else:
-        raise ValueError(f"unknown controller strategy {strategy!r}; expected one of {CONTROLLER_STRATEGIES}")
+        raise SynthesisError(f"{what}: unknown controller strategy {strategy!r}; expected one of {CONTROLLER_STRATEGIES}")
     for vertex in plant.vertices:
         bounded_real, _ = synthesis_lmis(plant, X, Y, Ahat, Bhat, Chat, v.Dhat, gamma, vertex)
         scaled = congruence.T @ bounded_real @ congruence
@@ -353,6 +353,13 @@ def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geome
             "Chat": [c.value for c in Chat], "Dhat": [d.value for d in v.Dhat], "margin": float(margin.value)}
 
 
+#: PBH test of stabilizability and detectability: modes with real part below -PBH_STABLE
+#: (relative to their modulus) are stable and need no test; [A - sI, B] (or [A - sI; C]) loses
+#: rank where its smallest singular value is below PBH_RANK times its largest.
+PBH_STABLE = 1e-9
+PBH_RANK = 1e-10
+
+
 def _check_structure(plant: GeneralizedPlant, what: str) -> None:
     """The vertex LMIs are exact only if A(p) is affine and nothing else depends on p."""
     if not np.allclose(plant.A, plant.state_matrix(plant.vertices), rtol=1e-12, atol=1e-12):
@@ -361,13 +368,13 @@ def _check_structure(plant: GeneralizedPlant, what: str) -> None:
         raise SynthesisError(f"{what}: D_yu must be 0 (the controller reconstruction assumes it)")
     for vertex, A in zip(plant.vertices, plant.A):
         for mode in np.linalg.eigvals(A):
-            if mode.real < -1e-9 * max(1.0, abs(mode)):
+            if mode.real < -PBH_STABLE * max(1.0, abs(mode)):
                 continue
             shifted = A - mode * np.eye(A.shape[0])
             for name, test in (("stabilizable from u", np.hstack([shifted, plant.Bu])),
                                ("detectable from y", np.vstack([shifted, plant.Cy]))):
                 sv = np.linalg.svd(test, compute_uv=False)
-                if sv[-1] < 1e-10 * sv[0]:  # PBH test
+                if sv[-1] < PBH_RANK * sv[0]:  # PBH test
                     raise InfeasibleError(f"{what}: infeasible: the generalized plant is not {name} at "
                                          f"p = {vertex.tolist()} (mode s = {mode:.4g}); no controller exists")
 

@@ -4,6 +4,7 @@
 import sys
 from pathlib import Path
 
+from inclpv.code_dependencies import stage_sources
 from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict, load_systems
 
 PY = sys.executable
@@ -50,10 +51,10 @@ SYSTEMS_DIR = config["systems_dir"]
 
 
 
-def code(*modules):
-    """The inclpv modules a rule runs, always with the command line and artifact layer."""
-    base = ("__main__", "errors", "stages", "config", "expressions", "artifacts", "signals")
-    return [f"src/inclpv/{m}.py" for m in dict.fromkeys(base + modules)]
+def code(stage):
+    """The source files a rule runs, derived once from the imports of its stage function
+    (``"stages.synthesis_stage"``): editing one of them reruns exactly the rules that run it."""
+    return stage_sources(stage)
 
 
 def system_config(wildcards):

@@ -5,8 +5,8 @@
 rule embedding:
     input:
         config=system_config,
-        schema="workflow/schemas/system.schema.yaml",
-        code=code("systems", "embedding", "plant"),
+        schema="src/inclpv/schemas/system.schema.yaml",
+        code=code("stages.embedding_stage"),
     output:
         data=f"{RESULTS}/embedding/{{system}}/{{kind}}.npz",
         meta=f"{RESULTS}/embedding/{{system}}/{{kind}}.meta.json",
@@ -28,7 +28,7 @@ for _prefix, _systems in COLLECTIONS.items():
             f"{_prefix}embedding_table"
         input:
             embedding_artifacts(_systems),
-            code=code(),
+            code=code("stages.embedding_table_stage"),
         output:
             **table_outputs(f"{_prefix}embedding"),
         log:

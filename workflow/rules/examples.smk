@@ -8,7 +8,7 @@ import os
 rule run_figure:
     input:
         lambda wildcards: [f"{RESULTS}/simulation/{wildcards.system}/{wildcards.scenario}/{kind}.csv" for kind in KINDS],
-        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
+        code=code("figures.run_figure_stage"),
     output:
         **figure_files("runs/{system}/{scenario}", "run_figure", "Example runs"),
     log:

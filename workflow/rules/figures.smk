@@ -7,7 +7,7 @@ import os
 rule paper_figure:
     input:
         paper_figure_inputs,
-        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
+        code=code("figures.paper_figure_stage"),
     output:
         **figure_files("{name}", "paper_figure", "Paper figures"),
     wildcard_constraints:
@@ -28,7 +28,7 @@ rule scheduling_figure:
     input:
         lambda wildcards: [f"{RESULTS}/simulation/{wildcards.system}/{scenario}/{kind}.csv"
                            for scenario in ALL_SPECS[wildcards.system].scenarios for kind in KINDS],
-        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
+        code=code("figures.scheduling_figure_stage"),
     output:
         **figure_files("{system}_scheduling", "scheduling", "Scheduling trajectories"),
     log:
@@ -47,7 +47,7 @@ rule scheduling_figure:
 rule frozen_gain_figure:
     input:
         expand(f"{RESULTS}/certificates/{{{{system}}}}/{{kind}}.npz", kind=KINDS),
-        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
+        code=code("figures.frozen_gain_figure_stage"),
     output:
         **figure_files("{system}_frozen_gain", "frozen_gain", "Frozen-parameter gains"),
     log:
@@ -76,7 +76,7 @@ for _name in FIGURES + EXAMPLE_FIGURES:
 rule table_one:
     input:
         system=f"{SYSTEMS_DIR}/disk.yaml",
-        code=["src/inclpv/report.py", "src/inclpv/signals.py"],
+        code=code("report.table_one_stage"),
     output:
         csv=report(f"{RESULTS}/tables/table1_disk_parameters.csv", caption="../report/table.rst", category="Tables"),
         md=f"{RESULTS}/tables/table1_disk_parameters.md",
@@ -97,7 +97,7 @@ rule replication:
         metrics=f"{RESULTS}/tables/metrics.csv",
         scheduling=f"{RESULTS}/tables/scheduling.csv",
         figures=[f for f in all_figures() + own_run_figures() if f.endswith(".png")],
-        code=["src/inclpv/report.py", "src/inclpv/signals.py"],
+        code=code("report.replication_stage"),
     output:
         report(f"{RESULTS}/replication.md", caption="../report/table.rst", category="Summary"),
     log:

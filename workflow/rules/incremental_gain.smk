@@ -7,7 +7,7 @@ rule incremental_gain_pairs:
         synthesis=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
         certificate=f"{RESULTS}/certificates/{{system}}/{{kind}}.npz",
         config=system_config,
-        code=code("incremental_gain", "simulation", "realization", "controller", "systems", "embedding"),
+        code=code("stages.incremental_gain_stage"),
     output:
         data=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv",
         meta=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.meta.json",
@@ -27,7 +27,7 @@ rule incremental_gain_pairs:
 rule incremental_gain_table:
     input:
         pairs=expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=KINDS),
-        code=code(),
+        code=code("stages.incremental_gain_table_stage"),
     output:
         **table_outputs("incremental_gain"),
     log:
@@ -43,7 +43,7 @@ rule incremental_gain_figure:
     input:
         f"{RESULTS}/tables/incremental_gain.csv",
         expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=KINDS),
-        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
+        code=code("figures.incremental_gain_figure_stage"),
     output:
         **figure_files("incremental_gain", "incremental_gain", "Beyond the paper"),
     log:

@@ -6,7 +6,7 @@ rule simulation:
     input:
         unpack(simulation_inputs),
         config=system_config,
-        code=code("simulation", "realization", "controller", "systems", "embedding", "plant"),
+        code=code("stages.simulation_stage"),
     output:
         data=f"{RESULTS}/simulation/{{system}}/{{scenario}}/{{kind}}.csv",
         meta=f"{RESULTS}/simulation/{{system}}/{{scenario}}/{{kind}}.meta.json",
@@ -34,7 +34,7 @@ for _prefix, _systems in COLLECTIONS.items():
         input:
             runs(_systems),
             systems=system_files(_systems),
-            code=code("metrics"),
+            code=code("stages.metrics_stage"),
         output:
             **table_outputs(f"{_prefix}metrics"),
             scheduling=f"{RESULTS}/tables/{_prefix}scheduling.csv",

@@ -7,7 +7,7 @@ rule sweep_chunk:
     input:
         unpack(simulation_inputs),  # the controller, and the observer for the incremental one
         config=system_config,
-        code=code("sweep", "simulation", "realization", "controller", "systems", "embedding", "metrics"),
+        code=code("stages.sweep_stage"),
     output:
         data=f"{RESULTS}/sweep/{{system}}/{{kind}}/{{chunk}}.csv",
         meta=f"{RESULTS}/sweep/{{system}}/{{kind}}/{{chunk}}.meta.json",
@@ -30,7 +30,7 @@ rule sweep_chunk:
 rule sweep_table:
     input:
         chunks=sweep_chunks(),
-        code=code("sweep"),
+        code=code("stages.sweep_table_stage"),
     output:
         **table_outputs("sweep"),
         summary=f"{RESULTS}/tables/sweep_summary.csv",
@@ -50,7 +50,7 @@ rule sweep_table:
 rule sweep_figure:
     input:
         f"{RESULTS}/tables/sweep.csv",
-        code=["src/inclpv/figures.py", "src/inclpv/signals.py"],
+        code=code("figures.sweep_figure_stage"),
     output:
         **figure_files("sweep", "sweep", "Beyond the paper"),
     log:

@@ -5,7 +5,7 @@
 rule synthesis:
     input:
         embedding=f"{RESULTS}/embedding/{{system}}/{{kind}}.npz",
-        code=code("synthesis", "analysis", "plant", "controller", "embedding", "systems"),
+        code=code("stages.synthesis_stage"),
     output:
         data=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
         meta=f"{RESULTS}/synthesis/{{system}}/{{kind}}.meta.json",
@@ -24,7 +24,7 @@ rule synthesis:
 rule certificate:
     input:
         synthesis=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
-        code=code("synthesis", "analysis", "plant", "controller", "embedding", "systems"),
+        code=code("stages.certificate_stage"),
     output:
         data=f"{RESULTS}/certificates/{{system}}/{{kind}}.npz",
         meta=f"{RESULTS}/certificates/{{system}}/{{kind}}.meta.json",
@@ -41,7 +41,7 @@ rule certificate:
 rule observer:
     input:
         config=system_config,
-        code=code("observer", "systems", "embedding"),
+        code=code("stages.observer_stage"),
     output:
         data=f"{RESULTS}/synthesis/{{system}}/observer.npz",
         meta=f"{RESULTS}/synthesis/{{system}}/observer.meta.json",
@@ -66,7 +66,7 @@ for _prefix, _systems in COLLECTIONS.items():
             certificates=artifacts("certificates", _systems),
             observers=expand(f"{RESULTS}/synthesis/{{system}}/observer.npz", system=_systems),
             systems=system_files(_systems),
-            code=code(),
+            code=code("stages.gamma_table_stage"),
         output:
             **table_outputs(f"{_prefix}gamma"),
         log:

@@ -1,0 +1,187 @@
+"""Command line of the pipeline stages: ``python -m inclpv STAGE ...`` (see ``--help``).
+
+Errors in the config, an embedding that does not hold, or a bad artifact end the process
+with one readable message and exit code 1, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m inclpv", description=__doc__.splitlines()[0])
+    parser.add_argument("--config", default=os.environ.get("INCLPV_CONFIG", "config/config.yaml"),
+                        help="global config file (default: $INCLPV_CONFIG, set by the workflow for config "
+                             "overlays, else config/config.yaml)")
+    sub = parser.add_subparsers(dest="stage", required=True)
+
+    p = sub.add_parser("check-config", help="validate config.yaml and every system file")
+
+    p = sub.add_parser("embedding", help="LPV embedding + generalized plant of one system and kind")
+    p.add_argument("--system", required=True)
+    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("embedding-table", help="summary table of embedding artifacts")
+    p.add_argument("--output", required=True)
+    p.add_argument("inputs", nargs="+")
+
+    p = sub.add_parser("synthesis", help="LPV controller synthesis on one generalized plant")
+    p.add_argument("--embedding", required=True)
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("certificate", help="independent certificates of one controller")
+    p.add_argument("--synthesis", required=True)
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("observer", help="disturbance observer (Theorem 5) of one system")
+    p.add_argument("--system", required=True)
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("gamma-table", help="the gain table")
+    p.add_argument("--output", required=True)
+    p.add_argument("--synthesis", nargs="+", required=True)
+    p.add_argument("--certificate", nargs="+", required=True)
+
+    p = sub.add_parser("simulation", help="one closed-loop run of a scenario")
+    p.add_argument("--system", required=True)
+    p.add_argument("--scenario", required=True)
+    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--synthesis", required=True)
+    p.add_argument("--observer")
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("metrics", help="the metrics and scheduling tables of simulation runs")
+    p.add_argument("--output", required=True)
+    p.add_argument("--scheduling", required=True, help="the scheduling-range table (CSV)")
+    p.add_argument("inputs", nargs="+")
+
+    p = sub.add_parser("incremental-gain", help="empirical incremental gain of one closed loop")
+    p.add_argument("--system", required=True)
+    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--synthesis", required=True)
+    p.add_argument("--certificate", required=True)
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("incremental-gain-table", help="the incremental-gain table")
+    p.add_argument("--output", required=True)
+    p.add_argument("inputs", nargs="+")
+
+    p = sub.add_parser("sweep", help="one chunk of the disturbance/reference sweep")
+    p.add_argument("--system", required=True)
+    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--chunk", required=True, type=int)
+    p.add_argument("--synthesis", required=True)
+    p.add_argument("--observer")
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("sweep-table", help="the sweep table and its failure onsets")
+    p.add_argument("--output", required=True)
+    p.add_argument("--summary", required=True)
+    p.add_argument("inputs", nargs="+")
+
+    p = sub.add_parser("figure", help="one figure from the artifacts (never recomputes a stage)")
+    p.add_argument("--kind", required=True, choices=("paper", "run", "scheduling", "frozen-gain", "incremental-gain",
+                                                     "sweep"))
+    p.add_argument("--name", help="paper figure name, e.g. duffing_disturbed")
+    p.add_argument("--system")
+    p.add_argument("--scenarios", nargs="*", default=())
+    p.add_argument("--results", default="results")
+    p.add_argument("--options", default="{}", help="plotting options as JSON (config.yaml figures:)")
+    p.add_argument("--output", required=True, help="the PDF to write; the PNG is written beside it")
+
+    p = sub.add_parser("table-one", help="Table I of the paper (disk parameters) from a system file")
+    p.add_argument("--system-file", required=True)
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("replication", help="the replication summary results/replication.md")
+    p.add_argument("--gamma", required=True)
+    p.add_argument("--metrics", required=True)
+    p.add_argument("--scheduling", required=True)
+    p.add_argument("--output", required=True)
+    p.add_argument("figures", nargs="*")
+
+    args = parser.parse_args(argv)
+    from .errors import InclpvError
+
+    try:
+        return _run(args)
+    except InclpvError as err:
+        print(f"inclpv {args.stage}: error: {err}", file=sys.stderr)
+        return 1
+
+
+def _run(args) -> int:
+    if args.stage == "figure":  # light path: no sympy, no solver
+        import json
+
+        from . import figures
+
+        from pathlib import Path
+
+        options = json.loads(args.options)
+        args.output = Path(args.output).with_suffix("")
+        if args.kind == "paper":
+            figures.paper_figure_stage(args.results, args.name, options, args.output)
+        elif args.kind == "run":
+            figures.run_figure_stage(args.results, args.system, args.scenarios[0], options, args.output)
+        elif args.kind == "scheduling":
+            figures.scheduling_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
+        elif args.kind == "incremental-gain":
+            figures.incremental_gain_figure_stage(args.results, options, args.output)
+        elif args.kind == "sweep":
+            figures.sweep_figure_stage(args.results, options, args.output)
+        else:
+            figures.frozen_gain_figure_stage(args.results, args.system, options, args.output)
+        return 0
+    if args.stage in ("table-one", "replication"):
+        from . import report
+
+        if args.stage == "table-one":
+            report.table_one_stage(args.system_file, args.output)
+        else:
+            report.replication_stage(args.gamma, args.metrics, args.scheduling, args.figures, args.output)
+        return 0
+    from . import stages
+
+    if args.stage == "check-config":
+        from .config import load_global_config, load_systems
+
+        settings = load_global_config(args.config)
+        names = list(load_systems(settings.systems_dir))
+        print(f"config OK: {args.config} and systems {', '.join(names)}")
+    elif args.stage == "embedding":
+        stages.embedding_stage(args.config, args.system, args.kind, args.output)
+    elif args.stage == "embedding-table":
+        stages.embedding_table_stage(args.inputs, args.output)
+    elif args.stage == "synthesis":
+        stages.synthesis_stage(args.config, args.embedding, args.output)
+    elif args.stage == "certificate":
+        stages.certificate_stage(args.config, args.synthesis, args.output)
+    elif args.stage == "observer":
+        stages.observer_stage(args.config, args.system, args.output)
+    elif args.stage == "simulation":
+        stages.simulation_stage(args.config, args.system, args.scenario, args.kind, args.synthesis, args.output,
+                                args.observer)
+    elif args.stage == "metrics":
+        stages.metrics_stage(args.config, args.inputs, args.output, args.scheduling)
+    elif args.stage == "incremental-gain":
+        stages.incremental_gain_stage(args.config, args.system, args.kind, args.synthesis, args.certificate,
+                                      args.output)
+    elif args.stage == "incremental-gain-table":
+        stages.incremental_gain_table_stage(args.inputs, args.output)
+    elif args.stage == "sweep":
+        stages.sweep_stage(args.config, args.system, args.kind, args.chunk, args.synthesis, args.output,
+                           args.observer)
+    elif args.stage == "sweep-table":
+        stages.sweep_table_stage(args.config, args.inputs, args.output, args.summary)
+    elif args.stage == "gamma-table":
+        stages.gamma_table_stage(args.config, args.synthesis, args.certificate, args.output)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

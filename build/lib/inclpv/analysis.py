@@ -1,0 +1,198 @@
+"""Independent certificates of a delivered LPV controller, and the frozen-parameter
+lower bound on gamma.
+
+Independent of the synthesis code path: the closed loops are formed by python-control's
+``lft``, not by the synthesis formulas.
+
+1. :func:`certify_polytopic`: the closed-loop L2-gain analysis LMI with one constant
+   Lyapunov matrix over all vertices, in the dual form (``Q = P^-1``), which solves
+   reliably on these loops (design.md section 6): ``gamma_certified``.
+2. :func:`frozen_gains`: the frozen-parameter closed-loop H-infinity norm on a grid of P;
+   every frozen loop must be stable, and the maximum ``gamma_frozen_max`` is a lower bound
+   of any L2 gain over P.
+3. :func:`frozen_lti_lower_bound`: the optimal LTI gamma (python-control ``hinfsyn``,
+   slycot) at each frozen p, maximised over the grid: ``gamma_lti_lower``. No LPV
+   controller can do better.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+
+import control as ct
+import cvxpy as cp
+import numpy as np
+from scipy.linalg import matrix_balance
+
+from .errors import InclpvError
+from .plant import GeneralizedPlant
+
+__all__ = ["AnalysisError", "closed_loop", "closed_loop_matrices", "bounded_real_lmi", "certify_polytopic",
+           "frozen_gains", "frozen_lti_lower_bound", "parameter_grid"]
+
+
+class AnalysisError(InclpvError, RuntimeError):
+    """A certificate could not be computed or does not hold."""
+
+
+#: Tensor grids up to this many scheduling variables; beyond, the vertices plus random points.
+TENSOR_GRID_MAX_VARIABLES = 2
+
+
+def parameter_grid(lower, upper, points: int, sampled: int = 64, seed: int = 0) -> np.ndarray:
+    """Frozen points of the box P: a tensor grid with ``points`` per (non-degenerate)
+    scheduling variable for up to two variables; for more, the ``2**n_p`` vertices plus
+    ``sampled`` seeded uniform points of P (a tensor grid would grow as points**n_p)."""
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    if len(lower) <= TENSOR_GRID_MAX_VARIABLES:
+        axes = [np.array([lo]) if lo == hi else np.linspace(lo, hi, points) for lo, hi in zip(lower, upper)]
+        return np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(axes))
+    from .embedding import box_vertices
+
+    rng = np.random.default_rng(seed)
+    return np.vstack([box_vertices(lower, upper), lower + (upper - lower) * rng.random((sampled, len(lower)))])
+
+
+def closed_loop(plant: GeneralizedPlant, controller, p) -> ct.StateSpace:
+    """The frozen closed loop ``F_l(P(p), K(p))`` from w = (r, d_i) to z = (z1, z2)."""
+    return plant.at(p).lft(controller.at(p), nu=plant.n_u, ny=plant.n_y)
+
+
+def closed_loop_matrices(plant: GeneralizedPlant, controller, p):
+    """``(A, B, C, D)`` of :func:`closed_loop`; the state is col(plant state, controller state)."""
+    cl = closed_loop(plant, controller, p)
+    return tuple(np.asarray(m, dtype=float) for m in (cl.A, cl.B, cl.C, cl.D))
+
+
+def bounded_real_lmi(A, B, C, D, P, gamma):
+    """``[[A'P + PA, PB, C'], [B'P, -gamma I, D'], [C, D, -gamma I]]`` (symmetrised)."""
+    nw, nz = B.shape[1], C.shape[0]
+    lmi = np.block([[A.T @ P + P @ A, P @ B, C.T], [B.T @ P, -gamma * np.eye(nw), D.T],
+                    [C, D, -gamma * np.eye(nz)]])
+    return (lmi + lmi.T) / 2
+
+
+def _dual_lmi(A, B, C, D, Q, gamma):
+    """The dual bounded-real block in ``Q = P^-1`` (cvxpy or numpy)."""
+    nw, nz = B.shape[1], C.shape[0]
+    stack = cp.bmat if isinstance(Q, cp.Expression) else np.block
+    return stack([[A @ Q + Q @ A.T, B, Q @ C.T], [B.T, -gamma * np.eye(nw), D.T],
+                  [C @ Q, D, -gamma * np.eye(nz)]])
+
+
+#: Regularisation of the controllability-Gramian start of the certificate, relative to I.
+GRAMIAN_REGULARISATION = 1e-6
+
+
+def _starting_scalings(loops) -> list[tuple[str, object]]:
+    """Closed-loop coordinates to pose the first analysis LMI in: scipy's ``matrix_balance``
+    of the vertex matrices, then (computed only if needed) the Cholesky factor of the
+    the sum of the vertex loops' controllability Gramians, which is near a solution Q when
+    the loop's states span many orders of magnitude."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    def balance():
+        _, (scale, _) = matrix_balance(np.max([np.abs(a) for a, *_ in loops], axis=0), permute=False, separate=True)
+        return np.diag(scale)
+
+    def gramian():
+        W = sum(solve_continuous_lyapunov(A, -B @ B.T - GRAMIAN_REGULARISATION * np.eye(len(A)))
+                for A, B, *_ in loops)
+        return np.linalg.cholesky(_sym(W))
+
+    return [("matrix_balance", balance), ("controllability_gramian", gramian)]
+
+
+def certify_polytopic(plant: GeneralizedPlant, controller, settings, margin: float = 1e-9,
+                      iterations: int = 6) -> dict:
+    """Minimise gamma such that one ``Q > 0`` satisfies the dual bounded-real LMI at every
+    vertex of P; the closed loop is affine in p (constant B_u, C_y), so the vertex LMIs
+    certify the whole box. Each re-solve is posed in closed-loop coordinates in which the
+    previous Q is the identity (``x = L x_new``, ``Q = L L'``), starting from scipy's
+    ``matrix_balance`` scaling (and, if no point passes from there, from the sum of the
+    vertex loops' controllability Gramians); the best point that passes the eigenvalue check counts.
+    Returns ``gamma_certified``, the certificate ``Q`` and the record (``starts``: each
+    starting scaling with its solver failures)."""
+    loops = [closed_loop_matrices(plant, controller, v) for v in plant.vertices]
+    n = loops[0][0].shape[0]
+    best, history, starts, start = None, [], [], time.perf_counter()
+    for name, scaling in _starting_scalings(loops):
+        failures = []
+        try:
+            T = scaling()
+        except np.linalg.LinAlgError as err:
+            starts.append({"start": name, "failures": [f"no such scaling: {err}"]})
+            continue
+        for _ in range(iterations):
+            Ti = np.linalg.inv(T)
+            scaled = [(Ti @ A @ T, Ti @ B, C @ T, D) for A, B, C, D in loops]
+            Q = cp.Variable((n, n), symmetric=True)
+            gamma = cp.Variable(nonneg=True)
+            constraints = [Q >> margin * np.eye(n)]
+            for A, B, C, D in scaled:
+                lmi = _dual_lmi(A, B, C, D, Q, gamma)
+                constraints.append((lmi + lmi.T) / 2 << -margin * np.eye(lmi.shape[0]))
+            problem = cp.Problem(cp.Minimize(gamma), constraints)
+            try:
+                problem.solve(solver=settings.solver, **settings.solver_options)
+            except cp.error.SolverError as err:
+                failures.append(f"solver {settings.solver} failed: {err}")
+                break
+            if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+                failures.append(f"solver status {problem.status!r}")
+                break
+            g = float(gamma.value)
+            Qv = T @ _sym(Q.value) @ T.T  # back to the original closed-loop coordinates
+            worst = max(np.linalg.eigvalsh(_sym(m))[-1] / max(1.0, np.abs(m).max())
+                        for m in (_dual_lmi(A, B, C, D, Qv, g) for A, B, C, D in loops))
+            q_min = float(np.linalg.eigvalsh(Qv)[0])
+            history.append(g)
+            if worst <= settings.certificate_tolerance and q_min > 0 and (best is None or g < best["gamma_certified"]):
+                best = {"gamma_certified": g, "status": problem.status, "max_relative_eigenvalue": float(worst),
+                        "min_eig_Q": q_min, "cond_Q": float(np.linalg.cond(Qv)), "Q": Qv, "start": name}
+            try:
+                T = np.linalg.cholesky(Qv)
+            except np.linalg.LinAlgError:
+                break
+        starts.append({"start": name, "failures": failures})
+        if best is not None:
+            break
+    if best is None:
+        tried = "; ".join(f"from {s['start']}: {', '.join(s['failures']) or 'no point passed'}" for s in starts)
+        raise AnalysisError(f"{plant.system} ({plant.kind}): the closed-loop analysis LMI gave no point that passes "
+                            f"the eigenvalue check (gammas tried: {history}; {tried})")
+    return best | {"gamma_history": history, "starts": starts, "seconds": time.perf_counter() - start}
+
+
+def _sym(m):
+    return (m + m.T) / 2
+
+
+def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> dict:
+    """Frozen-parameter closed-loop H-infinity norms on a grid of P (python-control)."""
+    gains, stable, abscissa = [], [], []
+    for p in grid:
+        cl = closed_loop(plant, controller, p)
+        poles = cl.poles()
+        abscissa.append(float(poles.real.max()))
+        stable.append(bool(poles.real.max() < 0))
+        gains.append(float(ct.linfnorm(cl, tol=1e-8)[0]) if stable[-1] else np.inf)
+    gains = np.array(gains)
+    return {"grid": grid, "gains": gains, "stable": np.array(stable), "spectral_abscissa": np.array(abscissa),
+            "gamma_frozen_max": float(gains.max()), "p_worst": grid[int(np.argmax(gains))].tolist(),
+            "all_stable": bool(all(stable))}
+
+
+def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
+    """The optimal LTI H-infinity gamma at each frozen p (``hinfsyn``), maximised over the grid."""
+    values = []
+    for p in grid:
+        try:
+            _, _, gam, _ = ct.hinfsyn(plant.at(p), plant.n_y, plant.n_u)
+            values.append(float(gam))
+        except Exception as err:  # noqa: BLE001 - slycot raises several types; say where
+            raise AnalysisError(f"{plant.system} ({plant.kind}): hinfsyn failed at p = {p.tolist()}: {err}") from None
+    values = np.array(values)
+    return {"grid": grid, "gamma_lti": values, "gamma_lti_lower": float(values.max()),
+            "p_worst": grid[int(np.argmax(values))].tolist()}

@@ -1,0 +1,653 @@
+"""Loading and validation of the configuration: ``config/config.yaml`` and one file per
+system under ``config/systems/``.
+
+Each file is checked against its JSON schema (package data: ``inclpv/schemas/``) and then
+semantically (names, expressions, intervals). Every problem is reported as one
+:class:`ConfigError` whose message names the file and the key, e.g.
+``config/systems/duffing.yaml: dynamics.v: unknown name 'qq' (declared names: ...)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import sympy as sp
+import yaml
+
+from .artifacts import config_hash  # noqa: F401 - re-exported
+from .errors import InclpvError
+from .expressions import ExpressionError, parse_expression, parse_transfer_function
+
+__all__ = [
+    "ConfigError",
+    "EmbeddingSettings",
+    "SynthesisSettings",
+    "AnalysisSettings",
+    "SimulationSettings",
+    "MetricsSettings",
+    "GlobalConfig",
+    "EmbeddingSpec",
+    "ScenarioSpec",
+    "SystemSpec",
+    "KINDS",
+    "WEIGHTS",
+    "load_global_config",
+    "global_config_from_dict",
+    "load_system",
+    "load_systems",
+    "config_hash",
+    "SCHEMA_DIR",
+]
+
+#: Controller kinds: the standard LPV controller (primal embedding) and the incremental one.
+KINDS = ("standard", "incremental")
+#: The weighting filters of the generalized plant (design.md section 2).
+WEIGHTS = ("W1", "W2", "W3", "M")
+
+#: The JSON schemas (YAML) of config.yaml and of a system file, shipped inside the package.
+SCHEMA_DIR = resources.files("inclpv") / "schemas"
+
+
+class ConfigError(InclpvError, ValueError):
+    """A configuration file is missing, malformed, or semantically wrong."""
+
+
+@dataclass(frozen=True)
+class EmbeddingSettings:
+    """Numerical settings of the embedding stage (``embedding:`` in config.yaml)."""
+
+    verify_samples: int
+    verify_tolerance: float
+    range_grid: int
+    quadrature_nodes: int
+    seed: int
+
+
+@dataclass(frozen=True)
+class SynthesisSettings:
+    """Solver and accuracy settings of the synthesis stage (``synthesis:`` in config.yaml)."""
+
+    solver: str
+    solver_options: dict
+    lmi_margin: float
+    check_tolerance: float
+    reconstruction_tolerance: float
+    max_refinements: int
+    improvement_tolerance: float
+    patience: int
+    backoff: float
+    backoff_margin: float
+    coupling_ratio: float
+    conditioning_iterations: int
+    recovery: "RecoverySettings" = None
+
+    def __post_init__(self):
+        if isinstance(self.recovery, dict):
+            object.__setattr__(self, "recovery", RecoverySettings(**self.recovery))
+        elif self.recovery is None:
+            object.__setattr__(self, "recovery", RecoverySettings())
+
+
+@dataclass(frozen=True)
+class RecoverySettings:
+    """What the controller step tries after a failure (``synthesis.recovery``): bounded
+    controller variables at the same X, Y, then X, Y anew at each back-off with each
+    coupling ratio."""
+
+    backoffs: tuple[float, ...] = ()
+    coupling_ratios: tuple[float, ...] = (1.01,)
+
+    def __post_init__(self):
+        object.__setattr__(self, "backoffs", tuple(float(b) for b in self.backoffs))
+        object.__setattr__(self, "coupling_ratios", tuple(float(c) for c in self.coupling_ratios))
+
+
+@dataclass(frozen=True)
+class AnalysisSettings:
+    """Grids and tolerances of the certificates (``analysis:`` in config.yaml)."""
+
+    frozen_grid: int
+    lti_grid: int
+    certificate_tolerance: float
+    sampled_points: int = 64
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """Integrator settings of the simulation stage (``simulation:`` in config.yaml)."""
+
+    method: str
+    rtol: float
+    atol: float
+    output_rate: float
+    divergence_bound: float = 10.0
+
+
+@dataclass(frozen=True)
+class MetricsSettings:
+    """Settling band and oscillation window of the metrics (``metrics:`` in config.yaml)."""
+
+    settling_band: float
+    oscillation_window: float
+
+
+@dataclass(frozen=True)
+class GainSettings:
+    """The incremental-gain measurement (``incremental_gain:`` in config.yaml)."""
+
+    systems: tuple[str, ...]
+    pairs: int
+    seed: int
+    search_evaluations: int
+    search_amplitude: float
+    operating_grid: tuple[int, int]
+    method: str
+    rtol: float
+    atol: float
+
+
+@dataclass(frozen=True)
+class FactorRange:
+    """``count`` factors evenly from ``start`` to ``stop``."""
+
+    start: float
+    stop: float
+    count: int
+
+    def values(self) -> list[float]:
+        return [float(v) for v in np.linspace(self.start, self.stop, self.count)]
+
+
+@dataclass(frozen=True)
+class SweepSettings:
+    """The disturbance/reference sweep (``sweep:`` in config.yaml): the scenario's d_i and
+    reference levels times every pair of factors, ``points_per_job`` points per job."""
+
+    systems: tuple[str, ...]
+    scenario: str
+    disturbance_factors: FactorRange
+    reference_factors: FactorRange
+    points_per_job: int
+
+    def points(self) -> list[tuple[int, float, float]]:
+        """``(index, disturbance factor, reference factor)`` of every sweep point."""
+        grid = [(d, r) for r in self.reference_factors.values() for d in self.disturbance_factors.values()]
+        return [(k, d, r) for k, (d, r) in enumerate(grid)]
+
+    @property
+    def jobs(self) -> int:
+        return -(-len(self.points()) // self.points_per_job)
+
+    def chunk(self, index: int) -> list[tuple[int, float, float]]:
+        if not 0 <= index < self.jobs:
+            raise ConfigError(f"sweep: no chunk {index} (have 0 .. {self.jobs - 1})")
+        return self.points()[index * self.points_per_job:(index + 1) * self.points_per_job]
+
+
+@dataclass(frozen=True)
+class GainExcitation:
+    """A system's ``incremental_gain:`` section: what the test pairs are drawn from."""
+
+    horizon: float
+    operating_point: float
+    reference: tuple[float, float]
+    disturbance: tuple[float, float]
+    bandwidth: float
+
+
+@dataclass(frozen=True)
+class GlobalConfig:
+    """The global settings of ``config/config.yaml``."""
+
+    path: Path
+    systems_dir: Path
+    results_dir: Path
+    embedding: EmbeddingSettings
+    synthesis: SynthesisSettings
+    analysis: AnalysisSettings
+    simulation: SimulationSettings
+    metrics: MetricsSettings
+    incremental_gain: GainSettings
+    sweep: SweepSettings
+    raw: dict = field(repr=False)
+    examples_dir: Path | None = None
+
+    def system_file(self, name: str) -> Path:
+        """The file of system ``name``: in ``systems_dir``, else in ``examples_dir``."""
+        for folder in (self.systems_dir, self.examples_dir):
+            if folder is not None and (folder / f"{name}.yaml").is_file():
+                return folder / f"{name}.yaml"
+        where = " or ".join(str(f) for f in (self.systems_dir, self.examples_dir) if f is not None)
+        raise ConfigError(f"no system {name!r}: no file {name}.yaml in {where}")
+
+
+@dataclass(frozen=True)
+class EmbeddingSpec:
+    """A scheduling map psi and its range P (a box), for one controller kind."""
+
+    kind: str
+    scheduling: dict[str, sp.Expr]
+    range: dict[str, tuple[float, float]]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.scheduling)
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A simulation scenario: a piecewise-constant reference (``(time, levels)`` with one
+    level per output), a constant input disturbance (one per input), an optional symmetric
+    saturation of each plant input."""
+
+    name: str
+    horizon: float
+    reference: tuple[tuple[float, tuple[float, ...]], ...]
+    disturbance: tuple[float, ...]
+    saturation: tuple[float, ...] | None = None
+    prefilter: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    observer: str = "estimated"
+
+    @property
+    def step_times(self) -> tuple[float, ...]:
+        return tuple(t for t, _ in self.reference)
+
+
+@dataclass(frozen=True)
+class SystemSpec:
+    """Everything the config says about one nonlinear plant.
+
+    The dynamics are ``dx/dt = f(x, u)`` with ``f`` given per state as sympy expressions
+    in which the parameters are already substituted by their values.
+    """
+
+    name: str
+    title: str
+    path: Path
+    parameters: dict[str, float]
+    state_symbols: tuple[sp.Symbol, ...]
+    state_units: dict[str, str]
+    input_symbols: tuple[sp.Symbol, ...]
+    input_units: tuple[str, ...]
+    outputs: tuple[sp.Expr, ...]
+    output_names: tuple[str, ...]
+    output_units: tuple[str, ...]
+    dynamics: tuple[sp.Expr, ...]
+    state_region: dict[str, tuple[float, float]]
+    allow_range_excess: bool
+    embeddings: dict[str, EmbeddingSpec]
+    #: per weight, one ``(num, den)`` per channel (W1, M: outputs; W2, W3: inputs)
+    weights: dict[str, tuple[tuple[tuple[float, ...], tuple[float, ...]], ...]]
+    observer_decay_rate: float
+    targets: dict[str, float]
+    scenarios: dict[str, ScenarioSpec]
+    raw: dict = field(repr=False)
+    incremental_gain: GainExcitation | None = None
+
+    @property
+    def states(self) -> tuple[str, ...]:
+        return tuple(str(s) for s in self.state_symbols)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(str(u) for u in self.input_symbols)
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.input_symbols)
+
+    @property
+    def n_outputs(self) -> int:
+        return len(self.outputs)
+
+    def static_W3(self) -> np.ndarray:
+        """The diagonal W3 as a vector of gains; a dynamic W3 is refused (the observer and
+        the realized loops need a static one)."""
+        gains = []
+        for k, (num, den) in enumerate(self.weights["W3"]):
+            if len(num) != 1 or len(den) != 1:
+                raise ConfigError(f"{self.path}: weights.W3[{k}]: the disturbance observer and the realized loops "
+                                  f"need a static W3, got {num}/{den}")
+            gains.append(num[0] / den[0])
+        return np.array(gains, dtype=float)
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def load_global_config(path: str | Path = "config/config.yaml") -> GlobalConfig:
+    """Load and validate the global configuration file."""
+    path = Path(path)
+    return global_config_from_dict(_read_yaml(path), path)
+
+
+def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") -> GlobalConfig:
+    """Validate an already parsed global config (e.g. Snakemake's ``config``)."""
+    path = Path(path)
+    _validate_schema(raw, "config.schema.yaml", path)
+    root = path.resolve().parent.parent if path.resolve().parent.name == "config" else Path.cwd()
+    return GlobalConfig(
+        path=path,
+        systems_dir=_resolve(root, raw["systems_dir"]),
+        results_dir=_resolve(root, raw["results_dir"]),
+        examples_dir=_resolve(root, raw["examples_dir"]) if raw.get("examples_dir") else None,
+        embedding=EmbeddingSettings(**raw["embedding"]),
+        synthesis=SynthesisSettings(**raw["synthesis"]),
+        analysis=AnalysisSettings(**raw["analysis"]),
+        simulation=SimulationSettings(**raw["simulation"]),
+        metrics=MetricsSettings(**raw["metrics"]),
+        incremental_gain=GainSettings(**(raw["incremental_gain"] | {
+            "systems": tuple(raw["incremental_gain"]["systems"]),
+            "operating_grid": tuple(raw["incremental_gain"]["operating_grid"])})),
+        sweep=SweepSettings(systems=tuple(raw["sweep"]["systems"]), scenario=raw["sweep"]["scenario"],
+                            disturbance_factors=FactorRange(**raw["sweep"]["disturbance_factors"]),
+                            reference_factors=FactorRange(**raw["sweep"]["reference_factors"]),
+                            points_per_job=raw["sweep"]["points_per_job"]),
+        raw=raw,
+    )
+
+
+def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
+    """Load every ``*.yaml`` system file of ``systems_dir``, sorted by name."""
+    systems_dir = Path(systems_dir)
+    if not systems_dir.is_dir():
+        raise ConfigError(f"{systems_dir}: the systems folder does not exist")
+    files = sorted(systems_dir.glob("*.yaml"))
+    if not files:
+        raise ConfigError(f"{systems_dir}: no system files (*.yaml) found")
+    return {spec.name: spec for spec in map(load_system, files)}
+
+
+def check_gain_systems(gain: GainSettings, specs: dict[str, SystemSpec]) -> None:
+    """The measured systems exist and have an ``incremental_gain`` section."""
+    for name in gain.systems:
+        if name not in specs:
+            raise ConfigError(f"config.yaml: incremental_gain.systems: no system {name!r} (have {sorted(specs)})")
+        if specs[name].incremental_gain is None:
+            raise ConfigError(f"{specs[name].path}: incremental_gain: missing (listed in config.yaml "
+                              f"incremental_gain.systems); give horizon, reference, disturbance, bandwidth")
+
+
+def check_sweep(sweep: SweepSettings, specs: dict[str, SystemSpec], only: str | None = None) -> None:
+    """The sweep's systems (or just ``only``, which must be one of them) exist and have its scenario."""
+    if only is not None and only not in sweep.systems:
+        raise ConfigError(f"config.yaml: sweep.systems: {only!r} is not swept (sweep.systems = {list(sweep.systems)})")
+    for name in [only] if only is not None else sweep.systems:
+        if name not in specs:
+            raise ConfigError(f"config.yaml: sweep.systems: no system {name!r} (have {sorted(specs)})")
+        if sweep.scenario not in specs[name].scenarios:
+            raise ConfigError(f"config.yaml: sweep.scenario: system {name!r} has no scenario {sweep.scenario!r}")
+
+
+def load_system(path: str | Path) -> SystemSpec:
+    """Load and validate one system file (schema, then names, expressions and intervals)."""
+    path = Path(path)
+    raw = _read_yaml(path)
+    _validate_schema(raw, "system.schema.yaml", path)
+    return _build_system(path, raw)
+
+
+# --------------------------------------------------------------------------- internals
+
+
+def _resolve(root: Path, value: str) -> Path:
+    p = Path(value)
+    return p if p.is_absolute() else root / p
+
+
+def _read_yaml(path: Path) -> dict:
+    if not path.is_file():
+        raise ConfigError(f"{path}: file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        problem = getattr(err, "problem", None) or str(err)
+        raise ConfigError(f"{path}: not valid YAML{where}: {problem}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
+@cache
+def _schema(name: str) -> dict:
+    return yaml.safe_load((SCHEMA_DIR / name).read_text())
+
+
+def _validate_schema(data: dict, schema_name: str, path: Path) -> None:
+    validator = jsonschema.Draft202012Validator(_schema(schema_name))
+    errors = sorted(validator.iter_errors(data), key=lambda e: (list(map(str, e.absolute_path)), e.message))
+    if errors:
+        lines = [f"{_key(e.absolute_path) or '(top level)'}: {_schema_message(e)}" for e in errors]
+        raise ConfigError(f"{path}: " + ("\n  ".join(lines) if len(lines) == 1 else "\n  " + "\n  ".join(lines)))
+
+
+def _schema_message(error: jsonschema.ValidationError) -> str:
+    if error.validator == "additionalProperties":
+        allowed = sorted(error.schema.get("properties", {}))
+        hint = f" (allowed keys: {', '.join(allowed)})" if allowed else ""
+        return error.message.replace("Additional properties are not allowed", "unknown key") + hint
+    if error.validator == "oneOf" and "$defs" not in str(error.schema):
+        return f"{error.instance!r} is not a number or an expression string"
+    return error.message
+
+
+def _key(path) -> str:
+    return ".".join(str(p) for p in path)
+
+
+class _Checker:
+    """Collects the context (file, key) for semantic errors of one system file."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, key: str, message: str) -> ConfigError:
+        return ConfigError(f"{self.path}: {key}: {message}")
+
+    def expr(self, key: str, text, names) -> sp.Expr:
+        try:
+            return parse_expression(text, names)
+        except ExpressionError as err:
+            raise self.fail(key, str(err)) from None
+
+    def constant(self, key: str, text, names) -> sp.Expr:
+        value = self.expr(key, text, names)
+        if value.free_symbols or not value.is_real:
+            raise self.fail(key, f"{text!r} must be a constant real number")
+        return value
+
+    def number(self, key: str, text, names) -> float:
+        return float(self.constant(key, text, names))
+
+    def interval(self, key: str, pair, names, strict: bool = False) -> tuple[float, float]:
+        lo, hi = (self.number(f"{key}[{i}]", v, names) for i, v in enumerate(pair))
+        if lo > hi or (strict and lo == hi):
+            raise self.fail(key, f"min {lo:g} > max {hi:g}" if lo > hi else f"empty interval [{lo:g}, {hi:g}]")
+        return lo, hi
+
+    def tf(self, key: str, text, names):
+        try:
+            num, den = parse_transfer_function(text, names)
+        except ExpressionError as err:
+            raise self.fail(key, str(err)) from None
+        return tuple(num), tuple(den)
+
+
+def _build_system(path: Path, raw: dict) -> SystemSpec:
+    check = _Checker(path)
+    if raw["name"] != path.stem:
+        raise check.fail("name", f"{raw['name']!r} must equal the file name {path.stem!r}")
+
+    parameters: dict[str, sp.Expr] = {}
+    for key, value in raw["parameters"].items():
+        parameters[key] = check.constant(f"parameters.{key}", value, parameters)
+
+    state_names = list(raw["states"])
+    input_names = [item["name"] for item in raw["inputs"]]
+    _check_unique(check, state_names, input_names, parameters)
+    states = tuple(sp.Symbol(n, real=True) for n in state_names)
+    inputs = tuple(sp.Symbol(n, real=True) for n in input_names)
+    state_scope = {**parameters, **dict(zip(state_names, states))}
+    plant_scope = {**state_scope, **dict(zip(input_names, inputs))}
+    output_names = [item["name"] for item in raw["outputs"]]
+    if len(set(output_names)) != len(output_names):
+        raise check.fail("outputs", f"output names must be unique, got {output_names}")
+
+    missing = [n for n in state_names if n not in raw["dynamics"]]
+    extra = [n for n in raw["dynamics"] if n not in state_names]
+    if missing or extra:
+        raise check.fail("dynamics", _mismatch("states", missing, extra))
+    dynamics = tuple(check.expr(f"dynamics.{n}", raw["dynamics"][n], plant_scope) for n in state_names)
+    outputs = tuple(check.expr(f"outputs[{k}].expression", item["expression"], state_scope)
+                    for k, item in enumerate(raw["outputs"]))
+
+    missing = [n for n in state_names if n not in raw["state_region"]]
+    extra = [n for n in raw["state_region"] if n not in state_names]
+    if missing or extra:
+        raise check.fail("state_region", _mismatch("states", missing, extra))
+    region = {n: check.interval(f"state_region.{n}", raw["state_region"][n], parameters, strict=True)
+              for n in state_names}
+
+    embeddings = {}
+    for kind in ("standard", "incremental"):
+        spec = raw["embedding"][kind]
+        key = f"embedding.{kind}"
+        names = list(spec["scheduling"])
+        clash = [n for n in names if n in plant_scope]
+        if clash:
+            raise check.fail(f"{key}.scheduling", f"scheduling names {clash} clash with states, input or parameters")
+        missing = [n for n in names if n not in spec["range"]]
+        extra = [n for n in spec["range"] if n not in names]
+        if missing or extra:
+            raise check.fail(f"{key}.range", _mismatch("scheduling variables", missing, extra))
+        scheduling = {n: check.expr(f"{key}.scheduling.{n}", spec["scheduling"][n], state_scope) for n in names}
+        for n, expr in scheduling.items():
+            if not expr.free_symbols & set(states):
+                raise check.fail(f"{key}.scheduling.{n}", "the scheduling map must depend on the states")
+        ranges = {n: check.interval(f"{key}.range.{n}", spec["range"][n], parameters) for n in names}
+        embeddings[kind] = EmbeddingSpec(kind=kind, scheduling=scheduling, range=ranges)
+
+    channels = {"W1": len(outputs), "M": len(outputs), "W2": len(inputs), "W3": len(inputs)}
+    weights = {w: _per_channel(check, f"weights.{w}", raw["weights"][w], channels[w], check.tf, parameters,
+                               "outputs" if w in ("W1", "M") else "inputs")
+               for w in raw["weights"]}
+    scenarios = {name: _scenario(check, name, sc, parameters, len(outputs), len(inputs))
+                 for name, sc in raw["scenarios"].items()}
+
+    return SystemSpec(
+        name=raw["name"],
+        title=raw.get("title", raw["name"]),
+        path=path,
+        parameters={k: float(v) for k, v in parameters.items()},
+        state_symbols=states,
+        state_units={n: raw["states"][n].get("unit", "") for n in state_names},
+        input_symbols=inputs,
+        input_units=tuple(item.get("unit", "") for item in raw["inputs"]),
+        outputs=outputs,
+        output_names=tuple(output_names),
+        output_units=tuple(item.get("unit", "") for item in raw["outputs"]),
+        dynamics=dynamics,
+        state_region=region,
+        allow_range_excess=bool(raw.get("allow_range_excess", False)),
+        embeddings=embeddings,
+        weights=weights,
+        observer_decay_rate=float(raw["observer"]["decay_rate"]),
+        targets=dict(raw["targets"]["gamma"]),
+        scenarios=scenarios,
+        raw=raw,
+        incremental_gain=_gain_excitation(check, raw.get("incremental_gain"), parameters),
+    )
+
+
+def _gain_excitation(check: _Checker, raw: dict | None, parameters) -> GainExcitation | None:
+    if raw is None:
+        return None
+    key = "incremental_gain"
+    return GainExcitation(
+        horizon=float(raw["horizon"]),
+        operating_point=check.number(f"{key}.operating_point", raw.get("operating_point", 0), parameters),
+        reference=check.interval(f"{key}.reference", raw["reference"], parameters, strict=True),
+        disturbance=check.interval(f"{key}.disturbance", raw["disturbance"], parameters, strict=True),
+        bandwidth=float(raw["bandwidth"]),
+    )
+
+
+def _per_channel(check: _Checker, key: str, value, count: int, convert, parameters, what: str) -> tuple:
+    """One converted value per channel: a list of ``count`` entries, or one entry for all."""
+    if not isinstance(value, list):
+        return (convert(key, value, parameters),) * count
+    if len(value) != count:
+        raise check.fail(key, f"expected one entry per {what[:-1]} ({count} {what}), got {len(value)}; "
+                              "or give one value for all")
+    return tuple(convert(f"{key}[{k}]", v, parameters) for k, v in enumerate(value))
+
+
+def _levels(check: _Checker, key: str, value, count: int, parameters) -> tuple[float, ...]:
+    """Reference levels (one per output): a list, or a number for a single output."""
+    if not isinstance(value, list) and count != 1:
+        raise check.fail(key, f"give a list of {count} levels, one per output")
+    return _per_channel(check, key, value, count, check.number, parameters, "outputs")
+
+
+def _scenario(check: _Checker, name: str, raw: dict, parameters, n_outputs: int, n_inputs: int) -> ScenarioSpec:
+    key = f"scenarios.{name}"
+    horizon = float(raw["horizon"])
+    reference = tuple(
+        (check.number(f"{key}.reference[{i}][0]", t, parameters),
+         _levels(check, f"{key}.reference[{i}][1]", v, n_outputs, parameters))
+        for i, (t, v) in enumerate(raw["reference"])
+    )
+    times = [t for t, _ in reference]
+    if times[0] != 0:
+        raise check.fail(f"{key}.reference", f"the first step must be at t = 0, got {times[0]:g}")
+    if any(b <= a for a, b in zip(times, times[1:])):
+        raise check.fail(f"{key}.reference", f"step times must increase strictly, got {times}")
+    if times[-1] >= horizon:
+        raise check.fail(f"{key}.reference", f"last step at t = {times[-1]:g} is not before the horizon {horizon:g}")
+    prefilter = check.tf(f"{key}.prefilter", raw["prefilter"], parameters) if "prefilter" in raw else None
+    saturation = None
+    if "saturation" in raw:
+        saturation = _per_channel(check, f"{key}.saturation", raw["saturation"], n_inputs,
+                                  lambda _k, v, _p: float(v), parameters, "inputs")
+    return ScenarioSpec(
+        name=name,
+        horizon=horizon,
+        reference=reference,
+        disturbance=_per_channel(check, f"{key}.disturbance", raw["disturbance"], n_inputs, check.number,
+                                 parameters, "inputs"),
+        saturation=saturation,
+        prefilter=prefilter,
+        observer=raw.get("observer", "estimated"),
+    )
+
+
+def _check_unique(check: _Checker, states, inputs, parameters) -> None:
+    seen: dict[str, str] = {}
+    for role, names in (("parameter", parameters), ("state", states), ("input", inputs)):
+        for n in names:
+            if n in seen:
+                raise check.fail(role + "s", f"name {n!r} is both {_article(seen[n])} and {_article(role)}")
+            seen[n] = role
+    if "s" in seen:
+        raise check.fail(seen["s"] + "s", "the name 's' is reserved for the Laplace variable of the weights")
+
+
+def _article(word: str) -> str:
+    return f"{'an' if word[0] in 'aeiou' else 'a'} {word}"
+
+
+def _mismatch(what: str, missing, extra) -> str:
+    parts = []
+    if missing:
+        parts.append(f"missing {what} {missing}")
+    if extra:
+        parts.append(f"unknown {what} {extra}")
+    return "; ".join(parts)

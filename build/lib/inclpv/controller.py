@@ -1,0 +1,96 @@
+"""The LPV controller of the synthesis stage, affine in the scheduling variables
+(eq. (incrContr)): a light module, so that realization and simulation need no solver."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["LPVController", "CONTROLLER_ARRAYS"]
+
+#: Controller arrays in the artifact (design.md section 5), plus the affine coefficients.
+CONTROLLER_ARRAYS = ("vertices", "Ak", "Bk", "Ck", "Dk", "Ak0", "Akp", "Bk0", "Bkp", "Ck0", "Ckp", "Dk0", "Dkp")
+
+
+@dataclass(frozen=True)
+class LPVController:
+    """Affine LPV controller ``dxk = Ak(p) xk + Bk(p) uk``, ``yk = Ck(p) xk + Dk(p) uk``
+    (eq. (incrContr)), input ytilde, output u. ``Ak(p) = Ak0 + sum_i p_i Akp[i]``; ``Ak``
+    etc. are the matrices at ``vertices``."""
+
+    vertices: np.ndarray
+    Ak0: np.ndarray
+    Akp: np.ndarray
+    Bk0: np.ndarray
+    Bkp: np.ndarray
+    Ck0: np.ndarray
+    Ckp: np.ndarray
+    Dk0: np.ndarray
+    Dkp: np.ndarray
+
+    def matrices(self, p):
+        """``(Ak, Bk, Ck, Dk)`` at a point p (or a stack of points, shape ``(..., n_p)``)."""
+        p = np.asarray(p, dtype=float)
+        if p.ndim == 1:  # one point (inside an integrator's right-hand side): no tensordot overhead
+            out = [self.Ak0.copy(), self.Bk0.copy(), self.Ck0.copy(), self.Dk0.copy()]
+            for i, value in enumerate(p.tolist()):
+                for m, slope in zip(out, (self.Akp, self.Bkp, self.Ckp, self.Dkp)):
+                    m += value * slope[i]
+            return tuple(out)
+        return tuple(base + np.tensordot(p, slope, axes=([-1], [0]))
+                     for base, slope in ((self.Ak0, self.Akp), (self.Bk0, self.Bkp),
+                                         (self.Ck0, self.Ckp), (self.Dk0, self.Dkp)))
+
+    @property
+    def n_states(self) -> int:
+        return self.Ak0.shape[0]
+
+    @property
+    def n_inputs(self) -> int:
+        """Controller inputs (the measured ytilde, one per plant output)."""
+        return self.Bk0.shape[1]
+
+    @property
+    def n_outputs(self) -> int:
+        """Controller outputs (u, one per plant input)."""
+        return self.Ck0.shape[0]
+
+    @property
+    def Ak(self):
+        return self.matrices(self.vertices)[0]
+
+    @property
+    def Bk(self):
+        return self.matrices(self.vertices)[1]
+
+    @property
+    def Ck(self):
+        return self.matrices(self.vertices)[2]
+
+    @property
+    def Dk(self):
+        return self.matrices(self.vertices)[3]
+
+    def at(self, p):
+        """The frozen controller at p as a python-control ``StateSpace`` (input ytilde, output u)."""
+        import control as ct
+
+        from .signals import columns
+
+        A, B, C, D = self.matrices(p)
+        return ct.ss(A, B, C, D, inputs=columns("ytilde", self.n_inputs), outputs=columns("u", self.n_outputs),
+                     name="K")
+
+    def vertex_systems(self) -> list:
+        return [self.at(v) for v in self.vertices]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {name: getattr(self, name) for name in CONTROLLER_ARRAYS}
+
+    @classmethod
+    def from_arrays(cls, arrays) -> "LPVController":
+        names = ("vertices", "Ak0", "Akp", "Bk0", "Bkp", "Ck0", "Ckp", "Dk0", "Dkp")
+        return cls(**{n: np.asarray(arrays[n], dtype=float) for n in names})
+
+

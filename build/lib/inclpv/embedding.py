@@ -1,0 +1,408 @@
+"""LPV embeddings of a nonlinear plant (paper Section IV-C, Definition 3, and Section V).
+
+Two kinds, both affine in the scheduling variables ``p = psi(x)``:
+
+* ``incremental`` (differential embedding, eq. (genplantincrLPV)):
+  ``df/dx (x) = A(psi(x))`` with ``A(p) = A0 + sum_i p_i A_i``;
+* ``standard`` (primal embedding, e.g. eq. (duffLPV)): ``f(x) = A_s(psi_s(x)) x``.
+
+The coefficient matrices are *found*, not typed in: a least-squares fit over samples of
+the state region, then verified symbolically (sympy) and numerically on fresh samples.
+A scheduling map that does not make the target affine is refused, naming the entry.
+
+:class:`PathScheduling` gives the path-integrated scheduling of Corollary 1,
+``rho(x, x*) = int_0^1 psi(x* + lambda (x - x*)) dlambda``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+from scipy.integrate import quad
+from scipy.optimize import minimize
+
+from .config import EmbeddingSettings, SystemSpec
+from .errors import InclpvError
+from .systems import NonlinearPlant, vectorize
+
+__all__ = ["EmbeddingError", "LPVModel", "derive_embedding", "box_vertices", "PathScheduling"]
+
+
+class EmbeddingError(InclpvError, ValueError):
+    """A scheduling map does not give a valid affine LPV embedding."""
+
+
+def box_vertices(lower, upper) -> np.ndarray:
+    """The ``2**n_p`` corners of the box ``[lower, upper]`` (rows), first coordinate slowest.
+
+    Degenerate intervals (``lower == upper``) contribute one point, so a single-point P
+    has one vertex.
+    """
+    axes = [(lo,) if lo == hi else (lo, hi) for lo, hi in zip(lower, upper)]
+    return np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(axes))
+
+
+@dataclass(frozen=True)
+class LPVModel:
+    """An affine LPV embedding ``dx/dt = A(p) x + B u``, ``y = C x`` on the box P.
+
+    ``A(p) = A0 + sum_i p_i A[i]``, ``p = psi(x)``. For ``kind == "incremental"`` this
+    represents the differential form (``A(psi(x)) = df/dx``), for ``"standard"`` the
+    primal form (``A(psi(x)) x = f(x)``).
+    """
+
+    system: str
+    kind: str
+    state_names: tuple[str, ...]
+    scheduling_names: tuple[str, ...]
+    psi: tuple[sp.Expr, ...]
+    A0: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    range_min: np.ndarray
+    range_max: np.ndarray
+    attained_min: np.ndarray
+    attained_max: np.ndarray
+    verification: dict = field(default_factory=dict)
+
+    @property
+    def n_p(self) -> int:
+        return len(self.scheduling_names)
+
+    @property
+    def range_covered(self) -> bool:
+        """Whether psi(X_p) lies inside P (to a relative tolerance of 1e-9)."""
+        tol = 1e-9 * (1 + np.maximum(abs(self.range_min), abs(self.range_max)))
+        return bool(np.all(self.attained_min >= self.range_min - tol) and np.all(self.attained_max <= self.range_max + tol))
+
+    def state_matrix(self, p) -> np.ndarray:
+        """``A(p)`` for one point ``p`` (length n_p) or a stack ``(..., n_p)``."""
+        p = np.asarray(p, dtype=float)
+        return self.A0 + np.tensordot(p, self.A, axes=([-1], [0]))
+
+    def vertices(self) -> np.ndarray:
+        """The vertices of P, shape ``(n_v, n_p)``."""
+        return box_vertices(self.range_min, self.range_max)
+
+    def scheduling(self, states) -> np.ndarray:
+        """``psi(x)`` for states of shape ``(..., n)``; returns ``(..., n_p)``."""
+        return vectorize(self.psi, [sp.Symbol(n, real=True) for n in self.state_names])(states)
+
+
+# --------------------------------------------------------------------------- derivation
+
+
+def derive_embedding(plant: NonlinearPlant, kind: str, settings: EmbeddingSettings) -> LPVModel:
+    """Find and verify the affine LPV embedding of ``kind`` for ``plant``.
+
+    Raises
+    ------
+    EmbeddingError
+        If the scheduling variables are affinely dependent, if the Jacobian (incremental)
+        or the dynamics (standard) are not affine in them, or if psi(X_p) leaves P
+        without ``allow_range_excess``.
+    """
+    spec = plant.spec
+    emb = spec.embeddings[kind]
+    symbols = spec.state_symbols
+    psi = tuple(emb.scheduling.values())
+    psi_fn = vectorize(psi, symbols)
+    rng = np.random.default_rng(settings.seed)
+    fit_states = _sample_states(spec, settings.verify_samples, rng)
+    check_states = _sample_states(spec, settings.verify_samples, rng)
+
+    if kind == "incremental":
+        A0, A, fitted = _fit_differential(plant, psi_fn, fit_states, emb.names)
+    elif kind == "standard":
+        A0, A, fitted = _fit_primal(plant, psi_fn, fit_states, emb.names)
+    else:
+        raise ValueError(f"unknown kind {kind!r}")
+
+    max_residual = _verify_numerically(plant, kind, psi_fn, A0, A, check_states, settings.verify_tolerance)
+    symbolic = _verify_symbolically(plant, kind, psi, A0, A)
+    lo = np.array([emb.range[n][0] for n in emb.names])
+    hi = np.array([emb.range[n][1] for n in emb.names])
+    att_lo, att_hi = _attained_range(spec, psi, settings.range_grid)
+    model = LPVModel(
+        system=spec.name,
+        kind=kind,
+        state_names=spec.states,
+        scheduling_names=emb.names,
+        psi=psi,
+        A0=A0,
+        A=A,
+        B=plant.B.copy(),
+        C=plant.C.copy(),
+        range_min=lo,
+        range_max=hi,
+        attained_min=att_lo,
+        attained_max=att_hi,
+        verification={
+            "fit_samples": len(fit_states),
+            "check_samples": len(check_states),
+            "max_residual": max_residual,
+            "tolerance": settings.verify_tolerance,
+            "symbolic": symbolic,
+            "fitted_entries": fitted,
+        },
+    )
+    if not model.range_covered:
+        message = (
+            f"{spec.name} ({kind}): psi(X_p) is not inside P: "
+            + "; ".join(
+                f"{n} attains [{a:.6g}, {b:.6g}], P = [{c:.6g}, {d:.6g}]"
+                for n, a, b, c, d in zip(emb.names, att_lo, att_hi, lo, hi)
+            )
+        )
+        if not spec.allow_range_excess:
+            raise EmbeddingError(message + " (shrink state_region, widen the range, or set allow_range_excess)")
+        warnings.warn(message + " (allowed by allow_range_excess)", stacklevel=2)
+    return model
+
+
+def _sample_states(spec: SystemSpec, n: int, rng) -> np.ndarray:
+    """Uniform samples of the state region plus its corners and the points with zeros."""
+    lo = np.array([spec.state_region[s][0] for s in spec.states])
+    hi = np.array([spec.state_region[s][1] for s in spec.states])
+    random = lo + (hi - lo) * rng.random((n, len(lo)))
+    special_axes = [sorted({a, b, *([0.0] if a <= 0 <= b else [])}) for a, b in zip(lo, hi)]
+    special = np.array(list(itertools.product(*special_axes)), dtype=float)
+    return np.vstack([random, special])
+
+
+def _rank_or_fail(features: np.ndarray, what: str, system: str) -> None:
+    scale = np.linalg.norm(features, axis=0)
+    scale[scale == 0] = 1.0
+    s = np.linalg.svd(features / scale, compute_uv=False)
+    if s[-1] < 1e-9 * s[0]:
+        raise EmbeddingError(f"{system}: {what}")
+
+
+def _least_squares(features: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Least squares with one step of iterative refinement, tiny coefficients set to 0."""
+    coef = np.linalg.lstsq(features, target, rcond=None)[0]
+    coef += np.linalg.lstsq(features, target - features @ coef, rcond=None)[0]
+    coef[np.abs(coef) < 1e-12 * max(1.0, np.abs(coef).max())] = 0.0
+    return coef
+
+
+def _fit_differential(plant, psi_fn, X, names):
+    """Fit ``df/dx = A0 + sum p_i A_i`` entrywise by least squares on ``[1, psi(x)]``."""
+    n, n_p = plant.n_states, len(names)
+    features = np.hstack([np.ones((len(X), 1)), psi_fn(X)])
+    _rank_or_fail(features, f"the scheduling variables {list(names)} are constant or affinely dependent "
+                  "on the state region", plant.spec.name)
+    target = vectorize(list(plant.jacobian), plant.spec.state_symbols)(X)  # (N, n*n)
+    coef = _least_squares(features, target)       # (1+n_p, n*n)
+    A0 = coef[0].reshape(n, n)
+    A = coef[1:].reshape(n_p, n, n)
+    return A0, A, int(np.count_nonzero(np.abs(coef[1:]).sum(axis=0)))
+
+
+def _fit_primal(plant, psi_fn, X, names):
+    """Fit ``f(x) = (A0 + sum p_i A_i) x`` row by row on the features ``[x, p_i x]``."""
+    n, n_p = plant.n_states, len(names)
+    P = psi_fn(X)
+    features = np.hstack([X] + [P[:, [i]] * X for i in range(n_p)])  # (N, n(1+n_p))
+    _rank_or_fail(features, "the standard embedding f(x) = A_s(p) x is not unique for the scheduling "
+                  f"variables {list(names)} (the features x_k, p_i x_k are linearly dependent)", plant.spec.name)
+    target = plant.f(X)  # u = 0: the drift
+    coef = _least_squares(features, target)  # (n(1+n_p), n)
+    blocks = coef.T.reshape(n, 1 + n_p, n)  # row j, block i, column k
+    A0 = blocks[:, 0, :]
+    A = np.transpose(blocks[:, 1:, :], (1, 0, 2))
+    return A0, A, int(np.count_nonzero(A))
+
+
+def _verify_numerically(plant, kind, psi_fn, A0, A, X, tol) -> float:
+    spec = plant.spec
+    A_of_x = A0 + np.einsum("ni,ijk->njk", psi_fn(X), A)
+    if kind == "incremental":
+        target = vectorize(list(plant.jacobian), spec.state_symbols)(X).reshape(len(X), *A0.shape)
+        got = A_of_x
+        labels = [[f"d f_{a}/d {b} = {plant.jacobian[i, j]}" for j, b in enumerate(spec.states)]
+                  for i, a in enumerate(spec.states)]
+    else:
+        target = plant.f(X)[..., None]
+        got = A_of_x @ X[..., None]
+        labels = [[f"f_{a} = {plant.drift[i]}"] for i, a in enumerate(spec.states)]
+    scale = 1.0 + np.abs(target).max(axis=0)
+    residual = np.abs(got - target).max(axis=0) / scale
+    worst = np.unravel_index(np.argmax(residual), residual.shape)
+    if not np.isfinite(residual).all() or residual[worst] > tol:
+        label = labels[worst[0]][worst[1]]
+        psi_text = ", ".join(f"{n} = {e}" for n, e in zip(spec.embeddings[kind].names, spec.embeddings[kind].scheduling.values()))
+        form = "A(p)" if kind == "incremental" else "A_s(p) x"
+        raise EmbeddingError(
+            f"{spec.name} ({kind}): {label} is not {form} affine in the scheduling variables ({psi_text}): "
+            f"relative residual {residual[worst]:.3g} > {tol:g}"
+        )
+    return float(residual.max())
+
+
+def _verify_symbolically(plant, kind, psi, A0, A) -> bool:
+    """Whether sympy proves the embedding identity exactly (up to float round-off of the
+    fitted coefficients). ``False`` means *not proven*, the numerical check decides."""
+    x = sp.Matrix(plant.spec.state_symbols)
+    A_sym = sp.Matrix(A0) + sum((sp.Matrix(A[i]) * psi[i] for i in range(len(psi))), sp.zeros(*A0.shape))
+    residual = A_sym - plant.jacobian if kind == "incremental" else A_sym * x - plant.drift
+    return all(_is_zero(entry) for entry in residual)
+
+
+def _is_zero(expr: sp.Expr, eps: float = 1e-10) -> bool:
+    """Whether sympy can show ``expr == 0`` on each branch of its (exclusive) Piecewise
+    form, using each branch's condition and ``sinc(a) = sin(a)/a`` (a.e.)."""
+    expr = expr.replace(sp.sinc, lambda a: sp.sin(a) / a)
+    expr = sp.piecewise_exclusive(sp.piecewise_fold(sp.expand(expr)))
+    branches = expr.args if isinstance(expr, sp.Piecewise) else [(expr, sp.true)]
+    for branch, condition in branches:
+        branch = sp.expand(branch)
+        branch = branch.xreplace({f: 0 for f in branch.atoms(sp.Float) if abs(f) < eps})
+        for fact in condition.args if isinstance(condition, sp.And) else [condition]:
+            if fact is not sp.true:
+                branch = sp.refine(branch, fact)
+        if branch != 0 and sp.simplify(branch) != 0:
+            return False
+    return True
+
+
+def _attained_range(spec: SystemSpec, psi, grid_points: int):
+    """Min and max of each psi_i over the state region: a grid, refined by L-BFGS-B."""
+    lows, highs = [], []
+    for expr in psi:
+        deps = [s for s in spec.state_symbols if s in expr.free_symbols]
+        bounds = [spec.state_region[str(s)] for s in deps]
+        per_axis = max(11, int(round(grid_points ** (1 / len(deps)))))
+        axes = [np.linspace(a, b, per_axis) for a, b in bounds]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(deps))
+        fn = vectorize([expr], deps)
+        values = fn(grid)[:, 0]
+        finite = np.isfinite(values)
+        extremes = []
+        for sign in (1.0, -1.0):
+            start = grid[finite][np.argmin(sign * values[finite])]
+            res = minimize(lambda z: sign * fn(z)[0], start, method="L-BFGS-B", bounds=bounds)
+            extremes.append(min(sign * values[finite].min(), float(res.fun)) * sign)
+        lows.append(extremes[0])
+        highs.append(extremes[1])
+    return np.array(lows), np.array(highs)
+
+
+# --------------------------------------------------------------------------- path integral
+
+
+class PathScheduling:
+    """Path-integrated scheduling ``rho(x, x*) = int_0^1 psi(x* + l (x - x*)) dl`` (Cor. 1).
+
+    Per scheduling variable the most accurate available form is used:
+
+    * ``polynomial``: psi is a polynomial, the integral is expanded exactly by sympy;
+    * ``divided_difference``: psi depends on one state x_j and has an antiderivative G,
+      ``rho = (G(x_j) - G(x*_j)) / (x_j - x*_j)``, with Gauss-Legendre quadrature where
+      ``|x_j - x*_j|`` is small, so there is no cancellation as x -> x*;
+    * ``quadrature``: Gauss-Legendre quadrature with ``nodes`` points.
+
+    Call with states of shape ``(..., n)``; returns ``(..., n_p)``.
+    """
+
+    SMALL = 1e-3
+
+    def __init__(self, state_symbols, psi, nodes: int = 16):
+        self.symbols = tuple(state_symbols)
+        self.psi = tuple(psi)
+        self.nodes, self.weights = np.polynomial.legendre.leggauss(nodes)
+        self.nodes = (self.nodes + 1) / 2
+        self.weights = self.weights / 2
+        self._psi_fn = vectorize(self.psi, self.symbols)
+        self.methods: list[str] = []
+        self._forms = [self._closed_form(expr) for expr in self.psi]
+
+    def __call__(self, x, x_star) -> np.ndarray:
+        x, x_star = np.asarray(x, float), np.asarray(x_star, float)
+        if x.ndim == 1 and x_star.ndim == 1 and None not in self._forms:  # one point: no array work
+            return np.array([form(x, x_star, i) for i, form in enumerate(self._forms)], dtype=float)
+        x, x_star = np.broadcast_arrays(x, x_star)
+        quad = None
+        out = []
+        for i, form in enumerate(self._forms):
+            if form is None:
+                quad = self.quadrature(x, x_star) if quad is None else quad
+                out.append(quad[..., i])
+            else:
+                out.append(form(x, x_star, i))
+        return np.stack(out, axis=-1)
+
+    def psi_values(self, states) -> np.ndarray:
+        """``psi(x)`` itself for states of shape ``(..., n)``; returns ``(..., n_p)``."""
+        return self._psi_fn(states)
+
+    def quadrature(self, x, x_star) -> np.ndarray:
+        """Gauss-Legendre quadrature of psi along the straight path, for every variable."""
+        x, x_star = np.broadcast_arrays(np.asarray(x, float), np.asarray(x_star, float))
+        path = x_star[..., None, :] + self.nodes[:, None] * (x - x_star)[..., None, :]
+        return np.tensordot(self._psi_fn(path), self.weights, axes=([-2], [0]))
+
+    def adaptive(self, x, x_star, tol: float = 1e-12) -> np.ndarray:
+        """Reference values by adaptive quadrature (:func:`scipy.integrate.quad`), for checks:
+        accurate also where psi has kinks along the path, but slow (one call per pair)."""
+        x, x_star = (np.atleast_2d(np.asarray(a, float)) for a in np.broadcast_arrays(x, x_star))
+        out = np.empty((len(x), len(self.psi)))
+        for k, (a, b) in enumerate(zip(x, x_star)):
+            for i in range(len(self.psi)):
+                integrand = lambda lam: self._psi_fn(b + lam * (a - b))[i]  # noqa: E731
+                out[k, i] = quad(integrand, 0.0, 1.0, epsabs=tol, epsrel=tol, limit=200)[0]
+        return out
+
+    def _closed_form(self, expr):
+        deps = [s for s in self.symbols if s in expr.free_symbols]
+        if expr.is_polynomial(*self.symbols):
+            self.methods.append("polynomial")
+            lam = sp.Dummy("lambda")
+            stars = [sp.Dummy(f"{s}_star", real=True) for s in self.symbols]
+            path = {s: st + lam * (s - st) for s, st in zip(self.symbols, stars)}
+            integral = sp.expand(sp.integrate(sp.expand(expr.xreplace(path)), (lam, 0, 1)))
+            fn = sp.lambdify([*self.symbols, *stars], integral, modules="numpy")
+            scalar = sp.lambdify([*self.symbols, *stars], integral, modules="math")
+
+            def polynomial(x, xs, i):
+                if x.ndim == 1:  # one point: math, not numpy on 0-d arrays
+                    return scalar(*x.tolist(), *xs.tolist())
+                return np.broadcast_to(fn(*np.moveaxis(x, -1, 0), *np.moveaxis(xs, -1, 0)), x.shape[:-1])
+
+            return polynomial
+        if len(deps) == 1:
+            s = deps[0]
+            antiderivative = sp.integrate(sp.piecewise_fold(expr.rewrite(sp.Piecewise)), s)
+            G = vectorize([antiderivative], [s])
+            if not antiderivative.has(sp.Integral) and self._evaluates(G):
+                j = self.symbols.index(s)
+                self.methods.append("divided_difference")
+                return lambda x, xs, i: self._divided_difference(G, j, x, xs, i)
+        self.methods.append("quadrature")
+        return None
+
+    @staticmethod
+    def _evaluates(G) -> bool:
+        try:
+            return bool(np.all(np.isfinite(G(np.linspace(-3.0, 3.0, 7)[:, None]))))
+        except Exception:  # noqa: BLE001 - any failure means: use quadrature instead
+            return False
+
+    def _divided_difference(self, G, j, x, xs, i):
+        a, b = x[..., j], xs[..., j]
+        delta = a - b
+        small = np.abs(delta) < self.SMALL * (1 + np.abs(a) + np.abs(b))
+        if x.ndim == 1:  # one point (an integrator's right-hand side): no array work
+            if small:
+                return self.quadrature(x, xs)[i]
+            return (G(a[None])[0] - G(b[None])[0]) / delta
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rho = (G(a[..., None])[..., 0] - G(b[..., None])[..., 0]) / delta
+        if np.any(small):
+            rho = np.where(small, self.quadrature(x, xs)[..., i], rho)
+        return rho

@@ -1,0 +1,505 @@
+"""Empirical incremental L2-gain of a closed loop (paper Definition 6, Theorem 7).
+
+Theorem 7 bounds ``||z - z~||_2 <= gamma ||w - w~||_2`` for two generalized disturbances
+``w, w~`` applied to the *same* closed loop ``F_l(P, K)`` from the same initial state, as
+long as the plant state stays where the embedding holds. This module measures that ratio
+on the nonlinear generalized plant of Fig. 4 (plant, W3, the filter M, the weights W1 and
+W2, so ``z = col(z1, z2)`` is the performance output of the synthesis):
+
+* :class:`Signal` / :class:`Excitation`: piecewise-smooth test signals ``w = col(r, d_i)``
+  (steps, ramps, sums of sinusoids) whose breakpoints the integrator is told about;
+* :class:`GeneralizedLoop`: ``F_l(P, K)`` with the standard controller scheduled on
+  ``psi_s(x)``, or the incremental controller of Theorem 4 realized about a *fixed*
+  steady-state trajectory chi* (the equilibrium for ``w* = (r*, 0)``), which is the
+  setting of Theorem 7 (no observer: chi* is known);
+* :func:`measure_pair`: both runs integrated as one ODE with ``int |z - z~|^2`` and
+  ``int |w - w~|^2`` as extra states, and the region check along the path between them;
+* :func:`random_pairs` and :func:`worst_case_search`: seeded random pairs of four
+  families and a Nelder-Mead search over a low-dimensional change of the best pair.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .errors import InclpvError
+from .realization import IncrementalController, LTIFilter, StandardController
+from .simulation import state_layout
+
+__all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "measure_pair", "random_pairs",
+           "worst_case_search", "measure_incremental_gain", "build_generalized_loop", "FAMILIES"]
+
+#: Random pair families: a change of w added at a random time (step, ramp, band-limited
+#: noise), a constant disturbance offset, and a pair whose first run is w = w* from chi*
+#: (the comparison Theorem 4's path integral is built on).
+FAMILIES = ("step", "ramp", "noise", "offset", "steady_state")
+
+
+class GainError(InclpvError, RuntimeError):
+    """The closed loop has no rest state, or the integrator failed on a pair."""
+
+
+# --------------------------------------------------------------------------- signals
+
+
+@dataclass(frozen=True)
+class Signal:
+    """``s(t) = sum steps + sum ramps + sum sines``: steps ``(t_k, height)``, ramps
+    ``(t_start, t_end, height)`` (linear from 0 to height), sines ``(amplitude, omega, phase)``."""
+
+    steps: tuple = ()
+    ramps: tuple = ()
+    sines: tuple = ()
+
+    def __add__(self, other: "Signal") -> "Signal":
+        return Signal(self.steps + other.steps, self.ramps + other.ramps, self.sines + other.sines)
+
+    def scaled(self, k: float) -> "Signal":
+        return Signal(tuple((t, k * h) for t, h in self.steps), tuple((a, b, k * h) for a, b, h in self.ramps),
+                      tuple((k * a, w, p) for a, w, p in self.sines))
+
+    def breakpoints(self) -> set[float]:
+        return {t for t, _ in self.steps} | {t for a, b, _ in self.ramps for t in (a, b)}
+
+    def __call__(self, t: float, t_segment: float) -> float:
+        """The value at ``t`` inside the integration segment that contains ``t_segment``
+        (steps switch at segment boundaries only, never inside a solver step)."""
+        value = sum(h for tk, h in self.steps if tk <= t_segment)
+        for a, b, h in self.ramps:
+            value += h * min(1.0, max(0.0, (t - a) / (b - a)))
+        for amp, omega, phase in self.sines:
+            value += amp * math.sin(omega * t + phase)
+        return value
+
+    def to_dict(self) -> dict:
+        return {"steps": [list(s) for s in self.steps], "ramps": [list(r) for r in self.ramps],
+                "sines": [list(s) for s in self.sines]}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Signal":
+        return cls(*(tuple(tuple(float(v) for v in item) for item in data[k]) for k in ("steps", "ramps", "sines")))
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """A generalized disturbance ``w = col(r, d_i)``."""
+
+    r: Signal = field(default_factory=Signal)
+    d: Signal = field(default_factory=Signal)
+
+    def __add__(self, other: "Excitation") -> "Excitation":
+        return Excitation(self.r + other.r, self.d + other.d)
+
+    def scaled(self, kr: float, kd: float) -> "Excitation":
+        return Excitation(self.r.scaled(kr), self.d.scaled(kd))
+
+    def breakpoints(self) -> set[float]:
+        return self.r.breakpoints() | self.d.breakpoints()
+
+    def __call__(self, t: float, t_segment: float) -> tuple[float, float]:
+        return self.r(t, t_segment), self.d(t, t_segment)
+
+    def to_json(self) -> str:
+        return json.dumps({"r": self.r.to_dict(), "d": self.d.to_dict()}, sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> "Excitation":
+        data = json.loads(text)
+        return cls(Signal.from_dict(data["r"]), Signal.from_dict(data["d"]))
+
+
+# --------------------------------------------------------------------------- the loop
+
+
+@dataclass
+class GeneralizedLoop:
+    """``F_l(P, K)``: the nonlinear generalized plant (design.md section 2) in closed loop.
+
+    State ``col(x, x_M, x_W1, x_W2, x_k)``; input ``w = (r, d_i)``; output ``z = (z1, z2)``
+    with ``z1 = W1 M (r - y)`` and ``z2 = W2 u``. The incremental controller is realized
+    about the equilibrium ``(x*, u*)`` with ``ytilde* = 0`` (Theorem 4):
+    ``u = u* + Ck(rho) Dxk + Dk(rho) ytilde``, ``rho = rho(x, x*)``.
+    """
+
+    plant: object  # NonlinearPlant
+    controller: StandardController | IncrementalController
+    W1: LTIFilter
+    W2: LTIFilter
+    W3: np.ndarray
+    x_star: np.ndarray
+    u_star: np.ndarray
+    region: tuple[np.ndarray, np.ndarray]  # state box on which the embedding holds
+    P: tuple[np.ndarray, np.ndarray]  # scheduling box of the controller's kind
+    psi: object  # the kind's scheduling map, states (..., n) -> (..., n_p)
+
+    def __post_init__(self):
+        sizes = {"x": self.plant.n_states, "m": self.M.n, "w1": self.W1.n, "w2": self.W2.n,
+                 "k": self.controller.lpv.Ak0.shape[0]}
+        self.slices, self.size = state_layout(sizes)
+
+    @property
+    def M(self) -> LTIFilter:
+        return self.controller.M
+
+    @property
+    def incremental(self) -> bool:
+        return isinstance(self.controller, IncrementalController)
+
+    def derivative(self, state, r: float, d: float):
+        """``(dstate/dt, z)`` at a state and ``w = (r, d)``."""
+        s = self.slices
+        x, xm, x1, x2, xk = (state[s[n]] for n in ("x", "m", "w1", "w2", "k"))
+        e = r - self.plant.output(x)  # one channel (build_generalized_loop checks)
+        ytilde = self.M.output(xm, e)
+        if self.incremental:
+            u, dxk = self.controller.output_and_derivative(xk, ytilde, self.controller.rho(x, self.x_star),
+                                                           self.u_star)
+        else:
+            u, dxk = self.controller.output_and_derivative(xk, ytilde, x)
+        out = np.empty(self.size)
+        out[s["x"]] = self.plant.f(x, u + self.W3 * d)
+        out[s["m"]] = self.M.derivative(xm, e)
+        out[s["w1"]] = self.W1.derivative(x1, ytilde)
+        out[s["w2"]] = self.W2.derivative(x2, u)
+        out[s["k"]] = dxk
+        return out, (float(self.W1.output(x1, ytilde)[0]), float(self.W2.output(x2, u)[0]))
+
+    def rest_state(self, r: float, d: float = 0.0) -> np.ndarray:
+        """The closed loop at rest for the constant ``w = (r, d)``: a root of the vector
+        field, started from chi* (which it is, for the incremental loop at w*)."""
+        from scipy.optimize import root
+
+        guess = np.zeros(self.size)
+        guess[self.slices["x"]] = self.x_star
+        if self.W2.n:  # W2 at rest at u*
+            guess[self.slices["w2"]] = -np.linalg.solve(self.W2.A, self.W2.B) @ self.u_star
+        state = root(lambda z: self.derivative(z, r, d)[0], guess, method="hybr", tol=1e-13).x
+        residual = float(np.abs(self.derivative(state, r, d)[0]).max())
+        if not residual < 1e-8 * (1 + float(np.abs(state).max())):
+            raise GainError(f"{self.plant.spec.name}: no rest state of the closed loop at r = {r:g}, d_i = {d:g} "
+                            f"(residual {residual:.2e})")
+        return state
+
+    def linearization(self, state, r: float, d: float):
+        """``(A, B, C, D)`` of the loop linearized at ``(state, w)`` by central differences:
+        the differential form of ``F_l(P, K)`` along that point (eq. (difform))."""
+        n = self.size
+
+        def evaluate(v):
+            dz, z = self.derivative(v[:n], v[n], v[n + 1])
+            return np.concatenate([dz, z])
+
+        v0 = np.concatenate([state, [r, d]])
+        J = np.empty((n + 2, n + 2))
+        for j in range(n + 2):
+            h = 1e-6 * (1.0 + abs(v0[j]))
+            e = np.zeros(n + 2)
+            e[j] = h
+            J[:, j] = (evaluate(v0 + e) - evaluate(v0 - e)) / (2 * h)
+        return J[:n, :n], J[:n, n:], J[n:, :n], J[n:, n:]
+
+    def local_gain(self, r: float, d: float) -> dict:
+        """The H-infinity norm of the linearization at the rest state for ``w = (r, d)``:
+        a lower bound of the incremental L2-gain wherever that rest state lies in the region.
+        Also the peak frequency and the worst input direction (right singular vector)."""
+        import control as ct
+
+        try:
+            state = self.rest_state(r, d)
+        except GainError:  # e.g. the loop has no equilibrium near chi* at this point
+            return {"r": r, "d": d, "stable": False, "inside": False, "spectral_abscissa": math.nan,
+                    "gain": math.nan, "omega": math.nan, "direction": None, "state": None}
+        A, B, C, D = self.linearization(state, r, d)
+        poles = np.linalg.eigvals(A)
+        stable = bool(poles.real.max() < 0)
+        inside = self.region_excess(state[None, self.slices["x"]], state[None, self.slices["x"]]) == 0.0
+        row = {"r": r, "d": d, "stable": stable, "inside": inside, "spectral_abscissa": float(poles.real.max())}
+        if not stable:
+            return row | {"gain": math.inf, "omega": math.nan, "direction": None, "state": state}
+        gain, omega = ct.linfnorm(ct.ss(A, B, C, D), tol=1e-8)
+        omega = float(omega)
+        G = C @ np.linalg.solve(1j * omega * np.eye(len(A)) - A, B) + D
+        direction = np.linalg.svd(G)[2][0].conj()  # the input direction of the largest singular value
+        return row | {"gain": float(gain), "omega": omega, "direction": direction, "state": state}
+
+    def region_excess(self, x_a: np.ndarray, x_b: np.ndarray, points: int = 9) -> float:
+        """How far the straight paths between the plant states of two runs (rows: times)
+        leave the state region or the scheduling box; 0 inside (Theorem 7's assumption)."""
+        lam = np.linspace(0.0, 1.0, points)
+        path = x_b[:, None, :] + lam[None, :, None] * (x_a - x_b)[:, None, :]
+        lo, hi = self.region
+        span = np.maximum(hi - lo, 1e-12)
+        state_excess = np.max(np.maximum(lo - path, path - hi) / span, initial=-np.inf)
+        p = self.psi(path)
+        plo, phi = self.P
+        pspan = np.maximum(phi - plo, 1e-12)
+        p_excess = np.max(np.maximum(plo - p, p - phi) / pspan, initial=-np.inf)
+        return float(max(0.0, state_excess, p_excess))
+
+
+# --------------------------------------------------------------------------- one pair
+
+
+@dataclass(frozen=True)
+class PairResult:
+    """``ratio = ||z - z~|| / ||w - w~||`` on [0, horizon]; ``valid`` when both runs stay
+    in the region (``excess`` <= tolerance) and ``||w - w~|| > 0``."""
+
+    ratio: float
+    norm_z: float
+    norm_w: float
+    excess: float
+    valid: bool
+    reason: str
+    seconds: float
+
+
+def measure_pair(loop: GeneralizedLoop, x0: np.ndarray, w: Excitation, w_tilde: Excitation, horizon: float,
+                 rtol: float = 1e-7, atol: float = 1e-10, method: str = "LSODA",
+                 region_tolerance: float = 1e-9) -> PairResult:
+    """Integrate both runs from ``x0`` as one ODE (plus the two squared norms) and
+    return the ratio of the L2 norms of the differences over ``[0, horizon]``."""
+    n = loop.size
+    xs = loop.slices["x"]
+    breaks = sorted({0.0, horizon} | {t for t in w.breakpoints() | w_tilde.breakpoints() if 0 < t < horizon})
+
+    def rhs(t, state, t_segment):
+        r, d = w(t, t_segment)
+        rt, dt = w_tilde(t, t_segment)
+        da, za = loop.derivative(state[:n], r, d)
+        db, zb = loop.derivative(state[n:2 * n], rt, dt)
+        out = np.empty(2 * n + 2)
+        out[:n], out[n:2 * n] = da, db
+        out[-2] = (za[0] - zb[0]) ** 2 + (za[1] - zb[1]) ** 2
+        out[-1] = (r - rt) ** 2 + (d - dt) ** 2
+        return out
+
+    started = time.perf_counter()
+    state = np.concatenate([x0, x0, [0.0, 0.0]])
+    excess = 0.0
+    atol_vec = np.full(2 * n + 2, atol)
+    for t0, t1 in zip(breaks[:-1], breaks[1:]):
+        sol = solve_ivp(rhs, (t0, t1), state, method=method, args=(0.5 * (t0 + t1),), rtol=rtol, atol=atol_vec)
+        if not sol.success:
+            raise GainError(f"{loop.plant.spec.name}: the integrator failed on a pair: {sol.message}")
+        excess = max(excess, loop.region_excess(sol.y[xs].T, sol.y[n:2 * n][xs].T))
+        state = sol.y[:, -1]
+        if not np.all(np.isfinite(state)) or excess > 1.0:  # diverged or far outside: stop early
+            break
+    seconds = time.perf_counter() - started
+    norm_z, norm_w = math.sqrt(max(state[-2], 0.0)), math.sqrt(max(state[-1], 0.0))
+    if norm_w <= 1e-12:
+        return PairResult(math.nan, norm_z, norm_w, excess, False, "w = w~", seconds)
+    if excess > region_tolerance:
+        return PairResult(norm_z / norm_w, norm_z, norm_w, excess, False, "left the region", seconds)
+    return PairResult(norm_z / norm_w, norm_z, norm_w, excess, True, "", seconds)
+
+
+# --------------------------------------------------------------------------- pair families
+
+
+def _level_steps(rng, lo, hi, start, horizon, count) -> Signal:
+    """Piecewise-constant levels drawn in [lo, hi], from ``start`` (the level at t = 0)."""
+    times = np.sort(rng.uniform(0.0, 0.5 * horizon, count))
+    levels = rng.uniform(lo, hi, count)
+    heights = np.diff(np.concatenate([[start], levels]))
+    return Signal(steps=tuple((float(t), float(h)) for t, h in zip(times, heights)))
+
+
+def _noise(rng, amplitude, bandwidth, components: int = 6) -> Signal:
+    """Band-limited noise: ``components`` sinusoids, frequencies log-uniform up to
+    ``bandwidth`` rad/s, random phases, RMS ``amplitude``."""
+    omegas = np.exp(rng.uniform(np.log(0.02 * bandwidth), np.log(bandwidth), components))
+    phases = rng.uniform(0.0, 2 * np.pi, components)
+    amp = amplitude * math.sqrt(2.0 / components)
+    return Signal(sines=tuple((float(amp), float(w), float(p)) for w, p in zip(omegas, phases)))
+
+
+def random_pairs(rng, count: int, horizon: float, r_star: float, r_range, d_range, bandwidth: float):
+    """``count`` seeded pairs ``(family, w, w~)``, the families in turn: a step, a ramp or
+    band-limited noise added to r and/or d_i at a random time, a constant disturbance
+    offset from t = 0 (the tracking/rejection case), or ``w = w*`` against a random w~.
+    The base ``w`` is a random staircase of r from r* with a random constant d_i; both runs
+    start at rest at ``w* = (r*, 0)``."""
+    r_half, d_half = 0.5 * (r_range[1] - r_range[0]), 0.5 * (d_range[1] - d_range[0])
+    w_star = Excitation(Signal(steps=((0.0, float(r_star)),)))  # the rest state's w: r = r*, d_i = 0
+    pairs = []
+    for k in range(count):
+        family = FAMILIES[k % len(FAMILIES)]
+        base_r = _level_steps(rng, *r_range, r_star, horizon, int(rng.integers(family == "steady_state", 3)))
+        base_d = Signal(steps=((0.0, float(rng.uniform(*d_range))),)) if rng.random() < 0.5 else Signal()
+        w = w_star + Excitation(base_r, base_d) if family != "steady_state" else w_star
+        channels = rng.choice(["r", "d", "rd"]) if family != "offset" else "d"
+        kr, kd = float("r" in channels), float("d" in channels)
+        if family == "steady_state":  # w~ = a random staircase and disturbance, w = w*
+            delta = Excitation(base_r, base_d)
+        elif family == "step":
+            t0 = float(rng.uniform(0.0, 0.5 * horizon))
+            delta = Excitation(Signal(steps=((t0, float(rng.uniform(-r_half, r_half))),)),
+                               Signal(steps=((t0, float(rng.uniform(-d_half, d_half))),)))
+        elif family == "ramp":
+            t0 = float(rng.uniform(0.0, 0.4 * horizon))
+            t1 = t0 + float(rng.uniform(0.05, 0.3)) * horizon
+            delta = Excitation(Signal(ramps=((t0, t1, float(rng.uniform(-r_half, r_half))),)),
+                               Signal(ramps=((t0, t1, float(rng.uniform(-d_half, d_half))),)))
+        elif family == "noise":
+            delta = Excitation(_noise(rng, float(rng.uniform(0.05, 0.4)) * r_half, bandwidth),
+                               _noise(rng, float(rng.uniform(0.05, 0.4)) * d_half, bandwidth))
+        else:  # offset
+            delta = Excitation(Signal(), Signal(steps=((0.0, float(rng.uniform(-d_half, d_half))),)))
+        pairs.append((family, w, w + delta.scaled(kr, kd)))
+    return pairs
+
+
+# --------------------------------------------------------------------------- worst case
+
+
+def worst_case_search(evaluate, w: Excitation, delta: Excitation, r_half: float, d_half: float, bandwidth: float,
+                      evaluations: int):
+    """Push the ratio up from a pair ``(w, w + delta)``: Nelder-Mead over
+    ``theta = (k_r, k_d, a_r, a_d, log10 omega, phi_r, phi_d)`` with
+    ``w~ = w + diag(k) delta + (a_r r_half, a_d d_half) sin(omega t + phi)``; starts at
+    the given pair (k = 1, a = 0). ``evaluate(w, w~)`` returns a :class:`PairResult`;
+    pairs that leave the region count as ratio 0. Returns the list of ``(w~, result)``."""
+    from scipy.optimize import minimize
+
+    tried = []
+
+    def candidate(theta):
+        kr, kd, ar, ad, log_omega, pr, pd = theta
+        omega = 10.0 ** log_omega
+        sine = Excitation(Signal(sines=((ar * r_half, omega, pr),)), Signal(sines=((ad * d_half, omega, pd),)))
+        return w + delta.scaled(kr, kd) + sine
+
+    def objective(theta):
+        w_tilde = candidate(theta)
+        result = evaluate(w, w_tilde)
+        tried.append((w_tilde, result))
+        return -result.ratio if result.valid else 0.0
+
+    theta0 = np.array([1.0, 1.0, 0.0, 0.0, math.log10(0.25 * bandwidth), 0.0, 0.0])
+    steps = np.array([0.5, 0.5, 0.2, 0.2, 0.5, 1.5, 1.5])
+    simplex = np.vstack([theta0] + [theta0 + np.diag(steps)[i] for i in range(len(theta0))])
+    if evaluations > 0:
+        minimize(objective, theta0, method="Nelder-Mead",
+                 options={"maxfev": evaluations, "initial_simplex": simplex, "xatol": 1e-3, "fatol": 1e-5})
+    return tried
+
+
+# --------------------------------------------------------------------------- the measurement
+
+
+def _local_start(local: dict, r_half: float, d_half: float, amplitude: float):
+    """``(x0, w, delta)`` at the worst rest point: w constant there, delta a sinusoid at the
+    peak frequency in the worst input direction (a step where the peak is at DC), scaled
+    so its larger channel is ``amplitude`` of that channel's half range."""
+    v = np.asarray(local["direction"])
+    scale = amplitude / max(abs(v[0]) / r_half, abs(v[1]) / d_half)
+    w = Excitation(Signal(steps=((0.0, local["r"]),)), Signal(steps=((0.0, local["d"]),)))
+    if local["omega"] < 1e-6:
+        v = v.real * np.sign(v.real[np.argmax(np.abs(v.real))])
+        delta = Excitation(Signal(steps=((0.0, scale * v[0]),)), Signal(steps=((0.0, scale * v[1]),)))
+    else:  # Re(v e^{j omega t}) = |v| sin(omega t + arg v + pi/2)
+        om = local["omega"]
+        delta = Excitation(Signal(sines=((scale * abs(v[0]), om, float(np.angle(v[0])) + np.pi / 2),)),
+                           Signal(sines=((scale * abs(v[1]), om, float(np.angle(v[1])) + np.pi / 2),)))
+    return local["state"], w, delta
+
+
+def operating_grid(loop: GeneralizedLoop, excitation, points) -> list[tuple[float, float]]:
+    """Rest points ``(r, d_i)`` of the linearization: ``points[0]`` levels of r strictly
+    inside the output's range over the state region (the whole region where the embedding
+    holds, not just the random pairs' range), times ``points[1]`` disturbances spanning
+    the excitation's range (d_i = 0 if one)."""
+    j = int(np.flatnonzero(loop.plant.C[0])[0])
+    c = float(loop.plant.C[0, j])
+    lo, hi = sorted((c * loop.region[0][j], c * loop.region[1][j]))
+    n_r, n_d = points
+    levels = np.linspace(lo, hi, n_r + 2)[1:-1]
+    disturbances = np.linspace(*excitation.disturbance, n_d) if n_d > 1 else [0.0]
+    return [(float(r), float(d)) for r in levels for d in disturbances]
+
+
+def measure_incremental_gain(loop: GeneralizedLoop, excitation, settings):
+    """The whole measurement for one loop (rows of a table, linearized gains, summary).
+
+    1. the linearized loop's H-infinity norm at rest points on a grid of (r, d_i);
+    2. ``settings.pairs`` random pairs from rest at ``w*`` (:func:`random_pairs`);
+    3. two Nelder-Mead searches (:func:`worst_case_search`): from the best random pair,
+       and from a small sinusoid in the worst direction at the worst rest point.
+    """
+    r_lo, r_hi = excitation.reference
+    d_lo, d_hi = excitation.disturbance
+    r_half, d_half = 0.5 * (r_hi - r_lo), 0.5 * (d_hi - d_lo)
+    horizon = excitation.horizon
+    local = [loop.local_gain(r, d) for r, d in operating_grid(loop, excitation, settings.operating_grid)]
+    rows = []
+
+    def evaluate(family, x0, w, w_tilde, origin):
+        result = measure_pair(loop, x0, w, w_tilde, horizon, settings.rtol, settings.atol, settings.method)
+        rows.append({"pair": len(rows), "family": family, "ratio": result.ratio, "norm_z": result.norm_z,
+                     "norm_w": result.norm_w, "valid": result.valid, "reason": result.reason,
+                     "excess": result.excess, "seconds": result.seconds, "r0": origin[0], "d0": origin[1],
+                     "w": w.to_json(), "w_tilde": w_tilde.to_json()})
+        return result
+
+    rng = np.random.default_rng(settings.seed)
+    r_star = excitation.operating_point
+    x_rest = loop.rest_state(r_star)
+    for family, w, w_tilde in random_pairs(rng, settings.pairs, horizon, r_star, excitation.reference,
+                                           excitation.disturbance, excitation.bandwidth):
+        evaluate(family, x_rest, w, w_tilde, (r_star, 0.0))
+    valid = [row for row in rows if row["valid"]]
+    if valid and settings.search_evaluations:
+        best = max(valid, key=lambda row: row["ratio"])
+        w, w_tilde = Excitation.from_json(best["w"]), Excitation.from_json(best["w_tilde"])
+        worst_case_search(lambda a, b: evaluate("search_random", x_rest, a, b, (r_star, 0.0)), w,
+                          w_tilde + w.scaled(-1.0, -1.0), r_half, d_half, excitation.bandwidth,
+                          settings.search_evaluations)
+    candidates = [g for g in local if g["stable"] and g["inside"]]
+    if candidates and settings.search_evaluations:
+        worst = max(candidates, key=lambda g: g["gain"])
+        x0, w, delta = _local_start(worst, r_half, d_half, settings.search_amplitude)
+        worst_case_search(lambda a, b: evaluate("search_local", x0, a, b, (worst["r"], worst["d"])), w, delta,
+                          r_half, d_half, excitation.bandwidth, settings.search_evaluations)
+    return rows, [{k: v for k, v in g.items() if k not in ("state", "direction")} for g in local]
+
+
+# --------------------------------------------------------------------------- assembly
+
+
+def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
+                           quadrature_nodes: int = 16) -> GeneralizedLoop:
+    """``F_l(P, K)`` of ``spec`` with the LPV controller ``lpv`` of ``kind``; the
+    incremental controller realized about the equilibrium with output ``operating_point``."""
+    from .embedding import PathScheduling
+    from .realization import steady_state_generator
+    from .systems import NonlinearPlant, vectorize
+
+    plant = NonlinearPlant.from_spec(spec)
+    if plant.n_inputs != 1 or plant.n_outputs != 1:
+        raise GainError(f"{spec.name}: the incremental-gain measurement is implemented for one input and one output "
+                        f"(this plant has {plant.n_inputs} and {plant.n_outputs})")
+    M, W1, W2 = (LTIFilter.diagonal(spec.weights[name]) for name in ("M", "W1", "W2"))
+    W3 = spec.static_W3()
+    x_star, u_star = steady_state_generator(spec, plant).equilibrium([operating_point])
+    embedding = spec.embeddings[kind]
+    psi_exprs = tuple(embedding.scheduling.values())
+    psi = vectorize(psi_exprs, spec.state_symbols)
+    if kind == "standard":
+        controller = StandardController(lpv=lpv, psi=psi, M=M)
+    else:
+        controller = IncrementalController(lpv=lpv, rho=PathScheduling(spec.state_symbols, psi_exprs,
+                                                                       quadrature_nodes), M=M)
+    region = tuple(np.array([spec.state_region[s][i] for s in spec.states]) for i in (0, 1))
+    P = tuple(np.array([embedding.range[n][i] for n in embedding.names]) for i in (0, 1))
+    return GeneralizedLoop(plant=plant, controller=controller, W1=W1, W2=W2, W3=W3,
+                           x_star=np.asarray(x_star, float), u_star=np.asarray(u_star, float), region=region, P=P,
+                           psi=psi)
+

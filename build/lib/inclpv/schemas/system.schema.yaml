@@ -1,0 +1,179 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: inclpv system configuration (config/systems/NAME.yaml)
+description: >
+  One nonlinear plant with its embeddings, weights, targets and scenarios. Expressions are
+  strings (or numbers) in the whitelisted grammar of inclpv.expressions.
+$defs:
+  expression:
+    description: a number or an expression string (numbers, declared names, + - * / **, whitelisted functions)
+    oneOf:
+      - {type: number}
+      - {type: string, minLength: 1}
+  identifier: {type: string, pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+  interval:
+    type: array
+    minItems: 2
+    maxItems: 2
+    items: {$ref: "#/$defs/expression"}
+  signal:
+    type: object
+    additionalProperties: false
+    properties:
+      unit: {type: string}
+      description: {type: string}
+  channels:
+    description: "one value per channel (a list), or one value for every channel"
+    oneOf:
+      - {$ref: "#/$defs/expression"}
+      - {type: array, minItems: 1, items: {$ref: "#/$defs/expression"}}
+  reference_step:
+    description: "[time, value]; the value is a list with one level per output, or one number for a single output"
+    type: array
+    minItems: 2
+    maxItems: 2
+    prefixItems:
+      - {$ref: "#/$defs/expression"}
+      - {$ref: "#/$defs/channels"}
+  embedding:
+    type: object
+    additionalProperties: false
+    required: [scheduling, range]
+    properties:
+      scheduling:
+        description: scheduling map psi, one expression of the states per scheduling variable
+        type: object
+        minProperties: 1
+        propertyNames: {$ref: "#/$defs/identifier"}
+        additionalProperties: {$ref: "#/$defs/expression"}
+      range:
+        description: the box P, an interval [min, max] per scheduling variable
+        type: object
+        minProperties: 1
+        propertyNames: {$ref: "#/$defs/identifier"}
+        additionalProperties: {$ref: "#/$defs/interval"}
+  scenario:
+    type: object
+    additionalProperties: false
+    required: [horizon, reference, disturbance]
+    properties:
+      horizon: {type: number, exclusiveMinimum: 0, description: simulated time in s}
+      reference:
+        description: piecewise-constant reference as [time, value] pairs, times increasing from 0
+        type: array
+        minItems: 1
+        items: {$ref: "#/$defs/reference_step"}
+      disturbance: {$ref: "#/$defs/channels", description: "constant input disturbance d_i, one per input"}
+      saturation:
+        description: symmetric limit of each plant input (one number for all inputs, or one per input)
+        oneOf:
+          - {type: number, exclusiveMinimum: 0}
+          - {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
+      prefilter: {$ref: "#/$defs/expression", description: reference prefilter F(s) for the steady state}
+      observer:
+        enum: [estimated, ideal]
+        description: "the incremental controller's d_hat: from the observer (default) or the true d_i"
+type: object
+additionalProperties: false
+required: [name, parameters, states, inputs, outputs, dynamics, state_region, embedding, weights, observer, targets,
+           scenarios]
+properties:
+  name: {$ref: "#/$defs/identifier"}
+  title: {type: string}
+  parameters:
+    type: object
+    propertyNames: {$ref: "#/$defs/identifier"}
+    additionalProperties: {$ref: "#/$defs/expression"}
+  states:
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/identifier"}
+    additionalProperties: {$ref: "#/$defs/signal"}
+  inputs:
+    description: the plant inputs u (the input matrix df/du must be constant)
+    type: array
+    minItems: 1
+    items:
+      type: object
+      additionalProperties: false
+      required: [name]
+      properties:
+        name: {$ref: "#/$defs/identifier"}
+        unit: {type: string}
+        description: {type: string}
+  outputs:
+    description: the measured outputs y, each a linear expression of the states
+    type: array
+    minItems: 1
+    items:
+      type: object
+      additionalProperties: false
+      required: [name, expression]
+      properties:
+        name: {$ref: "#/$defs/identifier"}
+        expression: {$ref: "#/$defs/expression"}
+        unit: {type: string}
+        description: {type: string}
+  dynamics:
+    description: the time derivative of each state, keyed by state name
+    type: object
+    minProperties: 1
+    additionalProperties: {$ref: "#/$defs/expression"}
+  state_region:
+    description: the compact box X_p on which the embeddings must hold
+    type: object
+    additionalProperties: {$ref: "#/$defs/interval"}
+  allow_range_excess:
+    type: boolean
+    description: report, instead of refusing, a psi(X_p) that leaves the range P
+  embedding:
+    type: object
+    additionalProperties: false
+    required: [incremental, standard]
+    properties:
+      incremental: {$ref: "#/$defs/embedding"}
+      standard: {$ref: "#/$defs/embedding"}
+  weights:
+    type: object
+    additionalProperties: false
+    required: [W1, W2, W3, M]
+    properties:
+      W1: {$ref: "#/$defs/channels", description: "tracking weight W1(s), per output (diagonal)"}
+      W2: {$ref: "#/$defs/channels", description: "control-effort weight W2(s), per input (diagonal)"}
+      W3: {$ref: "#/$defs/channels", description: "input-disturbance weight W3(s), per input (diagonal)"}
+      M: {$ref: "#/$defs/channels", description: "integral-action filter M(s), per output (diagonal)"}
+  observer:
+    type: object
+    additionalProperties: false
+    required: [decay_rate]
+    properties:
+      decay_rate: {type: number, exclusiveMinimum: 0, description: decay rate alpha of Theorem 5's LMI, 1/s}
+  targets:
+    type: object
+    additionalProperties: false
+    required: [gamma]
+    properties:
+      gamma:
+        description: the paper's reported gains (targets to compare with, never outputs)
+        type: object
+        additionalProperties: false
+        properties:
+          standard: {type: number, exclusiveMinimum: 0}
+          incremental: {type: number, exclusiveMinimum: 0}
+  scenarios:
+    type: object
+    minProperties: 1
+    propertyNames: {$ref: "#/$defs/identifier"}
+    additionalProperties: {$ref: "#/$defs/scenario"}
+  incremental_gain:
+    description: the excitation of the empirical incremental-gain measurement (inclpv.incremental_gain)
+    type: object
+    additionalProperties: false
+    required: [horizon, reference, disturbance, bandwidth]
+    properties:
+      horizon: {type: number, exclusiveMinimum: 0, description: length of each run of a pair, s}
+      operating_point:
+        $ref: "#/$defs/expression"
+        description: "r* of the steady state chi* the incremental controller is realized about (default 0)"
+      reference: {$ref: "#/$defs/interval", description: values the reference r is drawn from}
+      disturbance: {$ref: "#/$defs/interval", description: values the input disturbance d_i is drawn from}
+      bandwidth: {type: number, exclusiveMinimum: 0, description: highest frequency of the test noise, rad/s}

@@ -1,0 +1,23 @@
+"""Names of the logged signals of a closed-loop run, and the run statuses (light: numpy
+only, shared by simulation, metrics, figures and report).
+
+A signal with one channel is logged under its bare name (``y``, ``u``, ``p``); with several
+channels as ``name[k]`` (``y[0]``, ``y[1]``), as python-control names vector signals.
+"""
+
+from __future__ import annotations
+
+__all__ = ["columns", "COMPLETED", "LEFT_REGION", "INTEGRATOR_FAILED", "STATUSES"]
+
+#: The run reached the horizon.
+COMPLETED = "completed"
+#: A plant state left the state region scaled by ``simulation.divergence_bound``; the run stopped there.
+LEFT_REGION = "left_region"
+#: The integrator failed (or produced non-finite states); the run stopped there.
+INTEGRATOR_FAILED = "integrator_failed"
+STATUSES = (COMPLETED, LEFT_REGION, INTEGRATOR_FAILED)
+
+
+def columns(base: str, count: int) -> list[str]:
+    """The column names of a signal with ``count`` channels."""
+    return [base] if count == 1 else [f"{base}[{k}]" for k in range(count)]

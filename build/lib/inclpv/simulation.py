@@ -1,0 +1,290 @@
+"""Closed-loop simulation of a nonlinear plant with the standard or the incremental
+controller (paper Section V), integrated with a stiff-capable scipy solver, for any
+number of inputs, outputs and scheduling variables.
+
+The loop: plant ``dx = f(x) + B sat(u + W3 d_i)``; the filter M of the generalized plant
+and the controller state (both part of the implemented controller); for the incremental
+controller also the disturbance observer (with the input saturation in its model,
+design.md section 8) and the steady-state generator. The horizon is integrated segment by
+segment between reference steps, so no step falls inside a solver step.
+
+A loop that diverges is a result, not a crash: a run whose plant state leaves the state
+region scaled by ``divergence_bound`` (a terminal event of the integrator), or whose
+integrator fails, stops there; :func:`simulate` returns the samples up to that time with
+the status (:mod:`inclpv.signals`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .config import ScenarioSpec, SimulationSettings, SystemSpec
+from .errors import InclpvError
+from .realization import IncrementalController, StandardController, SteadyState
+from .signals import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, columns
+from .systems import NonlinearPlant
+
+__all__ = ["SimulationError", "SimulationSettings", "Observer", "ClosedLoop", "simulate", "build_closed_loop",
+           "state_layout"]
+
+
+class SimulationError(InclpvError, RuntimeError):
+    """A closed loop cannot be built or simulated as asked."""
+
+
+def state_layout(sizes: dict[str, int]) -> tuple[dict[str, slice], int]:
+    """Consecutive slices of a stacked state vector, one per named block, and its size."""
+    slices, start = {}, 0
+    for name, size in sizes.items():
+        slices[name] = slice(start, start + size)
+        start += size
+    return slices, start
+
+
+@dataclass(frozen=True)
+class Observer:
+    """The disturbance observer of Theorem 5 in the loop: ``L`` for col(x, d), shape
+    ``(n + n_u, n_y)``; ``ideal``: d_hat = d_i (ideal knowledge), the observer is not run."""
+
+    L: np.ndarray | None
+    ideal: bool = False
+
+
+@dataclass
+class ClosedLoop:
+    """The closed loop of one system, controller kind and scenario; :meth:`rhs` is the
+    vector field, :meth:`signals` the logged signals at a state. ``W3`` is the diagonal of
+    the static W3 (one gain per input)."""
+
+    plant: NonlinearPlant
+    controller: StandardController | IncrementalController
+    scenario: ScenarioSpec
+    W3: np.ndarray
+    observer: Observer | None = None
+    steady: SteadyState | None = None
+
+    def __post_init__(self):
+        n, n_u = self.plant.n_states, self.plant.n_inputs
+        self.W3 = np.asarray(self.W3, dtype=float).reshape(n_u)
+        self.disturbance = np.asarray(self.scenario.disturbance, dtype=float).reshape(n_u)
+        self.limit = None if self.scenario.saturation is None else np.asarray(self.scenario.saturation, float)
+        sizes = {"x": n, "m": self.controller.M.n, "k": self.controller.lpv.n_states}
+        if self.incremental:
+            sizes["o"] = 0 if self.observer.ideal else n + n_u
+            sizes["s"] = self.steady.n
+        self.slices, self.size = state_layout(sizes)
+
+    @property
+    def incremental(self) -> bool:
+        return isinstance(self.controller, IncrementalController)
+
+    def saturate(self, v):
+        return v if self.limit is None else np.clip(v, -self.limit, self.limit)
+
+    def initial_state(self, r0) -> np.ndarray:
+        z = np.zeros(self.size)
+        if self.incremental:
+            z[self.slices["s"]] = self.steady.initial(r0, z[self.slices["x"]])
+        return z
+
+    def _evaluate(self, z, r, log: bool = False):
+        s = self.slices
+        n = self.plant.n_states
+        x, xm, xk = z[s["x"]], z[s["m"]], z[s["k"]]
+        y = self.plant.output(x)
+        if self.incremental:
+            x_star, ubar, dzs = self.steady.evaluate(z[s["s"]], r)
+            xo = z[s["o"]]
+            d_hat = self.disturbance if self.observer.ideal else xo[n:]
+            y_star = self.plant.output(x_star)
+            e = y_star - y  # e - e*: the incremental controller acts on the increment
+            du = self.controller.M.output(xm, e)
+            rho = self.controller.rho(x, x_star)
+            u, dxk = self.controller.output_and_derivative(xk, du, rho, ubar - self.W3 * d_hat)
+            p = self.controller.rho.psi_values(x) if log else None  # logged only
+        else:
+            x_star, y_star, d_hat, rho, dzs = np.full_like(x, np.nan), np.full_like(y, np.nan), \
+                np.full(self.plant.n_inputs, np.nan), None, None
+            e = r - y
+            du = self.controller.M.output(xm, e)
+            u, dxk = self.controller.output_and_derivative(xk, du, x)
+            p = self.controller.scheduling(x)
+        u_plant = self.saturate(u + self.W3 * self.disturbance)
+        derivative = np.empty(self.size)
+        derivative[s["x"]] = self.plant.f(x, u_plant)
+        derivative[s["m"]] = self.controller.M.derivative(xm, e)
+        derivative[s["k"]] = dxk
+        if self.incremental:
+            if not self.observer.ideal:
+                x_hat, innovation = xo[:n], y - self.plant.output(xo[:n])
+                model_input = self.saturate(u + self.W3 * d_hat)  # saturation in the observer's model
+                derivative[s["o"]] = np.concatenate([self.plant.f(x_hat, model_input), np.zeros(len(d_hat))]) \
+                    + self.observer.L @ innovation
+            derivative[s["s"]] = dzs
+        signals = {"r": r, "y": y, "y_star": y_star, "u": u, "u_plant": u_plant, "p": p, "rho": rho,
+                   "d_hat": d_hat, "x_star": x_star}
+        return derivative, signals
+
+    def rhs(self, t, z, r):
+        return self._evaluate(z, r)[0]
+
+    def signals(self, z, r) -> dict:
+        return self._evaluate(z, r, log=True)[1]
+
+
+def _region_event(loop: ClosedLoop, spec: SystemSpec, bound: float):
+    """Terminal event: zero when a plant state reaches the state region scaled by ``bound``
+    about its centre."""
+    lo, hi = (np.array([spec.state_region[name][i] for name in spec.states]) for i in (0, 1))
+    centre, reach = (lo + hi) / 2, bound * (hi - lo) / 2
+    xs = loop.slices["x"]
+
+    def event(t, z, r):
+        return 1.0 - float(np.max(np.abs(z[xs] - centre) / reach))
+
+    event.terminal, event.direction = True, -1
+    return event
+
+
+class _NonFinite(Exception):
+    """The closed loop's vector field is not finite at time ``t``."""
+
+    def __init__(self, t: float):
+        super().__init__(f"the closed loop's vector field is not finite at t = {t:.6g} s")
+        self.t = t
+
+
+def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, r, grid, settings: SimulationSettings, event):
+    """One segment with ``solve_ivp``. Returns ``(sol, failure)``: on a failure of the
+    integrator (status, exception, or a non-finite vector field) the segment is integrated
+    again up to the last time the vector field was evaluated finite before the failure, so
+    that the samples up to there are kept; ``failure`` is then ``(time, message)``."""
+    finite_times: list[float] = []
+
+    def rhs(t, state, level):
+        derivative = loop.rhs(t, state, level)
+        if not np.all(np.isfinite(derivative)):
+            raise _NonFinite(t)
+        finite_times.append(t)
+        return derivative
+
+    def run(t_end):
+        with np.errstate(all="ignore"):
+            return solve_ivp(rhs, (t0, t_end), z, method=settings.method, t_eval=grid[grid <= t_end], args=(r,),
+                             rtol=settings.rtol, atol=settings.atol, events=event)
+
+    try:
+        sol = run(t1)
+    except (_NonFinite, ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+        failed_at = err.t if isinstance(err, _NonFinite) else max(finite_times, default=t0)
+        message = str(err)
+    else:
+        if sol.success:
+            return sol, None
+        failed_at, message = float(sol.t[-1]), sol.message
+        return sol, (failed_at, message)
+    t_ok = max((t for t in finite_times if t < failed_at), default=t0)
+    if t_ok <= t0:
+        return None, (t0, message)
+    try:
+        finite_times.clear()
+        return run(t_ok), (t_ok, message)
+    except (_NonFinite, ValueError, ArithmeticError, np.linalg.LinAlgError):
+        return None, (t0, message)
+
+
+def simulate(loop: ClosedLoop, settings: SimulationSettings, spec: SystemSpec):
+    """Integrate the closed loop over the scenario's horizon; returns a DataFrame of the
+    logged signals at ``output_rate`` and a record: solver, evaluations, wall time, and the
+    run's ``status`` (``completed``, ``left_region`` or ``integrator_failed``) with
+    ``ended_at`` (the time the run stopped) and ``message``. A run that stops early keeps
+    its samples up to that time; one that left the region ends with the state where it
+    reached the bound."""
+    import pandas as pd
+
+    scenario = loop.scenario
+    steps = [(t, np.asarray(r, float)) for t, r in scenario.reference] + [(scenario.horizon, None)]
+    z = loop.initial_state(steps[0][1])
+    dt = 1.0 / settings.output_rate
+    event = _region_event(loop, spec, settings.divergence_bound)
+    rows, nfev, started = [], 0, time.perf_counter()
+    status, ended_at, message = COMPLETED, scenario.horizon, ""
+    for (t0, r), (t1, _) in zip(steps[:-1], steps[1:]):
+        grid = np.arange(np.ceil(t0 / dt - 1e-9), np.floor(t1 / dt + 1e-9) + 1) * dt
+        grid = np.append(grid[(grid >= t0) & (grid < t1)], t1)
+        sol, failure = _solve_segment(loop, t0, t1, z, r, grid, settings, event)
+        if failure is not None:
+            status, (ended_at, message) = INTEGRATOR_FAILED, failure
+            if sol is not None:
+                nfev += sol.nfev
+                rows += [(t, r, state) for t, state in zip(sol.t, sol.y.T)]
+            break
+        nfev += sol.nfev
+        if sol.status == 1:  # the region event: the loop diverged
+            status, ended_at = LEFT_REGION, float(sol.t_events[0][0])
+            message = f"a plant state left the state region x {settings.divergence_bound:g} at t = {ended_at:.6g} s"
+            rows += [(t, r, state) for t, state in zip(sol.t, sol.y.T) if t < ended_at]
+            rows.append((ended_at, r, sol.y_events[0][0]))  # the state where it left, as the last row
+            break
+        keep = len(sol.t) if np.isclose(t1, scenario.horizon) else len(sol.t) - 1
+        rows += [(t, r, state) for t, state in zip(sol.t[:keep], sol.y.T[:keep])]
+        z = sol.y[:, -1]
+    wall = time.perf_counter() - started
+    frame = pd.DataFrame([_record(loop, spec, t, r, state) for t, r, state in rows])
+    info = {"method": settings.method, "rtol": settings.rtol, "atol": settings.atol, "nfev": int(nfev),
+            "wall_seconds": wall, "simulated_seconds": ended_at,
+            "simulated_seconds_per_second": ended_at / wall if wall > 0 else None,
+            "status": status, "ended_at": ended_at, "message": message,
+            "divergence_bound": settings.divergence_bound}
+    return frame, info
+
+
+def _record(loop: ClosedLoop, spec: SystemSpec, t, r, state) -> dict:
+    """One logged row: time, every channel of every signal, the plant states and x*."""
+    sig = loop.signals(state, r)
+    n_y, n_u = loop.plant.n_outputs, loop.plant.n_inputs
+    n_p = loop.controller.lpv.Akp.shape[0]
+    record = {"t": t}
+    for name, count in (("r", n_y), ("y", n_y), ("y_star", n_y), ("u", n_u), ("u_plant", n_u), ("p", n_p),
+                        ("rho", n_p), ("d_hat", n_u)):
+        values = np.full(count, np.nan) if sig[name] is None else np.asarray(sig[name], float).reshape(count)
+        record |= dict(zip(columns(name, count), values.tolist()))
+    record |= {name: value for name, value in zip(spec.states, state[loop.slices["x"]].tolist())}
+    record |= {f"{name}_star": value for name, value in zip(spec.states, np.asarray(sig["x_star"]).tolist())}
+    return record
+
+
+def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, observer_gain=None,
+                      ideal_observer: bool = False, quadrature_nodes: int = 16) -> ClosedLoop:
+    """The closed loop of ``spec`` with the LPV controller ``lpv`` of ``kind``: scheduled on
+    psi_s(x) (standard), or realized through rho(x, x*) with feedforward and observer
+    (incremental; ``observer_gain`` L of shape ``(n + n_u, n_y)`` is required unless
+    ``ideal_observer``)."""
+    from .embedding import PathScheduling
+    from .realization import LTIFilter, steady_state_generator
+    from .systems import vectorize
+
+    plant = NonlinearPlant.from_spec(spec)
+    if (lpv.n_inputs, lpv.n_outputs) != (plant.n_outputs, plant.n_inputs):
+        raise SimulationError(f"{spec.name}: the controller has {lpv.n_inputs} inputs and {lpv.n_outputs} outputs, "
+                              f"the plant {plant.n_outputs} outputs and {plant.n_inputs} inputs")
+    M = LTIFilter.diagonal(spec.weights["M"])
+    W3 = spec.static_W3()
+    psi = tuple(spec.embeddings[kind].scheduling.values())
+    if kind == "standard":
+        controller = StandardController(lpv=lpv, psi=vectorize(psi, spec.state_symbols), M=M)
+        return ClosedLoop(plant=plant, controller=controller, scenario=scenario, W3=W3)
+    rho = PathScheduling(spec.state_symbols, psi, quadrature_nodes)
+    controller = IncrementalController(lpv=lpv, rho=rho, M=M)
+    steady = steady_state_generator(spec, plant, scenario.prefilter)
+    if observer_gain is None and not ideal_observer:
+        raise SimulationError(f"{spec.name} {scenario.name}: the incremental controller needs the observer gain L "
+                              "(or an ideal observer)")
+    shape = (plant.n_states + plant.n_inputs, plant.n_outputs)
+    L = None if observer_gain is None else np.asarray(observer_gain, float).reshape(shape)
+    return ClosedLoop(plant=plant, controller=controller, scenario=scenario, W3=W3,
+                      observer=Observer(L=L, ideal=ideal_observer), steady=steady)

@@ -1,0 +1,444 @@
+"""Entry points of the pipeline stages: load the config, call the science modules, write
+versioned artifacts. Snakemake rules call these through ``python -m inclpv``."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .artifacts import read_artifact, write_artifact
+from .config import KINDS, load_global_config, load_system
+from .errors import InclpvError
+from .signals import columns
+
+__all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant", "synthesis_stage", "load_controller",
+           "certificate_stage", "observer_stage", "gamma_table_stage", "simulation_stage", "metrics_stage"]
+
+
+class StageError(InclpvError, ValueError):
+    """A stage was called with inputs that do not fit together."""
+
+
+def _system(config_path: str | Path, system: str):
+    settings = load_global_config(config_path)
+    return settings, load_system(settings.system_file(system))
+
+
+def embedding_stage(config_path: str | Path, system: str, kind: str, output: str | Path) -> dict:
+    """Differential or standard LPV embedding and generalized plant of one system
+    (paper Section IV-C, Definition 3) -> ``results/embedding/{system}/{kind}.npz``."""
+    from .embedding import PathScheduling, derive_embedding
+    from .plant import build_generalized_plant
+    from .systems import NonlinearPlant
+
+    if kind not in KINDS:
+        raise StageError(f"unknown controller kind {kind!r}; expected one of {KINDS}")
+    settings, spec = _system(config_path, system)
+    plant = NonlinearPlant.from_spec(spec)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = derive_embedding(plant, kind, settings.embedding)
+    generalized = build_generalized_plant(spec, model)
+    rho = PathScheduling(spec.state_symbols, model.psi, settings.embedding.quadrature_nodes)
+    rng = np.random.default_rng(settings.embedding.seed)
+    lo, hi = (np.array([spec.state_region[s][i] for s in spec.states]) for i in (0, 1))
+    x, x_star = (lo + (hi - lo) * rng.random((40, len(lo))) for _ in range(2))
+    x_star[:5] = x[:5]  # include x = x*
+    rho_check = float(np.abs(rho(x, x_star) - rho.adaptive(x, x_star)).max())
+
+    arrays = generalized.arrays() | {
+        "lpv_A0": model.A0, "lpv_A": model.A, "lpv_B": model.B, "lpv_C": model.C,
+        "range_min": model.range_min, "range_max": model.range_max,
+        "attained_min": model.attained_min, "attained_max": model.attained_max,
+    }
+    info = {
+        "system": system,
+        "kind": kind,
+        "states": list(spec.states),
+        "plant_states": list(generalized.state_names),
+        "scheduling": {n: str(e) for n, e in zip(model.scheduling_names, model.psi)},
+        "range": {n: [float(a), float(b)] for n, a, b in zip(model.scheduling_names, model.range_min, model.range_max)},
+        "attained": {n: [float(a), float(b)] for n, a, b in
+                     zip(model.scheduling_names, model.attained_min, model.attained_max)},
+        "range_covered": model.range_covered,
+        "warnings": [str(w.message) for w in caught],
+        "verification": model.verification,
+        "rho_methods": dict(zip(model.scheduling_names, rho.methods)),
+        "rho_vs_adaptive_quadrature_max_abs": rho_check,
+        "weights": {k: [{"num": list(num), "den": list(den)} for num, den in v] for k, v in spec.weights.items()},
+    }
+    config = {"system": spec.raw, "embedding": settings.raw["embedding"]}
+    return write_artifact(output, arrays, stage="embedding", config=config, info=info)
+
+
+def load_generalized_plant(path: str | Path):
+    """The :class:`~inclpv.plant.GeneralizedPlant` stored in an embedding artifact."""
+    from .plant import GeneralizedPlant
+
+    artifact = read_artifact(path, stage="embedding")
+    info = artifact.meta["info"]
+    return GeneralizedPlant.from_arrays(artifact.data, info["system"], info["kind"],
+                                        list(info["scheduling"]), info["plant_states"])
+
+
+def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str | Path) -> dict:
+    """Polytopic L2-gain synthesis on one generalized plant (Section IV-D) with the
+    frozen-parameter LTI lower bound -> ``results/synthesis/{system}/{kind}.npz``."""
+    from .analysis import frozen_lti_lower_bound
+    from .synthesis import synthesize
+
+    settings = load_global_config(config_path)
+    plant = load_generalized_plant(embedding)
+    grid = _grid(plant, settings.analysis, settings.analysis.lti_grid)
+    lower = frozen_lti_lower_bound(plant, grid)
+    result = synthesize(plant, settings.synthesis, lower["gamma_lti_lower"])
+    arrays = plant.arrays() | result.controller.arrays() | {
+        "Ak": result.controller.Ak, "Bk": result.controller.Bk, "Ck": result.controller.Ck, "Dk": result.controller.Dk,
+        "gamma": np.float64(result.gamma), "gamma_opt": np.float64(result.gamma_opt),
+        "gamma_lti_lower": np.float64(lower["gamma_lti_lower"]), "lti_grid": lower["grid"],
+        "gamma_lti": lower["gamma_lti"], "X": result.X, "Y": result.Y,
+    }
+    info = {"system": plant.system, "kind": plant.kind, "scheduling": list(plant.scheduling_names),
+            "plant_states": list(plant.state_names), "gamma": result.gamma, "gamma_opt": result.gamma_opt,
+            "gamma_lti_lower": lower["gamma_lti_lower"], "p_lti_worst": lower["p_worst"]} | result.info
+    config = {"synthesis": settings.raw["synthesis"], "lti_grid": settings.analysis.lti_grid}
+    return write_artifact(output, arrays, stage="synthesis", config=config, inputs=[embedding], info=info)
+
+
+def _grid(plant, analysis, points: int):
+    """The frozen-parameter grid of P for the certificates and the lower bound."""
+    from .analysis import parameter_grid
+
+    return parameter_grid(plant.vertices.min(axis=0), plant.vertices.max(axis=0), points, analysis.sampled_points,
+                          analysis.seed)
+
+
+def load_controller(path: str | Path):
+    """``(LPVController, GeneralizedPlant, meta)`` from a synthesis artifact."""
+    from .controller import LPVController
+    from .plant import GeneralizedPlant
+
+    artifact = read_artifact(path, stage="synthesis")
+    info = artifact.meta["info"]
+    plant = GeneralizedPlant.from_arrays(artifact.data, info["system"], info["kind"], info["scheduling"],
+                                         info["plant_states"])
+    return LPVController.from_arrays(artifact.data), plant, artifact.meta
+
+
+def certificate_stage(config_path: str | Path, synthesis: str | Path, output: str | Path) -> dict:
+    """Independent certificates of a delivered controller (inclpv.analysis): the
+    closed-loop analysis LMI and the frozen-parameter H-infinity norms over P."""
+    from .analysis import certify_polytopic, frozen_gains
+
+    settings = load_global_config(config_path)
+    controller, plant, meta = load_controller(synthesis)
+    certificate = certify_polytopic(plant, controller, _CertifySettings(settings))
+    Q = certificate.pop("Q")
+    grid = _grid(plant, settings.analysis, settings.analysis.frozen_grid)
+    frozen = frozen_gains(plant, controller, grid)
+    gamma = meta["info"]["gamma"]
+    arrays = {"grid": frozen["grid"], "gains": frozen["gains"], "stable": frozen["stable"],
+              "spectral_abscissa": frozen["spectral_abscissa"], "gamma": np.float64(gamma),
+              "gamma_certified": np.float64(certificate["gamma_certified"]),
+              "gamma_frozen_max": np.float64(frozen["gamma_frozen_max"]), "Q": Q}
+    info = {"system": plant.system, "kind": plant.kind, "gamma": gamma, **certificate,
+            "gamma_frozen_max": frozen["gamma_frozen_max"], "p_frozen_worst": frozen["p_worst"],
+            "all_stable": frozen["all_stable"],
+            "certified_within_5_percent": certificate["gamma_certified"] <= 1.05 * gamma,
+            "frozen_below_gamma": frozen["gamma_frozen_max"] <= gamma}
+    config = {"analysis": settings.raw["analysis"], "solver": settings.raw["synthesis"]["solver"]}
+    return write_artifact(output, arrays, stage="certificate", config=config, inputs=[synthesis], info=info)
+
+
+class _CertifySettings:
+    """The solver of the synthesis settings with the analysis tolerance."""
+
+    def __init__(self, settings):
+        self.solver = settings.synthesis.solver
+        self.solver_options = settings.synthesis.solver_options
+        self.certificate_tolerance = settings.analysis.certificate_tolerance
+
+
+def observer_stage(config_path: str | Path, system: str, output: str | Path) -> dict:
+    """Disturbance observer of Theorem 5 on the incremental embedding over P."""
+    from .embedding import derive_embedding
+    from .observer import design_observer
+    from .systems import NonlinearPlant
+
+    settings, spec = _system(config_path, system)
+    W3 = spec.static_W3()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
+        model = derive_embedding(NonlinearPlant.from_spec(spec), "incremental", settings.embedding)
+    observer = design_observer(model, W3, spec.observer_decay_rate, settings.synthesis.solver,
+                               settings.synthesis.solver_options)
+    poles = observer.error_poles()
+    info = {"system": system, "decay_rate": observer.decay_rate, "certified_decay_rate": observer.certified_decay_rate,
+            "error_poles_real": poles.real.tolist(), "error_poles_imag": poles.imag.tolist(),
+            "states": list(spec.states) + columns("d", spec.n_inputs)} | observer.info
+    config = {"system": spec.raw, "solver": settings.raw["synthesis"]["solver"]}
+    return write_artifact(output, observer.arrays(), stage="observer", config=config, info=info)
+
+
+def gamma_table_stage(config_path: str | Path, syntheses, certificates, output: str | Path) -> None:
+    """The gain table: per system and kind the optimum, the delivered bound, the
+    certificates, the lower bound and the paper's value (from config ``targets``)."""
+    import pandas as pd
+
+    settings = load_global_config(config_path)
+    rows = []
+    for synthesis, certificate in zip(syntheses, certificates):
+        s = read_artifact(synthesis, stage="synthesis").meta["info"]
+        c = read_artifact(certificate, stage="certificate").meta["info"]
+        if (s["system"], s["kind"]) != (c["system"], c["kind"]):
+            raise StageError(f"{certificate} does not certify {synthesis}")
+        target = load_system(settings.system_file(s["system"])).targets.get(s["kind"])
+        rows.append({
+            "system": s["system"], "kind": s["kind"],
+            "gamma_opt": s["gamma_opt"], "gamma": s["gamma"], "gamma_certified": c["gamma_certified"],
+            "gamma_frozen_max": c["gamma_frozen_max"], "gamma_lti_lower": s["gamma_lti_lower"],
+            "gamma_paper": target, "deviation_from_paper": (s["gamma_opt"] / target - 1) if target else None,
+            "cond_I_minus_XY": s["cond_I_minus_XY"], "fastest_controller_pole": s["fastest_controller_pole"],
+            "solve_seconds": s["solve_seconds"],
+        })
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=[*syntheses, *certificates])
+    _write_renderings(table, Path(output))
+
+
+def _ranges(spec, kind: str) -> dict[str, list[float]]:
+    """The box P of a controller kind, by scheduling variable."""
+    return {name: list(interval) for name, interval in spec.embeddings[kind].range.items()}
+
+
+def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: str, synthesis: str | Path,
+                     output: str | Path, observer: str | Path | None = None) -> dict:
+    """One closed-loop run (Section V) -> ``results/simulation/{system}/{scenario}/{kind}.csv``.
+    A run that diverges is written with its status (``info["status"]``), not raised."""
+    from .config import ConfigError
+    from .simulation import build_closed_loop, simulate
+
+    settings, spec = _system(config_path, system)
+    if scenario not in spec.scenarios:
+        raise ConfigError(f"{spec.path}: scenarios: no scenario {scenario!r} (have {sorted(spec.scenarios)})")
+    lpv, _, _ = load_controller(synthesis)
+    gain = None
+    if kind == "incremental":
+        if observer is None:
+            raise StageError("the incremental controller needs the observer artifact (--observer)")
+        gain = read_artifact(observer, stage="observer").data["L"]
+    sc = spec.scenarios[scenario]
+    loop = build_closed_loop(spec, kind, lpv, sc, gain, ideal_observer=sc.observer == "ideal",
+                             quadrature_nodes=settings.embedding.quadrature_nodes)
+    frame, record = simulate(loop, settings.simulation, spec)
+    info = {"system": system, "scenario": scenario, "kind": kind, "observer": sc.observer if kind == "incremental"
+            else None, "reference": [[t, list(levels)] for t, levels in sc.reference], "horizon": sc.horizon,
+            "disturbance": list(sc.disturbance), "saturation": None if sc.saturation is None else list(sc.saturation),
+            "states": list(spec.states), "ranges": _ranges(spec, kind),
+            "outputs": list(spec.output_names), "inputs": list(spec.input_names),
+            "units": {"outputs": list(spec.output_units), "inputs": list(spec.input_units)}} | record
+    config = {"system": spec.raw, "simulation": settings.raw["simulation"],
+              "quadrature_nodes": settings.embedding.quadrature_nodes}
+    inputs = [synthesis] + ([observer] if kind == "incremental" else [])
+    return write_artifact(output, frame, stage="simulation", config=config, inputs=inputs, info=info)
+
+
+def metrics_stage(config_path: str | Path, simulations, output: str | Path, scheduling: str | Path) -> None:
+    """The metrics of every run and output channel, and for each disturbed run how far its
+    plant input and output stray from the undisturbed run after the first reference step;
+    the scheduling table: the range of every p_i and rho_i of every run against P."""
+    import pandas as pd
+
+    from .metrics import input_deviation, run_metrics, scheduling_ranges
+
+    settings = load_global_config(config_path)
+    runs = {}
+    for path in simulations:
+        artifact = read_artifact(path, stage="simulation")
+        info = artifact.meta["info"]
+        runs[info["system"], info["scenario"], info["kind"]] = (artifact.data, info)
+    rows, ranges = [], []
+    for (system, scenario, kind), (frame, info) in sorted(runs.items()):
+        reference = [(t, tuple(levels)) for t, levels in info["reference"]]
+        baseline = runs.get((system, "undisturbed", kind))
+        compare = scenario != "undisturbed" and baseline is not None and len(reference) > 1
+        for k, output_name in enumerate(info["outputs"]):
+            row = {"system": system, "scenario": scenario, "kind": kind, "output": output_name,
+                   **run_metrics(frame, reference, info["horizon"], info["ranges"], info["saturation"],
+                                 settings.metrics.settling_band, settings.metrics.oscillation_window, output=k,
+                                 status=info["status"], ended_at=info["ended_at"]),
+                   "wall_seconds": info["wall_seconds"],
+                   "simulated_seconds_per_second": info["simulated_seconds_per_second"]}
+            if compare:
+                row |= input_deviation(frame, baseline[0], t_from=reference[1][0], output=k,
+                                       statuses=(info["status"], baseline[1]["status"]))
+            rows.append(row)
+        ranges += [{"system": system, "scenario": scenario, "kind": kind, **r}
+                   for r in scheduling_ranges(frame, info["ranges"])]
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=list(simulations))
+    _write_renderings(table, Path(output))
+    table = pd.DataFrame(ranges)
+    write_artifact(scheduling, table, stage="tables", inputs=list(simulations))
+    _write_renderings(table, Path(scheduling))
+
+
+def embedding_table_stage(inputs, output: str | Path) -> None:
+    """One row per embedding artifact: scheduling map, P, attained range, checks."""
+    import pandas as pd
+
+    rows = []
+    for path in inputs:
+        meta = read_artifact(path, stage="embedding").meta
+        info = meta["info"]
+        for name, expr in info["scheduling"].items():
+            rows.append({
+                "system": info["system"],
+                "kind": info["kind"],
+                "scheduling": name,
+                "psi": expr,
+                "P_min": info["range"][name][0],
+                "P_max": info["range"][name][1],
+                "attained_min": info["attained"][name][0],
+                "attained_max": info["attained"][name][1],
+                "inside_P": info["range_covered"],
+                "symbolic_check": info["verification"]["symbolic"],
+                "max_residual": info["verification"]["max_residual"],
+                "rho_method": info["rho_methods"][name],
+            })
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=inputs)
+    _write_renderings(table, Path(output))
+
+
+def _write_renderings(table, output: Path) -> None:
+    """Markdown and LaTeX renderings beside a CSV table (derived files, no sidecar)."""
+    from .artifacts import _atomic_write
+
+    _atomic_write(output.with_suffix(".md"), (table.to_markdown(index=False, floatfmt=".6g") + "\n").encode())
+    _atomic_write(output.with_suffix(".tex"), table.to_latex(index=False, float_format="%.6g").encode())
+
+
+# --------------------------------------------------------------------------- beyond the paper
+
+
+def incremental_gain_stage(config_path: str | Path, system: str, kind: str, synthesis: str | Path,
+                           certificate: str | Path, output: str | Path) -> dict:
+    """The empirical incremental gain of one closed loop (inclpv.incremental_gain) ->
+    ``results/incremental_gain/{system}/{kind}.csv``, one row per pair tried."""
+    import pandas as pd
+
+    from .config import ConfigError
+    from .incremental_gain import build_generalized_loop, measure_incremental_gain
+
+    settings, spec = _system(config_path, system)
+    if spec.incremental_gain is None:
+        raise ConfigError(f"{spec.path}: no incremental_gain section (horizon, reference, disturbance, bandwidth)")
+    lpv, _, meta = load_controller(synthesis)
+    certified = read_artifact(certificate, stage="certificate").meta["info"]["gamma_certified"]
+    loop = build_generalized_loop(spec, kind, lpv, spec.incremental_gain.operating_point,
+                                  settings.embedding.quadrature_nodes)
+    rows, local = measure_incremental_gain(loop, spec.incremental_gain, settings.incremental_gain)
+    table = pd.DataFrame(rows)
+    valid = table[table["valid"]]
+    worst = valid.loc[valid["ratio"].idxmax()] if len(valid) else None
+    gamma = meta["info"]["gamma"]
+    inside = [g for g in local if g["inside"]]
+    peak = max(inside, key=lambda g: g["gain"]) if inside else None
+    info = {"system": system, "kind": kind, "gamma": gamma, "gamma_certified": certified,
+            "operating_point": spec.incremental_gain.operating_point,
+            "pairs_tried": len(table), "pairs_valid": len(valid),
+            "pairs_left_region": int((table["reason"] == "left the region").sum()),
+            "max_ratio": float(worst["ratio"]) if worst is not None else None,
+            "max_ratio_family": str(worst["family"]) if worst is not None else None,
+            "max_ratio_by_family": {f: float(g["ratio"].max()) for f, g in valid.groupby("family")},
+            "worst_pair": {k: (worst[k] if isinstance(worst[k], str) else float(worst[k]))
+                           for k in ("r0", "d0", "w", "w_tilde")} if worst is not None else None,
+            "exceeds_gamma_certified": bool(worst is not None and worst["ratio"] > certified),
+            "max_local_gain": peak["gain"] if peak else None,
+            "local_gain_at": {k: peak[k] for k in ("r", "d", "omega")} if peak else None,
+            "local_gains": local,
+            "seconds": float(table["seconds"].sum())}
+    config = {"system": spec.raw, "incremental_gain": settings.raw["incremental_gain"],
+              "quadrature_nodes": settings.embedding.quadrature_nodes}
+    return write_artifact(output, table, stage="incremental_gain", config=config, inputs=[synthesis, certificate],
+                          info=info)
+
+
+def incremental_gain_table_stage(inputs, output: str | Path) -> None:
+    """One row per controller: the largest ratio found against gamma, and where."""
+    import pandas as pd
+
+    rows = []
+    for path in inputs:
+        info = read_artifact(path, stage="incremental_gain").meta["info"]
+        by_family = info["max_ratio_by_family"]
+        rows.append({
+            "system": info["system"], "kind": info["kind"], "gamma": info["gamma"],
+            "gamma_certified": info["gamma_certified"], "max_ratio": info["max_ratio"],
+            "max_ratio_over_gamma": info["max_ratio"] / info["gamma_certified"] if info["max_ratio"] else None,
+            "exceeds_gamma": info["exceeds_gamma_certified"], "max_ratio_family": info["max_ratio_family"],
+            "pairs_tried": info["pairs_tried"], "pairs_valid": info["pairs_valid"],
+            "pairs_left_region": info["pairs_left_region"],
+            "max_random_ratio": max((v for k, v in by_family.items() if not k.startswith("search")), default=None),
+            "max_steady_state_ratio": by_family.get("steady_state"),
+            "max_local_gain": info["max_local_gain"],
+            "local_gain_r": (info["local_gain_at"] or {}).get("r"), "local_gain_d": (info["local_gain_at"] or {}).get("d"),
+            "local_gain_omega": (info["local_gain_at"] or {}).get("omega"),
+            "worst_r0": (info["worst_pair"] or {}).get("r0"), "worst_d0": (info["worst_pair"] or {}).get("d0"),
+            "worst_w": (info["worst_pair"] or {}).get("w"), "worst_w_tilde": (info["worst_pair"] or {}).get("w_tilde"),
+            "seconds": info["seconds"],
+        })
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=list(inputs))
+    _write_renderings(table.drop(columns=["worst_w", "worst_w_tilde"]), Path(output))
+
+
+def sweep_stage(config_path: str | Path, system: str, kind: str, chunk: int, synthesis: str | Path,
+                output: str | Path, observer: str | Path | None = None) -> dict:
+    """One chunk of the disturbance/reference sweep (inclpv.sweep) ->
+    ``results/sweep/{system}/{kind}/{chunk}.csv``, one row of metrics per point."""
+    import pandas as pd
+
+    from .config import check_sweep
+    from .simulation import build_closed_loop, simulate
+    from .sweep import scaled_scenario, sweep_row
+
+    settings, spec = _system(config_path, system)
+    check_sweep(settings.sweep, {system: spec}, only=system)
+    lpv, _, _ = load_controller(synthesis)
+    gain = read_artifact(observer, stage="observer").data["L"] if kind == "incremental" else None
+    base = spec.scenarios[settings.sweep.scenario]
+    ranges = _ranges(spec, kind)
+    rows = []
+    for point in settings.sweep.chunk(chunk):
+        scenario = scaled_scenario(base, point[1], point[2])
+        loop = build_closed_loop(spec, kind, lpv, scenario, gain, ideal_observer=scenario.observer == "ideal",
+                                 quadrature_nodes=settings.embedding.quadrature_nodes)
+        frame, record = simulate(loop, settings.simulation, spec)
+        rows.append({"system": system, "kind": kind, **sweep_row(point, scenario, frame, ranges, settings.metrics,
+                                                                 record)})
+    config = {"system": spec.raw, "sweep": settings.raw["sweep"], "simulation": settings.raw["simulation"],
+              "metrics": settings.raw["metrics"], "quadrature_nodes": settings.embedding.quadrature_nodes}
+    inputs = [synthesis] + ([observer] if kind == "incremental" else [])
+    info = {"system": system, "kind": kind, "chunk": chunk, "scenario": settings.sweep.scenario, "points": len(rows)}
+    return write_artifact(output, pd.DataFrame(rows), stage="sweep", config=config, inputs=inputs, info=info)
+
+
+def sweep_table_stage(config_path: str | Path, chunks, output: str | Path, summary: str | Path) -> None:
+    """All sweep points in one table, and per system, kind and reference factor where the
+    runs start to fail (inclpv.sweep.failure_onsets)."""
+    import pandas as pd
+
+    from .sweep import failure_onsets
+
+    settings = load_global_config(config_path)
+    table = pd.concat([read_artifact(path, stage="sweep").data for path in chunks], ignore_index=True)
+    table = table.sort_values(["system", "kind", "point"], ignore_index=True)
+    write_artifact(output, table, stage="tables", inputs=list(chunks))
+    _write_renderings(table, Path(output))
+    onsets = failure_onsets(table, settings.metrics.settling_band)
+    write_artifact(summary, onsets, stage="tables", inputs=[output])
+    _write_renderings(onsets, Path(summary))

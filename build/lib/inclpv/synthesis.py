@@ -1,0 +1,590 @@
+"""Polytopic L2-gain LPV output-feedback synthesis (paper Section IV-D, Theorem 3,
+Assumption 1; Apkarian & Gahinet 1995; Scherer, Gahinet & Chilali 1997).
+
+Constant Lyapunov matrices X, Y (Assumption 1: the storage function must not depend on
+the state for the realization of Section IV-E) and controller variables affine in p:
+``Ahat(p) = Ahat_0 + sum_i p_i Ahat_i`` and likewise Bhat, Chat, Dhat. Because only A of
+the generalized plant depends on p (affinely) and B_u, C_y, D_zu, D_yw are constant, every
+product in the LMIs is affine in p; the LMIs are therefore affine in p and holding them at
+the vertices of the box P is exact. :func:`synthesize` checks that structure first.
+
+What a naive solve gets wrong (design.md section 6) and what is done instead:
+
+* The optimum is singular (the optimal controller has a pole at -infinity; hinfsyn's LTI
+  controller has one near -4e8 on the Duffing plant), so an interior-point solver creeps
+  towards it and stops "inaccurate", and the W2 pole at -5e4 makes the LMI entries span
+  eight orders of magnitude. gamma is therefore minimised over the *reduced* LMIs in X and
+  Y alone (controller variables eliminated by the projection lemma), each posed in its own
+  state coordinates: X = Tx^-T Xs Tx^-1 and Y = Ty Ys Ty' with Tx, Ty from Cholesky factors
+  of the previous X, Y, so that Xs, Ys are near identity. Re-solve until gamma stops
+  improving. On the Duffing plant at frozen p this reaches python-control's ``hinfsyn`` to
+  about 1e-6 (a plain solve is 0.3 % high).
+* Every returned point is checked (eigenvalues of every LMI block at every vertex); only
+  checked points count.
+* The delivered controller comes from X, Y at ``gamma = (1 + backoff) gamma_opt`` of
+  least size (trace in the geometry of the previous solve, starting at the optimum's),
+  with a strictness margin on the reduced LMIs and
+  ``[[X, mu I], [mu I, Y]] >= 0`` (``mu = coupling_ratio > 1``, so I - XY stays away from
+  singular), then the controller variables from the full LMI at those X, Y, maximising
+  its margin. The controller is reconstructed at every vertex and the closed loop is
+  checked against the bounded-real LMI with the reconstructed closed-loop Lyapunov matrix.
+
+With one scheduling variable (a segment P) vertexwise controller variables are affine, so
+the reduced optimum is the affine controller's. With more, the reduced LMIs are a
+relaxation, and the controller step says so if the affine controller cannot reach
+``(1 + backoff) gamma_opt``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import cvxpy as cp
+import numpy as np
+from scipy.linalg import block_diag, null_space
+
+from .config import SynthesisSettings
+from .controller import LPVController
+from .errors import InclpvError
+from .plant import GeneralizedPlant
+
+__all__ = ["SynthesisError", "InfeasibleError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at", "synthesis_lmis",
+           "reduced_lmis", "reduced_violation",
+           "closed_loop_lyapunov"]
+
+
+
+class SynthesisError(InclpvError, RuntimeError):
+    """The synthesis LMIs are infeasible, the solver failed, or its point does not check."""
+
+
+class InfeasibleError(SynthesisError):
+    """The LMIs have no solution (the solver's certificate, or a failed PBH test)."""
+
+
+@dataclass(frozen=True)
+class SynthesisResult:
+    """A delivered controller, its bound ``gamma``, the optimum ``gamma_opt`` and the
+    solver record (``info``: statuses, iterations, checks, conditioning, timings)."""
+
+    controller: LPVController
+    gamma: float
+    gamma_opt: float
+    X: np.ndarray
+    Y: np.ndarray
+    info: dict = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- the LMIs
+
+
+@dataclass
+class _Variables:
+    X: cp.Variable
+    Y: cp.Variable
+    Ahat: list
+    Bhat: list
+    Chat: list
+    Dhat: list
+
+
+def _at(coefs, p):
+    """Affine expression ``c0 + sum_i p_i c_i`` of cvxpy variables or arrays."""
+    expr = coefs[0]
+    for value, c in zip(p, coefs[1:]):
+        expr = expr + value * c
+    return expr
+
+
+def synthesis_lmis(plant: GeneralizedPlant, X, Y, Ahat, Bhat, Chat, Dhat, gamma, vertex) -> list:
+    """The two blocks of the synthesis LMI at one vertex (Scherer, Gahinet, Chilali 1997):
+    the bounded-real block (must be negative definite) and ``[[X, I], [I, Y]]`` (positive
+    definite). Works on cvxpy expressions and on numpy arrays alike."""
+    A = plant.state_matrix(vertex)
+    B1, B2, C1, C2 = plant.Bw, plant.Bu, plant.Cz, plant.Cy
+    D11, D12, D21 = plant.Dzw, plant.Dzu, plant.Dyw
+    Ah, Bh, Ch, Dh = (_at(c, vertex) for c in (Ahat, Bhat, Chat, Dhat))
+    n, nw, nz = A.shape[0], B1.shape[1], C1.shape[0]
+    symbolic = any(isinstance(a, cp.Expression) for a in (X, Y, Ahat[0], Bhat[0], Chat[0], Dhat[0]))
+    stack = cp.bmat if symbolic else np.block
+    t = (lambda e: e.T)
+    m11 = A @ Y + Y @ A.T + B2 @ Ch + t(B2 @ Ch)
+    m21 = Ah + t(A + B2 @ Dh @ C2)
+    m22 = A.T @ X + X @ A + Bh @ C2 + t(Bh @ C2)
+    m31 = t(B1 + B2 @ Dh @ D21)
+    m32 = t(X @ B1 + Bh @ D21)
+    m41 = C1 @ Y + D12 @ Ch
+    m42 = C1 + D12 @ Dh @ C2
+    m43 = D11 + D12 @ Dh @ D21
+    Iw, Iz = np.eye(nw), np.eye(nz)
+    bounded_real = stack([
+        [m11, t(m21), t(m31), t(m41)],
+        [m21, m22, t(m32), t(m42)],
+        [m31, m32, -gamma * Iw, t(m43)],
+        [m41, m42, m43, -gamma * Iz],
+    ])
+    coupling = (cp.bmat if isinstance(X, cp.Expression) else np.block)([[X, np.eye(n)], [np.eye(n), Y]])
+    return [bounded_real, coupling]
+
+
+def _new_variables(plant: GeneralizedPlant) -> _Variables:
+    n, nu, ny, n_p = plant.n_states, plant.Bu.shape[1], plant.Cy.shape[0], plant.Ap.shape[0]
+    return _Variables(
+        X=cp.Variable((n, n), symmetric=True),
+        Y=cp.Variable((n, n), symmetric=True),
+        Ahat=[cp.Variable((n, n)) for _ in range(n_p + 1)],
+        Bhat=[cp.Variable((n, ny)) for _ in range(n_p + 1)],
+        Chat=[cp.Variable((nu, n)) for _ in range(n_p + 1)],
+        Dhat=[cp.Variable((nu, ny)) for _ in range(n_p + 1)],
+    )
+
+
+def _sym(expr):
+    return (expr + expr.T) / 2
+
+
+# --------------------------------------------------------------------------- solving
+
+
+def _solve(problem: cp.Problem, settings: SynthesisSettings, what: str) -> dict:
+    start = time.perf_counter()
+    try:
+        problem.solve(solver=settings.solver, **settings.solver_options)
+    except cp.error.SolverError as err:
+        raise SynthesisError(f"{what}: solver {settings.solver} failed: {err}") from None
+    seconds = time.perf_counter() - start
+    status = problem.status
+    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        raise InfeasibleError(f"{what}: the LMIs are infeasible (solver status {status!r})")
+    if status in (cp.UNBOUNDED, cp.UNBOUNDED_INACCURATE) or problem.value is None:
+        raise SynthesisError(f"{what}: solver {settings.solver} returned no solution (status {status!r})")
+    return {"status": status, "seconds": round(seconds, 4), "iterations": problem.solver_stats.num_iters}
+
+
+def _violation(lmis, plant, X, Y, gamma) -> float:
+    """Largest relative eigenvalue violation of ``lmis(plant, X, Y, gamma, vertex)`` over
+    all vertices (negative: strictly satisfied). The last block must be positive definite,
+    the others negative definite."""
+    worst = -np.inf
+    for vertex in plant.vertices:
+        blocks = lmis(plant, X, Y, gamma, vertex)
+        for k, block in enumerate(blocks):
+            block = _sym(block)
+            eig = np.linalg.eigvalsh(block)
+            value = -eig[0] if k == len(blocks) - 1 else eig[-1]
+            worst = max(worst, value / max(1.0, np.abs(block).max()))
+    return float(worst)
+
+
+def reduced_violation(plant: GeneralizedPlant, X, Y, gamma) -> float:
+    """Largest relative eigenvalue violation of the reduced LMIs at (X, Y, gamma), measured
+    in the point's own geometry (where X, Y become identities), so that entries of very
+    different size cannot hide a violation behind a relative tolerance. ``inf`` if X or Y
+    is not positive definite."""
+    try:
+        geometry = _Geometry.around(X, Y)
+    except np.linalg.LinAlgError:
+        return float("inf")
+    n = plant.n_states
+    return _violation(lambda pl, Xs, Ys, g, v: geometry.reduced_lmis(pl, Xs, Ys, g, v), plant, np.eye(n), np.eye(n),
+                      gamma)
+
+
+@dataclass(frozen=True)
+class _Geometry:
+    """Separate state coordinates for the X and the Y inequality: ``X = Tx^-T Xs Tx^-1``,
+    ``Y = Ty Ys Ty'``. From Cholesky factors of a previous X, Y, the scaled variables are
+    near identity and the LMI entries near unit size."""
+
+    Tx: np.ndarray
+    Ty: np.ndarray
+
+    @classmethod
+    def identity(cls, n: int) -> "_Geometry":
+        return cls(np.eye(n), np.eye(n))
+
+    @classmethod
+    def around(cls, X: np.ndarray, Y: np.ndarray) -> "_Geometry":
+        return cls(np.linalg.inv(np.linalg.cholesky(X)).T, np.linalg.cholesky(Y))
+
+    def unscale(self, Xs, Ys):
+        """X, Y (numpy or cvxpy) from the scaled variables."""
+        Txi = np.linalg.inv(self.Tx)
+        return Txi.T @ Xs @ Txi, self.Ty @ Ys @ self.Ty.T
+
+    def reduced_lmis(self, plant: GeneralizedPlant, Xs, Ys, gamma, vertex, mu: float = 1.0) -> list:
+        """:func:`reduced_lmis` posed in the scaled variables (congruence-transformed):
+        the X inequality in coordinates Tx, the Y inequality in coordinates Ty, and the
+        coupling ``[[X, mu I], [mu I, Y]]``."""
+        def coordinates(T):
+            Ti = np.linalg.inv(T)
+            return Ti @ plant.state_matrix(vertex) @ T, Ti @ plant.Bw, Ti @ plant.Bu, plant.Cz @ T, plant.Cy @ T
+
+        nw, nz = plant.Bw.shape[1], plant.Cz.shape[0]
+        stack = cp.bmat if isinstance(Xs, cp.Expression) else np.block
+        A, B1, _, C1, C2 = coordinates(self.Tx)
+        NX = block_diag(null_space(np.hstack([C2, plant.Dyw])), np.eye(nz))
+        LX = stack([[A.T @ Xs + Xs @ A, Xs @ B1, C1.T], [B1.T @ Xs, -gamma * np.eye(nw), plant.Dzw.T],
+                    [C1, plant.Dzw, -gamma * np.eye(nz)]])
+        A, B1, B2, C1, _ = coordinates(self.Ty)
+        NY = block_diag(null_space(np.hstack([B2.T, plant.Dzu.T])), np.eye(nw))
+        LY = stack([[A @ Ys + Ys @ A.T, Ys @ C1.T, B1], [C1 @ Ys, -gamma * np.eye(nz), plant.Dzw],
+                    [B1.T, plant.Dzw.T, -gamma * np.eye(nw)]])
+        K = mu * self.Tx.T @ np.linalg.inv(self.Ty).T
+        return [NX.T @ LX @ NX, NY.T @ LY @ NY, stack([[Xs, K], [K.T, Ys]])]
+
+
+def reduced_lmis(plant: GeneralizedPlant, X, Y, gamma, vertex) -> list:
+    """The controller-free LMIs at one vertex (projection lemma, Gahinet & Apkarian 1994):
+    ``N_X' L_X N_X < 0`` with N_X a basis of ker [C_y, D_yw], ``N_Y' L_Y N_Y < 0`` with
+    N_Y a basis of ker [B_u', D_zu'], and ``[[X, I], [I, Y]] > 0`` (numpy or cvxpy)."""
+    return _Geometry.identity(plant.n_states).reduced_lmis(plant, X, Y, gamma, vertex)
+
+
+def _reduced_problem(plant, geometry: _Geometry, gamma, margin: float, mu: float = 1.0):
+    n = plant.n_states
+    Xs, Ys = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True)
+    constraints = []
+    for vertex in plant.vertices:
+        lx, ly, coupling = geometry.reduced_lmis(plant, Xs, Ys, gamma, vertex, mu)
+        constraints += [_sym(lx) << -margin * np.eye(lx.shape[0]), _sym(ly) << -margin * np.eye(ly.shape[0]),
+                        _sym(coupling) >> margin * np.eye(2 * n)]
+    return Xs, Ys, constraints
+
+
+def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
+    """Minimise gamma over the reduced LMIs, re-solving in the geometry of the last point;
+    returns the best checked (gamma, X, Y), the gamma history and the solver records."""
+    geometry = _Geometry.identity(plant.n_states)
+    best, history, solves, stale = None, [], [], 0
+    for _ in range(settings.max_refinements + 1):
+        gamma = cp.Variable(nonneg=True)
+        Xs, Ys, constraints = _reduced_problem(plant, geometry, gamma, settings.lmi_margin)
+        try:
+            record = _solve(cp.Problem(cp.Minimize(gamma), constraints), settings, f"{what}: minimising gamma")
+        except SynthesisError as err:
+            if best is None or isinstance(err, InfeasibleError):
+                raise
+            solves.append({"status": "solver_error", "seconds": 0.0, "iterations": 0})
+            break  # a failed refinement: keep the best checked point
+        X, Y = (_sym(m) for m in geometry.unscale(Xs.value, Ys.value))
+        value = float(gamma.value)
+        record["gamma"] = value
+        record["checked"] = reduced_violation(plant, X, Y, value) <= settings.check_tolerance
+        solves.append(record)
+        history.append(value)
+        improved = best is None or value < best[0] * (1 - settings.improvement_tolerance)
+        if record["checked"] and improved:
+            best, stale = (value, X, Y), 0
+        elif record["checked"]:  # an unchecked point says nothing about convergence: refine on
+            stale += 1
+            if stale >= settings.patience:
+                break
+        try:
+            geometry = _Geometry.around(X, Y)
+        except np.linalg.LinAlgError:
+            break  # X or Y not positive definite: no better geometry to offer
+    if best is None:
+        raise SynthesisError(f"{what}: minimising gamma: no solver point passed the LMI check "
+                             f"(tolerance {settings.check_tolerance:g}); gammas returned: {history}")
+    return best, history, solves
+
+
+def _conditioned_XY(plant: GeneralizedPlant, gamma: float, X, Y, settings: SynthesisSettings, what: str,
+                    solves: list):
+    """X, Y at a fixed (backed-off) gamma, with a strictness margin on the scaled LMIs and
+    ``[[X, mu I], [mu I, Y]] >= 0``, of least size: starting in the geometry of the optimum
+    (X, Y), each solve minimises ``trace(Xs) + trace(Ys)`` in the geometry of the previous
+    one, which shrinks the directions in which X, Y grew without bound near the optimum
+    while every solve stays well scaled. Returns X, Y and the geometry they were found in."""
+    geometry = _Geometry.around(X, Y)
+    for _ in range(settings.conditioning_iterations):
+        Xs, Ys, constraints = _reduced_problem(plant, geometry, gamma, settings.backoff_margin, settings.coupling_ratio)
+        solves.append(_solve(cp.Problem(cp.Minimize(cp.trace(Xs) + cp.trace(Ys)), constraints), settings,
+                             f"{what}: well-conditioned X, Y at gamma = {gamma:.6g}"))
+        X, Y = (_sym(m) for m in geometry.unscale(Xs.value, Ys.value))
+        found_in, geometry = geometry, _Geometry.around(X, Y)
+    return X, Y, found_in
+
+
+#: Strategies of the controller-variables step, in the order they are tried at one X, Y.
+CONTROLLER_STRATEGIES = ("largest_margin", "bounded")
+#: The bounded strategy's fixed margin, as a fraction of ``backoff_margin``.
+BOUNDED_MARGIN_FRACTION = 0.1
+
+
+def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geometry, settings, what, solves,
+                          strategy: str = "largest_margin") -> dict:
+    """Ahat, Bhat, Chat, Dhat (affine in p) satisfying the full LMI at fixed X, Y; the LMI
+    rows (Y part, X part, w, z) scaled by the geometry's congruence.
+
+    ``largest_margin`` maximises the LMI margin (capped at ``backoff_margin``); once the cap
+    is reached the optimal set is unbounded, which can stall the solver. ``bounded`` holds a
+    fixed margin (``BOUNDED_MARGIN_FRACTION`` of the cap) and minimises the size of the
+    scaled variables instead, a problem with a bounded, unique optimum."""
+    v = _new_variables(plant)
+    Txi_t = np.linalg.inv(geometry.Tx).T
+    Ahat = [Txi_t @ a @ geometry.Ty.T for a in v.Ahat]
+    Bhat = [Txi_t @ b for b in v.Bhat]
+    Chat = [c @ geometry.Ty.T for c in v.Chat]
+    congruence = block_diag(np.linalg.inv(geometry.Ty).T, geometry.Tx, np.eye(plant.Bw.shape[1]),
+                            np.eye(plant.Cz.shape[0]))
+    if strategy == "largest_margin":
+        margin = cp.Variable()
+        constraints = [margin <= settings.backoff_margin]
+        objective = cp.Maximize(margin)
+    elif strategy == "bounded":
+        margin = cp.Constant(BOUNDED_MARGIN_FRACTION * settings.backoff_margin)
+        constraints = []
+        objective = cp.Minimize(sum(cp.norm(m, "fro") for m in (*v.Ahat, *v.Bhat, *v.Chat, *v.Dhat)))
+    else:
+        raise ValueError(f"unknown controller strategy {strategy!r}; expected one of {CONTROLLER_STRATEGIES}")
+    for vertex in plant.vertices:
+        bounded_real, _ = synthesis_lmis(plant, X, Y, Ahat, Bhat, Chat, v.Dhat, gamma, vertex)
+        scaled = congruence.T @ bounded_real @ congruence
+        constraints.append(_sym(scaled) << -margin * np.eye(scaled.shape[0]))
+    solves.append(_solve(cp.Problem(objective, constraints), settings, f"{what}: controller variables ({strategy})"))
+    if margin.value <= 0:
+        raise SynthesisError(f"{what}: no affine controller reaches gamma = {gamma:.6g} with these X, Y "
+                             f"(largest margin {margin.value:.3g}); increase synthesis.backoff")
+    return {"X": X, "Y": Y, "Ahat": [a.value for a in Ahat], "Bhat": [b.value for b in Bhat],
+            "Chat": [c.value for c in Chat], "Dhat": [d.value for d in v.Dhat], "margin": float(margin.value)}
+
+
+def _check_structure(plant: GeneralizedPlant, what: str) -> None:
+    """The vertex LMIs are exact only if A(p) is affine and nothing else depends on p."""
+    if not np.allclose(plant.A, plant.state_matrix(plant.vertices), rtol=1e-12, atol=1e-12):
+        raise SynthesisError(f"{what}: the vertex matrices A are not A0 + sum p_i Ap[i]; vertex LMIs would not be exact")
+    if np.any(plant.Dyu != 0):
+        raise SynthesisError(f"{what}: D_yu must be 0 (the controller reconstruction assumes it)")
+    for vertex, A in zip(plant.vertices, plant.A):
+        for mode in np.linalg.eigvals(A):
+            if mode.real < -1e-9 * max(1.0, abs(mode)):
+                continue
+            shifted = A - mode * np.eye(A.shape[0])
+            for name, test in (("stabilizable from u", np.hstack([shifted, plant.Bu])),
+                               ("detectable from y", np.vstack([shifted, plant.Cy]))):
+                sv = np.linalg.svd(test, compute_uv=False)
+                if sv[-1] < 1e-10 * sv[0]:  # PBH test
+                    raise InfeasibleError(f"{what}: infeasible: the generalized plant is not {name} at "
+                                         f"p = {vertex.tolist()} (mode s = {mode:.4g}); no controller exists")
+
+
+def _controller_at(plant, gamma, X, Y, geometry, settings, what, solves, strategy):
+    """One attempt of the controller step at fixed X, Y: controller variables, their LMI
+    check, reconstruction and its closed-loop check. Returns the controller and its record."""
+    point = _controller_variables(plant, X, Y, gamma, geometry, settings, what, solves, strategy=strategy)
+    worst = _violation(lambda pl, X_, Y_, g, v: synthesis_lmis(pl, X_, Y_, point["Ahat"], point["Bhat"],
+                                                                 point["Chat"], point["Dhat"], g, v),
+                       plant, X, Y, gamma)
+    if worst > settings.check_tolerance:
+        raise SynthesisError(f"{what}: the controller step's point violates the synthesis LMI "
+                             f"(relative eigenvalue {worst:.3g} > {settings.check_tolerance:g})")
+    controller, X, Y, M, N = _reconstruct(plant, point)
+    reconstruction = _check_reconstruction(plant, controller, X, Y, M, N, gamma, settings, what)
+    return controller, X, Y, {"lmi_max_relative_eigenvalue": worst, "controller_lmi_margin": point["margin"],
+                              "reconstruction_max_relative_eigenvalue": reconstruction}
+
+
+def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSettings, X=None, Y=None) -> SynthesisResult:
+    """A controller with closed-loop L2-gain bound ``gamma`` (a feasibility problem).
+
+    X, Y of least size with margins (started in the geometry of the given X, Y, e.g. the
+    optimum's, else of the identity), then the affine controller variables, reconstruction
+    and its check. Where the controller step fails it is retried: with bounded controller
+    variables at the same X, Y, then with X, Y anew for each coupling ratio of
+    ``settings.recovery``; every attempt is recorded in ``info["attempts"]``.
+
+    Raises
+    ------
+    InfeasibleError
+        No controller reaches ``gamma`` (below the optimum of the synthesis LMIs).
+    SynthesisError
+        Every attempt failed; the message lists them.
+    """
+    what = f"{plant.system} ({plant.kind})"
+    _check_structure(plant, what)
+    solves: list = []
+    attempts: list = []
+    n = plant.n_states
+    X0, Y0 = (np.eye(n) if X is None else X), (np.eye(n) if Y is None else Y)
+    for coupling in dict.fromkeys((settings.coupling_ratio, *settings.recovery.coupling_ratios)):
+        try:
+            Xc, Yc, geometry = _conditioned_XY(plant, gamma, X0, Y0, replace(settings, coupling_ratio=coupling),
+                                               what, solves)
+        except SynthesisError as err:
+            attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": "conditioned_XY",
+                             "status": "failed", "message": str(err)})
+            if isinstance(err, InfeasibleError) or not attempts[:-1]:
+                # a failed or inconclusive solve at fixed gamma: decide by the optimum what it means
+                (gamma_opt, _, _), _, _ = _min_gamma(plant, settings, what)
+                if gamma <= gamma_opt:
+                    raise InfeasibleError(f"{what}: infeasible: no controller reaches gamma = {gamma:.6g}; the "
+                                          f"optimum of the synthesis LMIs is {gamma_opt:.6g}") from None
+            continue
+        for strategy in CONTROLLER_STRATEGIES:
+            try:
+                controller, Xr, Yr, checks = _controller_at(plant, gamma, Xc, Yc, geometry, settings, what, solves,
+                                                            strategy)
+            except SynthesisError as err:
+                attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy,
+                                 "status": "failed", "message": str(err)})
+                continue
+            attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy, "status": "ok"})
+            poles = np.concatenate([np.linalg.eigvals(a) for a in controller.Ak])
+            info = {
+                "solves": solves,
+                "attempts": attempts,
+                **checks,
+                "coupling_ratio_used": coupling,
+                "controller_strategy": strategy,
+                "cond_I_minus_XY": float(np.linalg.cond(np.eye(n) - Xr @ Yr)),
+                "sqrt_eig_XY_min": float(np.sqrt(np.abs(np.linalg.eigvals(Xr @ Yr))).min()),
+                "cond_X": float(np.linalg.cond(Xr)),
+                "cond_Y": float(np.linalg.cond(Yr)),
+                "fastest_controller_pole": float(poles.real.min()),
+                "slowest_controller_pole": float(poles.real.max()),
+            }
+            return SynthesisResult(controller=controller, gamma=gamma, gamma_opt=float("nan"), X=Xr, Y=Yr, info=info)
+    raise _all_failed(what, attempts)
+
+
+def _all_failed(what: str, attempts: list) -> SynthesisError:
+    tried = "; ".join(f"gamma {a['gamma']:.6g}, coupling {a['coupling_ratio']:g}, {a['strategy']}: "
+                      f"{a['message'].removeprefix(what + ': ')}" for a in attempts)
+    error = SynthesisError(f"{what}: no controller came out of {len(attempts)} attempts ({tried})")
+    error.attempts = attempts
+    return error
+
+
+def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower: float | None = None) -> SynthesisResult:
+    """Minimise gamma over the vertices of P, back off, reconstruct the controller.
+
+    The delivered gamma is ``(1 + backoff) gamma_opt``; if no controller comes out there
+    (:func:`synthesize_at` with its own retries), the larger back-offs of
+    ``settings.recovery.backoffs`` are tried in turn. Every attempt is in ``info["attempts"]``.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        The LPV generalized plant (vertices of the box P).
+    settings : SynthesisSettings
+        Solver, tolerances, refinement, back-off and recovery (``synthesis:`` in config.yaml).
+    gamma_lower : float, optional
+        A known lower bound (the frozen-parameter LTI optimum); a ``gamma_opt`` below it
+        is an error.
+
+    Raises
+    ------
+    SynthesisError
+        Infeasible LMIs, a failed solve, every recovery failed, or a gamma below the lower
+        bound. The message names the system and kind.
+    """
+    what = f"{plant.system} ({plant.kind})"
+    _check_structure(plant, what)
+    started = time.perf_counter()
+    (gamma_opt, X_opt, Y_opt), history, solves = _min_gamma(plant, settings, what)
+    if gamma_lower is not None and gamma_opt < gamma_lower * (1 - 10 * settings.check_tolerance):
+        raise SynthesisError(
+            f"{what}: gamma_opt = {gamma_opt:.6g} is below the frozen-parameter lower bound {gamma_lower:.6g}: "
+            "the solver's answer cannot be right"
+        )
+    attempts: list = []
+    backoffs = [settings.backoff] + sorted(b for b in set(settings.recovery.backoffs) if b > settings.backoff)
+    for backoff in backoffs:
+        try:
+            result = synthesize_at(plant, gamma_opt * (1 + backoff), settings, X_opt, Y_opt)
+        except InfeasibleError:
+            raise
+        except SynthesisError as err:
+            attempts += getattr(err, "attempts", [{"gamma": gamma_opt * (1 + backoff), "coupling_ratio": math.nan,
+                                                   "strategy": "synthesize_at", "status": "failed",
+                                                   "message": str(err)}])
+            continue
+        break
+    else:
+        raise _all_failed(what, attempts)
+    attempts += result.info.pop("attempts")
+    info = {
+        "gamma_history": history,
+        "refinements": len(history) - 1,
+        "solves": solves + result.info.pop("solves"),
+        "solver": settings.solver,
+        "cond_I_minus_XY_at_optimum": float(np.linalg.cond(np.eye(plant.n_states) - X_opt @ Y_opt)),
+        **result.info,
+        "solve_seconds": time.perf_counter() - started,
+        "backoff": backoff,
+        "backoff_requested": settings.backoff,
+        "attempts": attempts,
+        "recovered": len(attempts) > 1,
+    }
+    info["statuses"] = [s["status"] for s in info["solves"]]
+    return SynthesisResult(controller=result.controller, gamma=result.gamma, gamma_opt=gamma_opt, X=result.X,
+                           Y=result.Y, info=info)
+
+
+# --------------------------------------------------------------------------- reconstruction
+
+
+def _reconstruct(plant: GeneralizedPlant, point: dict):
+    """Controller matrices from the LMI variables, affine coefficient by coefficient.
+
+    With ``N M' = I - X Y`` (balanced split of its SVD), ``X_cl = [[X, N], [N', *]]``:
+    ``Dk = Dhat``, ``Ck = (Chat - Dk Cy Y) M'^-1``, ``Bk = N^-1 (Bhat - X Bu Dk)``,
+    ``Ak = N^-1 (Ahat - X (A + Bu Dk Cy) Y - N Bk Cy Y - X Bu Ck M') M'^-1``.
+    Every term is affine in p, so the controller is affine in p too.
+    """
+    X, Y = (point[k] for k in ("X", "Y"))
+    X, Y = (X + X.T) / 2, (Y + Y.T) / 2
+    n = X.shape[0]
+    U, s, Vt = np.linalg.svd(np.eye(n) - X @ Y)
+    N, M = U * np.sqrt(s), Vt.T * np.sqrt(s)  # N M' = I - X Y, so that X_cl Pi1 = Pi2
+    Mti, Ni = np.linalg.inv(M.T), np.linalg.inv(N)
+    B2, C2 = plant.Bu, plant.Cy
+    A_terms = [plant.A0, *plant.Ap]
+    n_p = len(A_terms) - 1
+    Dk = [point["Dhat"][j] for j in range(n_p + 1)]
+    Ck = [(point["Chat"][j] - Dk[j] @ C2 @ Y) @ Mti for j in range(n_p + 1)]
+    Bk = [Ni @ (point["Bhat"][j] - X @ B2 @ Dk[j]) for j in range(n_p + 1)]
+    Ak = []
+    for j in range(n_p + 1):  # each term is linear in (A, Ak, Bk, Ck, Dk): invert coefficient by coefficient
+        term = point["Ahat"][j] - X @ A_terms[j] @ Y - X @ B2 @ Dk[j] @ C2 @ Y - N @ Bk[j] @ C2 @ Y \
+            - X @ B2 @ Ck[j] @ M.T
+        Ak.append(Ni @ term @ Mti)
+    controller = LPVController(
+        vertices=plant.vertices,
+        Ak0=Ak[0], Akp=np.array(Ak[1:]).reshape(n_p, n, n),
+        Bk0=Bk[0], Bkp=np.array(Bk[1:]).reshape(n_p, *Bk[0].shape),
+        Ck0=Ck[0], Ckp=np.array(Ck[1:]).reshape(n_p, *Ck[0].shape),
+        Dk0=Dk[0], Dkp=np.array(Dk[1:]).reshape(n_p, *Dk[0].shape),
+    )
+    return controller, X, Y, M, N
+
+
+def closed_loop_lyapunov(X, Y, M, N) -> np.ndarray:
+    """``X_cl = Pi2 Pi1^-1`` with ``Pi1 = [[Y, I], [M', 0]]``, ``Pi2 = [[I, X], [0, N']]``."""
+    n = X.shape[0]
+    Pi1 = np.block([[Y, np.eye(n)], [M.T, np.zeros((n, n))]])
+    Pi2 = np.block([[np.eye(n), X], [np.zeros((n, n)), N.T]])
+    Xcl = Pi2 @ np.linalg.inv(Pi1)
+    return (Xcl + Xcl.T) / 2
+
+
+def _check_reconstruction(plant, controller, X, Y, M, N, gamma, settings, what) -> float:
+    """The closed loop of the reconstructed controller satisfies the bounded-real LMI with
+    ``X_cl`` at every vertex (the change of variables, undone, must give back the LMI)."""
+    from .analysis import bounded_real_lmi, closed_loop_matrices
+
+    Xcl = closed_loop_lyapunov(X, Y, M, N)
+    worst = -np.inf
+    for vertex in plant.vertices:
+        lmi = bounded_real_lmi(*closed_loop_matrices(plant, controller, vertex), Xcl, gamma)
+        worst = max(worst, np.linalg.eigvalsh(lmi)[-1] / max(1.0, np.abs(lmi).max()))
+    if worst > settings.reconstruction_tolerance:
+        raise SynthesisError(
+            f"{what}: the reconstructed controller does not satisfy the closed-loop LMI "
+            f"(relative eigenvalue {worst:.3g} > {settings.reconstruction_tolerance:g}); I - XY is too ill-conditioned"
+        )
+    return float(worst)

@@ -1,0 +1,125 @@
+"""The nonlinear plant of a system config, symbolically (sympy) and numerically.
+
+The plants of the method's class are input affine with a constant input matrix and a
+linear output, ``dx/dt = f(x) + B u``, ``y = C x`` with ``n_u >= 1`` inputs and
+``n_y >= 1`` outputs; :class:`NonlinearPlant` checks that and offers the differential
+form ``df/dx`` (paper eq. (genplantincr)).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from .config import SystemSpec
+from .errors import InclpvError
+
+__all__ = ["PlantError", "NonlinearPlant", "vectorize"]
+
+
+class PlantError(InclpvError, ValueError):
+    """The plant of a system config is outside the class this toolkit handles."""
+
+
+def vectorize(exprs, symbols):
+    """Numerical function of ``exprs`` (a sequence of sympy expressions) over ``symbols``.
+
+    The returned function maps an array ``X`` of shape ``(..., len(symbols))`` to an array
+    of shape ``(..., len(exprs))``; constant expressions broadcast. A single point (1-D
+    ``X``, as inside an integrator's right-hand side) is evaluated by a ``math``-module
+    function, an order of magnitude faster than numpy on 0-d arrays; where an expression
+    has no ``math`` form, numpy serves that case too.
+    """
+    exprs = list(exprs)
+    fn = sp.lambdify(list(symbols), exprs, modules=["scipy", "numpy"])
+    try:
+        scalar = sp.lambdify(list(symbols), exprs, modules="math")
+        scalar(*[0.5] * len(symbols))
+    except Exception:  # noqa: BLE001 - no math form (e.g. a special function): numpy only
+        scalar = None
+
+    def evaluate(X):
+        X = np.asarray(X, dtype=float)
+        if scalar is not None and X.ndim == 1:
+            try:
+                return np.array(scalar(*X), dtype=float)
+            except (ValueError, ZeroDivisionError, OverflowError):
+                pass  # e.g. a removable singularity at this point: numpy handles it
+        with np.errstate(divide="ignore", invalid="ignore"):
+            values = fn(*np.moveaxis(X, -1, 0))
+        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), X.shape[:-1]) for v in values], axis=-1)
+
+    return evaluate
+
+
+@dataclass(frozen=True)
+class NonlinearPlant:
+    """``dx/dt = f(x) + B u``, ``y = C x`` built from a :class:`SystemSpec`.
+
+    Attributes
+    ----------
+    drift : sympy.Matrix
+        ``f(x)``, the dynamics at ``u = 0``.
+    jacobian : sympy.Matrix
+        ``df/dx``, the state matrix of the differential form.
+    B, C : ndarray
+        Constant input matrix ``(n, n_u)`` and output matrix ``(n_y, n)``.
+    """
+
+    spec: SystemSpec
+    drift: sp.Matrix
+    jacobian: sp.Matrix
+    B: np.ndarray
+    C: np.ndarray
+    _drift_fn: object = field(repr=False, compare=False, default=None)
+
+    @classmethod
+    def from_spec(cls, spec: SystemSpec) -> "NonlinearPlant":
+        x, u = sp.Matrix(spec.state_symbols), sp.Matrix(spec.input_symbols)
+        f = sp.Matrix(spec.dynamics)
+        B = f.jacobian(u)
+        for k, symbol in enumerate(spec.input_symbols):
+            if B[:, k].free_symbols:
+                raise PlantError(f"{spec.name}: the input {symbol} must enter affinely with a constant gain, "
+                                 f"but df/d{symbol} = {list(B[:, k])}")
+        drift = f.subs({symbol: 0 for symbol in spec.input_symbols})
+        y = sp.Matrix(spec.outputs)
+        C = y.jacobian(x)
+        for k, (name, expr) in enumerate(zip(spec.output_names, spec.outputs)):
+            if C[k, :].free_symbols or sp.simplify(expr - (C[k, :] * x)[0]) != 0:
+                raise PlantError(f"{spec.name}: the output {name} = {expr} must be a linear function of the states")
+        return cls(
+            spec=spec,
+            drift=drift,
+            # derivatives of sign/Abs/Piecewise are taken almost everywhere (no DiracDelta)
+            jacobian=drift.jacobian(x).replace(sp.DiracDelta, lambda *args: sp.Integer(0)),
+            B=np.array(B, dtype=float).reshape(len(x), len(u)),
+            C=np.array(C, dtype=float).reshape(len(y), len(x)),
+            _drift_fn=vectorize(drift, spec.state_symbols),
+        )
+
+    @property
+    def n_states(self) -> int:
+        return len(self.spec.state_symbols)
+
+    @property
+    def n_inputs(self) -> int:
+        return self.B.shape[1]
+
+    @property
+    def n_outputs(self) -> int:
+        return self.C.shape[0]
+
+    def f(self, x, u=None):
+        """``f(x) + B u`` for states ``x`` of shape ``(..., n)`` and inputs ``u`` of shape
+        ``(..., n_u)`` (``None``: the drift)."""
+        x = np.asarray(x, dtype=float)
+        if u is None:
+            return self._drift_fn(x)
+        return self._drift_fn(x) + np.asarray(u, dtype=float) @ self.B.T
+
+    def output(self, x):
+        """``y = C x`` for states of shape ``(..., n)``; returns ``(..., n_y)``."""
+        return np.asarray(x, dtype=float) @ self.C.T
