@@ -19,7 +19,7 @@ import cvxpy as cp
 
 from inclpv.analysis import certify_polytopic, frozen_gains, frozen_lti_lower_bound, parameter_grid
 from inclpv.config import KINDS, load_global_config
-from inclpv.stages import _CertifySettings, load_generalized_plant
+from inclpv.stages import certify_options, load_generalized_plant
 from inclpv.synthesis import _Geometry, _reduced_problem, reduced_violation, synthesize
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -58,7 +58,7 @@ def main() -> None:
             result = synthesize(plant, settings.synthesis, lower)
             t_synth = time.perf_counter() - t
             t = time.perf_counter()
-            certify_polytopic(plant, result.controller, _CertifySettings(settings))
+            certify_polytopic(plant, result.controller, **certify_options(settings))
             frozen_gains(plant, result.controller,
                          parameter_grid(plant.vertices.min(0), plant.vertices.max(0), settings.analysis.frozen_grid))
             t_cert = time.perf_counter() - t

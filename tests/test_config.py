@@ -35,6 +35,19 @@ def test_the_metrics_settings_are_the_ones_the_readme_reports(settings):
     assert settings.metrics.oscillation_window == 0.3
 
 
+def test_the_library_defaults_are_the_shipped_config(settings):
+    """Every settings dataclass defaults to config/config.yaml's values: a script gets the
+    pipeline's numbers without a config file, and neither can drift from the other."""
+    from inclpv.config import (AnalysisSettings, EmbeddingSettings, MetricsSettings, SimulationSettings,
+                               SynthesisSettings)
+
+    assert EmbeddingSettings() == settings.embedding
+    assert SynthesisSettings() == settings.synthesis
+    assert AnalysisSettings() == settings.analysis
+    assert SimulationSettings() == settings.simulation
+    assert MetricsSettings() == settings.metrics
+
+
 def _edit(system_dir, edit, name="duffing"):
     path = system_dir / f"{name}.yaml"
     data = yaml.safe_load(path.read_text())

@@ -17,7 +17,7 @@ from inclpv.observer import design_observer
 from inclpv.plant import build_generalized_plant
 from inclpv.signals import INTEGRATOR_FAILED, LEFT_REGION, columns
 from inclpv.simulation import build_closed_loop, simulate
-from inclpv.stages import _CertifySettings
+from inclpv.stages import certify_options
 from inclpv.synthesis import SynthesisError, synthesize
 from inclpv.systems import NonlinearPlant
 
@@ -41,7 +41,7 @@ def designs(settings):
                 model = derive_embedding(plant, kind, settings.embedding)
                 generalized = build_generalized_plant(spec, model)
                 result = synthesize(generalized, settings.synthesis)
-                certificate = certify_polytopic(generalized, result.controller, _CertifySettings(settings))
+                certificate = certify_polytopic(generalized, result.controller, **certify_options(settings))
             out[name, kind] = {"spec": spec, "plant": plant, "model": model, "generalized": generalized,
                                "result": result, "certificate": certificate}
         with warnings.catch_warnings():
@@ -180,7 +180,7 @@ def test_the_bounded_strategy_recovers_when_the_first_attempt_fails(generalized,
     assert "injected" in attempts[0]["message"] and result.info["recovered"]
     assert result.info["controller_strategy"] == "bounded"
     assert result.gamma == pytest.approx(result.gamma_opt * (1 + settings.synthesis.backoff))
-    cert = certify_polytopic(generalized["duffing", "standard"], result.controller, _CertifySettings(settings))
+    cert = certify_polytopic(generalized["duffing", "standard"], result.controller, **certify_options(settings))
     assert cert["gamma_certified"] <= result.gamma * (1 + 1e-6)  # the recovered controller is certified too
 
 

@@ -13,7 +13,7 @@ from inclpv.analysis import (bounded_real_lmi, certify_polytopic, closed_loop_ma
                              frozen_lti_lower_bound, parameter_grid)
 from inclpv.config import KINDS
 from inclpv.observer import certified_decay_rate, design_observer
-from inclpv.stages import _CertifySettings
+from inclpv.stages import certify_options
 from inclpv.synthesis import SynthesisError, closed_loop_lyapunov, reduced_lmis, synthesize, synthesize_at
 
 from .conftest import SYSTEM_NAMES
@@ -56,7 +56,7 @@ def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(key, general
     lower = lower_bounds[key]["gamma_lti_lower"]
     assert lower < result.gamma_opt < result.gamma
     assert result.gamma == pytest.approx(result.gamma_opt * (1 + settings.synthesis.backoff))
-    certificate = certify_polytopic(plant, result.controller, _CertifySettings(settings))
+    certificate = certify_polytopic(plant, result.controller, **certify_options(settings))
     assert certificate["max_relative_eigenvalue"] <= settings.analysis.certificate_tolerance
     assert certificate["gamma_certified"] <= 1.05 * result.gamma
     assert certificate["gamma_certified"] >= lower  # no controller beats the frozen LTI optimum
@@ -71,7 +71,7 @@ def test_analysis_certificate_is_a_real_certificate(generalized, results, settin
     vertex, checked by eigenvalues here, so gamma_certified is a proven bound on P."""
     for key in (("duffing", "incremental"), ("disk", "standard")):
         plant, result = generalized[key], results[key]
-        certificate = certify_polytopic(plant, result.controller, _CertifySettings(settings))
+        certificate = certify_polytopic(plant, result.controller, **certify_options(settings))
         P = np.linalg.inv(certificate["Q"])
         assert np.linalg.eigvalsh((P + P.T) / 2).min() > 0
         for vertex in plant.vertices:

@@ -104,8 +104,8 @@ def _starting_scalings(loops) -> list[tuple[str, object]]:
     return [("matrix_balance", balance), ("controllability_gramian", gramian)]
 
 
-def certify_polytopic(plant: GeneralizedPlant, controller, settings, margin: float = 1e-9,
-                      iterations: int = 6) -> dict:
+def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLARABEL", solver_options=None,
+                      tolerance: float = 1e-6, margin: float = 1e-9, iterations: int = 6) -> dict:
     """Minimise gamma such that one ``Q > 0`` satisfies the dual bounded-real LMI at every
     vertex of P; the closed loop is affine in p (constant B_u, C_y), so the vertex LMIs
     certify the whole box. Each re-solve is posed in closed-loop coordinates in which the
@@ -113,7 +113,13 @@ def certify_polytopic(plant: GeneralizedPlant, controller, settings, margin: flo
     ``matrix_balance`` scaling (and, if no point passes from there, from the sum of the
     vertex loops' controllability Gramians); the best point that passes the eigenvalue check counts.
     Returns ``gamma_certified``, the certificate ``Q`` and the record (``starts``: each
-    starting scaling with its solver failures)."""
+    starting scaling with its solver failures). ``tolerance``: the largest relative eigenvalue
+    of the LMI at the returned point (``analysis.certificate_tolerance``); ``solver_options``
+    default to the synthesis' (``SynthesisSettings().solver_options``)."""
+    if solver_options is None:
+        from .config import SynthesisSettings
+
+        solver_options = SynthesisSettings().solver_options
     loops = [closed_loop_matrices(plant, controller, v) for v in plant.vertices]
     n = loops[0][0].shape[0]
     best, history, starts, start = None, [], [], time.perf_counter()
@@ -135,9 +141,9 @@ def certify_polytopic(plant: GeneralizedPlant, controller, settings, margin: flo
                 constraints.append((lmi + lmi.T) / 2 << -margin * np.eye(lmi.shape[0]))
             problem = cp.Problem(cp.Minimize(gamma), constraints)
             try:
-                problem.solve(solver=settings.solver, **settings.solver_options)
+                problem.solve(solver=solver, **solver_options)
             except cp.error.SolverError as err:
-                failures.append(f"solver {settings.solver} failed: {err}")
+                failures.append(f"solver {solver} failed: {err}")
                 break
             if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
                 failures.append(f"solver status {problem.status!r}")
@@ -148,7 +154,7 @@ def certify_polytopic(plant: GeneralizedPlant, controller, settings, margin: flo
                         for m in (_dual_lmi(A, B, C, D, Qv, g) for A, B, C, D in loops))
             q_min = float(np.linalg.eigvalsh(Qv)[0])
             history.append(g)
-            if worst <= settings.certificate_tolerance and q_min > 0 and (best is None or g < best["gamma_certified"]):
+            if worst <= tolerance and q_min > 0 and (best is None or g < best["gamma_certified"]):
                 best = {"gamma_certified": g, "status": problem.status, "max_relative_eigenvalue": float(worst),
                         "min_eig_Q": q_min, "cond_Q": float(np.linalg.cond(Qv)), "Q": Qv, "start": name}
             try:

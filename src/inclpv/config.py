@@ -40,6 +40,7 @@ __all__ = [
     "global_config_from_dict",
     "load_system",
     "load_systems",
+    "system",
     "config_hash",
     "SCHEMA_DIR",
 ]
@@ -57,40 +58,19 @@ class ConfigError(InclpvError, ValueError):
     """A configuration file is missing, malformed, or semantically wrong."""
 
 
+# The settings of each stage. The defaults are the values of the shipped config/config.yaml
+# (tests/test_config.py keeps the two equal), so the library needs no config file.
+
+
 @dataclass(frozen=True)
 class EmbeddingSettings:
     """Numerical settings of the embedding stage (``embedding:`` in config.yaml)."""
 
-    verify_samples: int
-    verify_tolerance: float
-    range_grid: int
-    quadrature_nodes: int
-    seed: int
-
-
-@dataclass(frozen=True)
-class SynthesisSettings:
-    """Solver and accuracy settings of the synthesis stage (``synthesis:`` in config.yaml)."""
-
-    solver: str
-    solver_options: dict
-    lmi_margin: float
-    check_tolerance: float
-    reconstruction_tolerance: float
-    max_refinements: int
-    improvement_tolerance: float
-    patience: int
-    backoff: float
-    backoff_margin: float
-    coupling_ratio: float
-    conditioning_iterations: int
-    recovery: "RecoverySettings" = None
-
-    def __post_init__(self):
-        if isinstance(self.recovery, dict):
-            object.__setattr__(self, "recovery", RecoverySettings(**self.recovery))
-        elif self.recovery is None:
-            object.__setattr__(self, "recovery", RecoverySettings())
+    verify_samples: int = 2000
+    verify_tolerance: float = 1e-9
+    range_grid: int = 2001
+    quadrature_nodes: int = 16
+    seed: int = 20211
 
 
 @dataclass(frozen=True)
@@ -99,8 +79,8 @@ class RecoverySettings:
     controller variables at the same X, Y, then X, Y anew at each back-off with each
     coupling ratio."""
 
-    backoffs: tuple[float, ...] = ()
-    coupling_ratios: tuple[float, ...] = (1.01,)
+    backoffs: tuple[float, ...] = (0.05, 0.08, 0.12, 0.2)
+    coupling_ratios: tuple[float, ...] = (1.01, 1.1)
 
     def __post_init__(self):
         object.__setattr__(self, "backoffs", tuple(float(b) for b in self.backoffs))
@@ -108,24 +88,49 @@ class RecoverySettings:
 
 
 @dataclass(frozen=True)
+class SynthesisSettings:
+    """Solver and accuracy settings of the synthesis stage (``synthesis:`` in config.yaml;
+    what each one does is said there)."""
+
+    solver: str = "CLARABEL"
+    solver_options: dict = field(default_factory=lambda: {"tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8,
+                                                           "tol_feas": 1e-8, "max_iter": 200})
+    lmi_margin: float = 1e-8
+    check_tolerance: float = 1e-7
+    reconstruction_tolerance: float = 1e-6
+    max_refinements: int = 8
+    improvement_tolerance: float = 1e-6
+    patience: int = 2
+    backoff: float = 0.03
+    backoff_margin: float = 1e-4
+    coupling_ratio: float = 1.01
+    conditioning_iterations: int = 3
+    recovery: RecoverySettings = field(default_factory=RecoverySettings)
+
+    def __post_init__(self):
+        if isinstance(self.recovery, dict):
+            object.__setattr__(self, "recovery", RecoverySettings(**self.recovery))
+
+
+@dataclass(frozen=True)
 class AnalysisSettings:
     """Grids and tolerances of the certificates (``analysis:`` in config.yaml)."""
 
-    frozen_grid: int
-    lti_grid: int
-    certificate_tolerance: float
+    frozen_grid: int = 41
+    lti_grid: int = 21
+    certificate_tolerance: float = 1e-6
     sampled_points: int = 64
-    seed: int = 0
+    seed: int = 20213
 
 
 @dataclass(frozen=True)
 class SimulationSettings:
     """Integrator settings of the simulation stage (``simulation:`` in config.yaml)."""
 
-    method: str
-    rtol: float
-    atol: float
-    output_rate: float
+    method: str = "BDF"
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    output_rate: float = 100
     divergence_bound: float = 10.0
 
 
@@ -133,8 +138,8 @@ class SimulationSettings:
 class MetricsSettings:
     """Settling band and oscillation window of the metrics (``metrics:`` in config.yaml)."""
 
-    settling_band: float
-    oscillation_window: float
+    settling_band: float = 0.02
+    oscillation_window: float = 0.3
 
 
 @dataclass(frozen=True)
@@ -391,6 +396,109 @@ def load_system(path: str | Path) -> SystemSpec:
     raw = _read_yaml(path)
     _validate_schema(raw, "system.schema.yaml", path)
     return _build_system(path, raw)
+
+
+def system(name: str, *, states, inputs, outputs, dynamics, state_region, embedding, weights,
+           scenarios, parameters=None, observer_decay_rate: float = 10.0, title: str | None = None,
+           allow_range_excess: bool = False, targets=None) -> SystemSpec:
+    """A system defined in Python, validated exactly as a system file is.
+
+    Parameters
+    ----------
+    name : str
+        An identifier.
+    states : list of str or dict
+        State names, in order; a dict maps each name to its unit.
+    inputs, outputs : list or dict
+        Input names (a list, or a dict name -> unit); outputs as a dict name -> expression of
+        the states (a string or a sympy expression), or a list of ``{"name", "expression",
+        "unit"}`` mappings as in a system file.
+    dynamics : dict
+        The time derivative of each state (strings or sympy expressions).
+    state_region : dict
+        ``(min, max)`` per state: the region X_p on which the embeddings must hold.
+    embedding : dict
+        ``{"incremental": {"scheduling": {...}, "range": {...}}, "standard": {...}}``.
+    weights : dict
+        W1, W2, W3, M: a transfer function in ``s`` (string, number, sympy expression or
+        python-control ``TransferFunction``) for every channel, or a list per channel.
+    scenarios : dict
+        Name -> ``{"horizon", "reference", "disturbance", ...}`` as in a system file.
+    parameters : dict, optional
+        Named constants the expressions may use.
+
+    Returns
+    -------
+    SystemSpec
+
+    Raises
+    ------
+    ConfigError
+        As for a system file; the messages name ``<python>/NAME`` and the key.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.system(
+    ...     "pendulum", states={"phi": "rad", "w": "rad/s"}, inputs=["tau"], outputs={"phi": "phi"},
+    ...     parameters={"g": 9.81, "l": 0.5}, dynamics={"phi": "w", "w": "-g/l*sin(phi) - 0.3*w + tau"},
+    ...     state_region={"phi": (-1.5, 1.5), "w": (-10, 10)},
+    ...     embedding={"incremental": {"scheduling": {"p": "cos(phi)"}, "range": {"p": (0, 1)}},
+    ...                "standard": {"scheduling": {"p": "sinc(phi)"}, "range": {"p": (0.6, 1)}}},
+    ...     weights={"W1": "0.5*(s + 4)/(s + pi)", "W2": "(s + 40)/(s + 4000)", "W3": 0.5, "M": "(s + pi)/s"},
+    ...     scenarios={"step": {"horizon": 10, "reference": [[0, 0.0], [1, 0.5]], "disturbance": 1.0}})
+    >>> spec.states, spec.input_names, spec.output_names
+    (('phi', 'w'), ('tau',), ('phi',))
+    """
+    def expression(value):
+        if isinstance(value, (int, float, str)):
+            return value
+        if hasattr(value, "num") and hasattr(value, "den"):  # a python-control TransferFunction (SISO)
+            return _transfer_function_text(value)
+        return sp.sstr(value)  # a sympy expression: its printed form is in the grammar
+
+    def channels(value):
+        return [expression(v) for v in value] if isinstance(value, (list, tuple)) else expression(value)
+
+    def named(items, key):
+        if isinstance(items, dict):
+            return [{"name": k, key: v} for k, v in items.items()]
+        return [{"name": v} if isinstance(v, str) else dict(v) for v in items]
+
+    if isinstance(outputs, dict):
+        outputs = [{"name": k, "expression": expression(v)} for k, v in outputs.items()]
+    raw = {
+        "name": name,
+        "title": title or name,
+        "parameters": {k: expression(v) for k, v in (parameters or {}).items()},
+        "states": {k: {"unit": u} for k, u in states.items()} if isinstance(states, dict) else {k: {} for k in states},
+        "inputs": named(inputs, "unit"),
+        "outputs": [dict(o, expression=expression(o["expression"])) for o in outputs],
+        "dynamics": {k: expression(v) for k, v in dynamics.items()},
+        "state_region": {k: [expression(a), expression(b)] for k, (a, b) in state_region.items()},
+        "allow_range_excess": allow_range_excess,
+        "embedding": {kind: {"scheduling": {k: expression(v) for k, v in e["scheduling"].items()},
+                             "range": {k: [expression(a), expression(b)] for k, (a, b) in e["range"].items()}}
+                      for kind, e in embedding.items()},
+        "weights": {k: channels(v) for k, v in weights.items()},
+        "observer": {"decay_rate": float(observer_decay_rate)},
+        "targets": {"gamma": dict(targets or {})},
+        "scenarios": scenarios,
+    }
+    path = Path("<python>") / name
+    _validate_schema(raw, "system.schema.yaml", path)
+    return _build_system(path, raw)
+
+
+def _transfer_function_text(tf) -> str:
+    """``num(s)/den(s)`` of a SISO python-control transfer function, exactly (repr floats)."""
+    num, den = (np.atleast_1d(np.squeeze(np.asarray(c, dtype=float))) for c in (tf.num[0][0], tf.den[0][0]))
+
+    def polynomial(coefficients):
+        order = len(coefficients) - 1
+        return " + ".join(f"({c!r})*s**{order - k}" for k, c in enumerate(coefficients.tolist())) or "0"
+
+    return f"({polynomial(num)})/({polynomial(den)})"
 
 
 # --------------------------------------------------------------------------- internals

@@ -142,7 +142,7 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
 
     settings = load_global_config(config_path)
     controller, plant, meta = load_controller(synthesis)
-    certificate = certify_polytopic(plant, controller, _CertifySettings(settings))
+    certificate = certify_polytopic(plant, controller, **certify_options(settings))
     Q = certificate.pop("Q")
     grid = _grid(plant, settings.analysis, settings.analysis.frozen_grid)
     frozen = frozen_gains(plant, controller, grid)
@@ -160,13 +160,11 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
     return write_artifact(output, arrays, stage="certificate", config=config, inputs=[synthesis], info=info)
 
 
-class _CertifySettings:
-    """The solver of the synthesis settings with the analysis tolerance."""
-
-    def __init__(self, settings):
-        self.solver = settings.synthesis.solver
-        self.solver_options = settings.synthesis.solver_options
-        self.certificate_tolerance = settings.analysis.certificate_tolerance
+def certify_options(settings) -> dict:
+    """The keyword options of :func:`~inclpv.analysis.certify_polytopic` from a GlobalConfig:
+    the synthesis' solver, the analysis' tolerance."""
+    return {"solver": settings.synthesis.solver, "solver_options": settings.synthesis.solver_options,
+            "tolerance": settings.analysis.certificate_tolerance}
 
 
 def observer_stage(config_path: str | Path, system: str, output: str | Path) -> dict:

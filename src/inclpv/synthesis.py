@@ -395,7 +395,8 @@ def _controller_at(plant, gamma, X, Y, geometry, settings, what, solves, strateg
                               "reconstruction_max_relative_eigenvalue": reconstruction}
 
 
-def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSettings, X=None, Y=None) -> SynthesisResult:
+def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSettings | None = None, X=None,
+                  Y=None) -> SynthesisResult:
     """A controller with closed-loop L2-gain bound ``gamma`` (a feasibility problem).
 
     X, Y of least size with margins (started in the geometry of the given X, Y, e.g. the
@@ -411,6 +412,7 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
     SynthesisError
         Every attempt failed; the message lists them.
     """
+    settings = SynthesisSettings() if settings is None else settings
     what = f"{plant.system} ({plant.kind})"
     _check_structure(plant, what)
     solves: list = []
@@ -466,7 +468,8 @@ def _all_failed(what: str, attempts: list) -> SynthesisError:
     return error
 
 
-def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower: float | None = None) -> SynthesisResult:
+def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings | None = None,
+               gamma_lower: float | None = None) -> SynthesisResult:
     """Minimise gamma over the vertices of P, back off, reconstruct the controller.
 
     The delivered gamma is ``(1 + backoff) gamma_opt``; if no controller comes out there
@@ -477,8 +480,9 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
     ----------
     plant : GeneralizedPlant
         The LPV generalized plant (vertices of the box P).
-    settings : SynthesisSettings
-        Solver, tolerances, refinement, back-off and recovery (``synthesis:`` in config.yaml).
+    settings : SynthesisSettings, optional
+        Solver, tolerances, refinement, back-off and recovery (``synthesis:`` in config.yaml);
+        default ``SynthesisSettings()``, the shipped config's values.
     gamma_lower : float, optional
         A known lower bound (the frozen-parameter LTI optimum); a ``gamma_opt`` below it
         is an error.
@@ -489,6 +493,7 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
         Infeasible LMIs, a failed solve, every recovery failed, or a gamma below the lower
         bound. The message names the system and kind.
     """
+    settings = SynthesisSettings() if settings is None else settings
     what = f"{plant.system} ({plant.kind})"
     _check_structure(plant, what)
     started = time.perf_counter()

@@ -162,7 +162,7 @@ def _serialize(path: Path, data) -> bytes:
         return json.dumps(_jsonable(data), indent=2, sort_keys=True).encode() + b"\n"
     if suffix == ".csv":
         return data.to_csv(index=False, float_format="%.17g", lineterminator="\n").encode()
-    raise ValueError(f"{path}: unsupported artifact type {suffix!r} (use .npz, .json or .csv)")
+    raise ArtifactError(f"{path}: unsupported artifact type {suffix!r} (use .npz, .json or .csv)")
 
 
 def _deserialize(path: Path, payload: bytes):
@@ -175,7 +175,7 @@ def _deserialize(path: Path, payload: bytes):
         import pandas as pd
 
         return pd.read_csv(io.BytesIO(payload))
-    raise ValueError(f"unsupported artifact type {path.suffix!r}")
+    raise ArtifactError(f"{path}: unsupported artifact type {path.suffix!r} (use .npz, .json or .csv)")
 
 
 def _atomic_write(path: Path, payload: bytes) -> None:

@@ -97,8 +97,9 @@ class LPVModel:
 # --------------------------------------------------------------------------- derivation
 
 
-def derive_embedding(plant: NonlinearPlant, kind: str, settings: EmbeddingSettings) -> LPVModel:
-    """Find and verify the affine LPV embedding of ``kind`` for ``plant``.
+def derive_embedding(plant: NonlinearPlant, kind: str, settings: EmbeddingSettings | None = None) -> LPVModel:
+    """Find and verify the affine LPV embedding of ``kind`` for ``plant``
+    (``settings``: sampling and tolerances, default :class:`EmbeddingSettings`).
 
     Raises
     ------
@@ -107,7 +108,10 @@ def derive_embedding(plant: NonlinearPlant, kind: str, settings: EmbeddingSettin
         or the dynamics (standard) are not affine in them, or if psi(X_p) leaves P
         without ``allow_range_excess``.
     """
+    settings = EmbeddingSettings() if settings is None else settings
     spec = plant.spec
+    if kind not in spec.embeddings:
+        raise EmbeddingError(f"{spec.name}: unknown embedding kind {kind!r}; expected 'incremental' or 'standard'")
     emb = spec.embeddings[kind]
     symbols = spec.state_symbols
     psi = tuple(emb.scheduling.values())
@@ -121,7 +125,7 @@ def derive_embedding(plant: NonlinearPlant, kind: str, settings: EmbeddingSettin
     elif kind == "standard":
         A0, A, fitted = _fit_primal(plant, psi_fn, fit_states, emb.names)
     else:
-        raise ValueError(f"unknown kind {kind!r}")
+        raise EmbeddingError(f"{spec.name}: unknown embedding kind {kind!r}; expected 'incremental' or 'standard'")
 
     max_residual = _verify_numerically(plant, kind, psi_fn, A0, A, check_states, settings.verify_tolerance)
     symbolic = _verify_symbolically(plant, kind, psi, A0, A)

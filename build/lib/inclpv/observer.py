@@ -100,8 +100,12 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
         lmi = A.T @ P + P @ A - Ce.T @ F.T - F @ Ce + 2 * alpha * P
         constraints.append((lmi + lmi.T) / 2 << 0)
     problem = cp.Problem(cp.Minimize(cp.norm(F, "fro")), constraints)
+    if solver_options is None:  # the synthesis' options, as the pipeline uses
+        from .config import SynthesisSettings
+
+        solver_options = SynthesisSettings().solver_options
     try:
-        problem.solve(solver=solver, **(solver_options or {}))
+        problem.solve(solver=solver, **solver_options)
     except cp.error.SolverError as err:
         raise ObserverError(f"{what}: solver {solver} failed: {err}") from None
     if problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):

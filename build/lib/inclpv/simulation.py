@@ -197,8 +197,9 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, r, grid, settings:
         return None, (t0, message)
 
 
-def simulate(loop: ClosedLoop, settings: SimulationSettings, spec: SystemSpec):
-    """Integrate the closed loop over the scenario's horizon; returns a DataFrame of the
+def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec: SystemSpec | None = None):
+    """Integrate the closed loop over the scenario's horizon (``settings``: the integrator,
+    default :class:`SimulationSettings`; ``spec``: default the loop's plant's); returns a DataFrame of the
     logged signals at ``output_rate`` and a record: solver, evaluations, wall time, and the
     run's ``status`` (``completed``, ``left_region`` or ``integrator_failed``) with
     ``ended_at`` (the time the run stopped) and ``message``. A run that stops early keeps
@@ -206,6 +207,8 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings, spec: SystemSpec):
     reached the bound."""
     import pandas as pd
 
+    settings = SimulationSettings() if settings is None else settings
+    spec = loop.plant.spec if spec is None else spec
     scenario = loop.scenario
     steps = [(t, np.asarray(r, float)) for t, r in scenario.reference] + [(scenario.horizon, None)]
     z = loop.initial_state(steps[0][1])

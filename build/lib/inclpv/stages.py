@@ -17,6 +17,14 @@ __all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant",
            "certificate_stage", "observer_stage", "gamma_table_stage", "simulation_stage", "metrics_stage"]
 
 
+#: Random pairs (x, x*) of the state region on which the embedding stage checks rho(x, x*)
+#: against adaptive quadrature (the first few with x = x*).
+RHO_CHECK_PAIRS = 40
+RHO_CHECK_EQUAL = 5
+#: The certificate's sidecar flags a certified gamma more than this (relative) above the delivered one.
+CERTIFIED_WITHIN = 0.05
+
+
 class StageError(InclpvError, ValueError):
     """A stage was called with inputs that do not fit together."""
 
@@ -44,8 +52,8 @@ def embedding_stage(config_path: str | Path, system: str, kind: str, output: str
     rho = PathScheduling(spec.state_symbols, model.psi, settings.embedding.quadrature_nodes)
     rng = np.random.default_rng(settings.embedding.seed)
     lo, hi = (np.array([spec.state_region[s][i] for s in spec.states]) for i in (0, 1))
-    x, x_star = (lo + (hi - lo) * rng.random((40, len(lo))) for _ in range(2))
-    x_star[:5] = x[:5]  # include x = x*
+    x, x_star = (lo + (hi - lo) * rng.random((RHO_CHECK_PAIRS, len(lo))) for _ in range(2))
+    x_star[:RHO_CHECK_EQUAL] = x[:RHO_CHECK_EQUAL]  # include x = x*
     rho_check = float(np.abs(rho(x, x_star) - rho.adaptive(x, x_star)).max())
 
     arrays = generalized.arrays() | {
@@ -134,7 +142,7 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
 
     settings = load_global_config(config_path)
     controller, plant, meta = load_controller(synthesis)
-    certificate = certify_polytopic(plant, controller, _CertifySettings(settings))
+    certificate = certify_polytopic(plant, controller, **certify_options(settings))
     Q = certificate.pop("Q")
     grid = _grid(plant, settings.analysis, settings.analysis.frozen_grid)
     frozen = frozen_gains(plant, controller, grid)
@@ -146,19 +154,17 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
     info = {"system": plant.system, "kind": plant.kind, "gamma": gamma, **certificate,
             "gamma_frozen_max": frozen["gamma_frozen_max"], "p_frozen_worst": frozen["p_worst"],
             "all_stable": frozen["all_stable"],
-            "certified_within_5_percent": certificate["gamma_certified"] <= 1.05 * gamma,
+            "certified_within_5_percent": certificate["gamma_certified"] <= (1 + CERTIFIED_WITHIN) * gamma,
             "frozen_below_gamma": frozen["gamma_frozen_max"] <= gamma}
     config = {"analysis": settings.raw["analysis"], "solver": settings.raw["synthesis"]["solver"]}
     return write_artifact(output, arrays, stage="certificate", config=config, inputs=[synthesis], info=info)
 
 
-class _CertifySettings:
-    """The solver of the synthesis settings with the analysis tolerance."""
-
-    def __init__(self, settings):
-        self.solver = settings.synthesis.solver
-        self.solver_options = settings.synthesis.solver_options
-        self.certificate_tolerance = settings.analysis.certificate_tolerance
+def certify_options(settings) -> dict:
+    """The keyword options of :func:`~inclpv.analysis.certify_polytopic` from a GlobalConfig:
+    the synthesis' solver, the analysis' tolerance."""
+    return {"solver": settings.synthesis.solver, "solver_options": settings.synthesis.solver_options,
+            "tolerance": settings.analysis.certificate_tolerance}
 
 
 def observer_stage(config_path: str | Path, system: str, output: str | Path) -> dict:

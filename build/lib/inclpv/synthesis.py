@@ -340,7 +340,7 @@ def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geome
         constraints = []
         objective = cp.Minimize(sum(cp.norm(m, "fro") for m in (*v.Ahat, *v.Bhat, *v.Chat, *v.Dhat)))
     else:
-        raise ValueError(f"unknown controller strategy {strategy!r}; expected one of {CONTROLLER_STRATEGIES}")
+        raise SynthesisError(f"{what}: unknown controller strategy {strategy!r}; expected one of {CONTROLLER_STRATEGIES}")
     for vertex in plant.vertices:
         bounded_real, _ = synthesis_lmis(plant, X, Y, Ahat, Bhat, Chat, v.Dhat, gamma, vertex)
         scaled = congruence.T @ bounded_real @ congruence
@@ -353,6 +353,13 @@ def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geome
             "Chat": [c.value for c in Chat], "Dhat": [d.value for d in v.Dhat], "margin": float(margin.value)}
 
 
+#: PBH test of stabilizability and detectability: modes with real part below -PBH_STABLE
+#: (relative to their modulus) are stable and need no test; [A - sI, B] (or [A - sI; C]) loses
+#: rank where its smallest singular value is below PBH_RANK times its largest.
+PBH_STABLE = 1e-9
+PBH_RANK = 1e-10
+
+
 def _check_structure(plant: GeneralizedPlant, what: str) -> None:
     """The vertex LMIs are exact only if A(p) is affine and nothing else depends on p."""
     if not np.allclose(plant.A, plant.state_matrix(plant.vertices), rtol=1e-12, atol=1e-12):
@@ -361,13 +368,13 @@ def _check_structure(plant: GeneralizedPlant, what: str) -> None:
         raise SynthesisError(f"{what}: D_yu must be 0 (the controller reconstruction assumes it)")
     for vertex, A in zip(plant.vertices, plant.A):
         for mode in np.linalg.eigvals(A):
-            if mode.real < -1e-9 * max(1.0, abs(mode)):
+            if mode.real < -PBH_STABLE * max(1.0, abs(mode)):
                 continue
             shifted = A - mode * np.eye(A.shape[0])
             for name, test in (("stabilizable from u", np.hstack([shifted, plant.Bu])),
                                ("detectable from y", np.vstack([shifted, plant.Cy]))):
                 sv = np.linalg.svd(test, compute_uv=False)
-                if sv[-1] < 1e-10 * sv[0]:  # PBH test
+                if sv[-1] < PBH_RANK * sv[0]:  # PBH test
                     raise InfeasibleError(f"{what}: infeasible: the generalized plant is not {name} at "
                                          f"p = {vertex.tolist()} (mode s = {mode:.4g}); no controller exists")
 
@@ -388,7 +395,8 @@ def _controller_at(plant, gamma, X, Y, geometry, settings, what, solves, strateg
                               "reconstruction_max_relative_eigenvalue": reconstruction}
 
 
-def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSettings, X=None, Y=None) -> SynthesisResult:
+def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSettings | None = None, X=None,
+                  Y=None) -> SynthesisResult:
     """A controller with closed-loop L2-gain bound ``gamma`` (a feasibility problem).
 
     X, Y of least size with margins (started in the geometry of the given X, Y, e.g. the
@@ -404,6 +412,7 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
     SynthesisError
         Every attempt failed; the message lists them.
     """
+    settings = SynthesisSettings() if settings is None else settings
     what = f"{plant.system} ({plant.kind})"
     _check_structure(plant, what)
     solves: list = []
@@ -459,7 +468,8 @@ def _all_failed(what: str, attempts: list) -> SynthesisError:
     return error
 
 
-def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower: float | None = None) -> SynthesisResult:
+def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings | None = None,
+               gamma_lower: float | None = None) -> SynthesisResult:
     """Minimise gamma over the vertices of P, back off, reconstruct the controller.
 
     The delivered gamma is ``(1 + backoff) gamma_opt``; if no controller comes out there
@@ -470,8 +480,9 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
     ----------
     plant : GeneralizedPlant
         The LPV generalized plant (vertices of the box P).
-    settings : SynthesisSettings
-        Solver, tolerances, refinement, back-off and recovery (``synthesis:`` in config.yaml).
+    settings : SynthesisSettings, optional
+        Solver, tolerances, refinement, back-off and recovery (``synthesis:`` in config.yaml);
+        default ``SynthesisSettings()``, the shipped config's values.
     gamma_lower : float, optional
         A known lower bound (the frozen-parameter LTI optimum); a ``gamma_opt`` below it
         is an error.
@@ -482,6 +493,7 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lower
         Infeasible LMIs, a failed solve, every recovery failed, or a gamma below the lower
         bound. The message names the system and kind.
     """
+    settings = SynthesisSettings() if settings is None else settings
     what = f"{plant.system} ({plant.kind})"
     _check_structure(plant, what)
     started = time.perf_counter()

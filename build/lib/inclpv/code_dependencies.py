@@ -1,0 +1,88 @@
+"""The source files a pipeline stage runs, derived from the imports (so that the rules'
+code inputs are complete and not hand-listed).
+
+A stage is a function of one module (``"stages.synthesis_stage"``, ``"figures.paper_figure_stage"``).
+It runs: the command line (``__main__`` and what it imports at module level), its own module
+with the module-level imports, the imports inside the function and inside the functions
+and classes of the same module it refers to, and, for every other module of the package so
+reached, everything that module imports anywhere (module level or inside a function). Only
+the package's own modules count; the answer is a sorted list of paths.
+"""
+
+from __future__ import annotations
+
+import ast
+from functools import cache
+from pathlib import Path
+
+__all__ = ["stage_sources", "PACKAGE_DIR"]
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+@cache
+def _tree(module: str) -> ast.Module:
+    return ast.parse((PACKAGE_DIR / f"{module}.py").read_text(), filename=f"{module}.py")
+
+
+def _imported(node: ast.AST) -> set[str]:
+    """The package modules a node imports (``from .x import y``, ``from . import x``)."""
+    found = set()
+    for item in ast.walk(node):
+        if isinstance(item, ast.ImportFrom) and item.level == 1:
+            if item.module:
+                found.add(item.module.split(".")[0])
+            else:
+                found.update(alias.name for alias in item.names)
+    return {m for m in found if (PACKAGE_DIR / f"{m}.py").is_file()}
+
+
+def _module_level(module: str) -> set[str]:
+    tree = _tree(module)
+    return set().union(*(_imported(node) for node in tree.body
+                         if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))))
+
+
+def _definitions(module: str) -> dict[str, ast.AST]:
+    return {node.name: node for node in _tree(module).body
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))}
+
+
+def _function_closure(module: str, name: str) -> set[str]:
+    """Imports of ``module.name`` and of the definitions of ``module`` it refers to."""
+    definitions = _definitions(module)
+    if name not in definitions:
+        raise KeyError(f"{module}.py has no function or class {name!r}")
+    seen, todo, imports = set(), [name], set()
+    while todo:
+        current = todo.pop()
+        if current in seen:
+            continue
+        seen.add(current)
+        node = definitions[current]
+        imports |= _imported(node)
+        todo += [n.id for n in ast.walk(node) if isinstance(n, ast.Name) and n.id in definitions]
+    return imports
+
+
+@cache
+def _everything(module: str) -> frozenset[str]:
+    """A library module and everything it imports anywhere, transitively."""
+    seen, todo = set(), [module]
+    while todo:
+        current = todo.pop()
+        if current in seen:
+            continue
+        seen.add(current)
+        todo += sorted(_imported(_tree(current)))
+    return frozenset(seen)
+
+
+def stage_sources(entry: str) -> list[str]:
+    """The package source files that ``python -m inclpv`` runs for the stage ``entry``
+    (``"MODULE.FUNCTION"``), as paths relative to the repository root (``src/inclpv/...``)."""
+    module, name = entry.split(".")
+    direct = {"__main__", module} | _module_level("__main__") | _module_level(module) | _function_closure(module, name)
+    modules = set().union(*(_everything(m) if m not in ("__main__", module) else {m} for m in direct))
+    root = PACKAGE_DIR.parents[1]
+    return sorted(str((PACKAGE_DIR / f"{m}.py").relative_to(root)) for m in modules)
