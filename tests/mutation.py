@@ -69,7 +69,7 @@ DEFECTS = [
            "model_input = self.saturate(u + self.W3 * d_hat)", "model_input = u + self.W3 * d_hat",
            "the observer's model without the input saturation"),
     Defect("W3_ignored_at_plant_input", "src/inclpv/simulation.py",
-           "u_plant = self.saturate(u + self.W3 * self.disturbance)", "u_plant = self.saturate(u + self.disturbance)",
+           "u_plant = self.saturate(u + self.W3 * d)", "u_plant = self.saturate(u + d)",
            "d_i reaches the plant without W3"),
     Defect("feedforward_sign", "src/inclpv/simulation.py", "ubar - self.W3 * d_hat", "ubar + self.W3 * d_hat",
            "the disturbance estimate added to the feedforward instead of subtracted"),

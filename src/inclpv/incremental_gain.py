@@ -30,7 +30,7 @@ from scipy.integrate import solve_ivp
 
 from .errors import InclpvError
 from .realization import IncrementalController, LTIFilter, StandardController
-from .simulation import state_layout
+from .simulation import ClosedLoop
 
 __all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "measure_pair", "random_pairs",
            "worst_case_search", "measure_incremental_gain", "build_generalized_loop", "FAMILIES"]
@@ -119,56 +119,52 @@ class Excitation:
 
 @dataclass
 class GeneralizedLoop:
-    """``F_l(P, K)``: the nonlinear generalized plant (design.md section 2) in closed loop.
+    """``F_l(P, K)``: the nonlinear generalized plant (design.md section 2) in closed loop,
+    for the measurement: :class:`~inclpv.simulation.ClosedLoop` (the same vector field as the
+    simulations) with the performance weights W1, W2 and, for the incremental controller,
+    the fixed steady state chi* = (x*, u*) with ``ytilde* = 0`` (Theorem 4):
+    ``u = u* + Ck(rho) Dxk + Dk(rho) ytilde``, ``rho = rho(x, x*)``, no observer.
 
-    State ``col(x, x_M, x_W1, x_W2, x_k)``; input ``w = (r, d_i)``; output ``z = (z1, z2)``
-    with ``z1 = W1 M (r - y)`` and ``z2 = W2 u``. The incremental controller is realized
-    about the equilibrium ``(x*, u*)`` with ``ytilde* = 0`` (Theorem 4):
-    ``u = u* + Ck(rho) Dxk + Dk(rho) ytilde``, ``rho = rho(x, x*)``.
+    Input ``w = (r, d_i)``, output ``z = (z1, z2)`` with ``z1 = W1 M (r - y)``, ``z2 = W2 u``;
+    ``region`` is the state box on which the embedding holds, ``P`` the controller kind's
+    scheduling box, ``psi`` its scheduling map.
     """
 
-    plant: object  # NonlinearPlant
-    controller: StandardController | IncrementalController
-    W1: LTIFilter
-    W2: LTIFilter
-    W3: np.ndarray
+    loop: ClosedLoop
     x_star: np.ndarray
     u_star: np.ndarray
-    region: tuple[np.ndarray, np.ndarray]  # state box on which the embedding holds
-    P: tuple[np.ndarray, np.ndarray]  # scheduling box of the controller's kind
-    psi: object  # the kind's scheduling map, states (..., n) -> (..., n_p)
-
-    def __post_init__(self):
-        sizes = {"x": self.plant.n_states, "m": self.M.n, "w1": self.W1.n, "w2": self.W2.n,
-                 "k": self.controller.lpv.Ak0.shape[0]}
-        self.slices, self.size = state_layout(sizes)
+    region: tuple[np.ndarray, np.ndarray]
+    P: tuple[np.ndarray, np.ndarray]
+    psi: object  # states (..., n) -> (..., n_p)
 
     @property
-    def M(self) -> LTIFilter:
-        return self.controller.M
+    def plant(self):
+        return self.loop.plant
+
+    @property
+    def controller(self):
+        return self.loop.controller
+
+    @property
+    def slices(self) -> dict:
+        return self.loop.slices
+
+    @property
+    def size(self) -> int:
+        return self.loop.size
+
+    @property
+    def W2(self) -> LTIFilter:
+        return self.loop.performance[1]
 
     @property
     def incremental(self) -> bool:
-        return isinstance(self.controller, IncrementalController)
+        return self.loop.incremental
 
     def derivative(self, state, r: float, d: float):
-        """``(dstate/dt, z)`` at a state and ``w = (r, d)``."""
-        s = self.slices
-        x, xm, x1, x2, xk = (state[s[n]] for n in ("x", "m", "w1", "w2", "k"))
-        e = r - self.plant.output(x)  # one channel (build_generalized_loop checks)
-        ytilde = self.M.output(xm, e)
-        if self.incremental:
-            u, dxk = self.controller.output_and_derivative(xk, ytilde, self.controller.rho(x, self.x_star),
-                                                           self.u_star)
-        else:
-            u, dxk = self.controller.output_and_derivative(xk, ytilde, x)
-        out = np.empty(self.size)
-        out[s["x"]] = self.plant.f(x, u + self.W3 * d)
-        out[s["m"]] = self.M.derivative(xm, e)
-        out[s["w1"]] = self.W1.derivative(x1, ytilde)
-        out[s["w2"]] = self.W2.derivative(x2, u)
-        out[s["k"]] = dxk
-        return out, (float(self.W1.output(x1, ytilde)[0]), float(self.W2.output(x2, u)[0]))
+        """``(dstate/dt, z)`` at a state and ``w = (r, d)`` (one channel each)."""
+        derivative, z = self.loop.derivative(state, np.array([r]), np.array([d]))
+        return derivative, (float(z[0]), float(z[1]))
 
     def rest_state(self, r: float, d: float = 0.0) -> np.ndarray:
         """The closed loop at rest for the constant ``w = (r, d)``: a root of the vector
@@ -479,7 +475,7 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
     """``F_l(P, K)`` of ``spec`` with the LPV controller ``lpv`` of ``kind``; the
     incremental controller realized about the equilibrium with output ``operating_point``."""
     from .embedding import PathScheduling
-    from .realization import steady_state_generator
+    from .realization import SteadyState, steady_state_generator
     from .systems import NonlinearPlant, vectorize
 
     plant = NonlinearPlant.from_spec(spec)
@@ -487,19 +483,18 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
         raise GainError(f"{spec.name}: the incremental-gain measurement is implemented for one input and one output "
                         f"(this plant has {plant.n_inputs} and {plant.n_outputs})")
     M, W1, W2 = (LTIFilter.diagonal(spec.weights[name]) for name in ("M", "W1", "W2"))
-    W3 = spec.static_W3()
     x_star, u_star = steady_state_generator(spec, plant).equilibrium([operating_point])
     embedding = spec.embeddings[kind]
     psi_exprs = tuple(embedding.scheduling.values())
     psi = vectorize(psi_exprs, spec.state_symbols)
     if kind == "standard":
-        controller = StandardController(lpv=lpv, psi=psi, M=M)
+        controller, steady = StandardController(lpv=lpv, psi=psi, M=M), None
     else:
         controller = IncrementalController(lpv=lpv, rho=PathScheduling(spec.state_symbols, psi_exprs,
                                                                        quadrature_nodes), M=M)
+        steady = SteadyState.fixed(x_star, u_star, [operating_point])
+    loop = ClosedLoop(plant=plant, controller=controller, W3=spec.static_W3(), steady=steady, performance=(W1, W2))
     region = tuple(np.array([spec.state_region[s][i] for s in spec.states]) for i in (0, 1))
     P = tuple(np.array([embedding.range[n][i] for n in embedding.names]) for i in (0, 1))
-    return GeneralizedLoop(plant=plant, controller=controller, W1=W1, W2=W2, W3=W3,
-                           x_star=np.asarray(x_star, float), u_star=np.asarray(u_star, float), region=region, P=P,
-                           psi=psi)
-
+    return GeneralizedLoop(loop=loop, x_star=np.asarray(x_star, float), u_star=np.asarray(u_star, float),
+                           region=region, P=P, psi=psi)

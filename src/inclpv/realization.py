@@ -140,15 +140,24 @@ class SteadyState:
     n: int
     equilibrium: object = None  # callable: levels r (n_y) -> (x*, ubar*)
     method: str = "closed_form"  # of the equilibria: closed_form (sympy) or newton
+    reference: np.ndarray | None = None  # mode "fixed": the r* of chi*
     prefilter: LTIFilter | None = None
     output_index: int = 0
     output_gain: float = 1.0
     drift: object = None
     B: np.ndarray | None = None
 
+    @classmethod
+    def fixed(cls, x_star, u_star, r_star) -> "SteadyState":
+        """A fixed steady state chi* = (x*, u*) with output r* (Theorem 7's setting: the
+        controller realized about one chi*, whatever the reference does)."""
+        x_star, u_star = np.asarray(x_star, float), np.asarray(u_star, float)
+        return cls(mode="fixed", n=0, equilibrium=lambda r: (x_star, u_star),
+                   reference=np.atleast_1d(np.asarray(r_star, float)))
+
     def initial(self, r0, x0: np.ndarray) -> np.ndarray:
         """Generator state at t = 0 for a plant at rest in x0 with reference r0."""
-        if self.mode == "equilibrium":
+        if self.mode in ("equilibrium", "fixed"):
             return np.zeros(0)
         F = self.prefilter
         z_f = np.zeros(F.n)
@@ -158,7 +167,7 @@ class SteadyState:
 
     def evaluate(self, z, r):
         """``(x*, ubar*, dz/dt)`` at generator state z and reference levels r (n_y)."""
-        if self.mode == "equilibrium":
+        if self.mode in ("equilibrium", "fixed"):
             x_star, ubar = self.equilibrium(r)
             return x_star, ubar, np.zeros(0)
         F, j = self.prefilter, self.output_index

@@ -56,31 +56,48 @@ class Observer:
 
 @dataclass
 class ClosedLoop:
-    """The closed loop of one system, controller kind and scenario; :meth:`rhs` is the
-    vector field, :meth:`signals` the logged signals at a state. ``W3`` is the diagonal of
-    the static W3 (one gain per input)."""
+    """The one closed loop of a nonlinear plant and a realized controller, used by the
+    simulation, the sweep and the incremental-gain measurement.
+
+    Plant ``dx = f(x) + B sat(u + W3 d_i)``, the filter M and the controller state; for
+    the incremental controller the steady-state generator (``steady``: following r, or a
+    fixed chi*) and, if ``observer`` is given, the disturbance observer (no observer: the
+    feedforward uses d_hat = 0). With ``performance = (W1, W2)`` the loop also integrates
+    the performance weights and returns ``z = (z1, z2) = (W1 ytilde, W2 u)`` (the
+    generalized plant's output, design.md section 2). ``W3`` is the diagonal of the static
+    W3; ``scenario`` gives the constant d_i and the saturation of :meth:`rhs` and
+    :func:`simulate` (none: d_i = 0, no saturation). :meth:`derivative` takes any d_i."""
 
     plant: NonlinearPlant
     controller: StandardController | IncrementalController
-    scenario: ScenarioSpec
     W3: np.ndarray
+    scenario: ScenarioSpec | None = None
     observer: Observer | None = None
     steady: SteadyState | None = None
+    performance: tuple | None = None
 
     def __post_init__(self):
         n, n_u = self.plant.n_states, self.plant.n_inputs
         self.W3 = np.asarray(self.W3, dtype=float).reshape(n_u)
-        self.disturbance = np.asarray(self.scenario.disturbance, dtype=float).reshape(n_u)
-        self.limit = None if self.scenario.saturation is None else np.asarray(self.scenario.saturation, float)
+        scenario = self.scenario
+        self.disturbance = np.zeros(n_u) if scenario is None else np.asarray(scenario.disturbance, float).reshape(n_u)
+        self.limit = None if scenario is None or scenario.saturation is None else np.asarray(scenario.saturation, float)
         sizes = {"x": n, "m": self.controller.M.n, "k": self.controller.lpv.n_states}
+        if self.performance is not None:
+            sizes |= {"w1": self.performance[0].n, "w2": self.performance[1].n}
         if self.incremental:
-            sizes["o"] = 0 if self.observer.ideal else n + n_u
+            sizes["o"] = n + n_u if self.estimates else 0
             sizes["s"] = self.steady.n
         self.slices, self.size = state_layout(sizes)
 
     @property
     def incremental(self) -> bool:
         return isinstance(self.controller, IncrementalController)
+
+    @property
+    def estimates(self) -> bool:
+        """Whether the observer is integrated (an incremental loop with a non-ideal observer)."""
+        return self.observer is not None and not self.observer.ideal
 
     def saturate(self, v):
         return v if self.limit is None else np.clip(v, -self.limit, self.limit)
@@ -91,7 +108,7 @@ class ClosedLoop:
             z[self.slices["s"]] = self.steady.initial(r0, z[self.slices["x"]])
         return z
 
-    def _evaluate(self, z, r, log: bool = False):
+    def _evaluate(self, z, r, d, log: bool = False):
         s = self.slices
         n = self.plant.n_states
         x, xm, xk = z[s["x"]], z[s["m"]], z[s["k"]]
@@ -99,9 +116,11 @@ class ClosedLoop:
         if self.incremental:
             x_star, ubar, dzs = self.steady.evaluate(z[s["s"]], r)
             xo = z[s["o"]]
-            d_hat = self.disturbance if self.observer.ideal else xo[n:]
+            d_hat = xo[n:] if self.estimates else (d if self.observer is not None else np.zeros_like(d))
             y_star = self.plant.output(x_star)
             e = y_star - y  # e - e*: the incremental controller acts on the increment
+            if self.steady.mode == "fixed":  # e* = r* - y* of a fixed chi*, not of the current r
+                e = e + (r - self.steady.reference)
             du = self.controller.M.output(xm, e)
             rho = self.controller.rho(x, x_star)
             u, dxk = self.controller.output_and_derivative(xk, du, rho, ubar - self.W3 * d_hat)
@@ -113,27 +132,41 @@ class ClosedLoop:
             du = self.controller.M.output(xm, e)
             u, dxk = self.controller.output_and_derivative(xk, du, x)
             p = self.controller.scheduling(x)
-        u_plant = self.saturate(u + self.W3 * self.disturbance)
+        u_plant = self.saturate(u + self.W3 * d)
         derivative = np.empty(self.size)
         derivative[s["x"]] = self.plant.f(x, u_plant)
         derivative[s["m"]] = self.controller.M.derivative(xm, e)
         derivative[s["k"]] = dxk
+        performance = None
+        if self.performance is not None:
+            W1, W2 = self.performance
+            x1, x2 = z[s["w1"]], z[s["w2"]]
+            derivative[s["w1"]] = W1.derivative(x1, du)
+            derivative[s["w2"]] = W2.derivative(x2, u)
+            performance = np.concatenate([W1.output(x1, du), W2.output(x2, u)])
         if self.incremental:
-            if not self.observer.ideal:
+            if self.estimates:
                 x_hat, innovation = xo[:n], y - self.plant.output(xo[:n])
                 model_input = self.saturate(u + self.W3 * d_hat)  # saturation in the observer's model
                 derivative[s["o"]] = np.concatenate([self.plant.f(x_hat, model_input), np.zeros(len(d_hat))]) \
                     + self.observer.L @ innovation
             derivative[s["s"]] = dzs
         signals = {"r": r, "y": y, "y_star": y_star, "u": u, "u_plant": u_plant, "p": p, "rho": rho,
-                   "d_hat": d_hat, "x_star": x_star}
+                   "d_hat": d_hat, "x_star": x_star, "z": performance}
         return derivative, signals
 
     def rhs(self, t, z, r):
-        return self._evaluate(z, r)[0]
+        """The vector field at reference levels r with the scenario's constant d_i."""
+        return self._evaluate(z, r, self.disturbance)[0]
+
+    def derivative(self, z, r, d):
+        """``(dz/dt, z_perf)`` at reference levels r and input disturbance d (vectors);
+        ``z_perf`` is the performance output col(z1, z2) (None without ``performance``)."""
+        derivative, signals = self._evaluate(z, r, d)
+        return derivative, signals["z"]
 
     def signals(self, z, r) -> dict:
-        return self._evaluate(z, r, log=True)[1]
+        return self._evaluate(z, r, self.disturbance, log=True)[1]
 
 
 def _region_event(loop: ClosedLoop, spec: SystemSpec, bound: float):
@@ -289,5 +322,5 @@ def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, 
                               "(or an ideal observer)")
     shape = (plant.n_states + plant.n_inputs, plant.n_outputs)
     L = None if observer_gain is None else np.asarray(observer_gain, float).reshape(shape)
-    return ClosedLoop(plant=plant, controller=controller, scenario=scenario, W3=W3,
+    return ClosedLoop(plant=plant, controller=controller, W3=W3, scenario=scenario,
                       observer=Observer(L=L, ideal=ideal_observer), steady=steady)
