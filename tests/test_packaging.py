@@ -14,10 +14,16 @@ import pytest
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
     """The wheel built from pyproject.toml, installed into a folder outside the repository."""
+    import shutil
+
     tmp_path = tmp_path_factory.mktemp("wheel")
-    wheels, site = tmp_path / "wheels", tmp_path / "site"
+    source, wheels, site = tmp_path / "source", tmp_path / "wheels", tmp_path / "site"
+    source.mkdir()  # build from a copy: setuptools writes build/ and *.egg-info beside the sources
+    shutil.copy2(ROOT / "pyproject.toml", source)
+    shutil.copy2(ROOT / "README.md", source)
+    shutil.copytree(ROOT / "src", source / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
-                    "-w", str(wheels), str(ROOT)], check=True, capture_output=True, text=True, cwd=tmp_path)
+                    "-w", str(wheels), str(source)], check=True, capture_output=True, text=True, cwd=tmp_path)
     (wheel,) = wheels.glob("inclpv-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert "inclpv/schemas/system.schema.yaml" in names and "inclpv/schemas/config.schema.yaml" in names
