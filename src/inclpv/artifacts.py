@@ -33,6 +33,7 @@ from .errors import InclpvError
 
 __all__ = [
     "ARTIFACT_SCHEMA_VERSION",
+    "atomic_write",
     "ArtifactError",
     "Artifact",
     "write_artifact",
@@ -107,8 +108,8 @@ def write_artifact(path: str | Path, data, *, stage: str, config: Any = None,
     }
     side = json.dumps(meta, indent=2, sort_keys=True).encode() + b"\n"
     path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write(path, payload)
-    _atomic_write(sidecar_path(path), side)
+    atomic_write(path, payload)
+    atomic_write(sidecar_path(path), side)
     return meta
 
 
@@ -178,7 +179,9 @@ def _deserialize(path: Path, payload: bytes):
     raise ArtifactError(f"{path}: unsupported artifact type {path.suffix!r} (use .npz, .json or .csv)")
 
 
-def _atomic_write(path: Path, payload: bytes) -> None:
+def atomic_write(path: Path, payload: bytes) -> None:
+    """Write ``payload`` to ``path`` atomically: a temporary file beside it, fsync, rename
+    (a reader sees the old file or the new one, never half of one)."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp creates 0600; artifacts are ordinary files

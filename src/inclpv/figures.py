@@ -248,7 +248,7 @@ def sweep_figure(table, options: dict):
 
 def save(fig, stem: str | Path, dpi: int = 200) -> list[Path]:
     """Write ``stem.pdf`` and ``stem.png`` with fixed metadata (reproducible bytes), atomically."""
-    from .artifacts import _atomic_write
+    from .artifacts import atomic_write
     import io
 
     stem = Path(stem)
@@ -258,7 +258,7 @@ def save(fig, stem: str | Path, dpi: int = 200) -> list[Path]:
                              (".png", {"Software": None})):
         buffer = io.BytesIO()
         fig.savefig(buffer, format=suffix[1:], dpi=dpi, metadata=metadata)
-        _atomic_write(stem.with_suffix(suffix), buffer.getvalue())
+        atomic_write(stem.with_suffix(suffix), buffer.getvalue())
         written.append(stem.with_suffix(suffix))
     plt.close(fig)
     return written

@@ -9,7 +9,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from .artifacts import _atomic_write, read_artifact, write_artifact
+from .artifacts import atomic_write, read_artifact, write_artifact
 
 __all__ = ["table_one_stage", "replication_stage"]
 
@@ -22,8 +22,8 @@ def table_one_stage(system_file: str | Path, output: str | Path) -> None:
     table = pd.DataFrame([{name: raw["parameters"][name] for name in TABLE_ONE}])
     write_artifact(output, table, stage="tables", config=raw["parameters"])
     output = Path(output)
-    _atomic_write(output.with_suffix(".md"), (table.to_markdown(index=False) + "\n").encode())
-    _atomic_write(output.with_suffix(".tex"), table.to_latex(index=False).encode())
+    atomic_write(output.with_suffix(".md"), (table.to_markdown(index=False) + "\n").encode())
+    atomic_write(output.with_suffix(".tex"), table.to_latex(index=False).encode())
 
 
 def _first_output(metrics, system: str) -> str:
@@ -105,4 +105,4 @@ def replication_stage(gamma: str | Path, metrics: str | Path, scheduling: str | 
         parts = Path(path).parts
         relative = Path(*parts[len(parts) - 1 - parts[::-1].index("figures"):])  # figures/NAME.png, figures/runs/...
         lines.append(f"![{relative.relative_to('figures').with_suffix('').as_posix()}]({relative.as_posix()})")
-    _atomic_write(Path(output), ("\n".join(lines) + "\n").encode())
+    atomic_write(Path(output), ("\n".join(lines) + "\n").encode())

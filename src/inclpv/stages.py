@@ -321,10 +321,10 @@ def embedding_table_stage(inputs, output: str | Path) -> None:
 
 def _write_renderings(table, output: Path) -> None:
     """Markdown and LaTeX renderings beside a CSV table (derived files, no sidecar)."""
-    from .artifacts import _atomic_write
+    from .artifacts import atomic_write
 
-    _atomic_write(output.with_suffix(".md"), (table.to_markdown(index=False, floatfmt=".6g") + "\n").encode())
-    _atomic_write(output.with_suffix(".tex"), table.to_latex(index=False, float_format="%.6g").encode())
+    atomic_write(output.with_suffix(".md"), (table.to_markdown(index=False, floatfmt=".6g") + "\n").encode())
+    atomic_write(output.with_suffix(".tex"), table.to_latex(index=False, float_format="%.6g").encode())
 
 
 # --------------------------------------------------------------------------- beyond the paper
