@@ -488,12 +488,11 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
     psi_exprs = tuple(embedding.scheduling.values())
     psi = vectorize(psi_exprs, spec.state_symbols)
     if kind == "standard":
-        controller, steady = StandardController(lpv=lpv, psi=psi, M=M), None
-    else:
-        controller = IncrementalController(lpv=lpv, rho=PathScheduling(spec.state_symbols, psi_exprs,
-                                                                       quadrature_nodes), M=M)
-        steady = SteadyState.fixed(x_star, u_star, [operating_point])
-    loop = ClosedLoop(plant=plant, controller=controller, W3=spec.static_W3(), steady=steady, performance=(W1, W2))
+        controller = StandardController(lpv=lpv, psi=psi, M=M)
+    else:  # realized about the fixed chi*, no observer (chi* is known)
+        controller = IncrementalController(lpv=lpv, rho=PathScheduling(spec.state_symbols, psi_exprs, quadrature_nodes),
+                                           M=M, steady=SteadyState.fixed(x_star, u_star, [operating_point]))
+    loop = ClosedLoop(plant=plant, controller=controller, W3=spec.static_W3(), performance=(W1, W2))
     region = tuple(np.array([spec.state_region[s][i] for s in spec.states]) for i in (0, 1))
     P = tuple(np.array([embedding.range[n][i] for n in embedding.names]) for i in (0, 1))
     return GeneralizedLoop(loop=loop, x_star=np.asarray(x_star, float), u_star=np.asarray(u_star, float),

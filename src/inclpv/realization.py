@@ -31,7 +31,7 @@ from .plant import balanced_realization
 from .controller import LPVController
 from .systems import NonlinearPlant, vectorize
 
-__all__ = ["RealizationError", "LTIFilter", "StandardController", "IncrementalController", "SteadyState",
+__all__ = ["RealizationError", "LTIFilter", "Observer", "StandardController", "IncrementalController", "SteadyState",
            "steady_state_generator"]
 
 
@@ -77,9 +77,25 @@ class LTIFilter:
 
 
 @dataclass(frozen=True)
+class Observer:
+    """The disturbance observer of Theorem 5 in the loop: ``L`` for col(x, d), shape
+    ``(n + n_u, n_y)``; ``ideal``: d_hat = d_i (ideal knowledge), the observer is not run."""
+
+    L: np.ndarray | None
+    ideal: bool = False
+
+
+# A realized controller is an object the closed loop does not look into: ``blocks(plant)``
+# names its state blocks and their sizes, ``initial(r0, x0)`` their values at t = 0 where not
+# zero, and ``evaluate(...)`` gives its output u, the derivative of each block and the
+# logged signals. A new kind of controller is a new class with these three methods.
+
+
+@dataclass(frozen=True)
 class StandardController:
     """The standard LPV controller (primal embedding), scheduled on ``p = psi_s(x)``,
-    fed ``ytilde = M (r - y)``; no feedforward, no observer."""
+    fed ``ytilde = M (r - y)``; no feedforward, no observer. State blocks: ``m`` (the
+    filter M), ``k`` (the LPV controller)."""
 
     lpv: LPVController
     psi: object  # callable: states (..., n) -> (..., n_p)
@@ -93,16 +109,38 @@ class StandardController:
         Ak, Bk, Ck, Dk = self.lpv.matrices(self.scheduling(x))
         return Ck @ xk + Dk @ ytilde, Ak @ xk + Bk @ ytilde
 
+    def blocks(self, plant) -> dict[str, int]:
+        return {"m": self.M.n, "k": self.lpv.n_states}
+
+    def initial(self, r0, x0) -> dict:
+        return {}
+
+    def evaluate(self, plant, W3, saturate, x, y, r, d, z: dict, log: bool = False):
+        """``(u, derivatives by block, signals)`` at plant state x, output y, reference r."""
+        xm, xk = z["m"], z["k"]
+        e = r - y
+        du = self.M.output(xm, e)
+        u, dxk = self.output_and_derivative(xk, du, x)
+        signals = {"du": du, "p": self.scheduling(x), "rho": None, "x_star": np.full_like(x, np.nan),
+                   "y_star": np.full_like(y, np.nan), "d_hat": np.full(plant.n_inputs, np.nan)}
+        return u, {"m": self.M.derivative(xm, e), "k": dxk}, signals
+
 
 @dataclass(frozen=True)
 class IncrementalController:
     """The incremental controller of Theorem 4 for an affine LPV controller (Corollary 1):
     ``(Ak, Bk, Ck, Dk)`` at ``rho(x, x*)``; input ``Duk = M (y* - y)``, output
-    ``u = u* + Ck Dxk + Dk Duk``."""
+    ``u = u* + Ck Dxk + Dk Duk`` with the feedforward ``u* = ubar* - W3 d_hat``.
+
+    ``steady`` gives chi* (a generator following r, or a fixed chi*), ``observer`` the
+    disturbance estimate (None: d_hat = 0). State blocks: ``m``, ``k``, ``o`` (the observer's
+    col(x_hat, d_hat), if it is run), ``s`` (the generator's)."""
 
     lpv: LPVController
     rho: PathScheduling
     M: LTIFilter
+    steady: "SteadyState | None" = None
+    observer: Observer | None = None
 
     def matrices(self, x, x_star):
         """Corollary 1: the controller matrices at ``rho(x, x*)``."""
@@ -121,6 +159,43 @@ class IncrementalController:
         """``u`` (n_u) and ``dDxk/dt`` at the path-integrated scheduling ``rho = rho(x, x*)``."""
         Ak, Bk, Ck, Dk = self.lpv.matrices(rho)
         return u_star + Ck @ dxk + Dk @ du, Ak @ dxk + Bk @ du
+
+    @property
+    def estimates(self) -> bool:
+        """Whether the observer is integrated (given, and not ideal)."""
+        return self.observer is not None and not self.observer.ideal
+
+    def blocks(self, plant) -> dict[str, int]:
+        return {"m": self.M.n, "k": self.lpv.n_states, "o": plant.n_states + plant.n_inputs if self.estimates else 0,
+                "s": self.steady.n}
+
+    def initial(self, r0, x0) -> dict:
+        return {"s": self.steady.initial(r0, x0)}
+
+    def evaluate(self, plant, W3, saturate, x, y, r, d, z: dict, log: bool = False):
+        """``(u, derivatives by block, signals)`` at plant state x, output y, reference r and
+        input disturbance d (used only by an ideal observer); ``saturate`` is the plant
+        input's saturation, which the observer's model contains (design.md section 8)."""
+        n = plant.n_states
+        xm, xk, xo = z["m"], z["k"], z["o"]
+        x_star, ubar, dzs = self.steady.evaluate(z["s"], r)
+        d_hat = xo[n:] if self.estimates else (d if self.observer is not None else np.zeros_like(d))
+        y_star = plant.output(x_star)
+        e = y_star - y  # e - e*: the incremental controller acts on the increment
+        if self.steady.mode == "fixed":  # e* = r* - y* of a fixed chi*, not of the current r
+            e = e + (r - self.steady.reference)
+        du = self.M.output(xm, e)
+        rho = self.rho(x, x_star)
+        u, dxk = self.output_and_derivative(xk, du, rho, ubar - W3 * d_hat)
+        derivatives = {"m": self.M.derivative(xm, e), "k": dxk, "s": dzs}
+        if self.estimates:
+            x_hat, innovation = xo[:n], y - plant.output(xo[:n])
+            model_input = saturate(u + W3 * d_hat)  # saturation in the observer's model
+            derivatives["o"] = np.concatenate([plant.f(x_hat, model_input), np.zeros(len(d_hat))]) \
+                + self.observer.L @ innovation
+        signals = {"du": du, "p": self.rho.psi_values(x) if log else None, "rho": rho, "x_star": x_star,
+                   "y_star": y_star, "d_hat": d_hat}
+        return u, derivatives, signals
 
 
 # --------------------------------------------------------------------------- steady state

@@ -24,7 +24,7 @@ from scipy.integrate import solve_ivp
 
 from .config import ScenarioSpec, SimulationSettings, SystemSpec
 from .errors import InclpvError
-from .realization import IncrementalController, StandardController, SteadyState
+from .realization import IncrementalController, Observer, StandardController
 from .signals import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, columns
 from .systems import NonlinearPlant
 
@@ -45,13 +45,8 @@ def state_layout(sizes: dict[str, int]) -> tuple[dict[str, slice], int]:
     return slices, start
 
 
-@dataclass(frozen=True)
-class Observer:
-    """The disturbance observer of Theorem 5 in the loop: ``L`` for col(x, d), shape
-    ``(n + n_u, n_y)``; ``ideal``: d_hat = d_i (ideal knowledge), the observer is not run."""
-
-    L: np.ndarray | None
-    ideal: bool = False
+#: The order of the state blocks in a closed loop's state vector.
+BLOCK_ORDER = ("x", "m", "k", "w1", "w2", "o", "s")
 
 
 @dataclass
@@ -59,21 +54,19 @@ class ClosedLoop:
     """The one closed loop of a nonlinear plant and a realized controller, used by the
     simulation, the sweep and the incremental-gain measurement.
 
-    Plant ``dx = f(x) + B sat(u + W3 d_i)``, the filter M and the controller state; for
-    the incremental controller the steady-state generator (``steady``: following r, or a
-    fixed chi*) and, if ``observer`` is given, the disturbance observer (no observer: the
-    feedforward uses d_hat = 0). With ``performance = (W1, W2)`` the loop also integrates
-    the performance weights and returns ``z = (z1, z2) = (W1 ytilde, W2 u)`` (the
-    generalized plant's output, design.md section 2). ``W3`` is the diagonal of the static
-    W3; ``scenario`` gives the constant d_i and the saturation of :meth:`rhs` and
-    :func:`simulate` (none: d_i = 0, no saturation). :meth:`derivative` takes any d_i."""
+    Plant ``dx = f(x) + B sat(u + W3 d_i)`` and a realized controller: an object that names
+    its state blocks and gives its output and their derivatives (``StandardController``,
+    ``IncrementalController`` of :mod:`inclpv.realization`); the loop does not know which
+    kind it holds. With ``performance = (W1, W2)`` the loop also integrates the
+    performance weights and returns ``z = (z1, z2) = (W1 ytilde, W2 u)`` (the generalized
+    plant's output, design.md section 2). ``W3`` is the diagonal of the static W3;
+    ``scenario`` gives the constant d_i and the saturation of :meth:`rhs` and :func:`simulate`
+    (none: d_i = 0, no saturation). :meth:`derivative` takes any d_i."""
 
     plant: NonlinearPlant
     controller: StandardController | IncrementalController
     W3: np.ndarray
     scenario: ScenarioSpec | None = None
-    observer: Observer | None = None
-    steady: SteadyState | None = None
     performance: tuple | None = None
 
     def __post_init__(self):
@@ -82,78 +75,53 @@ class ClosedLoop:
         scenario = self.scenario
         self.disturbance = np.zeros(n_u) if scenario is None else np.asarray(scenario.disturbance, float).reshape(n_u)
         self.limit = None if scenario is None or scenario.saturation is None else np.asarray(scenario.saturation, float)
-        sizes = {"x": n, "m": self.controller.M.n, "k": self.controller.lpv.n_states}
+        sizes = {"x": n, **self.controller.blocks(self.plant)}
         if self.performance is not None:
             sizes |= {"w1": self.performance[0].n, "w2": self.performance[1].n}
-        if self.incremental:
-            sizes["o"] = n + n_u if self.estimates else 0
-            sizes["s"] = self.steady.n
-        self.slices, self.size = state_layout(sizes)
+        self.slices, self.size = state_layout({name: sizes[name] for name in BLOCK_ORDER if name in sizes})
+        self._blocks = [name for name in self.slices if name != "x"]
 
     @property
     def incremental(self) -> bool:
         return isinstance(self.controller, IncrementalController)
 
     @property
-    def estimates(self) -> bool:
-        """Whether the observer is integrated (an incremental loop with a non-ideal observer)."""
-        return self.observer is not None and not self.observer.ideal
+    def steady(self):
+        """The controller's steady-state generator (incremental controllers), else None."""
+        return getattr(self.controller, "steady", None)
+
+    @property
+    def observer(self):
+        return getattr(self.controller, "observer", None)
 
     def saturate(self, v):
         return v if self.limit is None else np.clip(v, -self.limit, self.limit)
 
     def initial_state(self, r0) -> np.ndarray:
         z = np.zeros(self.size)
-        if self.incremental:
-            z[self.slices["s"]] = self.steady.initial(r0, z[self.slices["x"]])
+        for name, value in self.controller.initial(r0, z[self.slices["x"]]).items():
+            z[self.slices[name]] = value
         return z
 
     def _evaluate(self, z, r, d, log: bool = False):
         s = self.slices
-        n = self.plant.n_states
-        x, xm, xk = z[s["x"]], z[s["m"]], z[s["k"]]
+        x = z[s["x"]]
         y = self.plant.output(x)
-        if self.incremental:
-            x_star, ubar, dzs = self.steady.evaluate(z[s["s"]], r)
-            xo = z[s["o"]]
-            d_hat = xo[n:] if self.estimates else (d if self.observer is not None else np.zeros_like(d))
-            y_star = self.plant.output(x_star)
-            e = y_star - y  # e - e*: the incremental controller acts on the increment
-            if self.steady.mode == "fixed":  # e* = r* - y* of a fixed chi*, not of the current r
-                e = e + (r - self.steady.reference)
-            du = self.controller.M.output(xm, e)
-            rho = self.controller.rho(x, x_star)
-            u, dxk = self.controller.output_and_derivative(xk, du, rho, ubar - self.W3 * d_hat)
-            p = self.controller.rho.psi_values(x) if log else None  # logged only
-        else:
-            x_star, y_star, d_hat, rho, dzs = np.full_like(x, np.nan), np.full_like(y, np.nan), \
-                np.full(self.plant.n_inputs, np.nan), None, None
-            e = r - y
-            du = self.controller.M.output(xm, e)
-            u, dxk = self.controller.output_and_derivative(xk, du, x)
-            p = self.controller.scheduling(x)
+        u, derivatives, signals = self.controller.evaluate(self.plant, self.W3, self.saturate, x, y, r, d,
+                                                           {name: z[s[name]] for name in self._blocks}, log)
         u_plant = self.saturate(u + self.W3 * d)
         derivative = np.empty(self.size)
         derivative[s["x"]] = self.plant.f(x, u_plant)
-        derivative[s["m"]] = self.controller.M.derivative(xm, e)
-        derivative[s["k"]] = dxk
+        for name, value in derivatives.items():
+            derivative[s[name]] = value
         performance = None
         if self.performance is not None:
             W1, W2 = self.performance
-            x1, x2 = z[s["w1"]], z[s["w2"]]
+            x1, x2, du = z[s["w1"]], z[s["w2"]], signals["du"]
             derivative[s["w1"]] = W1.derivative(x1, du)
             derivative[s["w2"]] = W2.derivative(x2, u)
             performance = np.concatenate([W1.output(x1, du), W2.output(x2, u)])
-        if self.incremental:
-            if self.estimates:
-                x_hat, innovation = xo[:n], y - self.plant.output(xo[:n])
-                model_input = self.saturate(u + self.W3 * d_hat)  # saturation in the observer's model
-                derivative[s["o"]] = np.concatenate([self.plant.f(x_hat, model_input), np.zeros(len(d_hat))]) \
-                    + self.observer.L @ innovation
-            derivative[s["s"]] = dzs
-        signals = {"r": r, "y": y, "y_star": y_star, "u": u, "u_plant": u_plant, "p": p, "rho": rho,
-                   "d_hat": d_hat, "x_star": x_star, "z": performance}
-        return derivative, signals
+        return derivative, signals | {"r": r, "y": y, "u": u, "u_plant": u_plant, "z": performance}
 
     def rhs(self, t, z, r):
         """The vector field at reference levels r with the scenario's constant d_i."""
@@ -315,12 +283,11 @@ def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, 
         controller = StandardController(lpv=lpv, psi=vectorize(psi, spec.state_symbols), M=M)
         return ClosedLoop(plant=plant, controller=controller, scenario=scenario, W3=W3)
     rho = PathScheduling(spec.state_symbols, psi, quadrature_nodes)
-    controller = IncrementalController(lpv=lpv, rho=rho, M=M)
     steady = steady_state_generator(spec, plant, scenario.prefilter)
     if observer_gain is None and not ideal_observer:
         raise SimulationError(f"{spec.name} {scenario.name}: the incremental controller needs the observer gain L "
                               "(or an ideal observer)")
     shape = (plant.n_states + plant.n_inputs, plant.n_outputs)
     L = None if observer_gain is None else np.asarray(observer_gain, float).reshape(shape)
-    return ClosedLoop(plant=plant, controller=controller, W3=W3, scenario=scenario,
-                      observer=Observer(L=L, ideal=ideal_observer), steady=steady)
+    controller = IncrementalController(lpv=lpv, rho=rho, M=M, steady=steady, observer=Observer(L=L, ideal=ideal_observer))
+    return ClosedLoop(plant=plant, controller=controller, W3=W3, scenario=scenario)
