@@ -43,7 +43,15 @@ TENSOR_GRID_MAX_VARIABLES = 2
 def parameter_grid(lower, upper, points: int, sampled: int = 64, seed: int = 0) -> np.ndarray:
     """Frozen points of the box P: a tensor grid with ``points`` per (non-degenerate)
     scheduling variable for up to two variables; for more, the ``2**n_p`` vertices plus
-    ``sampled`` seeded uniform points of P (a tensor grid would grow as points**n_p)."""
+    ``sampled`` seeded uniform points of P (a tensor grid would grow as points**n_p).
+
+    Examples
+    --------
+    >>> parameter_grid([0.0], [2.0], 3).ravel().tolist()
+    [0.0, 1.0, 2.0]
+    >>> parameter_grid([0, 0, 0], [1, 1, 1], 5, sampled=4).shape  # 8 vertices + 4 points
+    (12, 3)
+    """
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
     if len(lower) <= TENSOR_GRID_MAX_VARIABLES:
         axes = [np.array([lo]) if lo == hi else np.linspace(lo, hi, points) for lo, hi in zip(lower, upper)]

@@ -391,7 +391,14 @@ def check_sweep(sweep: SweepSettings, specs: dict[str, SystemSpec], only: str | 
 
 
 def load_system(path: str | Path) -> SystemSpec:
-    """Load and validate one system file (schema, then names, expressions and intervals)."""
+    """Load and validate one system file (schema, then names, expressions and intervals).
+
+    Examples
+    --------
+    >>> spec = load_system("config/examples/two_masses.yaml")
+    >>> spec.input_names, spec.output_names, spec.weights["W3"]
+    (('F1', 'F2'), ('q1', 'q2'), (((1.0,), (1.0,)), ((1.0,), (1.0,))))
+    """
     path = Path(path)
     raw = _read_yaml(path)
     _validate_schema(raw, "system.schema.yaml", path)

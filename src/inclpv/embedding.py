@@ -41,6 +41,11 @@ def box_vertices(lower, upper) -> np.ndarray:
 
     Degenerate intervals (``lower == upper``) contribute one point, so a single-point P
     has one vertex.
+
+    Examples
+    --------
+    >>> box_vertices([0, -1], [2, 1]).tolist()
+    [[0.0, -1.0], [0.0, 1.0], [2.0, -1.0], [2.0, 1.0]]
     """
     axes = [(lo,) if lo == hi else (lo, hi) for lo, hi in zip(lower, upper)]
     return np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(axes))

@@ -56,7 +56,15 @@ class LTIFilter:
 
     @classmethod
     def diagonal(cls, tfs) -> "LTIFilter":
-        """``diag(num_k/den_k)``: one balanced SISO filter per channel, block diagonal."""
+        """``diag(num_k/den_k)``: one balanced SISO filter per channel, block diagonal.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> M = LTIFilter.diagonal([((1.0, 2.0), (1.0, 0.0)), ((3.0,), (1.0,))])  # (s + 2)/s and 3
+        >>> M.n, M.D.tolist()
+        (1, [[1.0, 0.0], [0.0, 3.0]])
+        """
         from scipy.linalg import block_diag
 
         parts = [balanced_realization(num, den) for num, den in tfs]

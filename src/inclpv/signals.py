@@ -19,5 +19,11 @@ STATUSES = (COMPLETED, LEFT_REGION, INTEGRATOR_FAILED)
 
 
 def columns(base: str, count: int) -> list[str]:
-    """The column names of a signal with ``count`` channels."""
+    """The column names of a signal with ``count`` channels.
+
+    Examples
+    --------
+    >>> columns("y", 1), columns("y", 2)
+    (['y'], ['y[0]', 'y[1]'])
+    """
     return [base] if count == 1 else [f"{base}[{k}]" for k in range(count)]
