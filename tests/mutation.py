@@ -78,6 +78,12 @@ DEFECTS = [
     Defect("saturation_ignored", "src/inclpv/simulation.py",
            "return v if self.limit is None else np.clip(v, -self.limit, self.limit)", "return v",
            "the plant input never saturates"),
+    Defect("attribute_access_in_expressions", "src/inclpv/expressions.py",
+           "    def reject(self, node: ast.AST, what: str) -> ExpressionError:",
+           "    def visit_Attribute(self, node, condition=False):\n"
+           "        return getattr(self.visit(node.value), node.attr)\n\n"
+           "    def reject(self, node: ast.AST, what: str) -> ExpressionError:",
+           "the config's expressions may reach attributes (x.__class__, ...)"),
     Defect("skipped_hash_check", "src/inclpv/artifacts.py",
            'if hashlib.sha256(payload).hexdigest() != meta.get("sha256"):', "if False:",
            "a corrupted artifact read as valid"),
