@@ -86,7 +86,6 @@ def test_the_vector_field_is_the_method_block_by_block(name, scenario, kind):
     f = _plant_function(spec)
     psi_fn = sp.lambdify(list(spec.state_symbols), psi, "numpy")
     C = np.array(sp.Matrix(spec.outputs).jacobian(spec.state_symbols), dtype=float)
-    B = np.array(sp.Matrix(spec.dynamics).jacobian(spec.input_symbols), dtype=float)
     W3 = spec.static_W3()
     d_i = np.array(sc.disturbance)
     limit = None if sc.saturation is None else np.array(sc.saturation)
