@@ -260,13 +260,43 @@ def test_a_diverging_run_stops_at_the_region_bound_with_its_status(runaway, sett
 
 
 def test_an_integrator_failure_is_recorded_not_raised(runaway, settings):
+    """A disturbance signal that turns non-finite at 2.5 s: the run stops there with its samples."""
+    from inclpv.simulation import LoopInputs
+
     spec, controller = runaway
     loop = build_closed_loop(spec, "standard", controller, spec.scenarios["undisturbed"])
-    rhs = loop.rhs
-    loop.rhs = lambda t, z, r: rhs(t, z, r) * (np.nan if t > 2.5 else 1.0)
-    frame, info = simulate(loop, settings.simulation, spec)
-    assert info["status"] == INTEGRATOR_FAILED and info["message"]
+    inputs = LoopInputs.signals(10.0, lambda t: 0.5 if t >= 1.0 else 0.0,
+                                lambda t: np.nan if t > 2.5 else 0.0, breakpoints=(1.0,))
+    frame, info = simulate(loop, settings.simulation, spec, inputs)
+    assert info["status"] == INTEGRATOR_FAILED and "not finite" in info["message"]
     assert 2.4 < info["ended_at"] <= 2.5 + 1e-9 and frame["t"].iloc[-1] <= info["ended_at"]
+    assert np.isfinite(frame[list(spec.states)].to_numpy()).all()
+
+
+def test_any_reference_and_disturbance_signals(designs, settings):
+    """simulate() with signals instead of a scenario: the scenario's own steps as a callable
+    give the scenario's run (to the integrator's tolerance); a sinusoidal reference and a
+    ramped disturbance given as samples are tracked and logged."""
+    from inclpv.simulation import LoopInputs
+
+    spec = designs["softening_pendulum", "incremental"]["spec"]
+    loop = _loop(designs, "softening_pendulum", "incremental", "disturbed")
+    scenario = spec.scenarios["disturbed"]
+    steps = [(t, levels[0]) for t, levels in scenario.reference]
+    level = lambda t: [v for tk, v in steps if tk <= t][-1]  # noqa: E731
+    frame, _ = simulate(loop, settings.simulation, spec)
+    again, info = simulate(loop, settings.simulation, spec,
+                           LoopInputs.signals(scenario.horizon, level, scenario.disturbance[0],
+                                              breakpoints=[t for t, _ in steps]))
+    assert info["status"] == "completed"
+    assert np.abs(again["y"] - frame["y"]).max() < 1e-5
+    sine = LoopInputs.signals(12.0, lambda t: 0.4 * np.sin(0.5 * t), ([0.0, 6.0, 12.0], [0.0, -4.0, -4.0]))
+    wave, info = simulate(loop, settings.simulation, spec, sine)
+    assert info["status"] == "completed" and info["ended_at"] == 12.0
+    late = wave[wave["t"] > 8.0]
+    np.testing.assert_allclose(late["r"], 0.4 * np.sin(0.5 * late["t"]), atol=1e-12)
+    assert np.abs(late["y"] - late["r"]).max() < 0.02  # tracks the slow (0.5 rad/s) sine closely
+    assert late["d_hat"].iloc[-1] == pytest.approx(-4.0, abs=1e-2)  # the observer follows the ramp's end value
 
 
 # --------------------------------------------------------------------------- through the pipeline

@@ -40,6 +40,7 @@ _EXPORTS = {
     "StandardController": "realization", "IncrementalController": "realization",
     "steady_state_generator": "realization",
     "ClosedLoop": "simulation", "build_closed_loop": "simulation", "simulate": "simulation",
+    "LoopInputs": "simulation",
     "run_metrics": "metrics",
 }
 

@@ -28,7 +28,8 @@ from .realization import IncrementalController, Observer, StandardController
 from .signals import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, columns
 from .systems import NonlinearPlant
 
-__all__ = ["SimulationError", "SimulationSettings", "Observer", "ClosedLoop", "simulate", "build_closed_loop",
+__all__ = ["SimulationError", "SimulationSettings", "Observer", "ClosedLoop", "LoopInputs", "simulate",
+           "build_closed_loop",
            "state_layout"]
 
 
@@ -133,8 +134,58 @@ class ClosedLoop:
         derivative, signals = self._evaluate(z, r, d)
         return derivative, signals["z"]
 
-    def signals(self, z, r) -> dict:
-        return self._evaluate(z, r, self.disturbance, log=True)[1]
+    def signals(self, z, r, d=None) -> dict:
+        """The logged signals at state z, reference levels r and disturbance d (default the
+        scenario's)."""
+        return self._evaluate(z, r, self.disturbance if d is None else d, log=True)[1]
+
+
+@dataclass(frozen=True)
+class LoopInputs:
+    """The reference r(t) and input disturbance d(t) of one run, over ``[0, horizon]``.
+
+    ``at(t, t_segment)`` gives ``(r, d)`` at time t inside the integration segment that
+    starts at ``t_segment``; segments end at ``breakpoints`` (where a signal may jump, so
+    that no jump falls inside a solver step). :meth:`from_scenario` is the pipeline's
+    piecewise-constant reference with a constant d_i; :meth:`signals` takes any signals.
+    """
+
+    horizon: float
+    at: object  # callable (t, t_segment) -> (r, d)
+    breakpoints: tuple[float, ...] = ()
+
+    @classmethod
+    def from_scenario(cls, scenario: ScenarioSpec, n_u: int) -> "LoopInputs":
+        levels = {t: np.asarray(r, float) for t, r in scenario.reference}
+        d = np.asarray(scenario.disturbance, float).reshape(n_u)
+        return cls(horizon=scenario.horizon, at=lambda t, t0: (levels[t0], d), breakpoints=tuple(levels))
+
+    @classmethod
+    def signals(cls, horizon: float, reference, disturbance=0.0, *, n_y: int = 1, n_u: int = 1,
+                breakpoints=()) -> "LoopInputs":
+        """``reference`` and ``disturbance``: a callable of t, a pair ``(times, values)`` of
+        samples (linear interpolation, one column per channel), or a constant (one value per
+        channel, or one for all)."""
+        r_of, d_of = _signal(reference, n_y, "reference"), _signal(disturbance, n_u, "disturbance")
+        return cls(horizon=float(horizon), at=lambda t, t0: (r_of(t), d_of(t)),
+                   breakpoints=tuple(sorted({0.0, *(float(b) for b in breakpoints if 0 < b < horizon)})))
+
+
+def _signal(value, count: int, what: str):
+    """A function of t with ``count`` channels from a callable, samples, or a constant."""
+    if callable(value):
+        def evaluate(t):
+            out = np.asarray(value(t), dtype=float).reshape(-1)
+            return np.broadcast_to(out, (count,)) if out.size == 1 else out
+        return evaluate
+    if isinstance(value, tuple) and len(value) == 2:
+        times, samples = np.asarray(value[0], float), np.asarray(value[1], float).reshape(len(value[0]), -1)
+        if samples.shape[1] not in (1, count) or np.any(np.diff(times) <= 0):
+            raise SimulationError(f"{what}: samples must be (times increasing, values with 1 or {count} columns)")
+        samples = np.broadcast_to(samples, (len(times), count))
+        return lambda t: np.array([np.interp(t, times, samples[:, k]) for k in range(count)])
+    constant = np.broadcast_to(np.asarray(value, dtype=float).reshape(-1), (count,)).copy()
+    return lambda t: constant
 
 
 def _region_event(loop: ClosedLoop, spec: SystemSpec, bound: float):
@@ -144,7 +195,7 @@ def _region_event(loop: ClosedLoop, spec: SystemSpec, bound: float):
     centre, reach = (lo + hi) / 2, bound * (hi - lo) / 2
     xs = loop.slices["x"]
 
-    def event(t, z, r):
+    def event(t, z, *args):
         return 1.0 - float(np.max(np.abs(z[xs] - centre) / reach))
 
     event.terminal, event.direction = True, -1
@@ -159,15 +210,16 @@ class _NonFinite(Exception):
         self.t = t
 
 
-def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, r, grid, settings: SimulationSettings, event):
+def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInputs", grid, settings: SimulationSettings,
+                   event):
     """One segment with ``solve_ivp``. Returns ``(sol, failure)``: on a failure of the
     integrator (status, exception, or a non-finite vector field) the segment is integrated
     again up to the last time the vector field was evaluated finite before the failure, so
     that the samples up to there are kept; ``failure`` is then ``(time, message)``."""
     finite_times: list[float] = []
 
-    def rhs(t, state, level):
-        derivative = loop.rhs(t, state, level)
+    def rhs(t, state, t_segment):
+        derivative = loop._evaluate(state, *inputs.at(t, t_segment))[0]
         if not np.all(np.isfinite(derivative)):
             raise _NonFinite(t)
         finite_times.append(t)
@@ -175,7 +227,7 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, r, grid, settings:
 
     def run(t_end):
         with np.errstate(all="ignore"):
-            return solve_ivp(rhs, (t0, t_end), z, method=settings.method, t_eval=grid[grid <= t_end], args=(r,),
+            return solve_ivp(rhs, (t0, t_end), z, method=settings.method, t_eval=grid[grid <= t_end], args=(t0,),
                              rtol=settings.rtol, atol=settings.atol, events=event)
 
     try:
@@ -198,47 +250,59 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, r, grid, settings:
         return None, (t0, message)
 
 
-def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec: SystemSpec | None = None):
-    """Integrate the closed loop over the scenario's horizon (``settings``: the integrator,
-    default :class:`SimulationSettings`; ``spec``: default the loop's plant's); returns a DataFrame of the
-    logged signals at ``output_rate`` and a record: solver, evaluations, wall time, and the
-    run's ``status`` (``completed``, ``left_region`` or ``integrator_failed``) with
-    ``ended_at`` (the time the run stopped) and ``message``. A run that stops early keeps
-    its samples up to that time; one that left the region ends with the state where it
-    reached the bound."""
+def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec: SystemSpec | None = None,
+             inputs: LoopInputs | None = None):
+    """Integrate the closed loop (``settings``: the integrator, default
+    :class:`SimulationSettings`; ``spec``: default the loop's plant's; ``inputs``: the
+    reference and disturbance signals, default the loop's scenario, see :class:`LoopInputs`).
+
+    Returns a DataFrame of the logged signals at ``output_rate`` and a record: solver,
+    evaluations, wall time, and the run's ``status`` (``completed``, ``left_region`` or
+    ``integrator_failed``) with ``ended_at`` (the time the run stopped) and ``message``. A
+    run that stops early keeps its samples up to that time; one that left the region ends
+    with the state where it reached the bound.
+
+    Examples
+    --------
+    A reference that is a sine and a disturbance that ramps, on any loop::
+
+        inputs = LoopInputs.signals(10.0, lambda t: 0.3 * np.sin(t), ([0, 10], [0, 2]))
+        frame, info = simulate(loop, inputs=inputs)
+    """
     import pandas as pd
 
     settings = SimulationSettings() if settings is None else settings
     spec = loop.plant.spec if spec is None else spec
-    scenario = loop.scenario
-    steps = [(t, np.asarray(r, float)) for t, r in scenario.reference] + [(scenario.horizon, None)]
-    z = loop.initial_state(steps[0][1])
+    inputs = LoopInputs.from_scenario(loop.scenario, loop.plant.n_inputs) if inputs is None else inputs
+    horizon = inputs.horizon
+    z = loop.initial_state(inputs.at(0.0, 0.0)[0])
     dt = 1.0 / settings.output_rate
     event = _region_event(loop, spec, settings.divergence_bound)
     rows, nfev, started = [], 0, time.perf_counter()
-    status, ended_at, message = COMPLETED, scenario.horizon, ""
-    for (t0, r), (t1, _) in zip(steps[:-1], steps[1:]):
+    status, ended_at, message = COMPLETED, horizon, ""
+    times = [*inputs.breakpoints, horizon]
+    for t0, t1 in zip(times[:-1], times[1:]):
         grid = np.arange(np.ceil(t0 / dt - 1e-9), np.floor(t1 / dt + 1e-9) + 1) * dt
         grid = np.append(grid[(grid >= t0) & (grid < t1)], t1)
-        sol, failure = _solve_segment(loop, t0, t1, z, r, grid, settings, event)
+        sol, failure = _solve_segment(loop, t0, t1, z, inputs, grid, settings, event)
         if failure is not None:
             status, (ended_at, message) = INTEGRATOR_FAILED, failure
             if sol is not None:
                 nfev += sol.nfev
-                rows += [(t, r, state) for t, state in zip(sol.t, sol.y.T)]
+                rows += [(t, t0, state) for t, state in zip(sol.t, sol.y.T)]
             break
         nfev += sol.nfev
         if sol.status == 1:  # the region event: the loop diverged
             status, ended_at = LEFT_REGION, float(sol.t_events[0][0])
             message = f"a plant state left the state region x {settings.divergence_bound:g} at t = {ended_at:.6g} s"
-            rows += [(t, r, state) for t, state in zip(sol.t, sol.y.T) if t < ended_at]
-            rows.append((ended_at, r, sol.y_events[0][0]))  # the state where it left, as the last row
+            rows += [(t, t0, state) for t, state in zip(sol.t, sol.y.T) if t < ended_at]
+            rows.append((ended_at, t0, sol.y_events[0][0]))  # the state where it left, as the last row
             break
-        keep = len(sol.t) if np.isclose(t1, scenario.horizon) else len(sol.t) - 1
-        rows += [(t, r, state) for t, state in zip(sol.t[:keep], sol.y.T[:keep])]
+        keep = len(sol.t) if np.isclose(t1, horizon) else len(sol.t) - 1
+        rows += [(t, t0, state) for t, state in zip(sol.t[:keep], sol.y.T[:keep])]
         z = sol.y[:, -1]
     wall = time.perf_counter() - started
-    frame = pd.DataFrame([_record(loop, spec, t, r, state) for t, r, state in rows])
+    frame = pd.DataFrame([_record(loop, spec, t, *inputs.at(t, t0), state) for t, t0, state in rows])
     info = {"method": settings.method, "rtol": settings.rtol, "atol": settings.atol, "nfev": int(nfev),
             "wall_seconds": wall, "simulated_seconds": ended_at,
             "simulated_seconds_per_second": ended_at / wall if wall > 0 else None,
@@ -247,9 +311,9 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec:
     return frame, info
 
 
-def _record(loop: ClosedLoop, spec: SystemSpec, t, r, state) -> dict:
+def _record(loop: ClosedLoop, spec: SystemSpec, t, r, d, state) -> dict:
     """One logged row: time, every channel of every signal, the plant states and x*."""
-    sig = loop.signals(state, r)
+    sig = loop.signals(state, r, d)
     n_y, n_u = loop.plant.n_outputs, loop.plant.n_inputs
     n_p = loop.controller.lpv.Akp.shape[0]
     record = {"t": t}
