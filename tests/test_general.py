@@ -366,3 +366,51 @@ def test_the_examples_target_builds_every_example(tmp_path):
     assert not (results / "tables" / "gamma.csv").exists()  # the paper's tables are not built by `examples`
     for system, scenarios in (("two_masses", 2), ("softening_pendulum", 2), ("three_scheduling", 2)):
         assert len(list((results / "figures" / "runs" / system).glob("*.png"))) == scenarios
+
+
+# --------------------------------------------------------------------------- python-control systems
+
+
+@pytest.mark.parametrize("name, kind", [("two_masses", "incremental"), ("two_masses", "standard"),
+                                        ("softening_pendulum", "incremental")])
+def test_the_controllers_as_python_control_systems_are_the_closed_loop(designs, settings, name, kind):
+    """plant_iosystem and controller_iosystem, connected by name with ct.interconnect, have
+    the closed loop's vector field at random states and inputs, and simulate like it."""
+    import control as ct
+
+    from inclpv.iosystems import controller_iosystem, plant_iosystem
+
+    loop = _loop(designs, name, kind, "disturbed")
+    spec, plant = loop.plant.spec, loop.plant
+    P = plant_iosystem(plant, loop.W3)
+    K = controller_iosystem(loop.controller, plant, loop.W3)
+    w_names = P.input_labels[plant.n_inputs:]
+    r_names = K.input_labels[:plant.n_outputs]
+    closed = ct.interconnect([P, K], inplist=r_names + w_names, outlist=P.output_labels[:plant.n_outputs])
+    assert closed.nstates == loop.size
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        z = rng.normal(size=loop.size) * 0.3
+        r, d = rng.uniform(-0.5, 0.5, plant.n_outputs), rng.uniform(-2, 2, plant.n_inputs)
+        expected, _ = loop.derivative(z, r, d)
+        np.testing.assert_allclose(closed.dynamics(0.0, z, np.concatenate([r, d])), expected, rtol=1e-12, atol=1e-12)
+    # a step response with python-control's integrator tracks the reference like simulate() does
+    t = np.linspace(0.0, 8.0, 801)
+    levels = np.array(spec.scenarios["disturbed"].reference[1][1])
+    U = np.vstack([np.outer(levels, (t >= 2.0).astype(float)),
+                   np.outer(spec.scenarios["disturbed"].disturbance, np.ones_like(t))])
+    x0 = np.concatenate([np.zeros(plant.n_states), K.controller_initial(np.zeros(plant.n_outputs), np.zeros(plant.n_states))])
+    response = ct.input_output_response(closed, t, U, x0, solve_ivp_method="LSODA",
+                                        solve_ivp_kwargs={"rtol": 1e-7, "atol": 1e-9})
+    y_end = np.atleast_2d(response.outputs)[:, -1]
+    np.testing.assert_allclose(y_end, levels, atol=5e-3)
+
+
+def test_an_ideal_observer_has_no_python_control_form(designs):
+    from inclpv.iosystems import IOSystemError, controller_iosystem
+
+    d = designs["softening_pendulum", "incremental"]
+    loop = build_closed_loop(d["spec"], "incremental", d["result"].controller, d["spec"].scenarios["disturbed"],
+                             ideal_observer=True)
+    with pytest.raises(IOSystemError, match="ideal observer"):
+        controller_iosystem(loop.controller, loop.plant, loop.W3)

@@ -41,6 +41,7 @@ _EXPORTS = {
     "steady_state_generator": "realization",
     "ClosedLoop": "simulation", "build_closed_loop": "simulation", "simulate": "simulation",
     "LoopInputs": "simulation",
+    "plant_iosystem": "iosystems", "controller_iosystem": "iosystems",
     "run_metrics": "metrics",
 }
 
