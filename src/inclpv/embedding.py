@@ -106,6 +106,25 @@ def derive_embedding(plant: NonlinearPlant, kind: str, settings: EmbeddingSettin
     """Find and verify the affine LPV embedding of ``kind`` for ``plant``
     (``settings``: sampling and tolerances, default :class:`EmbeddingSettings`).
 
+    Parameters
+    ----------
+    plant : NonlinearPlant
+    kind : {"incremental", "standard"}
+        The differential embedding df/dx = A(psi(x)), or the primal f(x) = A_s(psi_s(x)) x.
+    settings : EmbeddingSettings, optional
+
+    Returns
+    -------
+    LPVModel
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> plant = inclpv.NonlinearPlant.from_spec(inclpv.load_system("config/systems/duffing.yaml"))
+    >>> model = derive_embedding(plant, "incremental")  # d/dq of -k1 q - k2 q^3 is -0.5 - 15 p, p = q^2
+    >>> model.A0[1].tolist(), model.A[0, 1].tolist(), model.verification["symbolic"]
+    ([-0.5, -0.2], [-15.0, 0.0], True)
+
     Raises
     ------
     EmbeddingError

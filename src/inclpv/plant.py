@@ -144,7 +144,29 @@ class GeneralizedPlant:
 
 
 def build_generalized_plant(spec: SystemSpec, model: LPVModel) -> GeneralizedPlant:
-    """Interconnect the LPV model with the diagonal weights W1, W2, W3 and the filter M."""
+    """Interconnect the LPV model with the diagonal weights W1, W2, W3 and the filter M.
+
+    Parameters
+    ----------
+    spec : SystemSpec
+        Its ``weights``: one SISO filter per channel (W1, M per output; W2, W3 per input).
+    model : LPVModel
+        The embedding (:func:`~inclpv.embedding.derive_embedding`).
+
+    Returns
+    -------
+    GeneralizedPlant
+        Affine in p; ``.at(p)`` is the frozen python-control ``StateSpace``.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
+    >>> gp = build_generalized_plant(spec, model)
+    >>> gp.state_names, gp.vertices.ravel().tolist(), (gp.n_u, gp.n_y)
+    (('q', 'v', 'M_x0', 'W1_x0', 'W2_x0'), [0.0, 2.0], (1, 1))
+    """
     import control as ct
 
     if set(spec.weights) != set(WEIGHTS):

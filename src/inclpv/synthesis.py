@@ -487,11 +487,26 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings | None = Non
         A known lower bound (the frozen-parameter LTI optimum); a ``gamma_opt`` below it
         is an error.
 
+    Returns
+    -------
+    SynthesisResult
+        The controller, ``gamma`` (its bound), ``gamma_opt``, X, Y and ``info`` (every solve
+        and attempt with its status, conditioning, timings).
+
     Raises
     ------
     SynthesisError
         Infeasible LMIs, a failed solve, every recovery failed, or a gamma below the lower
         bound. The message names the system and kind.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
+    >>> result = synthesize(inclpv.build_generalized_plant(spec, model))
+    >>> round(result.gamma_opt, 3), result.gamma > result.gamma_opt, result.info["recovered"]
+    (1.198, True, False)
     """
     settings = SynthesisSettings() if settings is None else settings
     what = f"{plant.system} ({plant.kind})"

@@ -77,6 +77,31 @@ class NonlinearPlant:
 
     @classmethod
     def from_spec(cls, spec: SystemSpec) -> "NonlinearPlant":
+        """The plant of a system: checks input affinity (constant B) and a linear output.
+
+        Parameters
+        ----------
+        spec : SystemSpec
+            From :func:`~inclpv.config.load_system` or :func:`~inclpv.config.system`.
+
+        Returns
+        -------
+        NonlinearPlant
+
+        Raises
+        ------
+        PlantError
+            An input enters with a state-dependent gain, or an output is not linear.
+
+        Examples
+        --------
+        >>> from inclpv import load_system
+        >>> plant = NonlinearPlant.from_spec(load_system("config/examples/two_masses.yaml"))
+        >>> plant.B.shape, plant.C.tolist()
+        ((4, 2), [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+        >>> plant.f([0.1, 0.0, -0.1, 0.0], [0.0, 0.0]).round(4).tolist()  # kc (q1 - q2)^3 couples them
+        [0.0, -0.124, 0.0, 0.062]
+        """
         x, u = sp.Matrix(spec.state_symbols), sp.Matrix(spec.input_symbols)
         f = sp.Matrix(spec.dynamics)
         B = f.jacobian(u)
