@@ -77,7 +77,7 @@ def controller_iosystem(controller, plant, W3, saturation=None, name: str = "K")
 
     if getattr(controller, "observer", None) is not None and controller.observer.ideal:
         raise IOSystemError("an ideal observer uses the true d_i, which is no input of the controller")
-    n, n_u, n_y = plant.n_states, plant.n_inputs, plant.n_outputs
+    n_u, n_y = plant.n_inputs, plant.n_outputs
     W3 = np.asarray(W3, dtype=float).reshape(n_u)
     saturate = _saturation(saturation)
     sizes = controller.blocks(plant)
