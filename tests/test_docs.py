@@ -16,6 +16,12 @@ def test_docstring_examples_run(name, monkeypatch):
     module = importlib.import_module(f"inclpv.{name}")
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0
+    if name in WITH_EXAMPLES:  # these modules' entry points carry runnable examples
+        assert result.attempted > 0
+
+
+WITH_EXAMPLES = {"config", "systems", "embedding", "plant", "synthesis", "analysis", "observer", "realization",
+                 "signals"}
 
 
 def test_the_entry_points_have_examples():

@@ -184,7 +184,21 @@ def _sym(m):
 
 
 def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> dict:
-    """Frozen-parameter closed-loop H-infinity norms on a grid of P (python-control)."""
+    """Frozen-parameter closed-loop H-infinity norms on a grid of P (python-control).
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+    controller : LPVController
+    grid : ndarray, shape (N, n_p)
+        Frozen points, e.g. :func:`parameter_grid`.
+
+    Returns
+    -------
+    dict
+        ``gains`` (inf where a frozen loop is unstable), ``stable``, ``spectral_abscissa``,
+        ``gamma_frozen_max`` (a lower bound of any L2 gain over P), ``p_worst``, ``all_stable``.
+    """
     gains, stable, abscissa = [], [], []
     for p in grid:
         cl = closed_loop(plant, controller, p)
@@ -199,7 +213,22 @@ def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> dict:
 
 
 def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
-    """The optimal LTI H-infinity gamma at each frozen p (``hinfsyn``), maximised over the grid."""
+    """The optimal LTI H-infinity gamma at each frozen p (``hinfsyn``, with the plant's n_y
+    measurements and n_u controls), maximised over the grid: no LPV controller does better.
+
+    Returns
+    -------
+    dict
+        ``gamma_lti`` per point, ``gamma_lti_lower`` (the maximum), ``p_worst``.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> gp = inclpv.build_generalized_plant(spec, inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard"))
+    >>> round(frozen_lti_lower_bound(gp, parameter_grid([0.0], [2.0], 3))["gamma_lti_lower"], 3)
+    0.729
+    """
     values = []
     for p in grid:
         try:

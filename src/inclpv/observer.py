@@ -82,7 +82,29 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
     ``P >= I`` is taken, which keeps the gain and the error poles moderate (a fast observer
     peaks when d_i steps, design.md section 8); minimising trace(P) instead gives poles
     near -5e5 on the Duffing plant. ``W3``: the diagonal of the static W3 (a number for
-    one input)."""
+    one input).
+
+    Returns
+    -------
+    DisturbanceObserver
+        ``L`` for col(x, d) (shape ``(n + n_u, n_y)``), its certificate ``P`` and the decay
+        rate that P certifies.
+
+    Raises
+    ------
+    ObserverError
+        The LMI is infeasible (e.g. the disturbances are not observable), the solver failed,
+        or its point does not certify the rate.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/examples/two_masses.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
+    >>> observer = design_observer(model, spec.static_W3(), decay_rate=10.0)
+    >>> observer.L.shape, observer.certified_decay_rate >= 10.0
+    ((6, 2), True)
+    """
     what = f"{model.system}: disturbance observer"
     n = len(model.state_names)
     B, C = model.B, model.C

@@ -331,7 +331,26 @@ def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, 
     """The closed loop of ``spec`` with the LPV controller ``lpv`` of ``kind``: scheduled on
     psi_s(x) (standard), or realized through rho(x, x*) with feedforward and observer
     (incremental; ``observer_gain`` L of shape ``(n + n_u, n_y)`` is required unless
-    ``ideal_observer``)."""
+    ``ideal_observer``).
+
+    Parameters
+    ----------
+    spec : SystemSpec
+    kind : {"standard", "incremental"}
+    lpv : LPVController
+        The synthesized controller of that kind's embedding.
+    scenario : ScenarioSpec
+        The scenario's disturbance, saturation and (Scorletti) reference prefilter.
+    observer_gain : array_like, optional
+        The disturbance observer's L (:func:`~inclpv.observer.design_observer`).
+    ideal_observer : bool
+        d_hat = d_i, the observer is not run.
+
+    Returns
+    -------
+    ClosedLoop
+        Simulate it with :func:`simulate`; its controller object is ``loop.controller``.
+    """
     from .embedding import PathScheduling
     from .realization import LTIFilter, steady_state_generator
     from .systems import vectorize
