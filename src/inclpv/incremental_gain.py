@@ -157,10 +157,6 @@ class GeneralizedLoop:
     def W2(self) -> LTIFilter:
         return self.loop.performance[1]
 
-    @property
-    def incremental(self) -> bool:
-        return self.loop.incremental
-
     def derivative(self, state, r: float, d: float):
         """``(dstate/dt, z)`` at a state and ``w = (r, d)`` (one channel each)."""
         derivative, z = self.loop.derivative(state, np.array([r]), np.array([d]))

@@ -319,17 +319,16 @@ def _numerical_equilibrium(spec: SystemSpec, plant: NonlinearPlant):
 
     n, n_u = plant.n_states, plant.n_inputs
     jacobian = vectorize(list(plant.jacobian), spec.state_symbols)
-    lower = np.vstack([plant.C, np.zeros((0, n))])
+    bottom = np.hstack([plant.C, np.zeros((plant.n_outputs, n_u))])  # d(C x - r)/d(x, u)
     cache: dict = {}
-    last = [np.concatenate([np.linalg.pinv(plant.C) @ np.zeros(plant.n_outputs), np.zeros(n_u)])]
+    last = [np.zeros(n + n_u)]
 
     def residual(w, r):
         x, u = w[:n], w[n:]
         return np.concatenate([plant.f(x, u), plant.C @ x - r])
 
     def jac(w, r):
-        top = np.hstack([jacobian(w[:n]).reshape(n, n), plant.B])
-        return np.vstack([top, np.hstack([lower, np.zeros((len(lower), n_u))])])
+        return np.vstack([np.hstack([jacobian(w[:n]).reshape(n, n), plant.B]), bottom])
 
     def equilibrium(levels):
         key = tuple(np.asarray(levels, dtype=float).reshape(-1).tolist())
