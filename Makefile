@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.inclpv-installed
 CORES  ?= 2
 
-.PHONY: replicate test test-cluster mutation regression env lock clean
+.PHONY: replicate test test-cluster mutation regression docs env lock clean
 
 replicate: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
@@ -28,6 +28,11 @@ regression: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
 	$(BIN)/python -m tests.regression results
 
+# The API reference from the docstrings (Sphinx autodoc + numpydoc, which validates them):
+# build/docs/index.html. Any warning, a missing Parameters/Returns/Examples section among them, fails.
+docs: $(STAMP)
+	$(BIN)/sphinx-build -W --keep-going -q -b html docs build/docs
+
 env: $(STAMP)
 
 $(STAMP): environment.lock pyproject.toml
@@ -39,7 +44,7 @@ $(STAMP): environment.lock pyproject.toml
 
 # Regenerate environment.lock from pyproject.toml (needs uv: `pip install uv`).
 lock:
-	uv pip compile pyproject.toml --universal --python-version 3.11 --generate-hashes -o environment.lock
+	uv pip compile pyproject.toml --all-extras --universal --python-version 3.11 --generate-hashes -o environment.lock
 
 clean:
 	rm -rf results/embedding results/synthesis results/simulation results/tables results/figures .snakemake

@@ -23,6 +23,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/incremental_gain.smk"
 include: "workflow/rules/sweep.smk"
 include: "workflow/rules/examples.smk"
+include: "workflow/rules/velocity.smk"
 
 
 localrules:
@@ -30,6 +31,7 @@ localrules:
     incremental_gain,
     sweep,
     examples,
+    velocity,
 
 
 rule all:

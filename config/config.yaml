@@ -70,6 +70,19 @@ simulation:
   # and is recorded with status left_region (a diverging loop is a result, not a crash)
   divergence_bound: 10
 
+velocity:
+  # the velocity-form controller (target `velocity`; design.md 10): realized from the
+  # incremental synthesis, scheduled on p = psi(x), no steady-state generator, no observer.
+  # back-calculation anti-windup: eta' += gain * (sat(v) - v), v = u + W3 d_i the actuator's
+  # pre-saturation command, 1/s (0: none)
+  anti_windup_gain: 10.0
+  # keep the terms -dBk/dt e and -dDk/dt e (computed from the true dx/dt: an idealization
+  # that measures whether dropping them matters)
+  rate_terms: false
+  # the conditions on the frozen grid of P: A_k(p) Hurwitz, and the smallest singular value
+  # of [A_k B_k; C_k D_k] relative to its largest at least this (integral action survives)
+  dc_condition_tolerance: 1.0e-9
+
 metrics:
   # settling band, relative to the step
   settling_band: 0.02

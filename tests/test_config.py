@@ -39,13 +39,14 @@ def test_the_library_defaults_are_the_shipped_config(settings):
     """Every settings dataclass defaults to config/config.yaml's values: a script gets the
     pipeline's numbers without a config file, and neither can drift from the other."""
     from inclpv.config import (AnalysisSettings, EmbeddingSettings, MetricsSettings, SimulationSettings,
-                               SynthesisSettings)
+                               SynthesisSettings, VelocitySettings)
 
     assert EmbeddingSettings() == settings.embedding
     assert SynthesisSettings() == settings.synthesis
     assert AnalysisSettings() == settings.analysis
     assert SimulationSettings() == settings.simulation
     assert MetricsSettings() == settings.metrics
+    assert VelocitySettings() == settings.velocity
 
 
 def _edit(system_dir, edit, name="duffing"):

@@ -49,10 +49,14 @@ def main(argv=None) -> int:
     p = sub.add_parser("simulation", help="one closed-loop run of a scenario")
     p.add_argument("--system", required=True)
     p.add_argument("--scenario", required=True)
-    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--kind", required=True, choices=("standard", "incremental", "velocity"))
     p.add_argument("--synthesis", required=True)
     p.add_argument("--observer")
     p.add_argument("--output", required=True)
+
+    p = sub.add_parser("velocity-variants", help="the velocity controller's variants (rate terms, anti-windup)")
+    p.add_argument("--output", required=True)
+    p.add_argument("syntheses", nargs="+", help="incremental synthesis artifacts")
 
     p = sub.add_parser("metrics", help="the metrics and scheduling tables of simulation runs")
     p.add_argument("--output", required=True)
@@ -85,7 +89,7 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("figure", help="one figure from the artifacts (never recomputes a stage)")
     p.add_argument("--kind", required=True, choices=("paper", "run", "scheduling", "frozen-gain", "incremental-gain",
-                                                     "sweep"))
+                                                     "sweep", "velocity"))
     p.add_argument("--name", help="paper figure name, e.g. duffing_disturbed")
     p.add_argument("--system")
     p.add_argument("--scenarios", nargs="*", default=())
@@ -134,6 +138,8 @@ def _run(args) -> int:
             figures.incremental_gain_figure_stage(args.results, options, args.output)
         elif args.kind == "sweep":
             figures.sweep_figure_stage(args.results, options, args.output)
+        elif args.kind == "velocity":
+            figures.velocity_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
         else:
             figures.frozen_gain_figure_stage(args.results, args.system, options, args.output)
         return 0
@@ -166,6 +172,8 @@ def _run(args) -> int:
     elif args.stage == "simulation":
         stages.simulation_stage(args.config, args.system, args.scenario, args.kind, args.synthesis, args.output,
                                 args.observer)
+    elif args.stage == "velocity-variants":
+        stages.velocity_variants_stage(args.config, args.syntheses, args.output)
     elif args.stage == "metrics":
         stages.metrics_stage(args.config, args.inputs, args.output, args.scheduling)
     elif args.stage == "incremental-gain":

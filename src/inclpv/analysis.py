@@ -45,6 +45,22 @@ def parameter_grid(lower, upper, points: int, sampled: int = 64, seed: int = 0) 
     scheduling variable for up to two variables; for more, the ``2**n_p`` vertices plus
     ``sampled`` seeded uniform points of P (a tensor grid would grow as points**n_p).
 
+    Parameters
+    ----------
+    lower, upper : array_like, shape (n_p,)
+        The box P.
+    points : int
+        Points per variable of the tensor grid.
+    sampled : int
+        Random points beside the vertices for n_p > 2.
+    seed : int
+        Seed of those points.
+
+    Returns
+    -------
+    ndarray, shape (N, n_p)
+        The frozen points.
+
     Examples
     --------
     >>> parameter_grid([0.0], [2.0], 3).ravel().tolist()
@@ -120,10 +136,42 @@ def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLA
     previous Q is the identity (``x = L x_new``, ``Q = L L'``), starting from scipy's
     ``matrix_balance`` scaling (and, if no point passes from there, from the sum of the
     vertex loops' controllability Gramians); the best point that passes the eigenvalue check counts.
-    Returns ``gamma_certified``, the certificate ``Q`` and the record (``starts``: each
-    starting scaling with its solver failures). ``tolerance``: the largest relative eigenvalue
-    of the LMI at the returned point (``analysis.certificate_tolerance``); ``solver_options``
-    default to the synthesis' (``SynthesisSettings().solver_options``)."""
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        The generalized plant the controller was designed on.
+    controller : LPVController
+        The affine controller.
+    solver : str
+        A cvxpy solver name.
+    solver_options : dict, optional
+        Its options; default the synthesis' (``SynthesisSettings().solver_options``).
+    tolerance : float
+        The largest relative eigenvalue of the LMI accepted at the returned point
+        (``analysis.certificate_tolerance``).
+    margin : float
+        Strictness margin of ``Q > 0``.
+    iterations : int
+        Re-solves in the rescaled coordinates.
+
+    Returns
+    -------
+    dict
+        ``gamma_certified``, the certificate ``Q`` and the record (``starts``: each
+        starting scaling with its solver failures).
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> gp = inclpv.build_generalized_plant(spec, model)
+    >>> result = inclpv.synthesize(gp)
+    >>> certificate = certify_polytopic(gp, result.controller)
+    >>> result.gamma_opt <= certificate["gamma_certified"] <= result.gamma
+    True
+    """
     if solver_options is None:
         from .config import SynthesisSettings
 
@@ -198,6 +246,17 @@ def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> dict:
     dict
         ``gains`` (inf where a frozen loop is unstable), ``stable``, ``spectral_abscissa``,
         ``gamma_frozen_max`` (a lower bound of any L2 gain over P), ``p_worst``, ``all_stable``.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> gp = inclpv.build_generalized_plant(spec, model)
+    >>> result = inclpv.synthesize(gp)
+    >>> gains = frozen_gains(gp, result.controller, parameter_grid([0.0], [2.0], 5))
+    >>> gains["all_stable"], gains["gamma_frozen_max"] <= result.gamma
+    (True, True)
     """
     gains, stable, abscissa = [], [], []
     for p in grid:
@@ -215,6 +274,13 @@ def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> dict:
 def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
     """The optimal LTI H-infinity gamma at each frozen p (``hinfsyn``, with the plant's n_y
     measurements and n_u controls), maximised over the grid: no LPV controller does better.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        The generalized plant.
+    grid : ndarray, shape (N, n_p)
+        Frozen points, e.g. :func:`parameter_grid`.
 
     Returns
     -------

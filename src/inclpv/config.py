@@ -29,6 +29,7 @@ __all__ = [
     "SynthesisSettings",
     "AnalysisSettings",
     "SimulationSettings",
+    "VelocitySettings",
     "MetricsSettings",
     "GlobalConfig",
     "EmbeddingSpec",
@@ -55,7 +56,20 @@ SCHEMA_DIR = resources.files("inclpv") / "schemas"
 
 
 class ConfigError(InclpvError, ValueError):
-    """A configuration file is missing, malformed, or semantically wrong."""
+    """A configuration file is missing, malformed, or semantically wrong.
+
+    Parameters
+    ----------
+    message : str
+        One line naming the file and the key, and what is wrong there.
+
+    Examples
+    --------
+    >>> load_system("config/systems/nothing.yaml")
+    Traceback (most recent call last):
+    ...
+    inclpv.config.ConfigError: config/systems/nothing.yaml: file not found
+    """
 
 
 # The settings of each stage. The defaults are the values of the shipped config/config.yaml
@@ -64,7 +78,27 @@ class ConfigError(InclpvError, ValueError):
 
 @dataclass(frozen=True)
 class EmbeddingSettings:
-    """Numerical settings of the embedding stage (``embedding:`` in config.yaml)."""
+    """Numerical settings of the embedding stage (``embedding:`` in config.yaml).
+
+    Parameters
+    ----------
+    verify_samples : int
+        Random points of the state region at which the embedding's identity
+        ``A(psi(x)) = df/dx`` is checked.
+    verify_tolerance : float
+        Largest relative mismatch allowed at those points.
+    range_grid : int
+        Grid points per state for the range of psi over the state region.
+    quadrature_nodes : int
+        Gauss-Legendre nodes of the path integral rho(x, x*) (paper eq. (19)).
+    seed : int
+        Seed of the random check points.
+
+    Examples
+    --------
+    >>> EmbeddingSettings(quadrature_nodes=32).quadrature_nodes
+    32
+    """
 
     verify_samples: int = 2000
     verify_tolerance: float = 1e-9
@@ -77,7 +111,20 @@ class EmbeddingSettings:
 class RecoverySettings:
     """What the controller step tries after a failure (``synthesis.recovery``): bounded
     controller variables at the same X, Y, then X, Y anew at each back-off with each
-    coupling ratio."""
+    coupling ratio.
+
+    Parameters
+    ----------
+    backoffs : sequence of float
+        Relative back-offs of gamma tried in turn (larger ones trade gamma for margin).
+    coupling_ratios : sequence of float
+        Bounds on the condition of [[X, I], [I, Y]] tried at each back-off.
+
+    Examples
+    --------
+    >>> RecoverySettings(backoffs=[0.1]).backoffs
+    (0.1,)
+    """
 
     backoffs: tuple[float, ...] = (0.05, 0.08, 0.12, 0.2)
     coupling_ratios: tuple[float, ...] = (1.01, 1.1)
@@ -89,8 +136,43 @@ class RecoverySettings:
 
 @dataclass(frozen=True)
 class SynthesisSettings:
-    """Solver and accuracy settings of the synthesis stage (``synthesis:`` in config.yaml;
-    what each one does is said there)."""
+    """Solver and accuracy settings of the synthesis stage (``synthesis:`` in config.yaml,
+    where each one is explained at length).
+
+    Parameters
+    ----------
+    solver : str
+        A cvxpy solver name.
+    solver_options : dict
+        Keyword options passed to that solver.
+    lmi_margin : float
+        Strictness margin of the LMIs (``M >= margin * I`` stands for ``M > 0``).
+    check_tolerance : float
+        Largest eigenvalue violation accepted when the solution is checked afterwards.
+    reconstruction_tolerance : float
+        Accuracy asked of the controller reconstructed from X, Y.
+    max_refinements : int
+        Bisection-free refinements of gamma_opt.
+    improvement_tolerance : float
+        Relative improvement below which a refinement counts as no progress.
+    patience : int
+        Refinements without progress before stopping.
+    backoff : float
+        Relative back-off of the implemented gamma over gamma_opt.
+    backoff_margin : float
+        Margin of the back-off step's LMIs.
+    coupling_ratio : float
+        Bound on the condition of [[X, I], [I, Y]] in the back-off step.
+    conditioning_iterations : int
+        Rounds of the conditioning step.
+    recovery : RecoverySettings or dict
+        What is tried after a failure.
+
+    Examples
+    --------
+    >>> SynthesisSettings(backoff=0.05).backoff, SynthesisSettings().solver
+    (0.05, 'CLARABEL')
+    """
 
     solver: str = "CLARABEL"
     solver_options: dict = field(default_factory=lambda: {"tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8,
@@ -114,7 +196,26 @@ class SynthesisSettings:
 
 @dataclass(frozen=True)
 class AnalysisSettings:
-    """Grids and tolerances of the certificates (``analysis:`` in config.yaml)."""
+    """Grids and tolerances of the certificates (``analysis:`` in config.yaml).
+
+    Parameters
+    ----------
+    frozen_grid : int
+        Points per scheduling variable of the frozen-gain grid.
+    lti_grid : int
+        Points per scheduling variable of the LTI lower bound's grid.
+    certificate_tolerance : float
+        Relative accuracy of the certified gamma.
+    sampled_points : int
+        Random points beside the vertices when the grid is not a tensor (n_p > 2).
+    seed : int
+        Seed of those points.
+
+    Examples
+    --------
+    >>> AnalysisSettings().frozen_grid
+    41
+    """
 
     frozen_grid: int = 41
     lti_grid: int = 21
@@ -125,7 +226,24 @@ class AnalysisSettings:
 
 @dataclass(frozen=True)
 class SimulationSettings:
-    """Integrator settings of the simulation stage (``simulation:`` in config.yaml)."""
+    """Integrator settings of the simulation stage (``simulation:`` in config.yaml).
+
+    Parameters
+    ----------
+    method : str
+        A :func:`scipy.integrate.solve_ivp` method.
+    rtol, atol : float
+        Its relative and absolute tolerances.
+    output_rate : float
+        Samples per second of the written signals.
+    divergence_bound : float
+        A run stops as diverged when the state leaves the state region enlarged by this factor.
+
+    Examples
+    --------
+    >>> SimulationSettings(method="LSODA").method
+    'LSODA'
+    """
 
     method: str = "BDF"
     rtol: float = 1e-6
@@ -135,8 +253,46 @@ class SimulationSettings:
 
 
 @dataclass(frozen=True)
+class VelocitySettings:
+    """The velocity-form controller (``velocity:`` in config.yaml, design.md section 10).
+
+    Parameters
+    ----------
+    anti_windup_gain : float
+        Back-calculation gain, 1/s: ``deta/dt += gain * (sat(v) - v)`` with ``v = u + W3 d_i``
+        the actuator's command before saturation (0: no anti-windup).
+    rate_terms : bool
+        Keep the terms ``-dBk/dt e`` and ``-dDk/dt e`` (from the true dx/dt, an idealization).
+    dc_condition_tolerance : float
+        Smallest singular value of ``[A_k B_k; C_k D_k]`` relative to its largest, on the grid.
+
+    Examples
+    --------
+    >>> VelocitySettings(anti_windup_gain=0.0).rate_terms
+    False
+    """
+
+    anti_windup_gain: float = 10.0
+    rate_terms: bool = False
+    dc_condition_tolerance: float = 1e-9
+
+
+@dataclass(frozen=True)
 class MetricsSettings:
-    """Settling band and oscillation window of the metrics (``metrics:`` in config.yaml)."""
+    """Settling band and oscillation window of the metrics (``metrics:`` in config.yaml).
+
+    Parameters
+    ----------
+    settling_band : float
+        Relative band about the final value that defines the settling time.
+    oscillation_window : float
+        Fraction of each segment, at its end, over which the residual oscillation is measured.
+
+    Examples
+    --------
+    >>> MetricsSettings().settling_band
+    0.02
+    """
 
     settling_band: float = 0.02
     oscillation_window: float = 0.3
@@ -217,6 +373,7 @@ class GlobalConfig:
     synthesis: SynthesisSettings
     analysis: AnalysisSettings
     simulation: SimulationSettings
+    velocity: VelocitySettings
     metrics: MetricsSettings
     incremental_gain: GainSettings
     sweep: SweepSettings
@@ -249,7 +406,31 @@ class EmbeddingSpec:
 class ScenarioSpec:
     """A simulation scenario: a piecewise-constant reference (``(time, levels)`` with one
     level per output), a constant input disturbance (one per input), an optional symmetric
-    saturation of each plant input."""
+    saturation of each plant input.
+
+    Parameters
+    ----------
+    name : str
+        Its name in the system file.
+    horizon : float
+        Simulated time, s.
+    reference : tuple of (float, tuple of float)
+        ``(time, levels)`` steps; the first at t = 0.
+    disturbance : tuple of float
+        The input disturbance d_i, one per input.
+    saturation : tuple of float, optional
+        Symmetric limit of each plant input.
+    prefilter : (tuple of float, tuple of float), optional
+        Numerator and denominator of a reference prefilter (single channel).
+    observer : {"estimated", "exact", "none"}
+        How the controller learns d_i.
+
+    Examples
+    --------
+    >>> step = load_system("config/systems/duffing.yaml").scenarios["undisturbed"]
+    >>> step.step_times[:2], step.disturbance
+    ((0.0, 5.0), (0.0,))
+    """
 
     name: str
     horizon: float
@@ -269,7 +450,53 @@ class SystemSpec:
     """Everything the config says about one nonlinear plant.
 
     The dynamics are ``dx/dt = f(x, u)`` with ``f`` given per state as sympy expressions
-    in which the parameters are already substituted by their values.
+    in which the parameters are already substituted by their values. Made by
+    :func:`load_system` or :func:`system`, which validate every field.
+
+    Parameters
+    ----------
+    name, title : str
+        Identifier and a readable title.
+    path : pathlib.Path
+        The system file (``<python>/NAME`` for a system defined in Python).
+    parameters : dict of str to float
+        The physical parameters, by name.
+    state_symbols, input_symbols : tuple of sympy.Symbol
+        The states x and inputs u, in order.
+    state_units : dict of str to str
+        Unit of each state.
+    input_units, output_units : tuple of str
+        Unit of each input and output.
+    outputs : tuple of sympy.Expr
+        The outputs y = h(x).
+    output_names : tuple of str
+        Their names.
+    dynamics : tuple of sympy.Expr
+        f(x, u), one expression per state.
+    state_region : dict of str to (float, float)
+        The box of states over which the embedding must hold.
+    allow_range_excess : bool
+        Whether psi may leave its range P on the state region (reported, not refused).
+    embeddings : dict of str to EmbeddingSpec
+        Scheduling map and range per controller kind (``standard``, ``incremental``).
+    weights : dict
+        Per weight (W1, M per output; W2, W3 per input), one ``(num, den)`` per channel.
+    observer_decay_rate : float
+        Decay rate of the disturbance observer, 1/s.
+    targets : dict of str to float
+        The paper's reported gamma per kind (compared against, never used).
+    scenarios : dict of str to ScenarioSpec
+        The simulation scenarios.
+    raw : dict
+        The validated file as read (stored with every artifact for provenance).
+    incremental_gain : GainExcitation, optional
+        What the incremental-gain measurement draws its test pairs from.
+
+    Examples
+    --------
+    >>> spec = load_system("config/systems/duffing.yaml")
+    >>> spec.states, spec.input_names, spec.n_outputs, sorted(spec.embeddings)
+    (('q', 'v'), ('F',), 1, ['incremental', 'standard'])
     """
 
     name: str
@@ -299,6 +526,10 @@ class SystemSpec:
     def states(self) -> tuple[str, ...]:
         return tuple(str(s) for s in self.state_symbols)
 
+    def region_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The lower and upper corners of the state region, in state order."""
+        return tuple(np.array([self.state_region[s][i] for s in self.states], dtype=float) for i in (0, 1))
+
     @property
     def input_names(self) -> tuple[str, ...]:
         return tuple(str(u) for u in self.input_symbols)
@@ -327,7 +558,25 @@ class SystemSpec:
 
 
 def load_global_config(path: str | Path = "config/config.yaml") -> GlobalConfig:
-    """Load and validate the global configuration file."""
+    """Load and validate the global configuration file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The ``config.yaml``; folders in it are relative to the repository root when the
+        file lies in a ``config/`` folder, else to the working directory.
+
+    Returns
+    -------
+    GlobalConfig
+        The settings of every stage.
+
+    Examples
+    --------
+    >>> settings = load_global_config("config/config.yaml")
+    >>> settings.synthesis.solver, settings.systems_dir.name
+    ('CLARABEL', 'systems')
+    """
     path = Path(path)
     return global_config_from_dict(_read_yaml(path), path)
 
@@ -346,6 +595,7 @@ def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") 
         synthesis=SynthesisSettings(**raw["synthesis"]),
         analysis=AnalysisSettings(**raw["analysis"]),
         simulation=SimulationSettings(**raw["simulation"]),
+        velocity=VelocitySettings(**raw["velocity"]),
         metrics=MetricsSettings(**raw["metrics"]),
         incremental_gain=GainSettings(**(raw["incremental_gain"] | {
             "systems": tuple(raw["incremental_gain"]["systems"]),
@@ -359,7 +609,23 @@ def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") 
 
 
 def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
-    """Load every ``*.yaml`` system file of ``systems_dir``, sorted by name."""
+    """Load every ``*.yaml`` system file of ``systems_dir``, sorted by name.
+
+    Parameters
+    ----------
+    systems_dir : str or pathlib.Path
+        A folder of system files.
+
+    Returns
+    -------
+    dict of str to SystemSpec
+        The systems by name.
+
+    Examples
+    --------
+    >>> sorted(load_systems("config/systems"))
+    ['disk', 'duffing', 'scorletti']
+    """
     systems_dir = Path(systems_dir)
     if not systems_dir.is_dir():
         raise ConfigError(f"{systems_dir}: the systems folder does not exist")
@@ -392,6 +658,21 @@ def check_sweep(sweep: SweepSettings, specs: dict[str, SystemSpec], only: str | 
 
 def load_system(path: str | Path) -> SystemSpec:
     """Load and validate one system file (schema, then names, expressions and intervals).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A system YAML file (see ``config/systems/`` and the README's configuration section).
+
+    Returns
+    -------
+    SystemSpec
+        The validated system.
+
+    Raises
+    ------
+    ConfigError
+        With one message naming the file and key of the first problem.
 
     Examples
     --------
@@ -433,10 +714,19 @@ def system(name: str, *, states, inputs, outputs, dynamics, state_region, embedd
         Name -> ``{"horizon", "reference", "disturbance", ...}`` as in a system file.
     parameters : dict, optional
         Named constants the expressions may use.
+    observer_decay_rate : float
+        Decay rate of the disturbance observer, 1/s.
+    title : str, optional
+        A readable title (default: the name).
+    allow_range_excess : bool
+        Accept a scheduling map that leaves its range on the state region (reported).
+    targets : dict, optional
+        Reference values of gamma per kind, for comparison only.
 
     Returns
     -------
     SystemSpec
+        The validated system.
 
     Raises
     ------

@@ -17,7 +17,27 @@ CONTROLLER_ARRAYS = ("vertices", "Ak", "Bk", "Ck", "Dk", "Ak0", "Akp", "Bk0", "B
 class LPVController:
     """Affine LPV controller ``dxk = Ak(p) xk + Bk(p) uk``, ``yk = Ck(p) xk + Dk(p) uk``
     (eq. (incrContr)), input ytilde, output u. ``Ak(p) = Ak0 + sum_i p_i Akp[i]``; ``Ak``
-    etc. are the matrices at ``vertices``."""
+    etc. are the matrices at ``vertices``.
+
+    Parameters
+    ----------
+    vertices : ndarray, shape (n_v, n_p)
+        The vertices of P the controller was designed on.
+    Ak0, Bk0, Ck0, Dk0 : ndarray
+        The constant parts, shapes ``(n_k, n_k)``, ``(n_k, n_y)``, ``(n_u, n_k)``, ``(n_u, n_y)``.
+    Akp, Bkp, Ckp, Dkp : ndarray
+        The coefficient of each p_i, with a leading axis of length n_p.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> K = LPVController(vertices=np.array([[0.0], [1.0]]), Ak0=-np.eye(1), Akp=-np.eye(1)[None],
+    ...                   Bk0=np.ones((1, 1)), Bkp=np.zeros((1, 1, 1)), Ck0=np.ones((1, 1)),
+    ...                   Ckp=np.zeros((1, 1, 1)), Dk0=np.zeros((1, 1)), Dkp=np.zeros((1, 1, 1)))
+    >>> Ak, Bk, Ck, Dk = K.matrices([0.5])
+    >>> Ak.tolist(), K.at([0.5]).poles().tolist()
+    ([[-1.5]], [(-1.5+0j)])
+    """
 
     vertices: np.ndarray
     Ak0: np.ndarray

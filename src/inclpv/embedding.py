@@ -56,8 +56,37 @@ class LPVModel:
     """An affine LPV embedding ``dx/dt = A(p) x + B u``, ``y = C x`` on the box P.
 
     ``A(p) = A0 + sum_i p_i A[i]``, ``p = psi(x)``. For ``kind == "incremental"`` this
-    represents the differential form (``A(psi(x)) = df/dx``), for ``"standard"`` the
-    primal form (``A(psi(x)) x = f(x)``).
+    represents the differential form (``A(psi(x)) = df/dx``, eq. (7)), for ``"standard"``
+    the primal form (``A(psi(x)) x = f(x)``). Made by :func:`derive_embedding`.
+
+    Parameters
+    ----------
+    system, kind : str
+        The system's name and ``"incremental"`` or ``"standard"``.
+    state_names, scheduling_names : tuple of str
+        Names of x and of p.
+    psi : tuple of sympy.Expr
+        The scheduling map, one expression of x per variable.
+    A0 : ndarray, shape (n, n)
+        The constant part of A(p).
+    A : ndarray, shape (n_p, n, n)
+        The coefficient of each p_i.
+    B, C : ndarray
+        Input and output matrices.
+    range_min, range_max : ndarray, shape (n_p,)
+        The box P.
+    attained_min, attained_max : ndarray, shape (n_p,)
+        The range of psi over the state region, measured on a grid.
+    verification : dict
+        The record of the checks (symbolic identity, largest numerical mismatch).
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> plant = inclpv.NonlinearPlant.from_spec(inclpv.load_system("config/systems/duffing.yaml"))
+    >>> model = derive_embedding(plant, "standard")
+    >>> model.psi, model.range_covered, model.state_matrix([1.0])[1].tolist()
+    ((q**2,), True, [-5.5, -0.2])
     """
 
     system: str
@@ -195,8 +224,7 @@ def derive_embedding(plant: NonlinearPlant, kind: str, settings: EmbeddingSettin
 
 def _sample_states(spec: SystemSpec, n: int, rng) -> np.ndarray:
     """Uniform samples of the state region plus its corners and the points with zeros."""
-    lo = np.array([spec.state_region[s][0] for s in spec.states])
-    hi = np.array([spec.state_region[s][1] for s in spec.states])
+    lo, hi = spec.region_bounds()
     random = lo + (hi - lo) * rng.random((n, len(lo)))
     special_axes = [sorted({a, b, *([0.0] if a <= 0 <= b else [])}) for a, b in zip(lo, hi)]
     special = np.array(list(itertools.product(*special_axes)), dtype=float)
@@ -324,6 +352,11 @@ def _attained_range(spec: SystemSpec, psi, grid_points: int):
 # --------------------------------------------------------------------------- path integral
 
 
+#: Random pairs (x, x*) on which the embedding stage checks rho against adaptive quadrature,
+#: and how many of them have x = x* (where the divided differences are 0/0).
+CHECK_PAIRS, CHECK_EQUAL = 40, 5
+
+
 class PathScheduling:
     """Path-integrated scheduling ``rho(x, x*) = int_0^1 psi(x* + l (x - x*)) dl`` (Cor. 1).
 
@@ -336,9 +369,27 @@ class PathScheduling:
     * ``quadrature``: Gauss-Legendre quadrature with ``nodes`` points.
 
     Call with states of shape ``(..., n)``; returns ``(..., n_p)``.
+
+    Parameters
+    ----------
+    state_symbols : sequence of sympy.Symbol
+        The states x.
+    psi : sequence of sympy.Expr
+        The scheduling map of the incremental embedding.
+    nodes : int
+        Gauss-Legendre nodes where quadrature is used.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> q, v = sp.symbols("q v", real=True)
+    >>> rho = PathScheduling([q, v], [q**2])
+    >>> rho([1.0, 0.0], [0.0, 0.0]).tolist(), rho.methods  # int_0^1 (l q)^2 dl = q^2 / 3
+    ([0.3333333333333333], ['polynomial'])
     """
 
     SMALL = 1e-3
+
 
     def __init__(self, state_symbols, psi, nodes: int = 16):
         self.symbols = tuple(state_symbols)
@@ -374,6 +425,15 @@ class PathScheduling:
         x, x_star = np.broadcast_arrays(np.asarray(x, float), np.asarray(x_star, float))
         path = x_star[..., None, :] + self.nodes[:, None] * (x - x_star)[..., None, :]
         return np.tensordot(self._psi_fn(path), self.weights, axes=([-2], [0]))
+
+    def accuracy(self, lo, hi, pairs: int = CHECK_PAIRS, equal: int = CHECK_EQUAL, seed: int = 0) -> float:
+        """The largest error of ``rho`` against :meth:`adaptive` on ``pairs`` seeded random
+        pairs (x, x*) of the box ``[lo, hi]`` of states, the first ``equal`` of them with x = x*."""
+        rng = np.random.default_rng(seed)
+        lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+        x, x_star = (lo + (hi - lo) * rng.random((pairs, len(lo))) for _ in range(2))
+        x_star[:equal] = x[:equal]
+        return float(np.abs(self(x, x_star) - self.adaptive(x, x_star)).max())
 
     def adaptive(self, x, x_star, tol: float = 1e-12) -> np.ndarray:
         """Reference values by adaptive quadrature (:func:`scipy.integrate.quad`), for checks:

@@ -23,8 +23,11 @@ from .signals import columns  # noqa: E402
 __all__ = ["PaperFigure", "PAPER_FIGURES", "COLORS", "paper_figure", "scheduling_figure", "frozen_gain_figure",
            "incremental_gain_figure", "sweep_figure", "save"]
 
-COLORS = {"standard": (0.0, 0.447, 0.741), "incremental": (0.85, 0.325, 0.098), "reference": (0.929, 0.694, 0.125)}
-LABELS = {"standard": "standard LPV", "incremental": "incremental"}
+COLORS = {"standard": (0.0, 0.447, 0.741), "incremental": (0.85, 0.325, 0.098), "reference": (0.929, 0.694, 0.125),
+          "velocity": (0.466, 0.674, 0.188)}
+LABELS = {"standard": "standard LPV", "incremental": "incremental", "velocity": "velocity form"}
+#: The controller kinds of the velocity figures (the velocity target, beyond the paper).
+VELOCITY_KINDS = ("standard", "incremental", "velocity")
 
 
 @dataclass(frozen=True)
@@ -109,6 +112,35 @@ def paper_figure(figure: PaperFigure, runs: dict, infos: dict, options: dict):
     title = f"{figure.number} (replicated): " if figure.number else ""
     axes[0].set_title(f"{title}{figure.system}, {figure.scenario}", fontsize=options.get("font_size", 9))
     axes[-1].set_xlim(float(reference["t"].iloc[0]), float(reference["t"].iloc[-1]))
+    return fig
+
+
+def velocity_figure(system: str, runs: dict, infos: dict, options: dict):
+    """The three controllers side by side: a column per scenario, a row per output (with
+    its reference) and per plant input; ``runs``/``infos`` map ``(scenario, kind)``."""
+    _style(options)
+    scenarios = list(dict.fromkeys(scenario for scenario, _ in runs))
+    info = infos[scenarios[0], VELOCITY_KINDS[0]]
+    n_y, n_u = len(info["outputs"]), len(info["inputs"])
+    width, height = tuple(options.get("size", (6.4, 4.6)))
+    fig, axes = plt.subplots(n_y + n_u, len(scenarios), sharex="col", squeeze=False, constrained_layout=True,
+                             figsize=(width * len(scenarios) / 1.4, height * (n_y + n_u) / 2))
+    for col, scenario in enumerate(scenarios):
+        for kind in VELOCITY_KINDS:
+            frame = runs[scenario, kind]
+            for row, column in enumerate(columns("y", n_y) + columns("u_plant", n_u)):
+                axes[row, col].plot(frame["t"], frame[column], color=COLORS[kind], lw=1.1, label=LABELS[kind])
+                _mark_end(axes[row, col], infos[scenario, kind], COLORS[kind])
+        reference = runs[scenario, VELOCITY_KINDS[0]]
+        for row, column in enumerate(columns("r", n_y)):
+            axes[row, col].plot(reference["t"], reference[column], color=COLORS["reference"], ls="--", lw=1.1,
+                                label="reference")
+        axes[0, col].set_title(f"{system}, {scenario}", fontsize=options.get("font_size", 9))
+        axes[-1, col].set_xlabel("time [s]")
+    units = info["units"]
+    for row, (name, unit) in enumerate([*zip(info["outputs"], units["outputs"]), *zip(info["inputs"], units["inputs"])]):
+        axes[row, 0].set_ylabel(f"{name} [{unit}]" if row < n_y else f"plant input {name} [{unit}]")
+    axes[0, 0].legend(loc="best", framealpha=0.9)
     return fig
 
 
@@ -291,6 +323,15 @@ def _run_figure(results: str | Path, figure: PaperFigure, options: dict, output:
                                      stage="simulation") for kind in figure.kinds}
     save(paper_figure(figure, {k: a.data for k, a in artifacts.items()}, {k: a.meta["info"] for k, a in artifacts.items()},
                       options), output, options.get("dpi", 200))
+
+
+def velocity_figure_stage(results: str | Path, system: str, scenarios, options: dict, output: str | Path) -> None:
+    """``{system}_velocity``: every scenario with the standard, incremental and velocity-form
+    controllers -> ``{output}.pdf/.png``."""
+    artifacts = {(scenario, kind): read_artifact(Path(results) / "simulation" / system / scenario / f"{kind}.csv",
+                                                 stage="simulation") for scenario in scenarios for kind in VELOCITY_KINDS}
+    save(velocity_figure(system, {k: a.data for k, a in artifacts.items()}, {k: a.meta["info"] for k, a in artifacts.items()},
+                         options), output, options.get("dpi", 200))
 
 
 def scheduling_figure_stage(results: str | Path, system: str, scenarios, options: dict, output: str | Path) -> None:

@@ -489,7 +489,7 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
         controller = IncrementalController(lpv=lpv, rho=PathScheduling(spec.state_symbols, psi_exprs, quadrature_nodes),
                                            M=M, steady=SteadyState.fixed(x_star, u_star, [operating_point]))
     loop = ClosedLoop(plant=plant, controller=controller, W3=spec.static_W3(), performance=(W1, W2))
-    region = tuple(np.array([spec.state_region[s][i] for s in spec.states]) for i in (0, 1))
+    region = spec.region_bounds()
     P = tuple(np.array([embedding.range[n][i] for n in embedding.names]) for i in (0, 1))
     return GeneralizedLoop(loop=loop, x_star=np.asarray(x_star, float), u_star=np.asarray(u_star, float),
                            region=region, P=P, psi=psi)

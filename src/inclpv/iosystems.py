@@ -21,7 +21,7 @@ from .signals import columns
 __all__ = ["plant_iosystem", "controller_iosystem", "IOSystemError"]
 
 #: The order of the controller's state blocks inside its python-control state vector.
-_BLOCKS = ("m", "k", "o", "s")
+_BLOCKS = ("m", "k", "o", "s", "v")
 
 
 class IOSystemError(InclpvError, ValueError):
@@ -43,10 +43,23 @@ def plant_iosystem(plant, W3, saturation=None, name: str = "plant"):
         The diagonal of the static W3 (one gain per input).
     saturation : array_like, optional
         The symmetric limit of each plant input (none: unsaturated).
+    name : str
+        The system's name.
 
     Returns
     -------
     control.NonlinearIOSystem
+        Inputs ``u`` and ``d_i``, outputs ``y`` and the states.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> plant = inclpv.NonlinearPlant.from_spec(inclpv.load_system("config/systems/duffing.yaml"))
+    >>> P = plant_iosystem(plant, W3=1.0, saturation=[1.0])
+    >>> P.input_labels, P.output_labels
+    (['u', 'd_i'], ['y', 'q', 'v'])
+    >>> P.dynamics(0.0, [0.0, 0.0], [2.0, 0.0]).tolist()  # u = 2 saturates at 1
+    [0.0, 1.0]
     """
     import control as ct
 
@@ -67,11 +80,44 @@ def controller_iosystem(controller, plant, W3, saturation=None, name: str = "K")
     generator). ``saturation`` is the plant input's limit, which the observer's model
     contains. An ideal observer (it needs the true d_i) has no such form.
 
+    Parameters
+    ----------
+    controller : StandardController or IncrementalController
+        A realized controller (``loop.controller`` of :func:`~inclpv.simulation.build_closed_loop`).
+    plant : NonlinearPlant
+        The plant it controls.
+    W3 : array_like
+        The diagonal of the static W3 (one gain per input).
+    saturation : array_like, optional
+        The plant input's limit (in the observer's model).
+    name : str
+        The system's name.
+
     Returns
     -------
     control.NonlinearIOSystem
         With ``.controller_initial(r0, x0)``: its state at t = 0 for reference r0 and plant
         state x0.
+
+    Examples
+    --------
+    Connected by signal name with the plant, as python-control users do:
+
+    >>> import control as ct, numpy as np, inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
+    >>> model = inclpv.derive_embedding(plant, "incremental")
+    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
+    >>> L = inclpv.design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
+    >>> loop = inclpv.build_closed_loop(spec, "incremental", lpv, spec.scenarios["disturbed"], L)
+    >>> P, K = plant_iosystem(plant, loop.W3), controller_iosystem(loop.controller, plant, loop.W3)
+    >>> closed = ct.interconnect([P, K], inplist=["r", "d_i"], outlist=["y"])
+    >>> t = np.linspace(0, 10, 201)
+    >>> x0 = np.concatenate([np.zeros(2), K.controller_initial([0.0], np.zeros(2))])
+    >>> response = ct.input_output_response(closed, t, [0.5 * (t > 1), np.ones_like(t)], x0,
+    ...                                     solve_ivp_method="LSODA")
+    >>> round(float(np.ravel(response.outputs)[-1]), 3)
+    0.5
     """
     import control as ct
 

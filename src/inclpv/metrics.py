@@ -95,8 +95,47 @@ def scheduling_ranges(frame, ranges: dict) -> list[dict]:
 
 def run_metrics(frame, reference, horizon: float, ranges: dict, saturation, band: float = 0.02,
                 window: float = 0.3, output: int = 0, status: str = COMPLETED, ended_at: float | None = None) -> dict:
-    """The metrics of one run for output channel ``output``; ``ranges`` is P by scheduling
-    variable, ``saturation`` the limit of each plant input (or None)."""
+    """The metrics of one run for one output channel.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A run's signals (:func:`~inclpv.simulation.simulate`).
+    reference : sequence of (float, sequence of float)
+        The scenario's ``(time, levels)`` steps.
+    horizon : float
+        The run's end time.
+    ranges : dict of str to (float, float)
+        P by scheduling variable, to check p (or rho) stayed inside.
+    saturation : sequence of float or None
+        The limit of each plant input.
+    band : float
+        The settling band, relative to the step.
+    window : float
+        The fraction of each segment, at its end, in which the oscillation is measured.
+    output : int
+        The output channel.
+    status : str
+        The run's status; a run that did not complete gets NaN metrics.
+    ended_at : float, optional
+        When it stopped.
+
+    Returns
+    -------
+    dict
+        Per run: overshoot, settling time, tracking error at the segments' ends,
+        oscillation, saturation share, whether the scheduling stayed in P.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> t = np.linspace(0, 10, 1001)
+    >>> y = np.where(t < 1, 0.0, 1 - np.exp(-(t - 1)))  # a first-order step response, tau = 1 s
+    >>> frame = pd.DataFrame({"t": t, "r": np.where(t < 1, 0.0, 1.0), "y": y, "u_plant": y})
+    >>> m = run_metrics(frame, [(0, [0.0]), (1, [1.0])], 10.0, {}, None)
+    >>> m["settling_time"], m["overshoot_pct"]  # tau ln 50 = 3.91 s, on the 10 ms grid
+    (3.92, 0.0)
+    """
     u_cols = [c for c in frame.columns if c == "u_plant" or c.startswith("u_plant[")]
     saturation_share = 0.0
     if saturation:

@@ -36,9 +36,41 @@ class ObserverError(InclpvError, RuntimeError):
 
 @dataclass(frozen=True)
 class DisturbanceObserver:
-    """Gain ``L`` for ``col(x_g, d)``; ``Ae`` at the vertices, ``Be`` the input columns of
-    ``u``, ``Ce`` the output rows; ``W3`` the diagonal of W3; ``P`` the certificate,
-    ``decay_rate`` the requested and ``certified_decay_rate`` the verified alpha."""
+    """The observer of Theorem 5 for the extended state col(x_g, d) (design.md section 8).
+    Made by :func:`design_observer`.
+
+    Parameters
+    ----------
+    vertices : ndarray, shape (n_v, n_p)
+        The vertices of P.
+    Ae : ndarray, shape (n_v, n + n_u, n + n_u)
+        The extended state matrix at each vertex.
+    Be : ndarray
+        Its input columns of u.
+    Ce : ndarray
+        Its output rows.
+    W3 : ndarray
+        The diagonal of W3.
+    L : ndarray, shape (n + n_u, n_y)
+        The observer gain.
+    P : ndarray
+        The Lyapunov certificate.
+    decay_rate : float
+        The decay rate asked for.
+    certified_decay_rate : float
+        The decay rate that P certifies at every vertex.
+    info : dict
+        The solver record.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
+    >>> observer = design_observer(model, spec.static_W3(), decay_rate=10.0)
+    >>> bool((observer.error_poles().real < -10.0).all())
+    True
+    """
 
     vertices: np.ndarray
     Ae: np.ndarray
@@ -81,8 +113,22 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
     Among the gains with decay rate ``decay_rate`` the one of least ``||F||`` with
     ``P >= I`` is taken, which keeps the gain and the error poles moderate (a fast observer
     peaks when d_i steps, design.md section 8); minimising trace(P) instead gives poles
-    near -5e5 on the Duffing plant. ``W3``: the diagonal of the static W3 (a number for
-    one input).
+    near -5e5 on the Duffing plant.
+
+    Parameters
+    ----------
+    model : LPVModel
+        The incremental embedding.
+    W3 : float or array_like
+        The diagonal of the static W3 (a number for one input).
+    decay_rate : float
+        The decay rate alpha of the error, 1/s.
+    solver : str
+        A cvxpy solver name.
+    solver_options : dict, optional
+        Its options.
+    margin : float
+        Strictness margin of the LMI.
 
     Returns
     -------

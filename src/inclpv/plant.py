@@ -78,7 +78,34 @@ class GeneralizedPlant:
     """LPV generalized plant, affine in p, on the box P.
 
     ``dx = A(p) x + Bw w + Bu u``, ``z = Cz x + Dzw w + Dzu u``, ``y = Cy x + Dyw w + Dyu u``
-    with ``A(p) = A0 + sum_i p_i Ap[i]`` and ``A[v] = A(vertices[v])``.
+    with ``A(p) = A0 + sum_i p_i Ap[i]`` and ``A[v] = A(vertices[v])`` (design.md section 2:
+    w = (r, d_i), z = (W1 ytilde, W2 u), ytilde = M (r - y)). Made by
+    :func:`build_generalized_plant`.
+
+    Parameters
+    ----------
+    system, kind : str
+        The system's name and the embedding's kind.
+    scheduling_names, state_names : tuple of str
+        Names of p and of the generalized plant's states (plant, then weights).
+    vertices : ndarray, shape (n_v, n_p)
+        The vertices of P.
+    A : ndarray, shape (n_v, n, n)
+        A(p) at each vertex.
+    A0, Ap : ndarray
+        The affine form of A(p): shapes ``(n, n)`` and ``(n_p, n, n)``.
+    Bw, Bu, Cz, Dzw, Dzu, Cy, Dyw, Dyu : ndarray
+        The constant input, output and feedthrough matrices.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> gp = build_generalized_plant(spec, model)
+    >>> frozen = gp.at([1.0])  # a python-control StateSpace
+    >>> frozen.ninputs, frozen.noutputs, frozen.input_labels
+    (3, 3, ['r', 'd_i', 'u'])
     """
 
     system: str
@@ -100,6 +127,7 @@ class GeneralizedPlant:
 
     @property
     def n_states(self) -> int:
+        """Number of states (plant and weights)."""
         return self.A0.shape[0]
 
     @property
@@ -139,6 +167,7 @@ class GeneralizedPlant:
 
     @classmethod
     def from_arrays(cls, arrays, system: str, kind: str, scheduling_names, state_names) -> "GeneralizedPlant":
+        """The inverse of :meth:`arrays` (an artifact's arrays and names)."""
         return cls(system=system, kind=kind, scheduling_names=tuple(scheduling_names),
                    state_names=tuple(state_names), **{n: np.asarray(arrays[n], dtype=float) for n in PLANT_ARRAYS})
 

@@ -8,6 +8,8 @@ Section IV-E, Theorem 4, Corollary 1) and the steady-state trajectory generator
   :meth:`IncrementalController.path_integral` computes the general integral of eq.
   (incrMat) by Gauss-Legendre quadrature.
 * :class:`StandardController`: the LPV controller scheduled on ``p_s = psi_s(x)``.
+* :class:`VelocityController`: beyond the paper, the incremental synthesis' controller in
+  velocity form (design.md section 10), scheduled on ``p = psi(x)`` with no chi* at all.
 * :class:`SteadyState`: x*(t) and the steady-state plant input ``ubar* = u* + W3 d*`` from
   the plant's own expressions (sympy): piecewise-constant equilibria, or, with a reference
   prefilter F(s), the inversion of a relative-degree-one output.
@@ -31,8 +33,8 @@ from .plant import balanced_realization
 from .controller import LPVController
 from .systems import NonlinearPlant, vectorize
 
-__all__ = ["RealizationError", "LTIFilter", "Observer", "StandardController", "IncrementalController", "SteadyState",
-           "steady_state_generator"]
+__all__ = ["RealizationError", "LTIFilter", "Observer", "StandardController", "IncrementalController",
+           "VelocityController", "velocity_conditions", "integral_filter", "SteadyState", "steady_state_generator"]
 
 
 class RealizationError(InclpvError, ValueError):
@@ -103,7 +105,28 @@ class Observer:
 class StandardController:
     """The standard LPV controller (primal embedding), scheduled on ``p = psi_s(x)``,
     fed ``ytilde = M (r - y)``; no feedforward, no observer. State blocks: ``m`` (the
-    filter M), ``k`` (the LPV controller)."""
+    filter M), ``k`` (the LPV controller).
+
+    Parameters
+    ----------
+    lpv : LPVController
+        Synthesized on the standard (primal) embedding.
+    psi : callable
+        The scheduling map psi_s: states ``(..., n)`` to ``(..., n_p)``.
+    M : LTIFilter
+        The filter M of the generalized plant.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
+    >>> model = inclpv.derive_embedding(plant, "standard")
+    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
+    >>> K = StandardController(lpv, model.scheduling, LTIFilter.diagonal(spec.weights["M"]))
+    >>> K.blocks(plant)
+    {'m': 1, 'k': 5}
+    """
 
     lpv: LPVController
     psi: object  # callable: states (..., n) -> (..., n_p)
@@ -142,7 +165,35 @@ class IncrementalController:
 
     ``steady`` gives chi* (a generator following r, or a fixed chi*), ``observer`` the
     disturbance estimate (None: d_hat = 0). State blocks: ``m``, ``k``, ``o`` (the observer's
-    col(x_hat, d_hat), if it is run), ``s`` (the generator's)."""
+    col(x_hat, d_hat), if it is run), ``s`` (the generator's).
+
+    Parameters
+    ----------
+    lpv : LPVController
+        Synthesized on the incremental (differential) embedding.
+    rho : PathScheduling
+        rho(x, x*), the path integral of that embedding's psi.
+    M : LTIFilter
+        The filter M of the generalized plant.
+    steady : SteadyState
+        The steady-state generator (:func:`steady_state_generator`) or a fixed chi*.
+    observer : Observer, optional
+        The disturbance observer (None: no estimate, d_hat = 0).
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
+    >>> model = inclpv.derive_embedding(plant, "incremental")
+    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
+    >>> K = IncrementalController(lpv, PathScheduling(spec.state_symbols, model.psi),
+    ...                           LTIFilter.diagonal(spec.weights["M"]), steady_state_generator(spec, plant))
+    >>> K.blocks(plant)
+    {'m': 1, 'k': 5, 'o': 0, 's': 0}
+    >>> K.steady.evaluate([], [0.5])[:2]  # chi* at r = 0.5: q* = r, F* = k1 r + k2 r^3
+    (array([0.5, 0. ]), array([0.875]))
+    """
 
     lpv: LPVController
     rho: PathScheduling
@@ -204,6 +255,180 @@ class IncrementalController:
         signals = {"du": du, "p": self.rho.psi_values(x) if log else None, "rho": rho, "x_star": x_star,
                    "y_star": y_star, "d_hat": d_hat}
         return u, derivatives, signals
+
+
+def integral_filter(tfs, system: str = "") -> tuple[np.ndarray, np.ndarray]:
+    """``(m0, m1)`` of a diagonal filter ``M = diag((m0_i s + m1_i) / s)``, the form the
+    velocity realization needs (design.md section 10); a clear error for any other M."""
+    m0, m1 = [], []
+    for k, (num, den) in enumerate(tfs):
+        num, den = np.trim_zeros(np.asarray(num, float), "f"), np.trim_zeros(np.asarray(den, float), "f")
+        if len(den) != 2 or den[1] != 0.0 or len(num) > 2 or (len(num) == 2 and num[1] == 0.0) or not num.any():
+            raise RealizationError(f"{system}: the velocity controller needs M = (m0 s + m1)/s per channel with "
+                                   f"m1 != 0 (integral action); channel {k} is {list(num)}/{list(den)}")
+        num = np.concatenate([np.zeros(2 - len(num)), num])
+        m0.append(num[0] / den[0])
+        m1.append(num[1] / den[0])
+    return np.array(m0), np.array(m1)
+
+
+@dataclass(frozen=True)
+class VelocityController:
+    """The velocity form of the incremental synthesis' controller (design.md section 10;
+    the velocity algorithm of Kaminer, Pascoal, Khargonekar and Coleman, 1995).
+
+    With ``e = r - y``, ``M = diag((m0 s + m1)/s)`` and ``p = psi(x)``::
+
+        dzeta/dt = Ak zeta + (Ak Bk m0 + Bk m1) e  [- dBk/dt m0 e]
+        deta/dt  = Ck zeta + (Ck Bk m0 + Dk m1) e  [- dDk/dt m0 e]  [+ k_aw (sat(v) - v)]
+        u        = eta + Dk m0 e
+
+    the time derivative of ``xi' = Ak xi + Bk nu'``, ``u' = Ck xi + Dk nu'`` (``nu = M e``)
+    after ``zeta = xi - Bk m0 e``, ``eta = u - Dk m0 e``: no derivative of a measurement,
+    no steady-state generator, no observer; eta is the integral action. At every
+    equilibrium (``e = 0``, ``zeta = 0``) the bracketed rate terms vanish to first order, so
+    the linearization is the frozen design ``K(psi(x0)) M`` there. State blocks: ``k``
+    (zeta), ``v`` (eta) and, with ``filter``, ``m``: M e integrated alongside, which feeds
+    nothing back and only gives ``ytilde`` for the log and the performance output.
+
+    Parameters
+    ----------
+    lpv : LPVController
+        Synthesized on the incremental (differential) embedding.
+    psi : callable
+        That embedding's scheduling map: states ``(..., n)`` to ``(..., n_p)``.
+    m0, m1 : ndarray, shape (n_y,)
+        The filter M's coefficients (:func:`integral_filter`).
+    anti_windup_gain : float
+        Back-calculation gain, 1/s: ``deta/dt += k_aw (sat(v) - v)`` with ``v = u + W3 d_i``,
+        the actuator's command before saturation, which it assumes is measured.
+    psi_jacobian : callable, optional
+        ``d psi / dx`` at a state, shape ``(n_p, n)``: given, the rate terms are kept, with
+        ``dp/dt`` from the true ``dx/dt`` (an idealization, to measure whether they matter).
+    filter : LTIFilter, optional
+        M itself, integrated alongside for ``ytilde`` (block ``m``).
+    prefilter : LTIFilter, optional
+        A reference prefilter F(s): e = F r - y (block ``s``).
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
+    >>> model = inclpv.derive_embedding(plant, "incremental")
+    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
+    >>> K = VelocityController(lpv, model.scheduling, *integral_filter(spec.weights["M"]))
+    >>> K.blocks(plant), K.m0.tolist(), round(float(K.m1[0]), 4)
+    ({'k': 5, 'v': 1, 'm': 0}, [1.0], 6.2832)
+    """
+
+    lpv: LPVController
+    psi: object
+    m0: np.ndarray
+    m1: np.ndarray
+    anti_windup_gain: float = 0.0
+    psi_jacobian: object = None
+    filter: LTIFilter | None = None
+    prefilter: LTIFilter | None = None
+
+    def blocks(self, plant) -> dict[str, int]:
+        return {"k": self.lpv.n_states, "v": plant.n_inputs, "m": self.filter.n if self.filter is not None else 0,
+                "s": self.prefilter.n if self.prefilter is not None else 0}
+
+    def initial(self, r0, x0) -> dict:
+        """zeta = 0, eta = 0 (at rest with zero output, like the loop's plant); a prefilter
+        at rest at r0."""
+        F = self.prefilter
+        if F is None or not F.n:
+            return {}
+        return {"s": -np.linalg.solve(F.A, F.B @ np.atleast_1d(np.asarray(r0, float)))}
+
+    def evaluate(self, plant, W3, saturate, x, y, r, d, z: dict, log: bool = False):
+        """``(u, derivatives by block, signals)`` at plant state x, output y, reference r;
+        d (the true input disturbance) enters only the anti-windup's actuator command and
+        the idealized rate terms."""
+        derivatives = {}
+        if self.prefilter is not None:
+            F, zf = self.prefilter, z["s"]
+            derivatives["s"] = F.derivative(zf, r)
+            r = F.output(zf, r)
+        e = r - y
+        p = self.psi(x)
+        Ak, Bk, Ck, Dk = self.lpv.matrices(p)
+        e0, e1 = self.m0 * e, self.m1 * e
+        Bk_e0 = Bk @ e0
+        u = z["v"] + Dk @ e0
+        dzeta = Ak @ (z["k"] + Bk_e0) + Bk @ e1
+        deta = Ck @ (z["k"] + Bk_e0) + Dk @ e1
+        v = u + W3 * d
+        if self.psi_jacobian is not None:  # -dBk/dt m0 e, -dDk/dt m0 e with dp/dt = dpsi/dx dx/dt
+            p_rate = self.psi_jacobian(x) @ plant.f(x, saturate(v))
+            dzeta = dzeta - np.tensordot(p_rate, self.lpv.Bkp, axes=1) @ e0
+            deta = deta - np.tensordot(p_rate, self.lpv.Dkp, axes=1) @ e0
+        if self.anti_windup_gain:
+            deta = deta + self.anti_windup_gain * (saturate(v) - v)
+        derivatives |= {"k": dzeta, "v": deta}
+        du = np.full(len(e), np.nan)
+        if self.filter is not None:
+            derivatives["m"] = self.filter.derivative(z["m"], e)
+            du = self.filter.output(z["m"], e)
+        signals = {"du": du, "p": p, "rho": None, "x_star": np.full_like(x, np.nan),
+                   "y_star": np.full_like(y, np.nan), "d_hat": np.full(plant.n_inputs, np.nan)}
+        return u, derivatives, signals
+
+
+def velocity_conditions(lpv: LPVController, grid, tolerance: float = 1e-9, system: str = "") -> dict:
+    """The conditions of the velocity realization on frozen points of P (design.md section
+    10): A_k(p) Hurwitz (so nonsingular: zeta = 0 at rest) and the DC matrix
+    ``[A_k B_k; C_k D_k]`` nonsingular (the rest point has e = 0: integral action survives).
+
+    Parameters
+    ----------
+    lpv : LPVController
+        The incremental synthesis' controller.
+    grid : ndarray, shape (N, n_p)
+        Frozen points of P (:func:`~inclpv.analysis.parameter_grid`).
+    tolerance : float
+        The smallest relative singular value of the DC matrix accepted.
+    system : str
+        For the message.
+
+    Returns
+    -------
+    dict
+        ``max_spectral_abscissa`` of A_k, ``min_dc_singular_ratio`` (smallest over largest
+        singular value of the DC matrix), the worst points, ``points``.
+
+    Raises
+    ------
+    RealizationError
+        A_k is not Hurwitz, or the DC matrix is singular, at some point of the grid.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> K = LPVController(vertices=np.array([[0.0], [1.0]]), Ak0=-np.eye(1), Akp=-np.eye(1)[None],
+    ...                   Bk0=np.ones((1, 1)), Bkp=np.zeros((1, 1, 1)), Ck0=np.ones((1, 1)),
+    ...                   Ckp=np.zeros((1, 1, 1)), Dk0=np.zeros((1, 1)), Dkp=np.zeros((1, 1, 1)))
+    >>> velocity_conditions(K, np.array([[0.0], [0.5], [1.0]]))["max_spectral_abscissa"]
+    -1.0
+    """
+    grid = np.atleast_2d(np.asarray(grid, float))
+    Ak, Bk, Ck, Dk = lpv.matrices(grid)
+    abscissa = np.array([np.linalg.eigvals(a).real.max() for a in Ak])
+    singular = [np.linalg.svd(np.block([[a, b], [c, dd]]), compute_uv=False) for a, b, c, dd in zip(Ak, Bk, Ck, Dk)]
+    ratio = np.array([s[-1] / s[0] for s in singular])
+    result = {"max_spectral_abscissa": float(abscissa.max()), "p_max_spectral_abscissa": grid[abscissa.argmax()].tolist(),
+              "min_dc_singular_ratio": float(ratio.min()), "p_min_dc_singular_ratio": grid[ratio.argmin()].tolist(),
+              "points": len(grid)}
+    if not result["max_spectral_abscissa"] < 0:
+        raise RealizationError(f"{system}: the velocity controller needs A_k(p) Hurwitz on P; at p = "
+                               f"{result['p_max_spectral_abscissa']} its spectral abscissa is {abscissa.max():.3g}")
+    if not result["min_dc_singular_ratio"] >= tolerance:
+        raise RealizationError(f"{system}: the velocity controller needs [A_k B_k; C_k D_k] nonsingular on P; at p = "
+                               f"{result['p_min_dc_singular_ratio']} its singular values' ratio is {ratio.min():.3g} "
+                               f"< {tolerance:g}")
+    return result
 
 
 # --------------------------------------------------------------------------- steady state
@@ -361,6 +586,29 @@ def steady_state_generator(spec: SystemSpec, plant: NonlinearPlant, prefilter=No
     have relative degree one (the input acts on the output state),
     ``ubar = (dy*/dt - f_j(x*)) / B_j``, and the other states of x* follow the plant's
     dynamics.
+
+    Parameters
+    ----------
+    spec : SystemSpec
+        The system (its symbols and expressions).
+    plant : NonlinearPlant
+        Its plant.
+    prefilter : (sequence of float, sequence of float), optional
+        Numerator and denominator of F(s) (a scenario's ``prefilter``).
+
+    Returns
+    -------
+    SteadyState
+        ``evaluate(z, r)`` gives ``(x*, ubar*, dz/dt)``.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/examples/two_masses.yaml")
+    >>> generator = steady_state_generator(spec, inclpv.NonlinearPlant.from_spec(spec))
+    >>> x_star, u_star, _ = generator.evaluate([], [0.1, 0.2])
+    >>> generator.method, len(x_star), len(u_star)
+    ('closed_form', 4, 2)
     """
     states = list(spec.state_symbols)
     n_u, n_y = plant.n_inputs, plant.n_outputs

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .config import ScenarioSpec, SimulationSettings, SystemSpec
+from .config import ScenarioSpec, SimulationSettings, SystemSpec, VelocitySettings
 from .errors import InclpvError
 from .realization import IncrementalController, Observer, StandardController
 from .signals import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, columns
@@ -47,7 +47,7 @@ def state_layout(sizes: dict[str, int]) -> tuple[dict[str, slice], int]:
 
 
 #: The order of the state blocks in a closed loop's state vector.
-BLOCK_ORDER = ("x", "m", "k", "w1", "w2", "o", "s")
+BLOCK_ORDER = ("x", "m", "k", "w1", "w2", "o", "s", "v")
 
 
 @dataclass
@@ -62,7 +62,35 @@ class ClosedLoop:
     performance weights and returns ``z = (z1, z2) = (W1 ytilde, W2 u)`` (the generalized
     plant's output, design.md section 2). ``W3`` is the diagonal of the static W3;
     ``scenario`` gives the constant d_i and the saturation of :meth:`rhs` and :func:`simulate`
-    (none: d_i = 0, no saturation). :meth:`derivative` takes any d_i."""
+    (none: d_i = 0, no saturation). :meth:`derivative` takes any d_i.
+
+    Parameters
+    ----------
+    plant : NonlinearPlant
+        The plant.
+    controller : StandardController or IncrementalController
+        A realized controller (any object with ``blocks``, ``initial`` and ``evaluate``).
+    W3 : array_like
+        The diagonal of the static W3 (one gain per input).
+    scenario : ScenarioSpec, optional
+        The constant d_i and the saturation.
+    performance : (LTIFilter, LTIFilter), optional
+        W1 and W2, to integrate the performance output z as well.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
+    >>> model = inclpv.derive_embedding(plant, "incremental")
+    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
+    >>> L = inclpv.design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
+    >>> loop = inclpv.build_closed_loop(spec, "incremental", lpv, spec.scenarios["disturbed"], L)
+    >>> z0 = loop.initial_state([0.0])
+    >>> dz, u = loop.derivative(z0, [0.0], [1.0])  # at rest, d_i = 1 pushes the plant
+    >>> loop.size, bool(dz[1] > 0)
+    (11, True)
+    """
 
     plant: NonlinearPlant
     controller: StandardController | IncrementalController
@@ -148,6 +176,23 @@ class LoopInputs:
     starts at ``t_segment``; segments end at ``breakpoints`` (where a signal may jump, so
     that no jump falls inside a solver step). :meth:`from_scenario` is the pipeline's
     piecewise-constant reference with a constant d_i; :meth:`signals` takes any signals.
+
+    Parameters
+    ----------
+    horizon : float
+        The end time, s.
+    at : callable
+        ``(t, t_segment) -> (r, d)``, arrays of n_y and n_u values.
+    breakpoints : tuple of float
+        Segment starts (0 first).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> inputs = LoopInputs.signals(10.0, lambda t: 0.3 * np.sin(t), ([0, 10], [0, 2]), breakpoints=[5])
+    >>> r, d = inputs.at(5.0, 5.0)
+    >>> round(float(r[0]), 4), d.tolist(), inputs.breakpoints
+    (-0.2877, [1.0], (0.0, 5.0))
     """
 
     horizon: float
@@ -191,7 +236,7 @@ def _signal(value, count: int, what: str):
 def _region_event(loop: ClosedLoop, spec: SystemSpec, bound: float):
     """Terminal event: zero when a plant state reaches the state region scaled by ``bound``
     about its centre."""
-    lo, hi = (np.array([spec.state_region[name][i] for name in spec.states]) for i in (0, 1))
+    lo, hi = spec.region_bounds()
     centre, reach = (lo + hi) / 2, bound * (hi - lo) / 2
     xs = loop.slices["x"]
 
@@ -252,22 +297,44 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
 
 def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec: SystemSpec | None = None,
              inputs: LoopInputs | None = None):
-    """Integrate the closed loop (``settings``: the integrator, default
-    :class:`SimulationSettings`; ``spec``: default the loop's plant's; ``inputs``: the
-    reference and disturbance signals, default the loop's scenario, see :class:`LoopInputs`).
+    """Integrate the closed loop from rest.
 
-    Returns a DataFrame of the logged signals at ``output_rate`` and a record: solver,
-    evaluations, wall time, and the run's ``status`` (``completed``, ``left_region`` or
-    ``integrator_failed``) with ``ended_at`` (the time the run stopped) and ``message``. A
-    run that stops early keeps its samples up to that time; one that left the region ends
-    with the state where it reached the bound.
+    A run that stops early keeps its samples up to that time; one that left the region
+    (the state region times ``settings.divergence_bound``) ends with the state where it
+    reached the bound.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        From :func:`build_closed_loop` (or made directly).
+    settings : SimulationSettings, optional
+        The integrator (default :class:`~inclpv.config.SimulationSettings`).
+    spec : SystemSpec, optional
+        Default the loop's plant's.
+    inputs : LoopInputs, optional
+        The reference and disturbance signals; default the loop's scenario.
+
+    Returns
+    -------
+    frame : pandas.DataFrame
+        The logged signals at ``output_rate``: t, r, y, u, u_plant, p, rho, x*, d_hat, ...
+    info : dict
+        Solver, evaluations, wall time, and the run's ``status`` (``completed``,
+        ``left_region`` or ``integrator_failed``) with ``ended_at`` and ``message``.
 
     Examples
     --------
-    A reference that is a sine and a disturbance that ramps, on any loop::
-
-        inputs = LoopInputs.signals(10.0, lambda t: 0.3 * np.sin(t), ([0, 10], [0, 2]))
-        frame, info = simulate(loop, inputs=inputs)
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
+    >>> model = inclpv.derive_embedding(plant, "incremental")
+    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
+    >>> L = inclpv.design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
+    >>> loop = inclpv.build_closed_loop(spec, "incremental", lpv, spec.scenarios["disturbed"], L)
+    >>> inputs = LoopInputs.signals(10.0, lambda t: 0.3 * np.sin(t), ([0, 10], [0, 2]))
+    >>> frame, info = simulate(loop, inputs=inputs)  # a sine reference, a ramping disturbance
+    >>> info["status"], bool(abs(frame["y"] - frame["r"]).iloc[-200:].max() < 0.05)
+    ('completed', True)
     """
     import pandas as pd
 
@@ -311,6 +378,30 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec:
     return frame, info
 
 
+def build_velocity_controller(spec: SystemSpec, lpv, scenario: ScenarioSpec | None = None,
+                              settings: VelocitySettings | None = None, log_filter: bool = True):
+    """The :class:`~inclpv.realization.VelocityController` of ``spec`` for the incremental
+    synthesis' controller ``lpv``: scheduled on the incremental embedding's psi, M's
+    coefficients, the scenario's prefilter, the anti-windup gain and (``settings.rate_terms``)
+    the rate terms; ``log_filter``: integrate M alongside for the logged ytilde."""
+    import sympy as sp
+
+    from .realization import LTIFilter, VelocityController, integral_filter
+    from .systems import vectorize
+
+    settings = VelocitySettings() if settings is None else settings
+    psi = tuple(spec.embeddings["incremental"].scheduling.values())
+    jacobian = None
+    if settings.rate_terms:
+        jacobian_fn = vectorize(tuple(sp.Matrix(psi).jacobian(spec.state_symbols)), spec.state_symbols)
+        jacobian = lambda x: np.reshape(jacobian_fn(x), (len(psi), len(spec.states)))  # noqa: E731
+    prefilter = None if scenario is None or scenario.prefilter is None else LTIFilter.from_tf(*scenario.prefilter)
+    return VelocityController(lpv=lpv, psi=vectorize(psi, spec.state_symbols),
+                              **dict(zip(("m0", "m1"), integral_filter(spec.weights["M"], spec.name))),
+                              anti_windup_gain=settings.anti_windup_gain, psi_jacobian=jacobian,
+                              filter=LTIFilter.diagonal(spec.weights["M"]) if log_filter else None, prefilter=prefilter)
+
+
 def _record(loop: ClosedLoop, spec: SystemSpec, t, r, d, state) -> dict:
     """One logged row: time, every channel of every signal, the plant states and x*."""
     sig = loop.signals(state, r, d)
@@ -327,29 +418,50 @@ def _record(loop: ClosedLoop, spec: SystemSpec, t, r, d, state) -> dict:
 
 
 def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, observer_gain=None,
-                      ideal_observer: bool = False, quadrature_nodes: int = 16) -> ClosedLoop:
+                      ideal_observer: bool = False, quadrature_nodes: int = 16,
+                      velocity: VelocitySettings | None = None) -> ClosedLoop:
     """The closed loop of ``spec`` with the LPV controller ``lpv`` of ``kind``: scheduled on
     psi_s(x) (standard), or realized through rho(x, x*) with feedforward and observer
     (incremental; ``observer_gain`` L of shape ``(n + n_u, n_y)`` is required unless
-    ``ideal_observer``).
+    ``ideal_observer``), or the incremental synthesis' controller in velocity form
+    scheduled on psi(x) (velocity; no observer, no steady state).
 
     Parameters
     ----------
     spec : SystemSpec
-    kind : {"standard", "incremental"}
+    kind : {"standard", "incremental", "velocity"}
     lpv : LPVController
-        The synthesized controller of that kind's embedding.
+        The synthesized controller of that kind's embedding (velocity: the incremental one).
     scenario : ScenarioSpec
         The scenario's disturbance, saturation and (Scorletti) reference prefilter.
     observer_gain : array_like, optional
         The disturbance observer's L (:func:`~inclpv.observer.design_observer`).
     ideal_observer : bool
         d_hat = d_i, the observer is not run.
+    quadrature_nodes : int
+        Gauss-Legendre nodes of rho(x, x*) where it has no closed form.
+    velocity : VelocitySettings, optional
+        The velocity controller's anti-windup and rate terms (default
+        :class:`~inclpv.config.VelocitySettings`).
 
     Returns
     -------
     ClosedLoop
         Simulate it with :func:`simulate`; its controller object is ``loop.controller``.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
+    >>> model = inclpv.derive_embedding(plant, "incremental")
+    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
+    >>> L = inclpv.design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
+    >>> loop = build_closed_loop(spec, "incremental", lpv, spec.scenarios["disturbed"], L)
+    >>> frame, info = simulate(loop)
+    >>> d_i = spec.scenarios["disturbed"].disturbance[0]
+    >>> info["status"], round(float(frame["y"].iloc[-1]), 6), bool(abs(frame["d_hat"].iloc[-1] - d_i) < 1e-4)
+    ('completed', 0.5, True)
     """
     from .embedding import PathScheduling
     from .realization import LTIFilter, steady_state_generator
@@ -361,10 +473,13 @@ def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, 
                               f"the plant {plant.n_outputs} outputs and {plant.n_inputs} inputs")
     M = LTIFilter.diagonal(spec.weights["M"])
     W3 = spec.static_W3()
-    psi = tuple(spec.embeddings[kind].scheduling.values())
+    psi = tuple(spec.embeddings["incremental" if kind == "velocity" else kind].scheduling.values())
     if kind == "standard":
         controller = StandardController(lpv=lpv, psi=vectorize(psi, spec.state_symbols), M=M)
         return ClosedLoop(plant=plant, controller=controller, scenario=scenario, W3=W3)
+    if kind == "velocity":
+        return ClosedLoop(plant=plant, controller=build_velocity_controller(spec, lpv, scenario, velocity),
+                          scenario=scenario, W3=W3)
     rho = PathScheduling(spec.state_symbols, psi, quadrature_nodes)
     steady = steady_state_generator(spec, plant, scenario.prefilter)
     if observer_gain is None and not ideal_observer:

@@ -17,10 +17,6 @@ __all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant",
            "certificate_stage", "observer_stage", "gamma_table_stage", "simulation_stage", "metrics_stage"]
 
 
-#: Random pairs (x, x*) of the state region on which the embedding stage checks rho(x, x*)
-#: against adaptive quadrature (the first few with x = x*).
-RHO_CHECK_PAIRS = 40
-RHO_CHECK_EQUAL = 5
 #: The certificate's sidecar flags a certified gamma more than this (relative) above the delivered one.
 CERTIFIED_WITHIN = 0.05
 
@@ -50,11 +46,7 @@ def embedding_stage(config_path: str | Path, system: str, kind: str, output: str
         model = derive_embedding(plant, kind, settings.embedding)
     generalized = build_generalized_plant(spec, model)
     rho = PathScheduling(spec.state_symbols, model.psi, settings.embedding.quadrature_nodes)
-    rng = np.random.default_rng(settings.embedding.seed)
-    lo, hi = (np.array([spec.state_region[s][i] for s in spec.states]) for i in (0, 1))
-    x, x_star = (lo + (hi - lo) * rng.random((RHO_CHECK_PAIRS, len(lo))) for _ in range(2))
-    x_star[:RHO_CHECK_EQUAL] = x[:RHO_CHECK_EQUAL]  # include x = x*
-    rho_check = float(np.abs(rho(x, x_star) - rho.adaptive(x, x_star)).max())
+    rho_check = rho.accuracy(*spec.region_bounds(), seed=settings.embedding.seed)
 
     arrays = generalized.arrays() | {
         "lpv_A0": model.A0, "lpv_A": model.A, "lpv_B": model.B, "lpv_C": model.C,
@@ -229,7 +221,10 @@ def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: 
     settings, spec = _system(config_path, system)
     if scenario not in spec.scenarios:
         raise ConfigError(f"{spec.path}: scenarios: no scenario {scenario!r} (have {sorted(spec.scenarios)})")
-    lpv, _, _ = load_controller(synthesis)
+    lpv, plant, _ = load_controller(synthesis)
+    if kind == "velocity" and plant.kind != "incremental":
+        raise StageError(f"the velocity controller is realized from the incremental synthesis, not {synthesis}")
+    conditions = velocity_conditions_of(settings, lpv, plant) if kind == "velocity" else None
     gain = None
     if kind == "incremental":
         if observer is None:
@@ -237,18 +232,79 @@ def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: 
         gain = read_artifact(observer, stage="observer").data["L"]
     sc = spec.scenarios[scenario]
     loop = build_closed_loop(spec, kind, lpv, sc, gain, ideal_observer=sc.observer == "ideal",
-                             quadrature_nodes=settings.embedding.quadrature_nodes)
+                             quadrature_nodes=settings.embedding.quadrature_nodes, velocity=settings.velocity)
     frame, record = simulate(loop, settings.simulation, spec)
     info = {"system": system, "scenario": scenario, "kind": kind, "observer": sc.observer if kind == "incremental"
             else None, "reference": [[t, list(levels)] for t, levels in sc.reference], "horizon": sc.horizon,
             "disturbance": list(sc.disturbance), "saturation": None if sc.saturation is None else list(sc.saturation),
-            "states": list(spec.states), "ranges": _ranges(spec, kind),
+            "states": list(spec.states), "ranges": _ranges(spec, "incremental" if kind == "velocity" else kind),
+            "velocity_conditions": conditions,
             "outputs": list(spec.output_names), "inputs": list(spec.input_names),
             "units": {"outputs": list(spec.output_units), "inputs": list(spec.input_units)}} | record
     config = {"system": spec.raw, "simulation": settings.raw["simulation"],
-              "quadrature_nodes": settings.embedding.quadrature_nodes}
+              "quadrature_nodes": settings.embedding.quadrature_nodes} | (
+        {"velocity": settings.raw["velocity"], "frozen_grid": settings.analysis.frozen_grid} if kind == "velocity"
+        else {})
     inputs = [synthesis] + ([observer] if kind == "incremental" else [])
     return write_artifact(output, frame, stage="simulation", config=config, inputs=inputs, info=info)
+
+
+def velocity_conditions_of(settings, lpv, plant) -> dict:
+    """The velocity realization's conditions on the frozen grid of P (raises if one fails)."""
+    from .realization import velocity_conditions
+
+    return velocity_conditions(lpv, _grid(plant, settings.analysis, settings.analysis.frozen_grid),
+                               settings.velocity.dc_condition_tolerance, plant.system)
+
+
+def velocity_variants_stage(config_path: str | Path, syntheses, output: str | Path) -> None:
+    """The velocity controller's variants against its configured form, every scenario of
+    each system (``syntheses``: the incremental synthesis artifacts): the conditions, and
+    the rate terms kept, and the anti-windup off (scenarios with saturation) or on (without
+    it) -> ``results/tables/velocity_variants.csv`` (one row per run: the metrics, and how far
+    the output and plant input move from the configured form's)."""
+    import dataclasses
+
+    import pandas as pd
+
+    from .metrics import run_metrics
+    from .simulation import build_closed_loop, simulate
+
+    settings = load_global_config(config_path)
+    base = settings.velocity
+    variants = {"configured": base, "rate_terms": dataclasses.replace(base, rate_terms=not base.rate_terms),
+                "anti_windup": dataclasses.replace(base, anti_windup_gain=0.0 if base.anti_windup_gain else 10.0)}
+    rows = []
+    for path in syntheses:
+        lpv, plant, _ = load_controller(path)
+        spec = load_system(settings.system_file(plant.system))
+        conditions = velocity_conditions_of(settings, lpv, plant)
+        for name, sc in spec.scenarios.items():
+            runs = {}
+            for variant, velocity in variants.items():
+                if variant == "anti_windup" and sc.saturation is None:
+                    continue
+                loop = build_closed_loop(spec, "velocity", lpv, sc, velocity=velocity)
+                runs[variant] = frame, info = simulate(loop, settings.simulation, spec)
+                first = runs["configured"][0]
+                rows.append({"system": plant.system, "scenario": name, "variant": variant,
+                             "rate_terms": velocity.rate_terms, "anti_windup_gain": velocity.anti_windup_gain,
+                             "max_output_change": _largest_change(frame, first, "y"),
+                             "max_input_change": _largest_change(frame, first, "u_plant"),
+                             **run_metrics(frame, sc.reference, sc.horizon, {}, sc.saturation,
+                                           settings.metrics.settling_band, settings.metrics.oscillation_window,
+                                           status=info["status"], ended_at=info["ended_at"]),
+                             **{k: v for k, v in conditions.items() if not k.startswith("p_")}})
+    table = pd.DataFrame(rows).drop(columns=["p_inside_P", "rho_inside_P"])
+    write_artifact(output, table, stage="tables", config={"velocity": settings.raw["velocity"]}, inputs=list(syntheses))
+    _write_renderings(table, Path(output))
+
+
+def _largest_change(frame, baseline, base: str) -> float:
+    """The largest difference of a signal's channels between two runs on the same time grid."""
+    names = [c for c in frame.columns if c == base or c.startswith(f"{base}[")]
+    n = min(len(frame), len(baseline))
+    return float(max(np.abs(frame[c].to_numpy()[:n] - baseline[c].to_numpy()[:n]).max() for c in names))
 
 
 def metrics_stage(config_path: str | Path, simulations, output: str | Path, scheduling: str | Path) -> None:

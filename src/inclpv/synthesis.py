@@ -57,7 +57,23 @@ __all__ = ["SynthesisError", "InfeasibleError", "LPVController", "SynthesisResul
 
 
 class SynthesisError(InclpvError, RuntimeError):
-    """The synthesis LMIs are infeasible, the solver failed, or its point does not check."""
+    """The synthesis LMIs are infeasible, the solver failed, or its point does not check.
+
+    Parameters
+    ----------
+    message : str
+        The system and kind, and each attempt that failed with its reason.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> gp = inclpv.build_generalized_plant(spec, inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental"))
+    >>> synthesize_at(gp, 0.5)  # below the optimum 1.198
+    Traceback (most recent call last):
+    ...
+    inclpv.synthesis.InfeasibleError: duffing (incremental): ...
+    """
 
 
 class InfeasibleError(SynthesisError):
@@ -67,7 +83,31 @@ class InfeasibleError(SynthesisError):
 @dataclass(frozen=True)
 class SynthesisResult:
     """A delivered controller, its bound ``gamma``, the optimum ``gamma_opt`` and the
-    solver record (``info``: statuses, iterations, checks, conditioning, timings)."""
+    solver record (``info``: statuses, iterations, checks, conditioning, timings).
+
+    Parameters
+    ----------
+    controller : LPVController
+        The affine controller.
+    gamma : float
+        The L2-gain bound the controller is delivered for (after the back-off).
+    gamma_opt : float
+        The optimum of the synthesis LMIs.
+    X, Y : ndarray
+        The Lyapunov matrices of the synthesis (Theorem 3's LMIs).
+    info : dict
+        Solver statuses, refinements, checks, conditioning, recovery attempts, timings.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> gp = inclpv.build_generalized_plant(spec, model)
+    >>> result = synthesize(gp)
+    >>> round(result.gamma_opt, 3), result.controller.n_inputs, result.info["recovered"]
+    (0.909, 1, False)
+    """
 
     controller: LPVController
     gamma: float
@@ -404,6 +444,31 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
     and its check. Where the controller step fails it is retried: with bounded controller
     variables at the same X, Y, then with X, Y anew for each coupling ratio of
     ``settings.recovery``; every attempt is recorded in ``info["attempts"]``.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        From :func:`~inclpv.plant.build_generalized_plant`.
+    gamma : float
+        The bound asked for.
+    settings : SynthesisSettings, optional
+        Solver and tolerances (default :class:`~inclpv.config.SynthesisSettings`).
+    X, Y : ndarray, optional
+        A previous solution whose geometry starts the least-size problem.
+
+    Returns
+    -------
+    SynthesisResult
+        With ``gamma_opt`` equal to ``gamma`` (no optimisation was run).
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> gp = inclpv.build_generalized_plant(spec, model)
+    >>> round(synthesize_at(gp, 1.0).gamma, 6)
+    1.0
 
     Raises
     ------

@@ -20,7 +20,8 @@ __all__ = ["PlantError", "NonlinearPlant", "vectorize"]
 
 
 class PlantError(InclpvError, ValueError):
-    """The plant of a system config is outside the class this toolkit handles."""
+    """The plant of a system config is outside the class this toolkit handles
+    (the input enters through a state-dependent matrix, or the output is nonlinear)."""
 
 
 def vectorize(exprs, symbols):
@@ -56,16 +57,28 @@ def vectorize(exprs, symbols):
 
 @dataclass(frozen=True)
 class NonlinearPlant:
-    """``dx/dt = f(x) + B u``, ``y = C x`` built from a :class:`SystemSpec`.
+    """``dx/dt = f(x) + B u``, ``y = C x`` built from a :class:`SystemSpec` (paper eq. (1),
+    input-affine with a linear output: the class the method covers).
 
-    Attributes
+    Parameters
     ----------
+    spec : SystemSpec
+        The system it was made from.
     drift : sympy.Matrix
         ``f(x)``, the dynamics at ``u = 0``.
     jacobian : sympy.Matrix
-        ``df/dx``, the state matrix of the differential form.
+        ``df/dx``, the state matrix of the differential form (eq. (5)).
     B, C : ndarray
         Constant input matrix ``(n, n_u)`` and output matrix ``(n_y, n)``.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> plant = NonlinearPlant.from_spec(inclpv.load_system("config/systems/duffing.yaml"))
+    >>> plant.jacobian[1, 0]
+    -15.0*q**2 - 0.5
+    >>> plant.f([1.0, 0.0], [2.0]).tolist()  # -k1 q - k2 q^3 + F at q = 1
+    [0.0, -3.5]
     """
 
     spec: SystemSpec
@@ -73,7 +86,10 @@ class NonlinearPlant:
     jacobian: sp.Matrix
     B: np.ndarray
     C: np.ndarray
-    _drift_fn: object = field(repr=False, compare=False, default=None)
+    _drift_fn: object = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "_drift_fn", vectorize(self.drift, self.spec.state_symbols))
 
     @classmethod
     def from_spec(cls, spec: SystemSpec) -> "NonlinearPlant":
@@ -122,7 +138,6 @@ class NonlinearPlant:
             jacobian=drift.jacobian(x).replace(sp.DiracDelta, lambda *args: sp.Integer(0)),
             B=np.array(B, dtype=float).reshape(len(x), len(u)),
             C=np.array(C, dtype=float).reshape(len(y), len(x)),
-            _drift_fn=vectorize(drift, spec.state_symbols),
         )
 
     @property

@@ -83,16 +83,22 @@ def embedding_artifacts(systems=None):
     return artifacts("embedding", systems)
 
 
-def runs(systems=None):
-    """Every simulation run: each system's scenarios, with both controller kinds."""
+def runs(systems=None, kinds=KINDS):
+    """Every simulation run: each system's scenarios, with each controller kind (the paper's two)."""
     return [f"{RESULTS}/simulation/{system}/{scenario}/{kind}.csv"
             for system in (SYSTEMS if systems is None else systems) for scenario in ALL_SPECS[system].scenarios
-            for kind in KINDS]
+            for kind in kinds]
 
 
 #: The two collections of systems: the paper's (tables gamma, metrics, ...) and the examples
 #: (tables examples_gamma, examples_metrics, ...).
 COLLECTIONS = {"": SYSTEMS, "examples_": EXAMPLES}
+#: Beyond the paper: the velocity-form controller, realized from the incremental synthesis
+#: (workflow/rules/velocity.smk; its runs are results/simulation/{system}/{scenario}/velocity.csv).
+VELOCITY = "velocity"
+#: The runs of each metrics table: the collections', and the velocity target's (all three kinds).
+METRICS_RUNS = {prefix: runs(systems) for prefix, systems in COLLECTIONS.items()} | {
+    "velocity_": runs(SYSTEMS, (*KINDS, VELOCITY))}
 
 
 def tables(name):
@@ -108,7 +114,8 @@ def table_outputs(name, in_report=True):
 
 
 def simulation_inputs(wildcards):
-    inputs = {"synthesis": f"{RESULTS}/synthesis/{wildcards.system}/{wildcards.kind}.npz"}
+    designed = "incremental" if wildcards.kind == VELOCITY else wildcards.kind  # the velocity form's synthesis
+    inputs = {"synthesis": f"{RESULTS}/synthesis/{wildcards.system}/{designed}.npz"}
     if wildcards.kind == "incremental":
         inputs["observer"] = f"{RESULTS}/synthesis/{wildcards.system}/observer.npz"
     return inputs

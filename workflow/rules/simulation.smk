@@ -10,6 +10,8 @@ rule simulation:
     output:
         data=f"{RESULTS}/simulation/{{system}}/{{scenario}}/{{kind}}.csv",
         meta=f"{RESULTS}/simulation/{{system}}/{{scenario}}/{{kind}}.meta.json",
+    wildcard_constraints:
+        kind="|".join((*KINDS, VELOCITY)),
     log:
         f"{RESULTS}/logs/simulation/{{system}}/{{scenario}}/{{kind}}.log",
     benchmark:
@@ -17,23 +19,25 @@ rule simulation:
     params:
         py=PY,
         observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
-        settings=settings("simulation", "embedding"),
+        settings=lambda wildcards: settings("simulation", "embedding", *(("velocity", "analysis") if
+                                            wildcards.kind == VELOCITY else ())),
     shell:
         '"{params.py}" -m inclpv simulation --system {wildcards.system} --scenario {wildcards.scenario} '
         "--kind {wildcards.kind} --synthesis {input.synthesis} {params.observer} --output {output.data} "
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 
-# the metrics and scheduling tables of the paper's runs (metrics, scheduling) and of the
-# examples' runs (examples_metrics, examples_scheduling)
-for _prefix, _systems in COLLECTIONS.items():
+# the metrics and scheduling tables of the paper's runs (metrics, scheduling), of the
+# examples' runs (examples_metrics, examples_scheduling) and of the velocity target's
+# (velocity_metrics, velocity_scheduling: the paper's systems with all three controllers)
+for _prefix, _runs in METRICS_RUNS.items():
 
     rule:
         name:
             f"{_prefix}metrics"
         input:
-            runs(_systems),
-            systems=system_files(_systems),
+            _runs,
+            systems=system_files(sorted({run.split("/")[-3] for run in _runs})),
             code=code("stages.metrics_stage"),
         output:
             **table_outputs(f"{_prefix}metrics"),
@@ -43,7 +47,7 @@ for _prefix, _systems in COLLECTIONS.items():
             f"{RESULTS}/logs/tables/{_prefix}metrics.log",
         params:
             py=PY,
-            runs=runs(_systems),
+            runs=_runs,
             settings=settings("metrics"),
         shell:
             '"{params.py}" -m inclpv metrics --output {output.csv} --scheduling {output.scheduling} {params.runs} '

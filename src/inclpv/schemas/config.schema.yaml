@@ -2,8 +2,8 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: inclpv global configuration (config/config.yaml)
 type: object
 additionalProperties: false
-required: [systems_dir, results_dir, embedding, synthesis, analysis, simulation, metrics, figures, incremental_gain,
-           sweep]
+required: [systems_dir, results_dir, embedding, synthesis, analysis, simulation, velocity, metrics, figures,
+           incremental_gain, sweep]
 properties:
   systems_dir: {type: string, description: folder of the per-system YAML files}
   examples_dir:
@@ -75,6 +75,14 @@ properties:
         type: number
         exclusiveMinimum: 1
         description: a run stops as left_region when a plant state leaves the state region scaled by this about its centre
+  velocity:
+    type: object
+    additionalProperties: false
+    required: [anti_windup_gain, rate_terms, dc_condition_tolerance]
+    properties:
+      anti_windup_gain: {type: number, minimum: 0, description: back-calculation gain of the velocity controller, 1/s}
+      rate_terms: {type: boolean, description: keep the -dBk/dt e and -dDk/dt e terms}
+      dc_condition_tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
   metrics:
     type: object
     additionalProperties: false
