@@ -39,6 +39,9 @@ __all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult",
 #: noise), a constant disturbance offset, and a pair whose first run is w = w* from chi*
 #: (the comparison Theorem 4's path integral is built on).
 FAMILIES = ("step", "ramp", "noise", "offset", "steady_state")
+#: Largest relative size of the left null vectors' A and B residuals when the passive modes
+#: of a linearization are dropped (finite differences leave about 1e-9).
+PASSIVE_MODE_TOLERANCE = 1e-6
 
 
 class GainError(InclpvError, RuntimeError):
@@ -136,6 +139,17 @@ class GeneralizedLoop:
     region: tuple[np.ndarray, np.ndarray]
     P: tuple[np.ndarray, np.ndarray]
     psi: object  # states (..., n) -> (..., n_p)
+    #: the loop carries modes that feed nothing back (the velocity controller's copy of M for
+    #: the performance output): its linearization is reduced to a minimal one before the norm
+    reduce: bool = False
+    #: levels r -> (x*, ubar*): the plant's equilibria (the velocity loop's rest states are
+    #: built from them: zeta = 0, eta = ubar* - W3 d_i, its copy of M at 0)
+    equilibrium: object = None
+    #: Richardson-extrapolate the central differences of :meth:`linearization` (2 D(h/2) - D(h)):
+    #: the Scorletti plant has x1|x1| terms, a kink of the second derivative at x1 = 0 where
+    #: the central difference's error is O(h), not O(h^2) (1.5e-5 of the gain at h = 1e-6);
+    #: the velocity loop's gain is compared with the frozen gain to 1e-6
+    extrapolate: bool = False
 
     @property
     def plant(self):
@@ -167,6 +181,8 @@ class GeneralizedLoop:
         field, started from chi* (which it is, for the incremental loop at w*)."""
         from scipy.optimize import root
 
+        if self.equilibrium is not None:
+            return self._velocity_rest_state(r, d)
         guess = np.zeros(self.size)
         guess[self.slices["x"]] = self.x_star
         if self.W2.n:  # W2 at rest at u*
@@ -175,6 +191,22 @@ class GeneralizedLoop:
         residual = float(np.abs(self.derivative(state, r, d)[0]).max())
         if not residual < 1e-8 * (1 + float(np.abs(state).max())):
             raise GainError(f"{self.plant.spec.name}: no rest state of the closed loop at r = {r:g}, d_i = {d:g} "
+                            f"(residual {residual:.2e})")
+        return state
+
+    def _velocity_rest_state(self, r: float, d: float) -> np.ndarray:
+        """The velocity loop at rest: the plant at its equilibrium for r, zeta = 0, eta the
+        input that holds it against d_i, the copy of M (which has a continuum of rest values)
+        and W1 at 0, W2 at rest at that input."""
+        x_star, ubar = self.equilibrium(np.array([r]))
+        u = np.asarray(ubar, float) - self.loop.W3 * d
+        state = np.zeros(self.size)
+        state[self.slices["x"]], state[self.slices["v"]] = x_star, u
+        if self.W2.n:
+            state[self.slices["w2"]] = -np.linalg.solve(self.W2.A, self.W2.B) @ u
+        residual = float(np.abs(self.derivative(state, r, d)[0]).max())
+        if not residual < 1e-8 * (1 + float(np.abs(state).max())):
+            raise GainError(f"{self.plant.spec.name}: the velocity loop is not at rest at r = {r:g}, d_i = {d:g} "
                             f"(residual {residual:.2e})")
         return state
 
@@ -188,12 +220,16 @@ class GeneralizedLoop:
             return np.concatenate([dz, z])
 
         v0 = np.concatenate([state, [r, d]])
+
+        def central(j, h):
+            e = np.zeros(n + 2)
+            e[j] = h
+            return (evaluate(v0 + e) - evaluate(v0 - e)) / (2 * h)
+
         J = np.empty((n + 2, n + 2))
         for j in range(n + 2):
             h = 1e-6 * (1.0 + abs(v0[j]))
-            e = np.zeros(n + 2)
-            e[j] = h
-            J[:, j] = (evaluate(v0 + e) - evaluate(v0 - e)) / (2 * h)
+            J[:, j] = 2 * central(j, h / 2) - central(j, h) if self.extrapolate else central(j, h)
         return J[:n, :n], J[:n, n:], J[n:, :n], J[n:, n:]
 
     def local_gain(self, r: float, d: float) -> dict:
@@ -208,6 +244,8 @@ class GeneralizedLoop:
             return {"r": r, "d": d, "stable": False, "inside": False, "spectral_abscissa": math.nan,
                     "gain": math.nan, "omega": math.nan, "direction": None, "state": None}
         A, B, C, D = self.linearization(state, r, d)
+        if self.reduce:  # the passive copy of M: integrators that the input cannot move at DC
+            A, B, C = drop_uncontrollable_integrators(A, B, C, self.slices["m"].stop - self.slices["m"].start)
         poles = np.linalg.eigvals(A)
         stable = bool(poles.real.max() < 0)
         inside = self.region_excess(state[None, self.slices["x"]], state[None, self.slices["x"]]) == 0.0
@@ -233,6 +271,26 @@ class GeneralizedLoop:
         pspan = np.maximum(phi - plo, 1e-12)
         p_excess = np.max(np.maximum(plo - p, p - phi) / pspan, initial=-np.inf)
         return float(max(0.0, state_excess, p_excess))
+
+
+def drop_uncontrollable_integrators(A, B, C, count: int):
+    """Remove ``count`` modes at s = 0 with left eigenvectors q (``q A = 0``) that the input
+    does not reach (``q B = 0``): then ``q x`` stays 0 from rest and ``x = N x_r`` with N an
+    orthonormal basis of ``{q x = 0}`` is exact, with the same transfer function. Here: the
+    velocity loop's copy of M (``dx_m = e``), whose integral of e the closed loop drives to a
+    constant, so it only shifts z1 (design.md section 10)."""
+    from scipy.linalg import null_space
+
+    if count == 0:
+        return A, B, C
+    U, s, _ = np.linalg.svd(A)
+    q = U[:, -count:].T
+    scale = max(float(s[0]), 1.0)
+    residual = max(float(np.abs(q @ A).max()) / scale, float(np.abs(q @ B).max()) / max(float(np.abs(B).max()), 1.0))
+    if not residual < PASSIVE_MODE_TOLERANCE:
+        raise GainError(f"the passive modes are not uncontrollable integrators (relative residual {residual:.2e})")
+    N = null_space(q)
+    return N.T @ A @ N, N.T @ B, C @ N
 
 
 # --------------------------------------------------------------------------- one pair
@@ -467,9 +525,11 @@ def measure_incremental_gain(loop: GeneralizedLoop, excitation, settings):
 
 
 def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
-                           quadrature_nodes: int = 16) -> GeneralizedLoop:
+                           quadrature_nodes: int = 16, velocity=None) -> GeneralizedLoop:
     """``F_l(P, K)`` of ``spec`` with the LPV controller ``lpv`` of ``kind``; the
-    incremental controller realized about the equilibrium with output ``operating_point``."""
+    incremental controller realized about the equilibrium with output ``operating_point``,
+    the velocity controller (``lpv`` the incremental one; ``velocity`` its settings) with no
+    anti-windup (the measurement has no saturation)."""
     from .embedding import PathScheduling
     from .realization import SteadyState, steady_state_generator
     from .systems import NonlinearPlant, vectorize
@@ -479,12 +539,17 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
         raise GainError(f"{spec.name}: the incremental-gain measurement is implemented for one input and one output "
                         f"(this plant has {plant.n_inputs} and {plant.n_outputs})")
     M, W1, W2 = (LTIFilter.diagonal(spec.weights[name]) for name in ("M", "W1", "W2"))
-    x_star, u_star = steady_state_generator(spec, plant).equilibrium([operating_point])
-    embedding = spec.embeddings[kind]
+    equilibrium = steady_state_generator(spec, plant).equilibrium
+    x_star, u_star = equilibrium([operating_point])
+    embedding = spec.embeddings["incremental" if kind == "velocity" else kind]
     psi_exprs = tuple(embedding.scheduling.values())
     psi = vectorize(psi_exprs, spec.state_symbols)
     if kind == "standard":
         controller = StandardController(lpv=lpv, psi=psi, M=M)
+    elif kind == "velocity":  # scheduled on psi(x): no chi*; M alongside for z1 = W1 M e
+        from .simulation import build_velocity_controller
+
+        controller = build_velocity_controller(spec, lpv, None, velocity, log_filter=True)
     else:  # realized about the fixed chi*, no observer (chi* is known)
         controller = IncrementalController(lpv=lpv, rho=PathScheduling(spec.state_symbols, psi_exprs, quadrature_nodes),
                                            M=M, steady=SteadyState.fixed(x_star, u_star, [operating_point]))
@@ -492,4 +557,6 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
     region = spec.region_bounds()
     P = tuple(np.array([embedding.range[n][i] for n in embedding.names]) for i in (0, 1))
     return GeneralizedLoop(loop=loop, x_star=np.asarray(x_star, float), u_star=np.asarray(u_star, float),
-                           region=region, P=P, psi=psi)
+                           region=region, P=P, psi=psi, reduce=kind == "velocity",
+                           equilibrium=equilibrium if kind == "velocity" else None,
+                           extrapolate=kind == "velocity")
