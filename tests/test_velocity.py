@@ -5,12 +5,11 @@ and rate terms do what they are documented to do."""
 
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 import pytest
 
-from inclpv.analysis import certify_polytopic, closed_loop, frozen_gains
+from inclpv.analysis import certify_polytopic, frozen_gains
 from inclpv.config import VelocitySettings
 from inclpv.controller import LPVController
 from inclpv.incremental_gain import build_generalized_loop, drop_uncontrollable_integrators, operating_grid
