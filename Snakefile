@@ -24,6 +24,7 @@ include: "workflow/rules/incremental_gain.smk"
 include: "workflow/rules/sweep.smk"
 include: "workflow/rules/examples.smk"
 include: "workflow/rules/velocity.smk"
+include: "workflow/rules/notebooks.smk"
 
 
 localrules:
@@ -32,6 +33,7 @@ localrules:
     sweep,
     examples,
     velocity,
+    notebooks,
 
 
 rule all:

@@ -1,7 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
-#     formats: ipynb,py:percent
+#     formats: py:percent
 #     text_representation:
 #       extension: .py
 #       format_name: percent
@@ -24,10 +24,14 @@ import matplotlib.pyplot as plt
 
 from inclpv.artifacts import read_artifact
 
-RESULTS = Path("results") if Path("results").exists() else Path("..") / "results"
+# the repository root: the working directory, or its parent when the kernel starts in notebooks/
+ROOT = Path.cwd() if (Path.cwd() / "results").exists() else Path.cwd().parent
+RESULTS = ROOT / "results"
 
 # %% [markdown]
 # ## The metrics table
+# What to look for: the incremental controller's overshoot and settling are the same with and
+# without the disturbance; the standard one's are not (its oscillation_p2p grows by orders).
 
 # %%
 metrics = read_artifact(RESULTS / "tables" / "metrics.csv").data
@@ -51,3 +55,29 @@ b.set_ylabel("V [V]")
 c.set_ylabel("d_hat")
 c.set_xlabel("t [s]")
 a.legend()
+
+# %% [markdown]
+# What to look for: the incremental controller's plant input is the undisturbed one shifted by
+# the disturbance, and d_hat converges to d_i within a second.
+
+# %% [markdown]
+# ## The scheduling trajectories against P
+# The scheduling table lists the range of every p = psi(x) and rho = rho(x, x*) of every run;
+# the figure shows the Duffing runs, where q^2 must stay in [0, 2].
+
+# %%
+from IPython.display import display
+
+scheduling = read_artifact(RESULTS / "tables" / "scheduling.csv").data
+display(scheduling)
+fig, ax = plt.subplots(figsize=(8, 3), constrained_layout=True)
+for scenario in ("undisturbed", "disturbed"):
+    for kind in ("standard", "incremental"):
+        frame = read_artifact(RESULTS / "simulation" / "duffing" / scenario / f"{kind}.csv").data
+        ax.plot(frame["t"], frame["p"], label=f"{kind}, {scenario}: p")
+        if frame["rho"].notna().any():
+            ax.plot(frame["t"], frame["rho"], ls=":", label=f"{kind}, {scenario}: rho")
+ax.axhspan(0, 2, color="0.9", zorder=0)
+ax.set_xlabel("t [s]")
+ax.set_ylabel("q^2 (P shaded)")
+ax.legend(fontsize=7, ncol=2)

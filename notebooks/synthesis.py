@@ -1,7 +1,7 @@
 # ---
 # jupyter:
 #   jupytext:
-#     formats: ipynb,py:percent
+#     formats: py:percent
 #     text_representation:
 #       extension: .py
 #       format_name: percent
@@ -27,7 +27,9 @@ import numpy as np
 from inclpv.artifacts import read_artifact
 from inclpv.stages import load_controller
 
-RESULTS = Path("results") if Path("results").exists() else Path("..") / "results"
+# the repository root: the working directory, or its parent when the kernel starts in notebooks/
+ROOT = Path.cwd() if (Path.cwd() / "results").exists() else Path.cwd().parent
+RESULTS = ROOT / "results"
 
 # %% [markdown]
 # ## The gain table

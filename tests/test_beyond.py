@@ -106,17 +106,25 @@ def beyond(pipeline):
 def test_incremental_gain_table(beyond):
     table = read_artifact(beyond / "results" / "tables" / "incremental_gain.csv", stage="tables").data
     assert set(zip(table["system"], table["kind"])) == {(s, k) for s in ("duffing", "disk")
-                                                       for k in ("standard", "incremental")}
+                                                       for k in ("standard", "incremental", "velocity")}
     for row in table.itertuples():
         pairs = read_artifact(beyond / "results" / "incremental_gain" / row.system / f"{row.kind}.csv",
                               stage="incremental_gain").data
-        assert row.pairs_tried == len(pairs) and 5 <= len(pairs) <= 5 + 2 * 4
+        searches = 3 if row.kind == "incremental" else 2  # the incremental loop's third: relative to chi*
+        assert row.pairs_tried == len(pairs) and 5 <= len(pairs) <= 5 + searches * 4
         valid = pairs[pairs["valid"]]
         assert row.max_ratio == pytest.approx(valid["ratio"].max())
         assert (valid["ratio"] > 0).all()
     inc = table[table["kind"] == "incremental"]
     # against chi* (w = w*), the incremental controller's ratio stays below its certified gamma (Theorem 7)
     assert (inc["max_steady_state_ratio"].fillna(0) <= inc["gamma_certified"]).all()
+    # the search relative to chi* reaches 90 % of the frozen gain at psi(x*) and stays below gamma (issue 12)
+    assert (inc["max_chi_star_ratio"] >= 0.9 * inc["frozen_gain_at_chi_star"]).all()
+    assert (inc["max_chi_star_ratio"] <= inc["gamma_certified"]).all()
+    # the velocity loop's linearization at every rest point of the grid stays below the certified gamma
+    vel = table[table["kind"] == "velocity"]
+    assert (vel["max_local_gain"] <= vel["gamma_certified"]).all()
+    np.testing.assert_allclose(vel["gamma_certified"].to_numpy(), inc["gamma_certified"].to_numpy())
     duffing_std = table[(table["system"] == "duffing") & (table["kind"] == "standard")].iloc[0]
     # the standard controller's L2 bound does not bound its incremental gain
     assert duffing_std["max_local_gain"] > duffing_std["gamma_certified"]
@@ -126,7 +134,7 @@ def test_incremental_gain_table(beyond):
 
 def test_sweep_table_and_onsets(beyond):
     table = read_artifact(beyond / "results" / "tables" / "sweep.csv", stage="tables").data
-    assert len(table) == 3 * 2 * 2
+    assert len(table) == 3 * 2 * 3  # three disturbance factors, two systems, three controllers
     base = {"duffing": -32 / 3, "disk": 100.0}
     np.testing.assert_allclose(table["disturbance"], table["disturbance_factor"] * table["system"].map(base))
     summary = read_artifact(beyond / "results" / "tables" / "sweep_summary.csv", stage="tables").data

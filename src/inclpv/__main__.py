@@ -65,7 +65,7 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("incremental-gain", help="empirical incremental gain of one closed loop")
     p.add_argument("--system", required=True)
-    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--kind", required=True, choices=("standard", "incremental", "velocity"))
     p.add_argument("--synthesis", required=True)
     p.add_argument("--certificate", required=True)
     p.add_argument("--output", required=True)
@@ -76,7 +76,7 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("sweep", help="one chunk of the disturbance/reference sweep")
     p.add_argument("--system", required=True)
-    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
+    p.add_argument("--kind", required=True, choices=("standard", "incremental", "velocity"))
     p.add_argument("--chunk", required=True, type=int)
     p.add_argument("--synthesis", required=True)
     p.add_argument("--observer")
@@ -97,6 +97,10 @@ def main(argv=None) -> int:
     p.add_argument("--options", default="{}", help="plotting options as JSON (config.yaml figures:)")
     p.add_argument("--output", required=True, help="the PDF to write; the PNG is written beside it")
 
+    p = sub.add_parser("notebook", help="execute a notebook on the results: NAME.ipynb and NAME.html")
+    p.add_argument("--source", required=True, help="a jupytext notebook of notebooks/")
+    p.add_argument("--output", required=True, help="the executed .ipynb (the .html is written beside it)")
+
     p = sub.add_parser("table-one", help="Table I of the paper (disk parameters) from a system file")
     p.add_argument("--system-file", required=True)
     p.add_argument("--output", required=True)
@@ -105,6 +109,7 @@ def main(argv=None) -> int:
     p.add_argument("--gamma", required=True)
     p.add_argument("--metrics", required=True)
     p.add_argument("--scheduling", required=True)
+    p.add_argument("--velocity-metrics", help="the velocity target's metrics table, when it exists")
     p.add_argument("--output", required=True)
     p.add_argument("figures", nargs="*")
 
@@ -143,13 +148,19 @@ def _run(args) -> int:
         else:
             figures.frozen_gain_figure_stage(args.results, args.system, options, args.output)
         return 0
+    if args.stage == "notebook":  # no stage imports: the kernel imports what the notebook needs
+        from .notebooks import execute_notebook
+
+        execute_notebook(args.source, args.output)
+        return 0
     if args.stage in ("table-one", "replication"):
         from . import report
 
         if args.stage == "table-one":
             report.table_one_stage(args.system_file, args.output)
         else:
-            report.replication_stage(args.gamma, args.metrics, args.scheduling, args.figures, args.output)
+            report.replication_stage(args.gamma, args.metrics, args.scheduling, args.figures, args.output,
+                                     args.velocity_metrics)
         return 0
     from . import stages
 

@@ -216,7 +216,8 @@ def incremental_gain_figure(summary, pairs: dict, options: dict):
                              squeeze=False)
     rng = np.random.default_rng(0)  # jitter only; fixed for identical files
     for ax, system in zip(axes[0], systems):
-        for x, kind in enumerate(("standard", "incremental")):
+        kinds = [k for k in VELOCITY_KINDS if ((summary["system"] == system) & (summary["kind"] == k)).any()]
+        for x, kind in enumerate(kinds):
             row = summary[(summary["system"] == system) & (summary["kind"] == kind)]
             if not len(row):
                 continue
@@ -231,14 +232,17 @@ def incremental_gain_figure(summary, pairs: dict, options: dict):
             ax.hlines(row["gamma"], x - 0.4, x + 0.4, color=COLORS[kind], lw=1.0, ls="--")
             if np.isfinite(row["max_local_gain"]):
                 ax.plot(x, row["max_local_gain"], marker="*", ms=10, color="black", ls="none")
-        ax.set_xticks([0, 1], ["standard", "incremental"])
-        ax.set_xlim(-0.6, 1.6)
+            if np.isfinite(row.get("frozen_gain_at_chi_star", np.nan)):
+                ax.plot(x, row["frozen_gain_at_chi_star"], marker="D", ms=5, mfc="none", color="black", ls="none")
+        ax.set_xticks(range(len(kinds)), kinds)
+        ax.set_xlim(-0.6, len(kinds) - 0.4)
         ax.set_title(system, fontsize=options.get("font_size", 9))
     axes[0][0].set_ylabel("||z - z~||_2 / ||w - w~||_2")
     handles, labels = axes[0][0].get_legend_handles_labels()
     handles += [plt.Line2D([], [], color="gray", lw=1.6), plt.Line2D([], [], color="gray", lw=1.0, ls="--"),
-                plt.Line2D([], [], color="black", marker="*", ls="none")]
-    labels += ["gamma certified", "gamma delivered", "max gain of the linearized loop"]
+                plt.Line2D([], [], color="black", marker="*", ls="none"),
+                plt.Line2D([], [], color="black", marker="D", mfc="none", ls="none")]
+    labels += ["gamma certified", "gamma delivered", "max gain of the linearized loop", "frozen gain at psi(x*)"]
     fig.legend(handles, labels, loc="outside lower center", ncol=4, frameon=False,
                fontsize=options.get("font_size", 9) - 1)
     return fig
@@ -256,7 +260,7 @@ def sweep_figure(table, options: dict):
     for ax, system in zip(axes[:, 0], systems):
         data = table[table["system"] == system]
         factors = sorted(data["reference_factor"].unique())
-        for kind in ("standard", "incremental"):
+        for kind in [k for k in VELOCITY_KINDS if (data["kind"] == k).any()]:
             for k, factor in enumerate(factors):
                 group = data[(data["kind"] == kind) & (data["reference_factor"] == factor)].sort_values("disturbance")
                 p2p = np.maximum(group["max_segment_end_error"].to_numpy(float), 1e-12)

@@ -476,13 +476,30 @@ def operating_grid(loop: GeneralizedLoop, excitation, points) -> list[tuple[floa
     return [(float(r), float(d)) for r in levels for d in disturbances]
 
 
-def measure_incremental_gain(loop: GeneralizedLoop, excitation, settings):
+def frozen_peak(plant, lpv, p) -> dict:
+    """The frozen closed loop ``F_l(P(p), K(p))`` at p: its H-infinity norm, the peak
+    frequency and the worst input direction in w = (r, d_i) (right singular vector)."""
+    import control as ct
+
+    from .analysis import closed_loop
+
+    cl = closed_loop(plant, lpv, np.asarray(p, float))
+    gain, omega = ct.linfnorm(cl, tol=1e-8)
+    omega = float(omega)
+    G = np.asarray(cl(1j * omega)).reshape(cl.noutputs, cl.ninputs)
+    return {"gain": float(gain), "omega": omega, "direction": np.linalg.svd(G)[2][0].conj()}
+
+
+def measure_incremental_gain(loop: GeneralizedLoop, excitation, settings, chi_star_peak: dict | None = None):
     """The whole measurement for one loop (rows of a table, linearized gains, summary).
 
     1. the linearized loop's H-infinity norm at rest points on a grid of (r, d_i);
     2. ``settings.pairs`` random pairs from rest at ``w*`` (:func:`random_pairs`);
     3. two Nelder-Mead searches (:func:`worst_case_search`): from the best random pair,
-       and from a small sinusoid in the worst direction at the worst rest point.
+       and from a small sinusoid in the worst direction at the worst rest point;
+    4. with ``chi_star_peak`` (:func:`frozen_peak` at psi(x*)), a third one relative to chi*
+       (family ``search_chi_star``): w = w*, w~ = w* plus a small sinusoid at that peak in
+       its worst direction (Theorem 7's bound, which the frozen gain at psi(x*) approaches).
     """
     r_lo, r_hi = excitation.reference
     d_lo, d_hi = excitation.disturbance
@@ -517,6 +534,11 @@ def measure_incremental_gain(loop: GeneralizedLoop, excitation, settings):
         worst = max(candidates, key=lambda g: g["gain"])
         x0, w, delta = _local_start(worst, r_half, d_half, settings.search_amplitude)
         worst_case_search(lambda a, b: evaluate("search_local", x0, a, b, (worst["r"], worst["d"])), w, delta,
+                          r_half, d_half, excitation.bandwidth, settings.search_evaluations)
+    if chi_star_peak is not None and settings.search_evaluations:
+        start = chi_star_peak | {"r": r_star, "d": 0.0, "state": x_rest}
+        x0, w, delta = _local_start(start, r_half, d_half, settings.search_amplitude)
+        worst_case_search(lambda a, b: evaluate("search_chi_star", x0, a, b, (r_star, 0.0)), w, delta,
                           r_half, d_half, excitation.bandwidth, settings.search_evaluations)
     return rows, [{k: v for k, v in g.items() if k not in ("state", "direction")} for g in local]
 

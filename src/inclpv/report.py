@@ -31,6 +31,20 @@ def _first_output(metrics, system: str) -> str:
     return metrics.loc[metrics["system"] == system, "output"].iloc[0]
 
 
+def _velocity_section(table) -> list[str]:
+    """Beyond the paper: each run's overshoot, settling time and end-of-segment error for
+    the three controllers (results/tables/velocity_metrics.csv, `snakemake velocity`)."""
+    lines = ["", "## Beyond the paper: the velocity-form controller", "",
+             "From `results/tables/velocity_metrics.csv` (`snakemake --cores 2 velocity`): no observer, no "
+             "steady-state generator, scheduled on p = ψ(x).", "",
+             "| system | scenario | kind | status | overshoot % | settling s | largest end-of-segment error |",
+             "|---|---|---|---|---|---|---|"]
+    for r in table.itertuples():
+        lines.append(f"| {r.system} | {r.scenario} | {r.kind} | {r.status} | {_fmt(r.overshoot_pct)} | "
+                     f"{_fmt(r.settling_time)} | {_fmt(r.max_segment_end_error)} |")
+    return lines
+
+
 def _fmt(value, digits=3) -> str:
     if value is None or (isinstance(value, float) and value != value):
         return "–"
@@ -38,9 +52,10 @@ def _fmt(value, digits=3) -> str:
 
 
 def replication_stage(gamma: str | Path, metrics: str | Path, scheduling: str | Path, figures,
-                      output: str | Path) -> None:
+                      output: str | Path, velocity_metrics: str | Path | None = None) -> None:
     """The generated replication summary: gains, the paper's claims with their numbers,
-    the runs that did not complete, the figures."""
+    the runs that did not complete, the figures; with ``velocity_metrics`` (the velocity
+    target's table, when it exists) the velocity-form controller's runs beside the others."""
     g = read_artifact(gamma, stage="tables").data
     m = read_artifact(metrics, stage="tables").data
     ranges = read_artifact(scheduling, stage="tables").data
@@ -100,6 +115,8 @@ def replication_stage(gamma: str | Path, metrics: str | Path, scheduling: str | 
                   "(no tracking metrics; the figures mark where it ended)" for r in stopped.itertuples()]
     else:
         lines.append("None: every run reached its horizon.")
+    if velocity_metrics is not None:
+        lines += _velocity_section(read_artifact(velocity_metrics, stage="tables").data)
     lines += ["", "## Figures", ""]
     for path in figures:
         parts = Path(path).parts

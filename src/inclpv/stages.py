@@ -393,22 +393,27 @@ def incremental_gain_stage(config_path: str | Path, system: str, kind: str, synt
     import pandas as pd
 
     from .config import ConfigError
-    from .incremental_gain import build_generalized_loop, measure_incremental_gain
+    from .incremental_gain import build_generalized_loop, frozen_peak, measure_incremental_gain
 
     settings, spec = _system(config_path, system)
     if spec.incremental_gain is None:
         raise ConfigError(f"{spec.path}: no incremental_gain section (horizon, reference, disturbance, bandwidth)")
-    lpv, _, meta = load_controller(synthesis)
+    lpv, plant, meta = load_controller(synthesis)
+    if plant.kind != ("incremental" if kind == "velocity" else kind):
+        raise StageError(f"the {kind} loop's gain needs the {kind if kind != 'velocity' else 'incremental'} "
+                         f"synthesis, not {synthesis}")
     certified = read_artifact(certificate, stage="certificate").meta["info"]["gamma_certified"]
     loop = build_generalized_loop(spec, kind, lpv, spec.incremental_gain.operating_point,
-                                  settings.embedding.quadrature_nodes)
-    rows, local = measure_incremental_gain(loop, spec.incremental_gain, settings.incremental_gain)
+                                  settings.embedding.quadrature_nodes, velocity=settings.velocity)
+    peak = frozen_peak(plant, lpv, loop.psi(loop.x_star[None])[0])  # the frozen loop at psi(x*)
+    rows, local = measure_incremental_gain(loop, spec.incremental_gain, settings.incremental_gain,
+                                           chi_star_peak=peak if kind == "incremental" else None)
     table = pd.DataFrame(rows)
     valid = table[table["valid"]]
     worst = valid.loc[valid["ratio"].idxmax()] if len(valid) else None
     gamma = meta["info"]["gamma"]
     inside = [g for g in local if g["inside"]]
-    peak = max(inside, key=lambda g: g["gain"]) if inside else None
+    local_peak = max(inside, key=lambda g: g["gain"]) if inside else None
     info = {"system": system, "kind": kind, "gamma": gamma, "gamma_certified": certified,
             "operating_point": spec.incremental_gain.operating_point,
             "pairs_tried": len(table), "pairs_valid": len(valid),
@@ -419,8 +424,9 @@ def incremental_gain_stage(config_path: str | Path, system: str, kind: str, synt
             "worst_pair": {k: (worst[k] if isinstance(worst[k], str) else float(worst[k]))
                            for k in ("r0", "d0", "w", "w_tilde")} if worst is not None else None,
             "exceeds_gamma_certified": bool(worst is not None and worst["ratio"] > certified),
-            "max_local_gain": peak["gain"] if peak else None,
-            "local_gain_at": {k: peak[k] for k in ("r", "d", "omega")} if peak else None,
+            "max_local_gain": local_peak["gain"] if local_peak else None,
+            "local_gain_at": {k: local_peak[k] for k in ("r", "d", "omega")} if local_peak else None,
+            "frozen_gain_at_chi_star": peak["gain"], "frozen_peak_omega_at_chi_star": peak["omega"],
             "local_gains": local,
             "seconds": float(table["seconds"].sum())}
     config = {"system": spec.raw, "incremental_gain": settings.raw["incremental_gain"],
@@ -446,6 +452,8 @@ def incremental_gain_table_stage(inputs, output: str | Path) -> None:
             "pairs_left_region": info["pairs_left_region"],
             "max_random_ratio": max((v for k, v in by_family.items() if not k.startswith("search")), default=None),
             "max_steady_state_ratio": by_family.get("steady_state"),
+            "max_chi_star_ratio": by_family.get("search_chi_star"),
+            "frozen_gain_at_chi_star": info["frozen_gain_at_chi_star"],
             "max_local_gain": info["max_local_gain"],
             "local_gain_r": (info["local_gain_at"] or {}).get("r"), "local_gain_d": (info["local_gain_at"] or {}).get("d"),
             "local_gain_omega": (info["local_gain_at"] or {}).get("omega"),
@@ -470,20 +478,23 @@ def sweep_stage(config_path: str | Path, system: str, kind: str, chunk: int, syn
 
     settings, spec = _system(config_path, system)
     check_sweep(settings.sweep, {system: spec}, only=system)
-    lpv, _, _ = load_controller(synthesis)
+    lpv, plant, _ = load_controller(synthesis)
+    if kind == "velocity":
+        velocity_conditions_of(settings, lpv, plant)
     gain = read_artifact(observer, stage="observer").data["L"] if kind == "incremental" else None
     base = spec.scenarios[settings.sweep.scenario]
-    ranges = _ranges(spec, kind)
+    ranges = _ranges(spec, "incremental" if kind == "velocity" else kind)
     rows = []
     for point in settings.sweep.chunk(chunk):
         scenario = scaled_scenario(base, point[1], point[2])
         loop = build_closed_loop(spec, kind, lpv, scenario, gain, ideal_observer=scenario.observer == "ideal",
-                                 quadrature_nodes=settings.embedding.quadrature_nodes)
+                                 quadrature_nodes=settings.embedding.quadrature_nodes, velocity=settings.velocity)
         frame, record = simulate(loop, settings.simulation, spec)
         rows.append({"system": system, "kind": kind, **sweep_row(point, scenario, frame, ranges, settings.metrics,
                                                                  record)})
     config = {"system": spec.raw, "sweep": settings.raw["sweep"], "simulation": settings.raw["simulation"],
-              "metrics": settings.raw["metrics"], "quadrature_nodes": settings.embedding.quadrature_nodes}
+              "metrics": settings.raw["metrics"], "quadrature_nodes": settings.embedding.quadrature_nodes} | (
+        {"velocity": settings.raw["velocity"]} if kind == "velocity" else {})
     inputs = [synthesis] + ([observer] if kind == "incremental" else [])
     info = {"system": system, "kind": kind, "chunk": chunk, "scenario": settings.sweep.scenario, "points": len(rows)}
     return write_artifact(output, pd.DataFrame(rows), stage="sweep", config=config, inputs=inputs, info=info)

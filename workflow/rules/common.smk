@@ -96,9 +96,12 @@ COLLECTIONS = {"": SYSTEMS, "examples_": EXAMPLES}
 #: Beyond the paper: the velocity-form controller, realized from the incremental synthesis
 #: (workflow/rules/velocity.smk; its runs are results/simulation/{system}/{scenario}/velocity.csv).
 VELOCITY = "velocity"
+VELOCITY_METRICS = f"{RESULTS}/tables/velocity_metrics.csv"
+#: The controller kinds that the measurements beyond the paper compare (incremental gain, sweep).
+ALL_KINDS = (*KINDS, VELOCITY)
 #: The runs of each metrics table: the collections', and the velocity target's (all three kinds).
 METRICS_RUNS = {prefix: runs(systems) for prefix, systems in COLLECTIONS.items()} | {
-    "velocity_": runs(SYSTEMS, (*KINDS, VELOCITY))}
+    "velocity_": runs(SYSTEMS, ALL_KINDS)}
 
 
 def tables(name):
@@ -113,9 +116,13 @@ def table_outputs(name, in_report=True):
             "meta": f"{RESULTS}/tables/{name}.meta.json"}
 
 
+def designed(wildcards):
+    """The synthesis a controller kind is realized from (the velocity form: the incremental one)."""
+    return "incremental" if wildcards.kind == VELOCITY else wildcards.kind
+
+
 def simulation_inputs(wildcards):
-    designed = "incremental" if wildcards.kind == VELOCITY else wildcards.kind  # the velocity form's synthesis
-    inputs = {"synthesis": f"{RESULTS}/synthesis/{wildcards.system}/{designed}.npz"}
+    inputs = {"synthesis": f"{RESULTS}/synthesis/{wildcards.system}/{designed(wildcards)}.npz"}
     if wildcards.kind == "incremental":
         inputs["observer"] = f"{RESULTS}/synthesis/{wildcards.system}/observer.npz"
     return inputs
@@ -158,6 +165,15 @@ def run_figures(systems):
             for scenario in ALL_SPECS[system].scenarios for ext in ("pdf", "png")]
 
 
+# --- notebooks (workflow/rules/notebooks.smk): what each one reads
+NOTEBOOK_INPUTS = {
+    "embedding": [*embedding_artifacts(), *tables("embedding")],
+    "synthesis": [*artifacts("synthesis"), *artifacts("certificates"), *tables("gamma")],
+    "simulation": [*runs(), *tables("metrics"), *tables("scheduling")],
+    "library": system_files(SYSTEMS),  # designs and simulates with the library itself
+}
+
+
 # --- beyond the paper (workflow/rules/incremental_gain.smk, sweep.smk)
 GAIN_SYSTEMS = list(SETTINGS.incremental_gain.systems)
 
@@ -165,4 +181,4 @@ GAIN_SYSTEMS = list(SETTINGS.incremental_gain.systems)
 def sweep_chunks():
     """One CSV per sweep job: ``results/sweep/{system}/{kind}/{chunk}.csv``."""
     return [f"{RESULTS}/sweep/{system}/{kind}/{chunk}.csv"
-            for system in SETTINGS.sweep.systems for kind in KINDS for chunk in range(SETTINGS.sweep.jobs)]
+            for system in SETTINGS.sweep.systems for kind in ALL_KINDS for chunk in range(SETTINGS.sweep.jobs)]

@@ -97,6 +97,8 @@ rule replication:
         metrics=f"{RESULTS}/tables/metrics.csv",
         scheduling=f"{RESULTS}/tables/scheduling.csv",
         figures=[f for f in all_figures() + own_run_figures() if f.endswith(".png")],
+        # the velocity target's table, when a run of `snakemake velocity` left one
+        velocity=lambda wildcards: [VELOCITY_METRICS] if os.path.exists(VELOCITY_METRICS) else [],
         code=code("report.replication_stage"),
     output:
         report(f"{RESULTS}/replication.md", caption="../report/table.rst", category="Summary"),
@@ -104,6 +106,7 @@ rule replication:
         f"{RESULTS}/logs/replication.log",
     params:
         py=PY,
+        velocity=lambda wildcards, input: f"--velocity-metrics {input.velocity}" if input.velocity else "",
     shell:
         '"{params.py}" -m inclpv replication --gamma {input.gamma} --metrics {input.metrics} --scheduling {input.scheduling} --output {output} '
-        "{input.figures} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+        "{params.velocity} {input.figures} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"

@@ -1,23 +1,26 @@
-# Beyond the paper: the empirical incremental L2-gain of every closed loop against its
-# gamma (inclpv.incremental_gain). Not part of `rule all`: `snakemake --cores 2 incremental_gain`.
+# Beyond the paper: the empirical incremental L2-gain of every closed loop (the standard,
+# the incremental and the velocity-form controller) against its gamma
+# (inclpv.incremental_gain). Not part of `rule all`: `snakemake --cores 2 incremental_gain`.
 
 
 rule incremental_gain_pairs:
     input:
-        synthesis=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
-        certificate=f"{RESULTS}/certificates/{{system}}/{{kind}}.npz",
+        synthesis=lambda wildcards: f"{RESULTS}/synthesis/{wildcards.system}/{designed(wildcards)}.npz",
+        certificate=lambda wildcards: f"{RESULTS}/certificates/{wildcards.system}/{designed(wildcards)}.npz",
         config=system_config,
         code=code("stages.incremental_gain_stage"),
     output:
         data=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv",
         meta=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.meta.json",
+    wildcard_constraints:
+        kind="|".join(ALL_KINDS),
     log:
         f"{RESULTS}/logs/incremental_gain/{{system}}/{{kind}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/incremental_gain/{{system}}/{{kind}}.tsv"
     params:
         py=PY,
-        settings=settings("incremental_gain", "embedding"),
+        settings=settings("incremental_gain", "embedding", "velocity"),
     shell:
         '"{params.py}" -m inclpv incremental-gain --system {wildcards.system} --kind {wildcards.kind} '
         "--synthesis {input.synthesis} --certificate {input.certificate} --output {output.data} "
@@ -26,7 +29,7 @@ rule incremental_gain_pairs:
 
 rule incremental_gain_table:
     input:
-        pairs=expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=KINDS),
+        pairs=expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=ALL_KINDS),
         code=code("stages.incremental_gain_table_stage"),
     output:
         **table_outputs("incremental_gain"),
@@ -42,7 +45,7 @@ rule incremental_gain_table:
 rule incremental_gain_figure:
     input:
         f"{RESULTS}/tables/incremental_gain.csv",
-        expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=KINDS),
+        expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=ALL_KINDS),
         code=code("figures.incremental_gain_figure_stage"),
     output:
         **figure_files("incremental_gain", "incremental_gain", "Beyond the paper"),

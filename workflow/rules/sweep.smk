@@ -13,6 +13,7 @@ rule sweep_chunk:
         meta=f"{RESULTS}/sweep/{{system}}/{{kind}}/{{chunk}}.meta.json",
     wildcard_constraints:
         chunk=r"\d+",
+        kind="|".join(ALL_KINDS),
     log:
         f"{RESULTS}/logs/sweep/{{system}}/{{kind}}/{{chunk}}.log",
     benchmark:
@@ -20,7 +21,8 @@ rule sweep_chunk:
     params:
         py=PY,
         observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
-        settings=settings("sweep", "simulation", "metrics", "embedding"),
+        settings=lambda wildcards: settings("sweep", "simulation", "metrics", "embedding",
+                                            *(("velocity", "analysis") if wildcards.kind == VELOCITY else ())),
     shell:
         '"{params.py}" -m inclpv sweep --system {wildcards.system} --kind {wildcards.kind} --chunk {wildcards.chunk} '
         "--synthesis {input.synthesis} {params.observer} --output {output.data} "
