@@ -6,18 +6,27 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.inclpv-installed
 CORES  ?= 2
 
-.PHONY: replicate test test-cluster mutation regression docs env lock clean
+.PHONY: replicate test test-cluster test-browser lab mutation regression docs env lock clean
 
 replicate: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -m "not cluster"
+	$(BIN)/python -m pytest -m "not cluster and not browser"
 
 # The sweep through workflow/profiles/slurm on a single-node SLURM cluster that the test
 # installs (Debian's slurm-wlm, munge) and starts on this machine; needs root and apt.
 test-cluster: $(STAMP)
 	$(BIN)/python -m pytest -m cluster -s
+
+# JupyterLab on 127.0.0.1 in the repository root; notebooks/*.py open as notebooks (jupytext).
+lab: $(STAMP)
+	workflow/jupyter/lab.sh
+
+# JupyterLab driven by headless Chromium (Debian's chromium, installed by the test when missing;
+# root and apt needed): opens and runs a notebook, checks its outputs, saves a screenshot.
+test-browser: $(STAMP)
+	$(BIN)/python -m pytest -m browser -s
 
 # Apply each named defect of tests/mutation.py to a copy and run the fast tests: none may survive.
 mutation: $(STAMP)

@@ -5,7 +5,6 @@ py:percent notebook in a real headless Chromium that runs it and shows its outpu
 
 from __future__ import annotations
 
-import json
 import os
 import secrets
 import shutil
@@ -35,7 +34,7 @@ def inspected(pipeline, tmp_path_factory):
 def test_the_notebooks_target_writes_executed_notebooks(inspected):
     import nbformat
 
-    snakemake(inspected, "--cores", "2", "--quiet", "notebooks")
+    snakemake(inspected, "notebooks", "--cores", "2", "--quiet")
     for name in NOTEBOOKS:
         notebook = nbformat.read(inspected / "results" / "notebooks" / f"{name}.ipynb", as_version=4)
         code = [cell for cell in notebook.cells if cell.cell_type == "code"]
@@ -55,7 +54,7 @@ def test_a_failing_cell_fails_its_rule_with_one_message(inspected, tmp_path):
     shutil.copytree(inspected, broken, symlinks=True)
     path = broken / "notebooks" / "synthesis.py"
     path.write_text(path.read_text() + '\n# %%\nmissing = read_artifact(RESULTS / "tables" / "nothing.csv")\n')
-    run = snakemake(broken, "--cores", "1", "--quiet", "notebooks", check=False)
+    run = snakemake(broken, "notebooks", "--cores", "1", "--quiet", check=False)
     assert run.returncode != 0
     assert "synthesis.py: cell 6 (missing = read_artifact" in run.stderr
     assert not (broken / "results" / "notebooks" / "synthesis.ipynb").exists()
@@ -63,6 +62,26 @@ def test_a_failing_cell_fails_its_rule_with_one_message(inspected, tmp_path):
 
 
 # --------------------------------------------------------------------------- a real browser
+
+#: True in the page once every code cell of the open notebook shows an execution count.
+ALL_CELLS_RAN = ("() => { const prompts = [...document.querySelectorAll('.jp-NotebookPanel .jp-CodeCell "
+                 ".jp-InputPrompt')]; return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent)); }")
+
+
+def _run_all_cells(page, attempts: int = 3) -> None:
+    """Run > Run All Cells, again if the kernel was not ready to take it (the first click
+    can land while it is still connecting), until every code cell has run."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    for _ in range(attempts):
+        page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
+        page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
+        try:
+            page.wait_for_function(ALL_CELLS_RAN, timeout=90_000)
+            return
+        except PlaywrightTimeout:
+            continue
+    raise AssertionError(f"the notebook's cells did not all run after {attempts} tries")
 
 
 def _free_port() -> int:
@@ -116,16 +135,11 @@ def test_jupyterlab_runs_a_notebook_in_a_real_browser(inspected, chromium, tmp_p
             page.goto(f"http://127.0.0.1:{port}/lab/tree/notebooks/simulation.py?token={token}")
             page.wait_for_selector(".jp-NotebookPanel .jp-Cell", timeout=90_000)  # opened as a notebook
             page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=90_000)
-            page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
-            page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
-            code_cells = page.locator(".jp-NotebookPanel .jp-CodeCell")
-            page.wait_for_function(
-                "n => { const prompts = [...document.querySelectorAll('.jp-NotebookPanel .jp-CodeCell "
-                ".jp-InputPrompt')]; return prompts.length === n && prompts.every(p => /\\[\\d+\\]/.test(p.textContent)); }",
-                arg=code_cells.count(), timeout=180_000)
+            _run_all_cells(page)
             images = page.locator(".jp-NotebookPanel .jp-OutputArea-output img").count()
             tables = page.locator(".jp-NotebookPanel .jp-OutputArea-output table").count()
             errors = page.locator(".jp-NotebookPanel .jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']").count()
+            errors += page.locator(".jp-NotebookPanel .jp-OutputArea-output", has_text="Traceback").count()
             page.screenshot(path=str(tmp_path / "simulation.png"), full_page=True)
             browser.close()
     finally:

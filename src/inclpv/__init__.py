@@ -45,6 +45,7 @@ _EXPORTS = {
     "LoopInputs": "simulation",
     "plant_iosystem": "iosystems", "controller_iosystem": "iosystems",
     "run_metrics": "metrics",
+    "execute_notebook": "notebooks",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

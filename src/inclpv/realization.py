@@ -319,7 +319,7 @@ class VelocityController:
     >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
     >>> K = VelocityController(lpv, model.scheduling, *integral_filter(spec.weights["M"]))
     >>> K.blocks(plant), K.m0.tolist(), round(float(K.m1[0]), 4)
-    ({'k': 5, 'v': 1, 'm': 0}, [1.0], 6.2832)
+    ({'k': 5, 'v': 1, 'm': 0, 's': 0}, [1.0], 6.2832)
     """
 
     lpv: LPVController

@@ -10,4 +10,6 @@ bin="${INCLPV_BIN:-$root/.venv/bin}"
 settings="$("$bin/python" -c 'import sys; print(sys.prefix)')/share/jupyter/lab/settings"
 mkdir -p "$settings"
 cp "$root/workflow/jupyter/overrides.json" "$settings/overrides.json"
-exec "$bin/jupyter" lab --ip=127.0.0.1 --no-browser --ServerApp.root_dir="$root" "$@"
+root_flag=()
+[ "$(id -u)" = 0 ] && root_flag=(--allow-root)  # as root (CI, containers) Jupyter asks for it explicitly
+exec "$bin/jupyter" lab --ip=127.0.0.1 --no-browser --ServerApp.root_dir="$root" "${root_flag[@]}" "$@"
