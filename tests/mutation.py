@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The tests that need no pipeline run (each well under a minute).
 FAST_TESTS = ["tests/test_closed_loop.py", "tests/test_metrics.py", "tests/test_expressions.py", "tests/test_plant.py",
               "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py", "tests/test_artifacts.py",
-              "tests/test_synthesis.py"]
+              "tests/test_synthesis.py", "tests/test_velocity.py"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,12 @@ class Defect:
 
 
 DEFECTS = [
+    Defect("velocity_dropped_AkBk_term", "src/inclpv/realization.py",
+           "dzeta = Ak @ (z[\"k\"] + Bk_e0) + Bk @ e1", "dzeta = Ak @ z[\"k\"] + Bk @ e1",
+           "the velocity form's zeta equation without A_k B_k m0 e (its linearization is no longer K M)"),
+    Defect("velocity_anti_windup_sign", "src/inclpv/realization.py",
+           "self.anti_windup_gain * (saturate(v) - v)", "self.anti_windup_gain * (v - saturate(v))",
+           "back-calculation with the wrong sign (it winds up instead)"),
     Defect("rho_to_psi_in_loop", "src/inclpv/realization.py", "rho = self.rho(x, x_star)",
            "rho = self.rho.psi_values(x)", "the incremental controller scheduled on psi(x), not rho(x, x*)"),
     Defect("settling_band_20_percent", "src/inclpv/metrics.py",
