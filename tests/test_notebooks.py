@@ -54,9 +54,13 @@ def test_a_failing_cell_fails_its_rule_with_one_message(inspected, tmp_path):
     shutil.copytree(inspected, broken, symlinks=True)
     path = broken / "notebooks" / "synthesis.py"
     path.write_text(path.read_text() + '\n# %%\nmissing = read_artifact(RESULTS / "tables" / "nothing.csv")\n')
+    import jupytext
+
+    cell = sum(c.cell_type == "code" for c in jupytext.read(path).cells)  # the new last code cell
     run = snakemake(broken, "notebooks", "--cores", "1", "--quiet", check=False)
     assert run.returncode != 0
-    assert "synthesis.py: cell 6 (missing = read_artifact" in run.stderr
+    assert f"synthesis.py: cell {cell} (missing = read_artifact" in run.stderr
+    assert "raised ArtifactError" in run.stderr and "nothing.csv: artifact missing" in run.stderr
     assert not (broken / "results" / "notebooks" / "synthesis.ipynb").exists()
     assert not (broken / "results" / "notebooks" / "synthesis.html").exists()
 
