@@ -71,10 +71,10 @@ def test_sweep_on_slurm_equals_local_run(cluster, tmp_path, monkeypatch):
     slurm_seconds = time.perf_counter() - started
     log = run.stdout + run.stderr
     jobs = log.count("has been submitted with SLURM jobid")
-    assert jobs >= 4, f"expected the 4 sweep chunks as SLURM jobs, saw {jobs}:\n{run.stderr[-3000:]}"
+    assert jobs >= 6, f"expected the 6 sweep chunks as SLURM jobs, saw {jobs}:\n{run.stderr[-3000:]}"
     a = read_artifact(local / "results" / "tables" / "sweep.csv", stage="tables").data
     b = read_artifact(remote / "results" / "tables" / "sweep.csv", stage="tables").data
-    assert len(a) == len(b) == 8
+    assert len(a) == len(b) == 4 * 3  # 4 points, three controller kinds
     numeric = [c for c in a.columns if c != "wall_seconds" and pd.api.types.is_numeric_dtype(a[c])]
     np.testing.assert_allclose(b[numeric].to_numpy(float), a[numeric].to_numpy(float), rtol=1e-9, atol=1e-12)
     assert (a.drop(columns=numeric + ["wall_seconds"]) == b.drop(columns=numeric + ["wall_seconds"])).all().all()

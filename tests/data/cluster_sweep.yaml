@@ -1,5 +1,5 @@
 # The sweep of the SLURM integration test (make test-cluster): Duffing only, 4 points in
-# 2 jobs per controller kind.
+# 2 jobs per controller kind (standard, incremental, velocity).
 sweep:
   systems: [duffing]
   scenario: disturbed
