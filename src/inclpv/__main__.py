@@ -10,6 +10,8 @@ import argparse
 import os
 import sys
 
+from .signals import CONTROLLER_KINDS
+
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m inclpv", description=__doc__.splitlines()[0])
@@ -49,7 +51,7 @@ def main(argv=None) -> int:
     p = sub.add_parser("simulation", help="one closed-loop run of a scenario")
     p.add_argument("--system", required=True)
     p.add_argument("--scenario", required=True)
-    p.add_argument("--kind", required=True, choices=("standard", "incremental", "velocity"))
+    p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS)
     p.add_argument("--synthesis", required=True)
     p.add_argument("--observer")
     p.add_argument("--output", required=True)
@@ -65,7 +67,7 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("incremental-gain", help="empirical incremental gain of one closed loop")
     p.add_argument("--system", required=True)
-    p.add_argument("--kind", required=True, choices=("standard", "incremental", "velocity"))
+    p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS)
     p.add_argument("--synthesis", required=True)
     p.add_argument("--certificate", required=True)
     p.add_argument("--output", required=True)
@@ -76,7 +78,7 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("sweep", help="one chunk of the disturbance/reference sweep")
     p.add_argument("--system", required=True)
-    p.add_argument("--kind", required=True, choices=("standard", "incremental", "velocity"))
+    p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS)
     p.add_argument("--chunk", required=True, type=int)
     p.add_argument("--synthesis", required=True)
     p.add_argument("--observer")

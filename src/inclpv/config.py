@@ -21,6 +21,7 @@ import yaml
 
 from .artifacts import config_hash  # noqa: F401 - re-exported
 from .errors import InclpvError
+from .signals import KINDS  # noqa: F401 - the controller kinds the config describes
 from .expressions import ExpressionError, parse_expression, parse_transfer_function
 
 __all__ = [
@@ -46,8 +47,6 @@ __all__ = [
     "SCHEMA_DIR",
 ]
 
-#: Controller kinds: the standard LPV controller (primal embedding) and the incremental one.
-KINDS = ("standard", "incremental")
 #: The weighting filters of the generalized plant (design.md section 2).
 WEIGHTS = ("W1", "W2", "W3", "M")
 

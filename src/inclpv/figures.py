@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .artifacts import read_artifact  # noqa: E402
-from .signals import columns  # noqa: E402
+from .signals import CONTROLLER_KINDS, columns  # noqa: E402
 
 __all__ = ["PaperFigure", "PAPER_FIGURES", "COLORS", "paper_figure", "scheduling_figure", "frozen_gain_figure",
            "incremental_gain_figure", "sweep_figure", "save"]
@@ -27,7 +27,7 @@ COLORS = {"standard": (0.0, 0.447, 0.741), "incremental": (0.85, 0.325, 0.098), 
           "velocity": (0.466, 0.674, 0.188)}
 LABELS = {"standard": "standard LPV", "incremental": "incremental", "velocity": "velocity form"}
 #: The controller kinds of the velocity figures (the velocity target, beyond the paper).
-VELOCITY_KINDS = ("standard", "incremental", "velocity")
+VELOCITY_KINDS = CONTROLLER_KINDS
 
 
 @dataclass(frozen=True)

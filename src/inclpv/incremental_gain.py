@@ -30,6 +30,7 @@ from scipy.integrate import solve_ivp
 
 from .errors import InclpvError
 from .realization import IncrementalController, LTIFilter, StandardController
+from .signals import VELOCITY, designed_kind
 from .simulation import ClosedLoop
 
 __all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "measure_pair", "random_pairs",
@@ -252,11 +253,7 @@ class GeneralizedLoop:
         row = {"r": r, "d": d, "stable": stable, "inside": inside, "spectral_abscissa": float(poles.real.max())}
         if not stable:
             return row | {"gain": math.inf, "omega": math.nan, "direction": None, "state": state}
-        gain, omega = ct.linfnorm(ct.ss(A, B, C, D), tol=1e-8)
-        omega = float(omega)
-        G = C @ np.linalg.solve(1j * omega * np.eye(len(A)) - A, B) + D
-        direction = np.linalg.svd(G)[2][0].conj()  # the input direction of the largest singular value
-        return row | {"gain": float(gain), "omega": omega, "direction": direction, "state": state}
+        return row | hinf_peak(ct.ss(A, B, C, D)) | {"state": state}
 
     def region_excess(self, x_a: np.ndarray, x_b: np.ndarray, points: int = 9) -> float:
         """How far the straight paths between the plant states of two runs (rows: times)
@@ -476,18 +473,22 @@ def operating_grid(loop: GeneralizedLoop, excitation, points) -> list[tuple[floa
     return [(float(r), float(d)) for r in levels for d in disturbances]
 
 
-def frozen_peak(plant, lpv, p) -> dict:
-    """The frozen closed loop ``F_l(P(p), K(p))`` at p: its H-infinity norm, the peak
-    frequency and the worst input direction in w = (r, d_i) (right singular vector)."""
+def hinf_peak(system) -> dict:
+    """A stable python-control system's H-infinity norm, its peak frequency and the worst
+    input direction there (the right singular vector of the largest singular value)."""
     import control as ct
 
+    gain, omega = ct.linfnorm(system, tol=1e-8)
+    A, B, C, D = (np.asarray(m) for m in (system.A, system.B, system.C, system.D))
+    G = C @ np.linalg.solve(1j * float(omega) * np.eye(len(A)) - A, B) + D
+    return {"gain": float(gain), "omega": float(omega), "direction": np.linalg.svd(G)[2][0].conj()}
+
+
+def frozen_peak(plant, lpv, p) -> dict:
+    """:func:`hinf_peak` of the frozen closed loop ``F_l(P(p), K(p))`` at p, inputs w = (r, d_i)."""
     from .analysis import closed_loop
 
-    cl = closed_loop(plant, lpv, np.asarray(p, float))
-    gain, omega = ct.linfnorm(cl, tol=1e-8)
-    omega = float(omega)
-    G = np.asarray(cl(1j * omega)).reshape(cl.noutputs, cl.ninputs)
-    return {"gain": float(gain), "omega": omega, "direction": np.linalg.svd(G)[2][0].conj()}
+    return hinf_peak(closed_loop(plant, lpv, np.asarray(p, float)))
 
 
 def measure_incremental_gain(loop: GeneralizedLoop, excitation, settings, chi_star_peak: dict | None = None):
@@ -563,12 +564,12 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
     M, W1, W2 = (LTIFilter.diagonal(spec.weights[name]) for name in ("M", "W1", "W2"))
     equilibrium = steady_state_generator(spec, plant).equilibrium
     x_star, u_star = equilibrium([operating_point])
-    embedding = spec.embeddings["incremental" if kind == "velocity" else kind]
+    embedding = spec.embeddings[designed_kind(kind)]
     psi_exprs = tuple(embedding.scheduling.values())
     psi = vectorize(psi_exprs, spec.state_symbols)
     if kind == "standard":
         controller = StandardController(lpv=lpv, psi=psi, M=M)
-    elif kind == "velocity":  # scheduled on psi(x): no chi*; M alongside for z1 = W1 M e
+    elif kind == VELOCITY:  # scheduled on psi(x): no chi*; M alongside for z1 = W1 M e
         from .simulation import build_velocity_controller
 
         controller = build_velocity_controller(spec, lpv, None, velocity, log_filter=True)
@@ -579,6 +580,5 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
     region = spec.region_bounds()
     P = tuple(np.array([embedding.range[n][i] for n in embedding.names]) for i in (0, 1))
     return GeneralizedLoop(loop=loop, x_star=np.asarray(x_star, float), u_star=np.asarray(u_star, float),
-                           region=region, P=P, psi=psi, reduce=kind == "velocity",
-                           equilibrium=equilibrium if kind == "velocity" else None,
-                           extrapolate=kind == "velocity")
+                           region=region, P=P, psi=psi, reduce=kind == VELOCITY,
+                           equilibrium=equilibrium if kind == VELOCITY else None, extrapolate=kind == VELOCITY)

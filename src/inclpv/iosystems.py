@@ -20,9 +20,6 @@ from .signals import columns
 
 __all__ = ["plant_iosystem", "controller_iosystem", "IOSystemError"]
 
-#: The order of the controller's state blocks inside its python-control state vector.
-_BLOCKS = ("m", "k", "o", "s", "v")
-
 
 class IOSystemError(InclpvError, ValueError):
     """A controller cannot be expressed as a python-control system as asked."""
@@ -127,7 +124,9 @@ def controller_iosystem(controller, plant, W3, saturation=None, name: str = "K")
     W3 = np.asarray(W3, dtype=float).reshape(n_u)
     saturate = _saturation(saturation)
     sizes = controller.blocks(plant)
-    order = [b for b in _BLOCKS if sizes.get(b, 0)]
+    from .simulation import BLOCK_ORDER  # the closed loop's order of the state blocks
+
+    order = [b for b in BLOCK_ORDER if sizes.get(b, 0)]
     bounds = np.cumsum([0] + [sizes[b] for b in order])
     zero_d = np.zeros(n_u)
 

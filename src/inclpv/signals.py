@@ -1,5 +1,5 @@
-"""Names of the logged signals of a closed-loop run, and the run statuses (light: numpy
-only, shared by simulation, metrics, figures and report).
+"""Names of the logged signals of a closed-loop run, the run statuses and the controller
+kinds (light: no imports, shared by simulation, metrics, figures, report and the workflow).
 
 A signal with one channel is logged under its bare name (``y``, ``u``, ``p``); with several
 channels as ``name[k]`` (``y[0]``, ``y[1]``), as python-control names vector signals.
@@ -7,7 +7,15 @@ channels as ``name[k]`` (``y[0]``, ``y[1]``), as python-control names vector sig
 
 from __future__ import annotations
 
-__all__ = ["columns", "COMPLETED", "LEFT_REGION", "INTEGRATOR_FAILED", "STATUSES"]
+__all__ = ["columns", "COMPLETED", "LEFT_REGION", "INTEGRATOR_FAILED", "STATUSES", "KINDS", "VELOCITY",
+           "CONTROLLER_KINDS", "designed_kind"]
+
+#: Controller kinds: the standard LPV controller (primal embedding) and the incremental one.
+KINDS = ("standard", "incremental")
+#: Beyond the paper: the incremental synthesis' controller in velocity form (design.md section 10).
+VELOCITY = "velocity"
+#: Every kind of realized controller.
+CONTROLLER_KINDS = (*KINDS, VELOCITY)
 
 #: The run reached the horizon.
 COMPLETED = "completed"
@@ -16,6 +24,17 @@ LEFT_REGION = "left_region"
 #: The integrator failed (or produced non-finite states); the run stopped there.
 INTEGRATOR_FAILED = "integrator_failed"
 STATUSES = (COMPLETED, LEFT_REGION, INTEGRATOR_FAILED)
+
+
+def designed_kind(kind: str) -> str:
+    """The embedding and synthesis a controller kind is realized from.
+
+    Examples
+    --------
+    >>> designed_kind("velocity"), designed_kind("standard")
+    ('incremental', 'standard')
+    """
+    return "incremental" if kind == VELOCITY else kind
 
 
 def columns(base: str, count: int) -> list[str]:

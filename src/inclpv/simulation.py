@@ -25,7 +25,7 @@ from scipy.integrate import solve_ivp
 from .config import ScenarioSpec, SimulationSettings, SystemSpec, VelocitySettings
 from .errors import InclpvError
 from .realization import IncrementalController, Observer, StandardController
-from .signals import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, columns
+from .signals import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, VELOCITY, columns, designed_kind
 from .systems import NonlinearPlant
 
 __all__ = ["SimulationError", "SimulationSettings", "Observer", "ClosedLoop", "LoopInputs", "simulate",
@@ -396,8 +396,8 @@ def build_velocity_controller(spec: SystemSpec, lpv, scenario: ScenarioSpec | No
         jacobian_fn = vectorize(tuple(sp.Matrix(psi).jacobian(spec.state_symbols)), spec.state_symbols)
         jacobian = lambda x: np.reshape(jacobian_fn(x), (len(psi), len(spec.states)))  # noqa: E731
     prefilter = None if scenario is None or scenario.prefilter is None else LTIFilter.from_tf(*scenario.prefilter)
-    return VelocityController(lpv=lpv, psi=vectorize(psi, spec.state_symbols),
-                              **dict(zip(("m0", "m1"), integral_filter(spec.weights["M"], spec.name))),
+    m0, m1 = integral_filter(spec.weights["M"], spec.name)
+    return VelocityController(lpv=lpv, psi=vectorize(psi, spec.state_symbols), m0=m0, m1=m1,
                               anti_windup_gain=settings.anti_windup_gain, psi_jacobian=jacobian,
                               filter=LTIFilter.diagonal(spec.weights["M"]) if log_filter else None, prefilter=prefilter)
 
@@ -473,11 +473,11 @@ def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, 
                               f"the plant {plant.n_outputs} outputs and {plant.n_inputs} inputs")
     M = LTIFilter.diagonal(spec.weights["M"])
     W3 = spec.static_W3()
-    psi = tuple(spec.embeddings["incremental" if kind == "velocity" else kind].scheduling.values())
+    psi = tuple(spec.embeddings[designed_kind(kind)].scheduling.values())
     if kind == "standard":
         controller = StandardController(lpv=lpv, psi=vectorize(psi, spec.state_symbols), M=M)
         return ClosedLoop(plant=plant, controller=controller, scenario=scenario, W3=W3)
-    if kind == "velocity":
+    if kind == VELOCITY:
         return ClosedLoop(plant=plant, controller=build_velocity_controller(spec, lpv, scenario, velocity),
                           scenario=scenario, W3=W3)
     rho = PathScheduling(spec.state_symbols, psi, quadrature_nodes)

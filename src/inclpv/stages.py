@@ -11,7 +11,7 @@ import numpy as np
 from .artifacts import read_artifact, write_artifact
 from .config import KINDS, load_global_config, load_system
 from .errors import InclpvError
-from .signals import columns
+from .signals import VELOCITY, columns, designed_kind
 
 __all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant", "synthesis_stage", "load_controller",
            "certificate_stage", "observer_stage", "gamma_table_stage", "simulation_stage", "metrics_stage"]
@@ -222,9 +222,9 @@ def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: 
     if scenario not in spec.scenarios:
         raise ConfigError(f"{spec.path}: scenarios: no scenario {scenario!r} (have {sorted(spec.scenarios)})")
     lpv, plant, _ = load_controller(synthesis)
-    if kind == "velocity" and plant.kind != "incremental":
-        raise StageError(f"the velocity controller is realized from the incremental synthesis, not {synthesis}")
-    conditions = velocity_conditions_of(settings, lpv, plant) if kind == "velocity" else None
+    if plant.kind != designed_kind(kind):
+        raise StageError(f"the {kind} controller is realized from the {designed_kind(kind)} synthesis, not {synthesis}")
+    conditions = velocity_conditions_of(settings, lpv, plant) if kind == VELOCITY else None
     gain = None
     if kind == "incremental":
         if observer is None:
@@ -237,13 +237,13 @@ def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: 
     info = {"system": system, "scenario": scenario, "kind": kind, "observer": sc.observer if kind == "incremental"
             else None, "reference": [[t, list(levels)] for t, levels in sc.reference], "horizon": sc.horizon,
             "disturbance": list(sc.disturbance), "saturation": None if sc.saturation is None else list(sc.saturation),
-            "states": list(spec.states), "ranges": _ranges(spec, "incremental" if kind == "velocity" else kind),
+            "states": list(spec.states), "ranges": _ranges(spec, designed_kind(kind)),
             "velocity_conditions": conditions,
             "outputs": list(spec.output_names), "inputs": list(spec.input_names),
             "units": {"outputs": list(spec.output_units), "inputs": list(spec.input_units)}} | record
     config = {"system": spec.raw, "simulation": settings.raw["simulation"],
               "quadrature_nodes": settings.embedding.quadrature_nodes} | (
-        {"velocity": settings.raw["velocity"], "frozen_grid": settings.analysis.frozen_grid} if kind == "velocity"
+        {"velocity": settings.raw["velocity"], "frozen_grid": settings.analysis.frozen_grid} if kind == VELOCITY
         else {})
     inputs = [synthesis] + ([observer] if kind == "incremental" else [])
     return write_artifact(output, frame, stage="simulation", config=config, inputs=inputs, info=info)
@@ -267,13 +267,15 @@ def velocity_variants_stage(config_path: str | Path, syntheses, output: str | Pa
 
     import pandas as pd
 
+    from .config import VelocitySettings
     from .metrics import run_metrics
     from .simulation import build_closed_loop, simulate
 
     settings = load_global_config(config_path)
     base = settings.velocity
+    switched_gain = 0.0 if base.anti_windup_gain else VelocitySettings().anti_windup_gain  # off, or the default on
     variants = {"configured": base, "rate_terms": dataclasses.replace(base, rate_terms=not base.rate_terms),
-                "anti_windup": dataclasses.replace(base, anti_windup_gain=0.0 if base.anti_windup_gain else 10.0)}
+                "anti_windup": dataclasses.replace(base, anti_windup_gain=switched_gain)}
     rows = []
     for path in syntheses:
         lpv, plant, _ = load_controller(path)
@@ -284,7 +286,7 @@ def velocity_variants_stage(config_path: str | Path, syntheses, output: str | Pa
             for variant, velocity in variants.items():
                 if variant == "anti_windup" and sc.saturation is None:
                     continue
-                loop = build_closed_loop(spec, "velocity", lpv, sc, velocity=velocity)
+                loop = build_closed_loop(spec, VELOCITY, lpv, sc, velocity=velocity)
                 runs[variant] = frame, info = simulate(loop, settings.simulation, spec)
                 first = runs["configured"][0]
                 rows.append({"system": plant.system, "scenario": name, "variant": variant,
@@ -399,9 +401,8 @@ def incremental_gain_stage(config_path: str | Path, system: str, kind: str, synt
     if spec.incremental_gain is None:
         raise ConfigError(f"{spec.path}: no incremental_gain section (horizon, reference, disturbance, bandwidth)")
     lpv, plant, meta = load_controller(synthesis)
-    if plant.kind != ("incremental" if kind == "velocity" else kind):
-        raise StageError(f"the {kind} loop's gain needs the {kind if kind != 'velocity' else 'incremental'} "
-                         f"synthesis, not {synthesis}")
+    if plant.kind != designed_kind(kind):
+        raise StageError(f"the {kind} loop's gain needs the {designed_kind(kind)} synthesis, not {synthesis}")
     certified = read_artifact(certificate, stage="certificate").meta["info"]["gamma_certified"]
     loop = build_generalized_loop(spec, kind, lpv, spec.incremental_gain.operating_point,
                                   settings.embedding.quadrature_nodes, velocity=settings.velocity)
@@ -479,11 +480,11 @@ def sweep_stage(config_path: str | Path, system: str, kind: str, chunk: int, syn
     settings, spec = _system(config_path, system)
     check_sweep(settings.sweep, {system: spec}, only=system)
     lpv, plant, _ = load_controller(synthesis)
-    if kind == "velocity":
+    if kind == VELOCITY:
         velocity_conditions_of(settings, lpv, plant)
     gain = read_artifact(observer, stage="observer").data["L"] if kind == "incremental" else None
     base = spec.scenarios[settings.sweep.scenario]
-    ranges = _ranges(spec, "incremental" if kind == "velocity" else kind)
+    ranges = _ranges(spec, designed_kind(kind))
     rows = []
     for point in settings.sweep.chunk(chunk):
         scenario = scaled_scenario(base, point[1], point[2])
@@ -494,7 +495,7 @@ def sweep_stage(config_path: str | Path, system: str, kind: str, chunk: int, syn
                                                                  record)})
     config = {"system": spec.raw, "sweep": settings.raw["sweep"], "simulation": settings.raw["simulation"],
               "metrics": settings.raw["metrics"], "quadrature_nodes": settings.embedding.quadrature_nodes} | (
-        {"velocity": settings.raw["velocity"]} if kind == "velocity" else {})
+        {"velocity": settings.raw["velocity"]} if kind == VELOCITY else {})
     inputs = [synthesis] + ([observer] if kind == "incremental" else [])
     info = {"system": system, "kind": kind, "chunk": chunk, "scenario": settings.sweep.scenario, "points": len(rows)}
     return write_artifact(output, pd.DataFrame(rows), stage="sweep", config=config, inputs=inputs, info=info)

@@ -5,6 +5,7 @@ import sys
 from pathlib import Path
 
 from inclpv.code_dependencies import stage_sources
+from inclpv.signals import CONTROLLER_KINDS, VELOCITY, designed_kind
 from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict, load_systems
 
 PY = sys.executable
@@ -72,6 +73,12 @@ def settings(*sections):
     return {name: config[name] for name in sections}
 
 
+def kind_settings(*sections):
+    """``settings`` of a rule whose jobs run one controller kind: the velocity form's jobs also
+    read the velocity section and the analysis grid (its conditions on P)."""
+    return lambda wildcards: settings(*sections, *(("velocity", "analysis") if wildcards.kind == VELOCITY else ()))
+
+
 def artifacts(stage, systems=None):
     """One artifact per system (the paper's by default) and controller kind of a stage,
     e.g. results/synthesis/duffing/incremental.npz."""
@@ -95,13 +102,11 @@ def runs(systems=None, kinds=KINDS):
 COLLECTIONS = {"": SYSTEMS, "examples_": EXAMPLES}
 #: Beyond the paper: the velocity-form controller, realized from the incremental synthesis
 #: (workflow/rules/velocity.smk; its runs are results/simulation/{system}/{scenario}/velocity.csv).
-VELOCITY = "velocity"
 VELOCITY_METRICS = f"{RESULTS}/tables/velocity_metrics.csv"
-#: The controller kinds that the measurements beyond the paper compare (incremental gain, sweep).
-ALL_KINDS = (*KINDS, VELOCITY)
-#: The runs of each metrics table: the collections', and the velocity target's (all three kinds).
-METRICS_RUNS = {prefix: runs(systems) for prefix, systems in COLLECTIONS.items()} | {
-    "velocity_": runs(SYSTEMS, ALL_KINDS)}
+#: The systems and controller kinds of each metrics table: the collections', and the velocity
+#: target's (the paper's systems with all three kinds).
+METRICS_RUNS = {prefix: (systems, KINDS) for prefix, systems in COLLECTIONS.items()} | {
+    "velocity_": (SYSTEMS, CONTROLLER_KINDS)}
 
 
 def tables(name):
@@ -118,7 +123,7 @@ def table_outputs(name, in_report=True):
 
 def designed(wildcards):
     """The synthesis a controller kind is realized from (the velocity form: the incremental one)."""
-    return "incremental" if wildcards.kind == VELOCITY else wildcards.kind
+    return designed_kind(wildcards.kind)
 
 
 def simulation_inputs(wildcards):
@@ -181,4 +186,4 @@ GAIN_SYSTEMS = list(SETTINGS.incremental_gain.systems)
 def sweep_chunks():
     """One CSV per sweep job: ``results/sweep/{system}/{kind}/{chunk}.csv``."""
     return [f"{RESULTS}/sweep/{system}/{kind}/{chunk}.csv"
-            for system in SETTINGS.sweep.systems for kind in ALL_KINDS for chunk in range(SETTINGS.sweep.jobs)]
+            for system in SETTINGS.sweep.systems for kind in CONTROLLER_KINDS for chunk in range(SETTINGS.sweep.jobs)]

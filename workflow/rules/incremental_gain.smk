@@ -13,7 +13,7 @@ rule incremental_gain_pairs:
         data=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv",
         meta=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.meta.json",
     wildcard_constraints:
-        kind="|".join(ALL_KINDS),
+        kind="|".join(CONTROLLER_KINDS),
     log:
         f"{RESULTS}/logs/incremental_gain/{{system}}/{{kind}}.log",
     benchmark:
@@ -29,7 +29,7 @@ rule incremental_gain_pairs:
 
 rule incremental_gain_table:
     input:
-        pairs=expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=ALL_KINDS),
+        pairs=expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=CONTROLLER_KINDS),
         code=code("stages.incremental_gain_table_stage"),
     output:
         **table_outputs("incremental_gain"),
@@ -45,7 +45,7 @@ rule incremental_gain_table:
 rule incremental_gain_figure:
     input:
         f"{RESULTS}/tables/incremental_gain.csv",
-        expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=ALL_KINDS),
+        expand(f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv", system=GAIN_SYSTEMS, kind=CONTROLLER_KINDS),
         code=code("figures.incremental_gain_figure_stage"),
     output:
         **figure_files("incremental_gain", "incremental_gain", "Beyond the paper"),

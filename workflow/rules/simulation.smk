@@ -19,8 +19,7 @@ rule simulation:
     params:
         py=PY,
         observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
-        settings=lambda wildcards: settings("simulation", "embedding", *(("velocity", "analysis") if
-                                            wildcards.kind == VELOCITY else ())),
+        settings=kind_settings("simulation", "embedding"),
     shell:
         '"{params.py}" -m inclpv simulation --system {wildcards.system} --scenario {wildcards.scenario} '
         "--kind {wildcards.kind} --synthesis {input.synthesis} {params.observer} --output {output.data} "
@@ -30,14 +29,14 @@ rule simulation:
 # the metrics and scheduling tables of the paper's runs (metrics, scheduling), of the
 # examples' runs (examples_metrics, examples_scheduling) and of the velocity target's
 # (velocity_metrics, velocity_scheduling: the paper's systems with all three controllers)
-for _prefix, _runs in METRICS_RUNS.items():
+for _prefix, (_systems, _kinds) in METRICS_RUNS.items():
 
     rule:
         name:
             f"{_prefix}metrics"
         input:
-            _runs,
-            systems=system_files(sorted({run.split("/")[-3] for run in _runs})),
+            runs(_systems, _kinds),
+            systems=system_files(_systems),
             code=code("stages.metrics_stage"),
         output:
             **table_outputs(f"{_prefix}metrics"),
@@ -47,7 +46,7 @@ for _prefix, _runs in METRICS_RUNS.items():
             f"{RESULTS}/logs/tables/{_prefix}metrics.log",
         params:
             py=PY,
-            runs=_runs,
+            runs=runs(_systems, _kinds),
             settings=settings("metrics"),
         shell:
             '"{params.py}" -m inclpv metrics --output {output.csv} --scheduling {output.scheduling} {params.runs} '

@@ -13,7 +13,7 @@ rule sweep_chunk:
         meta=f"{RESULTS}/sweep/{{system}}/{{kind}}/{{chunk}}.meta.json",
     wildcard_constraints:
         chunk=r"\d+",
-        kind="|".join(ALL_KINDS),
+        kind="|".join(CONTROLLER_KINDS),
     log:
         f"{RESULTS}/logs/sweep/{{system}}/{{kind}}/{{chunk}}.log",
     benchmark:
@@ -21,8 +21,7 @@ rule sweep_chunk:
     params:
         py=PY,
         observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
-        settings=lambda wildcards: settings("sweep", "simulation", "metrics", "embedding",
-                                            *(("velocity", "analysis") if wildcards.kind == VELOCITY else ())),
+        settings=kind_settings("sweep", "simulation", "metrics", "embedding"),
     shell:
         '"{params.py}" -m inclpv sweep --system {wildcards.system} --kind {wildcards.kind} --chunk {wildcards.chunk} '
         "--synthesis {input.synthesis} {params.observer} --output {output.data} "

@@ -26,7 +26,7 @@ rule velocity_variants:
 
 rule velocity_figure:
     input:
-        lambda wildcards: runs([wildcards.system], ALL_KINDS),
+        lambda wildcards: runs([wildcards.system], CONTROLLER_KINDS),
         code=code("figures.velocity_figure_stage"),
     output:
         **figure_files("{system}_velocity", "velocity_figure", "Velocity-form controller"),
