@@ -1,57 +1,198 @@
-"""Benchmark of the whole pipeline on this machine (prints figures; not a test).
+"""Benchmark of the whole pipeline against issue 13's targets (prints figures; not a test).
 
-In a fresh copy of the repository: the full replication from an empty results/, a no-op
-rerun, and the rebuild of one figure after changing a plotting option (figures.dpi), each
-timed as a `snakemake --cores 2` command; then the time per rule from Snakemake's
-benchmark records and job logs.
+In a fresh copy of the repository, each timed as a `snakemake --cores 2` command: the full
+replication from an empty results/, a no-op rerun, and the rebuild of one figure after a
+plotting option (figures.dpi) changed; then each simulation's speed against real time.
+With ``--gain`` also `snakemake --cores 2 incremental_gain`, with ``--test`` also
+`make test`'s pytest command (minutes each).
 
-    python benchmarks/pipeline.py
+Every target is printed with the measured value and a floor measured in the same run:
+
+* Snakemake: a no-op of a bare Snakemake on an empty workflow;
+* start-up: each stage's job (Python, its imports, the config) run alone, less its compute;
+* compute: every job of the full replication (from Snakemake's own dry-run plan, the same
+  command lines) run in one Python process, so that each module is imported once; the full
+  replication's floor is Snakemake's no-op plus that compute spread over the cores.
+
+    python benchmarks/pipeline.py [--gain] [--test]
 """
 
 from __future__ import annotations
 
+import argparse
+import contextlib
+import io
 import os
+import shlex
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
+from collections import defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+CORES = 2
+TARGETS = {"full": 20.0, "noop": 2.5, "figure": 5.0, "test": 180.0, "gain": 120.0, "realtime": 100.0}
 
 
-def snakemake(workdir: Path, *args) -> float:
+def snakemake(workdir: Path, *args, env=None) -> float:
+    """Seconds of one `snakemake ... --cores 2` command in ``workdir``."""
     start = time.perf_counter()
-    env = {**os.environ, "PYTHONPATH": str(workdir / "src")}
-    subprocess.run([sys.executable, "-m", "snakemake", *args, "--cores", "2", "--quiet"], cwd=workdir, env=env,
-                   check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "snakemake", *args, "--cores", str(CORES), "--quiet"], cwd=workdir,
+                   env=env or environment(workdir), check=True, capture_output=True)
     return time.perf_counter() - start
 
 
+def environment(workdir: Path) -> dict:
+    return {**os.environ, "PYTHONPATH": str(workdir / "src")}
+
+
+def fresh_copy(parent: Path, name: str) -> Path:
+    workdir = parent / name
+    workdir.mkdir()
+    for item in ("Snakefile", "workflow", "config", "src"):
+        source = ROOT / item
+        (shutil.copytree if source.is_dir() else shutil.copy2)(source, workdir / item)
+    return workdir
+
+
+def bare_snakemake(parent: Path) -> float:
+    """A no-op of Snakemake itself: an empty workflow (one rule without inputs)."""
+    workdir = parent / "bare"
+    workdir.mkdir()
+    (workdir / "Snakefile").write_text("rule all:\n    input: []\n")
+    snakemake(workdir, env=dict(os.environ))  # the first run writes .snakemake/
+    return min(snakemake(workdir, env=dict(os.environ)) for _ in range(2))
+
+
+def planned_jobs(workdir: Path) -> list[list[str]]:
+    """The argument lists of ``python -m inclpv`` of every job of the full replication, in
+    Snakemake's order, from its dry-run plan (log redirections dropped)."""
+    plan = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-p", "--forceall", "--cores", str(CORES)],
+                          cwd=workdir, env=environment(workdir), check=True, capture_output=True, text=True).stdout
+    jobs = []
+    for line in plan.splitlines():
+        if " -m inclpv " in line:
+            words = shlex.split(line.split(" -m inclpv ", 1)[1])
+            jobs.append(words[:words.index(">")] if ">" in words else words)
+    return jobs
+
+
+def in_process(workdir: Path, jobs) -> dict[str, list[float]]:
+    """Seconds of each job run by ``inclpv.__main__.main`` in this process (imports paid by the
+    first job of each stage are excluded: every stage runs once untimed first)."""
+    sys.path.insert(0, str(workdir / "src"))
+    os.chdir(workdir)
+    from inclpv.__main__ import main
+
+    def run(argv):
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            if main(argv) != 0:
+                raise SystemExit(f"in-process job failed: {' '.join(argv)}")
+
+    seconds, warmed = defaultdict(list), set()
+    for argv in jobs:
+        if argv[0] not in warmed:
+            run(argv)
+            warmed.add(argv[0])
+        start = time.perf_counter()
+        run(argv)
+        seconds[argv[0]].append(time.perf_counter() - start)
+    os.chdir(ROOT)
+    return seconds
+
+
+def start_up(workdir: Path, jobs, compute: dict[str, list[float]]) -> dict[str, float]:
+    """Per stage: its first job as a process of its own, less that job's in-process compute."""
+    first, seconds = {}, {}
+    for argv in jobs:
+        first.setdefault(argv[0], argv)
+    for stage, argv in first.items():
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "inclpv", *argv], cwd=workdir, env=environment(workdir), check=True,
+                       capture_output=True)
+        seconds[stage] = max(0.0, time.perf_counter() - start - compute[stage][0])
+    return seconds
+
+
+def simulation_speeds(workdir: Path) -> list[tuple[str, float, float]]:
+    """(run, simulated seconds per wall second, wall microseconds per right-hand side) of every
+    simulation of the full replication, from the runs' own records."""
+    from inclpv.artifacts import read_artifact
+
+    rows = []
+    for meta in sorted((workdir / "results" / "simulation").rglob("*.csv")):
+        info = read_artifact(meta, stage="simulation").meta["info"]
+        rows.append((str(meta.relative_to(workdir / "results" / "simulation").with_suffix("")),
+                     info["simulated_seconds_per_second"], 1e6 * info["wall_seconds"] / info["nfev"]))
+    return rows
+
+
+def line(what: str, measured: float, target: float, floor: str, unit: str = "s", better: str = "<=") -> None:
+    verdict = "met" if (measured <= target if better == "<=" else measured >= target) else "NOT met"
+    print(f"{what:44s} {measured:8.1f} {unit:4s} target {better} {target:6.1f} {unit:4s} {verdict:8s} floor: {floor}")
+
+
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--gain", action="store_true", help="also time `snakemake incremental_gain` (minutes)")
+    parser.add_argument("--test", action="store_true", help="also time make test's pytest command (minutes)")
+    args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        workdir = Path(tmp)
-        for item in ("Snakefile", "workflow", "config", "src"):
-            source = ROOT / item
-            (shutil.copytree if source.is_dir() else shutil.copy2)(source, workdir / item)
+        tmp = Path(tmp)
+        workdir = fresh_copy(tmp, "timed")
         full = snakemake(workdir)
         noop = snakemake(workdir)
         config = workdir / "config" / "config.yaml"
         config.write_text(config.read_text().replace("dpi: 200", "dpi: 150"))
         one = snakemake(workdir, "duffing_disturbed")
-        print(f"full replication from an empty results/: {full:6.1f} s   (target <= 60 s)")
-        print(f"no-op rerun:                             {noop:6.1f} s   (target <= 5 s)")
-        print(f"one figure after a plotting option:      {one:6.1f} s   (target <= 10 s)")
-        print("\nwall seconds per job (Snakemake benchmark records):")
-        for tsv in sorted((workdir / "results" / "benchmarks").rglob("*.tsv")):
-            seconds = float(tsv.read_text().splitlines()[1].split("\t")[0])
-            print(f"  {seconds:6.2f}  {tsv.relative_to(workdir / 'results' / 'benchmarks')}")
-        start = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "import inclpv.stages, inclpv.synthesis, inclpv.simulation"],
-                       check=True, env={**os.environ, "PYTHONPATH": str(workdir / "src")})
-        print(f"\nimports of one synthesis or simulation job (python start-up included): "
-              f"{time.perf_counter() - start:.2f} s")
+        gain = snakemake(workdir, "incremental_gain") if args.gain else None
+
+        bare = bare_snakemake(tmp)
+        plain = fresh_copy(tmp, "in_process")
+        jobs = planned_jobs(plain)
+        compute = in_process(plain, jobs)
+        startup = start_up(plain, jobs, compute)
+        total = sum(sum(v) for v in compute.values())
+        overhead = sum(startup[stage] * len(v) for stage, v in compute.items())
+        figure_job = compute["figure"][0] + startup["figure"]
+
+        print(f"{len(jobs)} jobs; bare Snakemake no-op {bare:.2f} s; in-process compute {total:.1f} s; "
+              f"start-ups {overhead:.1f} s (all jobs, one core)\n")
+        line("full replication from an empty results/", full, TARGETS["full"],
+             f"{bare + total / CORES:.1f} s = Snakemake {bare:.1f} + compute {total:.1f} / {CORES} cores "
+             f"(+ start-ups {overhead / CORES:.1f} as jobs)")
+        line("no-op rerun", noop, TARGETS["noop"], f"{bare:.1f} s (bare Snakemake)")
+        line("one figure after a plotting option", one, TARGETS["figure"],
+             f"{bare + figure_job:.1f} s = Snakemake {bare:.1f} + one figure job {figure_job:.1f} "
+             f"(start-up {startup['figure']:.1f})")
+        if gain is not None:
+            from inclpv.artifacts import read_artifact
+
+            measured = sum(read_artifact(p, stage="incremental_gain").meta["info"]["seconds"]
+                           for p in (workdir / "results" / "incremental_gain").rglob("*.csv"))
+            line("snakemake incremental_gain (after the replication)", gain, TARGETS["gain"],
+                 f"{bare + measured / CORES:.1f} s = Snakemake {bare:.1f} + the pairs' integration "
+                 f"{measured:.1f} / {CORES} cores")
+        speeds = simulation_speeds(workdir)
+        slowest = min(speeds, key=lambda row: row[1])
+        line("slowest simulation, simulated s per wall s", slowest[1], TARGETS["realtime"],
+             f"{slowest[0]}; {slowest[2]:.0f} us of wall time per right-hand side", unit="x", better=">=")
+        if args.test:
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "pytest", "-q", "-m", "not cluster and not browser"], cwd=ROOT,
+                           check=True)
+            line("make test (pytest)", time.perf_counter() - start, TARGETS["test"],
+                 f"{full:.1f} s (the suite's one shared full replication)")
+
+        print("\nper stage: jobs, in-process compute (s, all jobs), start-up per job (s)")
+        for stage, values in sorted(compute.items(), key=lambda kv: -sum(kv[1])):
+            print(f"  {stage:16s} {len(values):3d} {sum(values):7.2f} {startup[stage]:6.2f}")
+        print("\nsimulations: simulated s per wall s, us per right-hand side (in their jobs)")
+        for run, speed, per_rhs in speeds:
+            print(f"  {run:40s} {speed:7.1f} {per_rhs:7.0f}")
 
 
 if __name__ == "__main__":

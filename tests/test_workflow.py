@@ -92,16 +92,20 @@ def _planned_stages(copy) -> set[str]:
 
 
 @pytest.mark.parametrize("module, runs, not_runs", [
-    # controller.py is run by the synthesis (reconstruction) and the certificate and simulation
-    # stages, but not by the embedding, the observer or the tables of artifacts it never opens
-    ("controller", {"synthesis", "certificate", "simulation"}, {"embedding", "observer", "table-one"}),
+    # synthesis.py is run by the design job (and what reads its artifacts), not by Table I
+    ("synthesis", {"design"}, {"table-one"}),
+    # simulation.py by the simulation jobs, not by the design jobs they read
+    ("simulation", {"simulations"}, {"design", "table-one"}),
     # metrics.py only by the metrics stage (and what reads its table)
-    ("metrics", {"metrics", "replication"}, {"embedding", "synthesis", "certificate", "observer", "simulation"}),
+    ("metrics", {"metrics", "replication"}, {"design", "simulations", "embedding-table", "gamma-table"}),
 ])
 def test_editing_a_module_reruns_exactly_the_stages_that_run_it(workdir, tmp_path, module, runs, not_runs):
     from inclpv.code_dependencies import stage_sources
 
     assert f"src/inclpv/{module}.py" in stage_sources(f"stages.{next(iter(sorted(runs - {'replication'})))}_stage")
+    for stage in not_runs:
+        assert f"src/inclpv/{module}.py" not in stage_sources(
+            {"table-one": "report.table_one_stage"}.get(stage, f"stages.{stage.replace('-', '_')}_stage"))
     copy = copy_of_the_run(workdir, tmp_path)
     time.sleep(1.1)
     path = copy / "src" / "inclpv" / f"{module}.py"
@@ -119,6 +123,9 @@ def test_stage_sources_follow_the_imports():
     assert {"src/inclpv/synthesis.py", "src/inclpv/controller.py", "src/inclpv/analysis.py",
             "src/inclpv/embedding.py", "src/inclpv/__main__.py"} <= synthesis
     assert not {"src/inclpv/figures.py", "src/inclpv/simulation.py", "src/inclpv/observer.py"} & synthesis
+    design = set(stage_sources("stages.design_stage"))
+    assert synthesis | set(stage_sources("stages.observer_stage")) | set(stage_sources("stages.embedding_stage")) <= design
+    assert not {"src/inclpv/figures.py", "src/inclpv/simulation.py", "src/inclpv/realization.py"} & design
     figure = set(stage_sources("figures.paper_figure_stage"))
     assert "src/inclpv/figures.py" in figure and not {"src/inclpv/synthesis.py", "src/inclpv/systems.py"} & figure
     with pytest.raises(KeyError, match="no function or class 'nothing'"):

@@ -43,6 +43,15 @@ def main(argv=None) -> int:
     p.add_argument("--system", required=True)
     p.add_argument("--output", required=True)
 
+    p = sub.add_parser("design", help="one system's embeddings, syntheses, certificates and observer (one job)")
+    p.add_argument("--system", required=True)
+    p.add_argument("--results", required=True, help="the results directory the artifacts are written under")
+
+    p = sub.add_parser("simulations", help="every scenario of one system with the given controller kinds (one job)")
+    p.add_argument("--system", required=True)
+    p.add_argument("--kinds", nargs="+", required=True, choices=CONTROLLER_KINDS)
+    p.add_argument("--results", required=True, help="the results directory with the syntheses; runs go under it")
+
     p = sub.add_parser("gamma-table", help="the gain table")
     p.add_argument("--output", required=True)
     p.add_argument("--synthesis", nargs="+", required=True)
@@ -180,6 +189,10 @@ def _run(args) -> int:
         stages.synthesis_stage(args.config, args.embedding, args.output)
     elif args.stage == "certificate":
         stages.certificate_stage(args.config, args.synthesis, args.output)
+    elif args.stage == "design":
+        stages.design_stage(args.config, args.system, args.results)
+    elif args.stage == "simulations":
+        stages.simulations_stage(args.config, args.system, args.kinds, args.results)
     elif args.stage == "observer":
         stages.observer_stage(args.config, args.system, args.output)
     elif args.stage == "simulation":

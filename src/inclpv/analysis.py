@@ -271,6 +271,34 @@ def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> dict:
             "all_stable": bool(all(stable))}
 
 
+#: Where the gamma iteration of the LTI optimum starts (first grid point), and at how many
+#: times the previous point's optimum it starts at the next one. python-control's ``hinfsyn``
+#: starts SLICOT's SB10AD at gamma = 1e100, which costs some 360 bisection steps to reach
+#: the optimum to sqrt(eps); a start near the optimum gives the same optimum (to SB10AD's
+#: tolerance, about 1e-8 relative) in a tenth of the time.
+LTI_GAMMA_START, LTI_GAMMA_START_FACTOR = 100.0, 4.0
+#: python-control's start, the fallback where a start is below the optimum.
+HINFSYN_GAMMA_START = 1e100
+
+
+def lti_optimum(P, n_y: int, n_u: int, start: float = HINFSYN_GAMMA_START) -> float:
+    """The optimal H-infinity gamma of the LTI generalized plant ``P`` (a python-control
+    StateSpace, its last ``n_y`` outputs measured, its last ``n_u`` inputs controls): SLICOT's
+    SB10AD as in ``control.hinfsyn``, with the gamma iteration started at ``start`` (again at
+    ``HINFSYN_GAMMA_START`` where SB10AD finds no controller with gamma = ``start``)."""
+    from slycot import sb10ad
+
+    def optimum(gamma):
+        return float(sb10ad(P.nstates, P.ninputs, P.noutputs, n_u, n_y, gamma, P.A, P.B, P.C, P.D)[0])
+
+    if start < HINFSYN_GAMMA_START:
+        try:
+            return optimum(start)
+        except Exception:  # noqa: BLE001 - no controller at that gamma (or another failure): the default start
+            pass
+    return optimum(HINFSYN_GAMMA_START)
+
+
 def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
     """The optimal LTI H-infinity gamma at each frozen p (``hinfsyn``, with the plant's n_y
     measurements and n_u controls), maximised over the grid: no LPV controller does better.
@@ -295,13 +323,13 @@ def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
     >>> round(frozen_lti_lower_bound(gp, parameter_grid([0.0], [2.0], 3))["gamma_lti_lower"], 3)
     0.729
     """
-    values = []
+    values, start = [], LTI_GAMMA_START
     for p in grid:
         try:
-            _, _, gam, _ = ct.hinfsyn(plant.at(p), plant.n_y, plant.n_u)
-            values.append(float(gam))
+            values.append(lti_optimum(plant.at(p), plant.n_y, plant.n_u, start))
         except Exception as err:  # noqa: BLE001 - slycot raises several types; say where
             raise AnalysisError(f"{plant.system} ({plant.kind}): hinfsyn failed at p = {p.tolist()}: {err}") from None
+        start = LTI_GAMMA_START_FACTOR * values[-1]  # neighbouring points have similar optima
     values = np.array(values)
     return {"grid": grid, "gamma_lti": values, "gamma_lti_lower": float(values.max()),
             "p_worst": grid[int(np.argmax(values))].tolist()}

@@ -14,7 +14,6 @@ from functools import cache
 from importlib import resources
 from pathlib import Path
 
-import jsonschema
 import numpy as np
 import sympy as sp
 import yaml
@@ -825,15 +824,33 @@ def _schema(name: str) -> dict:
     return yaml.safe_load((SCHEMA_DIR / name).read_text())
 
 
+@cache
+def _jsonschema():
+    """jsonschema, imported on first use without ``rfc3987_syntax``: when that package is
+    installed (JupyterLab's extra pulls it in), jsonschema's format module builds an Earley
+    parser for IRIs at import, 3.8 s in every process; no schema of ours has an "iri" format."""
+    import sys
+
+    blocked = "rfc3987_syntax" not in sys.modules
+    if blocked:
+        sys.modules["rfc3987_syntax"] = None  # an import of it raises ImportError, which jsonschema skips
+    try:
+        import jsonschema
+    finally:
+        if blocked:
+            del sys.modules["rfc3987_syntax"]
+    return jsonschema
+
+
 def _validate_schema(data: dict, schema_name: str, path: Path) -> None:
-    validator = jsonschema.Draft202012Validator(_schema(schema_name))
+    validator = _jsonschema().Draft202012Validator(_schema(schema_name))
     errors = sorted(validator.iter_errors(data), key=lambda e: (list(map(str, e.absolute_path)), e.message))
     if errors:
         lines = [f"{_key(e.absolute_path) or '(top level)'}: {_schema_message(e)}" for e in errors]
         raise ConfigError(f"{path}: " + ("\n  ".join(lines) if len(lines) == 1 else "\n  " + "\n  ".join(lines)))
 
 
-def _schema_message(error: jsonschema.ValidationError) -> str:
+def _schema_message(error: "jsonschema.ValidationError") -> str:  # noqa: F821
     if error.validator == "additionalProperties":
         allowed = sorted(error.schema.get("properties", {}))
         hint = f" (allowed keys: {', '.join(allowed)})" if allowed else ""

@@ -4,17 +4,21 @@ versioned artifacts. Snakemake rules call these through ``python -m inclpv``."""
 from __future__ import annotations
 
 import warnings
+from functools import cache
 from pathlib import Path
 
 import numpy as np
 
 from .artifacts import read_artifact, write_artifact
-from .config import KINDS, load_global_config, load_system
+from .config import KINDS
+from .config import load_global_config as _load_global_config
+from .config import load_system as _load_system
 from .errors import InclpvError
 from .signals import VELOCITY, columns, designed_kind
 
 __all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant", "synthesis_stage", "load_controller",
-           "certificate_stage", "observer_stage", "gamma_table_stage", "simulation_stage", "metrics_stage"]
+           "certificate_stage", "observer_stage", "design_stage", "gamma_table_stage", "simulation_stage",
+           "simulations_stage", "metrics_stage", "artifact_path"]
 
 
 #: The certificate's sidecar flags a certified gamma more than this (relative) above the delivered one.
@@ -23,6 +27,69 @@ CERTIFIED_WITHIN = 0.05
 
 class StageError(InclpvError, ValueError):
     """A stage was called with inputs that do not fit together."""
+
+
+def _stamp(path: str | Path) -> tuple:
+    """A file's identity for the in-process caches: resolved path, modification time, size."""
+    path = Path(path)
+    status = path.stat()
+    return str(path.resolve()), status.st_mtime_ns, status.st_size
+
+
+@cache
+def _cached_config(stamp: tuple):
+    return _load_global_config(stamp[0])
+
+
+@cache
+def _cached_system(stamp: tuple):
+    return _load_system(stamp[0])
+
+
+def load_global_config(path: str | Path = "config/config.yaml"):
+    """:func:`inclpv.config.load_global_config`, parsed once per process while the file is
+    unchanged: the merged jobs (:func:`design_stage`, :func:`simulations_stage`) run several
+    stages on the same files."""
+    return _cached_config(_stamp(path))
+
+
+def load_system(path: str | Path):
+    """:func:`inclpv.config.load_system`, parsed once per process while the file is unchanged."""
+    return _cached_system(_stamp(path))
+
+
+def artifact_path(results: str | Path, stage: str, system: str, name: str, suffix: str = ".npz") -> Path:
+    """Where the pipeline keeps an artifact: ``results/{stage}/{system}/{name}{suffix}``, e.g.
+    ``results/synthesis/duffing/incremental.npz`` (the observer: ``synthesis/{system}/observer.npz``)."""
+    return Path(results) / stage / system / f"{name}{suffix}"
+
+
+def design_stage(config_path: str | Path, system: str, results: str | Path) -> None:
+    """Everything designed for one system, in one process (one pipeline job): for each
+    controller kind the embedding, the synthesis with its lower bound and the certificates,
+    then the disturbance observer. The artifacts are those of the single stages
+    (:func:`embedding_stage`, :func:`synthesis_stage`, :func:`certificate_stage`,
+    :func:`observer_stage`), written in that order under ``results``."""
+    for kind in KINDS:
+        embedding = artifact_path(results, "embedding", system, kind)
+        synthesis = artifact_path(results, "synthesis", system, kind)
+        embedding_stage(config_path, system, kind, embedding)
+        synthesis_stage(config_path, embedding, synthesis)
+        certificate_stage(config_path, synthesis, artifact_path(results, "certificates", system, kind))
+    observer_stage(config_path, system, artifact_path(results, "synthesis", system, "observer"))
+
+
+def simulations_stage(config_path: str | Path, system: str, kinds, results: str | Path) -> None:
+    """Every scenario of one system with each controller kind of ``kinds``, in one process (one
+    pipeline job): the runs of :func:`simulation_stage`, written under ``results``."""
+    settings, spec = _system(config_path, system)
+    observer = artifact_path(results, "synthesis", system, "observer")
+    for scenario in spec.scenarios:
+        for kind in kinds:
+            simulation_stage(config_path, system, scenario, kind,
+                             artifact_path(results, "synthesis", system, designed_kind(kind)),
+                             artifact_path(results, "simulation", f"{system}/{scenario}", kind, ".csv"),
+                             observer if kind == "incremental" else None)
 
 
 def _system(config_path: str | Path, system: str):

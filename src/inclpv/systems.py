@@ -52,6 +52,7 @@ def vectorize(exprs, symbols):
             values = fn(*np.moveaxis(X, -1, 0))
         return np.stack([np.broadcast_to(np.asarray(v, dtype=float), X.shape[:-1]) for v in values], axis=-1)
 
+    evaluate.scalar = scalar  # the math-module form of one point (floats in, a list out), or None
     return evaluate
 
 

@@ -86,6 +86,14 @@ def artifacts(stage, systems=None):
                   kind=KINDS)
 
 
+def design_outputs():
+    """The artifacts rule design writes for one system ({system} left as the wildcard): the
+    embedding, synthesis and certificates of each kind, and the observer, with their sidecars."""
+    files = [f"{RESULTS}/{stage}/{{system}}/{name}" for stage in ("embedding", "synthesis", "certificates")
+             for name in KINDS] + [f"{RESULTS}/synthesis/{{system}}/observer"]
+    return [f"{file}{ext}" for file in files for ext in (".npz", ".meta.json")]
+
+
 def embedding_artifacts(systems=None):
     return artifacts("embedding", systems)
 
@@ -126,11 +134,20 @@ def designed(wildcards):
     return designed_kind(wildcards.kind)
 
 
-def simulation_inputs(wildcards):
-    inputs = {"synthesis": f"{RESULTS}/synthesis/{wildcards.system}/{designed(wildcards)}.npz"}
-    if wildcards.kind == "incremental":
-        inputs["observer"] = f"{RESULTS}/synthesis/{wildcards.system}/observer.npz"
+def simulation_inputs(system, kinds):
+    """The syntheses (and the observer, for the incremental controller) that the runs of one
+    system with ``kinds`` are realized from."""
+    inputs = {"synthesis": sorted({f"{RESULTS}/synthesis/{system}/{designed_kind(kind)}.npz" for kind in kinds})}
+    if "incremental" in kinds:
+        inputs["observer"] = f"{RESULTS}/synthesis/{system}/observer.npz"
     return inputs
+
+
+def controller_inputs(wildcards):
+    """``simulation_inputs`` of one controller kind (a job with wildcards system and kind):
+    its synthesis (one path) and, for the incremental controller, the observer."""
+    inputs = simulation_inputs(wildcards.system, (wildcards.kind,))
+    return inputs | {"synthesis": inputs["synthesis"][0]}
 
 
 # --- figures (workflow/rules/figures.smk)

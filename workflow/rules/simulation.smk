@@ -2,28 +2,34 @@
 # in closed loop, every scenario of the paper, and the metrics the claims are checked by.
 
 
-rule simulation:
-    input:
-        unpack(simulation_inputs),
-        config=system_config,
-        code=code("stages.simulation_stage"),
-    output:
-        data=f"{RESULTS}/simulation/{{system}}/{{scenario}}/{{kind}}.csv",
-        meta=f"{RESULTS}/simulation/{{system}}/{{scenario}}/{{kind}}.meta.json",
-    wildcard_constraints:
-        kind="|".join((*KINDS, VELOCITY)),
-    log:
-        f"{RESULTS}/logs/simulation/{{system}}/{{scenario}}/{{kind}}.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/simulation/{{system}}/{{scenario}}/{{kind}}.tsv"
-    params:
-        py=PY,
-        observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
-        settings=kind_settings("simulation", "embedding"),
-    shell:
-        '"{params.py}" -m inclpv simulation --system {wildcards.system} --scenario {wildcards.scenario} '
-        "--kind {wildcards.kind} --synthesis {input.synthesis} {params.observer} --output {output.data} "
-        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+# one job per system and controller family: every scenario with the paper's two controllers
+# (simulation_{system}), and with the velocity-form controller (velocity_simulation_{system},
+# workflow/rules/velocity.smk's target); one process runs them all (start-up paid once)
+for _system in ALL_SPECS:
+    for _name, _kinds in (("simulation", KINDS), ("velocity_simulation", (VELOCITY,))):
+
+        rule:
+            name:
+                f"{_name}_{_system}"
+            input:
+                **simulation_inputs(_system, _kinds),
+                config=str(ALL_SPECS[_system].path),
+                code=code("stages.simulations_stage"),
+            output:
+                [f"{run[:-len('.csv')]}{ext}" for run in runs([_system], _kinds) for ext in (".csv", ".meta.json")],
+            log:
+                f"{RESULTS}/logs/{_name}/{_system}.log",
+            benchmark:
+                f"{RESULTS}/benchmarks/{_name}/{_system}.tsv"
+            params:
+                py=PY,
+                system=_system,
+                kinds=" ".join(_kinds),
+                results=RESULTS,
+                settings=settings("simulation", "embedding", *(("velocity", "analysis") if VELOCITY in _kinds else ())),
+            shell:
+                '"{params.py}" -m inclpv simulations --system {params.system} --kinds {params.kinds} '
+                "--results {params.results} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 
 # the metrics and scheduling tables of the paper's runs (metrics, scheduling), of the

@@ -5,7 +5,7 @@
 
 rule sweep_chunk:
     input:
-        unpack(simulation_inputs),  # the controller, and the observer for the incremental one
+        unpack(controller_inputs),  # the controller, and the observer for the incremental one
         config=system_config,
         code=code("stages.sweep_stage"),
     output:

@@ -1,57 +1,28 @@
-# Stage 2: polytopic L2-gain LPV synthesis (paper Section IV-D), its independent
-# certificates (inclpv.analysis), the disturbance observers (Theorem 5), the gain table.
+# Stages 1-2 of one system in one job (design): for each controller kind the differential
+# (incremental) or primal (standard) LPV embedding and generalized plant (paper Section IV-C,
+# Definition 3; design.md section 2), the polytopic L2-gain synthesis (Section IV-D) with its
+# frozen-parameter LTI lower bound, its independent certificates (inclpv.analysis); then the
+# disturbance observer (Theorem 5). One job rather than seven: they share their inputs, and
+# each job pays Python's start-up and the solver imports. Then the gain table.
 
 
-rule synthesis:
-    input:
-        embedding=f"{RESULTS}/embedding/{{system}}/{{kind}}.npz",
-        code=code("stages.synthesis_stage"),
-    output:
-        data=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
-        meta=f"{RESULTS}/synthesis/{{system}}/{{kind}}.meta.json",
-    log:
-        f"{RESULTS}/logs/synthesis/{{system}}/{{kind}}.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/synthesis/{{system}}/{{kind}}.tsv"
-    params:
-        py=PY,
-        settings=settings("synthesis", "analysis"),
-    shell:
-        '"{params.py}" -m inclpv synthesis --embedding {input.embedding} --output {output.data} '
-        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
-
-
-rule certificate:
-    input:
-        synthesis=f"{RESULTS}/synthesis/{{system}}/{{kind}}.npz",
-        code=code("stages.certificate_stage"),
-    output:
-        data=f"{RESULTS}/certificates/{{system}}/{{kind}}.npz",
-        meta=f"{RESULTS}/certificates/{{system}}/{{kind}}.meta.json",
-    log:
-        f"{RESULTS}/logs/certificates/{{system}}/{{kind}}.log",
-    params:
-        py=PY,
-        settings=settings("synthesis", "analysis"),
-    shell:
-        '"{params.py}" -m inclpv certificate --synthesis {input.synthesis} --output {output.data} '
-        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
-
-
-rule observer:
+rule design:
     input:
         config=system_config,
-        code=code("stages.observer_stage"),
+        schema="src/inclpv/schemas/system.schema.yaml",
+        code=code("stages.design_stage"),
     output:
-        data=f"{RESULTS}/synthesis/{{system}}/observer.npz",
-        meta=f"{RESULTS}/synthesis/{{system}}/observer.meta.json",
+        design_outputs(),
     log:
-        f"{RESULTS}/logs/synthesis/{{system}}/observer.log",
+        f"{RESULTS}/logs/design/{{system}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/design/{{system}}.tsv"
     params:
         py=PY,
-        settings=settings("embedding", "synthesis"),
+        results=RESULTS,
+        settings=settings("embedding", "synthesis", "analysis"),
     shell:
-        '"{params.py}" -m inclpv observer --system {wildcards.system} --output {output.data} '
+        '"{params.py}" -m inclpv design --system {wildcards.system} --results {params.results} '
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 

@@ -15,10 +15,8 @@ default-resources:
   mem_mb: 1000
   cpus_per_task: 1
 set-resources:
-  synthesis:
-    runtime: 20
-    mem_mb: 2000
-  certificate:
+  design:              # one system's embeddings, syntheses, certificates and observer
+    runtime: 30
     mem_mb: 2000
   incremental_gain_pairs:
     runtime: 60
