@@ -6,13 +6,18 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.inclpv-installed
 CORES  ?= 2
 
-.PHONY: replicate test test-cluster test-browser lab mutation regression docs env lock clean
+.PHONY: replicate test test-all test-cluster test-browser lab mutation regression docs env lock clean
 
 replicate: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -m "not cluster and not browser"
+	$(BIN)/python -m pytest -m "not cluster and not browser and not slow"
+
+# make test, then the exhaustive tests marked slow (more whole pipeline runs: from scratch
+# twice, killed and resumed, the examples, a diverging scenario; the Sphinx build)
+test-all: test
+	$(BIN)/python -m pytest -m "slow and not cluster and not browser"
 
 # The sweep through workflow/profiles/slurm on a single-node SLURM cluster that the test
 # installs (Debian's slurm-wlm, munge) and starts on this machine; needs root and apt.

@@ -32,8 +32,9 @@ TOLERANCES = {
     "settling_time": (0.011, 0.0, "one output sample (0.01 s)"),
     "oscillation_p2p": (1e-6, 1e-3, "atol 1e-8 of the states times the loop gains"),
     "max_segment_oscillation_p2p": (1e-6, 1e-3, "as oscillation_p2p"),
-    "u_plant_deviation": (1e-6, 1e-3, "as oscillation_p2p, relative to the undisturbed input's peak"),
-    "y_deviation": (1e-6, 1e-3, "as oscillation_p2p"),
+    "u_plant_deviation": (2e-6, 1e-3, "as oscillation_p2p, relative to the undisturbed input's peak, "
+                                      "between two runs (each to the integrator's tolerance)"),
+    "y_deviation": (2e-6, 1e-3, "as u_plant_deviation"),
 }
 GAINS = ("gamma_opt", "gamma", "gamma_certified")
 RUN_METRICS = ("overshoot_pct", "settling_time", "oscillation_p2p", "max_segment_oscillation_p2p",
@@ -61,15 +62,26 @@ def read() -> pd.DataFrame:
     return pd.read_csv(FILE, comment="#", keep_default_na=False, na_values=["nan"])
 
 
-def main(argv: list[str]) -> int:
-    results = Path(argv[0] if argv else "results")
-    table = build_table(results)
+def write(table: pd.DataFrame) -> None:
     header = "".join(f"# {line}\n" for line in [
         "Regression values of the replication (python -m tests.regression RESULTS regenerates this file).",
         "Regenerate only when a change explains why the numbers move. Tolerance: abs_tol + rel_tol * |value|:",
         *(f"  {q}: abs {a:g}, rel {r:g} ({why})" for q, (a, r, why) in TOLERANCES.items())])
     FILE.write_text(header + table.to_csv(index=False, float_format="%.17g", na_rep="nan", lineterminator="\n"))
-    print(f"wrote {FILE} ({len(table)} values from {results})")
+
+
+def main(argv: list[str]) -> int:
+    """``RESULTS``: new values from a run; ``--tolerances``: the same values, TOLERANCES anew."""
+    if argv == ["--tolerances"]:
+        table = read()
+        table["abs_tol"] = [TOLERANCES[q][0] for q in table["quantity"]]
+        table["rel_tol"] = [TOLERANCES[q][1] for q in table["quantity"]]
+        write(table)
+        print(f"wrote {FILE} (its values, the tolerances of TOLERANCES)")
+        return 0
+    results = Path(argv[0] if argv else "results")
+    write(build_table(results))
+    print(f"wrote {FILE} (values from {results})")
     return 0
 
 

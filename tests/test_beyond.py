@@ -103,6 +103,7 @@ def beyond(pipeline):
     return pipeline
 
 
+@pytest.mark.slow
 def test_incremental_gain_table(beyond):
     table = read_artifact(beyond / "results" / "tables" / "incremental_gain.csv", stage="tables").data
     assert set(zip(table["system"], table["kind"])) == {(s, k) for s in ("duffing", "disk")
@@ -132,6 +133,7 @@ def test_incremental_gain_table(beyond):
     assert (beyond / "results" / "figures" / "incremental_gain.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_sweep_table_and_onsets(beyond):
     table = read_artifact(beyond / "results" / "tables" / "sweep.csv", stage="tables").data
     assert len(table) == 3 * 2 * 3  # three disturbance factors, two systems, three controllers

@@ -313,6 +313,7 @@ def _copy_repository(tmp_path):
     return target
 
 
+@pytest.mark.slow
 def test_a_diverging_scenario_is_recorded_while_the_pipeline_completes(tmp_path):
     """The default target on a system whose scenario `runaway` diverges: every stage runs,
     the runs carry their status, the figures mark the end, the summary lists them."""
@@ -342,6 +343,7 @@ def test_a_diverging_scenario_is_recorded_while_the_pipeline_completes(tmp_path)
     assert len(read_artifact(results / "tables" / "gamma.csv").data) == 2
 
 
+@pytest.mark.slow
 def test_the_examples_target_builds_every_example(tmp_path):
     from inclpv.artifacts import read_artifact
 

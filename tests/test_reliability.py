@@ -36,6 +36,7 @@ def artifacts_in(workdir: Path):
         yield data
 
 
+@pytest.mark.slow
 def test_two_runs_from_scratch_are_identical(pipeline, tmp_path):
     second = fresh_copy(tmp_path)
     snakemake(second, "--cores", "2", "--quiet")
@@ -57,6 +58,7 @@ def test_two_runs_from_scratch_are_identical(pipeline, tmp_path):
         assert hashlib.sha256(figure.read_bytes()).digest() == hashlib.sha256(other.read_bytes()).digest(), figure.name
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kill", [signal.SIGTERM, signal.SIGKILL])
 def test_killed_run_recovers_and_every_artifact_verifies(tmp_path, kill):
     workdir = fresh_copy(tmp_path)

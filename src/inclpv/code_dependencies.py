@@ -25,6 +25,12 @@ def _tree(module: str) -> ast.Module:
     return ast.parse((PACKAGE_DIR / f"{module}.py").read_text(), filename=f"{module}.py")
 
 
+@cache
+def _module_imports(module: str) -> frozenset[str]:
+    """The package modules a module imports anywhere (module level or in a function)."""
+    return frozenset(_imported(_tree(module)))
+
+
 def _imported(node: ast.AST) -> set[str]:
     """The package modules a node imports (``from .x import y``, ``from . import x``)."""
     found = set()
@@ -37,6 +43,7 @@ def _imported(node: ast.AST) -> set[str]:
     return {m for m in found if (PACKAGE_DIR / f"{m}.py").is_file()}
 
 
+@cache
 def _module_level(module: str) -> set[str]:
     tree = _tree(module)
     return set().union(*(_imported(node) for node in tree.body
@@ -74,7 +81,7 @@ def _everything(module: str) -> frozenset[str]:
         if current in seen:
             continue
         seen.add(current)
-        todo += sorted(_imported(_tree(current)))
+        todo += sorted(_module_imports(current))
     return frozenset(seen)
 
 

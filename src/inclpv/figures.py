@@ -11,14 +11,26 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .artifacts import read_artifact
+from .signals import CONTROLLER_KINDS, columns
 
-from .artifacts import read_artifact  # noqa: E402
-from .signals import CONTROLLER_KINDS, columns  # noqa: E402
+
+class _Pyplot:
+    """``matplotlib.pyplot`` (Agg backend), imported on first use: the workflow reads
+    :data:`PAPER_FIGURES` when it parses, and pyplot's import costs about a second."""
+
+    def __getattr__(self, name):
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot
+
+        return getattr(matplotlib.pyplot, name)
+
+
+plt = _Pyplot()
 
 __all__ = ["PaperFigure", "PAPER_FIGURES", "COLORS", "paper_figure", "scheduling_figure", "frozen_gain_figure",
            "incremental_gain_figure", "sweep_figure", "save"]

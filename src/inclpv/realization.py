@@ -22,6 +22,7 @@ on its increment ``e - e* = y* - y``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import sympy as sp
@@ -484,11 +485,18 @@ class SteadyState:
         y_star = (F.C @ zf + F.D @ r)[0]
         dzf = F.derivative(zf, r)
         dy_star = (F.C @ dzf)[0]  # F strictly proper: dy*/dt = C dz_F
-        x_star = np.insert(others, j, y_star / self.output_gain)
+        x_star = np.empty(len(self.B))
+        x_star[j], x_star[self._others] = y_star / self.output_gain, others
         f = self.drift(x_star)
         ubar = (dy_star / self.output_gain - f[j]) / self.B[j]
         dx = f + self.B * ubar
-        return x_star, np.array([ubar]), np.concatenate([dzf, np.delete(dx, j)])
+        return x_star, np.array([ubar]), np.concatenate([dzf, dx[self._others]])
+
+    @cached_property
+    def _others(self) -> np.ndarray:
+        """The indices of the plant states other than the output state, kept once
+        (``np.insert`` and ``np.delete`` in every call cost more than the rest of the step)."""
+        return np.delete(np.arange(len(self.B)), self.output_index)
 
 
 def _output_states(plant: NonlinearPlant) -> list[tuple[int, float]] | None:
