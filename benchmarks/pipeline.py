@@ -9,7 +9,7 @@ With ``--gain`` also `snakemake --cores 2 incremental_gain`, with ``--test`` als
 Every target is printed with the measured value and a floor measured in the same run:
 
 * Snakemake: a no-op of a bare Snakemake on an empty workflow;
-* start-up: each stage's job (Python, its imports, the config) run alone, less its compute;
+* start-up: Python's start-up and the imports of each stage's job (``python -X importtime``);
 * compute: every job of the full replication (from Snakemake's own dry-run plan, the same
   command lines) run in one Python process, so that each module is imported once; the full
   replication's floor is Snakemake's no-op plus that compute spread over the cores.
@@ -104,17 +104,26 @@ def in_process(workdir: Path, jobs) -> dict[str, list[float]]:
     return seconds
 
 
-def start_up(workdir: Path, jobs, compute: dict[str, list[float]]) -> dict[str, float]:
-    """Per stage: its first job as a process of its own, less that job's in-process compute."""
+def start_up(workdir: Path, jobs) -> dict[str, float]:
+    """Per stage: Python's start-up plus the imports of its first job, measured by running
+    that job with ``python -X importtime`` (the sum of the top-level imports' cumulative times)."""
     first, seconds = {}, {}
     for argv in jobs:
         first.setdefault(argv[0], argv)
+    bare = min(_timed([sys.executable, "-c", "pass"], workdir) for _ in range(3))
     for stage, argv in first.items():
-        start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "inclpv", *argv], cwd=workdir, env=environment(workdir), check=True,
-                       capture_output=True)
-        seconds[stage] = max(0.0, time.perf_counter() - start - compute[stage][0])
+        trace = subprocess.run([sys.executable, "-X", "importtime", "-m", "inclpv", *argv], cwd=workdir,
+                               env=environment(workdir), check=True, capture_output=True, text=True).stderr
+        top = [line.split("|") for line in trace.splitlines() if line.startswith("import time:")]
+        seconds[stage] = bare + sum(int(cumulative) for _, cumulative, name in top[1:]
+                                    if name.startswith(" ") and not name.startswith("  ")) / 1e6
     return seconds
+
+
+def _timed(command, workdir: Path) -> float:
+    start = time.perf_counter()
+    subprocess.run(command, cwd=workdir, env=environment(workdir), check=True, capture_output=True)
+    return time.perf_counter() - start
 
 
 def simulation_speeds(workdir: Path) -> list[tuple[str, float, float]]:
@@ -154,7 +163,7 @@ def main() -> None:
         plain = fresh_copy(tmp, "in_process")
         jobs = planned_jobs(plain)
         compute = in_process(plain, jobs)
-        startup = start_up(plain, jobs, compute)
+        startup = start_up(plain, jobs)
         total = sum(sum(v) for v in compute.values())
         overhead = sum(startup[stage] * len(v) for stage, v in compute.items())
         figure_job = compute["figure"][0] + startup["figure"]

@@ -336,8 +336,6 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec:
     >>> info["status"], bool(abs(frame["y"] - frame["r"]).iloc[-200:].max() < 0.05)
     ('completed', True)
     """
-    import pandas as pd
-
     settings = SimulationSettings() if settings is None else settings
     spec = loop.plant.spec if spec is None else spec
     inputs = LoopInputs.from_scenario(loop.scenario, loop.plant.n_inputs) if inputs is None else inputs
@@ -368,8 +366,8 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec:
         keep = len(sol.t) if np.isclose(t1, horizon) else len(sol.t) - 1
         rows += [(t, t0, state) for t, state in zip(sol.t[:keep], sol.y.T[:keep])]
         z = sol.y[:, -1]
-    wall = time.perf_counter() - started
-    frame = pd.DataFrame([_record(loop, spec, t, *inputs.at(t, t0), state) for t, t0, state in rows])
+    frame = _records(loop, spec, rows, inputs)
+    wall = time.perf_counter() - started  # the integration and the logged signals
     info = {"method": settings.method, "rtol": settings.rtol, "atol": settings.atol, "nfev": int(nfev),
             "wall_seconds": wall, "simulated_seconds": ended_at,
             "simulated_seconds_per_second": ended_at / wall if wall > 0 else None,
@@ -402,19 +400,33 @@ def build_velocity_controller(spec: SystemSpec, lpv, scenario: ScenarioSpec | No
                               filter=LTIFilter.diagonal(spec.weights["M"]) if log_filter else None, prefilter=prefilter)
 
 
-def _record(loop: ClosedLoop, spec: SystemSpec, t, r, d, state) -> dict:
-    """One logged row: time, every channel of every signal, the plant states and x*."""
-    sig = loop.signals(state, r, d)
-    n_y, n_u = loop.plant.n_outputs, loop.plant.n_inputs
+#: The logged signals of a run, in column order (each with its channels).
+LOGGED = ("r", "y", "y_star", "u", "u_plant", "p", "rho", "d_hat")
+
+
+def _records(loop: ClosedLoop, spec: SystemSpec, rows, inputs: "LoopInputs"):
+    """The logged frame of a run: per sample time, every channel of every signal, the plant
+    states and x* (the column names and channel counts worked out once, not per row)."""
+    import pandas as pd
+
     n_p = loop.controller.lpv.Akp.shape[0]
-    record = {"t": t}
-    for name, count in (("r", n_y), ("y", n_y), ("y_star", n_y), ("u", n_u), ("u_plant", n_u), ("p", n_p),
-                        ("rho", n_p), ("d_hat", n_u)):
-        values = np.full(count, np.nan) if sig[name] is None else np.asarray(sig[name], float).reshape(count)
-        record |= dict(zip(columns(name, count), values.tolist()))
-    record |= {name: value for name, value in zip(spec.states, state[loop.slices["x"]].tolist())}
-    record |= {f"{name}_star": value for name, value in zip(spec.states, np.asarray(sig["x_star"]).tolist())}
-    return record
+    counts = {"r": loop.plant.n_outputs, "y": loop.plant.n_outputs, "y_star": loop.plant.n_outputs,
+              "u": loop.plant.n_inputs, "u_plant": loop.plant.n_inputs, "p": n_p, "rho": n_p,
+              "d_hat": loop.plant.n_inputs}
+    states = list(spec.states)
+    names = ["t", *(c for name in LOGGED for c in columns(name, counts[name])), *states,
+             *(f"{name}_star" for name in states)]
+    xs, missing = loop.slices["x"], {name: np.full(count, np.nan) for name, count in counts.items()}
+    table = []
+    for t, t0, state in rows:
+        sig = loop.signals(state, *inputs.at(t, t0))
+        row = [t]
+        for name in LOGGED:
+            value = sig[name]
+            row += (missing[name] if value is None else np.asarray(value, float).reshape(counts[name])).tolist()
+        row += state[xs].tolist() + np.asarray(sig["x_star"]).tolist()
+        table.append(row)
+    return pd.DataFrame(table, columns=names) if table else pd.DataFrame(columns=names)
 
 
 def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, observer_gain=None,
