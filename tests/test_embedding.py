@@ -221,3 +221,15 @@ def test_paper_duffing_rho_is_three_times_the_path_integral(rhos):
     assert rhos["duffing"].methods == ["polynomial"]
     assert rhos["disk"].methods == ["divided_difference"]
     assert rhos["scorletti"].methods == ["divided_difference"]
+
+
+def test_one_point_quadrature_is_the_array_quadrature():
+    """rho's quadrature of one pair (an integrator's right-hand side: the math-module psi,
+    node by node) equals the array path, also across a kink of psi and for two variables."""
+    q, v = sp.symbols("q v", real=True)
+    rho = PathScheduling([q, v], [sp.Abs(q) * sp.cos(v), sp.Piecewise((q**2, q < 0.5), (v, True))])
+    rng = np.random.default_rng(3)
+    x, x_star = rng.uniform(-2, 2, (30, 2)), rng.uniform(-2, 2, (30, 2))
+    x_star[:10] = x[:10] + 1e-5  # the small-step case that the divided difference hands to quadrature
+    one = np.array([rho.quadrature(a, b) for a, b in zip(x, x_star)])
+    assert np.allclose(one, rho.quadrature(x, x_star), rtol=1e-14, atol=1e-14)

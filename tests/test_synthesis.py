@@ -187,3 +187,17 @@ def test_observer_decays_at_the_configured_rate(name, specs, models):
     for A in observer.Ae:
         Phi = expm((A - observer.L @ observer.Ce) * 0.05)
         assert np.linalg.norm(R.T @ Phi @ np.linalg.inv(R.T), 2) <= np.exp(-spec.observer_decay_rate * 0.05) + 1e-9
+
+
+def test_the_warm_started_lti_optimum_is_hinfsyn_s(generalized, settings):
+    """The lower bound's SB10AD started near the optimum gives python-control's hinfsyn value
+    at every grid point, and a start below the optimum falls back to hinfsyn's own start."""
+    from inclpv.analysis import lti_optimum, parameter_grid
+
+    plant = generalized["disk", "incremental"]
+    grid = parameter_grid(plant.vertices.min(0), plant.vertices.max(0), 5)
+    lower = frozen_lti_lower_bound(plant, grid)
+    reference = np.array([ct.hinfsyn(plant.at(p), plant.n_y, plant.n_u)[2] for p in grid])
+    assert np.allclose(lower["gamma_lti"], reference, rtol=1e-6, atol=0)
+    below = 0.5 * reference[0]
+    assert lti_optimum(plant.at(grid[0]), plant.n_y, plant.n_u, start=below) == pytest.approx(reference[0], rel=1e-6)

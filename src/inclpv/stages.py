@@ -82,7 +82,7 @@ def design_stage(config_path: str | Path, system: str, results: str | Path) -> N
 def simulations_stage(config_path: str | Path, system: str, kinds, results: str | Path) -> None:
     """Every scenario of one system with each controller kind of ``kinds``, in one process (one
     pipeline job): the runs of :func:`simulation_stage`, written under ``results``."""
-    settings, spec = _system(config_path, system)
+    spec = _system(config_path, system)[1]
     observer = artifact_path(results, "synthesis", system, "observer")
     for scenario in spec.scenarios:
         for kind in kinds:
