@@ -7,6 +7,7 @@ steady-state generator exactly as the method says."""
 
 from __future__ import annotations
 
+import zlib
 from dataclasses import replace
 
 import numpy as np
@@ -70,7 +71,7 @@ def _random_state(rng, spec, loop):
 @pytest.mark.parametrize("name, scenario", CASES)
 @pytest.mark.parametrize("kind", ["standard", "incremental"])
 def test_the_vector_field_is_the_method_block_by_block(name, scenario, kind):
-    rng = np.random.default_rng(hash((name, kind)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{name} {kind}".encode()))  # hash() of str varies per process
     spec = _spec(name)
     sc = spec.scenarios[scenario]
     if name == "two_masses":  # a saturation on both inputs, so that the clip is exercised with two channels
