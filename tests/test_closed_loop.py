@@ -61,7 +61,8 @@ def _random_state(rng, spec, loop):
         z[s[block]] = rng.normal(size=s[block].stop - s[block].start)
     if loop.incremental:
         n = loop.plant.n_states
-        z[s["o"]] = np.concatenate([z[s["x"]] + 0.1 * rng.normal(size=n), rng.normal(size=loop.plant.n_inputs)])
+        if loop.controller.estimates:
+            z[s["o"]] = np.concatenate([z[s["x"]] + 0.1 * rng.normal(size=n), rng.normal(size=loop.plant.n_inputs)])
         if loop.steady.mode == "prefiltered":  # a filter state and the non-output states of x*
             F = loop.steady.prefilter
             z[s["s"]] = np.concatenate([rng.normal(size=F.n) * 0.5, rng.normal(size=loop.steady.n - F.n)])
@@ -134,6 +135,51 @@ def test_the_vector_field_is_the_method_block_by_block(name, scenario, kind):
             np.testing.assert_allclose(signals["p"], p, atol=1e-12)
     if limit is not None:
         assert saturated  # the samples reached the saturation
+
+
+@pytest.mark.parametrize("name, scenario", CASES)
+@pytest.mark.parametrize("kind", ["standard", "incremental", "velocity"])
+def test_a_batch_of_states_is_evaluated_as_each_state_alone(name, scenario, kind):
+    """The simulation hands the columns of its finite-difference Jacobian and the logged samples
+    to the loop as one batch (``(k, size)``): every block of the vector field, the performance
+    output and every logged signal must equal the one-state evaluation row by row, for each
+    controller kind (the velocity form with its rate terms and anti-windup, a prefilter where
+    the scenario has one) and an ideal observer too."""
+    from inclpv.config import VelocitySettings
+    from inclpv.realization import LTIFilter
+    from inclpv.simulation import ClosedLoop
+
+    rng = np.random.default_rng(zlib.crc32(f"batch {name} {kind}".encode()))
+    spec = _spec(name)
+    sc = spec.scenarios[scenario]
+    if name == "two_masses":
+        sc = replace(sc, saturation=(3.0, 4.0))
+    n_p = len(spec.embeddings["standard" if kind == "standard" else "incremental"].scheduling)
+    lpv = _random_controller(rng, 5, spec.n_outputs, spec.n_inputs, n_p)
+    L = rng.normal(size=(len(spec.states) + spec.n_inputs, spec.n_outputs))
+    velocity = VelocitySettings(rate_terms=True, anti_windup_gain=10.0)
+    for ideal in ([False, True] if kind == "incremental" else [False]):
+        built = build_closed_loop(spec, kind, lpv, sc, None if ideal else L, ideal_observer=ideal, velocity=velocity)
+        W1, W2 = (LTIFilter.diagonal(spec.weights[w]) for w in ("W1", "W2"))
+        loop = ClosedLoop(plant=built.plant, controller=built.controller, W3=built.W3, scenario=sc,
+                          performance=(W1, W2))
+        r = np.array(sc.reference[-1][1]) * rng.uniform(0.5, 1.5)
+        d = np.array(sc.disturbance) * rng.uniform(0.5, 1.5)
+        batch = np.array([_random_state(rng, spec, loop) for _ in range(6)])
+        for block in loop.slices:
+            if block not in ("x", "o", "s"):
+                batch[:, loop.slices[block]] = rng.normal(size=(len(batch), loop.slices[block].stop - loop.slices[block].start))
+        derivative, z = loop.derivative(batch, r, d)
+        signals = loop.signals(batch, r, d)
+        assert derivative.shape == batch.shape and z.shape == (len(batch), W1.D.shape[0] + W2.D.shape[0])
+        for row, state in enumerate(batch):
+            one_derivative, one_z = loop.derivative(state, r, d)
+            np.testing.assert_allclose(derivative[row], one_derivative, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(z[row], one_z, rtol=1e-12, atol=1e-12)
+            for key, value in loop.signals(state, r, d).items():
+                if value is not None:  # a batch's signal may be one value for all rows (r, a fixed x*)
+                    got = np.broadcast_to(signals[key], (len(batch), *np.shape(value)))[row]
+                    np.testing.assert_allclose(got, value, rtol=1e-12, atol=1e-12, err_msg=key)
 
 
 def test_the_steady_state_generators_give_equilibria_and_follow_the_prefilter():

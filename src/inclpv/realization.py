@@ -42,6 +42,16 @@ class RealizationError(InclpvError, ValueError):
     """A controller cannot be realized, or the plant cannot be inverted for a steady state."""
 
 
+def times(M, v):
+    """``M v`` for a matrix or a stack of matrices ``(..., r, c)`` and a vector or a stack of
+    vectors ``(..., c)``: the controllers evaluate one state (``M @ v``, as inside an
+    integrator's right-hand side) or a batch of states at once (a finite-difference Jacobian,
+    the logged signals of a run) with the same code."""
+    if v.ndim == 1 and M.ndim == 2:
+        return M @ v
+    return np.matmul(M, v[..., None])[..., 0]
+
+
 @dataclass(frozen=True)
 class LTIFilter:
     """``dz = A z + B e``, ``out = C z + D e`` with vector ``e`` and ``out`` (a diagonal
@@ -78,10 +88,10 @@ class LTIFilter:
         return self.A.shape[0]
 
     def derivative(self, z, e):
-        return self.A @ z + self.B @ e
+        return times(self.A, z) + times(self.B, e)
 
     def output(self, z, e):
-        return self.C @ z + self.D @ e
+        return times(self.C, z) + times(self.D, e)
 
     def dc_gain(self) -> np.ndarray:
         return self.D - self.C @ np.linalg.solve(self.A, self.B) if self.n else self.D
@@ -139,7 +149,7 @@ class StandardController:
     def output_and_derivative(self, xk, ytilde, x):
         """``u`` (n_u) and ``dxk/dt`` for the measured ``ytilde`` (n_y) at plant state x."""
         Ak, Bk, Ck, Dk = self.lpv.matrices(self.scheduling(x))
-        return Ck @ xk + Dk @ ytilde, Ak @ xk + Bk @ ytilde
+        return times(Ck, xk) + times(Dk, ytilde), times(Ak, xk) + times(Bk, ytilde)
 
     def blocks(self, plant) -> dict[str, int]:
         return {"m": self.M.n, "k": self.lpv.n_states}
@@ -154,7 +164,7 @@ class StandardController:
         du = self.M.output(xm, e)
         u, dxk = self.output_and_derivative(xk, du, x)
         signals = {"du": du, "p": self.scheduling(x), "rho": None, "x_star": np.full_like(x, np.nan),
-                   "y_star": np.full_like(y, np.nan), "d_hat": np.full(plant.n_inputs, np.nan)}
+                   "y_star": np.full_like(y, np.nan), "d_hat": np.full(np.shape(y)[:-1] + (plant.n_inputs,), np.nan)}
         return u, {"m": self.M.derivative(xm, e), "k": dxk}, signals
 
 
@@ -218,7 +228,7 @@ class IncrementalController:
     def output_and_derivative(self, dxk, du, rho, u_star):
         """``u`` (n_u) and ``dDxk/dt`` at the path-integrated scheduling ``rho = rho(x, x*)``."""
         Ak, Bk, Ck, Dk = self.lpv.matrices(rho)
-        return u_star + Ck @ dxk + Dk @ du, Ak @ dxk + Bk @ du
+        return u_star + times(Ck, dxk) + times(Dk, du), times(Ak, dxk) + times(Bk, du)
 
     @property
     def estimates(self) -> bool:
@@ -239,7 +249,7 @@ class IncrementalController:
         n = plant.n_states
         xm, xk, xo = z["m"], z["k"], z["o"]
         x_star, ubar, dzs = self.steady.evaluate(z["s"], r)
-        d_hat = xo[n:] if self.estimates else (d if self.observer is not None else np.zeros_like(d))
+        d_hat = xo[..., n:] if self.estimates else (d if self.observer is not None else np.zeros_like(d))
         y_star = plant.output(x_star)
         e = y_star - y  # e - e*: the incremental controller acts on the increment
         if self.steady.mode == "fixed":  # e* = r* - y* of a fixed chi*, not of the current r
@@ -249,10 +259,11 @@ class IncrementalController:
         u, dxk = self.output_and_derivative(xk, du, rho, ubar - W3 * d_hat)
         derivatives = {"m": self.M.derivative(xm, e), "k": dxk, "s": dzs}
         if self.estimates:
-            x_hat, innovation = xo[:n], y - plant.output(xo[:n])
+            x_hat, innovation = xo[..., :n], y - plant.output(xo[..., :n])
             model_input = saturate(u + W3 * d_hat)  # saturation in the observer's model
-            derivatives["o"] = np.concatenate([plant.f(x_hat, model_input), np.zeros(len(d_hat))]) \
-                + self.observer.L @ innovation
+            f_hat = plant.f(x_hat, model_input)
+            derivatives["o"] = np.concatenate([f_hat, np.zeros(f_hat.shape[:-1] + d_hat.shape[-1:])], axis=-1) \
+                + times(self.observer.L, innovation)
         signals = {"du": du, "p": self.rho.psi_values(x) if log else None, "rho": rho, "x_star": x_star,
                    "y_star": y_star, "d_hat": d_hat}
         return u, derivatives, signals
@@ -357,24 +368,24 @@ class VelocityController:
         p = self.psi(x)
         Ak, Bk, Ck, Dk = self.lpv.matrices(p)
         e0, e1 = self.m0 * e, self.m1 * e
-        Bk_e0 = Bk @ e0
-        u = z["v"] + Dk @ e0
-        dzeta = Ak @ (z["k"] + Bk_e0) + Bk @ e1
-        deta = Ck @ (z["k"] + Bk_e0) + Dk @ e1
+        Bk_e0 = times(Bk, e0)
+        u = z["v"] + times(Dk, e0)
+        dzeta = times(Ak, z["k"] + Bk_e0) + times(Bk, e1)
+        deta = times(Ck, z["k"] + Bk_e0) + times(Dk, e1)
         v = u + W3 * d
         if self.psi_jacobian is not None:  # -dBk/dt m0 e, -dDk/dt m0 e with dp/dt = dpsi/dx dx/dt
-            p_rate = self.psi_jacobian(x) @ plant.f(x, saturate(v))
-            dzeta = dzeta - np.tensordot(p_rate, self.lpv.Bkp, axes=1) @ e0
-            deta = deta - np.tensordot(p_rate, self.lpv.Dkp, axes=1) @ e0
+            p_rate = times(self.psi_jacobian(x), plant.f(x, saturate(v)))
+            dzeta = dzeta - times(np.tensordot(p_rate, self.lpv.Bkp, axes=1), e0)
+            deta = deta - times(np.tensordot(p_rate, self.lpv.Dkp, axes=1), e0)
         if self.anti_windup_gain:
             deta = deta + self.anti_windup_gain * (saturate(v) - v)
         derivatives |= {"k": dzeta, "v": deta}
-        du = np.full(len(e), np.nan)
+        du = np.full(np.shape(e), np.nan)
         if self.filter is not None:
             derivatives["m"] = self.filter.derivative(z["m"], e)
             du = self.filter.output(z["m"], e)
         signals = {"du": du, "p": p, "rho": None, "x_star": np.full_like(x, np.nan),
-                   "y_star": np.full_like(y, np.nan), "d_hat": np.full(plant.n_inputs, np.nan)}
+                   "y_star": np.full_like(y, np.nan), "d_hat": np.full(np.shape(y)[:-1] + (plant.n_inputs,), np.nan)}
         return u, derivatives, signals
 
 
@@ -480,17 +491,17 @@ class SteadyState:
             x_star, ubar = self.equilibrium(r)
             return x_star, ubar, np.zeros(0)
         F, j = self.prefilter, self.output_index
-        zf, others = z[:F.n], z[F.n:]
+        zf, others = z[..., :F.n], z[..., F.n:]
         r = np.atleast_1d(r)
-        y_star = (F.C @ zf + F.D @ r)[0]
+        y_star = F.output(zf, r)[..., 0]
         dzf = F.derivative(zf, r)
-        dy_star = (F.C @ dzf)[0]  # F strictly proper: dy*/dt = C dz_F
-        x_star = np.empty(len(self.B))
-        x_star[j], x_star[self._others] = y_star / self.output_gain, others
+        dy_star = times(F.C, dzf)[..., 0]  # F strictly proper: dy*/dt = C dz_F
+        x_star = np.empty(np.shape(z)[:-1] + (len(self.B),))
+        x_star[..., j], x_star[..., self._others] = y_star / self.output_gain, others
         f = self.drift(x_star)
-        ubar = (dy_star / self.output_gain - f[j]) / self.B[j]
+        ubar = ((dy_star / self.output_gain - f[..., j]) / self.B[j])[..., None]
         dx = f + self.B * ubar
-        return x_star, np.array([ubar]), np.concatenate([dzf, dx[self._others]])
+        return x_star, ubar, np.concatenate([dzf, dx[..., self._others]], axis=-1)
 
     @cached_property
     def _others(self) -> np.ndarray:

@@ -133,23 +133,25 @@ class ClosedLoop:
         return z
 
     def _evaluate(self, z, r, d, log: bool = False):
+        """The vector field and the signals at one state ``z`` (``(size,)``) or at a batch of
+        states (``(k, size)``, one per row) with the same r and d."""
         s = self.slices
-        x = z[s["x"]]
+        x = z[..., s["x"]]
         y = self.plant.output(x)
         u, derivatives, signals = self.controller.evaluate(self.plant, self.W3, self.saturate, x, y, r, d,
-                                                           {name: z[s[name]] for name in self._blocks}, log)
+                                                           {name: z[..., s[name]] for name in self._blocks}, log)
         u_plant = self.saturate(u + self.W3 * d)
-        derivative = np.empty(self.size)
-        derivative[s["x"]] = self.plant.f(x, u_plant)
+        derivative = np.empty(np.shape(z))
+        derivative[..., s["x"]] = self.plant.f(x, u_plant)
         for name, value in derivatives.items():
-            derivative[s[name]] = value
+            derivative[..., s[name]] = value
         performance = None
         if self.performance is not None:
             W1, W2 = self.performance
-            x1, x2, du = z[s["w1"]], z[s["w2"]], signals["du"]
-            derivative[s["w1"]] = W1.derivative(x1, du)
-            derivative[s["w2"]] = W2.derivative(x2, u)
-            performance = np.concatenate([W1.output(x1, du), W2.output(x2, u)])
+            x1, x2, du = z[..., s["w1"]], z[..., s["w2"]], signals["du"]
+            derivative[..., s["w1"]] = W1.derivative(x1, du)
+            derivative[..., s["w2"]] = W2.derivative(x2, u)
+            performance = np.concatenate([W1.output(x1, du), W2.output(x2, u)], axis=-1)
         return derivative, signals | {"r": r, "y": y, "u": u, "u_plant": u_plant, "z": performance}
 
     def rhs(self, t, z, r):
@@ -163,8 +165,8 @@ class ClosedLoop:
         return derivative, signals["z"]
 
     def signals(self, z, r, d=None) -> dict:
-        """The logged signals at state z, reference levels r and disturbance d (default the
-        scenario's)."""
+        """The logged signals at state z (or a batch of states, one per row), reference
+        levels r and disturbance d (default the scenario's)."""
         return self._evaluate(z, r, self.disturbance if d is None else d, log=True)[1]
 
 
@@ -263,17 +265,18 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
     that the samples up to there are kept; ``failure`` is then ``(time, message)``."""
     finite_times: list[float] = []
 
-    def rhs(t, state, t_segment):
-        derivative = loop._evaluate(state, *inputs.at(t, t_segment))[0]
+    def rhs(t, states, t_segment):  # states: (size, k), one column per state (solve_ivp's vectorized form)
+        one = states.shape[1] == 1  # a step's evaluation; k > 1: the columns of a finite-difference Jacobian
+        derivative = loop._evaluate(states[:, 0] if one else states.T, *inputs.at(t, t_segment))[0]
         if not np.all(np.isfinite(derivative)):
             raise _NonFinite(t)
         finite_times.append(t)
-        return derivative
+        return derivative[:, None] if one else derivative.T
 
     def run(t_end):
         with np.errstate(all="ignore"):
             return solve_ivp(rhs, (t0, t_end), z, method=settings.method, t_eval=grid[grid <= t_end], args=(t0,),
-                             rtol=settings.rtol, atol=settings.atol, events=event)
+                             rtol=settings.rtol, atol=settings.atol, events=event, vectorized=True)
 
     try:
         sol = run(t1)
@@ -392,7 +395,7 @@ def build_velocity_controller(spec: SystemSpec, lpv, scenario: ScenarioSpec | No
     jacobian = None
     if settings.rate_terms:
         jacobian_fn = vectorize(tuple(sp.Matrix(psi).jacobian(spec.state_symbols)), spec.state_symbols)
-        jacobian = lambda x: np.reshape(jacobian_fn(x), (len(psi), len(spec.states)))  # noqa: E731
+        jacobian = lambda x: np.reshape(jacobian_fn(x), np.shape(x)[:-1] + (len(psi), len(spec.states)))  # noqa: E731
     prefilter = None if scenario is None or scenario.prefilter is None else LTIFilter.from_tf(*scenario.prefilter)
     m0, m1 = integral_filter(spec.weights["M"], spec.name)
     return VelocityController(lpv=lpv, psi=vectorize(psi, spec.state_symbols), m0=m0, m1=m1,
@@ -416,17 +419,22 @@ def _records(loop: ClosedLoop, spec: SystemSpec, rows, inputs: "LoopInputs"):
     states = list(spec.states)
     names = ["t", *(c for name in LOGGED for c in columns(name, counts[name])), *states,
              *(f"{name}_star" for name in states)]
-    xs, missing = loop.slices["x"], {name: np.full(count, np.nan) for name, count in counts.items()}
-    table = []
-    for t, t0, state in rows:
-        sig = loop.signals(state, *inputs.at(t, t0))
-        row = [t]
-        for name in LOGGED:
-            value = sig[name]
-            row += (missing[name] if value is None else np.asarray(value, float).reshape(counts[name])).tolist()
-        row += state[xs].tolist() + np.asarray(sig["x_star"]).tolist()
-        table.append(row)
-    return pd.DataFrame(table, columns=names) if table else pd.DataFrame(columns=names)
+    if not rows:
+        return pd.DataFrame(columns=names)
+    groups: dict = {}  # the rows of equal (r, d): one batched evaluation each
+    for index, (t, t0, _) in enumerate(rows):
+        r, d = (np.asarray(v, float) for v in inputs.at(t, t0))
+        groups.setdefault((r.tobytes(), d.tobytes()), (r, d, []))[2].append(index)
+    samples = np.array([state for _, _, state in rows])
+    table = np.empty((len(rows), len(names)))
+    table[:, 0] = [t for t, _, _ in rows]
+    for r, d, index in groups.values():
+        sig = loop.signals(samples[index], r, d)
+        blocks = [np.broadcast_to(np.nan if sig[name] is None else np.asarray(sig[name], float),
+                                  (len(index), counts[name])) for name in LOGGED]
+        blocks += [samples[index][:, loop.slices["x"]], np.broadcast_to(sig["x_star"], (len(index), len(spec.states)))]
+        table[index, 1:] = np.concatenate(blocks, axis=1)
+    return pd.DataFrame(table, columns=names)
 
 
 def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, observer_gain=None,
