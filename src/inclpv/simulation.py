@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import BDF, solve_ivp
 
 from .config import ScenarioSpec, SimulationSettings, SystemSpec, VelocitySettings
 from .errors import InclpvError
@@ -249,6 +249,43 @@ def _region_event(loop: ClosedLoop, spec: SystemSpec, bound: float):
     return event
 
 
+class DenseBDF(BDF):
+    """scipy's BDF with its dense LU factorizations and solves by LAPACK's getrf and getrs
+    called directly: the routines that ``scipy.linalg.lu_factor`` and ``lu_solve`` call, so
+    the same numbers, without those functions' per-call batch and array-namespace handling,
+    which on these loops of 8 to 13 states costs more than the solve itself (about a fifth of
+    a run). Non-finite matrices raise ``ValueError`` as there; a singular one warns."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        from scipy.linalg import LinAlgWarning, get_lapack_funcs
+
+        getrf, getrs = get_lapack_funcs(("getrf", "getrs"), (self.I,))
+
+        def lu(A):
+            self.nlu += 1
+            if not np.isfinite(A).all():
+                raise ValueError("array must not contain infs or NaNs")
+            factor, pivots, status = getrf(A, overwrite_a=True)
+            if status > 0:
+                import warnings
+
+                warnings.warn(f"Diagonal number {status} is exactly zero. Singular matrix.", LinAlgWarning,
+                              stacklevel=2)
+            return factor, pivots
+
+        def solve_lu(LU, b):
+            if not np.isfinite(b).all():
+                raise ValueError("array must not contain infs or NaNs")
+            return getrs(LU[0], LU[1], b, overwrite_b=True)[0]
+
+        self.lu, self.solve_lu = lu, solve_lu
+
+
+#: solve_ivp methods replaced by a faster equivalent (the same steps and numbers).
+METHODS = {"BDF": DenseBDF}
+
+
 class _NonFinite(Exception):
     """The closed loop's vector field is not finite at time ``t``."""
 
@@ -275,7 +312,7 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
 
     def run(t_end):
         with np.errstate(all="ignore"):
-            return solve_ivp(rhs, (t0, t_end), z, method=settings.method, t_eval=grid[grid <= t_end], args=(t0,),
+            return solve_ivp(rhs, (t0, t_end), z, method=METHODS.get(settings.method, settings.method), t_eval=grid[grid <= t_end], args=(t0,),
                              rtol=settings.rtol, atol=settings.atol, events=event, vectorized=True)
 
     try:
