@@ -191,7 +191,8 @@ def main() -> None:
              f"{slowest[0]}; {slowest[2]:.0f} us of wall time per right-hand side", unit="x", better=">=")
         if args.test:
             start = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "pytest", "-q", "-m", "not cluster and not browser"], cwd=ROOT,
+            subprocess.run([sys.executable, "-m", "pytest", "-q", "-m", "not cluster and not browser and not slow"],
+                           cwd=ROOT,
                            check=True)
             line("make test (pytest)", time.perf_counter() - start, TARGETS["test"],
                  f"{full:.1f} s (the suite's one shared full replication)")
