@@ -192,8 +192,7 @@ def main() -> None:
         if args.test:
             start = time.perf_counter()
             subprocess.run([sys.executable, "-m", "pytest", "-q", "-m", "not cluster and not browser and not slow"],
-                           cwd=ROOT,
-                           check=True)
+                           cwd=ROOT, check=True)
             line("make test (pytest)", time.perf_counter() - start, TARGETS["test"],
                  f"{full:.1f} s (the suite's one shared full replication)")
 

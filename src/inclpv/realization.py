@@ -112,6 +112,12 @@ class Observer:
 # logged signals. A new kind of controller is a new class with these three methods.
 
 
+def _without_steady_state(x, y, n_u: int) -> dict:
+    """The logged x*, y* and d_hat of a controller that has neither chi* nor an observer."""
+    return {"x_star": np.full_like(x, np.nan), "y_star": np.full_like(y, np.nan),
+            "d_hat": np.full(np.shape(y)[:-1] + (n_u,), np.nan)}
+
+
 @dataclass(frozen=True)
 class StandardController:
     """The standard LPV controller (primal embedding), scheduled on ``p = psi_s(x)``,
@@ -146,9 +152,10 @@ class StandardController:
     def scheduling(self, x) -> np.ndarray:
         return self.psi(x)
 
-    def output_and_derivative(self, xk, ytilde, x):
-        """``u`` (n_u) and ``dxk/dt`` for the measured ``ytilde`` (n_y) at plant state x."""
-        Ak, Bk, Ck, Dk = self.lpv.matrices(self.scheduling(x))
+    def output_and_derivative(self, xk, ytilde, x, p=None):
+        """``u`` (n_u) and ``dxk/dt`` for the measured ``ytilde`` (n_y) at plant state x (``p``:
+        psi_s(x) where already known)."""
+        Ak, Bk, Ck, Dk = self.lpv.matrices(self.scheduling(x) if p is None else p)
         return times(Ck, xk) + times(Dk, ytilde), times(Ak, xk) + times(Bk, ytilde)
 
     def blocks(self, plant) -> dict[str, int]:
@@ -161,10 +168,11 @@ class StandardController:
         """``(u, derivatives by block, signals)`` at plant state x, output y, reference r."""
         xm, xk = z["m"], z["k"]
         e = r - y
-        du = self.M.output(xm, e)
-        u, dxk = self.output_and_derivative(xk, du, x)
-        signals = {"du": du, "p": self.scheduling(x), "rho": None, "x_star": np.full_like(x, np.nan),
-                   "y_star": np.full_like(y, np.nan), "d_hat": np.full(np.shape(y)[:-1] + (plant.n_inputs,), np.nan)}
+        du, p = self.M.output(xm, e), self.scheduling(x)
+        u, dxk = self.output_and_derivative(xk, du, x, p)
+        signals = {"du": du, "p": p, "rho": None}
+        if log:
+            signals |= _without_steady_state(x, y, plant.n_inputs)
         return u, {"m": self.M.derivative(xm, e), "k": dxk}, signals
 
 
@@ -384,8 +392,9 @@ class VelocityController:
         if self.filter is not None:
             derivatives["m"] = self.filter.derivative(z["m"], e)
             du = self.filter.output(z["m"], e)
-        signals = {"du": du, "p": p, "rho": None, "x_star": np.full_like(x, np.nan),
-                   "y_star": np.full_like(y, np.nan), "d_hat": np.full(np.shape(y)[:-1] + (plant.n_inputs,), np.nan)}
+        signals = {"du": du, "p": p, "rho": None}
+        if log:
+            signals |= _without_steady_state(x, y, plant.n_inputs)
         return u, derivatives, signals
 
 
