@@ -182,6 +182,34 @@ def test_a_batch_of_states_is_evaluated_as_each_state_alone(name, scenario, kind
                     np.testing.assert_allclose(got, value, rtol=1e-12, atol=1e-12, err_msg=key)
 
 
+def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, generalized, monkeypatch):
+    """The simulation's DenseBDF (LAPACK's getrf and getrs called directly) is scipy's BDF: the
+    same evaluations and the same samples bit for bit (the Duffing incremental loop with its
+    observer, under the disturbance); its factorization solves, and a non-finite matrix
+    raises as scipy.linalg's does."""
+    import pandas as pd
+
+    import inclpv.simulation as simulation
+    from inclpv.observer import design_observer
+    from inclpv.synthesis import synthesize
+
+    spec = plants["duffing"].spec
+    lpv = synthesize(generalized["duffing", "incremental"], settings.synthesis).controller
+    L = design_observer(models["duffing", "incremental"], spec.static_W3(), spec.observer_decay_rate).L
+    loop = build_closed_loop(spec, "incremental", lpv, spec.scenarios["disturbed"], L)
+    frame, info = simulation.simulate(loop, settings.simulation, spec)
+    assert info["status"] == "completed"
+    monkeypatch.setattr(simulation, "METHODS", {})  # scipy's own BDF
+    reference, reference_info = simulation.simulate(loop, settings.simulation, spec)
+    assert info["nfev"] == reference_info["nfev"]
+    pd.testing.assert_frame_equal(frame, reference, check_exact=True)
+    solver = simulation.DenseBDF(lambda t, y: -y, 0.0, np.ones(3), 1.0)
+    A, b = np.random.default_rng(3).normal(size=(3, 3)), np.arange(3.0)
+    np.testing.assert_allclose(solver.solve_lu(solver.lu(A.copy()), b.copy()), np.linalg.solve(A, b), rtol=1e-12)
+    with pytest.raises(ValueError, match="infs or NaNs"):
+        solver.lu(np.full((3, 3), np.nan))
+
+
 def test_the_steady_state_generators_give_equilibria_and_follow_the_prefilter():
     """x*, ubar* of the equilibrium generators solve f(x*) + B ubar* = 0 with C x* = r; the
     prefiltered generator's derivative is F's state equation and the plant along x*."""

@@ -299,28 +299,6 @@ def test_any_reference_and_disturbance_signals(designs, settings):
     assert late["d_hat"].iloc[-1] == pytest.approx(-4.0, abs=1e-2)  # the observer follows the ramp's end value
 
 
-def test_the_dense_bdf_takes_scipys_steps(designs, settings, monkeypatch):
-    """The simulation's DenseBDF (LAPACK's getrf and getrs called directly) is scipy's BDF: the
-    same evaluations and the same samples bit for bit; its factorization solves, and a
-    non-finite matrix raises as scipy.linalg's does."""
-    import pandas as pd
-
-    import inclpv.simulation as simulation
-
-    spec = designs["two_masses", "incremental"]["spec"]
-    loop = _loop(designs, "two_masses", "incremental", "disturbed")
-    frame, info = simulate(loop, settings.simulation, spec)
-    monkeypatch.setattr(simulation, "METHODS", {})  # scipy's own BDF
-    reference, reference_info = simulate(loop, settings.simulation, spec)
-    assert info["nfev"] == reference_info["nfev"]
-    pd.testing.assert_frame_equal(frame, reference, check_exact=True)
-    solver = simulation.DenseBDF(lambda t, y: -y, 0.0, np.ones(3), 1.0)
-    A, b = np.random.default_rng(3).normal(size=(3, 3)), np.arange(3.0)
-    np.testing.assert_allclose(solver.solve_lu(solver.lu(A.copy()), b.copy()), np.linalg.solve(A, b), rtol=1e-12)
-    with pytest.raises(ValueError, match="infs or NaNs"):
-        solver.lu(np.full((3, 3), np.nan))
-
-
 # --------------------------------------------------------------------------- through the pipeline
 
 

@@ -253,8 +253,8 @@ class DenseBDF(BDF):
     """scipy's BDF with its dense LU factorizations and solves by LAPACK's getrf and getrs
     called directly: the routines that ``scipy.linalg.lu_factor`` and ``lu_solve`` call, so
     the same numbers, without those functions' per-call batch and array-namespace handling,
-    which on these loops of 8 to 13 states costs more than the solve itself (about a fifth of
-    a run). Non-finite matrices raise ``ValueError`` as there; a singular one warns."""
+    which on these loops of 8 to 13 states costs more than the solve itself (about a tenth
+    of a run). Non-finite matrices raise ``ValueError`` as there; a singular one warns."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
