@@ -193,6 +193,11 @@ def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, generalized,
     from inclpv.observer import design_observer
     from inclpv.synthesis import synthesize
 
+    solver = simulation.DenseBDF(lambda t, y: -y, 0.0, np.ones(3), 1.0)
+    A, b = np.random.default_rng(3).normal(size=(3, 3)), np.arange(3.0)
+    np.testing.assert_allclose(solver.solve_lu(solver.lu(A.copy()), b.copy()), np.linalg.solve(A, b), rtol=1e-12)
+    with pytest.raises(ValueError, match="infs or NaNs"):
+        solver.lu(np.full((3, 3), np.nan))
     spec = plants["duffing"].spec
     lpv = synthesize(generalized["duffing", "incremental"], settings.synthesis).controller
     L = design_observer(models["duffing", "incremental"], spec.static_W3(), spec.observer_decay_rate).L
@@ -203,11 +208,6 @@ def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, generalized,
     reference, reference_info = simulation.simulate(loop, settings.simulation, spec)
     assert info["nfev"] == reference_info["nfev"]
     pd.testing.assert_frame_equal(frame, reference, check_exact=True)
-    solver = simulation.DenseBDF(lambda t, y: -y, 0.0, np.ones(3), 1.0)
-    A, b = np.random.default_rng(3).normal(size=(3, 3)), np.arange(3.0)
-    np.testing.assert_allclose(solver.solve_lu(solver.lu(A.copy()), b.copy()), np.linalg.solve(A, b), rtol=1e-12)
-    with pytest.raises(ValueError, match="infs or NaNs"):
-        solver.lu(np.full((3, 3), np.nan))
 
 
 def test_the_steady_state_generators_give_equilibria_and_follow_the_prefilter():
