@@ -72,20 +72,41 @@ ALL_CELLS_RAN = ("() => { const prompts = [...document.querySelectorAll('.jp-Not
                  ".jp-InputPrompt')]; return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent)); }")
 
 
-def _run_all_cells(page, attempts: int = 3) -> None:
+def _accept_dialogs(page, limit: int = 3) -> list[str]:
+    """Accept the modal dialogs JupyterLab has open (one blocked the Run menu in one CI run:
+    a click on the menu bar cannot pass a modal dialog); returns their texts."""
+    texts = []
+    for _ in range(limit):
+        dialog = page.locator(".jp-Dialog")
+        if not dialog.count():
+            break
+        texts.append(" ".join(dialog.first.inner_text().split()))
+        buttons = page.locator(".jp-Dialog .jp-Dialog-button.jp-mod-accept")
+        if buttons.count():
+            buttons.first.click()
+        else:
+            page.keyboard.press("Escape")
+        page.wait_for_timeout(500)
+    return texts
+
+
+def _run_all_cells(page, attempts: int = 3) -> tuple[int, list[str]]:
     """Run > Run All Cells, again if the kernel was not ready to take it (the first click
-    can land while it is still connecting), until every code cell has run."""
+    can land while it is still connecting), until every code cell has run; a dialog in the
+    way is accepted first. Returns the attempt that ran them and the dialogs' texts."""
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
-    for _ in range(attempts):
+    dialogs = []
+    for attempt in range(attempts):
+        dialogs += _accept_dialogs(page)
         page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
         page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
         try:
             page.wait_for_function(ALL_CELLS_RAN, timeout=90_000)
-            return
+            return attempt + 1, dialogs
         except PlaywrightTimeout:
             continue
-    raise AssertionError(f"the notebook's cells did not all run after {attempts} tries")
+    raise AssertionError(f"the notebook's cells did not all run after {attempts} tries (dialogs accepted: {dialogs})")
 
 
 def _free_port() -> int:
@@ -139,7 +160,7 @@ def test_jupyterlab_runs_a_notebook_in_a_real_browser(inspected, chromium, tmp_p
             page.goto(f"http://127.0.0.1:{port}/lab/tree/notebooks/simulation.py?token={token}")
             page.wait_for_selector(".jp-NotebookPanel .jp-Cell", timeout=90_000)  # opened as a notebook
             page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=90_000)
-            _run_all_cells(page)
+            attempt, dialogs = _run_all_cells(page)
             images = page.locator(".jp-NotebookPanel .jp-OutputArea-output img").count()
             tables = page.locator(".jp-NotebookPanel .jp-OutputArea-output table").count()
             errors = page.locator(".jp-NotebookPanel .jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']").count()
@@ -150,7 +171,8 @@ def test_jupyterlab_runs_a_notebook_in_a_real_browser(inspected, chromium, tmp_p
         server.terminate()
         server.wait(timeout=30)
     seconds = time.perf_counter() - started
-    print(f"\nbrowser test: {seconds:.1f} s; {images} images, {tables} tables, screenshot {tmp_path / 'simulation.png'}")
+    print(f"\nbrowser test: {seconds:.1f} s; {images} images, {tables} tables, screenshot {tmp_path / 'simulation.png'}; "
+          f"cells ran at attempt {attempt}; dialogs accepted: {dialogs or 'none'}")
     assert images >= 2 and tables >= 2
     assert errors == 0, (tmp_path / "lab.log").read_text()[-2000:]
     assert (tmp_path / "simulation.png").stat().st_size > 20_000
