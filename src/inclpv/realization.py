@@ -152,10 +152,10 @@ class StandardController:
     def scheduling(self, x) -> np.ndarray:
         return self.psi(x)
 
-    def output_and_derivative(self, xk, ytilde, x, p=None):
-        """``u`` (n_u) and ``dxk/dt`` for the measured ``ytilde`` (n_y) at plant state x (``p``:
-        psi_s(x) where already known)."""
-        Ak, Bk, Ck, Dk = self.lpv.matrices(self.scheduling(x) if p is None else p)
+    def output_and_derivative(self, xk, ytilde, p):
+        """``u`` (n_u) and ``dxk/dt`` for the measured ``ytilde`` (n_y) at the scheduling
+        ``p = psi_s(x)``."""
+        Ak, Bk, Ck, Dk = self.lpv.matrices(p)
         return times(Ck, xk) + times(Dk, ytilde), times(Ak, xk) + times(Bk, ytilde)
 
     def blocks(self, plant) -> dict[str, int]:
@@ -169,7 +169,7 @@ class StandardController:
         xm, xk = z["m"], z["k"]
         e = r - y
         du, p = self.M.output(xm, e), self.scheduling(x)
-        u, dxk = self.output_and_derivative(xk, du, x, p)
+        u, dxk = self.output_and_derivative(xk, du, p)
         signals = {"du": du, "p": p, "rho": None}
         if log:
             signals |= _without_steady_state(x, y, plant.n_inputs)

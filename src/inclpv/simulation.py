@@ -17,10 +17,12 @@ the status (:mod:`inclpv.signals`).
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import BDF, solve_ivp
+from scipy.linalg import LinAlgWarning, get_lapack_funcs
 
 from .config import ScenarioSpec, SimulationSettings, SystemSpec, VelocitySettings
 from .errors import InclpvError
@@ -258,8 +260,6 @@ class DenseBDF(BDF):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        from scipy.linalg import LinAlgWarning, get_lapack_funcs
-
         getrf, getrs = get_lapack_funcs(("getrf", "getrs"), (self.I,))
 
         def lu(A):
@@ -268,8 +268,6 @@ class DenseBDF(BDF):
                 raise ValueError("array must not contain infs or NaNs")
             factor, pivots, status = getrf(A, overwrite_a=True)
             if status > 0:
-                import warnings
-
                 warnings.warn(f"Diagonal number {status} is exactly zero. Singular matrix.", LinAlgWarning,
                               stacklevel=2)
             return factor, pivots
@@ -312,8 +310,9 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
 
     def run(t_end):
         with np.errstate(all="ignore"):
-            return solve_ivp(rhs, (t0, t_end), z, method=METHODS.get(settings.method, settings.method), t_eval=grid[grid <= t_end], args=(t0,),
-                             rtol=settings.rtol, atol=settings.atol, events=event, vectorized=True)
+            return solve_ivp(rhs, (t0, t_end), z, method=METHODS.get(settings.method, settings.method),
+                             t_eval=grid[grid <= t_end], args=(t0,), rtol=settings.rtol, atol=settings.atol,
+                             events=event, vectorized=True)
 
     try:
         sol = run(t1)
@@ -466,10 +465,11 @@ def _records(loop: ClosedLoop, spec: SystemSpec, rows, inputs: "LoopInputs"):
     table = np.empty((len(rows), len(names)))
     table[:, 0] = [t for t, _, _ in rows]
     for r, d, index in groups.values():
-        sig = loop.signals(samples[index], r, d)
+        group = samples[index]
+        sig = loop.signals(group, r, d)
         blocks = [np.broadcast_to(np.nan if sig[name] is None else np.asarray(sig[name], float),
                                   (len(index), counts[name])) for name in LOGGED]
-        blocks += [samples[index][:, loop.slices["x"]], np.broadcast_to(sig["x_star"], (len(index), len(spec.states)))]
+        blocks += [group[:, loop.slices["x"]], np.broadcast_to(sig["x_star"], (len(index), len(spec.states)))]
         table[index, 1:] = np.concatenate(blocks, axis=1)
     return pd.DataFrame(table, columns=names)
 
