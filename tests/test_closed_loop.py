@@ -166,9 +166,9 @@ def test_a_batch_of_states_is_evaluated_as_each_state_alone(name, scenario, kind
         r = np.array(sc.reference[-1][1]) * rng.uniform(0.5, 1.5)
         d = np.array(sc.disturbance) * rng.uniform(0.5, 1.5)
         batch = np.array([_random_state(rng, spec, loop) for _ in range(6)])
-        for block in loop.slices:
+        for block, where in loop.slices.items():
             if block not in ("x", "o", "s"):
-                batch[:, loop.slices[block]] = rng.normal(size=(len(batch), loop.slices[block].stop - loop.slices[block].start))
+                batch[:, where] = rng.normal(size=(len(batch), where.stop - where.start))
         derivative, z = loop.derivative(batch, r, d)
         signals = loop.signals(batch, r, d)
         assert derivative.shape == batch.shape and z.shape == (len(batch), W1.D.shape[0] + W2.D.shape[0])
