@@ -99,8 +99,12 @@ def _run_all_cells(page, attempts: int = 3) -> tuple[int, list[str]]:
     dialogs = []
     for attempt in range(attempts):
         dialogs += _accept_dialogs(page)
-        page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
-        page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
+        try:
+            page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
+            page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
+        except PlaywrightTimeout as err:  # a dialog that came back: say which
+            raise AssertionError(f"the Run menu is blocked at attempt {attempt + 1}; dialogs: "
+                                 f"{dialogs + _accept_dialogs(page, limit=1)}") from err
         try:
             page.wait_for_function(ALL_CELLS_RAN, timeout=90_000)
             return attempt + 1, dialogs
