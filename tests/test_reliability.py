@@ -82,6 +82,41 @@ def test_killed_run_recovers_and_every_artifact_verifies(tmp_path, kill):
     assert (workdir / "results" / "replication.md").exists()
 
 
+#: In a fresh interpreter: parse the workflow as `snakemake -n` does, then deliver a SIGTERM to
+#: the process while its main thread holds the scheduler's lock, as it does while it
+#: post-processes finished jobs (Snakemake 9.27's own handler deadlocks there: it takes that lock).
+SIGTERM_WHILE_LOCKED = """
+import os, signal, sys, threading
+import snakemake.cli
+from snakemake.scheduling.job_scheduler import JobScheduler
+sys.argv = ["snakemake", "-n", "--quiet"]
+try:
+    snakemake.cli.main()
+except SystemExit:
+    pass
+print("deferred:", getattr(JobScheduler.exit_gracefully, "deferred", False), flush=True)
+scheduler = JobScheduler.__new__(JobScheduler)
+scheduler._lock, scheduler._open_jobs, scheduler._user_kill = threading.Lock(), threading.Semaphore(0), None
+signal.signal(signal.SIGTERM, scheduler.exit_gracefully)
+with scheduler._lock:
+    os.kill(os.getpid(), signal.SIGTERM)
+    print("handler returned, stop requested:", scheduler._user_kill, flush=True)
+print("scheduler woken:", scheduler._open_jobs.acquire(timeout=10), "stop requested:", scheduler._user_kill)
+"""
+
+
+def test_a_sigterm_while_the_scheduler_holds_its_lock_stops_the_run(tmp_path):
+    """workflow/rules/common.smk defers Snakemake's SIGTERM handler to a thread
+    (inclpv.snakemake_workarounds): a SIGTERM that lands while the scheduler's main thread
+    holds its lock returns at once and the scheduler sees the request when it is free."""
+    workdir = fresh_copy(tmp_path)
+    run = subprocess.run([sys.executable, "-c", SIGTERM_WHILE_LOCKED], cwd=workdir, capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(workdir / "src")}, timeout=30)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert run.stdout.splitlines()[-3:] == ["deferred: True", "handler returned, stop requested: None",
+                                            "scheduler woken: True stop requested: graceful"]
+
+
 @pytest.mark.parametrize("damage, message", [
     ("bytes", "does not match the SHA-256"),
     ("sidecar", "sidecar incremental.meta.json missing"),

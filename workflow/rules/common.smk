@@ -7,8 +7,10 @@ from pathlib import Path
 from inclpv.code_dependencies import stage_sources
 from inclpv.signals import CONTROLLER_KINDS, VELOCITY, designed_kind
 from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict, load_systems
+from inclpv.snakemake_workarounds import defer_sigterm_handler
 
 PY = sys.executable
+defer_sigterm_handler()  # a SIGTERM (kill, a time limit) stops the run instead of deadlocking it
 
 try:  # schema + semantic validation; one readable message, no traceback
     SETTINGS = global_config_from_dict(config, "config/config.yaml")
