@@ -72,45 +72,40 @@ ALL_CELLS_RAN = ("() => { const prompts = [...document.querySelectorAll('.jp-Not
                  ".jp-InputPrompt')]; return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent)); }")
 
 
-def _accept_dialogs(page, limit: int = 3) -> list[str]:
-    """Accept the modal dialogs JupyterLab has open (one blocked the Run menu in one CI run:
-    a click on the menu bar cannot pass a modal dialog); returns their texts."""
-    texts = []
-    for _ in range(limit):
-        dialog = page.locator(".jp-Dialog")
-        if not dialog.count():
-            break
-        texts.append(" ".join(dialog.first.inner_text().split()))
-        buttons = page.locator(".jp-Dialog .jp-Dialog-button.jp-mod-accept")
-        if buttons.count():
-            buttons.first.click()
-        else:
-            page.keyboard.press("Escape")
-        page.wait_for_timeout(500)
-    return texts
+#: True in the page once the open notebook's kernel is started and idle. The notebook's
+#: execution indicator alone says "idle" before the session has a kernel (the toolbar then
+#: shows "No Kernel"); Run All Cells at that moment opens JupyterLab's Select Kernel dialog
+#: while the preferred kernel is still being started (this made the test flaky in CI).
+KERNEL_READY = ("() => { const names = [...document.querySelectorAll('.jp-NotebookPanel .jp-Toolbar-kernelName')]"
+                ".map(e => e.textContent.trim()); const indicator = document.querySelector('.jp-NotebookPanel "
+                ".jp-Notebook-ExecutionIndicator'); return names.length > 0 && names.every(n => n && n !== 'No Kernel') "
+                "&& indicator !== null && indicator.getAttribute('data-status') === 'idle'; }")
+
+#: What the page shows of the kernel and of any dialog, for a failure's message.
+PAGE_STATE = ("() => ({kernel: [...document.querySelectorAll('.jp-NotebookPanel .jp-Toolbar-kernelName')]"
+              ".map(e => e.textContent.trim()), indicator: [...document.querySelectorAll('.jp-NotebookPanel "
+              ".jp-Notebook-ExecutionIndicator')].map(e => e.getAttribute('data-status')), dialogs: [...document"
+              ".querySelectorAll('.jp-Dialog')].map(e => e.innerText.replace(/\\s+/g, ' '))})")
 
 
-def _run_all_cells(page, attempts: int = 3) -> tuple[int, list[str]]:
-    """Run > Run All Cells, again if the kernel was not ready to take it (the first click
-    can land while it is still connecting), until every code cell has run; a dialog in the
-    way is accepted first. Returns the attempt that ran them and the dialogs' texts."""
+def _wait_in_page(page, condition: str, what: str, lab_log: Path) -> None:
+    """Wait (up to 180 s) until ``condition`` is true in the page; a timeout names what the
+    page showed (kernel, indicator, dialogs) and the end of JupyterLab's log."""
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
-    dialogs = []
-    for attempt in range(attempts):
-        dialogs += _accept_dialogs(page)
-        try:
-            page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
-            page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
-        except PlaywrightTimeout as err:  # a dialog that came back: say which
-            raise AssertionError(f"the Run menu is blocked at attempt {attempt + 1}; dialogs: "
-                                 f"{dialogs + _accept_dialogs(page, limit=1)}") from err
-        try:
-            page.wait_for_function(ALL_CELLS_RAN, timeout=90_000)
-            return attempt + 1, dialogs
-        except PlaywrightTimeout:
-            continue
-    raise AssertionError(f"the notebook's cells did not all run after {attempts} tries (dialogs accepted: {dialogs})")
+    try:
+        page.wait_for_function(condition, timeout=180_000)
+    except PlaywrightTimeout as err:
+        raise AssertionError(f"waited 180 s for {what}; the page shows {page.evaluate(PAGE_STATE)}; "
+                             f"JupyterLab's log ends:\n{lab_log.read_text()[-2000:]}") from err
+
+
+def _run_all_cells(page, lab_log: Path) -> None:
+    """Run > Run All Cells once the notebook's kernel is ready; returns when every code cell has run."""
+    _wait_in_page(page, KERNEL_READY, "the notebook's kernel to be ready", lab_log)
+    page.locator(".lm-MenuBar-itemLabel", has_text="Run").first.click()
+    page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
+    _wait_in_page(page, ALL_CELLS_RAN, "every code cell to run", lab_log)
 
 
 def _free_port() -> int:
@@ -163,8 +158,7 @@ def test_jupyterlab_runs_a_notebook_in_a_real_browser(inspected, chromium, tmp_p
             page = browser.new_page(viewport={"width": 1400, "height": 1000})
             page.goto(f"http://127.0.0.1:{port}/lab/tree/notebooks/simulation.py?token={token}")
             page.wait_for_selector(".jp-NotebookPanel .jp-Cell", timeout=90_000)  # opened as a notebook
-            page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=90_000)
-            attempt, dialogs = _run_all_cells(page)
+            _run_all_cells(page, tmp_path / "lab.log")
             images = page.locator(".jp-NotebookPanel .jp-OutputArea-output img").count()
             tables = page.locator(".jp-NotebookPanel .jp-OutputArea-output table").count()
             errors = page.locator(".jp-NotebookPanel .jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']").count()
@@ -175,8 +169,7 @@ def test_jupyterlab_runs_a_notebook_in_a_real_browser(inspected, chromium, tmp_p
         server.terminate()
         server.wait(timeout=30)
     seconds = time.perf_counter() - started
-    print(f"\nbrowser test: {seconds:.1f} s; {images} images, {tables} tables, screenshot {tmp_path / 'simulation.png'}; "
-          f"cells ran at attempt {attempt}; dialogs accepted: {dialogs or 'none'}")
+    print(f"\nbrowser test: {seconds:.1f} s; {images} images, {tables} tables, screenshot {tmp_path / 'simulation.png'}")
     assert images >= 2 and tables >= 2
     assert errors == 0, (tmp_path / "lab.log").read_text()[-2000:]
     assert (tmp_path / "simulation.png").stat().st_size > 20_000
