@@ -15,7 +15,7 @@ import pytest
 from inclpv.analysis import frozen_gains
 from inclpv.artifacts import read_artifact
 from inclpv.config import load_system
-from inclpv.incremental_gain import Excitation, Signal, build_generalized_loop, measure_pair
+from inclpv.incremental_gain import Excitation, Signal, build_generalized_loop, measure_pair, pair_ode
 from inclpv.stages import load_controller
 from inclpv.sweep import failure_onsets
 
@@ -77,6 +77,46 @@ def test_time_domain_ratio_approaches_the_linearized_gain(loops):
     assert 0.9 * local["gain"] < result.ratio < local["gain"] * (1 + 1e-3)
     same = measure_pair(loop, local["state"], Excitation(), Excitation(), 1.0)
     assert not same.valid and same.reason == "w = w~"
+
+
+PAIR = (Excitation(Signal(steps=((0.0, 0.4),), sines=((0.2, 3.0, 0.1),)), Signal(steps=((0.0, 1.0),))),
+        Excitation(Signal(ramps=((0.0, 2.0, -0.3),)), Signal(sines=((2.0, 1.5, 0.7),))))
+
+
+@pytest.mark.parametrize("system", ["duffing", "disk"])
+@pytest.mark.parametrize("kind", ["standard", "incremental"])
+def test_the_pair_jacobian_is_the_derivative_of_the_pair_ode(loops, system, kind):
+    """The Jacobian handed to the integrator (one batched evaluation of both runs) equals
+    central differences of the pair's vector field, block by block: each run's own block,
+    zero between the runs, and the row of int |z - z~|^2 that couples them."""
+    loop, *_ = loops[system, kind]
+    rng = np.random.default_rng(7)
+    n = loop.size
+    rest = loop.rest_state(0.0)
+    state = np.concatenate([rest, rest, [0.0, 0.0]])
+    state[:2 * n] += 0.05 * rng.standard_normal(2 * n) * (1.0 + np.abs(state[:2 * n]))
+    rhs, jac = pair_ode(loop, *PAIR)
+    t = 0.7
+    J = jac(t, state, t)
+    expected = np.empty_like(J)
+    for j in range(len(state)):
+        h = 1e-6 * (1.0 + abs(state[j]))
+        e = np.zeros(len(state))
+        e[j] = h
+        expected[:, j] = (rhs(t, state + e, t) - rhs(t, state - e, t)) / (2 * h)
+    scale = 1.0 + np.abs(expected).max(axis=1, keepdims=True)
+    np.testing.assert_allclose(J / scale, expected / scale, rtol=0, atol=2e-6)
+    assert np.abs(J[-2, :2 * n]).max() > 1e-3  # the coupling row is exercised
+    assert not J[:n, n:].any() and not J[n:2 * n, :n].any() and not J[:, -2:].any()
+
+
+def test_a_pair_measured_with_the_jacobian_agrees_with_an_explicit_integrator(loops):
+    """LSODA with the batched Jacobian and RK45 (explicit: no Jacobian) give the same ratio."""
+    loop, *_ = loops["duffing", "incremental"]
+    implicit = measure_pair(loop, loop.rest_state(0.0), *PAIR, 3.0, rtol=1e-9, atol=1e-12, method="LSODA")
+    explicit = measure_pair(loop, loop.rest_state(0.0), *PAIR, 3.0, rtol=1e-9, atol=1e-12, method="RK45")
+    assert implicit.valid and explicit.valid
+    assert implicit.ratio == pytest.approx(explicit.ratio, rel=1e-6)
 
 
 def test_a_pair_that_leaves_the_region_is_not_counted(loops):

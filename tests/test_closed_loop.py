@@ -144,7 +144,7 @@ def test_a_batch_of_states_is_evaluated_as_each_state_alone(name, scenario, kind
     to the loop as one batch (``(k, size)``): every block of the vector field, the performance
     output and every logged signal must equal the one-state evaluation row by row, for each
     controller kind (the velocity form with its rate terms and anti-windup, a prefilter where
-    the scenario has one) and an ideal observer too."""
+    the scenario has one) and an ideal observer too; also with one r and d per state."""
     from inclpv.config import VelocitySettings
     from inclpv.realization import LTIFilter
     from inclpv.simulation import ClosedLoop
@@ -180,6 +180,20 @@ def test_a_batch_of_states_is_evaluated_as_each_state_alone(name, scenario, kind
                 if value is not None:  # a batch's signal may be one value for all rows (r, a fixed x*)
                     got = np.broadcast_to(signals[key], (len(batch), *np.shape(value)))[row]
                     np.testing.assert_allclose(got, value, rtol=1e-12, atol=1e-12, err_msg=key)
+        # each state with its own r and d (rows of (k, n_y) and (k, n_u)): the incremental-gain
+        # measurement evaluates the two runs of a pair as one batch
+        rows_r = r * rng.uniform(0.5, 1.5, size=(len(batch), r.size))
+        rows_d = d * rng.uniform(0.5, 1.5, size=(len(batch), d.size)) + rng.normal(size=(len(batch), d.size))
+        derivative, z = loop.derivative(batch, rows_r, rows_d)
+        signals = loop.signals(batch, rows_r, rows_d)
+        for row, state in enumerate(batch):
+            one_derivative, one_z = loop.derivative(state, rows_r[row], rows_d[row])
+            np.testing.assert_allclose(derivative[row], one_derivative, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(z[row], one_z, rtol=1e-12, atol=1e-12)
+            for key, value in loop.signals(state, rows_r[row], rows_d[row]).items():
+                if value is not None:
+                    got = np.broadcast_to(signals[key], (len(batch), *np.shape(value)))[row]
+                    np.testing.assert_allclose(got, value, rtol=1e-12, atol=1e-12, err_msg=f"{key} (rows of r, d)")
 
 
 def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, generalized, monkeypatch):

@@ -58,7 +58,9 @@ class LPVController:
                 for m, slope in zip(out, (self.Akp, self.Bkp, self.Ckp, self.Dkp)):
                     m += value * slope[i]
             return tuple(out)
-        return tuple(base + np.tensordot(p, slope, axes=([-1], [0]))
+        n_p = p.shape[-1]  # a stack: one matrix product per matrix (tensordot's own reshaping costs more)
+        flat = p.reshape(-1, n_p)
+        return tuple(base + (flat @ slope.reshape(n_p, -1)).reshape(p.shape[:-1] + base.shape)
                      for base, slope in ((self.Ak0, self.Akp), (self.Bk0, self.Bkp),
                                          (self.Ck0, self.Ckp), (self.Dk0, self.Dkp)))
 

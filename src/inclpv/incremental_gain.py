@@ -33,7 +33,8 @@ from .realization import IncrementalController, LTIFilter, StandardController
 from .signals import VELOCITY, designed_kind
 from .simulation import ClosedLoop
 
-__all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "measure_pair", "random_pairs",
+__all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "pair_ode", "measure_pair",
+           "random_pairs",
            "worst_case_search", "measure_incremental_gain", "build_generalized_loop", "FAMILIES"]
 
 #: Random pair families: a change of w added at a random time (step, ramp, band-limited
@@ -43,6 +44,10 @@ FAMILIES = ("step", "ramp", "noise", "offset", "steady_state")
 #: Largest relative size of the left null vectors' A and B residuals when the passive modes
 #: of a linearization are dropped (finite differences leave about 1e-9).
 PASSIVE_MODE_TOLERANCE = 1e-6
+#: Forward-difference step of :meth:`GeneralizedLoop.jacobians`, relative to max(1, |state|).
+JACOBIAN_STEP = float(np.sqrt(np.finfo(float).eps))
+#: The integrators of measure_pair that take a Jacobian (the explicit ones take none).
+IMPLICIT_METHODS = ("LSODA", "BDF", "Radau")
 
 
 class GainError(InclpvError, RuntimeError):
@@ -177,6 +182,27 @@ class GeneralizedLoop:
         derivative, z = self.loop.derivative(state, np.array([r]), np.array([d]))
         return derivative, (float(z[0]), float(z[1]))
 
+    def derivatives(self, states, r, d):
+        """``(dstate/dt, z)`` at a batch of states ``(k, size)``, each with its own
+        ``w = (r[i], d[i])`` (r, d: ``(k,)``), in one evaluation of the loop."""
+        return self.loop.derivative(states, np.asarray(r, float)[:, None], np.asarray(d, float)[:, None])
+
+    def jacobians(self, states, r, d):
+        """:meth:`derivatives` with ``d(dstate/dt)/dstate`` (``(k, size, size)``) and
+        ``dz/dstate`` (``(k, n_z, size)``) by forward differences, every column of every
+        state in one batched evaluation (``k (size + 1)`` states: each state and one step
+        along each coordinate, step ``sqrt(eps) max(1, |state_j|)``)."""
+        states = np.asarray(states, float)
+        k, n = states.shape
+        step = JACOBIAN_STEP * np.maximum(1.0, np.abs(states))
+        batch = states[:, None, :] + np.concatenate([np.zeros((k, 1, n)), step[:, :, None] * np.eye(n)], axis=1)
+        step = np.diagonal(batch[:, 1:], axis1=1, axis2=2) - states  # the steps as represented
+        derivative, z = self.derivatives(batch.reshape(k * (n + 1), n), np.repeat(r, n + 1), np.repeat(d, n + 1))
+        derivative, z = derivative.reshape(k, n + 1, n), z.reshape(k, n + 1, -1)
+        J = np.swapaxes((derivative[:, 1:] - derivative[:, :1]) / step[:, :, None], 1, 2)
+        dz = np.swapaxes((z[:, 1:] - z[:, :1]) / step[:, :, None], 1, 2)
+        return derivative[:, 0], z[:, 0], J, dz
+
     def rest_state(self, r: float, d: float = 0.0) -> np.ndarray:
         """The closed loop at rest for the constant ``w = (r, d)``: a root of the vector
         field, started from chi* (which it is, for the incremental loop at w*)."""
@@ -307,32 +333,59 @@ class PairResult:
     seconds: float
 
 
+def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
+    """The ODE of a pair: ``state = col(x, x~, int |z - z~|^2, int |w - w~|^2)`` (size
+    ``2 loop.size + 2``). Returns ``rhs(t, state, t_segment)`` and its Jacobian
+    ``jac(t, state, t_segment)``. ``rhs`` evaluates the runs one by one (one state takes the
+    loop's scalar fast path), ``jac`` both as one batch (:meth:`GeneralizedLoop.jacobians`:
+    one call of the loop instead of the integrator's own ``2 size + 3`` calls of ``rhs``). The Jacobian is block diagonal in the runs, coupled only
+    by the row of ``int |z - z~|^2``: ``2 (z - z~) dz/dx`` and ``-2 (z - z~) dz~/dx~``."""
+    n = loop.size
+
+    def inputs(t, t_segment):
+        (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
+        return np.array([r, rt]), np.array([d, dt])
+
+    def rhs(t, state, t_segment):  # run by run: one state takes the loop's faster scalar path
+        r, d = inputs(t, t_segment)
+        (da, za), (db, zb) = (loop.derivative(state[run * n:(run + 1) * n], r[run], d[run]) for run in (0, 1))
+        out = np.empty(2 * n + 2)
+        out[:n], out[n:2 * n] = da, db
+        out[-2] = (za[0] - zb[0]) ** 2 + (za[1] - zb[1]) ** 2
+        out[-1] = (r[0] - r[1]) ** 2 + (d[0] - d[1]) ** 2
+        return out
+
+    def jac(t, state, t_segment):
+        r, d = inputs(t, t_segment)
+        _, z, J_runs, dz = loop.jacobians(state[:2 * n].reshape(2, n), r, d)
+        J = np.zeros((2 * n + 2, 2 * n + 2))
+        J[:n, :n], J[n:2 * n, n:2 * n] = J_runs
+        difference = z[0] - z[1]
+        J[-2, :n], J[-2, n:2 * n] = 2 * difference @ dz[0], -2 * difference @ dz[1]
+        return J
+
+    return rhs, jac
+
+
 def measure_pair(loop: GeneralizedLoop, x0: np.ndarray, w: Excitation, w_tilde: Excitation, horizon: float,
                  rtol: float = 1e-7, atol: float = 1e-10, method: str = "LSODA",
                  region_tolerance: float = 1e-9) -> PairResult:
     """Integrate both runs from ``x0`` as one ODE (plus the two squared norms) and
-    return the ratio of the L2 norms of the differences over ``[0, horizon]``."""
+    return the ratio of the L2 norms of the differences over ``[0, horizon]``. The implicit
+    integrators get the ODE's Jacobian from :meth:`GeneralizedLoop.jacobians` (two batched
+    loop evaluations instead of the integrator's own ``2 size + 3`` calls of the vector field)."""
     n = loop.size
     xs = loop.slices["x"]
     breaks = sorted({0.0, horizon} | {t for t in w.breakpoints() | w_tilde.breakpoints() if 0 < t < horizon})
-
-    def rhs(t, state, t_segment):
-        r, d = w(t, t_segment)
-        rt, dt = w_tilde(t, t_segment)
-        da, za = loop.derivative(state[:n], r, d)
-        db, zb = loop.derivative(state[n:2 * n], rt, dt)
-        out = np.empty(2 * n + 2)
-        out[:n], out[n:2 * n] = da, db
-        out[-2] = (za[0] - zb[0]) ** 2 + (za[1] - zb[1]) ** 2
-        out[-1] = (r - rt) ** 2 + (d - dt) ** 2
-        return out
-
+    rhs, jac = pair_ode(loop, w, w_tilde)
     started = time.perf_counter()
     state = np.concatenate([x0, x0, [0.0, 0.0]])
     excess = 0.0
     atol_vec = np.full(2 * n + 2, atol)
+    jacobian = {"jac": jac} if method in IMPLICIT_METHODS else {}  # the explicit ones take none
     for t0, t1 in zip(breaks[:-1], breaks[1:]):
-        sol = solve_ivp(rhs, (t0, t1), state, method=method, args=(0.5 * (t0 + t1),), rtol=rtol, atol=atol_vec)
+        sol = solve_ivp(rhs, (t0, t1), state, method=method, args=(0.5 * (t0 + t1),), rtol=rtol, atol=atol_vec,
+                        **jacobian)
         if not sol.success:
             raise GainError(f"{loop.plant.spec.name}: the integrator failed on a pair: {sol.message}")
         excess = max(excess, loop.region_excess(sol.y[xs].T, sol.y[n:2 * n][xs].T))

@@ -495,10 +495,17 @@ class SteadyState:
         return np.concatenate([z_f, np.delete(x0, self.output_index)])
 
     def evaluate(self, z, r):
-        """``(x*, ubar*, dz/dt)`` at generator state z and reference levels r (n_y)."""
-        if self.mode in ("equilibrium", "fixed"):
+        """``(x*, ubar*, dz/dt)`` at generator state z and reference levels r (``(n_y,)``, or
+        ``(k, n_y)``: one row per state of a batch)."""
+        if self.mode == "fixed":
             x_star, ubar = self.equilibrium(r)
             return x_star, ubar, np.zeros(0)
+        if self.mode == "equilibrium":
+            if np.ndim(r) < 2:
+                x_star, ubar = self.equilibrium(r)
+                return x_star, ubar, np.zeros(0)
+            rows = [self.equilibrium(levels) for levels in r]
+            return np.array([x for x, _ in rows]), np.array([u for _, u in rows]), np.zeros(0)
         F, j = self.prefilter, self.output_index
         zf, others = z[..., :F.n], z[..., F.n:]
         r = np.atleast_1d(r)

@@ -136,7 +136,8 @@ class ClosedLoop:
 
     def _evaluate(self, z, r, d, log: bool = False):
         """The vector field and the signals at one state ``z`` (``(size,)``) or at a batch of
-        states (``(k, size)``, one per row) with the same r and d."""
+        states (``(k, size)``, one per row), with the same r and d (``(n_y,)``, ``(n_u,)``)
+        or one row of each per state (``(k, n_y)``, ``(k, n_u)``)."""
         s = self.slices
         x = z[..., s["x"]]
         y = self.plant.output(x)
@@ -161,8 +162,9 @@ class ClosedLoop:
         return self._evaluate(z, r, self.disturbance)[0]
 
     def derivative(self, z, r, d):
-        """``(dz/dt, z_perf)`` at reference levels r and input disturbance d (vectors);
-        ``z_perf`` is the performance output col(z1, z2) (None without ``performance``)."""
+        """``(dz/dt, z_perf)`` at reference levels r and input disturbance d (vectors, or
+        one row per state of a batch); ``z_perf`` is the performance output col(z1, z2)
+        (None without ``performance``)."""
         derivative, signals = self._evaluate(z, r, d)
         return derivative, signals["z"]
 
