@@ -12,8 +12,9 @@ W2, so ``z = col(z1, z2)`` is the performance output of the synthesis):
   ``psi_s(x)``, or the incremental controller of Theorem 4 realized about a *fixed*
   steady-state trajectory chi* (the equilibrium for ``w* = (r*, 0)``), which is the
   setting of Theorem 7 (no observer: chi* is known);
-* :func:`measure_pair`: both runs integrated as one ODE with ``int |z - z~|^2`` and
-  ``int |w - w~|^2`` as extra states, and the region check along the path between them;
+* :func:`measure_pair`: both runs integrated as one ODE (:func:`pair_ode`, with its
+  Jacobian) with ``int |z - z~|^2`` and ``int |w - w~|^2`` as extra states, and the region
+  check along the path between them;
 * :func:`random_pairs` and :func:`worst_case_search`: seeded random pairs of four
   families and a Nelder-Mead search over a low-dimensional change of the best pair.
 """
@@ -34,8 +35,7 @@ from .signals import VELOCITY, designed_kind
 from .simulation import ClosedLoop
 
 __all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "pair_ode", "measure_pair",
-           "random_pairs",
-           "worst_case_search", "measure_incremental_gain", "build_generalized_loop", "FAMILIES"]
+           "random_pairs", "worst_case_search", "measure_incremental_gain", "build_generalized_loop", "FAMILIES"]
 
 #: Random pair families: a change of w added at a random time (step, ramp, band-limited
 #: noise), a constant disturbance offset, and a pair whose first run is w = w* from chi*
@@ -338,8 +338,9 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
     ``2 loop.size + 2``). Returns ``rhs(t, state, t_segment)`` and its Jacobian
     ``jac(t, state, t_segment)``. ``rhs`` evaluates the runs one by one (one state takes the
     loop's scalar fast path), ``jac`` both as one batch (:meth:`GeneralizedLoop.jacobians`:
-    one call of the loop instead of the integrator's own ``2 size + 3`` calls of ``rhs``). The Jacobian is block diagonal in the runs, coupled only
-    by the row of ``int |z - z~|^2``: ``2 (z - z~) dz/dx`` and ``-2 (z - z~) dz~/dx~``."""
+    one call of the loop instead of the integrator's own ``2 size + 3`` calls of ``rhs``).
+    The Jacobian is block diagonal in the runs, coupled only by the row of
+    ``int |z - z~|^2``: ``2 (z - z~) dz/dx`` and ``-2 (z - z~) dz~/dx~``."""
     n = loop.size
 
     def inputs(t, t_segment):
@@ -371,9 +372,8 @@ def measure_pair(loop: GeneralizedLoop, x0: np.ndarray, w: Excitation, w_tilde: 
                  rtol: float = 1e-7, atol: float = 1e-10, method: str = "LSODA",
                  region_tolerance: float = 1e-9) -> PairResult:
     """Integrate both runs from ``x0`` as one ODE (plus the two squared norms) and
-    return the ratio of the L2 norms of the differences over ``[0, horizon]``. The implicit
-    integrators get the ODE's Jacobian from :meth:`GeneralizedLoop.jacobians` (two batched
-    loop evaluations instead of the integrator's own ``2 size + 3`` calls of the vector field)."""
+    return the ratio of the L2 norms of the differences over ``[0, horizon]``; the ODE is
+    :func:`pair_ode`'s, and the implicit integrators take its Jacobian."""
     n = loop.size
     xs = loop.slices["x"]
     breaks = sorted({0.0, horizon} | {t for t in w.breakpoints() | w_tilde.breakpoints() if 0 < t < horizon})
