@@ -49,11 +49,8 @@ def vectorize(exprs, symbols):
             except (ValueError, ZeroDivisionError, OverflowError):
                 pass  # e.g. a removable singularity at this point: numpy handles it
         with np.errstate(divide="ignore", invalid="ignore"):
-            values = fn(*(X[..., i] for i in range(X.shape[-1])))
-        out = np.empty(X.shape[:-1] + (len(exprs),))
-        for j, value in enumerate(values):
-            out[..., j] = value  # constants broadcast
-        return out
+            values = fn(*np.moveaxis(X, -1, 0))
+        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), X.shape[:-1]) for v in values], axis=-1)
 
     evaluate.scalar = scalar  # the math-module form of one point (floats in, a list out), or None
     return evaluate
