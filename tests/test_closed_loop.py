@@ -171,8 +171,7 @@ def test_a_batch_of_states_is_evaluated_as_each_state_alone(name, scenario, kind
                 batch[:, where] = rng.normal(size=(len(batch), where.stop - where.start))
         derivative, z = loop.derivative(batch, r, d)
         assert derivative.shape == batch.shape and z.shape == (len(batch), W1.D.shape[0] + W2.D.shape[0])
-        _assert_rows_are_single_evaluations(loop, batch, np.broadcast_to(r, (len(batch), r.size)),
-                                            np.broadcast_to(d, (len(batch), d.size)), shared=(r, d))
+        _assert_rows_are_single_evaluations(loop, batch, r, d)
         # each state with its own r and d (rows of (k, n_y) and (k, n_u)): the incremental-gain
         # measurement evaluates the two runs of a pair as one batch
         rows_r = r * rng.uniform(0.5, 1.5, size=(len(batch), r.size))
@@ -180,10 +179,11 @@ def test_a_batch_of_states_is_evaluated_as_each_state_alone(name, scenario, kind
         _assert_rows_are_single_evaluations(loop, batch, rows_r, rows_d)
 
 
-def _assert_rows_are_single_evaluations(loop, batch, rows_r, rows_d, shared=None):
-    """The batch evaluation (with ``shared`` (r, d) for all rows, else one row of each per
-    state) equals the one-state evaluation row by row: vector field, z and every logged signal."""
-    r, d = shared if shared is not None else (rows_r, rows_d)
+def _assert_rows_are_single_evaluations(loop, batch, r, d):
+    """The batch evaluation with r, d shared by all states (1-D) or one row of each per state
+    (2-D) equals the one-state evaluation row by row: vector field, z and every logged signal."""
+    how = "shared" if np.ndim(r) == 1 else "rows of"
+    rows_r, rows_d = (np.broadcast_to(v, (len(batch), np.shape(v)[-1])) for v in (r, d))
     derivative, z = loop.derivative(batch, r, d)
     signals = loop.signals(batch, r, d)
     for row, state in enumerate(batch):
@@ -194,7 +194,7 @@ def _assert_rows_are_single_evaluations(loop, batch, rows_r, rows_d, shared=None
             if value is not None:  # a batch's signal may be one value for all rows (r, a fixed x*)
                 got = np.broadcast_to(signals[key], (len(batch), *np.shape(value)))[row]
                 np.testing.assert_allclose(got, value, rtol=1e-12, atol=1e-12,
-                                           err_msg=f"{key} ({'shared' if shared else 'rows of'} r, d)")
+                                           err_msg=f"{key} ({how} r, d)")
 
 
 def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, generalized, monkeypatch):

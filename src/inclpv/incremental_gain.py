@@ -343,22 +343,19 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
     ``int |z - z~|^2``: ``2 (z - z~) dz/dx`` and ``-2 (z - z~) dz~/dx~``."""
     n = loop.size
 
-    def inputs(t, t_segment):
-        (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
-        return np.array([r, rt]), np.array([d, dt])
-
     def rhs(t, state, t_segment):  # run by run: one state takes the loop's faster scalar path
-        r, d = inputs(t, t_segment)
-        (da, za), (db, zb) = (loop.derivative(state[run * n:(run + 1) * n], r[run], d[run]) for run in (0, 1))
+        (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
+        da, za = loop.derivative(state[:n], r, d)
+        db, zb = loop.derivative(state[n:2 * n], rt, dt)
         out = np.empty(2 * n + 2)
         out[:n], out[n:2 * n] = da, db
         out[-2] = (za[0] - zb[0]) ** 2 + (za[1] - zb[1]) ** 2
-        out[-1] = (r[0] - r[1]) ** 2 + (d[0] - d[1]) ** 2
+        out[-1] = (r - rt) ** 2 + (d - dt) ** 2
         return out
 
     def jac(t, state, t_segment):
-        r, d = inputs(t, t_segment)
-        _, z, J_runs, dz = loop.jacobians(state[:2 * n].reshape(2, n), r, d)
+        (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
+        _, z, J_runs, dz = loop.jacobians(state[:2 * n].reshape(2, n), [r, rt], [d, dt])
         J = np.zeros((2 * n + 2, 2 * n + 2))
         J[:n, :n], J[n:2 * n, n:2 * n] = J_runs
         difference = z[0] - z[1]

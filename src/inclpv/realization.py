@@ -497,15 +497,13 @@ class SteadyState:
     def evaluate(self, z, r):
         """``(x*, ubar*, dz/dt)`` at generator state z and reference levels r (``(n_y,)``, or
         ``(k, n_y)``: one row per state of a batch)."""
-        if self.mode == "fixed":
-            x_star, ubar = self.equilibrium(r)
-            return x_star, ubar, np.zeros(0)
-        if self.mode == "equilibrium":
-            if np.ndim(r) < 2:
+        if self.mode in ("equilibrium", "fixed"):  # no generator states
+            if self.mode == "fixed" or np.ndim(r) < 2:  # chi* fixed, or one level for all states
                 x_star, ubar = self.equilibrium(r)
-                return x_star, ubar, np.zeros(0)
-            rows = [self.equilibrium(levels) for levels in r]
-            return np.array([x for x, _ in rows]), np.array([u for _, u in rows]), np.zeros(0)
+            else:
+                rows = [self.equilibrium(levels) for levels in r]
+                x_star, ubar = np.array([x for x, _ in rows]), np.array([u for _, u in rows])
+            return x_star, ubar, np.zeros(0)
         F, j = self.prefilter, self.output_index
         zf, others = z[..., :F.n], z[..., F.n:]
         r = np.atleast_1d(r)
