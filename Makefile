@@ -5,6 +5,10 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.inclpv-installed
 CORES  ?= 2
+# make test runs in two pytest-xdist workers, one test module each at a time (module fixtures
+# built once), in the order tests/conftest.py gives: the modules that need the shared
+# pipeline run (started in the background by the first worker) last.
+XDIST  := -n $(CORES) --dist loadfile --no-loadscope-reorder
 
 .PHONY: replicate test test-all test-cluster test-browser lab mutation regression docs env lock clean
 
@@ -12,7 +16,7 @@ replicate: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -m "not cluster and not browser and not slow"
+	$(BIN)/python -m pytest $(XDIST) -m "not cluster and not browser and not slow"
 
 # make test, then the exhaustive tests marked slow (more whole pipeline runs: from scratch
 # twice, killed and resumed, the examples, a diverging scenario; the Sphinx build)

@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -56,22 +57,116 @@ def system_dir(tmp_path):
     return target
 
 
+def copy_repository(target: Path) -> Path:
+    """``target``: a new copy of what the workflow runs on (Snakefile, workflow, config, src)."""
+    target.mkdir()
+    for item in ("Snakefile", "workflow", "config", "src"):
+        source = ROOT / item
+        (shutil.copytree if source.is_dir() else shutil.copy2)(source, target / item)
+    return target
+
+
+def _snakemake_command(workdir, *args):
+    """The command line and environment that run Snakemake in ``workdir`` with this interpreter."""
+    return [sys.executable, "-m", "snakemake", *args], {**os.environ, "PYTHONPATH": str(workdir / "src")}
+
+
 def snakemake(workdir, *args, check=True):
     """Run Snakemake in ``workdir`` with this interpreter; raise with its output on failure."""
-    env = {**os.environ, "PYTHONPATH": str(workdir / "src")}
-    run = subprocess.run([sys.executable, "-m", "snakemake", *args], cwd=workdir, capture_output=True, text=True,
-                         env=env, timeout=1800)
+    command, env = _snakemake_command(workdir, *args)
+    run = subprocess.run(command, cwd=workdir, capture_output=True, text=True, env=env, timeout=1800)
     if check and run.returncode != 0:
         raise AssertionError(f"snakemake {' '.join(args)} failed:\n{run.stdout}\n{run.stderr}")
     return run
 
 
+# --------------------------------------------------------------------------- the shared pipeline run
+#
+# One full replication serves every test that needs one, in every pytest-xdist worker
+# (`make test` runs two). The first process that sees such a test among the collected ones
+# starts it in the background, so that the tests that need none run meanwhile; the modules
+# that need it are ordered last. Tests treat the run as read-only: whatever reruns a
+# stage works in a copy.
+
+PIPELINE_TIMEOUT = 1800.0
+
+
+def _uses_pipeline(item) -> bool:
+    return "pipeline" in getattr(item, "fixturenames", ())
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The modules that need the pipeline run after the others (a stable reordering,
+    identical in every xdist worker)."""
+    needs = {item.path for item in items if _uses_pipeline(item)}
+    items.sort(key=lambda item: item.path in needs)
+
+
+class SharedPipeline:
+    """The session's pipeline run in ``root`` (a directory every worker of the session sees)."""
+
+    def __init__(self, root: Path):
+        self.home = root / "shared-pipeline"
+        self.repo = self.home / "repo"
+        self.log = self.home / "snakemake.log"
+        self.returncode = self.home / "returncode"
+        self.process: subprocess.Popen | None = None
+
+    def start(self) -> None:
+        """Copy the repository and start ``snakemake --cores 2`` in it, once per session
+        (the directory's creation decides which process does)."""
+        try:
+            self.home.mkdir()
+        except FileExistsError:
+            return
+        copy_repository(self.repo)
+        command, env = _snakemake_command(self.repo, "--cores", "2", "--quiet")
+        done = self.returncode
+        script = (f"import pathlib, subprocess; log = open({str(self.log)!r}, 'w'); "
+                  f"code = subprocess.call({command!r}, stdout=log, stderr=subprocess.STDOUT); "
+                  f"pathlib.Path({str(done)!r} + '.tmp').write_text(str(code)); "
+                  f"pathlib.Path({str(done)!r} + '.tmp').rename({str(done)!r})")
+        self.process = subprocess.Popen([sys.executable, "-c", script], cwd=self.repo, env=env,
+                                        stdin=subprocess.DEVNULL)
+
+    def finish(self) -> None:
+        """Wait for the run this process started (a worker whose own tests ended early
+        leaves it to the others that wait for it, never orphaned)."""
+        if self.process is not None:
+            self.process.wait(timeout=PIPELINE_TIMEOUT)
+
+    def wait(self) -> Path:
+        """The finished run's repository; an AssertionError with Snakemake's output if it failed."""
+        self.start()
+        deadline = time.monotonic() + PIPELINE_TIMEOUT
+        while not self.returncode.exists():
+            if time.monotonic() > deadline:
+                raise AssertionError(f"the shared pipeline run did not finish in {PIPELINE_TIMEOUT:.0f} s: "
+                                     f"{self.log.read_text() if self.log.exists() else ''}")
+            if self.process is not None and self.process.poll() is not None and not self.returncode.exists():
+                raise AssertionError(f"the shared pipeline run ended without a return code "
+                                     f"(exit {self.process.returncode})")
+            time.sleep(0.2)
+        if self.returncode.read_text() != "0":
+            raise AssertionError(f"snakemake --cores 2 failed in the shared pipeline run:\n{self.log.read_text()}")
+        return self.repo
+
+
 @pytest.fixture(scope="session")
-def pipeline(tmp_path_factory):
+def shared_pipeline(tmp_path_factory):
+    base = tmp_path_factory.getbasetemp()
+    shared = SharedPipeline(base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base)
+    yield shared
+    shared.finish()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _start_the_pipeline_early(request, shared_pipeline):
+    if any(_uses_pipeline(item) for item in request.session.items):
+        shared_pipeline.start()
+
+
+@pytest.fixture(scope="session")
+def pipeline(shared_pipeline):
     """A copy of the repository in which `snakemake --cores 2` has run the whole pipeline."""
-    target = tmp_path_factory.mktemp("repo")
-    for item in ("Snakefile", "workflow", "config", "src"):
-        source = ROOT / item
-        (shutil.copytree if source.is_dir() else shutil.copy2)(source, target / item)
-    snakemake(target, "--cores", "2", "--quiet")
-    return target
+    return shared_pipeline.wait()

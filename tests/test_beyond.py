@@ -111,12 +111,13 @@ def test_the_pair_jacobian_is_the_derivative_of_the_pair_ode(loops, system, kind
 
 
 def test_a_pair_measured_with_the_jacobian_agrees_with_an_explicit_integrator(loops):
-    """LSODA with the batched Jacobian and RK45 (explicit: no Jacobian) give the same ratio."""
+    """LSODA with the batched Jacobian and RK45 (explicit: no Jacobian) give the same ratio.
+    Over 0.1 s: the loop is stiff, and RK45's steps are stability-limited (3 s take it 105 s)."""
     loop, *_ = loops["duffing", "incremental"]
-    implicit = measure_pair(loop, loop.rest_state(0.0), *PAIR, 3.0, rtol=1e-9, atol=1e-12, method="LSODA")
-    explicit = measure_pair(loop, loop.rest_state(0.0), *PAIR, 3.0, rtol=1e-9, atol=1e-12, method="RK45")
-    assert implicit.valid and explicit.valid
-    assert implicit.ratio == pytest.approx(explicit.ratio, rel=1e-6)
+    implicit = measure_pair(loop, loop.rest_state(0.0), *PAIR, 0.1, rtol=1e-9, atol=1e-12, method="LSODA")
+    explicit = measure_pair(loop, loop.rest_state(0.0), *PAIR, 0.1, rtol=1e-9, atol=1e-12, method="RK45")
+    assert implicit.valid and explicit.valid and implicit.norm_z > 0.1
+    assert implicit.ratio == pytest.approx(explicit.ratio, rel=1e-7)
 
 
 def test_a_pair_that_leaves_the_region_is_not_counted(loops):

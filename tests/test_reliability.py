@@ -1,6 +1,6 @@
 """The pipeline as a whole: interrupted runs recover, two runs from scratch give identical
-tables and figures, a corrupted artifact is refused by the next stage, and the notebooks
-run headlessly on the artifacts."""
+tables and figures, a corrupted artifact is refused by the next stage. (The notebooks run
+headlessly on the artifacts in tests/test_notebooks.py, through the notebooks target.)"""
 
 import hashlib
 import json
@@ -18,16 +18,11 @@ import pytest
 
 from inclpv.artifacts import read_artifact, sidecar_path
 
-from .conftest import ROOT, snakemake
+from .conftest import copy_repository, snakemake
 
 
 def fresh_copy(tmp_path: Path) -> Path:
-    target = tmp_path / "repo"
-    target.mkdir()
-    for item in ("Snakefile", "workflow", "config", "src"):
-        source = ROOT / item
-        (shutil.copytree if source.is_dir() else shutil.copy2)(source, target / item)
-    return target
+    return copy_repository(tmp_path / "repo")
 
 
 def artifacts_in(workdir: Path):
@@ -143,14 +138,3 @@ def test_next_stage_refuses_a_corrupted_artifact(pipeline, tmp_path, damage, mes
     assert "Traceback" not in run.stderr
     assert message in run.stderr and "rebuild it: snakemake --cores 2 --forcerun" in run.stderr
     assert not (tmp_path / "c.npz").exists()
-
-
-@pytest.mark.parametrize("notebook", sorted(p.name for p in (ROOT / "notebooks").glob("*.py")))
-def test_notebooks_run_headlessly_on_the_artifacts(pipeline, tmp_path, notebook):
-    import jupytext
-    from nbclient import NotebookClient
-
-    nb = jupytext.read(ROOT / "notebooks" / notebook)
-    NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(pipeline)}}).execute()
-    errors = [o for cell in nb.cells for o in cell.get("outputs", []) if o.get("output_type") == "error"]
-    assert not errors

@@ -80,9 +80,10 @@ def test_a_plotting_option_reruns_only_the_figures(workdir, tmp_path):
     assert shell and all(" -m inclpv figure " in line or " -m inclpv replication " in line for line in shell), plan
 
 
-def test_the_html_report_builds(workdir):
-    snakemake(workdir, "--report", "results/report.html")
-    html = (workdir / "results" / "report.html").read_text(errors="ignore")
+def test_the_html_report_builds(workdir, tmp_path):
+    copy = copy_of_the_run(workdir, tmp_path)
+    snakemake(copy, "--report", "results/report.html")
+    html = (copy / "results" / "report.html").read_text(errors="ignore")
     assert "duffing_disturbed" in html and "gamma.csv" in html
 
 
