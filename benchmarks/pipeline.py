@@ -4,7 +4,7 @@ In a fresh copy of the repository, each timed as a `snakemake --cores 2` command
 replication from an empty results/, a no-op rerun, and the rebuild of one figure after a
 plotting option (figures.dpi) changed; then each simulation's speed against real time.
 With ``--gain`` also `snakemake --cores 2 incremental_gain`, with ``--test`` also
-`make test`'s pytest command (minutes each).
+`make test` (minutes each; its floor is the suite's CPU time spread over the cores).
 
 Every target is printed with the measured value and a floor measured in the same run:
 
@@ -23,6 +23,7 @@ import argparse
 import contextlib
 import io
 import os
+import resource
 import shlex
 import shutil
 import subprocess
@@ -190,11 +191,15 @@ def main() -> None:
         line("slowest simulation, simulated s per wall s", slowest[1], TARGETS["realtime"],
              f"{slowest[0]}; {slowest[2]:.0f} us of wall time per right-hand side", unit="x", better=">=")
         if args.test:
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
             start = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "pytest", "-q", "-m", "not cluster and not browser and not slow"],
-                           cwd=ROOT, check=True)
-            line("make test (pytest)", time.perf_counter() - start, TARGETS["test"],
-                 f"{full:.1f} s (the suite's one shared full replication)")
+            subprocess.run(["make", "test"], cwd=ROOT, check=True)
+            wall = time.perf_counter() - start
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+            line("make test (two pytest-xdist workers)", wall, TARGETS["test"],
+                 f"{cpu / CORES:.1f} s = the suite's CPU time {cpu:.1f} s / {CORES} cores "
+                 f"(its one shared full replication included)")
 
         print("\nper stage: jobs, in-process compute (s, all jobs), start-up per job (s)")
         for stage, values in sorted(compute.items(), key=lambda kv: -sum(kv[1])):
