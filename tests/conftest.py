@@ -12,9 +12,12 @@ from pathlib import Path
 
 import pytest
 
+from inclpv.analysis import certify_polytopic
 from inclpv.config import KINDS, load_global_config, load_systems
 from inclpv.embedding import derive_embedding
 from inclpv.plant import build_generalized_plant
+from inclpv.stages import certify_options
+from inclpv.synthesis import synthesize
 from inclpv.systems import NonlinearPlant
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,6 +50,32 @@ def models(plants, settings):
 @pytest.fixture(scope="session")
 def generalized(specs, models):
     return {key: build_generalized_plant(specs[key[0]], model) for key, model in models.items()}
+
+
+class _Computed(dict):
+    """A dict that computes a missing key's value with ``make(key)``, once."""
+
+    def __init__(self, make):
+        super().__init__()
+        self._make = make
+
+    def __missing__(self, key):
+        value = self[key] = self._make(key)
+        return value
+
+
+@pytest.fixture(scope="session")
+def syntheses(generalized, settings):
+    """The synthesis of each (paper system, kind) with the config's settings, computed on
+    first use and shared by the test modules of a process."""
+    return _Computed(lambda key: synthesize(generalized[key], settings.synthesis))
+
+
+@pytest.fixture(scope="session")
+def certificates(generalized, syntheses, settings):
+    """The analysis certificate of each synthesis (the pipeline's options), on first use."""
+    return _Computed(lambda key: certify_polytopic(generalized[key], syntheses[key].controller,
+                                                   **certify_options(settings)))
 
 
 @pytest.fixture

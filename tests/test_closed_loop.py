@@ -197,7 +197,7 @@ def _assert_rows_are_single_evaluations(loop, batch, r, d):
                                            err_msg=f"{key} ({how} r, d)")
 
 
-def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, generalized, monkeypatch):
+def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, syntheses, monkeypatch):
     """The simulation's DenseBDF (LAPACK's getrf and getrs called directly) is scipy's BDF: the
     same evaluations and the same samples bit for bit (the Duffing incremental loop with its
     observer, under the disturbance); its factorization solves, and a non-finite matrix
@@ -206,7 +206,6 @@ def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, generalized,
 
     import inclpv.simulation as simulation
     from inclpv.observer import design_observer
-    from inclpv.synthesis import synthesize
 
     solver = simulation.DenseBDF(lambda t, y: -y, 0.0, np.ones(3), 1.0)
     A, b = np.random.default_rng(3).normal(size=(3, 3)), np.arange(3.0)
@@ -214,7 +213,7 @@ def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, generalized,
     with pytest.raises(ValueError, match="infs or NaNs"):
         solver.lu(np.full((3, 3), np.nan))
     spec = plants["duffing"].spec
-    lpv = synthesize(generalized["duffing", "incremental"], settings.synthesis).controller
+    lpv = syntheses["duffing", "incremental"].controller
     L = design_observer(models["duffing", "incremental"], spec.static_W3(), spec.observer_decay_rate).L
     loop = build_closed_loop(spec, "incremental", lpv, spec.scenarios["disturbed"], L)
     frame, info = simulation.simulate(loop, settings.simulation, spec)

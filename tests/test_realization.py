@@ -6,15 +6,14 @@ import pytest
 
 from inclpv.realization import RealizationError, steady_state_generator
 from inclpv.simulation import build_closed_loop
-from inclpv.synthesis import synthesize
 
 from .conftest import SYSTEM_NAMES
 from .test_embedding import phi, random_states
 
 
 @pytest.fixture(scope="module")
-def controllers(generalized, settings):
-    return {name: synthesize(generalized[name, "incremental"], settings.synthesis).controller for name in SYSTEM_NAMES}
+def controllers(syntheses):
+    return {name: syntheses[name, "incremental"].controller for name in SYSTEM_NAMES}
 
 
 @pytest.fixture(scope="module")

@@ -9,11 +9,10 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from inclpv.analysis import (bounded_real_lmi, certify_polytopic, closed_loop_matrices, frozen_gains,
+from inclpv.analysis import (bounded_real_lmi, closed_loop_matrices, frozen_gains,
                              frozen_lti_lower_bound, parameter_grid)
 from inclpv.config import KINDS
 from inclpv.observer import certified_decay_rate, design_observer
-from inclpv.stages import certify_options
 from inclpv.synthesis import SynthesisError, closed_loop_lyapunov, reduced_lmis, synthesize, synthesize_at
 
 from .conftest import SYSTEM_NAMES
@@ -22,8 +21,8 @@ KEYS = [(n, k) for n in SYSTEM_NAMES for k in KINDS]
 
 
 @pytest.fixture(scope="module")
-def results(generalized, settings):
-    return {key: synthesize(generalized[key], settings.synthesis) for key in KEYS}
+def results(syntheses):
+    return syntheses
 
 
 @pytest.fixture(scope="module")
@@ -51,12 +50,13 @@ def test_reconstructed_controller_satisfies_the_closed_loop_lmi(key, generalized
 
 
 @pytest.mark.parametrize("key", KEYS)
-def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(key, generalized, results, lower_bounds, settings):
+def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(key, generalized, results, lower_bounds, settings,
+                                                                   certificates):
     plant, result = generalized[key], results[key]
     lower = lower_bounds[key]["gamma_lti_lower"]
     assert lower < result.gamma_opt < result.gamma
     assert result.gamma == pytest.approx(result.gamma_opt * (1 + settings.synthesis.backoff))
-    certificate = certify_polytopic(plant, result.controller, **certify_options(settings))
+    certificate = certificates[key]
     assert certificate["max_relative_eigenvalue"] <= settings.analysis.certificate_tolerance
     assert certificate["gamma_certified"] <= 1.05 * result.gamma
     assert certificate["gamma_certified"] >= lower  # no controller beats the frozen LTI optimum
@@ -66,12 +66,12 @@ def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(key, general
     assert frozen["gamma_frozen_max"] <= certificate["gamma_certified"] * (1 + 1e-6)
 
 
-def test_analysis_certificate_is_a_real_certificate(generalized, results, settings):
+def test_analysis_certificate_is_a_real_certificate(generalized, results, certificates):
     """P = Q^-1 of the analysis certificate satisfies the primal bounded-real LMI at every
     vertex, checked by eigenvalues here, so gamma_certified is a proven bound on P."""
     for key in (("duffing", "incremental"), ("disk", "standard")):
         plant, result = generalized[key], results[key]
-        certificate = certify_polytopic(plant, result.controller, **certify_options(settings))
+        certificate = certificates[key]
         P = np.linalg.inv(certificate["Q"])
         assert np.linalg.eigvalsh((P + P.T) / 2).min() > 0
         for vertex in plant.vertices:

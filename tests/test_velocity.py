@@ -9,28 +9,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inclpv.analysis import certify_polytopic, frozen_gains
+from inclpv.analysis import frozen_gains
 from inclpv.config import VelocitySettings
 from inclpv.controller import LPVController
 from inclpv.incremental_gain import build_generalized_loop, drop_uncontrollable_integrators, operating_grid
 from inclpv.realization import RealizationError, integral_filter, velocity_conditions
 from inclpv.simulation import build_closed_loop, simulate
-from inclpv.synthesis import synthesize
 
 from .conftest import SYSTEM_NAMES
 
 
 @pytest.fixture(scope="module")
-def designs(generalized, settings):
+def designs(generalized, syntheses, certificates):
     """The incremental synthesis of each paper system and its certified gamma."""
-    out = {}
-    for name in SYSTEM_NAMES:
-        plant = generalized[name, "incremental"]
-        result = synthesize(plant, settings.synthesis)
-        certified = certify_polytopic(plant, result.controller, solver_options=settings.synthesis.solver_options,
-                                      tolerance=settings.analysis.certificate_tolerance)["gamma_certified"]
-        out[name] = plant, result.controller, certified
-    return out
+    return {name: (generalized[name, "incremental"], syntheses[name, "incremental"].controller,
+                   certificates[name, "incremental"]["gamma_certified"]) for name in SYSTEM_NAMES}
 
 
 @pytest.mark.parametrize("name", SYSTEM_NAMES)
