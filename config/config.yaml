@@ -21,8 +21,10 @@ embedding:
 
 synthesis:
   solver: CLARABEL
-  # passed to the solver through cvxpy (Clarabel's option names)
-  solver_options: {tol_gap_abs: 1.0e-8, tol_gap_rel: 1.0e-8, tol_feas: 1.0e-8, max_iter: 200}
+  # passed to the solver through cvxpy (Clarabel's option names); max_threads: 1 because
+  # Clarabel's default (as many threads as cores) is slower on LMIs of this size and
+  # oversubscribes the cores when two jobs run at once (0 restores it)
+  solver_options: {tol_gap_abs: 1.0e-8, tol_gap_rel: 1.0e-8, tol_feas: 1.0e-8, max_iter: 200, max_threads: 1}
   # strictness margin of the LMIs when minimising gamma (scaled LMIs, see inclpv.synthesis)
   lmi_margin: 1.0e-8
   # a returned point counts only if no LMI is violated by more than this (relative eigenvalue)

@@ -142,7 +142,9 @@ class SynthesisSettings:
     solver : str
         A cvxpy solver name.
     solver_options : dict
-        Keyword options passed to that solver.
+        Keyword options passed to that solver. ``max_threads: 1``: Clarabel's default (0, as
+        many threads as cores) is slower on LMIs of this size and oversubscribes the cores when
+        jobs run in parallel.
     lmi_margin : float
         Strictness margin of the LMIs (``M >= margin * I`` stands for ``M > 0``).
     check_tolerance : float
@@ -174,7 +176,7 @@ class SynthesisSettings:
 
     solver: str = "CLARABEL"
     solver_options: dict = field(default_factory=lambda: {"tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8,
-                                                           "tol_feas": 1e-8, "max_iter": 200})
+                                                           "tol_feas": 1e-8, "max_iter": 200, "max_threads": 1})
     lmi_margin: float = 1e-8
     check_tolerance: float = 1e-7
     reconstruction_tolerance: float = 1e-6
