@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import shutil
 import subprocess
@@ -52,16 +53,17 @@ def generalized(specs, models):
     return {key: build_generalized_plant(specs[key[0]], model) for key, model in models.items()}
 
 
-class _Computed(dict):
-    """A dict that computes a missing key's value with ``make(key)``, once."""
+class _Computed:
+    """``computed[key]`` is ``make(key)``, computed once. Not iterable: what has been computed
+    so far depends on the tests that ran before, so a test names the keys it checks."""
+
+    __iter__ = None
 
     def __init__(self, make):
-        super().__init__()
-        self._make = make
+        self._make = functools.cache(make)
 
-    def __missing__(self, key):
-        value = self[key] = self._make(key)
-        return value
+    def __getitem__(self, key):
+        return self._make(key)
 
 
 @pytest.fixture(scope="session")
@@ -150,11 +152,12 @@ class SharedPipeline:
             return
         copy_repository(self.repo)
         command, env = _snakemake_command(self.repo, "--cores", "2", "--quiet")
-        done = self.returncode
+        # the return code, written by a wrapper: the other workers cannot wait for this process
+        done = str(self.returncode)
         script = (f"import pathlib, subprocess; log = open({str(self.log)!r}, 'w'); "
                   f"code = subprocess.call({command!r}, stdout=log, stderr=subprocess.STDOUT); "
-                  f"pathlib.Path({str(done)!r} + '.tmp').write_text(str(code)); "
-                  f"pathlib.Path({str(done)!r} + '.tmp').rename({str(done)!r})")
+                  f"pathlib.Path({done!r} + '.tmp').write_text(str(code)); "
+                  f"pathlib.Path({done!r} + '.tmp').rename({done!r})")
         self.process = subprocess.Popen([sys.executable, "-c", script], cwd=self.repo, env=env,
                                         stdin=subprocess.DEVNULL)
 

@@ -21,10 +21,6 @@ from inclpv.artifacts import read_artifact, sidecar_path
 from .conftest import copy_repository, snakemake
 
 
-def fresh_copy(tmp_path: Path) -> Path:
-    return copy_repository(tmp_path / "repo")
-
-
 def artifacts_in(workdir: Path):
     for meta in (workdir / "results").rglob("*.meta.json"):
         data = meta.with_name(json.loads(meta.read_text())["file"])
@@ -33,7 +29,7 @@ def artifacts_in(workdir: Path):
 
 @pytest.mark.slow
 def test_two_runs_from_scratch_are_identical(pipeline, tmp_path):
-    second = fresh_copy(tmp_path)
+    second = copy_repository(tmp_path / "repo")
     snakemake(second, "--cores", "2", "--quiet")
     for name in ("gamma", "metrics", "embedding", "table1_disk_parameters"):
         a = pd.read_csv(pipeline / "results" / "tables" / f"{name}.csv")
@@ -56,7 +52,7 @@ def test_two_runs_from_scratch_are_identical(pipeline, tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("kill", [signal.SIGTERM, signal.SIGKILL])
 def test_killed_run_recovers_and_every_artifact_verifies(tmp_path, kill):
-    workdir = fresh_copy(tmp_path)
+    workdir = copy_repository(tmp_path / "repo")
     env = {**os.environ, "PYTHONPATH": str(workdir / "src")}
     rng = np.random.default_rng(int(kill))
     for delay in rng.uniform(4.0, 25.0, size=2):  # two interruptions at random points of the run
@@ -104,7 +100,7 @@ def test_a_sigterm_while_the_scheduler_holds_its_lock_stops_the_run(tmp_path):
     """workflow/rules/common.smk defers Snakemake's SIGTERM handler to a thread
     (inclpv.snakemake_workarounds): a SIGTERM that lands while the scheduler's main thread
     holds its lock returns at once and the scheduler sees the request when it is free."""
-    workdir = fresh_copy(tmp_path)
+    workdir = copy_repository(tmp_path / "repo")
     run = subprocess.run([sys.executable, "-c", SIGTERM_WHILE_LOCKED], cwd=workdir, capture_output=True, text=True,
                          env={**os.environ, "PYTHONPATH": str(workdir / "src")}, timeout=30)
     assert run.returncode == 0, run.stderr[-3000:]

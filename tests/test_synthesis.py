@@ -21,11 +21,6 @@ KEYS = [(n, k) for n in SYSTEM_NAMES for k in KINDS]
 
 
 @pytest.fixture(scope="module")
-def results(syntheses):
-    return syntheses
-
-
-@pytest.fixture(scope="module")
 def lower_bounds(generalized, settings):
     return {key: frozen_lti_lower_bound(generalized[key], parameter_grid(generalized[key].vertices.min(0),
                                         generalized[key].vertices.max(0), settings.analysis.lti_grid))
@@ -33,10 +28,10 @@ def lower_bounds(generalized, settings):
 
 
 @pytest.mark.parametrize("key", KEYS)
-def test_reconstructed_controller_satisfies_the_closed_loop_lmi(key, generalized, results):
+def test_reconstructed_controller_satisfies_the_closed_loop_lmi(key, generalized, syntheses):
     """The change of variables undone: with X_cl = Pi2 Pi1^-1 the closed loop of the
     reconstructed controller satisfies the bounded-real LMI at gamma at every vertex."""
-    plant, result = generalized[key], results[key]
+    plant, result = generalized[key], syntheses[key]
     n = plant.n_states
     U, s, Vt = np.linalg.svd(np.eye(n) - result.X @ result.Y)
     N, M = U * np.sqrt(s), Vt.T * np.sqrt(s)
@@ -50,9 +45,9 @@ def test_reconstructed_controller_satisfies_the_closed_loop_lmi(key, generalized
 
 
 @pytest.mark.parametrize("key", KEYS)
-def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(key, generalized, results, lower_bounds, settings,
+def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(key, generalized, syntheses, lower_bounds, settings,
                                                                    certificates):
-    plant, result = generalized[key], results[key]
+    plant, result = generalized[key], syntheses[key]
     lower = lower_bounds[key]["gamma_lti_lower"]
     assert lower < result.gamma_opt < result.gamma
     assert result.gamma == pytest.approx(result.gamma_opt * (1 + settings.synthesis.backoff))
@@ -66,11 +61,11 @@ def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(key, general
     assert frozen["gamma_frozen_max"] <= certificate["gamma_certified"] * (1 + 1e-6)
 
 
-def test_analysis_certificate_is_a_real_certificate(generalized, results, certificates):
+def test_analysis_certificate_is_a_real_certificate(generalized, syntheses, certificates):
     """P = Q^-1 of the analysis certificate satisfies the primal bounded-real LMI at every
     vertex, checked by eigenvalues here, so gamma_certified is a proven bound on P."""
     for key in (("duffing", "incremental"), ("disk", "standard")):
-        plant, result = generalized[key], results[key]
+        plant, result = generalized[key], syntheses[key]
         certificate = certificates[key]
         P = np.linalg.inv(certificate["Q"])
         assert np.linalg.eigvalsh((P + P.T) / 2).min() > 0
@@ -92,8 +87,8 @@ def test_single_point_P_agrees_with_hinfsyn(generalized, settings):
         assert lmi == pytest.approx(riccati, rel=1e-2)
 
 
-def test_controller_is_affine_and_exported(results):
-    result = results["disk", "incremental"]
+def test_controller_is_affine_and_exported(syntheses):
+    result = syntheses["disk", "incremental"]
     controller = result.controller
     mid = controller.vertices.mean(axis=0)
     for got, ends in zip(controller.matrices(mid), (controller.Ak, controller.Bk, controller.Ck, controller.Dk)):
@@ -103,10 +98,11 @@ def test_controller_is_affine_and_exported(results):
     assert systems[0].input_labels == ["ytilde"] and systems[0].output_labels == ["u"]
 
 
-def test_gamma_targets_of_the_paper(results, specs):
+def test_gamma_targets_of_the_paper(syntheses, specs):
     """The bands of the synthesis issue: within 5 % for Duffing and Scorletti; for the disk
     at most 5 % above the paper (an accurate solve may land below a less converged one)."""
-    for (name, kind), result in results.items():
+    for name, kind in KEYS:
+        result = syntheses[name, kind]
         target = specs[name].targets.get(kind)
         if target is None:
             continue
@@ -158,8 +154,8 @@ def test_solver_failure_is_reported(generalized, settings, monkeypatch):
         synthesize(generalized["disk", "standard"], settings.synthesis)
 
 
-def test_reduced_lmis_hold_at_the_optimum(generalized, results):
-    plant, result = generalized["duffing", "standard"], results["duffing", "standard"]
+def test_reduced_lmis_hold_at_the_optimum(generalized, syntheses):
+    plant, result = generalized["duffing", "standard"], syntheses["duffing", "standard"]
     # the delivered X, Y satisfy the reduced LMIs at the delivered gamma with margin
     for vertex in plant.vertices:
         lx, ly, coupling = reduced_lmis(plant, result.X, result.Y, result.gamma, vertex)
