@@ -26,7 +26,7 @@ TOLERANCES = {
     # reproducible to about 1e-6 relative; 1e-5 leaves room for another BLAS
     "gamma_opt": (0.0, 1e-5, "solver gap 1e-8, refinement stop 1e-6"),
     "gamma": (0.0, 1e-5, "(1 + backoff) gamma_opt"),
-    "gamma_certified": (0.0, 1e-5, "analysis LMI: solver gap 1e-8, best of the re-solves"),
+    "gamma_certified": (0.0, 1e-5, "analysis LMI: solver gap 1e-8, re-solves until gamma moves by < 1e-6"),
     # simulations: BDF with rtol 1e-6, atol 1e-8, signals logged at 100 Hz
     "overshoot_pct": (1e-3, 1e-4, "integrator rtol 1e-6 on a sampled maximum"),
     "settling_time": (0.011, 0.0, "one output sample (0.01 s)"),

@@ -1,12 +1,14 @@
 """The generalized plant (design.md section 2): its transfer functions are the weighted
 interconnection of Fig. 4, only A depends on p, and the weights are balanced."""
 
+import warnings
+
 import control as ct
 import numpy as np
 import pytest
 
 from inclpv.config import KINDS
-from inclpv.plant import realize_weight
+from inclpv.plant import controllable_canonical_form, realize_weight
 
 from .conftest import SYSTEM_NAMES
 
@@ -65,6 +67,43 @@ def test_weights_are_realized_balanced(tf):
     assert abs(sys.B[0, 0]) == pytest.approx(abs(sys.C[0, 0]), rel=1e-12)
     s = 3.7j
     assert sys(s) == pytest.approx(tf_value(tf, s), rel=1e-12)
+
+
+def _weights_of_every_config():
+    from inclpv.config import load_systems
+
+    from .conftest import ROOT
+
+    for folder in ("systems", "examples"):
+        for spec in load_systems(ROOT / "config" / folder).values():
+            for channels in spec.weights.values():
+                yield from channels
+
+
+RANDOM_TFS = [(np.random.default_rng(seed).normal(size=m), np.random.default_rng(seed + 99).normal(size=k))
+              for seed, (m, k) in enumerate([(1, 2), (2, 2), (1, 3), (3, 3), (2, 4), (4, 5), (5, 5)])]
+
+
+@pytest.mark.parametrize("tf", [*RANDOM_TFS, ([0.0, 0.0, 2.0, 1.0], [3.0, 1.0, 4.0]), ([1e-15, 1.0], [1.0, 2.0]),
+                                ([0.0, 5.0], [0.0, 2.0]), ([4.0], [2.0])])
+def test_the_canonical_form_is_scipys_tf2ss_bit_for_bit(tf):
+    """Our replica of scipy.signal.tf2ss (the realization of every weight and filter) gives
+    its matrices exactly: random proper transfer functions, leading zeros, a leading
+    coefficient below scipy's 1e-14 trimming, a static gain, and every configured weight."""
+    from scipy.signal import tf2ss
+
+    cases = [tf] if tf is not RANDOM_TFS[0] else [tf, *_weights_of_every_config()]
+    for num, den in cases:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # scipy warns of the trimmed leading coefficient
+            expected = tf2ss(num, den)
+        for ours, theirs in zip(controllable_canonical_form(num, den), expected):
+            np.testing.assert_array_equal(ours, np.atleast_2d(theirs))
+
+
+def test_an_improper_transfer_function_is_refused():
+    with pytest.raises(ValueError, match="improper"):
+        controllable_canonical_form([1.0, 2.0, 3.0], [1.0, 1.0])
 
 
 def test_duffing_plant_block_is_eq_duffincr(generalized):

@@ -75,6 +75,18 @@ def test_analysis_certificate_is_a_real_certificate(generalized, syntheses, cert
             assert np.linalg.eigvalsh(lmi).max() < 0
 
 
+
+@pytest.mark.parametrize("key", KEYS)
+def test_the_certificate_re_solves_until_gamma_has_converged(key, certificates, settings):
+    """The analysis re-solves stop at the first passing point that improves on the best by
+    less than the tolerance: the last solve confirms the returned gamma, and no more solves
+    than that were spent (the cap of six is not reached on the paper's systems)."""
+    certificate, tolerance = certificates[key], settings.analysis.certificate_tolerance
+    history = certificate["gamma_history"]
+    assert 2 <= len(history) < 6
+    best = certificate["gamma_certified"]
+    assert best in history
+    assert best * (1 - tolerance) <= history[-1]  # the stopping solve improved by less than the tolerance
 def test_single_point_P_agrees_with_hinfsyn(generalized, settings):
     """LPV synthesis on a one-point P is LTI H-infinity synthesis: within 1 % of Riccati."""
     for key, p in ((("duffing", "incremental"), 0.0), (("disk", "incremental"), 1.0),

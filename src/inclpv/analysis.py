@@ -135,7 +135,10 @@ def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLA
     certify the whole box. Each re-solve is posed in closed-loop coordinates in which the
     previous Q is the identity (``x = L x_new``, ``Q = L L'``), starting from scipy's
     ``matrix_balance`` scaling (and, if no point passes from there, from the sum of the
-    vertex loops' controllability Gramians); the best point that passes the eigenvalue check counts.
+    vertex loops' controllability Gramians); the best point that passes the eigenvalue check
+    counts. The re-solves stop at the first passing point that improves on the best one by
+    less than ``tolerance`` (relative): gamma has converged to the accuracy asked for, and
+    further re-solves only move it within the solver's own gap.
 
     Parameters
     ----------
@@ -148,12 +151,13 @@ def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLA
     solver_options : dict, optional
         Its options; default the synthesis' (``SynthesisSettings().solver_options``).
     tolerance : float
-        The largest relative eigenvalue of the LMI accepted at the returned point
+        The largest relative eigenvalue of the LMI accepted at the returned point, and the
+        relative improvement of gamma below which the re-solves stop
         (``analysis.certificate_tolerance``).
     margin : float
         Strictness margin of ``Q > 0``.
     iterations : int
-        Re-solves in the rescaled coordinates.
+        The most re-solves in the rescaled coordinates.
 
     Returns
     -------
@@ -210,9 +214,13 @@ def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLA
                         for m in (_dual_lmi(A, B, C, D, Qv, g) for A, B, C, D in loops))
             q_min = float(np.linalg.eigvalsh(Qv)[0])
             history.append(g)
-            if worst <= tolerance and q_min > 0 and (best is None or g < best["gamma_certified"]):
+            passes = worst <= tolerance and q_min > 0
+            converged = passes and best is not None and g > best["gamma_certified"] * (1 - tolerance)
+            if passes and (best is None or g < best["gamma_certified"]):
                 best = {"gamma_certified": g, "status": problem.status, "max_relative_eigenvalue": float(worst),
                         "min_eig_Q": q_min, "cond_Q": float(np.linalg.cond(Qv)), "Q": Qv, "start": name}
+            if converged:
+                break
             try:
                 T = np.linalg.cholesky(Qv)
             except np.linalg.LinAlgError:

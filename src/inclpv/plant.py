@@ -46,15 +46,32 @@ def signal_names(n_y: int, n_u: int) -> dict[str, list[str]]:
             "u": columns("u", n_u), "y": columns("ytilde", n_y)}
 
 
-def balanced_realization(num, den):
-    """``(A, B, C, D)`` of the SISO transfer function ``num/den`` (scipy's ``tf2ss``), each
-    state scaled so that ``|B_i| = |C_i|`` (exact balance for first-order weights)."""
-    from scipy.signal import tf2ss
+def controllable_canonical_form(num, den):
+    """``(A, B, C, D)`` of the proper SISO transfer function ``num/den`` in controllable
+    canonical form: the realization of scipy's ``signal.tf2ss``, by the same operations on
+    the same numbers (bit for bit; tested), without importing ``scipy.signal``, which
+    costs a simulation job about 0.75 s of its start-up."""
+    num, den = np.trim_zeros(np.asarray(num, float), "f"), np.trim_zeros(np.asarray(den, float), "f")
+    num, den = num / den[0], den / den[0]
+    leading = next((k for k, c in enumerate(num) if abs(c) > 1e-14), len(num))  # scipy's normalize
+    num = num[min(leading, len(num) - 1):] if len(num) else np.zeros(1)
+    if len(num) > len(den):
+        raise ValueError(f"improper transfer function: numerator {num.tolist()} is longer than the denominator")
+    num = np.concatenate([np.zeros(len(den) - len(num)), num])
+    if len(den) == 1:
+        return np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), np.array([[num[0]]])
+    A = np.vstack([-den[None, 1:], np.eye(len(den) - 2, len(den) - 1)])
+    return A, np.eye(len(den) - 1, 1), (num[1:] - num[0] * den[1:])[None, :], np.array([[num[0]]])
 
+
+def balanced_realization(num, den):
+    """``(A, B, C, D)`` of the SISO transfer function ``num/den``
+    (:func:`controllable_canonical_form`), each state scaled so that ``|B_i| = |C_i|``
+    (exact balance for first-order weights)."""
     num, den = np.trim_zeros(np.asarray(num, float), "f"), np.trim_zeros(np.asarray(den, float), "f")
     if len(den) == 1:  # a static gain: no states
         return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[-1] / den[0] if len(num) else 0.0]])
-    A, B, C, D = (np.atleast_2d(np.asarray(m, dtype=float)) for m in tf2ss(num, den))
+    A, B, C, D = controllable_canonical_form(num, den)
     if A.size:
         b, c = np.abs(B[:, 0]), np.abs(C[0, :])
         t = np.where((b > 0) & (c > 0), np.sqrt(np.divide(c, b, out=np.ones_like(c), where=b > 0)), 1.0)
