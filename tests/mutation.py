@@ -102,6 +102,12 @@ DEFECTS = [
            "        return getattr(self.visit(node.value), node.attr)\n\n"
            "    def reject(self, node: ast.AST, what: str) -> ExpressionError:",
            "the config's expressions may reach attributes (x.__class__, ...)"),
+    Defect("certificate_re_solves_to_the_cap", "src/inclpv/analysis.py",
+           "            if converged:\n                break\n", "",
+           "the analysis re-solves never stop at convergence (the right gamma, twice the solves)"),
+    Defect("canonical_form_feedthrough_sign", "src/inclpv/plant.py",
+           "(num[1:] - num[0] * den[1:])", "(num[1:] + num[0] * den[1:])",
+           "a biproper weight realized with the wrong sign of its feedthrough's share of C"),
     Defect("skipped_hash_check", "src/inclpv/artifacts.py",
            'if hashlib.sha256(payload).hexdigest() != meta.get("sha256"):', "if False:",
            "a corrupted artifact read as valid"),
