@@ -1,0 +1,49 @@
+"""Light jobs stay light (issue 13): what a stage's process imports, checked in a fresh
+interpreter (no timing: which modules are loaded is the property; the seconds they cost
+are in benchmarks/pipeline.py)."""
+
+import subprocess
+import sys
+
+from .conftest import ROOT
+
+
+def _modules_after(code: str) -> set[str]:
+    """The top-level names of the modules loaded in a fresh interpreter after ``code``;
+    a module blocked by ``sys.modules[name] = None`` counts as not loaded."""
+    script = code + "\nimport sys\nprint(' '.join(n for n, m in sys.modules.items() if m is not None))\n"
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT,
+                         env={"PYTHONPATH": str(ROOT / "src"), "PATH": ""})
+    assert run.returncode == 0, run.stderr
+    return set(run.stdout.split())
+
+
+def test_a_simulation_job_loads_no_solver_no_plotting_and_no_signal_toolbox():
+    """The simulation stage's code path up to the closed loop's filters: the system file,
+    M and the weights realized; cvxpy, python-control, scipy.signal (0.75 s) and matplotlib
+    are not loaded, nor jsonschema's IRI parser (1.9 s)."""
+    loaded = _modules_after(
+        "from inclpv import stages, simulation\n"
+        "from inclpv.config import load_system\n"
+        "from inclpv.realization import LTIFilter\n"
+        "spec = load_system('config/systems/scorletti.yaml')\n"
+        "filters = [LTIFilter.diagonal(spec.weights[name]) for name in ('M', 'W1', 'W2')]\n"
+        "assert filters[0].n == 1, filters[0]\n")
+    assert "scipy.integrate" in loaded and "sympy" in loaded  # the check sees what the job does load
+    assert not loaded & {"cvxpy", "control", "scipy.signal", "matplotlib", "rfc3987_syntax"}
+
+
+def test_a_notebook_job_loads_no_iri_parser():
+    """execute_notebook imports nbformat, which validates with jsonschema, only after
+    jsonschema was imported without rfc3987_syntax: the job gets as far as reading the
+    notebook (a missing file here, refused with NotebookError)."""
+    loaded = _modules_after(
+        "from inclpv.notebooks import NotebookError, execute_notebook\n"
+        "try:\n"
+        "    execute_notebook('does/not/exist.py', 'out.ipynb')\n"
+        "except NotebookError:\n"
+        "    pass\n"
+        "else:\n"
+        "    raise SystemExit('a missing notebook was not refused')\n")
+    assert {"jsonschema", "nbformat", "jupytext"} <= loaded
+    assert "rfc3987_syntax" not in loaded
