@@ -12,7 +12,7 @@ def _modules_after(code: str) -> set[str]:
     """The top-level names of the modules loaded in a fresh interpreter after ``code``;
     a module blocked by ``sys.modules[name] = None`` counts as not loaded."""
     script = code + "\nimport sys\nprint(' '.join(n for n, m in sys.modules.items() if m is not None))\n"
-    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT,
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, check=False,
                          env={"PYTHONPATH": str(ROOT / "src"), "PATH": ""})
     assert run.returncode == 0, run.stderr
     return set(run.stdout.split())
