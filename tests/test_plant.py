@@ -80,6 +80,16 @@ def _weights_of_every_config():
                 yield from channels
 
 
+def _assert_is_tf2ss(num, den):
+    from scipy.signal import tf2ss
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # scipy warns of a trimmed leading coefficient
+        expected = tf2ss(num, den)
+    for ours, theirs in zip(controllable_canonical_form(num, den), expected, strict=True):
+        np.testing.assert_array_equal(ours, np.atleast_2d(theirs))
+
+
 RANDOM_TFS = [(np.random.default_rng(seed).normal(size=m), np.random.default_rng(seed + 99).normal(size=k))
               for seed, (m, k) in enumerate([(1, 2), (2, 2), (1, 3), (3, 3), (2, 4), (4, 5), (5, 5)])]
 
@@ -87,18 +97,16 @@ RANDOM_TFS = [(np.random.default_rng(seed).normal(size=m), np.random.default_rng
 @pytest.mark.parametrize("tf", [*RANDOM_TFS, ([0.0, 0.0, 2.0, 1.0], [3.0, 1.0, 4.0]), ([1e-15, 1.0], [1.0, 2.0]),
                                 ([0.0, 5.0], [0.0, 2.0]), ([4.0], [2.0])])
 def test_the_canonical_form_is_scipys_tf2ss_bit_for_bit(tf):
-    """Our replica of scipy.signal.tf2ss (the realization of every weight and filter) gives
-    its matrices exactly: random proper transfer functions, leading zeros, a leading
-    coefficient below scipy's 1e-14 trimming, a static gain, and every configured weight."""
-    from scipy.signal import tf2ss
+    """Our replica of scipy.signal.tf2ss gives its matrices exactly: random proper transfer
+    functions, leading zeros, a leading coefficient below scipy's 1e-14 trimming, a static gain."""
+    _assert_is_tf2ss(*tf)
 
-    cases = [tf] if tf is not RANDOM_TFS[0] else [tf, *_weights_of_every_config()]
-    for num, den in cases:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # scipy warns of the trimmed leading coefficient
-            expected = tf2ss(num, den)
-        for ours, theirs in zip(controllable_canonical_form(num, den), expected):
-            np.testing.assert_array_equal(ours, np.atleast_2d(theirs))
+
+def test_every_configured_weight_is_realized_as_tf2ss_would():
+    weights = list(_weights_of_every_config())
+    assert len(weights) >= 20  # the paper's systems and the examples, every channel
+    for num, den in weights:
+        _assert_is_tf2ss(num, den)
 
 
 def test_an_improper_transfer_function_is_refused():

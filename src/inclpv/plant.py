@@ -72,13 +72,9 @@ def balanced_realization(num, den):
     if len(den) == 1:  # a static gain: no states
         return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[-1] / den[0] if len(num) else 0.0]])
     A, B, C, D = controllable_canonical_form(num, den)
-    if A.size:
-        b, c = np.abs(B[:, 0]), np.abs(C[0, :])
-        t = np.where((b > 0) & (c > 0), np.sqrt(np.divide(c, b, out=np.ones_like(c), where=b > 0)), 1.0)
-        A, B, C = (t[:, None] * A) / t[None, :], t[:, None] * B, C / t[None, :]
-    else:
-        A, B, C = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0))
-    return A, B, C, D.reshape(1, 1)
+    b, c = np.abs(B[:, 0]), np.abs(C[0, :])
+    t = np.where((b > 0) & (c > 0), np.sqrt(np.divide(c, b, out=np.ones_like(c), where=b > 0)), 1.0)
+    return (t[:, None] * A) / t[None, :], t[:, None] * B, C / t[None, :], D
 
 
 def realize_weight(num, den, name: str, inputs: str, outputs: str):
