@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -53,16 +54,20 @@ class LPVController:
         """``(Ak, Bk, Ck, Dk)`` at a point p (or a stack of points, shape ``(..., n_p)``)."""
         p = np.asarray(p, dtype=float)
         if p.ndim == 1:  # one point (inside an integrator's right-hand side): no tensordot overhead
-            out = [self.Ak0.copy(), self.Bk0.copy(), self.Ck0.copy(), self.Dk0.copy()]
-            for i, value in enumerate(p.tolist()):
-                for m, slope in zip(out, (self.Akp, self.Bkp, self.Ckp, self.Dkp)):
-                    m += value * slope[i]
-            return tuple(out)
+            out = (self.Ak0, self.Bk0, self.Ck0, self.Dk0)
+            for value, slopes in zip(p.tolist(), self._slopes):  # base + p_1 slope_1 + p_2 slope_2 ...
+                out = tuple(m + value * slope for m, slope in zip(out, slopes))
+            return out if p.size else tuple(m.copy() for m in out)
         n_p = p.shape[-1]  # a stack: one matrix product per matrix (tensordot's own reshaping costs more)
         flat = p.reshape(-1, n_p)
         return tuple(base + (flat @ slope.reshape(n_p, -1)).reshape(p.shape[:-1] + base.shape)
                      for base, slope in ((self.Ak0, self.Akp), (self.Bk0, self.Bkp),
                                          (self.Ck0, self.Ckp), (self.Dk0, self.Dkp)))
+
+    @cached_property
+    def _slopes(self) -> tuple:
+        """``(Akp[i], Bkp[i], Ckp[i], Dkp[i])`` for each scheduling variable i, indexed once."""
+        return tuple(zip(self.Akp, self.Bkp, self.Ckp, self.Dkp))
 
     @property
     def n_states(self) -> int:
