@@ -47,3 +47,21 @@ def test_a_notebook_job_loads_no_iri_parser():
         "    raise SystemExit('a missing notebook was not refused')\n")
     assert {"jsonschema", "nbformat", "jupytext"} <= loaded
     assert "rfc3987_syntax" not in loaded
+
+
+def test_a_refused_artifact_stops_a_stage_before_its_solvers_load(tmp_path):
+    """The synthesis and certificate stages read (and verify) their input artifact before
+    they import cvxpy and python-control: an edited artifact ends the job with its message
+    at once, not after the solvers' imports."""
+    loaded = _modules_after(
+        "import numpy as np\n"
+        "from inclpv.__main__ import main\n"
+        "from inclpv.artifacts import write_artifact\n"
+        f"path = {str(tmp_path / 'incremental.npz')!r}\n"
+        "write_artifact(path, {'A0': np.eye(2)}, stage='synthesis')\n"
+        "payload = bytearray(open(path, 'rb').read()); payload[-30] ^= 1; open(path, 'wb').write(bytes(payload))\n"
+        f"for stage, flag in (('certificate', '--synthesis'), ('synthesis', '--embedding')):\n"
+        f"    code = main([stage, flag, path, '--output', {str(tmp_path / 'out.npz')!r}])\n"
+        "    assert code == 1, code\n")
+    assert "inclpv.artifacts" in loaded
+    assert not loaded & {"cvxpy", "control"}

@@ -153,11 +153,11 @@ def load_generalized_plant(path: str | Path):
 def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str | Path) -> dict:
     """Polytopic L2-gain synthesis on one generalized plant (Section IV-D) with the
     frozen-parameter LTI lower bound -> ``results/synthesis/{system}/{kind}.npz``."""
+    settings = load_global_config(config_path)
+    plant = load_generalized_plant(embedding)  # a bad artifact is refused before the solvers are imported
     from .analysis import frozen_lti_lower_bound
     from .synthesis import synthesize
 
-    settings = load_global_config(config_path)
-    plant = load_generalized_plant(embedding)
     grid = _grid(plant, settings.analysis, settings.analysis.lti_grid)
     lower = frozen_lti_lower_bound(plant, grid)
     result = synthesize(plant, settings.synthesis, lower["gamma_lti_lower"])
@@ -197,10 +197,10 @@ def load_controller(path: str | Path):
 def certificate_stage(config_path: str | Path, synthesis: str | Path, output: str | Path) -> dict:
     """Independent certificates of a delivered controller (inclpv.analysis): the
     closed-loop analysis LMI and the frozen-parameter H-infinity norms over P."""
+    settings = load_global_config(config_path)
+    controller, plant, meta = load_controller(synthesis)  # a bad artifact is refused before the solvers load
     from .analysis import certify_polytopic, frozen_gains
 
-    settings = load_global_config(config_path)
-    controller, plant, meta = load_controller(synthesis)
     certificate = certify_polytopic(plant, controller, **certify_options(settings))
     Q = certificate.pop("Q")
     grid = _grid(plant, settings.analysis, settings.analysis.frozen_grid)
