@@ -115,6 +115,39 @@ def test_editing_a_module_reruns_exactly_the_stages_that_run_it(workdir, tmp_pat
     assert runs <= planned and not planned & not_runs, planned
 
 
+def test_the_stored_stage_sources_follow_every_edit(tmp_path, monkeypatch):
+    """``cached_stage_sources`` (what the workflow's parse uses) answers from its file while
+    the package's sources are unchanged, and an edit that adds an import gives the new
+    answer from a new file, the old one removed."""
+    import shutil
+
+    from inclpv import code_dependencies
+
+    package = tmp_path / "src" / "inclpv"
+    shutil.copytree(code_dependencies.PACKAGE_DIR, package, ignore=shutil.ignore_patterns("__pycache__", "schemas"))
+    monkeypatch.setattr(code_dependencies, "PACKAGE_DIR", package)
+    caches = (code_dependencies._tree, code_dependencies._module_imports, code_dependencies._module_level,
+              code_dependencies._everything, code_dependencies._stored)
+
+    def fresh(entry):  # a new process: nothing in memory, only the file
+        for cached in caches:
+            cached.cache_clear()
+        return code_dependencies.cached_stage_sources(entry, tmp_path / "cache")
+
+    entry = "stages.gamma_table_stage"
+    assert fresh(entry) == code_dependencies.stage_sources(entry)
+    assert "src/inclpv/figures.py" not in fresh(entry)
+    (stored,) = (tmp_path / "cache").glob("code-dependencies-*.json")
+    stored.write_text(stored.read_text().replace("src/inclpv/stages.py", "src/inclpv/read-from-the-file.py"))
+    assert "src/inclpv/read-from-the-file.py" in fresh(entry)  # unchanged sources: the file answers
+    stages = package / "stages.py"
+    stages.write_text(stages.read_text().replace("    import pandas as pd\n", "    import pandas as pd\n\n"
+                                                 "    from .figures import PAPER_FIGURES  # noqa: F401\n", 1))
+    assert "src/inclpv/figures.py" in fresh(entry)  # the edit is seen
+    assert [p.name for p in (tmp_path / "cache").glob("*.json")] != [stored.name]
+    assert len(list((tmp_path / "cache").glob("*.json"))) == 1
+
+
 def test_stage_sources_follow_the_imports():
     """Derived from the imports: the synthesis stage runs the controller and the analysis (for
     its lower bound), not the figures or the simulation; the figures run no solver module."""

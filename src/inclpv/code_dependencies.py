@@ -12,10 +12,13 @@ the package's own modules count; the answer is a sorted list of paths.
 from __future__ import annotations
 
 import ast
+import hashlib
+import json
+import os
 from functools import cache
 from pathlib import Path
 
-__all__ = ["stage_sources", "PACKAGE_DIR"]
+__all__ = ["stage_sources", "cached_stage_sources", "PACKAGE_DIR"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -93,3 +96,49 @@ def stage_sources(entry: str) -> list[str]:
     modules = set().union(*(_everything(m) if m not in ("__main__", module) else {m} for m in direct))
     root = PACKAGE_DIR.parents[1]
     return sorted(str((PACKAGE_DIR / f"{m}.py").relative_to(root)) for m in modules)
+
+
+def _package_digest() -> str:
+    """SHA-256 over the names and contents of the package's modules: what the answers of
+    :func:`stage_sources` depend on."""
+    digest = hashlib.sha256()
+    for path in sorted(PACKAGE_DIR.glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+@cache
+def _stored(cache_dir: str) -> tuple[Path, dict]:
+    """The cache file for the package's current sources and its entries (none if absent or unreadable)."""
+    path = Path(cache_dir) / f"code-dependencies-{_package_digest()}.json"
+    try:
+        return path, json.loads(path.read_text())
+    except (OSError, ValueError):
+        return path, {}
+
+
+def cached_stage_sources(entry: str, cache_dir: str | Path) -> list[str]:
+    """:func:`stage_sources`, kept in ``cache_dir`` under the digest of the package's
+    sources: a workflow parse (every Snakemake command) reads the answers instead of
+    parsing every module again (0.3 s), and an edit of any module starts a new file.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     first, again = cached_stage_sources("stages.synthesis_stage", tmp), cached_stage_sources(
+    ...         "stages.synthesis_stage", tmp)
+    >>> first == again == stage_sources("stages.synthesis_stage")
+    True
+    """
+    path, entries = _stored(str(cache_dir))
+    if entry not in entries:
+        entries[entry] = stage_sources(entry)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        for stale in path.parent.glob("code-dependencies-*.json"):  # the answers for older sources
+            if stale != path:
+                stale.unlink(missing_ok=True)
+        temporary = path.with_suffix(f".{os.getpid()}.tmp")
+        temporary.write_text(json.dumps(entries, indent=0, sort_keys=True))
+        temporary.replace(path)
+    return list(entries[entry])

@@ -4,7 +4,7 @@
 import sys
 from pathlib import Path
 
-from inclpv.code_dependencies import stage_sources
+from inclpv.code_dependencies import cached_stage_sources
 from inclpv.signals import CONTROLLER_KINDS, VELOCITY, designed_kind
 from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict, load_systems
 from inclpv.snakemake_workarounds import defer_sigterm_handler
@@ -56,8 +56,9 @@ SYSTEMS_DIR = config["systems_dir"]
 
 def code(stage):
     """The source files a rule runs, derived once from the imports of its stage function
-    (``"stages.synthesis_stage"``): editing one of them reruns exactly the rules that run it."""
-    return stage_sources(stage)
+    (``"stages.synthesis_stage"``): editing one of them reruns exactly the rules that run it.
+    The answers are kept under .snakemake/inclpv for the package's current sources."""
+    return cached_stage_sources(stage, ".snakemake/inclpv")
 
 
 def system_config(wildcards):
