@@ -233,3 +233,23 @@ def test_one_point_quadrature_is_the_array_quadrature():
     x_star[:10] = x[:10] + 1e-5  # the small-step case that the divided difference hands to quadrature
     one = np.array([rho.quadrature(a, b) for a, b in zip(x, x_star)])
     assert np.allclose(one, rho.quadrature(x, x_star), rtol=1e-14, atol=1e-14)
+
+
+def test_the_antiderivative_of_rho_is_searched_in_full_where_the_fast_methods_fail(monkeypatch):
+    """rho's divided difference integrates psi without sympy's heurisch first (sinc: Si in
+    0.13 s instead of 1.2-1.9 s), and with the full search where that leaves the integral
+    unevaluated; on the disk's sinc both give Si."""
+    from inclpv import embedding
+
+    theta = sp.Symbol("theta", real=True)
+    assert embedding._antiderivative(sp.sinc(theta), theta) == sp.Si(theta)
+    calls = []
+    real = sp.integrate
+
+    def without_fast_methods(expr, symbol, **options):
+        calls.append(options)
+        return sp.Integral(expr, symbol) if options.get("heurisch") is False else real(expr, symbol, **options)
+
+    monkeypatch.setattr(embedding.sp, "integrate", without_fast_methods)
+    assert embedding._antiderivative(sp.cos(theta), theta) == sp.sin(theta)
+    assert calls == [{"heurisch": False}, {}]

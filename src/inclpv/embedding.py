@@ -301,6 +301,15 @@ def _verify_numerically(plant, kind, psi_fn, A0, A, X, tol) -> float:
     return float(residual.max())
 
 
+def _antiderivative(expr: sp.Expr, symbol: sp.Symbol) -> sp.Expr:
+    """sympy's antiderivative, first without its heuristic Risch search (``heurisch``): on
+    sinc that search alone takes 1.2-1.9 s before the Meijer-G method answers Si, and on every
+    scheduling function of the shipped systems the answer without it is the same expression.
+    Where the other methods leave the integral unevaluated, the full search is run."""
+    fast = sp.integrate(expr, symbol, heurisch=False)
+    return fast if not fast.has(sp.Integral) else sp.integrate(expr, symbol)
+
+
 def _verify_symbolically(plant, kind, psi, A0, A) -> bool:
     """Whether sympy proves the embedding identity exactly (up to float round-off of the
     fitted coefficients). ``False`` means *not proven*, the numerical check decides."""
@@ -483,7 +492,7 @@ class PathScheduling:
             return polynomial
         if len(deps) == 1:
             s = deps[0]
-            antiderivative = sp.integrate(sp.piecewise_fold(expr.rewrite(sp.Piecewise)), s)
+            antiderivative = _antiderivative(sp.piecewise_fold(expr.rewrite(sp.Piecewise)), s)
             G = vectorize([antiderivative], [s])
             if not antiderivative.has(sp.Integral) and self._evaluates(G):
                 j = self.symbols.index(s)
