@@ -134,9 +134,9 @@ def cached_stage_sources(entry: str, cache_dir: str | Path) -> list[str]:
     path, entries = _stored(str(cache_dir))
     if entry not in entries:
         entries[entry] = stage_sources(entry)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        for stale in path.parent.glob("code-dependencies-*.json"):  # the answers for older sources
-            if stale != path:
+        if not path.exists():  # a new file: the ones for older sources go
+            path.parent.mkdir(parents=True, exist_ok=True)
+            for stale in path.parent.glob("code-dependencies-*.json"):
                 stale.unlink(missing_ok=True)
         temporary = path.with_suffix(f".{os.getpid()}.tmp")
         temporary.write_text(json.dumps(entries, indent=0, sort_keys=True))

@@ -515,12 +515,7 @@ class PathScheduling:
         if x.ndim == 1:  # one point (an integrator's right-hand side): no array work
             if small:
                 return self.quadrature(x, xs)[i]
-            if G.scalar is not None:  # the math form G's one-point call would use, without its arrays
-                try:
-                    return (G.scalar(a[()])[0] - G.scalar(b[()])[0]) / delta  # a, b: 0-d arrays
-                except (ValueError, ZeroDivisionError, OverflowError):
-                    pass
-            return (G(a[None])[0] - G(b[None])[0]) / delta
+            return (G.point(a[()])[0] - G.point(b[()])[0]) / delta  # a, b: 0-d arrays, as numpy scalars
         with np.errstate(divide="ignore", invalid="ignore"):
             rho = (G(a[..., None])[..., 0] - G(b[..., None])[..., 0]) / delta
         if np.any(small):

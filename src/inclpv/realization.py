@@ -510,11 +510,8 @@ class SteadyState:
         y_star = F.output(zf, r)[..., 0]
         dzf = F.derivative(zf, r)
         dy_star = times(F.C, dzf)[..., 0]  # F strictly proper: dy*/dt = C dz_F
-        if np.ndim(z) == 1:  # one state: the output state put in place, without fancy indexing
-            x_star = np.concatenate((others[:j], [y_star / self.output_gain], others[j:]))
-        else:
-            x_star = np.empty(np.shape(z)[:-1] + (len(self.B),))
-            x_star[..., j], x_star[..., self._others] = y_star / self.output_gain, others
+        x_star = np.concatenate((others[..., :j], np.expand_dims(y_star / self.output_gain, -1), others[..., j:]),
+                                axis=-1)  # the output state put in place
         f = self.drift(x_star)
         ubar = ((dy_star / self.output_gain - f[..., j]) / self.B[j])[..., None]
         dx = f + self.B * ubar

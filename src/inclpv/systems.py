@@ -52,7 +52,18 @@ def vectorize(exprs, symbols):
             values = fn(*np.moveaxis(X, -1, 0))
         return np.stack([np.broadcast_to(np.asarray(v, dtype=float), X.shape[:-1]) for v in values], axis=-1)
 
+    def point(*values):
+        """One point from its coordinates (floats, numpy scalars): the ``math`` form's list
+        without building arrays, or :func:`evaluate`'s values where that form fails."""
+        if scalar is not None:
+            try:
+                return scalar(*values)
+            except (ValueError, ZeroDivisionError, OverflowError):
+                pass
+        return evaluate(np.array(values, dtype=float))
+
     evaluate.scalar = scalar  # the math-module form of one point (floats in, a list out), or None
+    evaluate.point = point
     return evaluate
 
 
