@@ -73,10 +73,9 @@ def test_killed_run_recovers_and_every_artifact_verifies(tmp_path, kill):
     assert (workdir / "results" / "replication.md").exists()
 
 
-#: In a fresh interpreter: parse the workflow as `snakemake -n` does, then deliver a SIGTERM to
-#: the process while its main thread holds the scheduler's lock, as it does while it
-#: post-processes finished jobs (Snakemake 9.27's own handler deadlocks there: it takes that lock).
-SIGTERM_WHILE_LOCKED = """
+#: The start of a script for a fresh interpreter: the workflow parsed as `snakemake -n` parses
+#: it (common.smk applies inclpv.snakemake_workarounds), and a bare scheduler to act on.
+PARSED_WORKFLOW = """
 import os, signal, sys, threading
 import snakemake.cli
 from snakemake.scheduling.job_scheduler import JobScheduler
@@ -85,9 +84,15 @@ try:
     snakemake.cli.main()
 except SystemExit:
     pass
-print("deferred:", getattr(JobScheduler.exit_gracefully, "deferred", False), flush=True)
 scheduler = JobScheduler.__new__(JobScheduler)
 scheduler._lock, scheduler._open_jobs, scheduler._user_kill = threading.Lock(), threading.Semaphore(0), None
+"""
+
+#: Deliver a SIGTERM to the process while its main thread holds the scheduler's lock, as it
+#: does while it post-processes finished jobs (Snakemake 9.27's own handler deadlocks there:
+#: it takes that lock).
+SIGTERM_WHILE_LOCKED = PARSED_WORKFLOW + """
+print("deferred:", getattr(JobScheduler.exit_gracefully, "deferred", False), flush=True)
 signal.signal(signal.SIGTERM, scheduler.exit_gracefully)
 with scheduler._lock:
     os.kill(os.getpid(), signal.SIGTERM)
@@ -95,17 +100,40 @@ with scheduler._lock:
 print("scheduler woken:", scheduler._open_jobs.acquire(timeout=10), "stop requested:", scheduler._user_kill)
 """
 
+#: Schedule the scheduler's re-evaluation as Snakemake 9.27 does after every round of jobs: it
+#: must wake the scheduler as before, and a process that ends with one pending must not wait.
+REEVALUATION_AT_EXIT = PARSED_WORKFLOW + """
+scheduler._schedule_reevalutation(0.05)
+print("scheduler woken:", scheduler._open_jobs.acquire(timeout=10), flush=True)
+scheduler._schedule_reevalutation(600)  # pending when the run ends
+print("timers are daemons:", all(t.daemon for t in threading.enumerate() if isinstance(t, threading.Timer)))
+"""
+
+
+def _run_in_parsed_workflow(tmp_path, script: str) -> list[str]:
+    """Run ``script`` in a fresh interpreter in a copy of the repository; its output lines."""
+    workdir = copy_repository(tmp_path / "repo")
+    run = subprocess.run([sys.executable, "-c", script], cwd=workdir, capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(workdir / "src")}, timeout=30)
+    assert run.returncode == 0, run.stderr[-3000:]
+    return run.stdout.splitlines()
+
 
 def test_a_sigterm_while_the_scheduler_holds_its_lock_stops_the_run(tmp_path):
     """workflow/rules/common.smk defers Snakemake's SIGTERM handler to a thread
     (inclpv.snakemake_workarounds): a SIGTERM that lands while the scheduler's main thread
     holds its lock returns at once and the scheduler sees the request when it is free."""
-    workdir = copy_repository(tmp_path / "repo")
-    run = subprocess.run([sys.executable, "-c", SIGTERM_WHILE_LOCKED], cwd=workdir, capture_output=True, text=True,
-                         env={**os.environ, "PYTHONPATH": str(workdir / "src")}, timeout=30)
-    assert run.returncode == 0, run.stderr[-3000:]
-    assert run.stdout.splitlines()[-3:] == ["deferred: True", "handler returned, stop requested: None",
-                                            "scheduler woken: True stop requested: graceful"]
+    assert _run_in_parsed_workflow(tmp_path, SIGTERM_WHILE_LOCKED)[-3:] == [
+        "deferred: True", "handler returned, stop requested: None", "scheduler woken: True stop requested: graceful"]
+
+
+def test_a_finished_run_does_not_wait_for_the_job_rate_timer(tmp_path):
+    """workflow/rules/common.smk starts Snakemake's re-evaluation timers as daemon threads
+    (inclpv.snakemake_workarounds): they wake the scheduler as before, and the process of a
+    finished run exits with one pending instead of sitting until it fires (up to 1 s after
+    every run that ran jobs; here a 600 s timer, which outlasts the subprocess timeout)."""
+    assert _run_in_parsed_workflow(tmp_path, REEVALUATION_AT_EXIT)[-2:] == [
+        "scheduler woken: True", "timers are daemons: True"]
 
 
 @pytest.mark.parametrize("damage, message", [

@@ -2,11 +2,13 @@
 ``workflow/rules/common.smk`` in the Snakemake process).
 
 * :func:`defer_sigterm_handler`: Snakemake 9.27's SIGTERM handler can deadlock the run.
+* :func:`daemon_reevaluation_timers`: a finished Snakemake 9.27 run waits up to a second
+  for its job-rate timer before its process exits.
 """
 
 import threading
 
-__all__ = ["defer_sigterm_handler"]
+__all__ = ["daemon_reevaluation_timers", "defer_sigterm_handler"]
 
 
 def defer_sigterm_handler(scheduler_class=None) -> bool:
@@ -68,4 +70,58 @@ def defer_sigterm_handler(scheduler_class=None) -> bool:
     exit_gracefully.deferred = True
     exit_gracefully.__doc__ = handler.__doc__
     scheduler_class.exit_gracefully = exit_gracefully
+    return True
+
+
+def daemon_reevaluation_timers(scheduler_class=None) -> bool:
+    """Start the scheduler's re-evaluation timers as daemon threads, so that a finished run's
+    process exits at once instead of waiting for the last one.
+
+    After every scheduling round Snakemake (9.27.1) calls
+    ``JobScheduler._schedule_reevalutation(timespan)``: a ``threading.Timer`` that wakes the
+    scheduler once the job-rate limit (``--max-jobs-per-timespan``, 100 jobs a second by
+    default) may have freed a slot. The timer is not a daemon thread, and Python's exit
+    joins every non-daemon thread: each Snakemake command that ran jobs sits up to the
+    timespan (1 s) after its last job, doing nothing. Started as a daemon, the timer wakes
+    the scheduler exactly as before while it runs and is dropped when the process ends.
+    Applying it twice changes nothing.
+
+    Parameters
+    ----------
+    scheduler_class : type, optional
+        The class whose ``_schedule_reevalutation`` is replaced; Snakemake's
+        ``JobScheduler`` by default.
+
+    Returns
+    -------
+    bool
+        True if the method was replaced now, False if it already was.
+
+    Examples
+    --------
+    >>> import threading
+    >>> class Scheduler:
+    ...     def __init__(self):
+    ...         self._open_jobs = threading.Semaphore(0)
+    ...     def _schedule_reevalutation(self, delay):
+    ...         threading.Timer(delay, lambda: self._open_jobs.release()).start()
+    >>> daemon_reevaluation_timers(Scheduler), daemon_reevaluation_timers(Scheduler)
+    (True, False)
+    >>> scheduler = Scheduler()
+    >>> scheduler._schedule_reevalutation(0.01)
+    >>> scheduler._open_jobs.acquire(timeout=5)  # the scheduler is woken as before
+    True
+    """
+    if scheduler_class is None:
+        from snakemake.scheduling.job_scheduler import JobScheduler as scheduler_class
+    if getattr(scheduler_class._schedule_reevalutation, "daemon_timer", False):
+        return False
+
+    def _schedule_reevalutation(self, delay) -> None:
+        timer = threading.Timer(delay, self._open_jobs.release)
+        timer.daemon = True
+        timer.start()
+
+    _schedule_reevalutation.daemon_timer = True
+    scheduler_class._schedule_reevalutation = _schedule_reevalutation
     return True

@@ -7,10 +7,11 @@ from pathlib import Path
 from inclpv.code_dependencies import cached_stage_sources
 from inclpv.signals import CONTROLLER_KINDS, VELOCITY, designed_kind
 from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict, load_systems
-from inclpv.snakemake_workarounds import defer_sigterm_handler
+from inclpv.snakemake_workarounds import daemon_reevaluation_timers, defer_sigterm_handler
 
 PY = sys.executable
 defer_sigterm_handler()  # a SIGTERM (kill, a time limit) stops the run instead of deadlocking it
+daemon_reevaluation_timers()  # a finished run exits at once, not up to 1 s after its last job
 
 try:  # schema + semantic validation; one readable message, no traceback
     SETTINGS = global_config_from_dict(config, "config/config.yaml")
