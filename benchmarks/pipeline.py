@@ -14,7 +14,13 @@ Every target is printed with the measured value and a floor measured in the same
   command lines) run in one Python process, so that each module is imported once; the full
   replication's floor is Snakemake's no-op plus that compute spread over the cores.
 
+With ``--against REV`` it instead compares the code at git revision REV with this tree on
+the three Snakemake targets in paired runs: both in fresh copies, alternating (the order
+swapped every round), ``--runs`` rounds; the machine's speed varies by tens of per cent
+between hours, so a before/after is only read off runs of the same quarter hour.
+
     python benchmarks/pipeline.py [--gain] [--test]
+    python benchmarks/pipeline.py --against c5e19f1 [--runs 3]
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import argparse
 import contextlib
 import io
 import os
+import re
 import resource
 import shlex
 import shutil
@@ -57,6 +64,45 @@ def fresh_copy(parent: Path, name: str) -> Path:
         source = ROOT / item
         (shutil.copytree if source.is_dir() else shutil.copy2)(source, workdir / item)
     return workdir
+
+
+def copy_of_revision(parent: Path, name: str, revision: str) -> Path:
+    """What :func:`fresh_copy` copies, as it is at git ``revision``."""
+    workdir = parent / name
+    workdir.mkdir()
+    archive = subprocess.run(["git", "archive", revision, "Snakefile", "workflow", "config", "src"], cwd=ROOT,
+                             check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(workdir)], input=archive, check=True)
+    return workdir
+
+
+def snakemake_targets(workdir: Path, dpi: int) -> dict[str, float]:
+    """The full replication from an empty results/, a no-op rerun, and one figure after
+    ``figures.dpi`` was set to ``dpi`` (seconds of each command)."""
+    shutil.rmtree(workdir / "results", ignore_errors=True)
+    shutil.rmtree(workdir / ".snakemake", ignore_errors=True)
+    full, noop = snakemake(workdir), snakemake(workdir)
+    config = workdir / "config" / "config.yaml"
+    config.write_text(re.sub(r"\bdpi: \d+", f"dpi: {dpi}", config.read_text(), count=1))
+    return {"full": full, "noop": noop, "figure": snakemake(workdir, "duffing_disturbed")}
+
+
+def paired(parent: Path, revision: str, runs: int) -> None:
+    """Before (``revision``) and after (this tree) on the Snakemake targets, alternating."""
+    copies = {"before": copy_of_revision(parent, "before", revision), "after": fresh_copy(parent, "after")}
+    seconds = {side: defaultdict(list) for side in copies}
+    for k in range(runs):
+        for side in (("before", "after") if k % 2 == 0 else ("after", "before")):
+            for target, value in snakemake_targets(copies[side], dpi=150 + k).items():
+                seconds[side][target].append(value)
+
+    def spread(values):
+        return f"{min(values):6.2f}-{max(values):6.2f} s (mean {sum(values) / len(values):6.2f})"
+
+    print(f"paired runs, {runs} rounds: {revision} (before) and this tree (after)")
+    for target in ("full", "noop", "figure"):
+        print(f"  {target:8s} before {spread(seconds['before'][target])}   after {spread(seconds['after'][target])}"
+              f"   target <= {TARGETS[target]:.1f} s")
 
 
 def bare_snakemake(parent: Path) -> float:
@@ -149,15 +195,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--gain", action="store_true", help="also time `snakemake incremental_gain` (minutes)")
     parser.add_argument("--test", action="store_true", help="also time make test's pytest command (minutes)")
+    parser.add_argument("--against", metavar="REV", help="paired runs of git revision REV and this tree instead")
+    parser.add_argument("--runs", type=int, default=3, help="rounds of the paired runs (default 3)")
     args = parser.parse_args()
+    if args.against:
+        with tempfile.TemporaryDirectory() as tmp:
+            paired(Path(tmp), args.against, args.runs)
+        return
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         workdir = fresh_copy(tmp, "timed")
-        full = snakemake(workdir)
-        noop = snakemake(workdir)
-        config = workdir / "config" / "config.yaml"
-        config.write_text(config.read_text().replace("dpi: 200", "dpi: 150"))
-        one = snakemake(workdir, "duffing_disturbed")
+        times = snakemake_targets(workdir, dpi=150)
+        full, noop, one = times["full"], times["noop"], times["figure"]
         gain = snakemake(workdir, "incremental_gain") if args.gain else None
 
         bare = bare_snakemake(tmp)
