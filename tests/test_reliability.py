@@ -92,7 +92,7 @@ scheduler._lock, scheduler._open_jobs, scheduler._user_kill = threading.Lock(), 
 #: does while it post-processes finished jobs (Snakemake 9.27's own handler deadlocks there:
 #: it takes that lock).
 SIGTERM_WHILE_LOCKED = PARSED_WORKFLOW + """
-print("deferred:", getattr(JobScheduler.exit_gracefully, "deferred", False), flush=True)
+print("deferred:", getattr(JobScheduler.exit_gracefully, "inclpv_workaround", False), flush=True)
 signal.signal(signal.SIGTERM, scheduler.exit_gracefully)
 with scheduler._lock:
     os.kill(os.getpid(), signal.SIGTERM)

@@ -58,19 +58,12 @@ def defer_sigterm_handler(scheduler_class=None) -> bool:
     >>> scheduler.stopping
     True
     """
-    if scheduler_class is None:
-        from snakemake.scheduling.job_scheduler import JobScheduler as scheduler_class
-    handler = scheduler_class.exit_gracefully
-    if getattr(handler, "deferred", False):
-        return False
+    def deferred(handler):
+        def exit_gracefully(self, *args):
+            threading.Thread(target=handler, args=(self, *args), name="snakemake-sigterm", daemon=True).start()
+        return exit_gracefully
 
-    def exit_gracefully(self, *args):
-        threading.Thread(target=handler, args=(self, *args), name="snakemake-sigterm", daemon=True).start()
-
-    exit_gracefully.deferred = True
-    exit_gracefully.__doc__ = handler.__doc__
-    scheduler_class.exit_gracefully = exit_gracefully
-    return True
+    return _replace_once(scheduler_class, "exit_gracefully", deferred)
 
 
 def daemon_reevaluation_timers(scheduler_class=None) -> bool:
@@ -112,16 +105,26 @@ def daemon_reevaluation_timers(scheduler_class=None) -> bool:
     >>> scheduler._open_jobs.acquire(timeout=5)  # the scheduler is woken as before
     True
     """
+    def daemon_timer(_original):
+        def _schedule_reevalutation(self, delay) -> None:
+            timer = threading.Timer(delay, self._open_jobs.release)
+            timer.daemon = True
+            timer.start()
+        return _schedule_reevalutation
+
+    return _replace_once(scheduler_class, "_schedule_reevalutation", daemon_timer)
+
+
+def _replace_once(scheduler_class, name: str, make) -> bool:
+    """Replace the method ``name`` of ``scheduler_class`` (Snakemake's ``JobScheduler`` if
+    None) by ``make(original)``, unless a workaround of this module already replaced it."""
     if scheduler_class is None:
         from snakemake.scheduling.job_scheduler import JobScheduler as scheduler_class
-    if getattr(scheduler_class._schedule_reevalutation, "daemon_timer", False):
+    original = getattr(scheduler_class, name)
+    if getattr(original, "inclpv_workaround", False):
         return False
-
-    def _schedule_reevalutation(self, delay) -> None:
-        timer = threading.Timer(delay, self._open_jobs.release)
-        timer.daemon = True
-        timer.start()
-
-    _schedule_reevalutation.daemon_timer = True
-    scheduler_class._schedule_reevalutation = _schedule_reevalutation
+    replacement = make(original)
+    replacement.inclpv_workaround = True
+    replacement.__doc__ = original.__doc__
+    setattr(scheduler_class, name, replacement)
     return True
