@@ -10,6 +10,8 @@ Every target is printed with the measured value and a floor measured in the same
 
 * Snakemake: a no-op of a bare Snakemake on an empty workflow;
 * start-up: Python's start-up and the imports of each stage's job (``python -X importtime``);
+  the stages of ``inclpv.jobserver.SERVED`` pay theirs once per run, in the job server, and
+  each of their jobs only a bare client's start-up;
 * compute: every job of the full replication (from Snakemake's own dry-run plan, the same
   command lines) run in one Python process, so that each module is imported once; the full
   replication's floor is Snakemake's no-op plus that compute spread over the cores.
@@ -215,14 +217,20 @@ def main() -> None:
         compute = in_process(plain, jobs)
         startup = start_up(plain, jobs)
         total = sum(sum(v) for v in compute.values())
-        overhead = sum(startup[stage] * len(v) for stage, v in compute.items())
+        from inclpv.jobserver import SERVED
+
+        client = min(_timed([sys.executable, "-c", "import inclpv.__main__, inclpv.jobserver"], workdir)
+                     for _ in range(3))
+        own = sum(startup[stage] * len(v) for stage, v in compute.items() if stage not in SERVED)
+        served = sum(startup[stage] + client * len(v) for stage, v in compute.items() if stage in SERVED)
         figure_job = compute["figure"][0] + startup["figure"]
 
         print(f"{len(jobs)} jobs; bare Snakemake no-op {bare:.2f} s; in-process compute {total:.1f} s; "
-              f"start-ups {overhead:.1f} s (all jobs, one core)\n")
+              f"start-ups {own + served:.1f} s (one core): {own:.1f} s of the jobs in their own processes, "
+              f"{served:.1f} s of the job server's (each served stage's imports once, {client:.2f} s per job)\n")
         line("full replication from an empty results/", full, TARGETS["full"],
              f"{bare + total / CORES:.1f} s = Snakemake {bare:.1f} + compute {total:.1f} / {CORES} cores "
-             f"(+ start-ups {overhead / CORES:.1f} as jobs)")
+             f"(+ start-ups {(own + served) / CORES:.1f} as jobs)")
         line("no-op rerun", noop, TARGETS["noop"], f"{bare:.1f} s (bare Snakemake)")
         line("one figure after a plotting option", one, TARGETS["figure"],
              f"{bare + figure_job:.1f} s = Snakemake {bare:.1f} + one figure job {figure_job:.1f} "
@@ -251,9 +259,10 @@ def main() -> None:
                  f"{cpu / CORES:.1f} s = the suite's CPU time {cpu:.1f} s / {CORES} cores "
                  f"(its one shared full replication included)")
 
-        print("\nper stage: jobs, in-process compute (s, all jobs), start-up per job (s)")
+        print("\nper stage: jobs, in-process compute (s, all jobs), start-up of a job in its own process (s)")
         for stage, values in sorted(compute.items(), key=lambda kv: -sum(kv[1])):
-            print(f"  {stage:16s} {len(values):3d} {sum(values):7.2f} {startup[stage]:6.2f}")
+            where = "  (served: paid once)" if stage in SERVED else ""
+            print(f"  {stage:16s} {len(values):3d} {sum(values):7.2f} {startup[stage]:6.2f}{where}")
         print("\nsimulations: simulated s per wall s, us per right-hand side (in their jobs)")
         for run, speed, per_rhs in speeds:
             print(f"  {run:40s} {speed:7.1f} {per_rhs:7.0f}")

@@ -218,4 +218,7 @@ def _run(args) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .jobserver import run as _run_in_job_server
+
+    served = _run_in_job_server(sys.argv[1:])
+    sys.exit(main() if served is None else served)

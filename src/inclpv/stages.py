@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .artifacts import read_artifact, write_artifact
-from .config import KINDS
+from .config import KINDS, ConfigError
 from .config import load_global_config as _load_global_config
 from .config import load_system as _load_system
 from .errors import InclpvError
@@ -30,8 +30,11 @@ class StageError(InclpvError, ValueError):
 
 
 def _stamp(path: str | Path) -> tuple:
-    """A file's identity for the in-process caches: resolved path, modification time, size."""
+    """A file's identity for the in-process caches: resolved path, modification time, size
+    (a missing file: the config's own error)."""
     path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: file not found")
     status = path.stat()
     return str(path.resolve()), status.st_mtime_ns, status.st_size
 
@@ -282,7 +285,6 @@ def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: 
                      output: str | Path, observer: str | Path | None = None) -> dict:
     """One closed-loop run (Section V) -> ``results/simulation/{system}/{scenario}/{kind}.csv``.
     A run that diverges is written with its status (``info["status"]``), not raised."""
-    from .config import ConfigError
     from .simulation import build_closed_loop, simulate
 
     settings, spec = _system(config_path, system)
@@ -461,7 +463,6 @@ def incremental_gain_stage(config_path: str | Path, system: str, kind: str, synt
     ``results/incremental_gain/{system}/{kind}.csv``, one row per pair tried."""
     import pandas as pd
 
-    from .config import ConfigError
     from .incremental_gain import build_generalized_loop, frozen_peak, measure_incremental_gain
 
     settings, spec = _system(config_path, system)

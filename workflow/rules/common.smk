@@ -208,3 +208,21 @@ def sweep_chunks():
     """One CSV per sweep job: ``results/sweep/{system}/{kind}/{chunk}.csv``."""
     return [f"{RESULTS}/sweep/{system}/{kind}/{chunk}.csv"
             for system in SETTINGS.sweep.systems for kind in CONTROLLER_KINDS for chunk in range(SETTINGS.sweep.jobs)]
+
+
+# The figure and table jobs of a run on this machine start in a job server that has their
+# imports loaded (inclpv.jobserver; a cluster's jobs start as their own processes).
+from inclpv import jobserver
+
+
+onstart:
+    if workflow.local_exec and not workflow.remote_exec:
+        jobserver.start()
+
+
+onsuccess:
+    jobserver.stop()
+
+
+onerror:
+    jobserver.stop()

@@ -1,0 +1,289 @@
+"""A forking job server for the light jobs of one Snakemake run: their imports paid once.
+
+Each figure and table job of the pipeline computes for a fraction of a second and spends
+about 0.7 s starting Python and importing matplotlib, pandas and the package (issue 13):
+eleven figure jobs and five table jobs spend more time importing than computing. For the
+duration of one ``snakemake`` command on the local machine, the workflow
+(``workflow/rules/common.smk``, ``onstart``: :func:`start`) runs one server process. A job's
+``python -m inclpv STAGE ...`` of a served stage (:data:`SERVED`) hands its command line,
+working directory, environment and standard streams (the job's log file) to the server over
+a Unix socket (``$INCLPV_JOBSERVER``); the server imports that stage's modules the first time
+it is asked for it, forks, and the child runs ``inclpv.__main__.main`` on the job's command
+line, as the job's own process would. The job's process waits for the child's exit code and
+exits with it; it forwards SIGTERM, SIGINT and SIGHUP to the child, and a child whose job
+process is gone stops itself.
+
+Not served: the stages that compute for seconds to minutes (design, simulations, incremental
+gain, sweep, notebooks), whose Snakemake benchmark records stay those of their own process.
+Where no server takes the job (no ``$INCLPV_JOBSERVER``, a cluster node, a server that
+stopped), it runs in its own process as before. A server lives as long as the Snakemake
+process that started it, even one that is killed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import struct
+import sys
+
+#: The environment variable that names the server's socket.
+ENV = "INCLPV_JOBSERVER"
+#: The served stages of ``python -m inclpv``, with the modules the server imports for each
+#: the first time a job of that stage comes.
+SERVED = {
+    "figure": ("inclpv.figures", "matplotlib.pyplot", "matplotlib.backends.backend_pdf",
+               "matplotlib.backends.backend_agg"),
+    "table-one": ("inclpv.report",),
+    "replication": ("inclpv.report",),
+    "gamma-table": ("inclpv.stages", "pandas"),
+    "embedding-table": ("inclpv.stages", "pandas"),
+    "metrics": ("inclpv.stages", "inclpv.metrics", "pandas"),
+}
+#: Seconds between the server's checks that the process that started it still runs.
+PARENT_POLL = 0.5
+#: Seconds a job's process has to send its request once connected.
+REQUEST_TIMEOUT = 10.0
+#: The thread counts Snakemake gives a one-thread job (numpy's BLAS reads them at import, in
+#: the server, so the server is started with them).
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "GOTO_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                    "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+_HEADER = struct.Struct("!I")
+_CODE = struct.Struct("!i")
+
+
+def stage_of(argv) -> str | None:
+    """The stage of a ``python -m inclpv`` command line (its first positional argument)."""
+    args = iter(argv)
+    for arg in args:
+        if arg == "--config":
+            next(args, None)
+        elif not arg.startswith("-"):
+            return arg
+    return None
+
+
+# --------------------------------------------------------------------------- the job's side
+
+
+def run(argv) -> int | None:
+    """Run ``python -m inclpv argv`` in a child of the job server and return its exit code;
+    None where no server takes it (not a served stage, no ``$INCLPV_JOBSERVER``, no server
+    answering before it started the job): the caller then runs the job itself."""
+    path = os.environ.get(ENV)
+    if not path or stage_of(argv) not in SERVED:
+        return None
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as connection:
+        try:
+            connection.connect(path)
+            request = json.dumps({"argv": list(argv), "cwd": os.getcwd(), "env": dict(os.environ)}).encode()
+            socket.send_fds(connection, [_HEADER.pack(len(request)) + request], [0, 1, 2])
+            reply = connection.makefile("rb")
+            pid = _read_code(reply)
+        except OSError:
+            return None
+        if pid is None:  # the server closed the connection before it started the job
+            return None
+        forwarded = []
+
+        def forward(signum, frame):
+            forwarded.append(signum)
+            try:
+                os.kill(pid, signum)
+            except ProcessLookupError:
+                pass
+
+        for signum in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
+            signal.signal(signum, forward)
+        try:
+            code = _read_code(reply)
+        except OSError:
+            code = None
+    if code is not None:
+        return code
+    if forwarded:
+        return 128 + forwarded[0]
+    print(f"inclpv: the job's process {pid} in the job server ended without an exit code", file=sys.stderr)
+    return 1
+
+
+def _read_code(stream) -> int | None:
+    data = stream.read(_CODE.size)
+    return _CODE.unpack(data)[0] if len(data) == _CODE.size else None
+
+
+# --------------------------------------------------------------------------- the server's side
+
+
+def serve(listener: socket.socket, parent: int, directory: str) -> None:
+    """Fork one child per job that connects to ``listener``, until the process ``parent``
+    is gone or a SIGTERM or SIGINT arrives; then remove ``directory``, the socket's."""
+    import importlib
+
+    stopping = []
+    for signum in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(signum, lambda *_: stopping.append(True))
+    signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # the kernel reaps the children
+    import inclpv.__main__  # noqa: F401
+
+    loaded = set()
+    listener.settimeout(PARENT_POLL)
+    while not stopping and os.getppid() == parent:
+        try:
+            connection, _ = listener.accept()
+        except (TimeoutError, InterruptedError):
+            continue
+        with connection:
+            try:
+                request, fds = _receive(connection)
+            except (OSError, ValueError):
+                continue
+            try:
+                stage = stage_of(request["argv"])
+                for module in SERVED.get(stage, ()):
+                    if module not in loaded:
+                        importlib.import_module(module)
+                        loaded.add(module)
+                sys.stdout.flush()
+                sys.stderr.flush()
+                if os.fork() == 0:
+                    listener.close()
+                    raise SystemExit(_child(connection, request, fds))
+            finally:
+                for fd in fds:
+                    os.close(fd)
+    listener.close()
+    _remove(directory)
+
+
+def _remove(directory: str) -> None:
+    import shutil
+
+    shutil.rmtree(directory, ignore_errors=True)
+
+
+def _receive(connection: socket.socket):
+    """The request of a job's process: ``({"argv", "cwd", "env"}, [stdin, stdout, stderr])``."""
+    connection.settimeout(REQUEST_TIMEOUT)
+    message, fds, _, _ = socket.recv_fds(connection, 1 << 16, 3)
+    if len(fds) != 3 or len(message) < _HEADER.size:
+        for fd in fds:
+            os.close(fd)
+        raise ValueError("not a job request")
+    size, message = _HEADER.unpack(message[:_HEADER.size])[0], message[_HEADER.size:]
+    while len(message) < size:
+        chunk = connection.recv(size - len(message))
+        if not chunk:
+            for fd in fds:
+                os.close(fd)
+            raise ValueError("a truncated job request")
+        message += chunk
+    connection.settimeout(None)
+    return json.loads(message), fds
+
+
+def _child(connection: socket.socket, request: dict, fds) -> int:
+    """In the forked child: take over the job's streams, directory and environment, run the
+    stage as ``python -m inclpv`` would, send the exit code. Returns it."""
+    import threading
+    import traceback
+
+    for signum in (signal.SIGTERM, signal.SIGCHLD, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    for fd, target in zip(fds, (0, 1, 2)):
+        os.dup2(fd, target)
+    os.chdir(request["cwd"])
+    os.environ.clear()
+    os.environ.update(request["env"])
+    sys.argv = [sys.argv[0], *request["argv"]]
+    done = threading.Event()
+    connection.sendall(_CODE.pack(os.getpid()))
+    threading.Thread(target=_stop_without_job, args=(connection, done), daemon=True).start()
+    try:
+        from inclpv.__main__ import main
+
+        code = main(request["argv"])
+    except SystemExit as exit_:
+        code = exit_.code if isinstance(exit_.code, int) else 0 if exit_.code is None else 1
+        if not isinstance(exit_.code, (int, type(None))):
+            print(exit_.code, file=sys.stderr)
+    except BaseException:  # noqa: BLE001 - reported as the job's own process would report it
+        traceback.print_exc()
+        code = 1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    done.set()
+    try:
+        connection.sendall(_CODE.pack(int(code)))
+    except OSError:
+        pass
+    return int(code)
+
+
+def _stop_without_job(connection: socket.socket, done) -> None:
+    """In a child: stop (SIGTERM to itself) when the job's process closes the connection
+    (it was killed) before the child is done."""
+    try:
+        connection.recv(1)
+    except OSError:
+        pass
+    if not done.is_set():
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+# --------------------------------------------------------------------------- lifecycle
+
+_running: dict = {}
+
+
+def start() -> None:
+    """Start a job server for this process (a Snakemake run on the local machine) and set
+    ``$INCLPV_JOBSERVER`` for its jobs. The socket listens before this returns, so no job
+    misses it; the server stops with :func:`stop`, at this process' exit, or when this
+    process is killed."""
+    import atexit
+    import subprocess
+    import tempfile
+
+    if _running:
+        return
+    directory = tempfile.mkdtemp(prefix="inclpv-jobs-")
+    path = os.path.join(directory, "socket")
+    listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    listener.bind(path)
+    listener.listen(64)  # jobs wait here while the server starts and imports
+    env = os.environ | dict.fromkeys(THREAD_VARIABLES, "1")
+    server = subprocess.Popen([sys.executable, "-m", "inclpv.jobserver", str(listener.fileno()), str(os.getpid()),
+                               directory],
+                              stdin=subprocess.DEVNULL, pass_fds=[listener.fileno()], env=env)
+    listener.close()
+    _running.update(server=server, directory=directory, path=path)
+    os.environ[ENV] = path
+    atexit.register(stop)
+
+
+def stop() -> None:
+    """Stop this process' job server (the jobs it started finish) and remove its socket."""
+    import subprocess
+
+    if not _running:
+        return
+    if os.environ.get(ENV) == _running["path"]:
+        del os.environ[ENV]
+    server = _running.pop("server")
+    if server.poll() is None:
+        server.terminate()
+        try:
+            server.wait(5)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
+    _remove(_running.pop("directory"))
+    _running.clear()
+
+
+if __name__ == "__main__":
+    serve(socket.socket(fileno=int(sys.argv[1])), int(sys.argv[2]), sys.argv[3])

@@ -1,0 +1,158 @@
+"""The job server (inclpv.jobserver): a served stage runs in a child of the server with the
+job's own streams, directory, environment and exit code; signals reach it; with no server the
+job runs itself; the server ends with the process that started it; a Snakemake run serves
+its light jobs and leaves no server behind."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+from inclpv import jobserver
+
+from .conftest import ROOT, _snakemake_command, copy_repository
+
+DISK = ROOT / "config" / "systems" / "disk.yaml"
+
+
+@pytest.fixture
+def server():
+    """A job server of this test process; ``$INCLPV_JOBSERVER`` names it while the test runs."""
+    jobserver.start()
+    yield jobserver._running["server"]
+    jobserver.stop()
+
+
+def inclpv(*args, cwd, env=None, **kwargs):
+    """``python -X importtime -m inclpv ARGS`` (the job's own imports on its stderr)."""
+    return subprocess.run([sys.executable, "-X", "importtime", "-m", "inclpv", *args], cwd=cwd, capture_output=True,
+                          text=True, env={**os.environ, "PYTHONPATH": str(ROOT / "src"), **(env or {})}, **kwargs)
+
+
+def imported(stderr: str, module: str) -> bool:
+    """Whether ``python -X importtime`` reports ``module`` imported (at any depth)."""
+    return any(line.startswith("import time:") and line.rsplit("|", 1)[-1].strip() == module
+               for line in stderr.splitlines())
+
+
+def children(pid: int) -> list[int]:
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(p) for p in path.read_text().split()] if path.exists() else []
+
+
+def gone(pid: int, timeout: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if not Path(f"/proc/{pid}").exists():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_a_served_stage_runs_in_a_child_of_the_server_as_the_job_would(server, tmp_path):
+    """Relative paths from the job's directory (not the server's), the artifact bytes of a
+    job run in its own process, and none of the stage's imports in the job's process."""
+    (tmp_path / "served").mkdir()
+    (tmp_path / "own").mkdir()
+    for where in ("served", "own"):
+        shutil.copy(DISK, tmp_path / where / "disk.yaml")
+    served = inclpv("table-one", "--system-file", "disk.yaml", "--output", "t1.csv", cwd=tmp_path / "served")
+    own = inclpv("table-one", "--system-file", "disk.yaml", "--output", "t1.csv", cwd=tmp_path / "own",
+                 env={jobserver.ENV: ""})
+    assert served.returncode == own.returncode == 0, served.stderr[-2000:] + own.stderr[-2000:]
+    assert not imported(served.stderr, "inclpv.report") and imported(own.stderr, "inclpv.report")
+    for name in ("t1.csv", "t1.md", "t1.tex"):
+        assert (tmp_path / "served" / name).read_bytes() == (tmp_path / "own" / name).read_bytes(), name
+
+
+def test_a_served_stage_reads_the_jobs_environment_and_reports_on_its_stderr(server, tmp_path):
+    """INCLPV_CONFIG (the workflow's config overlay) as the job has it; the stage's error
+    message on the job's stderr (its log file) and its exit code."""
+    missing = tmp_path / "no-such-config.yaml"
+    run = inclpv("gamma-table", "--output", "g.csv", "--synthesis", "s.npz", "--certificate", "c.npz", cwd=tmp_path,
+                 env={"INCLPV_CONFIG": str(missing)})
+    assert run.returncode == 1
+    assert not imported(run.stderr, "inclpv.stages")
+    assert "inclpv gamma-table: error:" in run.stderr and str(missing) in run.stderr
+
+
+def test_a_stage_that_is_not_served_runs_in_its_own_process(server, tmp_path):
+    run = inclpv("check-config", cwd=ROOT)
+    assert run.returncode == 0 and "config OK" in run.stdout
+    assert imported(run.stderr, "inclpv.config")
+
+
+def test_with_no_server_answering_the_job_runs_itself(tmp_path):
+    shutil.copy(DISK, tmp_path / "disk.yaml")
+    run = inclpv("table-one", "--system-file", "disk.yaml", "--output", "t1.csv", cwd=tmp_path,
+                 env={jobserver.ENV: str(tmp_path / "no-server" / "socket")})
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert imported(run.stderr, "inclpv.report") and (tmp_path / "t1.csv").exists()
+
+
+@pytest.mark.parametrize("kill", [signal.SIGTERM, signal.SIGKILL])
+def test_a_killed_job_stops_its_child(server, tmp_path, kill):
+    """The child waits on a FIFO it reads as the system file; SIGTERM to the job's process is
+    forwarded to it (exit code 128 + 15), and a SIGKILLed job's child stops itself."""
+    fifo = tmp_path / "disk.yaml"
+    os.mkfifo(fifo)
+    job = subprocess.Popen([sys.executable, "-m", "inclpv", "table-one", "--system-file", str(fifo), "--output",
+                            str(tmp_path / "t1.csv")], env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 20
+    while not children(server.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    (child,) = children(server.pid)
+    job.send_signal(kill)
+    assert job.wait(10) == (128 + signal.SIGTERM if kill == signal.SIGTERM else -signal.SIGKILL)
+    assert gone(child), "the job's child still runs"
+    assert not (tmp_path / "t1.csv").exists()
+
+
+def test_the_server_stops_with_the_process_that_started_it(tmp_path):
+    """A Snakemake process killed with SIGKILL runs no exit handler: its server notices."""
+    starter = subprocess.Popen(
+        [sys.executable, "-c", "import os, sys, time\nfrom inclpv import jobserver\njobserver.start()\n"
+         "print(jobserver._running['server'].pid, jobserver._running['directory'], flush=True)\ntime.sleep(600)"],
+        env={**os.environ, "PYTHONPATH": str(ROOT / "src")}, stdout=subprocess.PIPE, text=True)
+    pid, directory = starter.stdout.readline().split()
+    assert Path(directory, "socket").exists()
+    starter.kill()
+    starter.wait()
+    assert gone(int(pid)), "the server outlived its Snakemake process"
+    assert not Path(directory).exists()
+
+
+def test_a_run_serves_its_light_jobs_and_leaves_no_server(tmp_path):
+    """Table I's job, in a Snakemake run: its process imports none of the stage's modules (the
+    server's child does), unlike with ``--no-hooks`` (no server); no server or socket remains."""
+    workdir = copy_repository(tmp_path / "repo")
+    target = "results/tables/table1_disk_parameters.csv"
+    log = workdir / "results" / "logs" / "tables" / "table1.log"
+    before = set(Path(tempfile.gettempdir()).glob("inclpv-jobs-*"))
+    logs = {}
+    for hooks in ((), ("--no-hooks",)):
+        command, env = _snakemake_command(workdir, "--cores", "2", "--quiet", "--forcerun", target, *hooks, target)
+        run = subprocess.run(command, cwd=workdir, capture_output=True, text=True, timeout=300,
+                             env={**env, "PYTHONPROFILEIMPORTTIME": "1"})
+        assert run.returncode == 0, run.stderr[-3000:]
+        logs[hooks] = log.read_text()
+    assert imported(logs[()], "inclpv.jobserver") and not imported(logs[()], "inclpv.report")
+    assert imported(logs[("--no-hooks",)], "inclpv.report")
+    assert set(Path(tempfile.gettempdir()).glob("inclpv-jobs-*")) == before
+    assert not [p for p in Path("/proc").glob("[0-9]*") if _is_server_of(p, workdir)]
+
+
+def _is_server_of(proc: Path, workdir: Path) -> bool:
+    try:
+        return b"inclpv.jobserver" in (proc / "cmdline").read_bytes() and Path(os.readlink(proc / "cwd")) == workdir
+    except OSError:
+        return False
