@@ -34,7 +34,8 @@ def server():
 def inclpv(*args, cwd, env=None, **kwargs):
     """``python -X importtime -m inclpv ARGS`` (the job's own imports on its stderr)."""
     return subprocess.run([sys.executable, "-X", "importtime", "-m", "inclpv", *args], cwd=cwd, capture_output=True,
-                          text=True, env={**os.environ, "PYTHONPATH": str(ROOT / "src"), **(env or {})}, **kwargs)
+                          text=True, env={**os.environ, "PYTHONPATH": str(ROOT / "src"), **(env or {})}, check=False,
+                          **kwargs)
 
 
 def imported(stderr: str, module: str) -> bool:
@@ -120,8 +121,9 @@ def test_a_killed_job_stops_its_child(server, tmp_path, kill):
 def test_the_server_stops_with_the_process_that_started_it(tmp_path):
     """A Snakemake process killed with SIGKILL runs no exit handler: its server notices."""
     starter = subprocess.Popen(
-        [sys.executable, "-c", "import os, sys, time\nfrom inclpv import jobserver\njobserver.start()\n"
-         "print(jobserver._running['server'].pid, jobserver._running['directory'], flush=True)\ntime.sleep(600)"],
+        [sys.executable, "-c", ("import time\nfrom inclpv import jobserver\njobserver.start()\n"
+                                "print(jobserver._running['server'].pid, jobserver._running['directory'], flush=True)\n"
+                                "time.sleep(600)")],
         env={**os.environ, "PYTHONPATH": str(ROOT / "src")}, stdout=subprocess.PIPE, text=True)
     pid, directory = starter.stdout.readline().split()
     assert Path(directory, "socket").exists()
@@ -141,7 +143,7 @@ def test_a_run_serves_its_light_jobs_and_leaves_no_server(tmp_path):
     logs = {}
     for hooks in ((), ("--no-hooks",)):
         command, env = _snakemake_command(workdir, "--cores", "2", "--quiet", "--forcerun", target, *hooks, target)
-        run = subprocess.run(command, cwd=workdir, capture_output=True, text=True, timeout=300,
+        run = subprocess.run(command, cwd=workdir, capture_output=True, text=True, timeout=300, check=False,
                              env={**env, "PYTHONPROFILEIMPORTTIME": "1"})
         assert run.returncode == 0, run.stderr[-3000:]
         logs[hooks] = log.read_text()

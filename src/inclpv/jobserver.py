@@ -44,6 +44,8 @@ SERVED = {
 }
 #: Seconds between the server's checks that the process that started it still runs.
 PARENT_POLL = 0.5
+#: Seconds a stopped server waits for its last children to end (and :func:`stop` for it).
+STOP_TIMEOUT = 5.0
 #: Seconds a job's process has to send its request once connected.
 REQUEST_TIMEOUT = 10.0
 #: The thread counts Snakemake gives a one-thread job (numpy's BLAS reads them at import, in
@@ -125,12 +127,12 @@ def serve(listener: socket.socket, parent: int, directory: str) -> None:
     stopping = []
     for signum in (signal.SIGTERM, signal.SIGINT):
         signal.signal(signum, lambda *_: stopping.append(True))
-    signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # the kernel reaps the children
     import inclpv.__main__  # noqa: F401
 
     loaded = set()
     listener.settimeout(PARENT_POLL)
     while not stopping and os.getppid() == parent:
+        _reap()
         try:
             connection, _ = listener.accept()
         except (TimeoutError, InterruptedError):
@@ -155,7 +157,26 @@ def serve(listener: socket.socket, parent: int, directory: str) -> None:
                 for fd in fds:
                     os.close(fd)
     listener.close()
+    if stopping:  # stopped by the run: its jobs are done, their children are ending
+        _reap(within=STOP_TIMEOUT)
     _remove(directory)
+
+
+def _reap(within: float = 0.0) -> None:
+    """Wait for the children that have ended (all of them, for up to ``within`` seconds):
+    a reaped child's CPU time counts in the server's, and so in the Snakemake process'."""
+    import time
+
+    deadline = time.monotonic() + within
+    while True:
+        try:
+            pid, _ = os.waitpid(-1, os.WNOHANG)
+        except ChildProcessError:
+            return
+        if pid == 0:
+            if time.monotonic() >= deadline:
+                return
+            time.sleep(0.01)
 
 
 def _remove(directory: str) -> None:
@@ -190,7 +211,7 @@ def _child(connection: socket.socket, request: dict, fds) -> int:
     import threading
     import traceback
 
-    for signum in (signal.SIGTERM, signal.SIGCHLD, signal.SIGHUP):
+    for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, signal.SIG_DFL)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     for fd, target in zip(fds, (0, 1, 2)):
@@ -277,7 +298,7 @@ def stop() -> None:
     if server.poll() is None:
         server.terminate()
         try:
-            server.wait(5)
+            server.wait(2 * STOP_TIMEOUT)
         except subprocess.TimeoutExpired:
             server.kill()
             server.wait()
