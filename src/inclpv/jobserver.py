@@ -119,45 +119,60 @@ def _read_code(stream) -> int | None:
 # --------------------------------------------------------------------------- the server's side
 
 
+class _Stop(Exception):
+    """Raised by the server's SIGTERM or SIGINT handler while it waits for a job."""
+
+
 def serve(listener: socket.socket, parent: int, directory: str) -> None:
     """Fork one child per job that connects to ``listener``, until the process ``parent``
     is gone or a SIGTERM or SIGINT arrives; then remove ``directory``, the socket's."""
     import importlib
 
-    stopping = []
+    state = {"stopping": False, "waiting": False}
+
+    def stop_serving(signum, frame):
+        state["stopping"] = True
+        if state["waiting"]:  # interrupt the wait at once (a request being handled completes)
+            raise _Stop
+
     for signum in (signal.SIGTERM, signal.SIGINT):
-        signal.signal(signum, lambda *_: stopping.append(True))
+        signal.signal(signum, stop_serving)
     import inclpv.__main__  # noqa: F401
 
     loaded = set()
     listener.settimeout(PARENT_POLL)
-    while not stopping and os.getppid() == parent:
-        _reap()
-        try:
-            connection, _ = listener.accept()
-        except (TimeoutError, InterruptedError):
-            continue
-        with connection:
+    try:
+        while not state["stopping"] and os.getppid() == parent:
+            _reap()
+            state["waiting"] = True
             try:
-                request, fds = _receive(connection)
-            except (OSError, ValueError):
+                connection, _ = listener.accept()
+            except (TimeoutError, InterruptedError):
                 continue
-            try:
-                stage = stage_of(request["argv"])
-                for module in SERVED.get(stage, ()):
-                    if module not in loaded:
-                        importlib.import_module(module)
-                        loaded.add(module)
-                sys.stdout.flush()
-                sys.stderr.flush()
-                if os.fork() == 0:
-                    listener.close()
-                    raise SystemExit(_child(connection, request, fds))
             finally:
-                for fd in fds:
-                    os.close(fd)
+                state["waiting"] = False
+            with connection:
+                try:
+                    request, fds = _receive(connection)
+                except (OSError, ValueError):
+                    continue
+                try:
+                    for module in SERVED.get(stage_of(request["argv"]), ()):
+                        if module not in loaded:
+                            importlib.import_module(module)
+                            loaded.add(module)
+                    sys.stdout.flush()
+                    sys.stderr.flush()
+                    if os.fork() == 0:  # the child ends here, as multiprocessing's do: no interpreter teardown
+                        listener.close()
+                        os._exit(_child(connection, request, fds) & 0xFF)
+                finally:
+                    for fd in fds:
+                        os.close(fd)
+    except _Stop:  # a connection accepted as the signal came is closed: its job runs itself
+        pass
     listener.close()
-    if stopping:  # stopped by the run: its jobs are done, their children are ending
+    if state["stopping"]:  # stopped by the run: its jobs are done, their children are ending
         _reap(within=STOP_TIMEOUT)
     _remove(directory)
 
@@ -308,3 +323,6 @@ def stop() -> None:
 
 if __name__ == "__main__":
     serve(socket.socket(fileno=int(sys.argv[1])), int(sys.argv[2]), sys.argv[3])
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)  # without the teardown of the modules it loaded: the run waits for this exit
