@@ -1,7 +1,7 @@
 """The job server (inclpv.jobserver): a served stage runs in a child of the server with the
 job's own streams, directory, environment and exit code; signals reach it; with no server the
 job runs itself; the server ends with the process that started it; a Snakemake run serves
-its light jobs and leaves no server behind."""
+its jobs and leaves no server behind."""
 
 from __future__ import annotations
 
@@ -74,6 +74,22 @@ def test_a_served_stage_runs_in_a_child_of_the_server_as_the_job_would(server, t
         assert (tmp_path / "served" / name).read_bytes() == (tmp_path / "own" / name).read_bytes(), name
 
 
+def test_the_resource_record_says_where_the_job_ran(server, tmp_path):
+    """``--resources``: a served job's CPU time is its own (the server paid the imports: less
+    than the same job's own process, which imports pandas and the package)."""
+    shutil.copy(DISK, tmp_path / "disk.yaml")
+    records = {}
+    for name, env in (("served", None), ("own", {jobserver.ENV: ""})):
+        run = inclpv("--resources", f"{name}.tsv", "table-one", "--system-file", "disk.yaml", "--output",
+                     f"{name}.csv", cwd=tmp_path, env=env)
+        assert run.returncode == 0, run.stderr[-2000:]
+        header, values = (tmp_path / f"{name}.tsv").read_text().splitlines()
+        records[name] = dict(zip(header.split("\t"), values.split("\t")))
+    assert records["served"]["process"] == "job server child" and records["own"]["process"] == "own process"
+    assert float(records["served"]["cpu_time"]) < float(records["own"]["cpu_time"])
+    assert float(records["served"]["max_rss"]) > 0
+
+
 def test_a_served_stage_reads_the_jobs_environment_and_reports_on_its_stderr(server, tmp_path):
     """INCLPV_CONFIG (the workflow's config overlay) as the job has it; the stage's error
     message on the job's stderr (its log file) and its exit code."""
@@ -133,7 +149,7 @@ def test_the_server_stops_with_the_process_that_started_it(tmp_path):
     assert not Path(directory).exists()
 
 
-def test_a_run_serves_its_light_jobs_and_leaves_no_server(tmp_path):
+def test_a_run_serves_its_jobs_and_leaves_no_server(tmp_path):
     """Table I's job, in a Snakemake run: its process imports none of the stage's modules (the
     server's child does), unlike with ``--no-hooks`` (no server); no server or socket remains."""
     workdir = copy_repository(tmp_path / "repo")

@@ -18,6 +18,9 @@ def main(argv=None) -> int:
     parser.add_argument("--config", default=os.environ.get("INCLPV_CONFIG", "config/config.yaml"),
                         help="global config file (default: $INCLPV_CONFIG, set by the workflow for config "
                              "overlays, else config/config.yaml)")
+    parser.add_argument("--resources", metavar="TSV",
+                        help="after the stage: write its wall time, the process' CPU time and peak memory "
+                             "here (the workflow's results/benchmarks/ records)")
     sub = parser.add_subparsers(dest="stage", required=True)
 
     p = sub.add_parser("check-config", help="validate config.yaml and every system file")
@@ -125,13 +128,36 @@ def main(argv=None) -> int:
     p.add_argument("figures", nargs="*")
 
     args = parser.parse_args(argv)
+    import time
+
     from .errors import InclpvError
 
+    started = time.perf_counter()
     try:
-        return _run(args)
+        code = _run(args)
     except InclpvError as err:
         print(f"inclpv {args.stage}: error: {err}", file=sys.stderr)
         return 1
+    if args.resources:
+        _write_resources(args.resources, time.perf_counter() - started)
+    return code
+
+
+def _write_resources(path: str, seconds: float) -> None:
+    """The job's record: the stage's wall time, its process' CPU time (user + system) and peak
+    resident memory, and where it ran: its own process (whose CPU time includes Python's
+    start-up and imports) or a child of the job server (whose imports the server paid)."""
+    import resource
+    from pathlib import Path
+
+    from .artifacts import atomic_write
+    from .jobserver import in_child
+
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    process = "job server child" if in_child() else "own process"
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(Path(path), (f"s\tcpu_time\tmax_rss\tprocess\n{seconds:.2f}\t{usage.ru_utime + usage.ru_stime:.2f}\t"
+                              f"{usage.ru_maxrss / 1024:.2f}\t{process}\n").encode())
 
 
 def _run(args) -> int:

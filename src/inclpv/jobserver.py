@@ -1,23 +1,24 @@
-"""A forking job server for the light jobs of one Snakemake run: their imports paid once.
+"""A forking job server for one Snakemake run: the jobs' Python start-up and imports paid once.
 
-Each figure and table job of the pipeline computes for a fraction of a second and spends
-about 0.7 s starting Python and importing matplotlib, pandas and the package (issue 13):
-eleven figure jobs and five table jobs spend more time importing than computing. For the
-duration of one ``snakemake`` command on the local machine, the workflow
-(``workflow/rules/common.smk``, ``onstart``: :func:`start`) runs one server process. A job's
-``python -m inclpv STAGE ...`` of a served stage (:data:`SERVED`) hands its command line,
-working directory, environment and standard streams (the job's log file) to the server over
-a Unix socket (``$INCLPV_JOBSERVER``); the server imports that stage's modules the first time
-it is asked for it, forks, and the child runs ``inclpv.__main__.main`` on the job's command
-line, as the job's own process would. The job's process waits for the child's exit code and
-exits with it; it forwards SIGTERM, SIGINT and SIGHUP to the child, and a child whose job
-process is gone stops itself.
+Every job of the pipeline is a ``python -m inclpv STAGE ...`` process, and every such process
+starts Python and imports what its stage needs: 0.4-0.9 s for a figure or table job
+(matplotlib, pandas), 1-2 s for a design or simulation job (sympy, cvxpy, python-control,
+scipy), more than many of them then compute (issue 13). For the duration of one ``snakemake``
+command on the local machine, the workflow (``workflow/rules/common.smk``, ``onstart``:
+:func:`start`) runs one server process. A job of a served stage (:data:`SERVED`: all but the
+notebooks, which start a kernel of their own) hands its command line, working directory,
+environment and standard streams (its log file) to the server over a Unix socket
+(``$INCLPV_JOBSERVER``); the server imports that stage's modules the first time a job of it
+comes, forks, and the child runs ``inclpv.__main__.main`` on the job's command line, as the
+job's own process would: the same code on the same inputs, the same artifacts, bit for bit.
+The job's process waits for the child's exit code and exits with it; it forwards SIGTERM,
+SIGINT and SIGHUP to the child, and a child whose job process is gone stops itself. The server
+reaps its children, so their CPU time counts in the run's.
 
-Not served: the stages that compute for seconds to minutes (design, simulations, incremental
-gain, sweep, notebooks), whose Snakemake benchmark records stay those of their own process.
-Where no server takes the job (no ``$INCLPV_JOBSERVER``, a cluster node, a server that
+Where no server takes the job (no ``$INCLPV_JOBSERVER``, a cluster's node, a server that
 stopped), it runs in its own process as before. A server lives as long as the Snakemake
-process that started it, even one that is killed.
+process that started it, even one that was killed. A job's resource record
+(``python -m inclpv --resources TSV``, ``results/benchmarks/``) says where it ran.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ import sys
 #: The environment variable that names the server's socket.
 ENV = "INCLPV_JOBSERVER"
 #: The served stages of ``python -m inclpv``, with the modules the server imports for each
-#: the first time a job of that stage comes.
+#: the first time a job of that stage comes (the stage imports the rest itself).
 SERVED = {
     "figure": ("inclpv.figures", "matplotlib.pyplot", "matplotlib.backends.backend_pdf",
                "matplotlib.backends.backend_agg"),
@@ -41,6 +42,14 @@ SERVED = {
     "gamma-table": ("inclpv.stages", "pandas"),
     "embedding-table": ("inclpv.stages", "pandas"),
     "metrics": ("inclpv.stages", "inclpv.metrics", "pandas"),
+    "design": ("inclpv.stages", "inclpv.embedding", "inclpv.plant", "inclpv.synthesis", "inclpv.analysis",
+               "inclpv.observer"),
+    "simulations": ("inclpv.stages", "inclpv.simulation", "inclpv.metrics", "pandas"),
+    "velocity-variants": ("inclpv.stages", "inclpv.simulation", "inclpv.metrics", "pandas"),
+    "incremental-gain": ("inclpv.stages", "inclpv.incremental_gain", "inclpv.analysis", "pandas"),
+    "incremental-gain-table": ("inclpv.stages", "pandas"),
+    "sweep": ("inclpv.stages", "inclpv.sweep", "inclpv.simulation", "inclpv.metrics", "pandas"),
+    "sweep-table": ("inclpv.stages", "pandas"),
 }
 #: Seconds between the server's checks that the process that started it still runs.
 PARENT_POLL = 0.5
@@ -56,11 +65,15 @@ _HEADER = struct.Struct("!I")
 _CODE = struct.Struct("!i")
 
 
+#: The options of ``python -m inclpv`` before the stage that take a value.
+_VALUED_OPTIONS = ("--config", "--resources")
+
+
 def stage_of(argv) -> str | None:
     """The stage of a ``python -m inclpv`` command line (its first positional argument)."""
     args = iter(argv)
     for arg in args:
-        if arg == "--config":
+        if arg in _VALUED_OPTIONS:
             next(args, None)
         elif not arg.startswith("-"):
             return arg
@@ -220,12 +233,22 @@ def _receive(connection: socket.socket):
     return json.loads(message), fds
 
 
+_in_child = False
+
+
+def in_child() -> bool:
+    """Whether this process is a job server's child running a job."""
+    return _in_child
+
+
 def _child(connection: socket.socket, request: dict, fds) -> int:
     """In the forked child: take over the job's streams, directory and environment, run the
     stage as ``python -m inclpv`` would, send the exit code. Returns it."""
     import threading
     import traceback
 
+    global _in_child
+    _in_child = True
     for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, signal.SIG_DFL)
     signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -321,8 +344,15 @@ def stop() -> None:
     _running.clear()
 
 
-if __name__ == "__main__":
-    serve(socket.socket(fileno=int(sys.argv[1])), int(sys.argv[2]), sys.argv[3])
+def _main(argv) -> None:
+    """``python -m inclpv.jobserver FD PARENT DIRECTORY``: the server process of :func:`start`."""
+    serve(socket.socket(fileno=int(argv[0])), int(argv[1]), argv[2])
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(0)  # without the teardown of the modules it loaded: the run waits for this exit
+
+
+if __name__ == "__main__":  # run as inclpv.jobserver, not as __main__, so that in_child() sees its children
+    from inclpv.jobserver import _main  # noqa: PLW0406
+
+    _main(sys.argv[1:])

@@ -210,8 +210,8 @@ def sweep_chunks():
             for system in SETTINGS.sweep.systems for kind in CONTROLLER_KINDS for chunk in range(SETTINGS.sweep.jobs)]
 
 
-# The figure and table jobs of a run on this machine start in a job server that has their
-# imports loaded (inclpv.jobserver; a cluster's jobs start as their own processes).
+# The jobs of a run on this machine start in a job server that has their stages' imports
+# loaded (inclpv.jobserver; a cluster's jobs start as their own processes).
 from inclpv import jobserver
 
 

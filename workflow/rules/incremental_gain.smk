@@ -15,16 +15,15 @@ rule incremental_gain_pairs:
     wildcard_constraints:
         kind="|".join(CONTROLLER_KINDS),
     log:
-        f"{RESULTS}/logs/incremental_gain/{{system}}/{{kind}}.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/incremental_gain/{{system}}/{{kind}}.tsv"
+        run=f"{RESULTS}/logs/incremental_gain/{{system}}/{{kind}}.log",
+        resources=f"{RESULTS}/benchmarks/incremental_gain/{{system}}/{{kind}}.tsv",
     params:
         py=PY,
         settings=settings("incremental_gain", "embedding", "velocity"),
     shell:
-        '"{params.py}" -m inclpv incremental-gain --system {wildcards.system} --kind {wildcards.kind} '
-        "--synthesis {input.synthesis} --certificate {input.certificate} --output {output.data} "
-        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+        '"{params.py}" -m inclpv --resources {log.resources} incremental-gain --system {wildcards.system} '
+        "--kind {wildcards.kind} --synthesis {input.synthesis} --certificate {input.certificate} --output {output.data} "
+        "> {log.run} 2>&1 || {{ cat {log.run} >&2; exit 1; }}"
 
 
 rule incremental_gain_table:

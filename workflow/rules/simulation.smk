@@ -18,9 +18,8 @@ for _system in ALL_SPECS:
             output:
                 [f"{run[:-len('.csv')]}{ext}" for run in runs([_system], _kinds) for ext in (".csv", ".meta.json")],
             log:
-                f"{RESULTS}/logs/{_name}/{_system}.log",
-            benchmark:
-                f"{RESULTS}/benchmarks/{_name}/{_system}.tsv"
+                run=f"{RESULTS}/logs/{_name}/{_system}.log",
+                resources=f"{RESULTS}/benchmarks/{_name}/{_system}.tsv",
             params:
                 py=PY,
                 system=_system,
@@ -28,8 +27,8 @@ for _system in ALL_SPECS:
                 results=RESULTS,
                 settings=settings("simulation", "embedding", *(("velocity", "analysis") if VELOCITY in _kinds else ())),
             shell:
-                '"{params.py}" -m inclpv simulations --system {params.system} --kinds {params.kinds} '
-                "--results {params.results} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+                '"{params.py}" -m inclpv --resources {log.resources} simulations --system {params.system} '
+                "--kinds {params.kinds} --results {params.results} > {log.run} 2>&1 || {{ cat {log.run} >&2; exit 1; }}"
 
 
 # the metrics and scheduling tables of the paper's runs (metrics, scheduling), of the

@@ -15,17 +15,16 @@ rule sweep_chunk:
         chunk=r"\d+",
         kind="|".join(CONTROLLER_KINDS),
     log:
-        f"{RESULTS}/logs/sweep/{{system}}/{{kind}}/{{chunk}}.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/sweep/{{system}}/{{kind}}/{{chunk}}.tsv"
+        run=f"{RESULTS}/logs/sweep/{{system}}/{{kind}}/{{chunk}}.log",
+        resources=f"{RESULTS}/benchmarks/sweep/{{system}}/{{kind}}/{{chunk}}.tsv",
     params:
         py=PY,
         observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
         settings=kind_settings("sweep", "simulation", "metrics", "embedding"),
     shell:
-        '"{params.py}" -m inclpv sweep --system {wildcards.system} --kind {wildcards.kind} --chunk {wildcards.chunk} '
-        "--synthesis {input.synthesis} {params.observer} --output {output.data} "
-        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+        '"{params.py}" -m inclpv --resources {log.resources} sweep --system {wildcards.system} --kind {wildcards.kind} '
+        "--chunk {wildcards.chunk} --synthesis {input.synthesis} {params.observer} --output {output.data} "
+        "> {log.run} 2>&1 || {{ cat {log.run} >&2; exit 1; }}"
 
 
 rule sweep_table:

@@ -14,16 +14,15 @@ rule design:
     output:
         design_outputs(),
     log:
-        f"{RESULTS}/logs/design/{{system}}.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/design/{{system}}.tsv"
+        run=f"{RESULTS}/logs/design/{{system}}.log",
+        resources=f"{RESULTS}/benchmarks/design/{{system}}.tsv",
     params:
         py=PY,
         results=RESULTS,
         settings=settings("embedding", "synthesis", "analysis"),
     shell:
-        '"{params.py}" -m inclpv design --system {wildcards.system} --results {params.results} '
-        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+        '"{params.py}" -m inclpv --resources {log.resources} design --system {wildcards.system} '
+        "--results {params.results} > {log.run} 2>&1 || {{ cat {log.run} >&2; exit 1; }}"
 
 
 # the gain table of the paper's systems (gamma) and of the examples (examples_gamma)
