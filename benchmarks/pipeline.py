@@ -141,14 +141,17 @@ def in_process(workdir: Path, jobs) -> dict[str, list[float]]:
             if main(argv) != 0:
                 raise SystemExit(f"in-process job failed: {' '.join(argv)}")
 
+    from inclpv.jobserver import stage_of
+
     seconds, warmed = defaultdict(list), set()
     for argv in jobs:
-        if argv[0] not in warmed:
+        stage = stage_of(argv)
+        if stage not in warmed:
             run(argv)
-            warmed.add(argv[0])
+            warmed.add(stage)
         start = time.perf_counter()
         run(argv)
-        seconds[argv[0]].append(time.perf_counter() - start)
+        seconds[stage].append(time.perf_counter() - start)
     os.chdir(ROOT)
     return seconds
 
@@ -156,9 +159,11 @@ def in_process(workdir: Path, jobs) -> dict[str, list[float]]:
 def start_up(workdir: Path, jobs) -> dict[str, float]:
     """Per stage: Python's start-up plus the imports of its first job, measured by running
     that job with ``python -X importtime`` (the sum of the top-level imports' cumulative times)."""
+    from inclpv.jobserver import stage_of
+
     first, seconds = {}, {}
     for argv in jobs:
-        first.setdefault(argv[0], argv)
+        first.setdefault(stage_of(argv), argv)
     bare = min(_timed([sys.executable, "-c", "pass"], workdir) for _ in range(3))
     for stage, argv in first.items():
         trace = subprocess.run([sys.executable, "-X", "importtime", "-m", "inclpv", *argv], cwd=workdir,

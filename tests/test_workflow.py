@@ -88,8 +88,10 @@ def test_the_html_report_builds(workdir, tmp_path):
 
 
 def _planned_stages(copy) -> set[str]:
+    from inclpv.jobserver import stage_of
+
     plan = snakemake(copy, "-n", "--printshellcmds").stdout
-    return {line.split(" -m inclpv ")[1].split()[0] for line in plan.splitlines() if " -m inclpv " in line}
+    return {stage_of(line.split(" -m inclpv ")[1].split()) for line in plan.splitlines() if " -m inclpv " in line}
 
 
 @pytest.mark.parametrize("module, runs, not_runs", [

@@ -83,6 +83,10 @@ def stage_of(argv) -> str | None:
 # --------------------------------------------------------------------------- the job's side
 
 
+class _Interrupted(Exception):
+    """A signal reached the job's process before its child's pid did."""
+
+
 def run(argv) -> int | None:
     """Run ``python -m inclpv argv`` in a child of the job server and return its exit code;
     None where no server takes it (not a served stage, no ``$INCLPV_JOBSERVER``, no server
@@ -90,36 +94,43 @@ def run(argv) -> int | None:
     path = os.environ.get(ENV)
     if not path or stage_of(argv) not in SERVED:
         return None
+    child, received = [], []
+
+    def forward(signum, frame):  # to the child; before there is one: stop waiting for it
+        received.append(signum)
+        if not child:
+            raise _Interrupted
+        try:
+            os.kill(child[0], signum)
+        except ProcessLookupError:
+            pass
+
     with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as connection:
         try:
             connection.connect(path)
+        except OSError:
+            return None
+        handlers = {signum: signal.signal(signum, forward) for signum in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)}
+        try:
             request = json.dumps({"argv": list(argv), "cwd": os.getcwd(), "env": dict(os.environ)}).encode()
             socket.send_fds(connection, [_HEADER.pack(len(request)) + request], [0, 1, 2])
             reply = connection.makefile("rb")
             pid = _read_code(reply)
+            if pid is not None:
+                child.append(pid)
+                code = _read_code(reply)
+        except _Interrupted:  # closing the connection stops a child that has started meanwhile
+            return 128 + received[0]
         except OSError:
-            return None
-        if pid is None:  # the server closed the connection before it started the job
-            return None
-        forwarded = []
-
-        def forward(signum, frame):
-            forwarded.append(signum)
-            try:
-                os.kill(pid, signum)
-            except ProcessLookupError:
-                pass
-
-        for signum in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
-            signal.signal(signum, forward)
-        try:
-            code = _read_code(reply)
-        except OSError:
-            code = None
+            pid, code = (None, None) if not child else (child[0], None)
+    if pid is None:  # the server closed the connection before it started the job: run it here
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
+        return None
     if code is not None:
         return code
-    if forwarded:
-        return 128 + forwarded[0]
+    if received:
+        return 128 + received[0]
     print(f"inclpv: the job's process {pid} in the job server ended without an exit code", file=sys.stderr)
     return 1
 
@@ -177,8 +188,12 @@ def serve(listener: socket.socket, parent: int, directory: str) -> None:
                     sys.stdout.flush()
                     sys.stderr.flush()
                     if os.fork() == 0:  # the child ends here, as multiprocessing's do: no interpreter teardown
-                        listener.close()
-                        os._exit(_child(connection, request, fds) & 0xFF)
+                        code = 1
+                        try:
+                            listener.close()
+                            code = _child(connection, request, fds)
+                        finally:
+                            os._exit(code & 0xFF)
                 finally:
                     for fd in fds:
                         os.close(fd)
