@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The tests that need no pipeline run (each well under a minute).
 FAST_TESTS = ["tests/test_closed_loop.py", "tests/test_metrics.py", "tests/test_expressions.py", "tests/test_plant.py",
               "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py", "tests/test_artifacts.py",
-              "tests/test_synthesis.py", "tests/test_velocity.py"]
+              "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,14 @@ class Defect:
 
 
 DEFECTS = [
+    Defect("jobserver_child_in_server_directory", "src/inclpv/jobserver.py", 'os.chdir(request["cwd"])', "pass",
+           "a served job run in the server's working directory, not the job's (its relative paths)"),
+    Defect("jobserver_streams_kept", "src/inclpv/jobserver.py", "        os.dup2(fd, target)", "        pass",
+           "a served job writing to the server's streams, not to the job's log"),
+    Defect("jobserver_signals_not_forwarded", "src/inclpv/jobserver.py", "            os.kill(child[0], signum)",
+           "            pass", "a SIGTERM to a served job's process not passed on to the child that runs it"),
+    Defect("jobserver_child_outlives_its_job", "src/inclpv/jobserver.py", "    if not done.is_set():\n        os.kill",
+           "    if False:\n        os.kill", "a child that goes on when its job's process was killed"),
     Defect("batch_transposed_matrices", "src/inclpv/realization.py",
            "return np.matmul(M, v[..., None])[..., 0]",
            "return np.matmul(M, v[..., None])[..., 0] if M.shape[-1] != M.shape[-2] else "
