@@ -149,6 +149,22 @@ def test_the_server_stops_with_the_process_that_started_it(tmp_path):
     assert not Path(directory).exists()
 
 
+def test_where_no_server_can_start_the_jobs_run_themselves(tmp_path, monkeypatch, capsys):
+    """A socket path longer than a Unix socket allows (a deep TMPDIR): a note, no server."""
+    deep = tmp_path / ("d" * 60) / ("e" * 60)
+    deep.mkdir(parents=True)
+    monkeypatch.setenv("TMPDIR", str(deep))
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    monkeypatch.delenv(jobserver.ENV, raising=False)
+    jobserver.start()
+    try:
+        assert not jobserver._running and jobserver.ENV not in os.environ
+        assert "no job server" in capsys.readouterr().err
+        assert not list(deep.iterdir())
+    finally:
+        jobserver.stop()
+
+
 def test_a_run_serves_its_jobs_and_leaves_no_server(tmp_path):
     """Table I's job, in a Snakemake run: its process imports none of the stage's modules (the
     server's child does), unlike with ``--no-hooks`` (no server); no server or socket remains."""
@@ -158,7 +174,7 @@ def test_a_run_serves_its_jobs_and_leaves_no_server(tmp_path):
     before = set(Path(tempfile.gettempdir()).glob("inclpv-jobs-*"))
     logs = {}
     for hooks in ((), ("--no-hooks",)):
-        command, env = _snakemake_command(workdir, "--cores", "2", "--quiet", "--forcerun", target, *hooks, target)
+        command, env = _snakemake_command(workdir, target, "--cores", "2", "--quiet", *hooks, "--forcerun", target)
         run = subprocess.run(command, cwd=workdir, capture_output=True, text=True, timeout=300, check=False,
                              env={**env, "PYTHONPROFILEIMPORTTIME": "1"})
         assert run.returncode == 0, run.stderr[-3000:]

@@ -317,23 +317,30 @@ def start() -> None:
     """Start a job server for this process (a Snakemake run on the local machine) and set
     ``$INCLPV_JOBSERVER`` for its jobs. The socket listens before this returns, so no job
     misses it; the server stops with :func:`stop`, at this process' exit, or when this
-    process is killed."""
+    process is killed. Where no server can start (no Unix socket in the temporary directory,
+    say), it says so on stderr and the jobs run in their own processes."""
     import atexit
     import subprocess
     import tempfile
 
     if _running:
         return
-    directory = tempfile.mkdtemp(prefix="inclpv-jobs-")
-    path = os.path.join(directory, "socket")
-    listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    listener.bind(path)
-    listener.listen(64)  # jobs wait here while the server starts and imports
-    env = os.environ | dict.fromkeys(THREAD_VARIABLES, "1")
-    server = subprocess.Popen([sys.executable, "-m", "inclpv.jobserver", str(listener.fileno()), str(os.getpid()),
-                               directory],
-                              stdin=subprocess.DEVNULL, pass_fds=[listener.fileno()], env=env)
-    listener.close()
+    directory = None
+    try:
+        directory = tempfile.mkdtemp(prefix="inclpv-jobs-")
+        path = os.path.join(directory, "socket")
+        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as listener:
+            listener.bind(path)
+            listener.listen(64)  # jobs wait here while the server starts and imports
+            env = os.environ | dict.fromkeys(THREAD_VARIABLES, "1")
+            server = subprocess.Popen([sys.executable, "-m", "inclpv.jobserver", str(listener.fileno()),
+                                       str(os.getpid()), directory],
+                                      stdin=subprocess.DEVNULL, pass_fds=[listener.fileno()], env=env)
+    except OSError as err:
+        print(f"inclpv: no job server ({err}); every job starts its own process", file=sys.stderr)
+        if directory:
+            _remove(directory)
+        return
     _running.update(server=server, directory=directory, path=path)
     os.environ[ENV] = path
     atexit.register(stop)
