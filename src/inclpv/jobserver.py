@@ -114,11 +114,11 @@ def run(argv) -> int | None:
         try:
             request = json.dumps({"argv": list(argv), "cwd": os.getcwd(), "env": dict(os.environ)}).encode()
             socket.send_fds(connection, [_HEADER.pack(len(request)) + request], [0, 1, 2])
-            reply = connection.makefile("rb")
-            pid = _read_code(reply)
-            if pid is not None:
-                child.append(pid)
-                code = _read_code(reply)
+            with connection.makefile("rb") as reply:
+                pid = _read_code(reply)
+                if pid is not None:
+                    child.append(pid)
+                    code = _read_code(reply)
         except _Interrupted:  # closing the connection stops a child that has started meanwhile
             return 128 + received[0]
         except OSError:
@@ -181,10 +181,14 @@ def serve(listener: socket.socket, parent: int, directory: str) -> None:
                 except (OSError, ValueError):
                     continue
                 try:
-                    for module in SERVED.get(stage_of(request["argv"]), ()):
-                        if module not in loaded:
-                            importlib.import_module(module)
-                            loaded.add(module)
+                    try:
+                        for module in SERVED.get(stage_of(request["argv"]), ()):
+                            if module not in loaded:
+                                importlib.import_module(module)
+                                loaded.add(module)
+                    except Exception as err:  # noqa: BLE001 - the job, run by its own process, reports it
+                        print(f"inclpv job server: {err!r}; the job runs in its own process", file=sys.stderr)
+                        continue
                     sys.stdout.flush()
                     sys.stderr.flush()
                     if os.fork() == 0:  # the child ends here, as multiprocessing's do: no interpreter teardown
