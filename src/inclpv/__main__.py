@@ -1,7 +1,9 @@
 """Command line of the pipeline stages: ``python -m inclpv STAGE ...`` (see ``--help``).
 
 Errors in the config, an embedding that does not hold, or a bad artifact end the process
-with one readable message and exit code 1, never a traceback.
+with one readable message and exit code 1, never a traceback. Inside a local Snakemake run
+the stage runs in a child of the run's job server (:mod:`inclpv.jobserver`), with this
+process' streams, directory and environment; elsewhere in this process.
 """
 
 from __future__ import annotations
