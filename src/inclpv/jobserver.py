@@ -150,8 +150,6 @@ class _Stop(Exception):
 def serve(listener: socket.socket, parent: int, directory: str) -> None:
     """Fork one child per job that connects to ``listener``, until the process ``parent``
     is gone or a SIGTERM or SIGINT arrives; then remove ``directory``, the socket's."""
-    import importlib
-
     state = {"stopping": False, "waiting": False}
 
     def stop_serving(signum, frame):
@@ -176,37 +174,49 @@ def serve(listener: socket.socket, parent: int, directory: str) -> None:
             finally:
                 state["waiting"] = False
             with connection:
-                try:
-                    request, fds = _receive(connection)
-                except (OSError, ValueError):
-                    continue
-                try:
-                    try:
-                        for module in SERVED.get(stage_of(request["argv"]), ()):
-                            if module not in loaded:
-                                importlib.import_module(module)
-                                loaded.add(module)
-                    except Exception as err:  # noqa: BLE001 - the job, run by its own process, reports it
-                        print(f"inclpv job server: {err!r}; the job runs in its own process", file=sys.stderr)
-                        continue
-                    sys.stdout.flush()
-                    sys.stderr.flush()
-                    if os.fork() == 0:  # the child ends here, as multiprocessing's do: no interpreter teardown
-                        code = 1
-                        try:
-                            listener.close()
-                            code = _child(connection, request, fds)
-                        finally:
-                            os._exit(code & 0xFF)
-                finally:
-                    for fd in fds:
-                        os.close(fd)
+                _start_job(connection, listener, loaded)
     except _Stop:  # a connection accepted as the signal came is closed: its job runs itself
         pass
     listener.close()
     if state["stopping"]:  # stopped by the run: its jobs are done, their children are ending
         _reap(within=STOP_TIMEOUT)
     _remove(directory)
+
+
+def _start_job(connection: socket.socket, listener: socket.socket, loaded: set) -> None:
+    """Receive one job, import its stage's modules (once per server: ``loaded``) and fork the
+    child that runs it. A request that cannot be read, or a stage whose modules fail to
+    import, returns without a child: the connection closes and the job runs itself."""
+    import importlib
+
+    try:
+        request, fds = _receive(connection)
+    except (OSError, ValueError):
+        return
+    try:
+        for module in SERVED.get(stage_of(request["argv"]), ()):
+            if module not in loaded:
+                importlib.import_module(module)
+                loaded.add(module)
+    except Exception as err:  # noqa: BLE001 - the job, run by its own process, reports it
+        print(f"inclpv job server: {err!r}; the job runs in its own process", file=sys.stderr)
+        _close(fds)
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if os.fork() == 0:  # the child ends here, as multiprocessing's do: no interpreter teardown
+        code = 1
+        try:
+            listener.close()
+            code = _child(connection, request, fds)
+        finally:
+            os._exit(code & 0xFF)
+    _close(fds)
+
+
+def _close(fds) -> None:
+    for fd in fds:
+        os.close(fd)
 
 
 def _reap(within: float = 0.0) -> None:
@@ -236,20 +246,21 @@ def _receive(connection: socket.socket):
     """The request of a job's process: ``({"argv", "cwd", "env"}, [stdin, stdout, stderr])``."""
     connection.settimeout(REQUEST_TIMEOUT)
     message, fds, _, _ = socket.recv_fds(connection, 1 << 16, 3)
-    if len(fds) != 3 or len(message) < _HEADER.size:
-        for fd in fds:
-            os.close(fd)
-        raise ValueError("not a job request")
-    size, message = _HEADER.unpack(message[:_HEADER.size])[0], message[_HEADER.size:]
-    while len(message) < size:
-        chunk = connection.recv(size - len(message))
-        if not chunk:
-            for fd in fds:
-                os.close(fd)
-            raise ValueError("a truncated job request")
-        message += chunk
+    try:
+        if len(fds) != 3 or len(message) < _HEADER.size:
+            raise ValueError("not a job request")
+        size, message = _HEADER.unpack(message[:_HEADER.size])[0], message[_HEADER.size:]
+        while len(message) < size:
+            chunk = connection.recv(size - len(message))
+            if not chunk:
+                raise ValueError("a truncated job request")
+            message += chunk
+        request = json.loads(message)
+    except (OSError, ValueError):
+        _close(fds)
+        raise
     connection.settimeout(None)
-    return json.loads(message), fds
+    return request, fds
 
 
 _in_child = False
@@ -284,10 +295,11 @@ def _child(connection: socket.socket, request: dict, fds) -> int:
         from inclpv.__main__ import main
 
         code = main(request["argv"])
-    except SystemExit as exit_:
-        code = exit_.code if isinstance(exit_.code, int) else 0 if exit_.code is None else 1
-        if not isinstance(exit_.code, (int, type(None))):
-            print(exit_.code, file=sys.stderr)
+    except SystemExit as exit_:  # as the interpreter ends on one: None is 0, a message is printed and 1
+        code = 0 if exit_.code is None else exit_.code
+        if not isinstance(code, int):
+            print(code, file=sys.stderr)
+            code = 1
     except BaseException:  # noqa: BLE001 - reported as the job's own process would report it
         traceback.print_exc()
         code = 1
@@ -358,7 +370,7 @@ def stop() -> None:
         return
     if os.environ.get(ENV) == _running["path"]:
         del os.environ[ENV]
-    server = _running.pop("server")
+    server = _running["server"]
     if server.poll() is None:
         server.terminate()
         try:
@@ -366,7 +378,7 @@ def stop() -> None:
         except subprocess.TimeoutExpired:
             server.kill()
             server.wait()
-    _remove(_running.pop("directory"))
+    _remove(_running["directory"])
     _running.clear()
 
 
