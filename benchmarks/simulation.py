@@ -1,8 +1,10 @@
 """Benchmark of the simulation stage (prints figures; not a test).
 
 Runs every scenario of every system with both controllers, in this process, and prints
-the wall time, the number of right-hand-side evaluations and the simulated seconds per
-wall second of each run, and the total. Needs the synthesis artifacts (snakemake first).
+the time the loop's vector field took to generate (:mod:`inclpv.generated`, once per loop,
+before the run), the run's wall time (integration and logged signals), the number of
+right-hand-side evaluations and the simulated seconds per wall second of each run, and
+the total. Needs the synthesis artifacts (snakemake first).
 
     python benchmarks/simulation.py [--method BDF]
 """
@@ -10,10 +12,11 @@ wall second of each run, and the total. Needs the synthesis artifacts (snakemake
 from __future__ import annotations
 
 import argparse
-import time
 import warnings
 from dataclasses import replace
 from pathlib import Path
+
+import sksundae  # noqa: F401 - imported before the clock, as the job server does before it forks
 
 from inclpv.artifacts import read_artifact
 from inclpv.config import KINDS, load_global_config, load_systems
@@ -31,8 +34,9 @@ def main() -> None:
     settings = load_global_config(ROOT / "config" / "config.yaml")
     sim = replace(settings.simulation, method=args.method) if args.method else settings.simulation
     results = ROOT / "results"
-    print(f"{'system':10s} {'scenario':12s} {'kind':12s} {'wall s':>7s} {'nfev':>7s} {'sim s / s':>10s}")
-    total_wall = total_sim = 0.0
+    print(f"{'system':10s} {'scenario':12s} {'kind':12s} {'code s':>7s} {'wall s':>7s} {'nfev':>7s} "
+          f"{'sim s / s':>10s}")
+    total_wall = total_sim = total_generated = 0.0
     for name, spec in load_systems(settings.systems_dir).items():
         observer = read_artifact(results / "synthesis" / name / "observer.npz").data["L"]
         for scenario_name, scenario in spec.scenarios.items():
@@ -40,15 +44,16 @@ def main() -> None:
                 lpv, _, _ = load_controller(results / "synthesis" / name / f"{kind}.npz")
                 loop = build_closed_loop(spec, kind, lpv, scenario, observer, scenario.observer == "ideal",
                                          settings.embedding.quadrature_nodes)
-                start = time.perf_counter()
                 _, info = simulate(loop, sim, spec)
-                wall = time.perf_counter() - start
+                wall = info["wall_seconds"]
                 total_wall += wall
+                total_generated += info["generated_seconds"]
                 total_sim += scenario.horizon
-                print(f"{name:10s} {scenario_name:12s} {kind:12s} {wall:7.2f} {info['nfev']:7d} "
-                      f"{scenario.horizon / wall:10.1f}")
+                print(f"{name:10s} {scenario_name:12s} {kind:12s} {info['generated_seconds']:7.2f} {wall:7.2f} "
+                      f"{info['nfev']:7d} {scenario.horizon / wall:10.1f}")
     print(f"\nwhole stage ({sim.method}): {total_wall:.1f} s wall for {total_sim:.0f} simulated s "
-          f"({total_sim / total_wall:.1f} simulated s per s), one process")
+          f"({total_sim / total_wall:.1f} simulated s per s), one process; the loops' generated code "
+          f"{total_generated:.1f} s before (code s)")
 
 
 if __name__ == "__main__":

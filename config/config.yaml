@@ -61,11 +61,12 @@ analysis:
   certificate_tolerance: 1.0e-6
 
 simulation:
-  # a stiff-capable scipy integrator: the loops have poles from about -1 to -1e4 (BDF,
-  # Radau or LSODA; RK45 takes minutes, design.md 8)
-  method: BDF
-  rtol: 1.0e-6
-  atol: 1.0e-8
+  # a stiff integrator: the loops have poles from about -1 to -1e4 (design.md 8). CVODE:
+  # SUNDIALS' variable-order BDF, stepping in C (scikit-sundae); or scipy's BDF, Radau or
+  # LSODA (5-10x slower on these loops; RK45 takes minutes)
+  method: CVODE
+  rtol: 1.0e-8
+  atol: 1.0e-10
   # rate of the logged signals, Hz
   output_rate: 100
   # a run that leaves the state region scaled by this factor about its centre stops there

@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The tests that need no pipeline run (each well under a minute).
 FAST_TESTS = ["tests/test_closed_loop.py", "tests/test_metrics.py", "tests/test_expressions.py", "tests/test_plant.py",
               "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py", "tests/test_artifacts.py",
-              "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py"]
+              "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py", "tests/test_generated.py"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,21 @@ class Defect:
 
 
 DEFECTS = [
+    Defect("generated_clip_limits_swapped", "src/inclpv/generated.py",
+           'return f"min(max({self._print(value)}, {self._print(-limit)}), {self._print(limit)})"',
+           'return f"max(min({self._print(value)}, {self._print(-limit)}), {self._print(limit)})"',
+           "the generated saturation with its limits swapped (every input pinned at +limit)"),
+    Defect("generated_floats_15_digits", "src/inclpv/generated.py",
+           "return repr(value) if math.isfinite(value)", 'return f"{value:.15g}" if math.isfinite(value)',
+           "the generated code's numbers printed to sympy's 15 digits, not to round trip"),
+    Defect("rho_small_step_branch_swapped", "src/inclpv/embedding.py",
+           "out.append(sp.Piecewise((self._quadrature_call(i)(*x, *x_star), small), (difference, True),",
+           "out.append(sp.Piecewise((difference, small), (self._quadrature_call(i)(*x, *x_star), True),",
+           "the generated rho's divided difference taken where the step is small, the quadrature elsewhere"),
+    Defect("cvode_jacobian_sign", "src/inclpv/simulation.py",
+           "JJ[:, j] = (rhs(t, shifted) - yp) / (shifted[j] - y[j])",
+           "JJ[:, j] = (yp - rhs(t, shifted)) / (shifted[j] - y[j])",
+           "CVODE handed the negated Jacobian (its Newton iteration diverges)"),
     Defect("jobserver_child_in_server_directory", "src/inclpv/jobserver.py", 'os.chdir(request["cwd"])', "pass",
            "a served job run in the server's working directory, not the job's (its relative paths)"),
     Defect("jobserver_streams_kept", "src/inclpv/jobserver.py", "        os.dup2(fd, target)", "        pass",

@@ -98,4 +98,4 @@ def test_observer_converges_to_the_disturbance(pipeline, system, specs):
 
 def test_runs_record_their_cost(pipeline):
     meta = read_artifact(pipeline / "results" / "simulation" / "disk" / "disturbed" / "incremental.csv").meta
-    assert meta["info"]["method"] == "BDF" and meta["info"]["nfev"] > 0
+    assert meta["info"]["method"] == "CVODE" and meta["info"]["nfev"] > 0

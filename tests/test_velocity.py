@@ -108,7 +108,8 @@ def test_it_tracks_every_step_with_and_without_the_disturbance(designs, specs, s
 
 def test_the_anti_windup_acts_only_where_the_input_saturates(designs, specs, settings):
     """Back-calculation changes the disk's runs (saturated at +-10 V) and lowers their
-    overshoot; on the unsaturated Duffing loop the gain changes nothing."""
+    overshoot; on the unsaturated Duffing loop the gain changes nothing (to rounding: the
+    generated code of the two loops orders its operations differently)."""
     from inclpv.metrics import run_metrics
 
     def run(name, scenario, gain):
@@ -122,7 +123,7 @@ def test_the_anti_windup_acts_only_where_the_input_saturates(designs, specs, set
     overshoot = [run_metrics(f, reference, 50.0, {}, (10.0,))["overshoot_pct"] for f in (with_aw, without)]
     assert overshoot[0] < overshoot[1]
     a, b = run("duffing", "disturbed", 10.0), run("duffing", "disturbed", 0.0)
-    np.testing.assert_array_equal(a["y"].to_numpy(), b["y"].to_numpy())
+    np.testing.assert_allclose(a["y"].to_numpy(), b["y"].to_numpy(), rtol=0, atol=1e-10)
 
 
 def test_the_rate_terms_vanish_at_rest_and_act_in_transients(designs, specs, settings):

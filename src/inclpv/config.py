@@ -231,7 +231,8 @@ class SimulationSettings:
     Parameters
     ----------
     method : str
-        A :func:`scipy.integrate.solve_ivp` method.
+        ``"CVODE"`` (SUNDIALS' BDF, through scikit-sundae) or a
+        :func:`scipy.integrate.solve_ivp` method.
     rtol, atol : float
         Its relative and absolute tolerances.
     output_rate : float
@@ -245,9 +246,9 @@ class SimulationSettings:
     'LSODA'
     """
 
-    method: str = "BDF"
-    rtol: float = 1e-6
-    atol: float = 1e-8
+    method: str = "CVODE"
+    rtol: float = 1e-8
+    atol: float = 1e-10
     output_rate: float = 100
     divergence_bound: float = 10.0
 

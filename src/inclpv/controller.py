@@ -52,7 +52,8 @@ class LPVController:
 
     def matrices(self, p):
         """``(Ak, Bk, Ck, Dk)`` at a point p (or a stack of points, shape ``(..., n_p)``)."""
-        p = np.asarray(p, dtype=float)
+        p = np.asarray(p)
+        p = p if p.dtype == object else p.astype(float, copy=False)  # object: a symbolic trace
         if p.ndim == 1:  # one point (inside an integrator's right-hand side): no tensordot overhead
             out = (self.Ak0, self.Bk0, self.Ck0, self.Dk0)
             for value, slopes in zip(p.tolist(), self._slopes):  # base + p_1 slope_1 + p_2 slope_2 ...

@@ -27,7 +27,7 @@ from scipy.optimize import minimize
 
 from .config import EmbeddingSettings, SystemSpec
 from .errors import InclpvError
-from .systems import NonlinearPlant, vectorize
+from .systems import NonlinearPlant, as_array, vectorize
 
 __all__ = ["EmbeddingError", "LPVModel", "derive_embedding", "box_vertices", "PathScheduling"]
 
@@ -409,10 +409,14 @@ class PathScheduling:
         self._psi_fn = vectorize(self.psi, self.symbols)
         self._node_list, self._weight_list = self.nodes.tolist(), self.weights.tolist()
         self.methods: list[str] = []
+        self._symbolic_forms: list = []  # per variable: (integral, stars), (symbol, antiderivative) or None
+        self._quadrature_calls: dict = {}
         self._forms = [self._closed_form(expr) for expr in self.psi]
 
     def __call__(self, x, x_star) -> np.ndarray:
-        x, x_star = np.asarray(x, float), np.asarray(x_star, float)
+        x, x_star = as_array(x), as_array(x_star)
+        if object in (x.dtype, x_star.dtype):
+            return self.symbolic(x, x_star)
         if x.ndim == 1 and x_star.ndim == 1 and None not in self._forms:  # one point: no array work
             return np.array([form(x, x_star, i) for i, form in enumerate(self._forms)], dtype=float)
         x, x_star = np.broadcast_arrays(x, x_star)
@@ -425,6 +429,50 @@ class PathScheduling:
             else:
                 out.append(form(x, x_star, i))
         return np.stack(out, axis=-1)
+
+    def symbolic(self, x, x_star) -> np.ndarray:
+        """``rho(x, x*)`` for one pair of sympy expressions (the symbolic trace of
+        :mod:`inclpv.generated`), by the same method per variable as the numbers: the
+        polynomial's integral, the divided difference of the antiderivative (quadrature
+        where the step is small), or Gauss-Legendre quadrature."""
+        x, x_star = (np.asarray(a, dtype=object).reshape(len(self.symbols)) for a in (x, x_star))
+        quad = None
+        out = []
+        for i, (method, expr) in enumerate(zip(self.methods, self.psi)):
+            form = self._symbolic_forms[i]
+            if method == "polynomial":
+                integral, stars = form
+                out.append(integral.xreplace(dict(zip((*self.symbols, *stars), (*x, *x_star)))))
+            elif method == "quadrature":
+                quad = self._symbolic_quadrature(x, x_star) if quad is None else quad
+                out.append(quad[i])
+            else:  # the divided difference; the quadrature, where the step is small, as a call
+                symbol, G = form
+                j = self.symbols.index(symbol)
+                a, b = x[j], x_star[j]
+                small = sp.Abs(a - b) < self.SMALL * (1 + sp.Abs(a) + sp.Abs(b))
+                difference = (G.xreplace({symbol: a}) - G.xreplace({symbol: b})) / (a - b)
+                out.append(sp.Piecewise((self._quadrature_call(i)(*x, *x_star), small), (difference, True),
+                                        evaluate=False))
+        return np.array(out, dtype=object)
+
+    def _symbolic_quadrature(self, x, x_star) -> list:
+        path = [dict(zip(self.symbols, x_star + lam * (x - x_star))) for lam in self._node_list]
+        return [sp.Add(*(weight * sp.sympify(expr).xreplace(point) for weight, point in zip(self._weight_list, path)))
+                for expr in self.psi]
+
+    def _quadrature_call(self, i: int):
+        """Variable i's quadrature as a sympy function of ``(x, x*)`` implemented by its own
+        generated code (:func:`inclpv.generated.called`): the branch of the divided
+        difference that is taken only where the step is small."""
+        from .generated import called
+
+        if i not in self._quadrature_calls:
+            stars = [sp.Dummy(f"{s}_star", real=True) for s in self.symbols]
+            expr = self._symbolic_quadrature(np.array(self.symbols, dtype=object), np.array(stars, dtype=object))[i]
+            name = f"rho_quadrature_{i}_{id(self):x}"  # unique: lambdify finds implementations by name
+            self._quadrature_calls[i] = called(name, [*self.symbols, *stars], expr)
+        return self._quadrature_calls[i]
 
     def psi_values(self, states) -> np.ndarray:
         """``psi(x)`` itself for states of shape ``(..., n)``; returns ``(..., n_p)``."""
@@ -483,6 +531,7 @@ class PathScheduling:
             integral = sp.expand(sp.integrate(sp.expand(expr.xreplace(path)), (lam, 0, 1)))
             fn = sp.lambdify([*self.symbols, *stars], integral, modules="numpy")
             scalar = sp.lambdify([*self.symbols, *stars], integral, modules="math")
+            self._symbolic_forms.append((integral, stars))
 
             def polynomial(x, xs, i):
                 if x.ndim == 1:  # one point: math, not numpy on 0-d arrays
@@ -497,8 +546,10 @@ class PathScheduling:
             if not antiderivative.has(sp.Integral) and self._evaluates(G):
                 j = self.symbols.index(s)
                 self.methods.append("divided_difference")
+                self._symbolic_forms.append((s, antiderivative))
                 return lambda x, xs, i: self._divided_difference(G, j, x, xs, i)
         self.methods.append("quadrature")
+        self._symbolic_forms.append(None)
         return None
 
     @staticmethod

@@ -44,11 +44,11 @@ SERVED = {
     "metrics": ("inclpv.stages", "inclpv.metrics", "pandas"),
     "design": ("inclpv.stages", "inclpv.embedding", "inclpv.plant", "inclpv.synthesis", "inclpv.analysis",
                "inclpv.observer"),
-    "simulations": ("inclpv.stages", "inclpv.simulation", "inclpv.metrics", "pandas"),
-    "velocity-variants": ("inclpv.stages", "inclpv.simulation", "inclpv.metrics", "pandas"),
+    "simulations": ("inclpv.stages", "inclpv.simulation", "inclpv.metrics", "pandas", "sksundae"),
+    "velocity-variants": ("inclpv.stages", "inclpv.simulation", "inclpv.metrics", "pandas", "sksundae"),
     "incremental-gain": ("inclpv.stages", "inclpv.incremental_gain", "inclpv.analysis", "pandas"),
     "incremental-gain-table": ("inclpv.stages", "pandas"),
-    "sweep": ("inclpv.stages", "inclpv.sweep", "inclpv.simulation", "inclpv.metrics", "pandas"),
+    "sweep": ("inclpv.stages", "inclpv.sweep", "inclpv.simulation", "inclpv.metrics", "pandas", "sksundae"),
     "sweep-table": ("inclpv.stages", "pandas"),
 }
 #: Seconds between the server's checks that the process that started it still runs.

@@ -32,7 +32,7 @@ from .embedding import PathScheduling
 from .errors import InclpvError
 from .plant import balanced_realization
 from .controller import LPVController
-from .systems import NonlinearPlant, vectorize
+from .systems import NonlinearPlant, as_array, vectorize
 
 __all__ = ["RealizationError", "LTIFilter", "Observer", "StandardController", "IncrementalController",
            "VelocityController", "velocity_conditions", "integral_filter", "SteadyState", "steady_state_generator"]
@@ -513,7 +513,7 @@ class SteadyState:
         x_star = np.concatenate((others[..., :j], np.expand_dims(y_star / self.output_gain, -1), others[..., j:]),
                                 axis=-1)  # the output state put in place
         f = self.drift(x_star)
-        ubar = ((dy_star / self.output_gain - f[..., j]) / self.B[j])[..., None]
+        ubar = np.expand_dims((dy_star / self.output_gain - f[..., j]) / self.B[j], -1)
         dx = f + self.B * ubar
         return x_star, ubar, np.concatenate([dzf, dx[..., self._others]], axis=-1)
 
@@ -558,7 +558,7 @@ def _symbolic_equilibrium(spec: SystemSpec, plant: NonlinearPlant, outputs):
     n = len(states)
 
     def equilibrium(levels):
-        out = fn(np.asarray(levels, dtype=float).reshape(n_y))
+        out = fn(as_array(levels).reshape(n_y))
         return out[:n], out[n:]
 
     return equilibrium

@@ -19,6 +19,7 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.integrate import BDF, solve_ivp
@@ -26,6 +27,7 @@ from scipy.linalg import LinAlgWarning, get_lapack_funcs
 
 from .config import ScenarioSpec, SimulationSettings, SystemSpec, VelocitySettings
 from .errors import InclpvError
+from .generated import POINT_ERRORS, GeneratedField, clip, generate
 from .realization import IncrementalController, Observer, StandardController
 from .signals import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, VELOCITY, columns, designed_kind
 from .systems import NonlinearPlant
@@ -78,6 +80,9 @@ class ClosedLoop:
         The constant d_i and the saturation.
     performance : (LTIFilter, LTIFilter), optional
         W1 and W2, to integrate the performance output z as well.
+    generated_code : bool
+        Evaluate one state at a time by the loop's generated code (:attr:`generated`,
+        :mod:`inclpv.generated`; numpy where it has none), as the integrators do.
 
     Examples
     --------
@@ -99,6 +104,7 @@ class ClosedLoop:
     W3: np.ndarray
     scenario: ScenarioSpec | None = None
     performance: tuple | None = None
+    generated_code: bool = True
 
     def __post_init__(self):
         n, n_u = self.plant.n_states, self.plant.n_inputs
@@ -126,7 +132,31 @@ class ClosedLoop:
         return getattr(self.controller, "observer", None)
 
     def saturate(self, v):
-        return v if self.limit is None else np.clip(v, -self.limit, self.limit)
+        return v if self.limit is None else clip(v, self.limit)
+
+    @cached_property
+    def generated(self) -> GeneratedField | None:
+        """The vector field at one state as generated code (:mod:`inclpv.generated`), or None
+        (``generated_code`` off, or no symbolic form: :attr:`generated_reason` says why)."""
+        if not self.generated_code:
+            self.generated_reason = "generated_code is off"
+            return None
+        field, self.generated_reason = generate(self)
+        return field
+
+    def point_derivative(self, z, r, d):
+        """:meth:`derivative` at one state by the generated code, or by numpy where there is
+        none or it fails at this point."""
+        field = self.generated
+        if field is not None:
+            r, d = np.asarray(r, float), np.asarray(d, float)
+            r = r if r.ndim == 1 else np.broadcast_to(r, (self.plant.n_outputs,))  # one level for every output
+            d = d if d.ndim == 1 else np.broadcast_to(d, (self.plant.n_inputs,))
+            try:
+                return field(np.asarray(z, float), r, d)
+            except POINT_ERRORS:
+                pass
+        return self.derivative(z, r, d)
 
     def initial_state(self, r0) -> np.ndarray:
         z = np.zeros(self.size)
@@ -144,7 +174,7 @@ class ClosedLoop:
         u, derivatives, signals = self.controller.evaluate(self.plant, self.W3, self.saturate, x, y, r, d,
                                                            {name: z[..., s[name]] for name in self._blocks}, log)
         u_plant = self.saturate(u + self.W3 * d)
-        derivative = np.empty(np.shape(z))
+        derivative = np.empty(np.shape(z), dtype=z.dtype if z.dtype == object else float)  # object: the trace
         derivative[..., s["x"]] = self.plant.f(x, u_plant)
         for name, value in derivatives.items():
             derivative[..., s[name]] = value
@@ -159,6 +189,8 @@ class ClosedLoop:
 
     def rhs(self, t, z, r):
         """The vector field at reference levels r with the scenario's constant d_i."""
+        if np.ndim(z) == 1:
+            return self.point_derivative(z, r, self.disturbance)[0]
         return self._evaluate(z, r, self.disturbance)[0]
 
     def derivative(self, z, r, d):
@@ -245,9 +277,10 @@ def _region_event(loop: ClosedLoop, spec: SystemSpec, bound: float):
     lo, hi = spec.region_bounds()
     centre, reach = (lo + hi) / 2, bound * (hi - lo) / 2
     xs = loop.slices["x"]
+    bounds = list(zip(centre.tolist(), (1.0 / reach).tolist()))
 
-    def event(t, z, *args):
-        return 1.0 - float(np.max(np.abs(z[xs] - centre) / reach))
+    def event(t, z, *args):  # evaluated at every step: floats, not arrays of a few states
+        return 1.0 - max(abs(value - c) * scale for value, (c, scale) in zip(z[xs].tolist(), bounds))
 
     event.terminal, event.direction = True, -1
     return event
@@ -294,25 +327,109 @@ class _NonFinite(Exception):
         self.t = t
 
 
+@dataclass
+class _Segment:
+    """One integrated segment, as :func:`scipy.integrate.solve_ivp` returns it: the samples
+    ``t``, the states ``y`` (one column per sample), ``status`` (0 done, 1 the terminal
+    event, -1 failed) and the event's time and state."""
+
+    t: np.ndarray
+    y: np.ndarray
+    status: int
+    message: str
+    nfev: int
+    t_events: list
+    y_events: list
+
+    @property
+    def success(self) -> bool:
+        return self.status >= 0
+
+
+#: Forward-difference step of the CVODE Jacobian's columns, relative to max(1, |state|).
+JACOBIAN_STEP = float(np.sqrt(np.finfo(float).eps))
+
+#: CVODE's steps between two output samples before it gives up (solve_ivp has no limit).
+CVODE_MAX_STEPS = 50_000
+
+
+def _cvode(rhs, t0: float, t_end: float, z, grid, settings: SimulationSettings, event) -> _Segment:
+    """One segment by SUNDIALS' CVODE (scikit-sundae): variable-order BDF with Newton's method
+    on a dense difference-quotient Jacobian, stepping, error control and event location in C.
+    ``rhs(t, state)`` is the vector field; the samples are ``grid`` up to ``t_end``."""
+    import sksundae
+
+    samples = grid[grid <= t_end]
+    tspan = samples if samples.size and samples[0] == t0 else np.concatenate([[t0], samples])
+    if tspan.size == 2:  # two times ask CVODE for its own steps: add a midpoint, dropped below
+        tspan = np.array([t0, 0.5 * (t0 + tspan[1]), tspan[1]])
+    calls = [0]
+
+    def derivative(t, y, yp):
+        calls[0] += 1
+        yp[:] = rhs(t, y)
+
+    def events(t, y, out):
+        out[0] = event(t, y)
+
+    def jacobian(t, y, yp, JJ):  # forward differences, every column in this one call
+        steps = JACOBIAN_STEP * np.maximum(1.0, np.abs(y))
+        for j, step in enumerate(steps.tolist()):
+            shifted = y.copy()
+            shifted[j] += step
+            calls[0] += 1
+            JJ[:, j] = (rhs(t, shifted) - yp) / (shifted[j] - y[j])
+
+    events.terminal, events.direction = [True], [-1]
+    solver = sksundae.cvode.CVODE(derivative, method="BDF", rtol=settings.rtol, atol=settings.atol,
+                                  max_num_steps=CVODE_MAX_STEPS, eventsfn=events, num_events=1, jacfn=jacobian)
+    result = solver.solve(tspan, np.asarray(z, float))
+    t, y = np.asarray(result.t), np.asarray(result.y).T
+    found = result.status == 2 and result.t_events is not None and len(result.t_events)
+    keep = np.isin(t, samples) if not found else np.isin(t[:-1], samples)
+    t_events = [np.asarray(result.t_events)[:1] if found else np.zeros(0)]
+    y_events = [np.asarray(result.y_events)[:1] if found else np.zeros((0, len(z)))]
+    if found:
+        t, y = t[:-1][keep], y[:, :-1][:, keep]
+    else:
+        t, y = t[keep], y[:, keep]
+    status = 1 if found else (0 if result.success else -1)
+    return _Segment(t=t, y=y, status=status, message=str(result.message), nfev=calls[0], t_events=t_events,
+                    y_events=y_events)
+
+
 def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInputs", grid, settings: SimulationSettings,
                    event):
-    """One segment with ``solve_ivp``. Returns ``(sol, failure)``: on a failure of the
-    integrator (status, exception, or a non-finite vector field) the segment is integrated
-    again up to the last time the vector field was evaluated finite before the failure, so
-    that the samples up to there are kept; ``failure`` is then ``(time, message)``."""
+    """One segment with CVODE (``settings.method`` ``"CVODE"``) or ``solve_ivp``. Returns
+    ``(sol, failure)``: on a failure of the integrator (status, exception, or a non-finite
+    vector field) the segment is integrated again up to the last time the vector field was
+    evaluated finite before the failure, so that the samples up to there are kept;
+    ``failure`` is then ``(time, message)``."""
     finite_times: list[float] = []
 
-    def rhs(t, states, t_segment):  # states: (size, k), one column per state (solve_ivp's vectorized form)
-        one = states.shape[1] == 1  # a step's evaluation; k > 1: the columns of a finite-difference Jacobian
-        derivative = loop._evaluate(states[:, 0] if one else states.T, *inputs.at(t, t_segment))[0]
+    def point(t, state):
+        derivative = loop.point_derivative(state, *inputs.at(t, t0))[0]
+        if not np.isfinite(derivative).all():
+            raise _NonFinite(t)
+        finite_times.append(t)
+        return derivative
+
+    def columns(t, states, t_segment):  # states: (size, k), one column per state (solve_ivp's vectorized form)
+        # k = 1: a step's evaluation; k > 1: the columns of a finite-difference Jacobian, one by
+        # one by the generated code, else as one numpy batch
+        if states.shape[1] == 1 or loop.generated is not None:
+            return np.stack([point(t, state) for state in states.T], axis=1)
+        derivative = loop._evaluate(states.T, *inputs.at(t, t_segment))[0].T
         if not np.all(np.isfinite(derivative)):
             raise _NonFinite(t)
         finite_times.append(t)
-        return derivative[:, None] if one else derivative.T
+        return derivative
 
     def run(t_end):
         with np.errstate(all="ignore"):
-            return solve_ivp(rhs, (t0, t_end), z, method=METHODS.get(settings.method, settings.method),
+            if settings.method == "CVODE":
+                return _cvode(point, t0, t_end, z, grid, settings, event)
+            return solve_ivp(columns, (t0, t_end), z, method=METHODS.get(settings.method, settings.method),
                              t_eval=grid[grid <= t_end], args=(t0,), rtol=settings.rtol, atol=settings.atol,
                              events=event, vectorized=True)
 
@@ -324,7 +441,7 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
     else:
         if sol.success:
             return sol, None
-        failed_at, message = float(sol.t[-1]), sol.message
+        failed_at, message = float(sol.t[-1]) if len(sol.t) else t0, sol.message
         return sol, (failed_at, message)
     t_ok = max((t for t in finite_times if t < failed_at), default=t0)
     if t_ok <= t0:
@@ -384,6 +501,7 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec:
     z = loop.initial_state(inputs.at(0.0, 0.0)[0])
     dt = 1.0 / settings.output_rate
     event = _region_event(loop, spec, settings.divergence_bound)
+    field = loop.generated  # generated once per loop, before the clock starts (info: generated_seconds)
     rows, nfev, started = [], 0, time.perf_counter()
     status, ended_at, message = COMPLETED, horizon, ""
     times = [*inputs.breakpoints, horizon]
@@ -412,6 +530,8 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec:
     info = {"method": settings.method, "rtol": settings.rtol, "atol": settings.atol, "nfev": int(nfev),
             "wall_seconds": wall, "simulated_seconds": ended_at,
             "simulated_seconds_per_second": ended_at / wall if wall > 0 else None,
+            "vector_field": "generated" if field is not None else "numpy",
+            "generated_seconds": field.seconds if field is not None else 0.0,
             "status": status, "ended_at": ended_at, "message": message,
             "divergence_bound": settings.divergence_bound}
     return frame, info

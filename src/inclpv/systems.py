@@ -16,12 +16,19 @@ import sympy as sp
 from .config import SystemSpec
 from .errors import InclpvError
 
-__all__ = ["PlantError", "NonlinearPlant", "vectorize"]
+__all__ = ["PlantError", "NonlinearPlant", "vectorize", "as_array"]
 
 
 class PlantError(InclpvError, ValueError):
     """The plant of a system config is outside the class this toolkit handles
     (the input enters through a state-dependent matrix, or the output is nonlinear)."""
+
+
+def as_array(a) -> np.ndarray:
+    """``a`` as an array of floats, or, where it holds sympy expressions (the symbolic trace
+    of :mod:`inclpv.generated`), as the object array it is."""
+    a = np.asarray(a)
+    return a if a.dtype == object else a.astype(float, copy=False)
 
 
 def vectorize(exprs, symbols):
@@ -31,9 +38,10 @@ def vectorize(exprs, symbols):
     of shape ``(..., len(exprs))``; constant expressions broadcast. A single point (1-D
     ``X``, as inside an integrator's right-hand side) is evaluated by a ``math``-module
     function, an order of magnitude faster than numpy on 0-d arrays; where an expression
-    has no ``math`` form, numpy serves that case too.
+    has no ``math`` form, numpy serves that case too. A single point of sympy expressions
+    (an object array) gives the expressions with them substituted.
     """
-    exprs = list(exprs)
+    exprs, symbols = list(exprs), list(symbols)
     fn = sp.lambdify(list(symbols), exprs, modules=["scipy", "numpy"])
     try:
         scalar = sp.lambdify(list(symbols), exprs, modules="math")
@@ -42,7 +50,10 @@ def vectorize(exprs, symbols):
         scalar = None
 
     def evaluate(X):
-        X = np.asarray(X, dtype=float)
+        X = as_array(X)
+        if X.dtype == object:  # the symbolic trace: one point of sympy expressions
+            values = dict(zip(symbols, X.tolist()))
+            return np.array([sp.sympify(e).xreplace(values) for e in exprs], dtype=object)
         if scalar is not None and X.ndim == 1:
             try:
                 return np.array(scalar(*X), dtype=float)
@@ -167,11 +178,11 @@ class NonlinearPlant:
     def f(self, x, u=None):
         """``f(x) + B u`` for states ``x`` of shape ``(..., n)`` and inputs ``u`` of shape
         ``(..., n_u)`` (``None``: the drift)."""
-        x = np.asarray(x, dtype=float)
+        x = as_array(x)
         if u is None:
             return self._drift_fn(x)
-        return self._drift_fn(x) + np.asarray(u, dtype=float) @ self.B.T
+        return self._drift_fn(x) + as_array(u) @ self.B.T
 
     def output(self, x):
         """``y = C x`` for states of shape ``(..., n)``; returns ``(..., n_y)``."""
-        return np.asarray(x, dtype=float) @ self.C.T
+        return as_array(x) @ self.C.T

@@ -67,7 +67,7 @@ properties:
     additionalProperties: false
     required: [method, rtol, atol, output_rate, divergence_bound]
     properties:
-      method: {type: string, enum: [BDF, Radau, LSODA, RK45, DOP853]}
+      method: {type: string, enum: [CVODE, BDF, Radau, LSODA, RK45, DOP853]}
       rtol: {type: number, exclusiveMinimum: 0}
       atol: {type: number, exclusiveMinimum: 0}
       output_rate: {type: number, exclusiveMinimum: 0}

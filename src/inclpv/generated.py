@@ -1,0 +1,156 @@
+"""The closed loop's vector field at one state as generated code with common
+subexpressions (the means issue 13 names for the integrators' right-hand sides).
+
+:func:`generate` evaluates :class:`~inclpv.simulation.ClosedLoop`'s own vector field once
+on sympy symbols for the state, the reference r and the input disturbance d: the same code
+that evaluates numbers (plant, filter M, controller of any kind, observer, steady-state
+generator, saturation, performance weights), whose leaf functions take an object array of
+sympy expressions as one point. The result, ``dz/dt`` and the performance output, is
+lambdified with common subexpressions into one straight-line ``math``-module function:
+the matrices' numbers folded in, no array work, every float printed to round trip. On one
+state that is an order of magnitude faster than the numpy evaluation, and it is the same
+function: it differs from it only by the order of the floating-point operations.
+
+Where the trace cannot be made (a leaf that has no symbolic form, such as a steady state
+found by Newton's method), :func:`generate` says why and the loop evaluates with numpy;
+where the generated function fails at a point (a division by zero of a removable
+singularity, a domain error), the loop evaluates that point with numpy.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import time
+
+import numpy as np
+import sympy as sp
+from sympy.core.parameters import distribute
+from sympy.printing.pycode import PythonCodePrinter
+
+__all__ = ["GeneratedField", "generate", "lambdify_point", "called", "clip", "Clip", "POINT_ERRORS"]
+
+#: What the generated function raises where the numpy evaluation returns inf or nan.
+POINT_ERRORS = (ZeroDivisionError, ValueError, OverflowError)
+
+
+class _RoundTripPrinter(PythonCodePrinter):
+    """sympy's Python printer with every float printed by ``repr`` (17 significant digits
+    where needed: the binary value itself), not at sympy's 15 decimal digits."""
+
+    def _print_Float(self, expr):
+        value = float(expr)
+        return repr(value) if math.isfinite(value) else f"float('{value}')"
+
+    def _print_Clip(self, expr):
+        value, limit = expr.args
+        return f"min(max({self._print(value)}, {self._print(-limit)}), {self._print(limit)})"
+
+
+
+class Clip(sp.Function):
+    """``clip(v, -limit, limit)`` kept as one node of the trace (a Piecewise would fold the
+    expression of v into its conditions, which costs seconds), printed as
+    ``min(max(v, -limit), limit)``: v first, so that NaN passes through as in ``np.clip``."""
+
+    nargs = 2
+
+
+def clip(v, limit):
+    """``np.clip(v, -limit, limit)`` of a vector of numbers or, as :class:`Clip` per element,
+    of sympy expressions."""
+    v = np.asarray(v)
+    if v.dtype != object:
+        return np.clip(v, -limit, limit)
+    limit = np.broadcast_to(limit, v.shape)
+    return np.array([Clip(value, lim) for value, lim in zip(v.tolist(), limit.tolist())], dtype=object)
+
+
+def called(name: str, args, expr):
+    """A sympy function of ``args`` implemented by ``expr``'s own generated code: in a trace,
+    a branch that is taken only sometimes stays a call instead of code that every evaluation
+    runs (common subexpressions are hoisted out of branches). ``name`` must be unique:
+    lambdify finds the implementation by it."""
+    return type(name, (sp.Function,), {"nargs": len(args), "_imp_": staticmethod(lambdify_point(list(args), expr))})
+
+
+def lambdify_point(args, expr):
+    """``sympy.lambdify`` as this module uses it: straight-line ``math``-module code with
+    common subexpressions, floats printed to round trip, numbers not distributed over sums."""
+    with distribute(False):
+        return sp.lambdify(args, expr, modules="math", cse=True, docstring_limit=0,
+                           printer=_RoundTripPrinter({"fully_qualified_modules": False, "inline": True,
+                                                      "allow_unknown_functions": True}))
+
+
+class GeneratedField:
+    """A closed loop's ``(dz/dt, z_perf)`` at one state, reference and disturbance as one
+    generated function (:func:`generate`).
+
+    Attributes
+    ----------
+    function : callable
+        ``function(z, r, d)`` on lists of floats, returns ``dz/dt`` and then ``z_perf`` as
+        one list.
+    source : str
+        Its Python source.
+    size : int
+        The number of states.
+    performance : bool
+        Whether ``z_perf`` is part of it (a loop with performance weights).
+    seconds : float
+        The time the trace and the code generation took.
+    """
+
+    def __init__(self, outputs, symbols, size: int, performance: bool, started: float):
+        self._outputs, self._symbols = outputs, symbols
+        self.function = lambdify_point(list(symbols), outputs)
+        self.source = inspect.getsource(self.function)
+        self.size, self.performance = size, performance
+        self.seconds = time.perf_counter() - started
+
+    def __call__(self, z, r, d):
+        """``(dz/dt, z_perf)`` at arrays z, r, d as arrays (``z_perf`` None without performance
+        weights); raises one of :data:`POINT_ERRORS` where the function fails at this point."""
+        values = np.array(self.function(z.tolist(), r.tolist(), d.tolist()))
+        return values[:self.size], (values[self.size:] if self.performance else None)
+
+
+
+def generate(loop) -> tuple[GeneratedField | None, str]:
+    """The generated vector field of ``loop`` (a :class:`~inclpv.simulation.ClosedLoop`), or
+    None with the reason it cannot be made.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
+    >>> model = inclpv.derive_embedding(plant, "incremental")
+    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
+    >>> L = inclpv.design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
+    >>> loop = inclpv.build_closed_loop(spec, "incremental", lpv, spec.scenarios["disturbed"], L)
+    >>> field, reason = generate(loop)
+    >>> z, r, d = loop.initial_state([0.2]) + 0.01, [0.2], [1.0]
+    >>> bool(np.allclose(field(z, r, d)[0], loop.derivative(z, r, d)[0], rtol=1e-13, atol=1e-12))
+    True
+    """
+    started = time.perf_counter()
+    n_y, n_u = loop.plant.n_outputs, loop.plant.n_inputs
+    z = sp.symbols(f"z0:{loop.size}", real=True)
+    r = sp.symbols(f"r0:{n_y}", real=True)
+    d = sp.symbols(f"d0:{n_u}", real=True)
+    try:
+        with np.errstate(all="ignore"), distribute(False):  # keep L (y - y_hat), not L y - L y_hat
+            derivative, signals = loop._evaluate(np.array(z, dtype=object), np.array(r, dtype=object),
+                                                 np.array(d, dtype=object))
+    except (TypeError, ValueError, AttributeError) as err:  # a leaf with no symbolic form
+        return None, f"the vector field has no symbolic form ({type(err).__name__}: {err})"
+    performance = signals["z"]
+    outputs = [sp.sympify(v) for v in np.asarray(derivative).tolist()]
+    if performance is not None:
+        outputs += [sp.sympify(v) for v in np.asarray(performance).tolist()]
+    free = set().union(*(e.free_symbols for e in outputs)) - {*z, *r, *d}
+    if free:
+        return None, f"the vector field depends on symbols that are not states or inputs: {sorted(map(str, free))}"
+    return GeneratedField(outputs, (list(z), list(r), list(d)), loop.size, performance is not None, started), ""
