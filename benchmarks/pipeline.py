@@ -180,16 +180,18 @@ def _timed(command, workdir: Path) -> float:
     return time.perf_counter() - start
 
 
-def simulation_speeds(workdir: Path) -> list[tuple[str, float, float]]:
-    """(run, simulated seconds per wall second, wall microseconds per right-hand side) of every
-    simulation of the full replication, from the runs' own records."""
+def simulation_speeds(workdir: Path) -> list[tuple[str, float, float, float]]:
+    """(run, simulated seconds per wall second, wall microseconds per right-hand side, seconds
+    the loop's vector field took to generate before the run) of every simulation of the full
+    replication, from the runs' own records."""
     from inclpv.artifacts import read_artifact
 
     rows = []
     for meta in sorted((workdir / "results" / "simulation").rglob("*.csv")):
         info = read_artifact(meta, stage="simulation").meta["info"]
         rows.append((str(meta.relative_to(workdir / "results" / "simulation").with_suffix("")),
-                     info["simulated_seconds_per_second"], 1e6 * info["wall_seconds"] / info["nfev"]))
+                     info["simulated_seconds_per_second"], 1e6 * info["wall_seconds"] / info["nfev"],
+                     info.get("generated_seconds", 0.0)))
     return rows
 
 
@@ -251,7 +253,8 @@ def main() -> None:
         speeds = simulation_speeds(workdir)
         slowest = min(speeds, key=lambda row: row[1])
         line("slowest simulation, simulated s per wall s", slowest[1], TARGETS["realtime"],
-             f"{slowest[0]}; {slowest[2]:.0f} us of wall time per right-hand side", unit="x", better=">=")
+             f"{slowest[0]}; {slowest[2]:.0f} us of wall time per right-hand side; its loop's code generated "
+             f"in {slowest[3]:.2f} s before the run", unit="x", better=">=")
         if args.test:
             subprocess.run(["make", "env"], cwd=ROOT, check=True)  # a stale .venv is rebuilt first, not timed
             before = resource.getrusage(resource.RUSAGE_CHILDREN)

@@ -42,7 +42,7 @@ _EXPORTS = {
     "VelocityController": "realization", "velocity_conditions": "realization",
     "steady_state_generator": "realization",
     "ClosedLoop": "simulation", "build_closed_loop": "simulation", "simulate": "simulation",
-    "LoopInputs": "simulation",
+    "LoopInputs": "simulation", "GeneratedField": "generated",
     "plant_iosystem": "iosystems", "controller_iosystem": "iosystems",
     "run_metrics": "metrics",
     "execute_notebook": "notebooks",

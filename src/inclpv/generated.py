@@ -85,7 +85,21 @@ def lambdify_point(args, expr):
 
 class GeneratedField:
     """A closed loop's ``(dz/dt, z_perf)`` at one state, reference and disturbance as one
-    generated function (:func:`generate`).
+    generated function (made by :func:`generate`; a loop's is :attr:`ClosedLoop.generated
+    <inclpv.simulation.ClosedLoop.generated>`).
+
+    Parameters
+    ----------
+    outputs : list of sympy.Expr
+        ``dz/dt`` and then ``z_perf``, traced on the symbols.
+    symbols : (list, list, list)
+        The sympy symbols of the state z, the reference r and the disturbance d.
+    size : int
+        The number of states.
+    performance : bool
+        Whether ``z_perf`` is part of the outputs (a loop with performance weights).
+    started : float
+        ``time.perf_counter()`` when the trace began (for :attr:`seconds`).
 
     Attributes
     ----------
@@ -94,12 +108,22 @@ class GeneratedField:
         one list.
     source : str
         Its Python source.
-    size : int
-        The number of states.
-    performance : bool
-        Whether ``z_perf`` is part of it (a loop with performance weights).
     seconds : float
         The time the trace and the code generation took.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
+    >>> model = inclpv.derive_embedding(plant, "incremental")
+    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
+    >>> L = inclpv.design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
+    >>> loop = inclpv.build_closed_loop(spec, "incremental", lpv, spec.scenarios["disturbed"], L)
+    >>> field = loop.generated
+    >>> z, r, d = loop.initial_state([0.2]) + 0.01, np.array([0.2]), np.array([1.0])
+    >>> bool(np.allclose(field(z, r, d)[0], loop.derivative(z, r, d)[0], rtol=1e-13, atol=1e-12))
+    True
     """
 
     def __init__(self, outputs, symbols, size: int, performance: bool, started: float):
@@ -119,22 +143,7 @@ class GeneratedField:
 
 def generate(loop) -> tuple[GeneratedField | None, str]:
     """The generated vector field of ``loop`` (a :class:`~inclpv.simulation.ClosedLoop`), or
-    None with the reason it cannot be made.
-
-    Examples
-    --------
-    >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
-    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
-    >>> model = inclpv.derive_embedding(plant, "incremental")
-    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
-    >>> L = inclpv.design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
-    >>> loop = inclpv.build_closed_loop(spec, "incremental", lpv, spec.scenarios["disturbed"], L)
-    >>> field, reason = generate(loop)
-    >>> z, r, d = loop.initial_state([0.2]) + 0.01, [0.2], [1.0]
-    >>> bool(np.allclose(field(z, r, d)[0], loop.derivative(z, r, d)[0], rtol=1e-13, atol=1e-12))
-    True
-    """
+    None with the reason it cannot be made (an empty reason with a field)."""
     started = time.perf_counter()
     n_y, n_u = loop.plant.n_outputs, loop.plant.n_inputs
     z = sp.symbols(f"z0:{loop.size}", real=True)

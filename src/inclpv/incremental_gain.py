@@ -178,8 +178,9 @@ class GeneralizedLoop:
         return self.loop.performance[1]
 
     def derivative(self, state, r: float, d: float):
-        """``(dstate/dt, z)`` at a state and ``w = (r, d)`` (one channel each)."""
-        derivative, z = self.loop.derivative(state, np.array([r]), np.array([d]))
+        """``(dstate/dt, z)`` at a state and ``w = (r, d)`` (one channel each), by the loop's
+        generated code (:meth:`~inclpv.simulation.ClosedLoop.point_derivative`)."""
+        derivative, z = self.loop.point_derivative(state, np.array([r]), np.array([d]))
         return derivative, (float(z[0]), float(z[1]))
 
     def derivatives(self, states, r, d):
@@ -191,13 +192,19 @@ class GeneralizedLoop:
         """:meth:`derivatives` with ``d(dstate/dt)/dstate`` (``(k, size, size)``) and
         ``dz/dstate`` (``(k, n_z, size)``) by forward differences, every column of every
         state in one batched evaluation (``k (size + 1)`` states: each state and one step
-        along each coordinate, step ``sqrt(eps) max(1, |state_j|)``)."""
+        along each coordinate, step ``sqrt(eps) max(1, |state_j|)``); with the loop's
+        generated code, state by state through it instead."""
         states = np.asarray(states, float)
         k, n = states.shape
         step = JACOBIAN_STEP * np.maximum(1.0, np.abs(states))
         batch = states[:, None, :] + np.concatenate([np.zeros((k, 1, n)), step[:, :, None] * np.eye(n)], axis=1)
         step = np.diagonal(batch[:, 1:], axis1=1, axis2=2) - states  # the steps as represented
-        derivative, z = self.derivatives(batch.reshape(k * (n + 1), n), np.repeat(r, n + 1), np.repeat(d, n + 1))
+        flat, rs, ds = batch.reshape(k * (n + 1), n), np.repeat(r, n + 1), np.repeat(d, n + 1)
+        if self.loop.generated is not None:
+            rows = [self.loop.point_derivative(state, [ri], [di]) for state, ri, di in zip(flat, rs, ds)]
+            derivative, z = np.array([row[0] for row in rows]), np.array([row[1] for row in rows])
+        else:
+            derivative, z = self.derivatives(flat, rs, ds)
         derivative, z = derivative.reshape(k, n + 1, n), z.reshape(k, n + 1, -1)
         J = np.swapaxes((derivative[:, 1:] - derivative[:, :1]) / step[:, :, None], 1, 2)
         dz = np.swapaxes((z[:, 1:] - z[:, :1]) / step[:, :, None], 1, 2)
@@ -345,7 +352,7 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
 
     def rhs(t, state, t_segment):  # run by run: one state takes the loop's faster scalar path
         (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
-        da, za = loop.derivative(state[:n], r, d)
+        da, za = loop.derivative(state[:n], r, d)  # the generated code, where the loop has it
         db, zb = loop.derivative(state[n:2 * n], rt, dt)
         out = np.empty(2 * n + 2)
         out[:n], out[n:2 * n] = da, db
