@@ -271,9 +271,10 @@ def main() -> None:
         for stage, values in sorted(compute.items(), key=lambda kv: -sum(kv[1])):
             where = "  (served: paid once)" if stage in SERVED else ""
             print(f"  {stage:16s} {len(values):3d} {sum(values):7.2f} {startup[stage]:6.2f}{where}")
-        print("\nsimulations: simulated s per wall s, us per right-hand side (in their jobs)")
-        for run, speed, per_rhs in speeds:
-            print(f"  {run:40s} {speed:7.1f} {per_rhs:7.0f}")
+        print("\nsimulations: simulated s per wall s, us per right-hand side, s to generate the loop's code "
+              "(in their jobs)")
+        for run, speed, per_rhs, generated in speeds:
+            print(f"  {run:40s} {speed:7.1f} {per_rhs:7.0f} {generated:7.2f}")
 
 
 if __name__ == "__main__":
