@@ -159,6 +159,23 @@ def test_every_scheduling_variable_is_logged_as_the_theory_says(designs, setting
     assert np.ptp(frame[rho_cols].to_numpy(), axis=0).min() > 0.1  # every variable moves
 
 
+@pytest.mark.parametrize("name", ["two_masses", "softening_pendulum", "three_scheduling"])
+def test_the_generated_vector_field_of_every_example_is_its_loops_own(designs, name):
+    """Two inputs and outputs, two and three scheduling variables (rho by quadrature and by
+    divided differences): the generated code and the numpy evaluation agree to rounding in
+    every scenario with both controllers, at x* and saturated included."""
+    from .test_generated import agreement
+
+    for kind in ("standard", "incremental"):
+        for scenario in designs[name, kind]["spec"].scenarios:
+            loop = _loop(designs, name, kind, scenario)
+            worst, taken = agreement(loop, samples=60)
+            assert worst < 1e-11, f"{name} {scenario} {kind}: generated and numpy differ by {worst:.2e}"
+            assert taken["small_step"] == loop.incremental
+            if loop.limit is not None:
+                assert taken["saturated"]
+
+
 # --------------------------------------------------------------------------- a synthesis that recovers
 
 

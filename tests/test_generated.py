@@ -114,13 +114,20 @@ def test_a_loop_with_no_symbolic_form_is_evaluated_by_numpy(specs, syntheses, ob
     assert off.generated is None and off.generated_reason == "generated_code is off"
 
 
-def test_a_point_where_the_generated_code_fails_is_evaluated_by_numpy(specs, syntheses, observers, monkeypatch):
+@pytest.mark.parametrize("failure", ["raises", "complex"])
+def test_a_point_where_the_generated_code_fails_is_evaluated_by_numpy(specs, syntheses, observers, monkeypatch,
+                                                                      failure):
+    """The generated code raises (a division by zero, a domain error) or returns complex
+    numbers (Python's power of a negative base, where numpy's is NaN): numpy evaluates."""
     loop = _loop(specs, syntheses, observers, "disk", "incremental", "disturbed")
     z, r, d = loop.initial_state([0.5]) + 0.01, np.array([0.5]), np.array([3.0])
     field = loop.generated
     assert not np.array_equal(field(z, r, d)[0], loop.derivative(z, r, d)[0])  # rounding: the two differ
+    function = field.function
 
     def fails(*args):
+        if failure == "complex":
+            return [complex(v, 1.0) for v in function(*args)]
         raise ZeroDivisionError("float division by zero")
 
     monkeypatch.setattr(field, "function", fails)

@@ -137,6 +137,8 @@ class GeneratedField:
         """``(dz/dt, z_perf)`` at arrays z, r, d as arrays (``z_perf`` None without performance
         weights); raises one of :data:`POINT_ERRORS` where the function fails at this point."""
         values = np.array(self.function(z.tolist(), r.tolist(), d.tolist()))
+        if values.dtype.kind != "f":  # Python's power of a negative base is complex where numpy's is NaN
+            raise ValueError("the generated vector field is not real at this point")
         return values[:self.size], (values[self.size:] if self.performance else None)
 
 
@@ -162,4 +164,7 @@ def generate(loop) -> tuple[GeneratedField | None, str]:
     free = set().union(*(e.free_symbols for e in outputs)) - {*z, *r, *d}
     if free:
         return None, f"the vector field depends on symbols that are not states or inputs: {sorted(map(str, free))}"
-    return GeneratedField(outputs, (list(z), list(r), list(d)), loop.size, performance is not None, started), ""
+    try:
+        return GeneratedField(outputs, (list(z), list(r), list(d)), loop.size, performance is not None, started), ""
+    except NotImplementedError as err:  # sympy has no Python form of a function of the trace
+        return None, f"the vector field has no Python form ({err})"
