@@ -16,6 +16,7 @@ A scheduling map that does not make the target affine is refused, naming the ent
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import warnings
 from dataclasses import dataclass, field
@@ -468,10 +469,12 @@ class PathScheduling:
         from .generated import called
 
         if i not in self._quadrature_calls:
-            stars = [sp.Dummy(f"{s}_star", real=True) for s in self.symbols]
+            # plain symbols and a name from the expression itself: the same code, and the same
+            # order of its operations, in every process (a Dummy's or an id's would not be)
+            stars = [sp.Symbol(f"{s.name}__star", real=True) for s in self.symbols]
             expr = self._symbolic_quadrature(np.array(self.symbols, dtype=object), np.array(stars, dtype=object))[i]
-            name = f"rho_quadrature_{i}_{id(self):x}"  # unique: lambdify finds implementations by name
-            self._quadrature_calls[i] = called(name, [*self.symbols, *stars], expr)
+            digest = hashlib.sha256(sp.srepr(expr).encode()).hexdigest()[:16]
+            self._quadrature_calls[i] = called(f"rho_quadrature_{digest}", [*self.symbols, *stars], expr)
         return self._quadrature_calls[i]
 
     def psi_values(self, states) -> np.ndarray:
