@@ -117,7 +117,7 @@ DEFECTS = [
     Defect("incremental_error_sign", "src/inclpv/realization.py", "e = y_star - y  #", "e = y - y_star  #",
            "the incremental controller fed y - y*"),
     Defect("saturation_ignored", "src/inclpv/simulation.py",
-           "return v if self.limit is None else np.clip(v, -self.limit, self.limit)", "return v",
+           "return v if self.limit is None else clip(v, self.limit)", "return v",
            "the plant input never saturates"),
     Defect("attribute_access_in_expressions", "src/inclpv/expressions.py",
            "    def reject(self, node: ast.AST, what: str) -> ExpressionError:",
