@@ -137,7 +137,9 @@ class ClosedLoop:
     @cached_property
     def generated(self) -> GeneratedField | None:
         """The vector field at one state as generated code (:mod:`inclpv.generated`), or None
-        (``generated_code`` off, or no symbolic form: :attr:`generated_reason` says why)."""
+        (``generated_code`` off, or no symbolic form: :attr:`generated_reason` says why).
+        Made on first use from the loop as it is then (its controller, limits and weights);
+        a loop changed after that keeps the code it had (``del loop.generated`` makes it anew)."""
         if not self.generated_code:
             self.generated_reason = "generated_code is off"
             return None
