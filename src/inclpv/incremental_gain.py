@@ -32,7 +32,7 @@ from scipy.integrate import solve_ivp
 from .errors import InclpvError
 from .realization import IncrementalController, LTIFilter, StandardController
 from .signals import VELOCITY, designed_kind
-from .simulation import ClosedLoop
+from .simulation import JACOBIAN_STEP, ClosedLoop  # the closed loop's forward-difference step
 
 __all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "pair_ode", "measure_pair",
            "random_pairs", "worst_case_search", "measure_incremental_gain", "build_generalized_loop", "FAMILIES"]
@@ -44,8 +44,6 @@ FAMILIES = ("step", "ramp", "noise", "offset", "steady_state")
 #: Largest relative size of the left null vectors' A and B residuals when the passive modes
 #: of a linearization are dropped (finite differences leave about 1e-9).
 PASSIVE_MODE_TOLERANCE = 1e-6
-#: Forward-difference step of :meth:`GeneralizedLoop.jacobians`, relative to max(1, |state|).
-JACOBIAN_STEP = float(np.sqrt(np.finfo(float).eps))
 #: The integrators of measure_pair that take a Jacobian (the explicit ones take none).
 IMPLICIT_METHODS = ("LSODA", "BDF", "Radau")
 

@@ -348,7 +348,8 @@ class _Segment:
         return self.status >= 0
 
 
-#: Forward-difference step of the CVODE Jacobian's columns, relative to max(1, |state|).
+#: Forward-difference step of a Jacobian column of the closed loop (CVODE's here, the
+#: incremental-gain pairs'), relative to max(1, |state|).
 JACOBIAN_STEP = float(np.sqrt(np.finfo(float).eps))
 
 #: CVODE's steps between two output samples before it gives up (solve_ivp has no limit).
@@ -356,8 +357,10 @@ CVODE_MAX_STEPS = 50_000
 
 
 def _cvode(rhs, t0: float, t_end: float, z, grid, settings: SimulationSettings, event) -> _Segment:
-    """One segment by SUNDIALS' CVODE (scikit-sundae): variable-order BDF with Newton's method
-    on a dense difference-quotient Jacobian, stepping, error control and event location in C.
+    """One segment by SUNDIALS' CVODE (scikit-sundae): variable-order BDF, stepping, error
+    control and event location in C; its Newton iteration gets the Jacobian as forward
+    differences of ``rhs`` in one callback (steps :data:`JACOBIAN_STEP` max(1, |state|):
+    CVODE's own difference quotients, scaled by the atol weights, took 7x the evaluations).
     ``rhs(t, state)`` is the vector field; the samples are ``grid`` up to ``t_end``."""
     import sksundae
 
