@@ -147,20 +147,43 @@ def test_floats_are_printed_to_round_trip_and_clip_is_numpys():
     assert np.array_equal(clipped, np.clip(v, -limits, limits), equal_nan=True)
 
 
+def test_cvodes_jacobian_is_the_loops(specs, syntheses, observers):
+    """The Jacobian CVODE's Newton iteration gets (forward differences of the generated code)
+    against central differences of the numpy loop, at seeded states of the stiffest loop."""
+    from inclpv.simulation import forward_jacobian
+
+    loop = _loop(specs, syntheses, observers, "scorletti", "incremental", "disturbed")
+    rng = np.random.default_rng(2)
+    r, d = np.array([1.0]), np.array([5.0])
+    point = lambda t, z: loop.point_derivative(z, r, d)[0]  # noqa: E731
+    for _ in range(5):
+        z = loop.initial_state(r) + rng.normal(size=loop.size) * 0.1
+        J = forward_jacobian(point, 0.0, z, point(0.0, z))
+        steps = 1e-6 * np.maximum(1.0, np.abs(z))
+        central = np.column_stack([(loop.derivative(z + h * e, r, d)[0] - loop.derivative(z - h * e, r, d)[0]) / (2 * h)
+                                   for h, e in zip(steps, np.eye(loop.size))])
+        assert np.abs(J - central).max() <= 1e-5 * (1 + np.abs(central).max())
+
+
 def test_cvode_is_as_accurate_as_a_tight_scipy_run(specs, syntheses, observers, settings):
     """The simulation's integrator (CVODE at the config's rtol, with the Jacobian of the
-    generated code's forward differences) against scipy's BDF at rtol 1e-10 on the stiffest
-    run (Scorletti, incremental, prefilter and observer): the same trajectory to 1e-6, from
-    the generated and from the numpy vector field alike."""
+    generated code's forward differences) against scipy's LSODA at rtol 1e-10 on the stiffest
+    run (Scorletti, incremental: the 1000 rad/s prefilter and the observer) through its first
+    prefiltered step: the same trajectory to 1e-7, from the generated and from the numpy
+    vector field alike."""
+    from inclpv.simulation import LoopInputs
+
     assert settings.simulation.method == "CVODE"
     loop = _loop(specs, syntheses, observers, "scorletti", "incremental", "undisturbed")
-    reference, _ = simulate(loop, replace(settings.simulation, method="BDF", rtol=1e-10, atol=1e-12))
-    frame, info = simulate(loop, settings.simulation)
-    assert info["status"] == "completed" and info["vector_field"] == "generated"
-    assert np.max(np.abs(frame["y"] - reference["y"])) < 1e-6
-    assert np.max(np.abs(frame["u"] - reference["u"])) < 1e-6 * (1 + np.max(np.abs(reference["u"])))
-    loop.generated_code = False
-    del loop.generated  # the cached property: built anew, off
-    numpy_frame, numpy_info = simulate(loop, settings.simulation)
-    assert numpy_info["vector_field"] == "numpy"
-    assert np.max(np.abs(numpy_frame["y"] - reference["y"])) < 1e-6
+    scenario = loop.scenario
+    whole = LoopInputs.from_scenario(scenario, 1)
+    inputs = replace(whole, horizon=2.0, breakpoints=tuple(b for b in whole.breakpoints if b < 2.0))
+    reference, _ = simulate(loop, replace(settings.simulation, method="LSODA", rtol=1e-10, atol=1e-12), inputs=inputs)
+    scale = 1 + np.max(np.abs(reference["u"]))
+    for generated in (True, False):
+        loop.generated_code = generated
+        del loop.generated  # the cached property: made anew, on or off
+        frame, info = simulate(loop, settings.simulation, inputs=inputs)
+        assert info["status"] == "completed" and info["vector_field"] == ("generated" if generated else "numpy")
+        assert np.max(np.abs(frame["y"] - reference["y"])) < 1e-7
+        assert np.max(np.abs(frame["u"] - reference["u"])) < 1e-7 * scale

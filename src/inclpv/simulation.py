@@ -356,6 +356,17 @@ JACOBIAN_STEP = float(np.sqrt(np.finfo(float).eps))
 CVODE_MAX_STEPS = 50_000
 
 
+def forward_jacobian(rhs, t: float, y: np.ndarray, f0: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``d rhs(t, y) / dy`` by forward differences from ``f0 = rhs(t, y)``, column by column
+    (steps :data:`JACOBIAN_STEP` max(1, |y_j|), as represented), into ``out`` if given."""
+    out = np.empty((len(f0), len(y))) if out is None else out
+    for j, step in enumerate((JACOBIAN_STEP * np.maximum(1.0, np.abs(y))).tolist()):
+        shifted = y.copy()
+        shifted[j] += step
+        out[:, j] = (rhs(t, shifted) - f0) / (shifted[j] - y[j])
+    return out
+
+
 def _cvode(rhs, t0: float, t_end: float, z, grid, settings: SimulationSettings, event) -> _Segment:
     """One segment by SUNDIALS' CVODE (scikit-sundae): variable-order BDF, stepping, error
     control and event location in C; its Newton iteration gets the Jacobian as forward
@@ -377,13 +388,9 @@ def _cvode(rhs, t0: float, t_end: float, z, grid, settings: SimulationSettings, 
     def events(t, y, out):
         out[0] = event(t, y)
 
-    def jacobian(t, y, yp, JJ):  # forward differences, every column in this one call
-        steps = JACOBIAN_STEP * np.maximum(1.0, np.abs(y))
-        for j, step in enumerate(steps.tolist()):
-            shifted = y.copy()
-            shifted[j] += step
-            calls[0] += 1
-            JJ[:, j] = (rhs(t, shifted) - yp) / (shifted[j] - y[j])
+    def jacobian(t, y, yp, JJ):  # every column in this one call
+        calls[0] += len(y)
+        forward_jacobian(rhs, t, y, yp, JJ)
 
     events.terminal, events.direction = [True], [-1]
     solver = sksundae.cvode.CVODE(derivative, method="BDF", rtol=settings.rtol, atol=settings.atol,
