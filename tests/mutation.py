@@ -20,9 +20,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 #: The tests that need no pipeline run (each well under a minute).
-FAST_TESTS = ["tests/test_closed_loop.py", "tests/test_metrics.py", "tests/test_expressions.py", "tests/test_plant.py",
-              "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py", "tests/test_artifacts.py",
-              "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py", "tests/test_generated.py"]
+FAST_TESTS = ["tests/test_closed_loop.py", "tests/test_generated.py", "tests/test_metrics.py", "tests/test_expressions.py",
+              "tests/test_plant.py", "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py",
+              "tests/test_artifacts.py", "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py"]
 
 
 @dataclass(frozen=True)
