@@ -52,8 +52,9 @@ class LPVController:
 
     def matrices(self, p):
         """``(Ak, Bk, Ck, Dk)`` at a point p (or a stack of points, shape ``(..., n_p)``)."""
+        # floats, or the object array of a symbolic trace: systems.as_array (not imported: no sympy here)
         p = np.asarray(p)
-        p = p if p.dtype == object else p.astype(float, copy=False)  # object: a symbolic trace
+        p = p if p.dtype == object else p.astype(float, copy=False)
         if p.ndim == 1:  # one point (inside an integrator's right-hand side): no tensordot overhead
             out = (self.Ak0, self.Bk0, self.Ck0, self.Dk0)
             for value, slopes in zip(p.tolist(), self._slopes):  # base + p_1 slope_1 + p_2 slope_2 ...

@@ -439,8 +439,7 @@ class PathScheduling:
         x, x_star = (np.asarray(a, dtype=object).reshape(len(self.symbols)) for a in (x, x_star))
         quad = None
         out = []
-        for i, (method, expr) in enumerate(zip(self.methods, self.psi)):
-            form = self._symbolic_forms[i]
+        for i, (method, form) in enumerate(zip(self.methods, self._symbolic_forms)):
             if method == "polynomial":
                 integral, stars = form
                 out.append(integral.xreplace(dict(zip((*self.symbols, *stars), (*x, *x_star)))))
@@ -457,10 +456,11 @@ class PathScheduling:
                                         evaluate=False))
         return np.array(out, dtype=object)
 
-    def _symbolic_quadrature(self, x, x_star) -> list:
+    def _symbolic_quadrature(self, x, x_star, exprs=None) -> list:
+        """Gauss-Legendre quadrature of ``exprs`` (default every psi) along the path, symbolically."""
         path = [dict(zip(self.symbols, x_star + lam * (x - x_star))) for lam in self._node_list]
         return [sp.Add(*(weight * sp.sympify(expr).xreplace(point) for weight, point in zip(self._weight_list, path)))
-                for expr in self.psi]
+                for expr in (self.psi if exprs is None else exprs)]
 
     def _quadrature_call(self, i: int):
         """Variable i's quadrature as a sympy function of ``(x, x*)`` implemented by its own
@@ -472,7 +472,8 @@ class PathScheduling:
             # plain symbols and a name from the expression itself: the same code, and the same
             # order of its operations, in every process (a Dummy's or an id's would not be)
             stars = [sp.Symbol(f"{s.name}__star", real=True) for s in self.symbols]
-            expr = self._symbolic_quadrature(np.array(self.symbols, dtype=object), np.array(stars, dtype=object))[i]
+            expr, = self._symbolic_quadrature(np.array(self.symbols, dtype=object), np.array(stars, dtype=object),
+                                              [self.psi[i]])
             digest = hashlib.sha256(sp.srepr(expr).encode()).hexdigest()[:16]
             self._quadrature_calls[i] = called(f"rho_quadrature_{digest}", [*self.symbols, *stars], expr)
         return self._quadrature_calls[i]

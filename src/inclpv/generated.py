@@ -115,19 +115,16 @@ class GeneratedField:
     --------
     >>> import inclpv
     >>> spec = inclpv.load_system("config/systems/duffing.yaml")
-    >>> plant = inclpv.NonlinearPlant.from_spec(spec)
-    >>> model = inclpv.derive_embedding(plant, "incremental")
-    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
-    >>> L = inclpv.design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
-    >>> loop = inclpv.build_closed_loop(spec, "incremental", lpv, spec.scenarios["disturbed"], L)
-    >>> field = loop.generated
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> result = inclpv.synthesize(inclpv.build_generalized_plant(spec, model))
+    >>> loop = inclpv.build_closed_loop(spec, "standard", result.controller, spec.scenarios["disturbed"])
+    >>> field = loop.generated  # the standard controller's loop: plant, M and K(psi_s(x))
     >>> z, r, d = loop.initial_state([0.2]) + 0.01, np.array([0.2]), np.array([1.0])
     >>> bool(np.allclose(field(z, r, d)[0], loop.derivative(z, r, d)[0], rtol=1e-13, atol=1e-12))
     True
     """
 
     def __init__(self, outputs, symbols, size: int, performance: bool, started: float):
-        self._outputs, self._symbols = outputs, symbols
         self.function = lambdify_point(list(symbols), outputs)
         self.source = inspect.getsource(self.function)
         self.size, self.performance = size, performance

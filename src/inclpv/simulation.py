@@ -398,13 +398,12 @@ def _cvode(rhs, t0: float, t_end: float, z, grid, settings: SimulationSettings, 
     result = solver.solve(tspan, np.asarray(z, float))
     t, y = np.asarray(result.t), np.asarray(result.y).T
     found = result.status == 2 and result.t_events is not None and len(result.t_events)
-    keep = np.isin(t, samples) if not found else np.isin(t[:-1], samples)
     t_events = [np.asarray(result.t_events)[:1] if found else np.zeros(0)]
     y_events = [np.asarray(result.y_events)[:1] if found else np.zeros((0, len(z)))]
-    if found:
-        t, y = t[:-1][keep], y[:, :-1][:, keep]
-    else:
-        t, y = t[keep], y[:, keep]
+    if found:  # CVODE appends the event's time and state to the samples
+        t, y = t[:-1], y[:, :-1]
+    keep = np.isin(t, samples)  # not the midpoint added above
+    t, y = t[keep], y[:, keep]
     status = 1 if found else (0 if result.success else -1)
     return _Segment(t=t, y=y, status=status, message=str(result.message), nfev=calls[0], t_events=t_events,
                     y_events=y_events)
@@ -419,30 +418,28 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
     ``failure`` is then ``(time, message)``."""
     finite_times: list[float] = []
 
-    def point(t, state):
-        derivative = loop.point_derivative(state, *inputs.at(t, t0))[0]
+    def finite(t, derivative):
         if not np.isfinite(derivative).all():
             raise _NonFinite(t)
         finite_times.append(t)
         return derivative
 
-    def columns(t, states, t_segment):  # states: (size, k), one column per state (solve_ivp's vectorized form)
+    def point(t, state):
+        return finite(t, loop.point_derivative(state, *inputs.at(t, t0))[0])
+
+    def columns(t, states):  # states: (size, k), one column per state (solve_ivp's vectorized form)
         # k = 1: a step's evaluation; k > 1: the columns of a finite-difference Jacobian, one by
         # one by the generated code, else as one numpy batch
         if states.shape[1] == 1 or loop.generated is not None:
             return np.stack([point(t, state) for state in states.T], axis=1)
-        derivative = loop._evaluate(states.T, *inputs.at(t, t_segment))[0].T
-        if not np.all(np.isfinite(derivative)):
-            raise _NonFinite(t)
-        finite_times.append(t)
-        return derivative
+        return finite(t, loop._evaluate(states.T, *inputs.at(t, t0))[0].T)
 
     def run(t_end):
         with np.errstate(all="ignore"):
             if settings.method == "CVODE":
                 return _cvode(point, t0, t_end, z, grid, settings, event)
             return solve_ivp(columns, (t0, t_end), z, method=METHODS.get(settings.method, settings.method),
-                             t_eval=grid[grid <= t_end], args=(t0,), rtol=settings.rtol, atol=settings.atol,
+                             t_eval=grid[grid <= t_end], rtol=settings.rtol, atol=settings.atol,
                              events=event, vectorized=True)
 
     try:
