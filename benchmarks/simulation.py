@@ -16,12 +16,16 @@ import warnings
 from dataclasses import replace
 from pathlib import Path
 
-import sksundae  # noqa: F401 - imported before the clock, as the job server does before it forks
+from inclpv.reproducibility import pin_kernels
 
-from inclpv.artifacts import read_artifact
-from inclpv.config import KINDS, load_global_config, load_systems
-from inclpv.simulation import build_closed_loop, simulate
-from inclpv.stages import load_controller
+pin_kernels()  # the pipeline's kernels, set before numpy is loaded
+
+import sksundae  # noqa: F401,E402 - imported before the clock, as the job server does before it forks
+
+from inclpv.artifacts import read_artifact  # noqa: E402
+from inclpv.config import KINDS, load_global_config, load_systems  # noqa: E402
+from inclpv.simulation import build_closed_loop, simulate  # noqa: E402
+from inclpv.stages import load_controller  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -15,12 +15,16 @@ import time
 import warnings
 from pathlib import Path
 
-import cvxpy as cp
+from inclpv.reproducibility import pin_kernels
 
-from inclpv.analysis import certify_polytopic, frozen_gains, frozen_lti_lower_bound, parameter_grid
-from inclpv.config import KINDS, load_global_config
-from inclpv.stages import certify_options, load_generalized_plant
-from inclpv.synthesis import _Geometry, _reduced_problem, reduced_violation, synthesize
+pin_kernels()  # the pipeline's kernels, set before numpy is loaded
+
+import cvxpy as cp  # noqa: E402
+
+from inclpv.analysis import certify_polytopic, frozen_gains, frozen_lti_lower_bound, parameter_grid  # noqa: E402
+from inclpv.config import KINDS, load_global_config  # noqa: E402
+from inclpv.stages import certify_options, load_generalized_plant  # noqa: E402
+from inclpv.synthesis import _Geometry, _reduced_problem, reduced_violation, synthesize  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLVERS = {"CLARABEL": {}, "SCS": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 100000}}

@@ -48,6 +48,11 @@ synthesis:
   recovery:
     backoffs: [0.05, 0.08, 0.12, 0.2]
     coupling_ratios: [1.01, 1.1]
+    # a solve the solver ends in error is re-solved with each of these option sets added, in
+    # turn, until one returns a solution: Clarabel's KKT factorization can fail in its first
+    # iterations on these LMIs, decided by the last bits of the data (which the CPU's BLAS
+    # kernels set): more static regularization than its 1e-8, then shorter steps than its 0.99
+    solver_retries: [{static_regularization_constant: 1.0e-7}, {max_step_fraction: 0.95}, {max_step_fraction: 0.9}]
 
 analysis:
   # frozen-parameter grids over P (points per scheduling variable)

@@ -11,15 +11,20 @@ import time
 import warnings
 from pathlib import Path
 
-import pytest
+from inclpv.reproducibility import pin_kernels
 
-from inclpv.analysis import certify_polytopic
-from inclpv.config import KINDS, load_global_config, load_systems
-from inclpv.embedding import derive_embedding
-from inclpv.plant import build_generalized_plant
-from inclpv.stages import certify_options
-from inclpv.synthesis import synthesize
-from inclpv.systems import NonlinearPlant
+if pin_kernels() and "numpy" in sys.modules:  # a plugin loaded it with the CPU's kernels, not the pipeline's
+    raise RuntimeError("numpy was imported before tests/conftest.py pinned its kernels (inclpv.reproducibility)")
+
+import pytest  # noqa: E402
+
+from inclpv.analysis import certify_polytopic  # noqa: E402
+from inclpv.config import KINDS, load_global_config, load_systems  # noqa: E402
+from inclpv.embedding import derive_embedding  # noqa: E402
+from inclpv.plant import build_generalized_plant  # noqa: E402
+from inclpv.stages import certify_options  # noqa: E402
+from inclpv.synthesis import synthesize  # noqa: E402
+from inclpv.systems import NonlinearPlant  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEM_NAMES = ("duffing", "disk", "scorletti")

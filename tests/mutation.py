@@ -22,7 +22,8 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The tests that need no pipeline run (each well under a minute).
 FAST_TESTS = ["tests/test_closed_loop.py", "tests/test_generated.py", "tests/test_metrics.py", "tests/test_expressions.py",
               "tests/test_plant.py", "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py",
-              "tests/test_artifacts.py", "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py"]
+              "tests/test_artifacts.py", "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py",
+              "tests/test_reproducibility.py"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,14 @@ class Defect:
 
 
 DEFECTS = [
+    Defect("kernels_not_pinned_for_jobs", "workflow/rules/common.smk", "pin_kernels()  # every job inherits",
+           "pass  # every job inherits", "a run's jobs load the CPU's own BLAS and SIMD kernels (job server included)"),
+    Defect("stage_not_pinned", "src/inclpv/__main__.py", "pin_kernels()  # before numpy is loaded",
+           "pass  # before numpy is loaded", "python -m inclpv, started by hand, on the CPU's own kernels"),
+    Defect("solver_not_retried", "src/inclpv/solvers.py", "for count, extra in enumerate(retries, start=1):",
+           "for count, extra in enumerate((), start=1):", "a solve that Clarabel ends in error is not re-solved"),
+    Defect("retry_infeasibility_believed", "src/inclpv/solvers.py", "if problem.status in SOLVED:", "if True:",
+           "an infeasibility claimed by a retry after a numerical error counts as the answer"),
     Defect("generated_clip_limits_swapped", "src/inclpv/generated.py",
            'return f"min(max({self._print(value)}, {self._print(-limit)}), {self._print(limit)})"',
            'return f"max(min({self._print(value)}, {self._print(-limit)}), {self._print(limit)})"',

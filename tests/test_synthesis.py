@@ -165,6 +165,56 @@ def test_solver_failure_is_reported(generalized, settings, monkeypatch):
         synthesize(generalized["disk", "standard"], settings.synthesis)
 
 
+def _fails_without(*options, status=None):
+    """A Problem.solve that raises like Clarabel's NumericalError unless one of ``options`` is
+    given (then, with ``status``, it ends with that status instead of solving)."""
+    solve = cp.Problem.solve
+
+    def flaky(self, *args, **kwargs):
+        if not set(options) & set(kwargs):
+            raise cp.error.SolverError("Solver 'CLARABEL' failed (simulated NumericalError)")
+        if status is not None:
+            self._status = status
+            return None
+        return solve(self, *args, **kwargs)
+
+    return flaky
+
+
+def _trace_problem():
+    X = cp.Variable((2, 2), symmetric=True)
+    return cp.Problem(cp.Minimize(cp.trace(X)), [X >> np.eye(2)])
+
+
+def test_a_solve_that_ends_in_error_is_re_solved_with_the_retry_options(generalized, syntheses, settings,
+                                                                         monkeypatch):
+    from inclpv.solvers import solve_with_retry
+
+    monkeypatch.setattr(cp.Problem, "solve", _fails_without("max_step_fraction"))
+    problem = _trace_problem()
+    retries = [{"static_regularization_constant": 1e-7}, {"max_step_fraction": 0.98}]
+    assert solve_with_retry(problem, "CLARABEL", {}, retries) == 2  # the first retry fails too, the second solves
+    assert problem.value == pytest.approx(2.0, abs=1e-6)
+    with pytest.raises(cp.error.SolverError, match="simulated"):  # no retries: the solver's own error
+        solve_with_retry(problem, "CLARABEL", {}, [])
+    with pytest.raises(cp.error.SolverError, match=r"and again with each of \[\{'max_iter': 50\}\]"):
+        solve_with_retry(problem, "CLARABEL", {}, [{"max_iter": 50}])
+    # every solve of a whole synthesis needed a retry, and each record says so
+    monkeypatch.setattr(cp.Problem, "solve", _fails_without(*(k for r in settings.synthesis.recovery.solver_retries
+                                                              for k in r)))
+    result = synthesize(generalized["duffing", "standard"], settings.synthesis)
+    assert result.info["solves"] and all(record["retries"] >= 1 for record in result.info["solves"])
+    assert result.gamma_opt == pytest.approx(syntheses["duffing", "standard"].gamma_opt, rel=0.01)  # a checked point
+
+
+def test_a_retry_that_claims_infeasibility_after_a_numerical_error_does_not_count(monkeypatch):
+    from inclpv.solvers import solve_with_retry
+
+    monkeypatch.setattr(cp.Problem, "solve", _fails_without("static_regularization_constant", status=cp.INFEASIBLE))
+    with pytest.raises(cp.error.SolverError, match="simulated NumericalError"):
+        solve_with_retry(_trace_problem(), "CLARABEL", {}, [{"static_regularization_constant": 1e-7}])
+
+
 def test_reduced_lmis_hold_at_the_optimum(generalized, syntheses):
     plant, result = generalized["duffing", "standard"], syntheses["duffing", "standard"]
     # the delivered X, Y satisfy the reduced LMIs at the delivered gamma with margin

@@ -46,6 +46,7 @@ _EXPORTS = {
     "plant_iosystem": "iosystems", "controller_iosystem": "iosystems",
     "run_metrics": "metrics",
     "execute_notebook": "notebooks",
+    "pin_kernels": "reproducibility", "loaded_kernels": "reproducibility",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

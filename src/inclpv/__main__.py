@@ -12,7 +12,11 @@ import argparse
 import os
 import sys
 
-from .signals import CONTROLLER_KINDS
+from .reproducibility import pin_kernels
+
+pin_kernels()  # before numpy is loaded: the x86-64 baseline kernels (inclpv.reproducibility)
+
+from .signals import CONTROLLER_KINDS  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -27,6 +27,7 @@ from scipy.linalg import matrix_balance
 
 from .errors import InclpvError
 from .plant import GeneralizedPlant
+from .solvers import solve_with_retry
 
 __all__ = ["AnalysisError", "closed_loop", "closed_loop_matrices", "bounded_real_lmi", "certify_polytopic",
            "frozen_gains", "frozen_lti_lower_bound", "parameter_grid"]
@@ -129,7 +130,8 @@ def _starting_scalings(loops) -> list[tuple[str, object]]:
 
 
 def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLARABEL", solver_options=None,
-                      tolerance: float = 1e-6, margin: float = 1e-9, iterations: int = 6) -> dict:
+                      tolerance: float = 1e-6, margin: float = 1e-9, iterations: int = 6,
+                      retries=None) -> dict:
     """Minimise gamma such that one ``Q > 0`` satisfies the dual bounded-real LMI at every
     vertex of P; the closed loop is affine in p (constant B_u, C_y), so the vertex LMIs
     certify the whole box. Each re-solve is posed in closed-loop coordinates in which the
@@ -158,6 +160,9 @@ def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLA
         Strictness margin of ``Q > 0``.
     iterations : int
         The most re-solves in the rescaled coordinates.
+    retries : sequence of dict, optional
+        Option sets for the re-solves of a solve the solver ends in error
+        (:func:`~inclpv.solvers.solve_with_retry`); default ``synthesis.recovery.solver_retries``.
 
     Returns
     -------
@@ -176,13 +181,14 @@ def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLA
     >>> result.gamma_opt <= certificate["gamma_certified"] <= result.gamma
     True
     """
-    if solver_options is None:
-        from .config import SynthesisSettings
+    from .config import SynthesisSettings
 
-        solver_options = SynthesisSettings().solver_options
+    defaults = SynthesisSettings()
+    solver_options = defaults.solver_options if solver_options is None else solver_options
+    retries = defaults.recovery.solver_retries if retries is None else retries
     loops = [closed_loop_matrices(plant, controller, v) for v in plant.vertices]
     n = loops[0][0].shape[0]
-    best, history, starts, start = None, [], [], time.perf_counter()
+    best, history, starts, retried, start = None, [], [], 0, time.perf_counter()
     for name, scaling in _starting_scalings(loops):
         failures = []
         try:
@@ -201,7 +207,7 @@ def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLA
                 constraints.append((lmi + lmi.T) / 2 << -margin * np.eye(lmi.shape[0]))
             problem = cp.Problem(cp.Minimize(gamma), constraints)
             try:
-                problem.solve(solver=solver, **solver_options)
+                retried += solve_with_retry(problem, solver, solver_options, retries)
             except cp.error.SolverError as err:
                 failures.append(f"solver {solver} failed: {err}")
                 break
@@ -232,7 +238,8 @@ def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLA
         tried = "; ".join(f"from {s['start']}: {', '.join(s['failures']) or 'no point passed'}" for s in starts)
         raise AnalysisError(f"{plant.system} ({plant.kind}): the closed-loop analysis LMI gave no point that passes "
                             f"the eigenvalue check (gammas tried: {history}; {tried})")
-    return best | {"gamma_history": history, "starts": starts, "seconds": time.perf_counter() - start}
+    return best | {"gamma_history": history, "starts": starts, "retries": retried,
+                   "seconds": time.perf_counter() - start}
 
 
 def _sym(m):

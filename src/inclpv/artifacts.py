@@ -4,7 +4,8 @@ An artifact ``results/embedding/duffing/incremental.npz`` comes with
 ``results/embedding/duffing/incremental.meta.json`` holding the artifact schema version,
 the SHA-256 of the data file, the producing stage, the ``inclpv`` version, the git commit
 and dirty flag, the hash of the config subtree it was made from, the hashes of its input
-artifacts, the versions of the key packages, and stage-specific ``info``.
+artifacts, the versions of the key packages, the numerical kernels the process ran
+(:func:`inclpv.reproducibility.loaded_kernels`) and stage-specific ``info``.
 
 Both files are written to temporary names and renamed into place (data first, sidecar
 last), so an interrupted run never leaves a pair that verifies but is incomplete.
@@ -30,6 +31,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from .errors import InclpvError
+from .reproducibility import loaded_kernels
 
 __all__ = [
     "ARTIFACT_SCHEMA_VERSION",
@@ -104,6 +106,7 @@ def write_artifact(path: str | Path, data, *, stage: str, config: Any = None,
         "config_sha256": config_hash(config) if config is not None else None,
         "inputs": {str(p): file_sha256(p) for p in inputs},
         "packages": {name: _version(name) for name in KEY_PACKAGES},
+        "kernels": loaded_kernels(),
         "info": _jsonable(info or {}),
     }
     side = json.dumps(meta, indent=2, sort_keys=True).encode() + b"\n"

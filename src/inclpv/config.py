@@ -117,6 +117,9 @@ class RecoverySettings:
         Relative back-offs of gamma tried in turn (larger ones trade gamma for margin).
     coupling_ratios : sequence of float
         Bounds on the condition of [[X, I], [I, Y]] tried at each back-off.
+    solver_retries : sequence of dict
+        Solver option sets added, in turn, to re-solve a solve that the solver ended in error,
+        until one returns a solution (empty: none; :func:`~inclpv.solvers.solve_with_retry`).
 
     Examples
     --------
@@ -126,10 +129,13 @@ class RecoverySettings:
 
     backoffs: tuple[float, ...] = (0.05, 0.08, 0.12, 0.2)
     coupling_ratios: tuple[float, ...] = (1.01, 1.1)
+    solver_retries: tuple[dict, ...] = ({"static_regularization_constant": 1e-7}, {"max_step_fraction": 0.95},
+                                        {"max_step_fraction": 0.9})
 
     def __post_init__(self):
         object.__setattr__(self, "backoffs", tuple(float(b) for b in self.backoffs))
         object.__setattr__(self, "coupling_ratios", tuple(float(c) for c in self.coupling_ratios))
+        object.__setattr__(self, "solver_retries", tuple(dict(r) for r in self.solver_retries))
 
 
 @dataclass(frozen=True)

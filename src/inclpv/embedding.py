@@ -152,7 +152,7 @@ def derive_embedding(plant: NonlinearPlant, kind: str, settings: EmbeddingSettin
     >>> import inclpv
     >>> plant = inclpv.NonlinearPlant.from_spec(inclpv.load_system("config/systems/duffing.yaml"))
     >>> model = derive_embedding(plant, "incremental")  # d/dq of -k1 q - k2 q^3 is -0.5 - 15 p, p = q^2
-    >>> model.A0[1].tolist(), model.A[0, 1].tolist(), model.verification["symbolic"]
+    >>> model.A0[1].round(12).tolist(), model.A[0, 1].round(12).tolist(), model.verification["symbolic"]
     ([-0.5, -0.2], [-15.0, 0.0], True)
 
     Raises
@@ -326,13 +326,17 @@ def _is_zero(expr: sp.Expr, eps: float = 1e-10) -> bool:
     expr = expr.replace(sp.sinc, lambda a: sp.sin(a) / a)
     expr = sp.piecewise_exclusive(sp.piecewise_fold(sp.expand(expr)))
     branches = expr.args if isinstance(expr, sp.Piecewise) else [(expr, sp.true)]
+    def negligible(e):  # the fitted coefficients' round-off, wherever a cancellation leaves it
+        e = sp.expand(e)
+        return e.xreplace({f: 0 for f in e.atoms(sp.Float) if abs(f) < eps})
+
     for branch, condition in branches:
-        branch = sp.expand(branch)
-        branch = branch.xreplace({f: 0 for f in branch.atoms(sp.Float) if abs(f) < eps})
+        branch = negligible(branch)
         for fact in condition.args if isinstance(condition, sp.And) else [condition]:
             if fact is not sp.true:
                 branch = sp.refine(branch, fact)
-        if branch != 0 and sp.simplify(branch) != 0:
+        branch = negligible(branch)  # refining Abs(x) to x can make terms cancel up to round-off
+        if branch != 0 and negligible(sp.simplify(branch)) != 0:
             return False
     return True
 

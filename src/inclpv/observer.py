@@ -26,6 +26,7 @@ import numpy as np
 
 from .embedding import LPVModel
 from .errors import InclpvError
+from .solvers import solve_with_retry
 
 __all__ = ["ObserverError", "DisturbanceObserver", "design_observer", "certified_decay_rate"]
 
@@ -106,8 +107,8 @@ def certified_decay_rate(Ae, Ce, L, P) -> float:
 
 
 def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARABEL",
-                    solver_options: dict | None = None,
-                    margin: float = 1e-3) -> DisturbanceObserver:
+                    solver_options: dict | None = None, margin: float = 1e-3,
+                    retries=None) -> DisturbanceObserver:
     """Solve the LMI of Theorem 5 on the incremental embedding ``model`` over P.
 
     Among the gains with decay rate ``decay_rate`` the one of least ``||F||`` with
@@ -129,6 +130,9 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
         Its options.
     margin : float
         Strictness margin of the LMI.
+    retries : sequence of dict, optional
+        Option sets for the re-solves of a solve the solver ends in error
+        (:func:`~inclpv.solvers.solve_with_retry`); default ``synthesis.recovery.solver_retries``.
 
     Returns
     -------
@@ -168,12 +172,13 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
         lmi = A.T @ P + P @ A - Ce.T @ F.T - F @ Ce + 2 * alpha * P
         constraints.append((lmi + lmi.T) / 2 << 0)
     problem = cp.Problem(cp.Minimize(cp.norm(F, "fro")), constraints)
-    if solver_options is None:  # the synthesis' options, as the pipeline uses
-        from .config import SynthesisSettings
+    from .config import SynthesisSettings  # the synthesis' options by default, as the pipeline uses
 
-        solver_options = SynthesisSettings().solver_options
+    defaults = SynthesisSettings()
+    solver_options = defaults.solver_options if solver_options is None else solver_options
+    retries = defaults.recovery.solver_retries if retries is None else retries
     try:
-        problem.solve(solver=solver, **solver_options)
+        retries = solve_with_retry(problem, solver, solver_options, retries)
     except cp.error.SolverError as err:
         raise ObserverError(f"{what}: solver {solver} failed: {err}") from None
     if problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
@@ -190,4 +195,4 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
                                W3=np.array(W3), L=L, P=Pv,
                                decay_rate=decay_rate, certified_decay_rate=certified,
                                info={"status": problem.status, "iterations": problem.solver_stats.num_iters,
-                                     "cond_P": float(np.linalg.cond(Pv))})
+                                     "retries": retries, "cond_P": float(np.linalg.cond(Pv))})

@@ -218,7 +218,8 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
             "all_stable": frozen["all_stable"],
             "certified_within_5_percent": certificate["gamma_certified"] <= (1 + CERTIFIED_WITHIN) * gamma,
             "frozen_below_gamma": frozen["gamma_frozen_max"] <= gamma}
-    config = {"analysis": settings.raw["analysis"], "solver": settings.raw["synthesis"]["solver"]}
+    config = {"analysis": settings.raw["analysis"], "solver": settings.raw["synthesis"]["solver"],
+              "solver_retries": settings.raw["synthesis"]["recovery"]["solver_retries"]}
     return write_artifact(output, arrays, stage="certificate", config=config, inputs=[synthesis], info=info)
 
 
@@ -226,6 +227,7 @@ def certify_options(settings) -> dict:
     """The keyword options of :func:`~inclpv.analysis.certify_polytopic` from a GlobalConfig:
     the synthesis' solver, the analysis' tolerance."""
     return {"solver": settings.synthesis.solver, "solver_options": settings.synthesis.solver_options,
+            "retries": settings.synthesis.recovery.solver_retries,
             "tolerance": settings.analysis.certificate_tolerance}
 
 
@@ -241,12 +243,14 @@ def observer_stage(config_path: str | Path, system: str, output: str | Path) -> 
         warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
         model = derive_embedding(NonlinearPlant.from_spec(spec), "incremental", settings.embedding)
     observer = design_observer(model, W3, spec.observer_decay_rate, settings.synthesis.solver,
-                               settings.synthesis.solver_options)
+                               settings.synthesis.solver_options,
+                               retries=settings.synthesis.recovery.solver_retries)
     poles = observer.error_poles()
     info = {"system": system, "decay_rate": observer.decay_rate, "certified_decay_rate": observer.certified_decay_rate,
             "error_poles_real": poles.real.tolist(), "error_poles_imag": poles.imag.tolist(),
             "states": list(spec.states) + columns("d", spec.n_inputs)} | observer.info
-    config = {"system": spec.raw, "solver": settings.raw["synthesis"]["solver"]}
+    config = {"system": spec.raw, "solver": settings.raw["synthesis"]["solver"],
+              "solver_retries": settings.raw["synthesis"]["recovery"]["solver_retries"]}
     return write_artifact(output, observer.arrays(), stage="observer", config=config, info=info)
 
 

@@ -49,6 +49,7 @@ from .config import SynthesisSettings
 from .controller import LPVController
 from .errors import InclpvError
 from .plant import GeneralizedPlant
+from .solvers import solve_with_retry
 
 __all__ = ["SynthesisError", "InfeasibleError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at", "synthesis_lmis",
            "reduced_lmis", "reduced_violation",
@@ -189,9 +190,13 @@ def _sym(expr):
 
 
 def _solve(problem: cp.Problem, settings: SynthesisSettings, what: str) -> dict:
+    """Solve (a solve the solver ends in error is re-solved with
+    ``settings.recovery.solver_retries``: :func:`~inclpv.solvers.solve_with_retry`);
+    the record counts the retries."""
     start = time.perf_counter()
     try:
-        problem.solve(solver=settings.solver, **settings.solver_options)
+        retries = solve_with_retry(problem, settings.solver, settings.solver_options,
+                                   settings.recovery.solver_retries)
     except cp.error.SolverError as err:
         raise SynthesisError(f"{what}: solver {settings.solver} failed: {err}") from None
     seconds = time.perf_counter() - start
@@ -200,7 +205,8 @@ def _solve(problem: cp.Problem, settings: SynthesisSettings, what: str) -> dict:
         raise InfeasibleError(f"{what}: the LMIs are infeasible (solver status {status!r})")
     if status in (cp.UNBOUNDED, cp.UNBOUNDED_INACCURATE) or problem.value is None:
         raise SynthesisError(f"{what}: solver {settings.solver} returned no solution (status {status!r})")
-    return {"status": status, "seconds": round(seconds, 4), "iterations": problem.solver_stats.num_iters}
+    return {"status": status, "seconds": round(seconds, 4), "iterations": problem.solver_stats.num_iters,
+            "retries": retries}
 
 
 def _violation(lmis, plant, X, Y, gamma) -> float:
@@ -307,7 +313,8 @@ def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
         except SynthesisError as err:
             if best is None or isinstance(err, InfeasibleError):
                 raise
-            solves.append({"status": "solver_error", "seconds": 0.0, "iterations": 0})
+            solves.append({"status": "solver_error", "seconds": 0.0, "iterations": 0,
+                           "retries": len(settings.recovery.solver_retries)})
             break  # a failed refinement: keep the best checked point
         X, Y = (_sym(m) for m in geometry.unscale(Xs.value, Ys.value))
         value = float(gamma.value)

@@ -45,10 +45,11 @@ properties:
           bounded controller variables, then these back-offs, each with these coupling ratios
         type: object
         additionalProperties: false
-        required: [backoffs, coupling_ratios]
+        required: [backoffs, coupling_ratios, solver_retries]
         properties:
           backoffs: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 1}}
           coupling_ratios: {type: array, minItems: 1, items: {type: number, minimum: 1}}
+          solver_retries: {type: array, items: {type: object}}
   analysis:
     type: object
     additionalProperties: false

@@ -1,0 +1,63 @@
+"""The same numbers on every x86-64 CPU: every process of the pipeline runs the x86-64
+baseline kernels (inclpv.reproducibility), whoever starts it, and the artifacts say so."""
+
+import os
+import platform
+import subprocess
+import sys
+
+import pytest
+
+from inclpv.artifacts import read_artifact
+from inclpv.reproducibility import PINNED_ENVIRONMENT, loaded_kernels, pin_kernels
+
+from .conftest import copy_repository
+
+pytestmark = pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="the pinned kernels are x86-64's")
+
+#: OpenBLAS's Prescott kernel, as numpy's copy and scipy's copy name it.
+BASELINE = {"Prescott", "Katmai"}
+
+
+def _assert_baseline(kernels):
+    assert kernels["blas"] and set(kernels["blas"].values()) <= BASELINE, kernels
+    assert kernels["numpy_simd"] == [], kernels
+
+
+def test_the_test_processes_run_the_baseline_kernels():
+    import scipy.linalg  # noqa: F401 - loads scipy's own OpenBLAS
+
+    kernels = loaded_kernels()
+    assert {"numpy", "scipy"} <= set(kernels["blas"])  # and those other wheels bundle (slycot, scs, ...)
+    _assert_baseline(kernels)
+
+
+def test_a_users_own_choice_is_kept():
+    env = {"OPENBLAS_CORETYPE": "Haswell"}
+    assert pin_kernels(env) == ["NPY_DISABLE_CPU_FEATURES"]
+    assert env == {"OPENBLAS_CORETYPE": "Haswell", "NPY_DISABLE_CPU_FEATURES": PINNED_ENVIRONMENT["NPY_DISABLE_CPU_FEATURES"]}
+
+
+@pytest.fixture(scope="module")
+def unpinned(tmp_path_factory):
+    """A copy of the repository and an environment without the pinning variables."""
+    work = copy_repository(tmp_path_factory.mktemp("reproducibility") / "repo")
+    env = {k: v for k, v in os.environ.items() if k not in PINNED_ENVIRONMENT} | {"PYTHONPATH": str(work / "src")}
+    return work, env
+
+
+def test_a_stage_started_without_the_variables_pins_itself(unpinned):
+    work, env = unpinned
+    output = work / "alone" / "standard.npz"
+    run = subprocess.run([sys.executable, "-m", "inclpv", "embedding", "--system", "duffing", "--kind", "standard",
+                          "--output", str(output)], cwd=work, env=env, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    _assert_baseline(read_artifact(output, stage="embedding").meta["kernels"])
+
+
+def test_a_run_started_without_the_variables_pins_its_jobs(unpinned):
+    work, env = unpinned  # the jobs start in the job server, which the Snakefile starts
+    run = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "1", "results/embedding/duffing/standard.npz"],
+                         cwd=work, env=env, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stdout + run.stderr
+    _assert_baseline(read_artifact(work / "results" / "embedding" / "duffing" / "standard.npz").meta["kernels"])
