@@ -36,10 +36,8 @@ class Defect:
 
 
 DEFECTS = [
-    Defect("kernels_not_pinned_for_jobs", "workflow/rules/common.smk", "pin_kernels()  # every job inherits",
-           "pass  # every job inherits", "a run's jobs load the CPU's own BLAS and SIMD kernels (job server included)"),
     Defect("stage_not_pinned", "src/inclpv/__main__.py", "pin_kernels()  # before numpy is loaded",
-           "pass  # before numpy is loaded", "python -m inclpv, started by hand, on the CPU's own kernels"),
+           "pass  # before numpy is loaded", "python -m inclpv and the job server on the CPU's own kernels"),
     Defect("solver_not_retried", "src/inclpv/solvers.py", "for count, extra in enumerate(retries, start=1):",
            "for count, extra in enumerate((), start=1):", "a solve that Clarabel ends in error is not re-solved"),
     Defect("retry_infeasibility_believed", "src/inclpv/solvers.py", "if problem.status in SOLVED:", "if True:",

@@ -56,8 +56,11 @@ def test_a_stage_started_without_the_variables_pins_itself(unpinned):
 
 
 def test_a_run_started_without_the_variables_pins_its_jobs(unpinned):
-    work, env = unpinned  # the jobs start in the job server, which the Snakefile starts
-    run = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "1", "results/embedding/duffing/standard.npz"],
+    work, env = unpinned
+    # Table I's job is served: it runs in a child of the job server, whose numpy the server
+    # loaded with the environment of the Snakemake process (the job's own pin comes too late)
+    target = work / "results" / "tables" / "table1_disk_parameters.csv"
+    run = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "1", str(target.relative_to(work))],
                          cwd=work, env=env, capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stdout + run.stderr
-    _assert_baseline(read_artifact(work / "results" / "embedding" / "duffing" / "standard.npz").meta["kernels"])
+    _assert_baseline(read_artifact(target).meta["kernels"])

@@ -159,7 +159,7 @@ def serve(listener: socket.socket, parent: int, directory: str) -> None:
 
     for signum in (signal.SIGTERM, signal.SIGINT):
         signal.signal(signum, stop_serving)
-    import inclpv.__main__  # noqa: F401
+    import inclpv.__main__  # noqa: F401 - first: it pins the numerical kernels before numpy is loaded
 
     loaded = set()
     listener.settimeout(PARENT_POLL)

@@ -15,8 +15,9 @@ simulations with it.
 
 The pipeline therefore runs on the kernels every x86-64 CPU has: OpenBLAS's Prescott kernel
 (SSE3) and numpy's baseline loops (x86-64-v2), set through :data:`PINNED_ENVIRONMENT` before
-numpy is first imported (:func:`pin_kernels`, called by ``python -m inclpv``, the Snakefile,
-the test suite, the benchmarks and ``make lab``; child processes inherit it). Every artifact
+numpy is first imported (:func:`pin_kernels`, called by ``python -m inclpv``, which every job
+and the job server import first, by the test suite, the benchmarks and ``make lab``; child
+processes inherit it). Every artifact
 records the kernels its process actually ran (:func:`loaded_kernels`). On another
 architecture (aarch64) the two variables name nothing and change nothing.
 """

@@ -4,10 +4,6 @@
 import sys
 from pathlib import Path
 
-from inclpv.reproducibility import pin_kernels
-
-pin_kernels()  # every job inherits the x86-64 baseline kernels: the same numbers on every CPU
-
 from inclpv.code_dependencies import cached_stage_sources
 from inclpv.signals import CONTROLLER_KINDS, VELOCITY, designed_kind
 from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict, load_systems
