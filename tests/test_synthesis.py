@@ -215,6 +215,45 @@ def test_a_retry_that_claims_infeasibility_after_a_numerical_error_does_not_coun
         solve_with_retry(_trace_problem(), "CLARABEL", {}, [{"static_regularization_constant": 1e-7}])
 
 
+def test_a_solution_the_callers_check_refuses_is_re_solved_too():
+    from inclpv.solvers import solve_with_retry
+
+    seen = []
+
+    def accept_second(problem):  # refuses the first solution (an inaccurate point, say)
+        seen.append(problem.value)
+        return len(seen) > 1
+
+    retries = [{"max_step_fraction": 0.95}, {"max_step_fraction": 0.9}]
+    assert solve_with_retry(_trace_problem(), "CLARABEL", {}, retries, accept=accept_second) == 1
+    seen.clear()
+    # every solution refused: the first refused one is left in place for the caller's own check
+    problem = _trace_problem()
+    assert solve_with_retry(problem, "CLARABEL", {}, retries, accept=lambda problem: False) == 0
+    assert problem.status == cp.OPTIMAL and problem.value == pytest.approx(2.0, abs=1e-6)
+
+
+def test_an_observer_point_that_misses_the_decay_rate_is_re_solved(models, specs, monkeypatch):
+    solve, calls = cp.Problem.solve, []
+
+    def first_point_spoiled(self, *args, **kwargs):  # the first solution's gain F zeroed: no decay
+        result = solve(self, *args, **kwargs)
+        calls.append(kwargs)
+        if len(calls) == 1:
+            for variable in self.variables():
+                if variable.shape[1:] != variable.shape[:1]:  # F (P is square)
+                    variable.value = np.zeros(variable.shape)
+        return result
+
+    monkeypatch.setattr(cp.Problem, "solve", first_point_spoiled)
+    spec = specs["duffing"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        observer = design_observer(models["duffing", "incremental"], spec.static_W3(), spec.observer_decay_rate)
+    assert observer.info["retries"] == 1 and len(calls) == 2
+    assert observer.certified_decay_rate >= spec.observer_decay_rate
+
+
 def test_reduced_lmis_hold_at_the_optimum(generalized, syntheses):
     plant, result = generalized["duffing", "standard"], syntheses["duffing", "standard"]
     # the delivered X, Y satisfy the reduced LMIs at the delivered gamma with margin

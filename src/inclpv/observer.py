@@ -177,8 +177,15 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
     defaults = SynthesisSettings()
     solver_options = defaults.solver_options if solver_options is None else solver_options
     retries = defaults.recovery.solver_retries if retries is None else retries
+    def certifies(problem):  # an inaccurate point may miss the rate: the retries may not
+        Pv = (P.value + P.value.T) / 2
+        try:
+            return certified_decay_rate(Ae, Ce, np.linalg.solve(Pv, F.value), Pv) >= decay_rate
+        except np.linalg.LinAlgError:  # P not positive definite
+            return False
+
     try:
-        retries = solve_with_retry(problem, solver, solver_options, retries)
+        retries = solve_with_retry(problem, solver, solver_options, retries, accept=certifies)
     except cp.error.SolverError as err:
         raise ObserverError(f"{what}: solver {solver} failed: {err}") from None
     if problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
@@ -187,7 +194,10 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
         raise ObserverError(f"{what}: solver {solver} returned status {problem.status!r}")
     Pv = (P.value + P.value.T) / 2
     L = np.linalg.solve(Pv, F.value)
-    certified = certified_decay_rate(Ae, Ce, L, Pv)
+    try:
+        certified = certified_decay_rate(Ae, Ce, L, Pv)
+    except np.linalg.LinAlgError:
+        raise ObserverError(f"{what}: the solver's P is not positive definite") from None
     if certified < decay_rate:
         raise ObserverError(f"{what}: the solver's point certifies decay rate {certified:.6g}, "
                             f"below the requested {decay_rate:g}")

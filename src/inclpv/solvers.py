@@ -15,12 +15,13 @@ import cvxpy as cp
 __all__ = ["solve_with_retry"]
 
 
-def solve_with_retry(problem: cp.Problem, solver: str, options: dict, retries=()) -> int:
-    """Solve ``problem``; if the solver raises, re-solve with each option set of ``retries``
-    added in turn until one returns a solution.
+def solve_with_retry(problem: cp.Problem, solver: str, options: dict, retries=(), accept=None) -> int:
+    """Solve ``problem``; if the solver raises, or returns a solution that ``accept`` refuses,
+    re-solve with each option set of ``retries`` added in turn until one is accepted.
 
     A retry that ends in error or with a status other than a solution (e.g. an infeasibility
-    claim after a numerical failure) does not count: the next one is tried.
+    claim after a numerical failure) does not count: the next one is tried. The first solve's
+    own answer (infeasible, unbounded) is returned as it is, for the caller to judge.
 
     Parameters
     ----------
@@ -32,6 +33,10 @@ def solve_with_retry(problem: cp.Problem, solver: str, options: dict, retries=()
         The solver's keyword options.
     retries : sequence of dict
         Option sets added for the retries (empty: no retry).
+    accept : callable, optional
+        ``accept(problem) -> bool``: the caller's check of a solution (default: any solution).
+        Where every solution was refused, the first refused one is left in the problem (solved
+        again) for the caller's own check and message.
 
     Returns
     -------
@@ -51,21 +56,27 @@ def solve_with_retry(problem: cp.Problem, solver: str, options: dict, retries=()
     >>> solve_with_retry(problem, "CLARABEL", {}, [{"max_step_fraction": 0.98}]), round(problem.value, 6)
     (0, 2.0)
     """
-    try:
-        problem.solve(solver=solver, **options)
-        return 0
-    except cp.error.SolverError as err:
-        first = err
-    for count, extra in enumerate(retries, start=1):
+    attempts = [{}, *retries]
+    first_error, refused = None, None
+    for count, extra in enumerate(attempts):
         try:
             problem.solve(solver=solver, **(options | extra))
-        except cp.error.SolverError:
+        except cp.error.SolverError as err:
+            first_error = first_error or err
             continue
-        if problem.status in SOLVED:
+        if problem.status not in SOLVED:
+            if count == 0:
+                return 0
+            continue
+        if accept is None or accept(problem):
             return count
+        refused = count if refused is None else refused
+    if refused is not None:  # the caller's check decides, on the first refused solution again
+        problem.solve(solver=solver, **(options | attempts[refused]))
+        return refused
     if not retries:
-        raise first
-    raise cp.error.SolverError(f"{first} (and again with each of {list(retries)})") from None
+        raise first_error
+    raise cp.error.SolverError(f"{first_error} (and again with each of {list(retries)})") from None
 
 
 #: The statuses that carry a solution.
