@@ -27,7 +27,7 @@ from scipy.linalg import matrix_balance
 
 from .errors import InclpvError
 from .plant import GeneralizedPlant
-from .solvers import solve_with_retry
+from .solvers import solve_with_retry, with_defaults
 
 __all__ = ["AnalysisError", "closed_loop", "closed_loop_matrices", "bounded_real_lmi", "certify_polytopic",
            "frozen_gains", "frozen_lti_lower_bound", "parameter_grid"]
@@ -181,11 +181,7 @@ def certify_polytopic(plant: GeneralizedPlant, controller, *, solver: str = "CLA
     >>> result.gamma_opt <= certificate["gamma_certified"] <= result.gamma
     True
     """
-    from .config import SynthesisSettings
-
-    defaults = SynthesisSettings()
-    solver_options = defaults.solver_options if solver_options is None else solver_options
-    retries = defaults.recovery.solver_retries if retries is None else retries
+    solver_options, retries = with_defaults(solver_options, retries)
     loops = [closed_loop_matrices(plant, controller, v) for v in plant.vertices]
     n = loops[0][0].shape[0]
     best, history, starts, retried, start = None, [], [], 0, time.perf_counter()

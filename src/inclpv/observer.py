@@ -26,7 +26,7 @@ import numpy as np
 
 from .embedding import LPVModel
 from .errors import InclpvError
-from .solvers import solve_with_retry
+from .solvers import solve_with_retry, with_defaults
 
 __all__ = ["ObserverError", "DisturbanceObserver", "design_observer", "certified_decay_rate"]
 
@@ -172,11 +172,8 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
         lmi = A.T @ P + P @ A - Ce.T @ F.T - F @ Ce + 2 * alpha * P
         constraints.append((lmi + lmi.T) / 2 << 0)
     problem = cp.Problem(cp.Minimize(cp.norm(F, "fro")), constraints)
-    from .config import SynthesisSettings  # the synthesis' options by default, as the pipeline uses
+    solver_options, retries = with_defaults(solver_options, retries)
 
-    defaults = SynthesisSettings()
-    solver_options = defaults.solver_options if solver_options is None else solver_options
-    retries = defaults.recovery.solver_retries if retries is None else retries
     def certifies(problem):  # an inaccurate point may miss the rate: the retries may not
         Pv = (P.value + P.value.T) / 2
         try:
@@ -185,7 +182,7 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
             return False
 
     try:
-        retries = solve_with_retry(problem, solver, solver_options, retries, accept=certifies)
+        retried = solve_with_retry(problem, solver, solver_options, retries, accept=certifies)
     except cp.error.SolverError as err:
         raise ObserverError(f"{what}: solver {solver} failed: {err}") from None
     if problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
@@ -205,4 +202,4 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
                                W3=np.array(W3), L=L, P=Pv,
                                decay_rate=decay_rate, certified_decay_rate=certified,
                                info={"status": problem.status, "iterations": problem.solver_stats.num_iters,
-                                     "retries": retries, "cond_P": float(np.linalg.cond(Pv))})
+                                     "retries": retried, "cond_P": float(np.linalg.cond(Pv))})

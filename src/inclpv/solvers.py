@@ -12,7 +12,36 @@ from __future__ import annotations
 
 import cvxpy as cp
 
-__all__ = ["solve_with_retry"]
+__all__ = ["solve_with_retry", "with_defaults"]
+
+
+def with_defaults(solver_options=None, retries=None) -> tuple[dict, tuple]:
+    """``(solver_options, retries)``, each the synthesis' default (``synthesis.solver_options``,
+    ``synthesis.recovery.solver_retries`` of :class:`~inclpv.config.SynthesisSettings`) where
+    not given, as the pipeline uses them.
+
+    Parameters
+    ----------
+    solver_options : dict, optional
+        The solver's keyword options.
+    retries : sequence of dict, optional
+        Option sets for the retries.
+
+    Returns
+    -------
+    tuple
+        The options and the retries.
+
+    Examples
+    --------
+    >>> with_defaults({"max_iter": 50})[0], len(with_defaults()[1]) > 0
+    ({'max_iter': 50}, True)
+    """
+    from .config import SynthesisSettings
+
+    defaults = SynthesisSettings()
+    return (defaults.solver_options if solver_options is None else solver_options,
+            defaults.recovery.solver_retries if retries is None else retries)
 
 
 def solve_with_retry(problem: cp.Problem, solver: str, options: dict, retries=(), accept=None) -> int:
