@@ -326,6 +326,7 @@ def _is_zero(expr: sp.Expr, eps: float = 1e-10) -> bool:
     expr = expr.replace(sp.sinc, lambda a: sp.sin(a) / a)
     expr = sp.piecewise_exclusive(sp.piecewise_fold(sp.expand(expr)))
     branches = expr.args if isinstance(expr, sp.Piecewise) else [(expr, sp.true)]
+
     def negligible(e):  # the fitted coefficients' round-off, wherever a cancellation leaves it
         e = sp.expand(e)
         return e.xreplace({f: 0 for f in e.atoms(sp.Float) if abs(f) < eps})

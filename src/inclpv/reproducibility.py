@@ -17,9 +17,9 @@ The pipeline therefore runs on the kernels every x86-64 CPU has: OpenBLAS's Pres
 (SSE3) and numpy's baseline loops (x86-64-v2), set through :data:`PINNED_ENVIRONMENT` before
 numpy is first imported (:func:`pin_kernels`, called by ``python -m inclpv``, which every job
 and the job server import first, by the test suite, the benchmarks and ``make lab``; child
-processes inherit it). Every artifact
-records the kernels its process actually ran (:func:`loaded_kernels`). On another
-architecture (aarch64) the two variables name nothing and change nothing.
+processes inherit it). Every artifact records the kernels its process actually ran
+(:func:`loaded_kernels`). On another architecture (aarch64) the two variables name nothing
+and change nothing.
 """
 
 from __future__ import annotations
@@ -78,8 +78,9 @@ def loaded_kernels() -> dict:
     dict
         ``blas``: the kernel of each loaded BLAS library by the package that bundles it
         (threadpoolctl's ``architecture``; OpenBLAS names its x86-64 Prescott kernel
-        ``"Katmai"`` or ``"Prescott"``); scipy's appears once scipy.linalg is loaded. ``numpy_simd``: numpy's dispatched SIMD
-        targets in use beyond its baseline (none when pinned, none before numpy is loaded).
+        ``"Katmai"`` or ``"Prescott"``); scipy's appears once scipy.linalg is loaded.
+        ``numpy_simd``: numpy's dispatched SIMD targets in use beyond its baseline (none when
+        pinned, none before numpy is loaded).
 
     Examples
     --------

@@ -1,11 +1,12 @@
-"""Solving the LMI problems: one more try when the solver ends in error.
+"""Solving the LMI problems: re-solves when the solver ends in error.
 
 Clarabel's KKT factorization can fail in its first iterations on the synthesis, analysis and
 observer LMIs (status NumericalError, which cvxpy raises as ``SolverError``). Whether it does
 is decided by the last bits of the data: on one machine the same LMIs failed or not with the
-BLAS kernel (:mod:`inclpv.reproducibility`) and with the number of equilibration passes.
-A second solve with more static regularization (``synthesis.recovery.solver_retries``)
-went through in every case seen.
+BLAS kernel (:mod:`inclpv.reproducibility`) and with harmless option changes (5 of 8 went
+through on the disk's observer LMI). :func:`solve_with_retry` re-solves with each option set
+of ``synthesis.recovery.solver_retries`` in turn (more static regularization, then shorter
+steps); with them every kernel measured gave every controller and observer.
 """
 
 from __future__ import annotations

@@ -218,9 +218,14 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
             "all_stable": frozen["all_stable"],
             "certified_within_5_percent": certificate["gamma_certified"] <= (1 + CERTIFIED_WITHIN) * gamma,
             "frozen_below_gamma": frozen["gamma_frozen_max"] <= gamma}
-    config = {"analysis": settings.raw["analysis"], "solver": settings.raw["synthesis"]["solver"],
-              "solver_retries": settings.raw["synthesis"]["recovery"]["solver_retries"]}
+    config = {"analysis": settings.raw["analysis"]} | _solver_config(settings)
     return write_artifact(output, arrays, stage="certificate", config=config, inputs=[synthesis], info=info)
+
+
+def _solver_config(settings) -> dict:
+    """The config subtree of a stage's LMIs beyond its own: the synthesis' solver and retries."""
+    synthesis = settings.raw["synthesis"]
+    return {"solver": synthesis["solver"], "solver_retries": synthesis["recovery"]["solver_retries"]}
 
 
 def certify_options(settings) -> dict:
@@ -249,8 +254,7 @@ def observer_stage(config_path: str | Path, system: str, output: str | Path) -> 
     info = {"system": system, "decay_rate": observer.decay_rate, "certified_decay_rate": observer.certified_decay_rate,
             "error_poles_real": poles.real.tolist(), "error_poles_imag": poles.imag.tolist(),
             "states": list(spec.states) + columns("d", spec.n_inputs)} | observer.info
-    config = {"system": spec.raw, "solver": settings.raw["synthesis"]["solver"],
-              "solver_retries": settings.raw["synthesis"]["recovery"]["solver_retries"]}
+    config = {"system": spec.raw} | _solver_config(settings)
     return write_artifact(output, observer.arrays(), stage="observer", config=config, info=info)
 
 
