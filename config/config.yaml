@@ -109,17 +109,20 @@ incremental_gain:
   systems: [duffing, disk, scorletti]
   pairs: 20
   seed: 20212
-  # Nelder-Mead evaluations of each of the two worst-case searches (from the best random
-  # pair, and from the worst linearized rest point)
-  search_evaluations: 20
+  # Nelder-Mead evaluations of each of the worst-case searches (from the best random pair,
+  # from the worst linearized rest point, and for the incremental loop relative to chi*);
+  # 20 until the pairs moved to CVODE: the 40 take less time than the 20 did with LSODA
+  search_evaluations: 40
   # the local search's first change of w: this fraction of the half ranges of r and d_i
   search_amplitude: 0.05
   # rest points (r, d_i) at which the closed loop is linearized: points along r and d_i
   operating_grid: [9, 3]
-  # integrator of the pairs (both runs in one ODE): LSODA; scipy's BDF takes 50x more
-  # steps on these loops near rest
-  method: LSODA
-  rtol: 1.0e-7
+  # integrator of the pairs (both runs in one ODE, with its Jacobian): CVODE (SUNDIALS'
+  # BDF; 1.7-3.4x faster than LSODA at rtol 1e-7 on these loops, ratios within 2.5e-8
+  # (median) and 3.2e-6 (largest) of a rtol 1e-11 reference, LSODA's 7.1e-8 and 1.8e-6),
+  # or scipy's LSODA, BDF (50x more steps near rest than LSODA) or Radau
+  method: CVODE
+  rtol: 1.0e-8
   atol: 1.0e-10
 
 sweep:

@@ -110,21 +110,85 @@ def test_the_pair_jacobian_is_the_derivative_of_the_pair_ode(loops, system, kind
     assert not J[:n, n:].any() and not J[n:2 * n, :n].any() and not J[:, -2:].any()
 
 
-def test_a_pair_measured_with_the_jacobian_agrees_with_an_explicit_integrator(loops):
-    """LSODA with the batched Jacobian and RK45 (explicit: no Jacobian) give the same ratio.
-    Over 0.1 s: the loop is stiff, and RK45's steps are stability-limited (3 s take it 105 s)."""
+@pytest.mark.parametrize("method", ["CVODE", "LSODA"])
+def test_a_pair_measured_with_the_jacobian_agrees_with_an_explicit_integrator(loops, method):
+    """CVODE and LSODA with the batched Jacobian and RK45 (explicit: no Jacobian) give the
+    same ratio. Over 0.1 s: the loop is stiff, and RK45's steps are stability-limited (3 s
+    take it 105 s)."""
     loop, *_ = loops["duffing", "incremental"]
-    implicit = measure_pair(loop, loop.rest_state(0.0), *PAIR, 0.1, rtol=1e-9, atol=1e-12, method="LSODA")
+    implicit = measure_pair(loop, loop.rest_state(0.0), *PAIR, 0.1, rtol=1e-9, atol=1e-12, method=method)
     explicit = measure_pair(loop, loop.rest_state(0.0), *PAIR, 0.1, rtol=1e-9, atol=1e-12, method="RK45")
     assert implicit.valid and explicit.valid and implicit.norm_z > 0.1
     assert implicit.ratio == pytest.approx(explicit.ratio, rel=1e-7)
 
 
-def test_a_pair_that_leaves_the_region_is_not_counted(loops):
+def test_cvode_steps_with_the_pairs_jacobian(loops, monkeypatch):
+    """CVODE's Newton iteration gets :func:`pair_ode`'s Jacobian: with it replaced by a
+    wrong one (the coupling row and the runs' blocks halved), CVODE needs more steps and
+    Jacobians, and the ratio stays the same (the Jacobian is only the iteration's)."""
+    import inclpv.incremental_gain as gain
+
+    loop, *_ = loops["duffing", "incremental"]
+    counted = []
+    cvode = gain.cvode
+
+    def counting(rhs, jacobian, *args, **kwargs):
+        result, n_rhs, n_jacobian = cvode(rhs, jacobian, *args, **kwargs)
+        counted.append((n_rhs, n_jacobian))
+        return result, n_rhs, n_jacobian
+
+    monkeypatch.setattr(gain, "cvode", counting)
+    right = measure_pair(loop, loop.rest_state(0.0), *PAIR, 1.0)
+    right_counts = np.sum(counted, axis=0)
+    counted.clear()
+    ode = gain.pair_ode
+    monkeypatch.setattr(gain, "pair_ode", lambda *a: (ode(*a)[0], lambda t, y, ts: 0.5 * ode(*a)[1](t, y, ts)))
+    wrong = measure_pair(loop, loop.rest_state(0.0), *PAIR, 1.0)
+    assert right_counts[1] > 0 and np.sum(counted, axis=0)[0] > 1.2 * right_counts[0]
+    assert wrong.ratio == pytest.approx(right.ratio, rel=1e-5)
+
+
+@pytest.mark.parametrize("method", ["CVODE", "LSODA"])
+def test_a_pair_that_does_not_end_inside_the_region_is_an_error(loops, monkeypatch, method):
+    """The evaluation budget of a segment: a pair still inside the region when it is spent
+    is an error that names the integrator and the segment, not a result."""
+    import inclpv.incremental_gain as gain
+
+    loop, *_ = loops["duffing", "incremental"]
+    monkeypatch.setattr(gain, "MAX_EVALUATIONS", 2 * gain.CHECK_EVERY)
+    with pytest.raises(gain.GainError, match=f"{method}.*failed on a pair in \\[0, 1\\] s inside the region"):
+        measure_pair(loop, loop.rest_state(0.0), *PAIR, 1.0, method=method)
+
+
+@pytest.mark.parametrize("method", ["CVODE", "LSODA"])
+def test_a_pair_that_leaves_the_region_is_not_counted(loops, method):
     loop, *_ = loops["duffing", "standard"]
     far = Excitation(Signal(steps=((0.0, 3.0),)))  # |q| -> 3 m, outside |q| <= sqrt(2)
-    result = measure_pair(loop, loop.rest_state(0.0), Excitation(), far, 5.0)
+    result = measure_pair(loop, loop.rest_state(0.0), Excitation(), far, 5.0, method=method)
     assert not result.valid and result.reason == "left the region" and result.excess > 0
+
+
+@pytest.mark.parametrize("method", ["CVODE", "LSODA"])
+def test_a_pair_that_diverges_is_stopped_and_recorded(loops, monkeypatch, method):
+    """A reference step of 30 m (the region is |q| <= sqrt(2)): the cubic spring runs away
+    with ever smaller steps (unchecked, neither integrator came back within minutes). The
+    segment is stopped within a few checks of the run leaving the region by a whole span,
+    and the pair is recorded as having left the region."""
+    import inclpv.incremental_gain as gain
+
+    loop, *_ = loops["duffing", "standard"]
+    calls = []
+    ode = gain.pair_ode
+
+    def counted(*args):
+        rhs, jac = ode(*args)
+        return (lambda t, y, ts: calls.append(t) or rhs(t, y, ts)), jac
+
+    monkeypatch.setattr(gain, "pair_ode", counted)
+    far = Excitation(Signal(steps=((0.0, 30.0),)))
+    result = measure_pair(loop, loop.rest_state(0.0), Excitation(), far, 5.0, method=method)
+    assert not result.valid and result.reason == "left the region" and result.excess > 1.0
+    assert len(calls) < 50 * gain.CHECK_EVERY and max(calls) < 5.0
 
 
 def test_failure_onsets_from_a_table():

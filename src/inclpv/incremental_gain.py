@@ -32,7 +32,7 @@ from scipy.integrate import solve_ivp
 from .errors import InclpvError
 from .realization import IncrementalController, LTIFilter, StandardController
 from .signals import VELOCITY, designed_kind
-from .simulation import JACOBIAN_STEP, ClosedLoop  # the closed loop's forward-difference step
+from .simulation import JACOBIAN_STEP, ClosedLoop, cvode  # JACOBIAN_STEP: the closed loop's forward-difference step
 
 __all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "pair_ode", "measure_pair",
            "random_pairs", "worst_case_search", "measure_incremental_gain", "build_generalized_loop", "FAMILIES"]
@@ -44,8 +44,13 @@ FAMILIES = ("step", "ramp", "noise", "offset", "steady_state")
 #: Largest relative size of the left null vectors' A and B residuals when the passive modes
 #: of a linearization are dropped (finite differences leave about 1e-9).
 PASSIVE_MODE_TOLERANCE = 1e-6
-#: The integrators of measure_pair that take a Jacobian (the explicit ones take none).
+#: The solve_ivp integrators of measure_pair that take a Jacobian (the explicit ones take
+#: none; CVODE, the default, takes it too).
 IMPLICIT_METHODS = ("LSODA", "BDF", "Radau")
+#: A pair's segment checks its state every this many evaluations of the vector field, and
+#: ends after MAX_EVALUATIONS (the paper's pairs take up to about 2e4 per 3 s)
+CHECK_EVERY = 64
+MAX_EVALUATIONS = 500_000
 
 
 class GainError(InclpvError, RuntimeError):
@@ -370,12 +375,68 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
     return rhs, jac
 
 
+class _Stopped(Exception):
+    """Raised from a pair's vector field to end its segment early (at ``state``)."""
+
+    def __init__(self, state):
+        super().__init__("stopped")
+        self.state = state
+
+
+def _segment(rhs, jac, t0: float, t1: float, state, rtol: float, atol: float, method: str, far_outside):
+    """``(states, success)``: the pair's states at the integrator's own steps over
+    ``[t0, t1]`` (columns, from ``state``; up to the failure if not ``success``), by CVODE
+    (:func:`~inclpv.simulation.cvode`) or a ``solve_ivp`` method, the implicit ones with
+    the Jacobian; ``rhs`` and ``jac`` take the segment's midpoint. Every
+    :data:`CHECK_EVERY` evaluations the state is checked: where ``far_outside(state)`` (a
+    run diverges), or after :data:`MAX_EVALUATIONS`, the segment ends there, unsuccessful."""
+    t_segment = 0.5 * (t0 + t1)
+    calls = 0
+
+    def checked(t, y, *_):
+        nonlocal calls
+        calls += 1
+        if calls % CHECK_EVERY == 0 and (far_outside(y) or calls >= MAX_EVALUATIONS):
+            raise _Stopped(np.array(y, float))
+        return rhs(t, y, t_segment)
+
+    try:
+        with np.errstate(all="ignore"):
+            if method == "CVODE":
+                result, _, _ = cvode(checked, lambda t, y, f: jac(t, y, t_segment), [t0, t1], state, rtol, atol)
+                y = np.asarray(result.y, float).T
+                return (y if y.size else np.asarray(state, float)[:, None]), bool(result.success)
+            jacobian = {"jac": jac} if method in IMPLICIT_METHODS else {}  # the explicit ones take none
+            sol = solve_ivp(checked, (t0, t1), state, method=method, args=(t_segment,), rtol=rtol,
+                            atol=np.full(len(state), atol), **jacobian)
+            return sol.y, bool(sol.success)
+    except _Stopped as stop:
+        return stop.state[:, None], False
+
+
+def _far_outside(loop: GeneralizedLoop):
+    """``far_outside(pair_state)``: whether either run's plant state is a whole span of the
+    state region outside it, or not finite (a run that diverges is stopped there, well past
+    where the pair stops counting)."""
+    n, xs = loop.size, loop.slices["x"]
+    index = np.concatenate([np.arange(n)[xs], n + np.arange(n)[xs]])  # both runs' plant states
+    lo, hi = (np.tile(bound, 2) for bound in loop.region)
+    span = np.tile(np.maximum(loop.region[1] - loop.region[0], 1e-12), 2)
+
+    def far_outside(state):
+        x = state[index]
+        return not bool(np.all((x >= lo - span) & (x <= hi + span)))  # NaN is outside
+
+    return far_outside
+
+
 def measure_pair(loop: GeneralizedLoop, x0: np.ndarray, w: Excitation, w_tilde: Excitation, horizon: float,
-                 rtol: float = 1e-7, atol: float = 1e-10, method: str = "LSODA",
+                 rtol: float = 1e-8, atol: float = 1e-10, method: str = "CVODE",
                  region_tolerance: float = 1e-9) -> PairResult:
     """Integrate both runs from ``x0`` as one ODE (plus the two squared norms) and
     return the ratio of the L2 norms of the differences over ``[0, horizon]``; the ODE is
-    :func:`pair_ode`'s, and the implicit integrators take its Jacobian."""
+    :func:`pair_ode`'s, and the implicit integrators (CVODE, LSODA, BDF, Radau) take its
+    Jacobian. The region is checked at the integrator's own steps."""
     n = loop.size
     xs = loop.slices["x"]
     breaks = sorted({0.0, horizon} | {t for t in w.breakpoints() | w_tilde.breakpoints() if 0 < t < horizon})
@@ -383,16 +444,17 @@ def measure_pair(loop: GeneralizedLoop, x0: np.ndarray, w: Excitation, w_tilde: 
     started = time.perf_counter()
     state = np.concatenate([x0, x0, [0.0, 0.0]])
     excess = 0.0
-    atol_vec = np.full(2 * n + 2, atol)
-    jacobian = {"jac": jac} if method in IMPLICIT_METHODS else {}  # the explicit ones take none
+    far_outside = _far_outside(loop)
     for t0, t1 in zip(breaks[:-1], breaks[1:]):
-        sol = solve_ivp(rhs, (t0, t1), state, method=method, args=(0.5 * (t0 + t1),), rtol=rtol, atol=atol_vec,
-                        **jacobian)
-        if not sol.success:
-            raise GainError(f"{loop.plant.spec.name}: the integrator failed on a pair: {sol.message}")
-        excess = max(excess, loop.region_excess(sol.y[xs].T, sol.y[n:2 * n][xs].T))
-        state = sol.y[:, -1]
-        if not np.all(np.isfinite(state)) or excess > 1.0:  # diverged or far outside: stop early
+        y, success = _segment(rhs, jac, t0, t1, state, rtol, atol, method, far_outside)
+        finite = np.isfinite(y).all(axis=0)
+        if finite.any():
+            excess = max(excess, loop.region_excess(y[xs][:, finite].T, y[n:2 * n][xs][:, finite].T))
+        if not success and not excess > region_tolerance:  # a failure inside the region is an error
+            raise GainError(f"{loop.plant.spec.name}: the integrator ({method}) failed on a pair in [{t0:g}, {t1:g}] s "
+                            f"inside the region")
+        state = y[:, -1]
+        if not success or not np.isfinite(state).all() or excess >= 1.0:  # diverged or far outside: stop early
             break
     seconds = time.perf_counter() - started
     norm_z, norm_w = math.sqrt(max(state[-2], 0.0)), math.sqrt(max(state[-1], 0.0))

@@ -367,35 +367,48 @@ def forward_jacobian(rhs, t: float, y: np.ndarray, f0: np.ndarray, out: np.ndarr
     return out
 
 
-def _cvode(rhs, t0: float, t_end: float, z, grid, settings: SimulationSettings, event) -> _Segment:
-    """One segment by SUNDIALS' CVODE (scikit-sundae): variable-order BDF, stepping, error
-    control and event location in C; its Newton iteration gets the Jacobian as forward
-    differences of ``rhs`` in one callback (steps :data:`JACOBIAN_STEP` max(1, |state|):
-    CVODE's own difference quotients, scaled by the atol weights, took 7x the evaluations).
-    ``rhs(t, state)`` is the vector field; the samples are ``grid`` up to ``t_end``."""
+def cvode(rhs, jacobian, tspan, y0, rtol: float, atol, event=None, max_steps: int = CVODE_MAX_STEPS):
+    """SUNDIALS' CVODE (scikit-sundae): variable-order BDF, stepping, error control and
+    event location in C, from ``y0`` at ``tspan[0]``. ``rhs(t, y)`` is the vector field,
+    ``jacobian(t, y, f)`` its Jacobian at ``(t, y)`` with ``f = rhs(t, y)`` (all columns in
+    one callback), ``event(t, y)`` an optional terminal event crossed downwards. Returns
+    scikit-sundae's result and the numbers of ``rhs`` and ``jacobian`` calls; with two
+    times in ``tspan`` the result holds CVODE's own steps."""
     import sksundae
 
-    samples = grid[grid <= t_end]
-    tspan = samples if samples.size and samples[0] == t0 else np.concatenate([[t0], samples])
-    if tspan.size == 2:  # two times ask CVODE for its own steps: add a midpoint, dropped below
-        tspan = np.array([t0, 0.5 * (t0 + tspan[1]), tspan[1]])
-    calls = [0]
+    calls = [0, 0]
 
     def derivative(t, y, yp):
         calls[0] += 1
         yp[:] = rhs(t, y)
 
-    def events(t, y, out):
-        out[0] = event(t, y)
+    def jacobian_columns(t, y, yp, JJ):
+        calls[1] += 1
+        JJ[:, :] = jacobian(t, y, yp)
 
-    def jacobian(t, y, yp, JJ):  # every column in this one call
-        calls[0] += len(y)
-        forward_jacobian(rhs, t, y, yp, JJ)
+    options = {}
+    if event is not None:
+        def events(t, y, out):
+            out[0] = event(t, y)
 
-    events.terminal, events.direction = [True], [-1]
-    solver = sksundae.cvode.CVODE(derivative, method="BDF", rtol=settings.rtol, atol=settings.atol,
-                                  max_num_steps=CVODE_MAX_STEPS, eventsfn=events, num_events=1, jacfn=jacobian)
-    result = solver.solve(tspan, np.asarray(z, float))
+        events.terminal, events.direction = [True], [-1]
+        options = {"eventsfn": events, "num_events": 1}
+    solver = sksundae.cvode.CVODE(derivative, method="BDF", rtol=rtol, atol=atol, max_num_steps=max_steps,
+                                  jacfn=jacobian_columns, **options)
+    return solver.solve(np.asarray(tspan, float), np.asarray(y0, float)), calls[0], calls[1]
+
+
+def _cvode(rhs, t0: float, t_end: float, z, grid, settings: SimulationSettings, event) -> _Segment:
+    """One segment by :func:`cvode`; its Newton iteration gets the Jacobian as forward
+    differences of ``rhs`` in one callback (steps :data:`JACOBIAN_STEP` max(1, |state|):
+    CVODE's own difference quotients, scaled by the atol weights, took 7x the evaluations).
+    ``rhs(t, state)`` is the vector field; the samples are ``grid`` up to ``t_end``."""
+    samples = grid[grid <= t_end]
+    tspan = samples if samples.size and samples[0] == t0 else np.concatenate([[t0], samples])
+    if tspan.size == 2:  # two times ask CVODE for its own steps: add a midpoint, dropped below
+        tspan = np.array([t0, 0.5 * (t0 + tspan[1]), tspan[1]])
+    result, n_rhs, n_jacobian = cvode(rhs, lambda t, y, f: forward_jacobian(rhs, t, y, f), tspan, z,
+                                      settings.rtol, settings.atol, event)
     t, y = np.asarray(result.t), np.asarray(result.y).T
     found = result.status == 2 and result.t_events is not None and len(result.t_events)
     t_events = [np.asarray(result.t_events)[:1] if found else np.zeros(0)]
@@ -405,8 +418,8 @@ def _cvode(rhs, t0: float, t_end: float, z, grid, settings: SimulationSettings, 
     keep = np.isin(t, samples)  # not the midpoint added above
     t, y = t[keep], y[:, keep]
     status = 1 if found else (0 if result.success else -1)
-    return _Segment(t=t, y=y, status=status, message=str(result.message), nfev=calls[0], t_events=t_events,
-                    y_events=y_events)
+    return _Segment(t=t, y=y, status=status, message=str(result.message), nfev=n_rhs + len(z) * n_jacobian,
+                    t_events=t_events, y_events=y_events)
 
 
 def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInputs", grid, settings: SimulationSettings,

@@ -7,8 +7,8 @@ incremental_gain:
   search_evaluations: 4
   search_amplitude: 0.05
   operating_grid: [3, 2]
-  method: LSODA
-  rtol: 1.0e-7
+  method: CVODE
+  rtol: 1.0e-8
   atol: 1.0e-10
 sweep:
   systems: [duffing, disk]

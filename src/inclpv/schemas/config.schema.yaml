@@ -118,7 +118,7 @@ properties:
         items: {type: integer, minimum: 1}
         minItems: 2
         maxItems: 2
-      method: {type: string, enum: [BDF, Radau, LSODA]}
+      method: {type: string, enum: [CVODE, LSODA, BDF, Radau]}
       rtol: {type: number, exclusiveMinimum: 0}
       atol: {type: number, exclusiveMinimum: 0}
   sweep:
