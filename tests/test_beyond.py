@@ -189,6 +189,9 @@ def test_a_pair_that_diverges_is_stopped_and_recorded(loops, monkeypatch, method
     result = measure_pair(loop, loop.rest_state(0.0), Excitation(), far, 5.0, method=method)
     assert not result.valid and result.reason == "left the region" and result.excess > 1.0
     assert len(calls) < 50 * gain.CHECK_EVERY and max(calls) < 5.0
+    rest = np.concatenate([loop.rest_state(0.0)] * 2 + [[0.0, 0.0]])
+    far_outside = gain._far_outside(loop)
+    assert not far_outside(rest) and far_outside(np.where(np.arange(rest.size) == 0, np.nan, rest))
 
 
 def test_failure_onsets_from_a_table():

@@ -450,11 +450,13 @@ def measure_pair(loop: GeneralizedLoop, x0: np.ndarray, w: Excitation, w_tilde: 
         finite = np.isfinite(y).all(axis=0)
         if finite.any():
             excess = max(excess, loop.region_excess(y[xs][:, finite].T, y[n:2 * n][xs][:, finite].T))
+        if not finite.all():  # a run diverged
+            excess = math.inf
         if not success and not excess > region_tolerance:  # a failure inside the region is an error
             raise GainError(f"{loop.plant.spec.name}: the integrator ({method}) failed on a pair in [{t0:g}, {t1:g}] s "
                             f"inside the region")
         state = y[:, -1]
-        if not success or not np.isfinite(state).all() or excess >= 1.0:  # diverged or far outside: stop early
+        if not success or excess > 1.0:  # diverged or far outside: stop early
             break
     seconds = time.perf_counter() - started
     norm_z, norm_w = math.sqrt(max(state[-2], 0.0)), math.sqrt(max(state[-1], 0.0))
