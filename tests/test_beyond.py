@@ -110,6 +110,24 @@ def test_the_pair_jacobian_is_the_derivative_of_the_pair_ode(loops, system, kind
     assert not J[:n, n:].any() and not J[n:2 * n, :n].any() and not J[:, -2:].any()
 
 
+@pytest.mark.parametrize("system", ["duffing", "disk"])
+def test_the_pairs_vector_field_is_the_loops_run_by_run(loops, system):
+    """The pair's vector field calls the generated code on lists directly: the same bits as
+    the loop's derivative of each run and the two squared differences, at random states."""
+    loop, *_ = loops[system, "incremental"]
+    assert loop.loop.generated is not None
+    rhs, _ = pair_ode(loop, *PAIR)
+    rng = np.random.default_rng(3)
+    n = loop.size
+    for t in (0.3, 0.9):
+        state = np.concatenate([loop.rest_state(0.0)] * 2 + [[0.0, 0.0]]) + 0.05 * rng.standard_normal(2 * n + 2)
+        (r, d), (rt, dt) = PAIR[0](t, t), PAIR[1](t, t)
+        da, za = loop.derivative(state[:n], r, d)
+        db, zb = loop.derivative(state[n:2 * n], rt, dt)
+        expected = np.concatenate([da, db, [(za[0] - zb[0]) ** 2 + (za[1] - zb[1]) ** 2, (r - rt) ** 2 + (d - dt) ** 2]])
+        assert np.array_equal(rhs(t, state, t), expected) and expected[-2] > 0 and expected[-1] > 0
+
+
 @pytest.mark.parametrize("method", ["CVODE", "LSODA"])
 def test_a_pair_measured_with_the_jacobian_agrees_with_an_explicit_integrator(loops, method):
     """CVODE and LSODA with the batched Jacobian and RK45 (explicit: no Jacobian) give the

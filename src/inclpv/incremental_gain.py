@@ -32,6 +32,7 @@ from scipy.integrate import solve_ivp
 from .errors import InclpvError
 from .realization import IncrementalController, LTIFilter, StandardController
 from .signals import VELOCITY, designed_kind
+from .generated import POINT_ERRORS
 from .simulation import JACOBIAN_STEP, ClosedLoop, cvode  # JACOBIAN_STEP: the closed loop's forward-difference step
 
 __all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult", "pair_ode", "measure_pair",
@@ -353,7 +354,7 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
     ``int |z - z~|^2``: ``2 (z - z~) dz/dx`` and ``-2 (z - z~) dz~/dx~``."""
     n = loop.size
 
-    def rhs(t, state, t_segment):  # run by run: one state takes the loop's faster scalar path
+    def rhs_by_runs(t, state, t_segment):  # run by run: one state takes the loop's faster scalar path
         (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
         da, za = loop.derivative(state[:n], r, d)  # the generated code, where the loop has it
         db, zb = loop.derivative(state[n:2 * n], rt, dt)
@@ -362,6 +363,30 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
         out[-2] = (za[0] - zb[0]) ** 2 + (za[1] - zb[1]) ** 2
         out[-1] = (r - rt) ** 2 + (d - dt) ** 2
         return out
+
+    field = loop.loop.generated
+    if field is None or not field.performance:
+        return rhs_by_runs, _pair_jacobian(loop, w, w_tilde)
+    function = field.function
+
+    def rhs(t, state, t_segment):
+        """:func:`rhs_by_runs` with the generated function called on lists directly (the same
+        floats, so the same bits); a point where it fails or is not real goes by runs."""
+        (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
+        values = state.tolist()
+        try:
+            a, b = function(values[:n], [r], [d]), function(values[n:2 * n], [rt], [dt])
+        except POINT_ERRORS:
+            return rhs_by_runs(t, state, t_segment)
+        out = np.array(a[:n] + b[:n] + [(a[n] - b[n]) ** 2 + (a[n + 1] - b[n + 1]) ** 2, (r - rt) ** 2 + (d - dt) ** 2])
+        return out if out.dtype.kind == "f" else rhs_by_runs(t, state, t_segment)
+
+    return rhs, _pair_jacobian(loop, w, w_tilde)
+
+
+def _pair_jacobian(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
+    """The Jacobian of :func:`pair_ode`'s vector field, both runs as one batch."""
+    n = loop.size
 
     def jac(t, state, t_segment):
         (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
@@ -372,7 +397,7 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
         J[-2, :n], J[-2, n:2 * n] = 2 * difference @ dz[0], -2 * difference @ dz[1]
         return J
 
-    return rhs, jac
+    return jac
 
 
 class _Stopped(Exception):
