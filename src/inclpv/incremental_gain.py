@@ -204,10 +204,20 @@ class GeneralizedLoop:
         batch = states[:, None, :] + np.concatenate([np.zeros((k, 1, n)), step[:, :, None] * np.eye(n)], axis=1)
         step = np.diagonal(batch[:, 1:], axis1=1, axis2=2) - states  # the steps as represented
         flat, rs, ds = batch.reshape(k * (n + 1), n), np.repeat(r, n + 1), np.repeat(d, n + 1)
-        if self.loop.generated is not None:
-            rows = [self.loop.point_derivative(state, [ri], [di]) for state, ri, di in zip(flat, rs, ds)]
-            derivative, z = np.array([row[0] for row in rows]), np.array([row[1] for row in rows])
-        else:
+        derivative = None
+        if self.loop.generated is not None:  # state by state through it, called on lists directly
+            function = self.loop.generated.function
+            try:
+                values = np.array([function(state, [ri], [di]) for state, ri, di in
+                                   zip(flat.tolist(), rs.tolist(), ds.tolist())])
+            except POINT_ERRORS:
+                values = None
+            if values is not None and values.dtype.kind == "f":
+                derivative, z = values[:, :n], values[:, n:]
+            else:  # a point where it fails or is not real: each point as the loop evaluates it
+                rows = [self.loop.point_derivative(state, [ri], [di]) for state, ri, di in zip(flat, rs, ds)]
+                derivative, z = np.array([row[0] for row in rows]), np.array([row[1] for row in rows])
+        if derivative is None:
             derivative, z = self.derivatives(flat, rs, ds)
         derivative, z = derivative.reshape(k, n + 1, n), z.reshape(k, n + 1, -1)
         J = np.swapaxes((derivative[:, 1:] - derivative[:, :1]) / step[:, :, None], 1, 2)
