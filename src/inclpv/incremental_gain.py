@@ -204,20 +204,15 @@ class GeneralizedLoop:
         batch = states[:, None, :] + np.concatenate([np.zeros((k, 1, n)), step[:, :, None] * np.eye(n)], axis=1)
         step = np.diagonal(batch[:, 1:], axis1=1, axis2=2) - states  # the steps as represented
         flat, rs, ds = batch.reshape(k * (n + 1), n), np.repeat(r, n + 1), np.repeat(d, n + 1)
-        derivative = None
-        if self.loop.generated is not None:  # state by state through it, called on lists directly
-            function = self.loop.generated.function
-            try:
-                values = np.array([function(state, [ri], [di]) for state, ri, di in
-                                   zip(flat.tolist(), rs.tolist(), ds.tolist())])
-            except POINT_ERRORS:
-                values = None
-            if values is not None and values.dtype.kind == "f":
-                derivative, z = values[:, :n], values[:, n:]
-            else:  # a point where it fails or is not real: each point as the loop evaluates it
-                rows = [self.loop.point_derivative(state, [ri], [di]) for state, ri, di in zip(flat, rs, ds)]
-                derivative, z = np.array([row[0] for row in rows]), np.array([row[1] for row in rows])
-        if derivative is None:
+        field = self.loop.generated
+        values = _generated_points(field, [(state, [ri], [di]) for state, ri, di in
+                                           zip(flat.tolist(), rs.tolist(), ds.tolist())])
+        if values is not None:
+            derivative, z = values[:, :n], values[:, n:]
+        elif field is not None:  # a point where it fails or is not real: each as the loop evaluates it
+            rows = [self.loop.point_derivative(state, [ri], [di]) for state, ri, di in zip(flat, rs, ds)]
+            derivative, z = np.array([row[0] for row in rows]), np.array([row[1] for row in rows])
+        else:
             derivative, z = self.derivatives(flat, rs, ds)
         derivative, z = derivative.reshape(k, n + 1, n), z.reshape(k, n + 1, -1)
         J = np.swapaxes((derivative[:, 1:] - derivative[:, :1]) / step[:, :, None], 1, 2)
@@ -375,28 +370,18 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
         return out
 
     field = loop.loop.generated
-    if field is None or not field.performance:
-        return rhs_by_runs, _pair_jacobian(loop, w, w_tilde)
-    function = field.function
 
     def rhs(t, state, t_segment):
         """:func:`rhs_by_runs` with the generated function called on lists directly (the same
         floats, so the same bits); a point where it fails or is not real goes by runs."""
         (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
         values = state.tolist()
-        try:
-            a, b = function(values[:n], [r], [d]), function(values[n:2 * n], [rt], [dt])
+        try:  # not GeneratedField.points: the output's one array is also the check that it is real
+            a, b = field.function(values[:n], [r], [d]), field.function(values[n:2 * n], [rt], [dt])
         except POINT_ERRORS:
             return rhs_by_runs(t, state, t_segment)
         out = np.array(a[:n] + b[:n] + [(a[n] - b[n]) ** 2 + (a[n + 1] - b[n + 1]) ** 2, (r - rt) ** 2 + (d - dt) ** 2])
         return out if out.dtype.kind == "f" else rhs_by_runs(t, state, t_segment)
-
-    return rhs, _pair_jacobian(loop, w, w_tilde)
-
-
-def _pair_jacobian(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
-    """The Jacobian of :func:`pair_ode`'s vector field, both runs as one batch."""
-    n = loop.size
 
     def jac(t, state, t_segment):
         (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
@@ -407,7 +392,18 @@ def _pair_jacobian(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
         J[-2, :n], J[-2, n:2 * n] = 2 * difference @ dz[0], -2 * difference @ dz[1]
         return J
 
-    return jac
+    return (rhs if field is not None and field.performance else rhs_by_runs), jac
+
+
+def _generated_points(field, points):
+    """:meth:`GeneratedField.points <inclpv.generated.GeneratedField.points>` of the loop's
+    generated field, or None where there is none or it fails or is not real at a point."""
+    if field is None or not field.performance:
+        return None
+    try:
+        return field.points(points)
+    except POINT_ERRORS:
+        return None
 
 
 class _Stopped(Exception):

@@ -367,7 +367,7 @@ def forward_jacobian(rhs, t: float, y: np.ndarray, f0: np.ndarray, out: np.ndarr
     return out
 
 
-def cvode(rhs, jacobian, tspan, y0, rtol: float, atol, event=None, max_steps: int = CVODE_MAX_STEPS):
+def cvode(rhs, jacobian, tspan, y0, rtol: float, atol, event=None):
     """SUNDIALS' CVODE (scikit-sundae): variable-order BDF, stepping, error control and
     event location in C, from ``y0`` at ``tspan[0]``. ``rhs(t, y)`` is the vector field,
     ``jacobian(t, y, f)`` its Jacobian at ``(t, y)`` with ``f = rhs(t, y)`` (all columns in
@@ -393,7 +393,7 @@ def cvode(rhs, jacobian, tspan, y0, rtol: float, atol, event=None, max_steps: in
 
         events.terminal, events.direction = [True], [-1]
         options = {"eventsfn": events, "num_events": 1}
-    solver = sksundae.cvode.CVODE(derivative, method="BDF", rtol=rtol, atol=atol, max_num_steps=max_steps,
+    solver = sksundae.cvode.CVODE(derivative, method="BDF", rtol=rtol, atol=atol, max_num_steps=CVODE_MAX_STEPS,
                                   jacfn=jacobian_columns, **options)
     return solver.solve(np.asarray(tspan, float), np.asarray(y0, float)), calls[0], calls[1]
 
