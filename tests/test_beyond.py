@@ -15,7 +15,8 @@ import pytest
 from inclpv.analysis import frozen_gains
 from inclpv.artifacts import read_artifact
 from inclpv.config import load_system
-from inclpv.incremental_gain import Excitation, Signal, build_generalized_loop, measure_pair, pair_ode
+from inclpv.incremental_gain import (Excitation, Signal, build_generalized_loop, measure_pair, pair_ode,
+                                     segment_signals)
 from inclpv.stages import load_controller
 from inclpv.sweep import failure_onsets
 
@@ -34,6 +35,30 @@ def test_signal_values_breakpoints_and_round_trip():
     assert Excitation.from_json(w.to_json()) == w
     doubled = w + w.scaled(1.0, -1.0)
     assert doubled(5.0, 5.0) == pytest.approx((2 * s(5.0, 5.0), 0.0))
+
+
+def test_a_segments_compiled_signals_are_the_signals_bit_for_bit():
+    """The pair's inputs are each segment's signals compiled into one function
+    (:func:`segment_signals`): the same bits as :meth:`Signal.__call__` on random signals
+    of every kind of term, in every segment of their breakpoints, and on an empty one."""
+    rng = np.random.default_rng(11)
+
+    def random_signal():
+        steps = tuple((float(t), float(h)) for t, h in zip(rng.uniform(0, 3, 4), rng.normal(0, 1, 4)))
+        ramps = tuple((float(a), float(a + b), float(h)) for a, b, h in
+                      zip(rng.uniform(0, 2, 2), rng.uniform(0.1, 1, 2), rng.normal(0, 1, 2)))
+        sines = tuple((float(a), float(w), float(p)) for a, w, p in
+                      zip(rng.normal(0, 1, 7), rng.uniform(0.1, 200, 7), rng.uniform(-4, 4, 7)))
+        return Signal(steps, ramps, sines)
+
+    signals = [random_signal() for _ in range(3)] + [Signal()]
+    breaks = sorted({0.0, 3.0} | set().union(*(s.breakpoints() for s in signals)))
+    for t0, t1 in zip(breaks[:-1], breaks[1:]):
+        t_segment = 0.5 * (t0 + t1)
+        f = segment_signals(signals, t_segment)
+        for t in np.linspace(t0, t1, 7):
+            assert f(float(t)) == tuple(s(float(t), t_segment) for s in signals)
+    assert segment_signals([Signal()], 1.0)(1.0) == (0.0,)
 
 
 @pytest.fixture(scope="module")

@@ -90,6 +90,16 @@ class Signal:
             value += amp * math.sin(omega * t + phase)
         return value
 
+    def source(self, t_segment: float) -> str:
+        """:meth:`__call__` inside the segment that contains ``t_segment`` as a Python
+        expression of ``t``: the steps' sum folded into one number, then each ramp and each
+        sine in :meth:`__call__`'s order of operations, so the same bits (printed by ``repr``,
+        which round trips)."""
+        terms = [repr(float(sum(h for tk, h in self.steps if tk <= t_segment)))]
+        terms += [f"{h!r} * min(1.0, max(0.0, (t - {a!r}) / {b - a!r}))" for a, b, h in self.ramps]
+        terms += [f"{amp!r} * sin({omega!r} * t + {phase!r})" for amp, omega, phase in self.sines]
+        return " + ".join(terms)
+
     def to_dict(self) -> dict:
         return {"steps": [list(s) for s in self.steps], "ramps": [list(r) for r in self.ramps],
                 "sines": [list(s) for s in self.sines]}
@@ -125,6 +135,30 @@ class Excitation:
     def from_json(cls, text: str) -> "Excitation":
         data = json.loads(text)
         return cls(Signal.from_dict(data["r"]), Signal.from_dict(data["d"]))
+
+
+def segment_signals(signals, t_segment: float):
+    """``f(t)``: the tuple of ``signals`` (:class:`Signal`) at ``t`` inside the segment that
+    contains ``t_segment``, as one compiled function of their :meth:`Signal.source` (a
+    pair's four inputs in one call: the integrator evaluates them at every step, and the
+    signals of a search's pairs are sums of dozens of terms)."""
+    namespace = {"sin": math.sin}
+    exec(f"def f(t):\n    return ({', '.join(s.source(t_segment) for s in signals)},)", namespace)
+    return namespace["f"]
+
+
+def pair_inputs(w: Excitation, w_tilde: Excitation):
+    """``inputs(t, t_segment) -> (r, d, r~, d~)``: :func:`segment_signals` of the pair, made
+    once per segment."""
+    signals, by_segment = (w.r, w.d, w_tilde.r, w_tilde.d), {}
+
+    def inputs(t, t_segment):
+        f = by_segment.get(t_segment)
+        if f is None:
+            f = by_segment[t_segment] = segment_signals(signals, t_segment)
+        return f(t)
+
+    return inputs
 
 
 # --------------------------------------------------------------------------- the loop
@@ -358,9 +392,10 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
     The Jacobian is block diagonal in the runs, coupled only by the row of
     ``int |z - z~|^2``: ``2 (z - z~) dz/dx`` and ``-2 (z - z~) dz~/dx~``."""
     n = loop.size
+    inputs = pair_inputs(w, w_tilde)
 
     def rhs_by_runs(t, state, t_segment):  # run by run: one state takes the loop's faster scalar path
-        (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
+        r, d, rt, dt = inputs(t, t_segment)
         da, za = loop.derivative(state[:n], r, d)  # the generated code, where the loop has it
         db, zb = loop.derivative(state[n:2 * n], rt, dt)
         out = np.empty(2 * n + 2)
@@ -374,7 +409,7 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
     def rhs(t, state, t_segment):
         """:func:`rhs_by_runs` with the generated function called on lists directly (the same
         floats, so the same bits); a point where it fails or is not real goes by runs."""
-        (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
+        r, d, rt, dt = inputs(t, t_segment)
         values = state.tolist()
         try:  # not GeneratedField.points: the output's one array is also the check that it is real
             a, b = field.function(values[:n], [r], [d]), field.function(values[n:2 * n], [rt], [dt])
@@ -384,7 +419,7 @@ def pair_ode(loop: GeneralizedLoop, w: Excitation, w_tilde: Excitation):
         return out if out.dtype.kind == "f" else rhs_by_runs(t, state, t_segment)
 
     def jac(t, state, t_segment):
-        (r, d), (rt, dt) = w(t, t_segment), w_tilde(t, t_segment)
+        r, d, rt, dt = inputs(t, t_segment)
         _, z, J_runs, dz = loop.jacobians(state[:2 * n].reshape(2, n), [r, rt], [d, dt])
         J = np.zeros((2 * n + 2, 2 * n + 2))
         J[:n, :n], J[n:2 * n, n:2 * n] = J_runs
