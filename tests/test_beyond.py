@@ -40,18 +40,19 @@ def test_signal_values_breakpoints_and_round_trip():
 def test_a_segments_compiled_signals_are_the_signals_bit_for_bit():
     """The pair's inputs are each segment's signals compiled into one function
     (:func:`segment_signals`): the same bits as :meth:`Signal.__call__` on random signals
-    of every kind of term, in every segment of their breakpoints, and on an empty one."""
+    of every kind of term (floats, and numpy's scalars as a signal built from arrays has),
+    in every segment of their breakpoints, and on an empty one."""
     rng = np.random.default_rng(11)
 
-    def random_signal():
-        steps = tuple((float(t), float(h)) for t, h in zip(rng.uniform(0, 3, 4), rng.normal(0, 1, 4)))
-        ramps = tuple((float(a), float(a + b), float(h)) for a, b, h in
+    def random_signal(number):
+        steps = tuple((number(t), number(h)) for t, h in zip(rng.uniform(0, 3, 4), rng.normal(0, 1, 4)))
+        ramps = tuple((number(a), number(a + b), number(h)) for a, b, h in
                       zip(rng.uniform(0, 2, 2), rng.uniform(0.1, 1, 2), rng.normal(0, 1, 2)))
-        sines = tuple((float(a), float(w), float(p)) for a, w, p in
+        sines = tuple((number(a), number(w), number(p)) for a, w, p in
                       zip(rng.normal(0, 1, 7), rng.uniform(0.1, 200, 7), rng.uniform(-4, 4, 7)))
         return Signal(steps, ramps, sines)
 
-    signals = [random_signal() for _ in range(3)] + [Signal()]
+    signals = [random_signal(float), random_signal(float), random_signal(np.float64), Signal()]
     breaks = sorted({0.0, 3.0} | set().union(*(s.breakpoints() for s in signals)))
     for t0, t1 in zip(breaks[:-1], breaks[1:]):
         t_segment = 0.5 * (t0 + t1)

@@ -133,17 +133,23 @@ class GeneratedField:
     def __call__(self, z, r, d):
         """``(dz/dt, z_perf)`` at arrays z, r, d as arrays (``z_perf`` None without performance
         weights); raises one of :data:`POINT_ERRORS` where the function fails at this point."""
-        values = self.points([(z.tolist(), r.tolist(), d.tolist())])
+        values = _real(self.function(z.tolist(), r.tolist(), d.tolist()))
         if values is None:
             raise ValueError("the generated vector field is not real at this point")
-        return values[0, :self.size], (values[0, self.size:] if self.performance else None)
+        return values[:self.size], (values[self.size:] if self.performance else None)
 
     def points(self, points):
         """The function at several points ``(z, r, d)`` (lists of floats) as one array, a row
-        per point; None where one of them is not real (Python's power of a negative base is
-        complex where numpy's is NaN). Raises one of :data:`POINT_ERRORS` where it fails."""
-        values = np.array([self.function(z, r, d) for z, r, d in points])
-        return values if values.dtype.kind == "f" else None
+        per point; None where one of them is not real. Raises one of :data:`POINT_ERRORS`
+        where it fails."""
+        return _real([self.function(z, r, d) for z, r, d in points])
+
+
+def _real(values):
+    """``values`` (a list, or a list of lists) as an array of floats, or None where one of them
+    is not real (Python's power of a negative base is complex where numpy's is NaN)."""
+    values = np.array(values)
+    return values if values.dtype.kind == "f" else None
 
 
 

@@ -95,9 +95,10 @@ class Signal:
         expression of ``t``: the steps' sum folded into one number, then each ramp and each
         sine in :meth:`__call__`'s order of operations, so the same bits (printed by ``repr``,
         which round trips)."""
-        terms = [repr(float(sum(h for tk, h in self.steps if tk <= t_segment)))]
-        terms += [f"{h!r} * min(1.0, max(0.0, (t - {a!r}) / {b - a!r}))" for a, b, h in self.ramps]
-        terms += [f"{amp!r} * sin({omega!r} * t + {phase!r})" for amp, omega, phase in self.sines]
+        number = lambda value: repr(float(value))  # noqa: E731 - numpy's scalars print as np.float64(...)
+        terms = [number(sum(h for tk, h in self.steps if tk <= t_segment))]
+        terms += [f"{number(h)} * min(1.0, max(0.0, (t - {number(a)}) / {number(b - a)}))" for a, b, h in self.ramps]
+        terms += [f"{number(amp)} * sin({number(omega)} * t + {number(phase)})" for amp, omega, phase in self.sines]
         return " + ".join(terms)
 
     def to_dict(self) -> dict:

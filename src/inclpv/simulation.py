@@ -16,6 +16,7 @@ the status (:mod:`inclpv.signals`).
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from dataclasses import dataclass
@@ -432,7 +433,7 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
     finite_times: list[float] = []
 
     def finite(t, derivative):
-        if not np.isfinite(derivative).all():
+        if not all(map(math.isfinite, derivative.ravel().tolist())):  # a tenth of np.isfinite's time on a few states
             raise _NonFinite(t)
         finite_times.append(t)
         return derivative
