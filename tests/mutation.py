@@ -23,7 +23,9 @@ ROOT = Path(__file__).resolve().parents[1]
 FAST_TESTS = ["tests/test_closed_loop.py", "tests/test_generated.py", "tests/test_metrics.py", "tests/test_expressions.py",
               "tests/test_plant.py", "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py",
               "tests/test_artifacts.py", "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py",
-              "tests/test_reproducibility.py"]
+              "tests/test_reproducibility.py",
+              # the pair's compiled inputs (test_beyond's other tests need the shared pipeline run)
+              "tests/test_beyond.py::test_a_segments_compiled_signals_are_the_signals_bit_for_bit"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +54,15 @@ DEFECTS = [
     Defect("generated_floats_15_digits", "src/inclpv/generated.py",
            "return repr(value) if math.isfinite(value)", 'return f"{value:.15g}" if math.isfinite(value)',
            "the generated code's numbers printed to sympy's 15 digits, not to round trip"),
+    Defect("generated_complex_accepted", "src/inclpv/generated.py",
+           'return values if values.dtype.kind == "f" else None', "return values",
+           "a generated value that is complex (a negative base's power) taken instead of numpy's evaluation"),
+    Defect("simulation_non_finite_accepted", "src/inclpv/simulation.py",
+           "if not all(map(math.isfinite, derivative.ravel().tolist())):", "if False:",
+           "a simulation whose vector field is not finite integrated on, not stopped where it was last finite"),
+    Defect("signal_ramp_without_its_start", "src/inclpv/incremental_gain.py",
+           "/ {number(b - a)}))", "/ {number(b)}))",
+           "the pair's compiled ramp divided by its end time, not by its duration"),
     Defect("rho_small_step_branch_swapped", "src/inclpv/embedding.py",
            "out.append(sp.Piecewise((self._quadrature_call(i)(*x, *x_star), small), (difference, True),",
            "out.append(sp.Piecewise((difference, small), (self._quadrature_call(i)(*x, *x_star), True),",

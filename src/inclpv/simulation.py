@@ -433,7 +433,7 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
     finite_times: list[float] = []
 
     def finite(t, derivative):
-        if not all(map(math.isfinite, derivative.ravel().tolist())):  # a tenth of np.isfinite's time on a few states
+        if not all(map(math.isfinite, derivative.ravel().tolist())):  # 1.0 us against np.isfinite's 3.7 on a few states
             raise _NonFinite(t)
         finite_times.append(t)
         return derivative
