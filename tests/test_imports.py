@@ -65,3 +65,18 @@ def test_a_refused_artifact_stops_a_stage_before_its_solvers_load(tmp_path):
         "    assert code == 1, code\n")
     assert "inclpv.artifacts" in loaded
     assert not loaded & {"cvxpy", "control"}
+
+
+def test_a_workflow_parse_with_validated_systems_loads_no_sympy(tmp_path):
+    """What the workflow's parse runs (common.smk): the config validated, and the systems by
+    ``workflow_systems``; the first parse validates every system file (sympy loaded), the
+    next one, with the files unchanged, reads the remembered validation and loads no sympy
+    (0.3 s of every Snakemake command)."""
+    parse = ("import yaml\n"
+             "from inclpv.config import global_config_from_dict, workflow_systems\n"
+             "config = yaml.safe_load(open('config/config.yaml'))\n"
+             "global_config_from_dict(config, 'config/config.yaml')\n"
+             f"for folder in ('config/systems', 'config/examples'):\n"
+             f"    assert workflow_systems(folder, {str(tmp_path)!r})\n")
+    assert "sympy" in _modules_after(parse)  # the check sees sympy where it is loaded
+    assert "sympy" not in _modules_after(parse)

@@ -9,7 +9,7 @@ import pytest
 
 from inclpv.artifacts import read_artifact
 
-from .conftest import SYSTEM_NAMES, snakemake
+from .conftest import ROOT, SYSTEM_NAMES, snakemake
 
 
 @pytest.fixture(scope="module")
@@ -148,6 +148,51 @@ def test_the_stored_stage_sources_follow_every_edit(tmp_path, monkeypatch):
     assert "src/inclpv/figures.py" in fresh(entry)  # the edit is seen
     assert [p.name for p in (tmp_path / "cache").glob("*.json")] != [stored.name]
     assert len(list((tmp_path / "cache").glob("*.json"))) == 1
+
+
+def test_the_remembered_system_validation_follows_every_edit(tmp_path, monkeypatch):
+    """``workflow_systems`` (what the workflow's parse uses) gives each system's name, file,
+    scenarios and gain section as ``load_systems`` does; it answers from its file while the
+    system files and the package are unchanged, and validates anew after an edit of a system
+    file (an invalid one refused with load_systems' message) or of the package's schemas."""
+    import shutil
+
+    from inclpv import code_dependencies
+    from inclpv.config import ConfigError, load_systems, workflow_systems
+
+    systems, cache = tmp_path / "systems", tmp_path / "cache"
+    shutil.copytree(ROOT / "config" / "systems", systems)
+    package = tmp_path / "src" / "inclpv"
+    shutil.copytree(code_dependencies.PACKAGE_DIR, package, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(code_dependencies, "PACKAGE_DIR", package)
+    entries = workflow_systems(systems, cache)
+    specs = load_systems(systems)
+    assert list(entries) == list(specs) == ["disk", "duffing", "scorletti"]
+    for name, spec in specs.items():
+        entry = entries[name]
+        assert (entry.path, entry.scenarios, entry.incremental_gain) == (
+            spec.path, tuple(spec.scenarios), spec.incremental_gain is not None)
+    (stored,) = cache.glob("systems-*.json")
+    stored.write_text(stored.read_text().replace('"undisturbed"', '"read-from-the-file"'))
+    assert "read-from-the-file" in workflow_systems(systems, cache)["duffing"].scenarios  # unchanged: the file answers
+
+    duffing = systems / "duffing.yaml"
+    valid = duffing.read_text()
+    duffing.write_text(valid.replace("dynamics:", "dynamics:\n  qq_unknown: 1", 1))
+    with pytest.raises(ConfigError, match="duffing.yaml: dynamics"):
+        workflow_systems(systems, cache)
+    duffing.write_text(valid + "\n# edited\n")
+    assert workflow_systems(systems, cache) == entries  # validated anew: the planted answer is gone
+    assert [p.name for p in cache.glob("systems-*.json")] != [stored.name] and len(list(cache.glob("*.json"))) == 1
+
+    (fresh,) = cache.glob("systems-*.json")
+    fresh.write_text(fresh.read_text().replace('"undisturbed"', '"read-from-the-file"'))
+    schema = package / "schemas" / "system.schema.yaml"
+    schema.write_text(schema.read_text() + "\n# edited\n")
+    assert workflow_systems(systems, cache) == entries  # a schema edit validates anew
+    (fresh,) = cache.glob("systems-*.json")
+    fresh.write_bytes(b"\x00 not json")
+    assert workflow_systems(systems, cache) == entries  # nor is an unreadable file an answer
 
 
 def test_stage_sources_follow_the_imports():

@@ -18,7 +18,7 @@ import os
 from functools import cache
 from pathlib import Path
 
-__all__ = ["stage_sources", "cached_stage_sources", "PACKAGE_DIR"]
+__all__ = ["stage_sources", "cached_stage_sources", "package_digest", "PACKAGE_DIR"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -98,19 +98,20 @@ def stage_sources(entry: str) -> list[str]:
     return sorted(str((PACKAGE_DIR / f"{m}.py").relative_to(root)) for m in modules)
 
 
-def _package_digest() -> str:
-    """SHA-256 over the names and contents of the package's modules: what the answers of
-    :func:`stage_sources` depend on."""
+def package_digest(patterns: tuple[str, ...] = ("*.py",)) -> str:
+    """SHA-256 (16 hex digits) over the names and contents of the package's files that match
+    ``patterns`` (relative to the package folder; by default its modules: what the answers
+    of :func:`stage_sources` depend on)."""
     digest = hashlib.sha256()
-    for path in sorted(PACKAGE_DIR.glob("*.py")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    for path in sorted({path for pattern in patterns for path in PACKAGE_DIR.glob(pattern)}):
+        digest.update(path.relative_to(PACKAGE_DIR).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
 
 
 @cache
 def _stored(cache_dir: str) -> tuple[Path, dict]:
     """The cache file for the package's current sources and its entries (none if absent or unreadable)."""
-    path = Path(cache_dir) / f"code-dependencies-{_package_digest()}.json"
+    path = Path(cache_dir) / f"code-dependencies-{package_digest()}.json"
     try:
         return path, json.loads(path.read_text())
     except (OSError, ValueError):

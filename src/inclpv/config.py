@@ -9,19 +9,25 @@ semantically (names, expressions, intervals). Every problem is reported as one
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
 import yaml
 
 from .artifacts import config_hash  # noqa: F401 - re-exported
+from .code_dependencies import package_digest
 from .errors import InclpvError
 from .signals import KINDS  # noqa: F401 - the controller kinds the config describes
-from .expressions import ExpressionError, parse_expression, parse_transfer_function
+
+if TYPE_CHECKING:  # sympy (and the expression parser) load when a system is built: a workflow parse
+    import sympy as sp  # whose systems are validated already (workflow_systems) needs neither
 
 __all__ = [
     "ConfigError",
@@ -41,6 +47,8 @@ __all__ = [
     "global_config_from_dict",
     "load_system",
     "load_systems",
+    "SystemEntry",
+    "workflow_systems",
     "system",
     "config_hash",
     "SCHEMA_DIR",
@@ -633,26 +641,80 @@ def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
     >>> sorted(load_systems("config/systems"))
     ['disk', 'duffing', 'scorletti']
     """
+    return {spec.name: spec for spec in map(load_system, _system_files(systems_dir))}
+
+
+def _system_files(systems_dir: str | Path) -> list[Path]:
     systems_dir = Path(systems_dir)
     if not systems_dir.is_dir():
         raise ConfigError(f"{systems_dir}: the systems folder does not exist")
     files = sorted(systems_dir.glob("*.yaml"))
     if not files:
         raise ConfigError(f"{systems_dir}: no system files (*.yaml) found")
-    return {spec.name: spec for spec in map(load_system, files)}
+    return files
 
 
-def check_gain_systems(gain: GainSettings, specs: dict[str, SystemSpec]) -> None:
+@dataclass(frozen=True)
+class SystemEntry:
+    """What a workflow needs of a validated system file (:func:`workflow_systems`): its name,
+    its file, its scenarios' names and whether it has an ``incremental_gain`` section."""
+
+    name: str
+    path: Path
+    scenarios: tuple[str, ...]
+    incremental_gain: bool
+
+
+def workflow_systems(systems_dir: str | Path, cache_dir: str | Path) -> dict[str, SystemEntry]:
+    """:func:`load_systems`, as the :class:`SystemEntry` of each system, with the validation
+    remembered: the entries are kept in ``cache_dir`` under the SHA-256 of the files (names
+    and bytes) and of the package's modules and schemas, so that a workflow parse (every
+    Snakemake command) whose system files and code are unchanged reads them instead of
+    loading sympy and validating every file again (0.5 s). Any edit of a file or of the
+    package validates anew (with :func:`load_systems`' errors) and starts a new file.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     first, again = workflow_systems("config/systems", tmp), workflow_systems("config/systems", tmp)
+    >>> first == again, first["duffing"].scenarios
+    (True, ('undisturbed', 'disturbed'))
+    """
+    files = _system_files(systems_dir)
+    digest = hashlib.sha256(package_digest(("*.py", "schemas/*")).encode())
+    for file in files:
+        digest.update(file.name.encode() + b"\0" + file.read_bytes() + b"\0")
+    folder = hashlib.sha256(str(systems_dir).encode()).hexdigest()[:8]  # the entries' paths are the folder's as given
+    path = Path(cache_dir) / f"systems-{folder}-{digest.hexdigest()[:16]}.json"
+    try:
+        return {item["name"]: SystemEntry(item["name"], Path(item["path"]), tuple(item["scenarios"]),
+                                          bool(item["incremental_gain"])) for item in json.loads(path.read_text())}
+    except (OSError, ValueError, KeyError, TypeError):  # not validated yet (or an unreadable file)
+        pass
+    entries = {name: SystemEntry(name, spec.path, tuple(spec.scenarios), spec.incremental_gain is not None)
+               for name, spec in load_systems(systems_dir).items()}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    for stale in path.parent.glob(f"systems-{folder}-*.json"):  # the folder's entries of other contents
+        stale.unlink(missing_ok=True)
+    temporary = path.with_suffix(f".{os.getpid()}.tmp")
+    temporary.write_text(json.dumps([{"name": e.name, "path": str(e.path), "scenarios": list(e.scenarios),
+                                      "incremental_gain": e.incremental_gain} for e in entries.values()], indent=1))
+    temporary.replace(path)
+    return entries
+
+
+def check_gain_systems(gain: GainSettings, specs: dict[str, SystemSpec | SystemEntry]) -> None:
     """The measured systems exist and have an ``incremental_gain`` section."""
     for name in gain.systems:
         if name not in specs:
             raise ConfigError(f"config.yaml: incremental_gain.systems: no system {name!r} (have {sorted(specs)})")
-        if specs[name].incremental_gain is None:
+        if not specs[name].incremental_gain:  # None (a SystemSpec) or False (a SystemEntry)
             raise ConfigError(f"{specs[name].path}: incremental_gain: missing (listed in config.yaml "
                               f"incremental_gain.systems); give horizon, reference, disturbance, bandwidth")
 
 
-def check_sweep(sweep: SweepSettings, specs: dict[str, SystemSpec], only: str | None = None) -> None:
+def check_sweep(sweep: SweepSettings, specs: dict[str, SystemSpec | SystemEntry], only: str | None = None) -> None:
     """The sweep's systems (or just ``only``, which must be one of them) exist and have its scenario."""
     if only is not None and only not in sweep.systems:
         raise ConfigError(f"config.yaml: sweep.systems: {only!r} is not swept (sweep.systems = {list(sweep.systems)})")
@@ -759,6 +821,8 @@ def system(name: str, *, states, inputs, outputs, dynamics, state_region, embedd
             return value
         if hasattr(value, "num") and hasattr(value, "den"):  # a python-control TransferFunction (SISO)
             return _transfer_function_text(value)
+        import sympy as sp
+
         return sp.sstr(value)  # a sympy expression: its printed form is in the grammar
 
     def channels(value):
@@ -883,6 +947,8 @@ class _Checker:
         return ConfigError(f"{self.path}: {key}: {message}")
 
     def expr(self, key: str, text, names) -> sp.Expr:
+        from .expressions import ExpressionError, parse_expression
+
         try:
             return parse_expression(text, names)
         except ExpressionError as err:
@@ -904,6 +970,8 @@ class _Checker:
         return lo, hi
 
     def tf(self, key: str, text, names):
+        from .expressions import ExpressionError, parse_transfer_function
+
         try:
             num, den = parse_transfer_function(text, names)
         except ExpressionError as err:
@@ -912,6 +980,8 @@ class _Checker:
 
 
 def _build_system(path: Path, raw: dict) -> SystemSpec:
+    import sympy as sp
+
     check = _Checker(path)
     if raw["name"] != path.stem:
         raise check.fail("name", f"{raw['name']!r} must equal the file name {path.stem!r}")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from inclpv.code_dependencies import cached_stage_sources
 from inclpv.signals import CONTROLLER_KINDS, VELOCITY, designed_kind
-from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict, load_systems
+from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict, workflow_systems
 from inclpv.snakemake_workarounds import daemon_reevaluation_timers, defer_sigterm_handler
 
 PY = sys.executable
@@ -15,8 +15,10 @@ daemon_reevaluation_timers()  # a finished run exits at once, not up to 1 s afte
 
 try:  # schema + semantic validation; one readable message, no traceback
     SETTINGS = global_config_from_dict(config, "config/config.yaml")
-    SPECS = load_systems(config["systems_dir"])  # the paper's systems: the default target
-    EXAMPLE_SPECS = load_systems(config["examples_dir"]) if config.get("examples_dir") else {}
+    # each system's name, file and scenarios (inclpv.config.SystemEntry): every file validated by
+    # load_systems, once for its contents (sympy is not loaded when none changed)
+    SPECS = workflow_systems(config["systems_dir"], ".snakemake/inclpv")  # the paper's systems: the default target
+    EXAMPLE_SPECS = workflow_systems(config["examples_dir"], ".snakemake/inclpv") if config.get("examples_dir") else {}
     clash = sorted(set(SPECS) & set(EXAMPLE_SPECS))
     if clash:
         raise ConfigError(f"{config['examples_dir']}: example systems {clash} have the names of systems in "
