@@ -8,7 +8,8 @@ With ``--gain`` also `snakemake --cores 2 incremental_gain`, with ``--test`` als
 
 Every target is printed with the measured value and a floor measured in the same run:
 
-* Snakemake: a no-op of a bare Snakemake on an empty workflow;
+* Snakemake: a no-op of a bare Snakemake on an empty workflow (with the workflow's workaround
+  for Snakemake's exit);
 * start-up: Python's start-up and the imports of each stage's job (``python -X importtime``);
   the stages of ``inclpv.jobserver.SERVED`` pay theirs once per run, in the job server, and
   each of their jobs only a bare client's start-up;
@@ -108,10 +109,14 @@ def paired(parent: Path, revision: str, runs: int) -> None:
 
 
 def bare_snakemake(parent: Path) -> float:
-    """A no-op of Snakemake itself: an empty workflow (one rule without inputs)."""
+    """A no-op of Snakemake itself: an empty workflow (one rule without inputs), with the
+    workaround that lets a finished run exit at once (without it, Snakemake 9.27.1's exit
+    waits for its job-rate timer: 2.5 s instead of 1.3 s on 2026-12-18's machine)."""
     workdir = parent / "bare"
     workdir.mkdir()
-    (workdir / "Snakefile").write_text("rule all:\n    input: []\n")
+    (workdir / "Snakefile").write_text("from inclpv.snakemake_workarounds import daemon_reevaluation_timers\n\n"
+                                       "daemon_reevaluation_timers()\n\n"
+                                       "rule all:\n    input: []\n")
     snakemake(workdir, env=dict(os.environ))  # the first run writes .snakemake/
     return min(snakemake(workdir, env=dict(os.environ)) for _ in range(2))
 
