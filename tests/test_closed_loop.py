@@ -224,18 +224,20 @@ def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, syntheses, m
     pd.testing.assert_frame_equal(frame, reference, check_exact=True)
 
 
+@pytest.mark.parametrize("generated_code", [True, False], ids=["generated", "numpy"])
 @pytest.mark.parametrize("method", ["CVODE", "BDF"])
 def test_a_vector_field_that_turns_non_finite_stops_the_run_where_it_was_last_finite(settings, plants, syntheses,
-                                                                                      method):
+                                                                                      method, generated_code):
     """A disturbance that is NaN from 0.3 s on: the run (Duffing, standard controller, the
-    generated vector field) ends as an integrator failure that says so, at the last time its
-    vector field was finite, with finite samples up to there."""
+    generated vector field and the numpy one) ends as an integrator failure that says so, at
+    the last time its vector field was finite, with finite samples up to there."""
     import inclpv.simulation as simulation
     from inclpv.signals import INTEGRATOR_FAILED
 
     spec = plants["duffing"].spec
     loop = build_closed_loop(spec, "standard", syntheses["duffing", "standard"].controller,
                              spec.scenarios["undisturbed"])
+    loop.generated_code = generated_code
     inputs = simulation.LoopInputs.signals(1.0, 0.2, lambda t: np.nan if t > 0.3 else 0.0)
     frame, info = simulation.simulate(loop, replace(settings.simulation, method=method), spec, inputs)
     assert info["status"] == INTEGRATOR_FAILED and "not finite" in info["message"]

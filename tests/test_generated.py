@@ -16,7 +16,7 @@ import sympy as sp
 
 from inclpv.generated import POINT_ERRORS, clip, generate, lambdify_point
 from inclpv.observer import design_observer
-from inclpv.simulation import build_closed_loop, simulate
+from inclpv.simulation import LoopInputs, build_closed_loop, simulate
 
 SYSTEMS = ("duffing", "disk", "scorletti")
 KINDS = ("standard", "incremental", "velocity")
@@ -134,6 +134,16 @@ def test_a_point_where_the_generated_code_fails_is_evaluated_by_numpy(specs, syn
     with pytest.raises(POINT_ERRORS):
         field(z, r, d)
     assert np.array_equal(loop.point_derivative(z, r, d)[0], loop.derivative(z, r, d)[0])
+    # the integrator's one-point path calls the function on lists itself: there too numpy takes
+    # over, so the run is the numpy loop's bit for bit (and not the generated code's)
+    inputs = LoopInputs.signals(0.3, 0.5, 3.0)
+    numpy_loop = _loop(specs, syntheses, observers, "disk", "incremental", "disturbed")
+    numpy_loop.generated_code = False
+    frame, info = simulate(loop, inputs=inputs)
+    assert info["status"] == "completed" and len(frame) > 10
+    assert frame.equals(simulate(numpy_loop, inputs=inputs)[0])
+    monkeypatch.setattr(field, "function", function)
+    assert not frame.equals(simulate(loop, inputs=inputs)[0])
 
 
 def test_floats_are_printed_to_round_trip_and_clip_is_numpys():

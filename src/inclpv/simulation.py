@@ -438,8 +438,24 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
         finite_times.append(t)
         return derivative
 
-    def point(t, state):
+    def by_arrays(t, state):
         return finite(t, loop.point_derivative(state, *inputs.at(t, t0))[0])
+
+    field = loop.generated
+
+    def by_lists(t, state):  # the generated code on lists, as GeneratedField's call (the same floats) without
+        r, d = inputs.at(t, t0)  # its arrays: 2.5 us less of the slowest run's 28 us per evaluation
+        try:
+            derivative = field.function(state.tolist(), r.tolist(), d.tolist())[:field.size]
+            real_and_finite = all(map(math.isfinite, derivative))
+        except (*POINT_ERRORS, TypeError):  # fails here, or a value is complex (isfinite refuses it): by numpy
+            return by_arrays(t, state)
+        if not real_and_finite:
+            raise _NonFinite(t)
+        finite_times.append(t)
+        return derivative
+
+    point = by_arrays if field is None else by_lists
 
     def columns(t, states):  # states: (size, k), one column per state (solve_ivp's vectorized form)
         # k = 1: a step's evaluation; k > 1: the columns of a finite-difference Jacobian, one by
