@@ -681,26 +681,31 @@ def workflow_systems(systems_dir: str | Path, cache_dir: str | Path) -> dict[str
     >>> first == again, first["duffing"].scenarios
     (True, ('undisturbed', 'disturbed'))
     """
-    files = _system_files(systems_dir)
     digest = hashlib.sha256(package_digest(("*.py", "schemas/*")).encode())
-    for file in files:
-        digest.update(file.name.encode() + b"\0" + file.read_bytes() + b"\0")
     folder = hashlib.sha256(str(systems_dir).encode()).hexdigest()[:8]  # the entries' paths are the folder's as given
-    path = Path(cache_dir) / f"systems-{folder}-{digest.hexdigest()[:16]}.json"
+    path = None
     try:
+        for file in _system_files(systems_dir):
+            digest.update(file.name.encode() + b"\0" + file.read_bytes() + b"\0")
+        path = Path(cache_dir) / f"systems-{folder}-{digest.hexdigest()[:16]}.json"
         return {item["name"]: SystemEntry(item["name"], Path(item["path"]), tuple(item["scenarios"]),
                                           bool(item["incremental_gain"])) for item in json.loads(path.read_text())}
-    except (OSError, ValueError, KeyError, TypeError):  # not validated yet (or an unreadable file)
+    except (OSError, ValueError, KeyError, TypeError):  # not validated yet (or a file that cannot be read)
         pass
     entries = {name: SystemEntry(name, spec.path, tuple(spec.scenarios), spec.incremental_gain is not None)
-               for name, spec in load_systems(systems_dir).items()}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    for stale in path.parent.glob(f"systems-{folder}-*.json"):  # the folder's entries of other contents
-        stale.unlink(missing_ok=True)
-    temporary = path.with_suffix(f".{os.getpid()}.tmp")
-    temporary.write_text(json.dumps([{"name": e.name, "path": str(e.path), "scenarios": list(e.scenarios),
-                                      "incremental_gain": e.incremental_gain} for e in entries.values()], indent=1))
-    temporary.replace(path)
+               for name, spec in load_systems(systems_dir).items()}  # its errors, where a file is not valid
+    if path is None:  # a file could not be read for the digest: nothing to remember
+        return entries
+    try:  # best effort: a parse that cannot write the cache validates again next time
+        path.parent.mkdir(parents=True, exist_ok=True)
+        for stale in path.parent.glob(f"systems-{folder}-*.json"):  # the folder's entries of other contents
+            stale.unlink(missing_ok=True)
+        temporary = path.with_suffix(f".{os.getpid()}.tmp")
+        temporary.write_text(json.dumps([{"name": e.name, "path": str(e.path), "scenarios": list(e.scenarios),
+                                          "incremental_gain": e.incremental_gain} for e in entries.values()], indent=1))
+        temporary.replace(path)
+    except OSError:
+        pass
     return entries
 
 
