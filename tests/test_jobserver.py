@@ -118,7 +118,9 @@ def test_with_no_server_answering_the_job_runs_itself(tmp_path):
 @pytest.mark.parametrize("kill", [signal.SIGTERM, signal.SIGKILL])
 def test_a_killed_job_stops_its_child(server, tmp_path, kill):
     """The child waits on a FIFO it reads as the system file; SIGTERM to the job's process is
-    forwarded to it (exit code 128 + 15), and a SIGKILLed job's child stops itself."""
+    forwarded to it (exit code 128 + 15), and a SIGKILLed job's child stops itself. The signal
+    comes once the child reads the FIFO: it runs its stage, so its job's process has long had
+    its pid (a signal before that ends the job without forwarding, which would pass unseen)."""
     fifo = tmp_path / "disk.yaml"
     os.mkfifo(fifo)
     job = subprocess.Popen([sys.executable, "-m", "inclpv", "table-one", "--system-file", str(fifo), "--output",
@@ -128,9 +130,20 @@ def test_a_killed_job_stops_its_child(server, tmp_path, kill):
     while not children(server.pid) and time.monotonic() < deadline:
         time.sleep(0.05)
     (child,) = children(server.pid)
-    job.send_signal(kill)
-    assert job.wait(10) == (128 + signal.SIGTERM if kill == signal.SIGTERM else -signal.SIGKILL)
-    assert gone(child), "the job's child still runs"
+    writer = None
+    while writer is None and time.monotonic() < deadline:
+        try:  # succeeds once a reader has the FIFO open; held open (no data) the child's read blocks
+            writer = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+        except OSError:  # ENXIO: no reader yet
+            time.sleep(0.02)
+    assert writer is not None, "the child never opened the system file"
+    try:
+        time.sleep(0.1)
+        job.send_signal(kill)
+        assert job.wait(10) == (128 + signal.SIGTERM if kill == signal.SIGTERM else -signal.SIGKILL)
+        assert gone(child), "the job's child still runs"
+    finally:
+        os.close(writer)
     assert not (tmp_path / "t1.csv").exists()
 
 
