@@ -14,11 +14,10 @@ from __future__ import annotations
 import ast
 import hashlib
 import json
-import os
 from functools import cache
 from pathlib import Path
 
-__all__ = ["stage_sources", "cached_stage_sources", "package_digest", "PACKAGE_DIR"]
+__all__ = ["stage_sources", "cached_stage_sources", "package_digest", "store_cache", "PACKAGE_DIR"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -135,11 +134,17 @@ def cached_stage_sources(entry: str, cache_dir: str | Path) -> list[str]:
     path, entries = _stored(str(cache_dir))
     if entry not in entries:
         entries[entry] = stage_sources(entry)
-        if not path.exists():  # a new file: the ones for older sources go
-            path.parent.mkdir(parents=True, exist_ok=True)
-            for stale in path.parent.glob("code-dependencies-*.json"):
-                stale.unlink(missing_ok=True)
-        temporary = path.with_suffix(f".{os.getpid()}.tmp")
-        temporary.write_text(json.dumps(entries, indent=0, sort_keys=True))
-        temporary.replace(path)
+        store_cache(path, entries, "code-dependencies-*.json")
     return list(entries[entry])
+
+
+def store_cache(path: Path, data, stale: str) -> None:
+    """Write ``data`` as JSON to the cache file ``path`` (atomically), after removing the other
+    files of its folder that match ``stale`` (the answers for other sources)."""
+    from .artifacts import atomic_write
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    for old in path.parent.glob(stale):
+        if old != path:
+            old.unlink(missing_ok=True)
+    atomic_write(path, json.dumps(data, indent=0, sort_keys=True).encode())

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
@@ -22,7 +21,7 @@ import numpy as np
 import yaml
 
 from .artifacts import config_hash  # noqa: F401 - re-exported
-from .code_dependencies import package_digest
+from .code_dependencies import package_digest, store_cache
 from .errors import InclpvError
 from .signals import KINDS  # noqa: F401 - the controller kinds the config describes
 
@@ -681,32 +680,37 @@ def workflow_systems(systems_dir: str | Path, cache_dir: str | Path) -> dict[str
     >>> first == again, first["duffing"].scenarios
     (True, ('undisturbed', 'disturbed'))
     """
+    path = _systems_cache_file(systems_dir, cache_dir)
+    if path is not None:
+        try:
+            return {item["name"]: SystemEntry(item["name"], Path(item["path"]), tuple(item["scenarios"]),
+                                              bool(item["incremental_gain"])) for item in json.loads(path.read_text())}
+        except (OSError, ValueError, KeyError, TypeError):  # not validated yet (or an unreadable cache file)
+            pass
+    entries = {name: SystemEntry(name, spec.path, tuple(spec.scenarios), spec.incremental_gain is not None)
+               for name, spec in load_systems(systems_dir).items()}  # its errors, where a file is not valid
+    if path is not None:
+        stale = path.name.rsplit("-", 1)[0] + "-*.json"  # systems-FOLDER-*.json: the folder's other contents
+        try:  # best effort: a parse that cannot write the cache validates again next time
+            store_cache(path, [{"name": e.name, "path": str(e.path), "scenarios": list(e.scenarios),
+                                "incremental_gain": e.incremental_gain} for e in entries.values()], stale)
+        except OSError:
+            pass
+    return entries
+
+
+def _systems_cache_file(systems_dir, cache_dir) -> Path | None:
+    """:func:`workflow_systems`' file for the folder's current files and the package's sources,
+    ``systems-FOLDER-DIGEST.json``; None where the folder or a file cannot be read (then
+    :func:`load_systems` says why)."""
     digest = hashlib.sha256(package_digest(("*.py", "schemas/*")).encode())
-    folder = hashlib.sha256(str(systems_dir).encode()).hexdigest()[:8]  # the entries' paths are the folder's as given
-    path = None
     try:
         for file in _system_files(systems_dir):
             digest.update(file.name.encode() + b"\0" + file.read_bytes() + b"\0")
-        path = Path(cache_dir) / f"systems-{folder}-{digest.hexdigest()[:16]}.json"
-        return {item["name"]: SystemEntry(item["name"], Path(item["path"]), tuple(item["scenarios"]),
-                                          bool(item["incremental_gain"])) for item in json.loads(path.read_text())}
-    except (OSError, ValueError, KeyError, TypeError):  # not validated yet (or a file that cannot be read)
-        pass
-    entries = {name: SystemEntry(name, spec.path, tuple(spec.scenarios), spec.incremental_gain is not None)
-               for name, spec in load_systems(systems_dir).items()}  # its errors, where a file is not valid
-    if path is None:  # a file could not be read for the digest: nothing to remember
-        return entries
-    try:  # best effort: a parse that cannot write the cache validates again next time
-        path.parent.mkdir(parents=True, exist_ok=True)
-        for stale in path.parent.glob(f"systems-{folder}-*.json"):  # the folder's entries of other contents
-            stale.unlink(missing_ok=True)
-        temporary = path.with_suffix(f".{os.getpid()}.tmp")
-        temporary.write_text(json.dumps([{"name": e.name, "path": str(e.path), "scenarios": list(e.scenarios),
-                                          "incremental_gain": e.incremental_gain} for e in entries.values()], indent=1))
-        temporary.replace(path)
-    except OSError:
-        pass
-    return entries
+    except (OSError, ConfigError):
+        return None
+    folder = hashlib.sha256(str(systems_dir).encode()).hexdigest()[:8]  # the entries' paths are the folder's as given
+    return Path(cache_dir) / f"systems-{folder}-{digest.hexdigest()[:16]}.json"
 
 
 def check_gain_systems(gain: GainSettings, specs: dict[str, SystemSpec | SystemEntry]) -> None:

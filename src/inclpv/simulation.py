@@ -432,8 +432,9 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
     ``failure`` is then ``(time, message)``."""
     finite_times: list[float] = []
 
-    def finite(t, derivative):
-        if not all(map(math.isfinite, derivative.ravel().tolist())):  # 1.0 us against np.isfinite's 3.7 on a few states
+    def finite(t, derivative):  # a list of floats or an array; TypeError where a value is complex
+        values = derivative if isinstance(derivative, list) else derivative.ravel().tolist()
+        if not all(map(math.isfinite, values)):  # 1.0 us against np.isfinite's 3.7 on a few states
             raise _NonFinite(t)
         finite_times.append(t)
         return derivative
@@ -446,14 +447,9 @@ def _solve_segment(loop: ClosedLoop, t0: float, t1: float, z, inputs: "LoopInput
     def by_lists(t, state):  # the generated code on lists, as GeneratedField's call (the same floats) without
         r, d = inputs.at(t, t0)  # its arrays: 2.5 us less of the slowest run's 28 us per evaluation
         try:
-            derivative = field.function(state.tolist(), r.tolist(), d.tolist())[:field.size]
-            real_and_finite = all(map(math.isfinite, derivative))
+            return finite(t, field.function(state.tolist(), r.tolist(), d.tolist())[:field.size])
         except (*POINT_ERRORS, TypeError):  # fails here, or a value is complex (isfinite refuses it): by numpy
             return by_arrays(t, state)
-        if not real_and_finite:
-            raise _NonFinite(t)
-        finite_times.append(t)
-        return derivative
 
     point = by_arrays if field is None else by_lists
 
