@@ -3,6 +3,7 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
+LOCKED := $(VENV)/.inclpv-locked
 STAMP  := $(VENV)/.inclpv-installed
 CORES  ?= 2
 # make test runs in two pytest-xdist workers, one test module each at a time (module fixtures
@@ -10,13 +11,18 @@ CORES  ?= 2
 # pipeline run (started in the background by the first worker) last.
 XDIST  := -n $(CORES) --dist loadfile --no-loadscope-reorder
 
-.PHONY: replicate test test-all test-cluster test-browser lab mutation regression docs env lock clean
+.PHONY: replicate test test-fast test-all test-cluster test-browser lab mutation regression docs env lock clean
 
 replicate: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest $(XDIST) -m "not cluster and not browser and not slow"
+
+# The unit tests that need no pipeline run (no Snakemake, no shared replication): under a
+# minute on 2 cores (benchmarks/pipeline.py --test-fast measures it).
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest $(XDIST) -m "not pipeline and not slow and not cluster and not browser"
 
 # make test, then the exhaustive tests marked slow (more whole pipeline runs: from scratch
 # twice, killed and resumed, the examples, a diverging scenario; the Sphinx build)
@@ -32,8 +38,9 @@ test-cluster: $(STAMP)
 lab: $(STAMP)
 	workflow/jupyter/lab.sh
 
-# JupyterLab driven by headless Chromium (Debian's chromium, installed by the test when missing;
-# root and apt needed): opens and runs a notebook, checks its outputs, saves a screenshot.
+# JupyterLab and the documentation site driven by headless Chromium (Debian's chromium,
+# installed by the test when missing; root and apt needed): a notebook opened and run, its
+# outputs checked; the built docs' index and tutorial rendered; screenshots saved.
 test-browser: $(STAMP)
 	$(BIN)/python -m pytest -m browser -s
 
@@ -46,17 +53,24 @@ regression: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
 	$(BIN)/python -m tests.regression results
 
-# The API reference from the docstrings (Sphinx autodoc + numpydoc, which validates them):
-# build/docs/index.html. Any warning, a missing Parameters/Returns/Examples section among them, fails.
+# The documentation site (tutorial, how-to, explanation, reference, results): build/docs/index.html.
+# Sphinx with numpydoc, which validates the docstrings, and MyST; any warning fails the build
+# (a broken internal link, a missing Parameters/Returns/Examples section). The results pages
+# include the tables and figures of results/ where a pipeline run made them.
 docs: $(STAMP)
 	$(BIN)/sphinx-build -W --keep-going -q -b html docs build/docs
 
 env: $(STAMP)
 
-$(STAMP): environment.lock pyproject.toml
+# The locked packages: a new .venv when the lock changes. The package itself (editable) is
+# installed anew when pyproject.toml changes, without rebuilding the environment.
+$(LOCKED): environment.lock
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --require-hashes --no-deps -r environment.lock
+	touch $(LOCKED)
+
+$(STAMP): $(LOCKED) pyproject.toml
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
@@ -64,5 +78,7 @@ $(STAMP): environment.lock pyproject.toml
 lock:
 	uv pip compile pyproject.toml --all-extras --universal --python-version 3.11 --generate-hashes -o environment.lock
 
+# Everything a pipeline run wrote (results/ but its README), Snakemake's records and the built docs.
 clean:
-	rm -rf results/embedding results/synthesis results/simulation results/tables results/figures .snakemake
+	find results -mindepth 1 -maxdepth 1 ! -name README.md -exec rm -rf {} +
+	rm -rf .snakemake build

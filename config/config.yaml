@@ -6,6 +6,12 @@ systems_dir: config/systems
 # variables): built by `snakemake --cores 2 examples`, not by the default target
 examples_dir: config/examples
 results_dir: results
+# Local runs: start every job (but the notebooks) as a fork of one job server that has the
+# stages' imports loaded, instead of a Python process of its own (a full replication on 2
+# cores takes about two thirds of the time). false: one plain process per job. A cluster run
+# (--profile workflow/profiles/slurm) always starts each job as its own process.
+# One run without the server: snakemake --cores 2 --config job_server=false
+job_server: true
 
 embedding:
   # Random states drawn in each system's state region to verify A(psi(x)) = df/dx and

@@ -1,14 +1,27 @@
-"""Sphinx configuration of the inclpv API reference (``make docs`` writes build/docs/index.html).
+"""Sphinx configuration of the inclpv documentation (``make docs`` writes build/docs/index.html).
 
-numpydoc renders the docstrings and validates them: a public function or class without its
-Parameters, Returns or Examples section is a warning, and ``make docs`` (``-W``) fails on it.
+The pages are Markdown (MyST) organised as tutorial, how-to guides, explanation and
+reference; the API reference comes from the docstrings (autodoc with numpydoc, which
+validates them: a public function or class without its Parameters, Returns or Examples
+section is a warning, and ``make docs`` runs with ``-W``). The configuration reference, the
+command line and the results page are generated when the build starts (``_ext/inclpv_docs.py``).
 """
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent / "_ext"))
 
 project = "inclpv"
 author = "the inclpv developers"
-extensions = ["sphinx.ext.autodoc", "numpydoc"]
-exclude_patterns = ["_build"]
+extensions = ["sphinx.ext.autodoc", "numpydoc", "myst_parser", "inclpv_docs"]
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+exclude_patterns = ["_build", "_generated"]
+myst_enable_extensions = ["colon_fence"]
+myst_heading_anchors = 3
 html_theme = "alabaster"
+html_theme_options = {"description": "incremental LPV control for nonlinear plants", "fixed_sidebar": True}
+html_sidebars = {"**": ["about.html", "navigation.html", "searchbox.html"]}
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"          # the numpydoc sections carry the types
 numpydoc_show_class_members = False

@@ -21,10 +21,10 @@ import pytest  # noqa: E402
 from inclpv.analysis import certify_polytopic  # noqa: E402
 from inclpv.config import KINDS, load_global_config, load_systems  # noqa: E402
 from inclpv.embedding import derive_embedding  # noqa: E402
-from inclpv.plant import build_generalized_plant  # noqa: E402
+from inclpv.generalized_plant import build_generalized_plant  # noqa: E402
 from inclpv.stages import certify_options  # noqa: E402
 from inclpv.synthesis import synthesize  # noqa: E402
-from inclpv.systems import NonlinearPlant  # noqa: E402
+from inclpv.nonlinear_plant import NonlinearPlant  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEM_NAMES = ("duffing", "disk", "scorletti")
@@ -133,7 +133,11 @@ def _uses_pipeline(item) -> bool:
 
 def pytest_collection_modifyitems(session, config, items):
     """The modules that need the pipeline run after the others (a stable reordering,
-    identical in every xdist worker)."""
+    identical in every xdist worker); a test that needs it is marked ``pipeline``
+    (``make test-fast`` runs the others)."""
+    for item in items:
+        if _uses_pipeline(item):
+            item.add_marker(pytest.mark.pipeline)
     needs = {item.path for item in items if _uses_pipeline(item)}
     items.sort(key=lambda item: item.path in needs)
 

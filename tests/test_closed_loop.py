@@ -232,7 +232,7 @@ def test_a_vector_field_that_turns_non_finite_stops_the_run_where_it_was_last_fi
     generated vector field and the numpy one) ends as an integrator failure that says so, at
     the last time its vector field was finite, with finite samples up to there."""
     import inclpv.simulation as simulation
-    from inclpv.signals import INTEGRATOR_FAILED
+    from inclpv.names import INTEGRATOR_FAILED
 
     spec = plants["duffing"].spec
     loop = build_closed_loop(spec, "standard", syntheses["duffing", "standard"].controller,

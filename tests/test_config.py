@@ -9,8 +9,8 @@ import yaml
 
 from inclpv.config import ConfigError, load_global_config, load_system, load_systems
 from inclpv.embedding import derive_embedding
-from inclpv.plant import build_generalized_plant
-from inclpv.systems import NonlinearPlant
+from inclpv.generalized_plant import build_generalized_plant
+from inclpv.nonlinear_plant import NonlinearPlant
 
 from .conftest import ROOT, SYSTEM_NAMES
 

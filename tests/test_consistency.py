@@ -9,7 +9,7 @@ import pytest
 
 from inclpv.artifacts import read_artifact
 from inclpv.embedding import PathScheduling
-from inclpv.systems import vectorize
+from inclpv.nonlinear_plant import vectorize
 
 from .conftest import SYSTEM_NAMES
 

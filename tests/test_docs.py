@@ -7,7 +7,7 @@ import pytest
 
 import inclpv
 
-MODULES = sorted(set(inclpv._EXPORTS.values()) | {"signals", "code_dependencies", "snakemake_workarounds", "solvers"})
+MODULES = sorted(set(inclpv._EXPORTS.values()) | {"names", "code_dependencies", "snakemake_workarounds", "solvers"})
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -6,7 +6,7 @@ import sympy as sp
 
 from inclpv.config import KINDS
 from inclpv.embedding import EmbeddingError, PathScheduling, derive_embedding
-from inclpv.systems import NonlinearPlant
+from inclpv.nonlinear_plant import NonlinearPlant
 
 from .conftest import SYSTEM_NAMES
 

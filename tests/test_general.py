@@ -14,12 +14,12 @@ from inclpv.analysis import certify_polytopic, frozen_gains, parameter_grid
 from inclpv.config import load_system
 from inclpv.embedding import PathScheduling, box_vertices, derive_embedding
 from inclpv.observer import design_observer
-from inclpv.plant import build_generalized_plant
-from inclpv.signals import INTEGRATOR_FAILED, LEFT_REGION, columns
+from inclpv.generalized_plant import build_generalized_plant
+from inclpv.names import INTEGRATOR_FAILED, LEFT_REGION, columns
 from inclpv.simulation import build_closed_loop, simulate
 from inclpv.stages import certify_options
 from inclpv.synthesis import SynthesisError, synthesize
-from inclpv.systems import NonlinearPlant
+from inclpv.nonlinear_plant import NonlinearPlant
 
 from .conftest import ROOT
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from inclpv.config import KINDS
-from inclpv.plant import controllable_canonical_form, realize_weight
+from inclpv.generalized_plant import controllable_canonical_form, realize_weight
 
 from .conftest import SYSTEM_NAMES
 

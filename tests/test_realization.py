@@ -77,7 +77,7 @@ def test_equilibria_nonlinear_in_an_unmeasured_state_are_found_numerically(specs
     form, Newton's method on f(x) + B u = 0, C x = r instead; its point is an equilibrium."""
     from dataclasses import replace
 
-    from inclpv.systems import NonlinearPlant
+    from inclpv.nonlinear_plant import NonlinearPlant
 
     spec = specs["duffing"]
     q, v = spec.state_symbols
@@ -97,7 +97,7 @@ def test_equilibria_nonlinear_in_an_unmeasured_state_are_found_numerically(specs
 def test_steady_state_refusals(specs, plants):
     from dataclasses import replace
 
-    from inclpv.systems import NonlinearPlant
+    from inclpv.nonlinear_plant import NonlinearPlant
 
     spec = specs["duffing"]
     with pytest.raises(RealizationError, match="relative degree one"):

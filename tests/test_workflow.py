@@ -158,7 +158,8 @@ def test_the_remembered_system_validation_follows_every_edit(tmp_path, monkeypat
     import shutil
 
     from inclpv import code_dependencies
-    from inclpv.config import ConfigError, load_systems, workflow_systems
+    from inclpv.config import ConfigError, load_systems
+    from inclpv.workflow_systems import workflow_systems
 
     systems, cache = tmp_path / "systems", tmp_path / "cache"
     shutil.copytree(ROOT / "config" / "systems", systems)
@@ -208,6 +209,6 @@ def test_stage_sources_follow_the_imports():
     assert synthesis | set(stage_sources("stages.observer_stage")) | set(stage_sources("stages.embedding_stage")) <= design
     assert not {"src/inclpv/figures.py", "src/inclpv/simulation.py", "src/inclpv/realization.py"} & design
     figure = set(stage_sources("figures.paper_figure_stage"))
-    assert "src/inclpv/figures.py" in figure and not {"src/inclpv/synthesis.py", "src/inclpv/systems.py"} & figure
+    assert "src/inclpv/figures.py" in figure and not {"src/inclpv/synthesis.py", "src/inclpv/nonlinear_plant.py"} & figure
     with pytest.raises(KeyError, match="no function or class 'nothing'"):
         stage_sources("stages.nothing")

@@ -4,13 +4,19 @@ Control"), and the reproducible replication of that paper.
 
 The objects of the method, from a plant to a simulated closed loop::
 
-    spec = inclpv.system(...)                    # or inclpv.load_system("config/systems/duffing.yaml")
+    spec = inclpv.load_system("config/systems/duffing.yaml")      # or inclpv.system(...)
     plant = inclpv.NonlinearPlant.from_spec(spec)
-    model = inclpv.derive_embedding(plant, "incremental")
+    model = inclpv.derive_embedding(plant, "incremental")          # differential embedding
     result = inclpv.synthesize(inclpv.build_generalized_plant(spec, model))
-    loop = inclpv.build_closed_loop(spec, "incremental", result.controller, spec.scenarios["step"], L)
+    observer = inclpv.design_observer(model, spec.static_W3(), decay_rate=spec.observer_decay_rate)
+    loop = inclpv.build_closed_loop(spec, "incremental", result.controller,
+                                    spec.scenarios["disturbed"], observer.L)
     frame, info = inclpv.simulate(loop)
 
+The package is layered: the method (specs and settings, the nonlinear plant and its
+embeddings, the generalized plant, synthesis and analysis, the realized controllers, the
+closed loop, the studies) imports nothing of the workflow layer (configuration files,
+artifacts, stages, the command line, the job server); ``tests/test_layers.py`` enforces it.
 Names are imported on first use, so that ``import inclpv`` (and every pipeline stage) stays
 light: cvxpy, python-control and sympy are loaded only by what needs them.
 """
@@ -23,15 +29,16 @@ __version__ = "0.1.0"
 
 #: Public name -> the module that defines it.
 _EXPORTS = {
-    "InclpvError": "errors",
-    "ConfigError": "config", "SystemSpec": "config", "ScenarioSpec": "config", "system": "config",
+    "InclpvError": "errors", "ConfigError": "errors",
+    "SystemSpec": "specs", "ScenarioSpec": "specs", "EmbeddingSpec": "specs",
+    "system": "system_definition",
     "load_system": "config", "load_systems": "config", "load_global_config": "config",
-    "EmbeddingSettings": "config", "SynthesisSettings": "config", "RecoverySettings": "config",
-    "AnalysisSettings": "config", "SimulationSettings": "config", "MetricsSettings": "config",
-    "VelocitySettings": "config",
-    "NonlinearPlant": "systems",
+    "EmbeddingSettings": "settings", "SynthesisSettings": "settings", "RecoverySettings": "settings",
+    "AnalysisSettings": "settings", "SimulationSettings": "settings", "MetricsSettings": "settings",
+    "VelocitySettings": "settings",
+    "NonlinearPlant": "nonlinear_plant",
     "LPVModel": "embedding", "derive_embedding": "embedding", "PathScheduling": "embedding",
-    "GeneralizedPlant": "plant", "build_generalized_plant": "plant",
+    "GeneralizedPlant": "generalized_plant", "build_generalized_plant": "generalized_plant",
     "LPVController": "controller",
     "SynthesisResult": "synthesis", "SynthesisError": "synthesis", "synthesize": "synthesis",
     "synthesize_at": "synthesis",
@@ -45,8 +52,6 @@ _EXPORTS = {
     "LoopInputs": "simulation", "GeneratedField": "generated",
     "plant_iosystem": "iosystems", "controller_iosystem": "iosystems",
     "run_metrics": "metrics",
-    "execute_notebook": "notebooks",
-    "pin_kernels": "reproducibility", "loaded_kernels": "reproducibility",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

@@ -16,7 +16,7 @@ from .reproducibility import pin_kernels
 
 pin_kernels()  # before numpy is loaded: the x86-64 baseline kernels (inclpv.reproducibility)
 
-from .signals import CONTROLLER_KINDS  # noqa: E402
+from .names import CONTROLLER_KINDS  # noqa: E402
 
 
 def main(argv=None) -> int:

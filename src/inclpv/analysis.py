@@ -26,7 +26,7 @@ import numpy as np
 from scipy.linalg import matrix_balance
 
 from .errors import InclpvError
-from .plant import GeneralizedPlant
+from .generalized_plant import GeneralizedPlant
 from .solvers import solve_with_retry, with_defaults
 
 __all__ = ["AnalysisError", "closed_loop", "closed_loop_matrices", "bounded_real_lmi", "certify_polytopic",

@@ -105,7 +105,7 @@ class LPVController:
         """The frozen controller at p as a python-control ``StateSpace`` (input ytilde, output u)."""
         import control as ct
 
-        from .signals import columns
+        from .names import columns
 
         A, B, C, D = self.matrices(p)
         return ct.ss(A, B, C, D, inputs=columns("ytilde", self.n_inputs), outputs=columns("u", self.n_outputs),

@@ -26,9 +26,10 @@ import sympy as sp
 from scipy.integrate import quad
 from scipy.optimize import minimize
 
-from .config import EmbeddingSettings, SystemSpec
+from .settings import EmbeddingSettings
+from .specs import SystemSpec
 from .errors import InclpvError
-from .systems import NonlinearPlant, as_array, vectorize
+from .nonlinear_plant import NonlinearPlant, as_array, vectorize
 
 __all__ = ["EmbeddingError", "LPVModel", "derive_embedding", "box_vertices", "PathScheduling"]
 

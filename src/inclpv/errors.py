@@ -26,3 +26,22 @@ class InclpvError(Exception):
 
     def __init__(self, message: str):
         super().__init__(message)
+
+
+class ConfigError(InclpvError, ValueError):
+    """A configuration file is missing, malformed, or semantically wrong.
+
+    Parameters
+    ----------
+    message : str
+        One line naming the file and the key, and what is wrong there.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> inclpv.load_system("config/systems/nothing.yaml")
+    Traceback (most recent call last):
+    ...
+    inclpv.errors.ConfigError: config/systems/nothing.yaml: file not found
+    """
+

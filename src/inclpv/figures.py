@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .artifacts import read_artifact
-from .signals import CONTROLLER_KINDS, columns
+from .names import CONTROLLER_KINDS, columns
 
 
 class _Pyplot:

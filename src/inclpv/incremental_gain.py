@@ -31,7 +31,7 @@ from scipy.integrate import solve_ivp
 
 from .errors import InclpvError
 from .realization import IncrementalController, LTIFilter, StandardController
-from .signals import VELOCITY, designed_kind
+from .names import VELOCITY, designed_kind
 from .generated import POINT_ERRORS
 from .simulation import JACOBIAN_STEP, ClosedLoop, cvode  # JACOBIAN_STEP: the closed loop's forward-difference step
 
@@ -741,7 +741,7 @@ def build_generalized_loop(spec, kind: str, lpv, operating_point: float = 0.0,
     anti-windup (the measurement has no saturation)."""
     from .embedding import PathScheduling
     from .realization import SteadyState, steady_state_generator
-    from .systems import NonlinearPlant, vectorize
+    from .nonlinear_plant import NonlinearPlant, vectorize
 
     plant = NonlinearPlant.from_spec(spec)
     if plant.n_inputs != 1 or plant.n_outputs != 1:

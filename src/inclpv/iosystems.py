@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import InclpvError
-from .signals import columns
+from .names import columns
 
 __all__ = ["plant_iosystem", "controller_iosystem", "IOSystemError"]
 

@@ -42,7 +42,7 @@ SERVED = {
     "gamma-table": ("inclpv.stages", "pandas"),
     "embedding-table": ("inclpv.stages", "pandas"),
     "metrics": ("inclpv.stages", "inclpv.metrics", "pandas"),
-    "design": ("inclpv.stages", "inclpv.embedding", "inclpv.plant", "inclpv.synthesis", "inclpv.analysis",
+    "design": ("inclpv.stages", "inclpv.embedding", "inclpv.generalized_plant", "inclpv.synthesis", "inclpv.analysis",
                "inclpv.observer"),
     "simulations": ("inclpv.stages", "inclpv.simulation", "inclpv.metrics", "pandas", "sksundae"),
     "velocity-variants": ("inclpv.stages", "inclpv.simulation", "inclpv.metrics", "pandas", "sksundae"),

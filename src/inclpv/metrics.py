@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .signals import COMPLETED, columns
+from .names import COMPLETED, columns
 
 __all__ = ["segment_metrics", "run_metrics", "input_deviation", "scheduling_ranges", "END_ERROR_SHARE"]
 

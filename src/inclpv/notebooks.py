@@ -63,9 +63,9 @@ def execute_notebook(source: str | Path, output: str | Path, workdir: str | Path
     ...
     inclpv.notebooks.NotebookError: ...broken.py: cell 2 (1 / 0) raised ZeroDivisionError: division by zero
     """
-    from .config import _jsonschema
+    from .system_definition import jsonschema_module
 
-    _jsonschema()  # nbformat validates with jsonschema: imported first without its 1.9 s IRI parser
+    jsonschema_module()  # nbformat validates with jsonschema: imported first without its 1.9 s IRI parser
     import jupytext
     import nbformat
     from nbclient import NotebookClient

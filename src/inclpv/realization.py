@@ -27,12 +27,12 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from .config import SystemSpec
+from .specs import SystemSpec
 from .embedding import PathScheduling
 from .errors import InclpvError
-from .plant import balanced_realization
+from .generalized_plant import balanced_realization
 from .controller import LPVController
-from .systems import NonlinearPlant, as_array, vectorize
+from .nonlinear_plant import NonlinearPlant, as_array, vectorize
 
 __all__ = ["RealizationError", "LTIFilter", "Observer", "StandardController", "IncrementalController",
            "VelocityController", "velocity_conditions", "integral_filter", "SteadyState", "steady_state_generator"]

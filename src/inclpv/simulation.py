@@ -11,7 +11,7 @@ segment between reference steps, so no step falls inside a solver step.
 A loop that diverges is a result, not a crash: a run whose plant state leaves the state
 region scaled by ``divergence_bound`` (a terminal event of the integrator), or whose
 integrator fails, stops there; :func:`simulate` returns the samples up to that time with
-the status (:mod:`inclpv.signals`).
+the status (:mod:`inclpv.names`).
 """
 
 from __future__ import annotations
@@ -26,12 +26,13 @@ import numpy as np
 from scipy.integrate import BDF, solve_ivp
 from scipy.linalg import LinAlgWarning, get_lapack_funcs
 
-from .config import ScenarioSpec, SimulationSettings, SystemSpec, VelocitySettings
+from .settings import SimulationSettings, VelocitySettings
+from .specs import ScenarioSpec, SystemSpec
 from .errors import InclpvError
 from .generated import POINT_ERRORS, GeneratedField, clip, generate
 from .realization import IncrementalController, Observer, StandardController
-from .signals import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, VELOCITY, columns, designed_kind
-from .systems import NonlinearPlant
+from .names import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, VELOCITY, columns, designed_kind
+from .nonlinear_plant import NonlinearPlant
 
 __all__ = ["SimulationError", "SimulationSettings", "Observer", "ClosedLoop", "LoopInputs", "simulate",
            "build_closed_loop",
@@ -501,7 +502,7 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec:
     loop : ClosedLoop
         From :func:`build_closed_loop` (or made directly).
     settings : SimulationSettings, optional
-        The integrator (default :class:`~inclpv.config.SimulationSettings`).
+        The integrator (default :class:`~inclpv.settings.SimulationSettings`).
     spec : SystemSpec, optional
         Default the loop's plant's.
     inputs : LoopInputs, optional
@@ -581,7 +582,7 @@ def build_velocity_controller(spec: SystemSpec, lpv, scenario: ScenarioSpec | No
     import sympy as sp
 
     from .realization import LTIFilter, VelocityController, integral_filter
-    from .systems import vectorize
+    from .nonlinear_plant import vectorize
 
     settings = VelocitySettings() if settings is None else settings
     psi = tuple(spec.embeddings["incremental"].scheduling.values())
@@ -656,7 +657,7 @@ def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, 
         Gauss-Legendre nodes of rho(x, x*) where it has no closed form.
     velocity : VelocitySettings, optional
         The velocity controller's anti-windup and rate terms (default
-        :class:`~inclpv.config.VelocitySettings`).
+        :class:`~inclpv.settings.VelocitySettings`).
 
     Returns
     -------
@@ -679,7 +680,7 @@ def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, 
     """
     from .embedding import PathScheduling
     from .realization import LTIFilter, steady_state_generator
-    from .systems import vectorize
+    from .nonlinear_plant import vectorize
 
     plant = NonlinearPlant.from_spec(spec)
     if (lpv.n_inputs, lpv.n_outputs) != (plant.n_outputs, plant.n_inputs):

@@ -1,14 +1,63 @@
 """Workarounds for defects of Snakemake that the pipeline meets (applied by
-``workflow/rules/common.smk`` in the Snakemake process).
+``workflow/rules/common.smk`` in the Snakemake process, through :func:`apply_workarounds`).
 
 * :func:`defer_sigterm_handler`: Snakemake 9.27's SIGTERM handler can deadlock the run.
 * :func:`daemon_reevaluation_timers`: a finished Snakemake 9.27 run waits up to a second
   for its job-rate timer before its process exits.
+
+Both replace a private method of Snakemake's scheduler, so they apply only to the versions
+they were tested on (:data:`TESTED_VERSIONS`, the range ``pyproject.toml`` pins); on any
+other version the run goes on without them and says so once.
 """
 
+import sys
 import threading
 
-__all__ = ["daemon_reevaluation_timers", "defer_sigterm_handler"]
+__all__ = ["apply_workarounds", "daemon_reevaluation_timers", "defer_sigterm_handler", "TESTED_VERSIONS"]
+
+#: The Snakemake release series whose scheduler the workarounds were tested on.
+TESTED_VERSIONS = ("9.27.",)
+
+
+def apply_workarounds(version: str | None = None, stream=None) -> bool:
+    """Apply every workaround if Snakemake ``version`` (the installed one by default) is
+    among :data:`TESTED_VERSIONS`; otherwise apply none and write one line to ``stream``
+    (standard error by default) saying so.
+
+    Parameters
+    ----------
+    version : str, optional
+        The Snakemake version; ``snakemake.__version__`` by default.
+    stream : file-like, optional
+        Where the line about an untested version goes.
+
+    Returns
+    -------
+    bool
+        Whether the workarounds apply.
+
+    Examples
+    --------
+    >>> import io
+    >>> out = io.StringIO()
+    >>> apply_workarounds("10.0.0", out)
+    False
+    >>> print(out.getvalue().strip())
+    inclpv: Snakemake 10.0.0 is not among the tested versions (9.27.*): its private scheduler methods are left as they are (a SIGTERM may deadlock the run; a finished run may wait a second before it exits)
+    """
+    if version is None:
+        import snakemake
+
+        version = snakemake.__version__
+    if not version.startswith(TESTED_VERSIONS):
+        tested = ", ".join(v + "*" for v in TESTED_VERSIONS)
+        print(f"inclpv: Snakemake {version} is not among the tested versions ({tested}): its private scheduler "
+              "methods are left as they are (a SIGTERM may deadlock the run; a finished run may wait a second "
+              "before it exits)", file=stream or sys.stderr)
+        return False
+    defer_sigterm_handler()
+    daemon_reevaluation_timers()
+    return True
 
 
 def defer_sigterm_handler(scheduler_class=None) -> bool:

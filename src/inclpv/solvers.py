@@ -18,7 +18,7 @@ __all__ = ["solve_with_retry", "with_defaults"]
 
 def with_defaults(solver_options=None, retries=None) -> tuple[dict, tuple]:
     """``(solver_options, retries)``, each the synthesis' default (``synthesis.solver_options``,
-    ``synthesis.recovery.solver_retries`` of :class:`~inclpv.config.SynthesisSettings`) where
+    ``synthesis.recovery.solver_retries`` of :class:`~inclpv.settings.SynthesisSettings`) where
     not given, as the pipeline uses them.
 
     Parameters
@@ -38,7 +38,7 @@ def with_defaults(solver_options=None, retries=None) -> tuple[dict, tuple]:
     >>> with_defaults({"max_iter": 50})[0], len(with_defaults()[1]) > 0
     ({'max_iter': 50}, True)
     """
-    from .config import SynthesisSettings
+    from .settings import SynthesisSettings
 
     defaults = SynthesisSettings()
     return (defaults.solver_options if solver_options is None else solver_options,

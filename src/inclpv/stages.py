@@ -14,7 +14,7 @@ from .config import KINDS, ConfigError
 from .config import load_global_config as _load_global_config
 from .config import load_system as _load_system
 from .errors import InclpvError
-from .signals import VELOCITY, columns, designed_kind
+from .names import VELOCITY, columns, designed_kind
 
 __all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant", "synthesis_stage", "load_controller",
            "certificate_stage", "observer_stage", "design_stage", "gamma_table_stage", "simulation_stage",
@@ -104,8 +104,8 @@ def embedding_stage(config_path: str | Path, system: str, kind: str, output: str
     """Differential or standard LPV embedding and generalized plant of one system
     (paper Section IV-C, Definition 3) -> ``results/embedding/{system}/{kind}.npz``."""
     from .embedding import PathScheduling, derive_embedding
-    from .plant import build_generalized_plant
-    from .systems import NonlinearPlant
+    from .generalized_plant import build_generalized_plant
+    from .nonlinear_plant import NonlinearPlant
 
     if kind not in KINDS:
         raise StageError(f"unknown controller kind {kind!r}; expected one of {KINDS}")
@@ -144,8 +144,8 @@ def embedding_stage(config_path: str | Path, system: str, kind: str, output: str
 
 
 def load_generalized_plant(path: str | Path):
-    """The :class:`~inclpv.plant.GeneralizedPlant` stored in an embedding artifact."""
-    from .plant import GeneralizedPlant
+    """The :class:`~inclpv.generalized_plant.GeneralizedPlant` stored in an embedding artifact."""
+    from .generalized_plant import GeneralizedPlant
 
     artifact = read_artifact(path, stage="embedding")
     info = artifact.meta["info"]
@@ -188,7 +188,7 @@ def _grid(plant, analysis, points: int):
 def load_controller(path: str | Path):
     """``(LPVController, GeneralizedPlant, meta)`` from a synthesis artifact."""
     from .controller import LPVController
-    from .plant import GeneralizedPlant
+    from .generalized_plant import GeneralizedPlant
 
     artifact = read_artifact(path, stage="synthesis")
     info = artifact.meta["info"]
@@ -240,7 +240,7 @@ def observer_stage(config_path: str | Path, system: str, output: str | Path) -> 
     """Disturbance observer of Theorem 5 on the incremental embedding over P."""
     from .embedding import derive_embedding
     from .observer import design_observer
-    from .systems import NonlinearPlant
+    from .nonlinear_plant import NonlinearPlant
 
     settings, spec = _system(config_path, system)
     W3 = spec.static_W3()
@@ -344,7 +344,7 @@ def velocity_variants_stage(config_path: str | Path, syntheses, output: str | Pa
 
     import pandas as pd
 
-    from .config import VelocitySettings
+    from .settings import VelocitySettings
     from .metrics import run_metrics
     from .simulation import build_closed_loop, simulate
 

@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .config import ScenarioSpec
+from .specs import ScenarioSpec
 
 __all__ = ["scaled_scenario", "sweep_row", "failure_onsets"]
 
@@ -32,7 +32,7 @@ def sweep_row(point, scenario: ScenarioSpec, frame, ranges, metrics_settings, in
     import math
 
     from .metrics import run_metrics, segment_metrics
-    from .signals import COMPLETED
+    from .names import COMPLETED
 
     index, d_factor, r_factor = point
     reference = list(scenario.reference)

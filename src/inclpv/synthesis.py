@@ -45,10 +45,10 @@ import cvxpy as cp
 import numpy as np
 from scipy.linalg import block_diag, null_space
 
-from .config import SynthesisSettings
+from .settings import SynthesisSettings
 from .controller import LPVController
 from .errors import InclpvError
-from .plant import GeneralizedPlant
+from .generalized_plant import GeneralizedPlant
 from .solvers import solve_with_retry
 
 __all__ = ["SynthesisError", "InfeasibleError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at", "synthesis_lmis",
@@ -455,11 +455,11 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
     Parameters
     ----------
     plant : GeneralizedPlant
-        From :func:`~inclpv.plant.build_generalized_plant`.
+        From :func:`~inclpv.generalized_plant.build_generalized_plant`.
     gamma : float
         The bound asked for.
     settings : SynthesisSettings, optional
-        Solver and tolerances (default :class:`~inclpv.config.SynthesisSettings`).
+        Solver and tolerances (default :class:`~inclpv.settings.SynthesisSettings`).
     X, Y : ndarray, optional
         A previous solution whose geometry starts the least-size problem.
 

@@ -5,17 +5,19 @@ import sys
 from pathlib import Path
 
 from inclpv.code_dependencies import cached_stage_sources
-from inclpv.signals import CONTROLLER_KINDS, VELOCITY, designed_kind
-from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict, workflow_systems
-from inclpv.snakemake_workarounds import daemon_reevaluation_timers, defer_sigterm_handler
+from inclpv.names import CONTROLLER_KINDS, VELOCITY, designed_kind
+from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict
+from inclpv.workflow_systems import workflow_systems
+from inclpv.snakemake_workarounds import apply_workarounds
 
 PY = sys.executable
-defer_sigterm_handler()  # a SIGTERM (kill, a time limit) stops the run instead of deadlocking it
-daemon_reevaluation_timers()  # a finished run exits at once, not up to 1 s after its last job
+# On the tested Snakemake versions: a SIGTERM (kill, a time limit) stops the run instead of
+# deadlocking it, and a finished run exits at once, not up to 1 s after its last job.
+apply_workarounds()
 
 try:  # schema + semantic validation; one readable message, no traceback
     SETTINGS = global_config_from_dict(config, "config/config.yaml")
-    # each system's name, file and scenarios (inclpv.config.SystemEntry): every file validated by
+    # each system's name, file and scenarios (inclpv.workflow_systems.SystemEntry): every file validated by
     # load_systems, once for its contents (sympy is not loaded when none changed)
     SPECS = workflow_systems(config["systems_dir"], ".snakemake/inclpv")  # the paper's systems: the default target
     EXAMPLE_SPECS = workflow_systems(config["examples_dir"], ".snakemake/inclpv") if config.get("examples_dir") else {}
@@ -212,13 +214,14 @@ def sweep_chunks():
             for system in SETTINGS.sweep.systems for kind in CONTROLLER_KINDS for chunk in range(SETTINGS.sweep.jobs)]
 
 
-# The jobs of a run on this machine start in a job server that has their stages' imports
-# loaded (inclpv.jobserver; a cluster's jobs start as their own processes).
+# With `job_server: true` (config.yaml, the default) the jobs of a run on this machine start in
+# a job server that has their stages' imports loaded (inclpv.jobserver); with false, and on a
+# cluster, every job is a process of its own. Both give the same artifacts (a test compares them).
 from inclpv import jobserver
 
 
 onstart:
-    if workflow.local_exec and not workflow.remote_exec:
+    if config["job_server"] and workflow.local_exec and not workflow.remote_exec:
         jobserver.start()
 
 

@@ -19,8 +19,8 @@ $defs:
     type: object
     additionalProperties: false
     properties:
-      unit: {type: string}
-      description: {type: string}
+      unit: {type: string, description: "its unit"}
+      description: {type: string, description: "what it is"}
   channels:
     description: "one value per channel (a list), or one value for every channel"
     oneOf:
@@ -77,13 +77,15 @@ additionalProperties: false
 required: [name, parameters, states, inputs, outputs, dynamics, state_region, embedding, weights, observer, targets,
            scenarios]
 properties:
-  name: {$ref: "#/$defs/identifier"}
-  title: {type: string}
+  name: {$ref: "#/$defs/identifier", description: "the system's identifier: the file's name without .yaml"}
+  title: {type: string, description: "a readable title (figures, tables)"}
   parameters:
+    description: "named constants, each a number or an expression of the ones before it"
     type: object
     propertyNames: {$ref: "#/$defs/identifier"}
     additionalProperties: {$ref: "#/$defs/expression"}
   states:
+    description: "the states x in order, each with an optional unit"
     type: object
     minProperties: 1
     propertyNames: {$ref: "#/$defs/identifier"}
@@ -97,9 +99,9 @@ properties:
       additionalProperties: false
       required: [name]
       properties:
-        name: {$ref: "#/$defs/identifier"}
-        unit: {type: string}
-        description: {type: string}
+        name: {$ref: "#/$defs/identifier", description: "the input's name"}
+        unit: {type: string, description: "its unit"}
+        description: {type: string, description: "what it is"}
   outputs:
     description: the measured outputs y, each a linear expression of the states
     type: array
@@ -109,10 +111,10 @@ properties:
       additionalProperties: false
       required: [name, expression]
       properties:
-        name: {$ref: "#/$defs/identifier"}
-        expression: {$ref: "#/$defs/expression"}
-        unit: {type: string}
-        description: {type: string}
+        name: {$ref: "#/$defs/identifier", description: "the output's name"}
+        expression: {$ref: "#/$defs/expression", description: "the output as a linear expression of the states"}
+        unit: {type: string, description: "its unit"}
+        description: {type: string, description: "what it is"}
   dynamics:
     description: the time derivative of each state, keyed by state name
     type: object
@@ -126,13 +128,15 @@ properties:
     type: boolean
     description: report, instead of refusing, a psi(X_p) that leaves the range P
   embedding:
+    description: "the scheduling map psi and its range P of each controller kind"
     type: object
     additionalProperties: false
     required: [incremental, standard]
     properties:
-      incremental: {$ref: "#/$defs/embedding"}
-      standard: {$ref: "#/$defs/embedding"}
+      incremental: {$ref: "#/$defs/embedding", description: "for the differential embedding: df/dx = A(psi(x)) affine in psi"}
+      standard: {$ref: "#/$defs/embedding", description: "for the primal embedding: f(x) = A_s(psi_s(x)) x affine in psi_s"}
   weights:
+    description: "the weighting filters of the generalized plant, transfer functions in s"
     type: object
     additionalProperties: false
     required: [W1, W2, W3, M]
@@ -142,12 +146,14 @@ properties:
       W3: {$ref: "#/$defs/channels", description: "input-disturbance weight W3(s), per input (diagonal)"}
       M: {$ref: "#/$defs/channels", description: "integral-action filter M(s), per output (diagonal)"}
   observer:
+    description: "the disturbance observer (Theorem 5)"
     type: object
     additionalProperties: false
     required: [decay_rate]
     properties:
       decay_rate: {type: number, exclusiveMinimum: 0, description: decay rate alpha of Theorem 5's LMI, 1/s}
   targets:
+    description: "the paper's reported values, compared against and never used"
     type: object
     additionalProperties: false
     required: [gamma]
@@ -157,9 +163,10 @@ properties:
         type: object
         additionalProperties: false
         properties:
-          standard: {type: number, exclusiveMinimum: 0}
-          incremental: {type: number, exclusiveMinimum: 0}
+          standard: {type: number, exclusiveMinimum: 0, description: "the reported gamma of the standard controller"}
+          incremental: {type: number, exclusiveMinimum: 0, description: "the reported gamma of the incremental controller"}
   scenarios:
+    description: "the simulation scenarios, by name"
     type: object
     minProperties: 1
     propertyNames: {$ref: "#/$defs/identifier"}

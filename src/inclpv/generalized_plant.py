@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import WEIGHTS, SystemSpec
+from .specs import WEIGHTS, SystemSpec
 from .embedding import LPVModel
 from .errors import InclpvError
-from .signals import columns
+from .names import columns
 
 __all__ = ["GeneralizedPlant", "GeneralizedPlantError", "build_generalized_plant", "realize_weight",
            "PLANT_ARRAYS", "signal_names"]

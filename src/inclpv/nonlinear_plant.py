@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from .config import SystemSpec
+from .specs import SystemSpec
 from .errors import InclpvError
 
 __all__ = ["PlantError", "NonlinearPlant", "vectorize", "as_array"]
@@ -121,7 +121,7 @@ class NonlinearPlant:
         Parameters
         ----------
         spec : SystemSpec
-            From :func:`~inclpv.config.load_system` or :func:`~inclpv.config.system`.
+            From :func:`~inclpv.config.load_system` or :func:`~inclpv.system_definition.system`.
 
         Returns
         -------

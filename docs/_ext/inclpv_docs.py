@@ -1,0 +1,169 @@
+"""Pages of the documentation that are generated at build time, never typed:
+
+* the reference of ``config/config.yaml`` and of a system file, from the JSON schemas
+  shipped with the package (every key, its type, its default or whether it is required,
+  and its meaning);
+* the command line, from ``python -m inclpv STAGE --help``;
+* the results, from what a pipeline run left under ``results/`` (the replication summary,
+  the tables, the figures), or a note that none has run yet.
+
+They are written under ``docs/_generated/`` (git-ignored) when the build starts.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+OUT = ROOT / "docs" / "_generated"
+SCHEMAS = ROOT / "src" / "inclpv" / "schemas"
+
+
+# --------------------------------------------------------------------------- schema reference
+
+def _type(node: dict, defs: dict) -> str:
+    if "$ref" in node:
+        name = node["$ref"].rsplit("/", 1)[-1]
+        return {"expression": "number or expression", "identifier": "name", "interval": "[min, max]",
+                "channels": "value or list (one per channel)", "embedding": "mapping", "scenario": "mapping",
+                "signal": "mapping", "range": "mapping (start, stop, count)",
+                "reference_step": "[time, level]"}.get(name, name)
+    if "enum" in node:
+        return "one of " + ", ".join(f"``{v}``" for v in node["enum"])
+    if "oneOf" in node:
+        return " or ".join(_type(option, defs) for option in node["oneOf"])
+    kind = node.get("type", "any")
+    kinds = kind if isinstance(kind, list) else [kind]
+    words = {"object": "mapping", "array": "list", "number": "number", "integer": "integer", "string": "text",
+             "boolean": "true/false", "null": "null"}
+    return " or ".join(words.get(k, k) for k in kinds)
+
+
+def _bounds(node: dict) -> str:
+    parts = []
+    for key, symbol in (("minimum", "≥"), ("exclusiveMinimum", ">"), ("maximum", "≤"), ("exclusiveMaximum", "<")):
+        if key in node:
+            parts.append(f"{symbol} {node[key]}")
+    return ", ".join(parts)
+
+
+def _rows(node: dict, defs: dict, path: list[str], defaults, required: set[str]):
+    for key, child in (node.get("properties") or {}).items():
+        name = ".".join(path + [key])
+        target = defs.get(child["$ref"].rsplit("/", 1)[-1], {}) if "$ref" in child else child
+        description = " ".join(str(child.get("description") or target.get("description", "")).split())
+        if defaults is not None:
+            value = _lookup(defaults, path + [key])
+            shown = "" if isinstance(value, dict) else f"``{yaml.safe_dump(value, default_flow_style=True).strip().removesuffix('...').strip()}``"
+        else:
+            shown = "required" if key in required else "optional"
+        bounds = _bounds(child)
+        yield name, _type(child, defs) + (f" ({bounds})" if bounds else ""), shown, description
+        if target.get("type") == "object" or "properties" in target:
+            yield from _rows(target, defs, path + [key], defaults, set(target.get("required", [])))
+        items = target.get("items")
+        if isinstance(items, dict) and "properties" in items:
+            yield from _rows(items, defs, path + [key, "*"], defaults, set(items.get("required", [])))
+
+
+def _lookup(data, path):
+    for key in path:
+        if not isinstance(data, dict) or key not in data:
+            return None
+        data = data[key]
+    return data
+
+
+def _table(rows, header) -> str:
+    def cell(text):
+        return str(text).replace("|", "\\|")
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cell(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def schema_reference(schema_file: str, defaults_file: Path | None) -> str:
+    schema = yaml.safe_load((SCHEMAS / schema_file).read_text())
+    defs = schema.get("$defs", {})
+    defaults = yaml.safe_load(defaults_file.read_text()) if defaults_file else None
+    rows = [(f"``{name}``", kind, shown, description)
+            for name, kind, shown, description in _rows(schema, defs, [], defaults, set(schema.get("required", [])))]
+    header = ("key", "type", "shipped value" if defaults is not None else "", "meaning")
+    text = _table(rows, header)
+    nested = [(name, d) for name, d in defs.items() if name in ("embedding", "scenario", "signal")]
+    for name, node in nested:
+        text += f"\n### `{name}` entries\n\n{' '.join(str(node.get('description', '')).split())}\n\n"
+        text += _table([(f"``{n}``", k, s, d) for n, k, s, d in _rows(node, defs, [], None,
+                                                                        set(node.get("required", [])))],
+                       ("key", "type", "", "meaning"))
+    return text
+
+
+# --------------------------------------------------------------------------- command line
+
+def command_line() -> str:
+    def helptext(*args):
+        run = subprocess.run([sys.executable, "-m", "inclpv", *args, "--help"], capture_output=True, text=True,
+                             cwd=ROOT, env={"PYTHONPATH": str(ROOT / "src"), "PATH": "", "COLUMNS": "100"})
+        return run.stdout
+    top = helptext()
+    stages = top.split("{", 1)[1].split("}", 1)[0].split(",")
+    text = "```text\n$ python -m inclpv --help\n" + top + "```\n"
+    for stage in stages:
+        text += f"\n### `{stage}`\n\n```text\n" + helptext(stage) + "```\n"
+    return text
+
+
+# --------------------------------------------------------------------------- results
+
+FIGURES = [("duffing_undisturbed", "Fig. 5: Duffing, no disturbance"),
+           ("duffing_disturbed", "Fig. 6: Duffing, input disturbance"),
+           ("disk_undisturbed", "Fig. 8: unbalanced disk, no disturbance (simulated)"),
+           ("disk_disturbed", "Fig. 9: unbalanced disk, 50 V input disturbance (simulated)"),
+           ("scorletti", "Fig. 10: the example of Scorletti et al.")]
+TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding", "The embeddings"),
+          ("scheduling", "The scheduling ranges attained"), ("table1_disk_parameters", "Table I: the disk's parameters"),
+          ("examples_gamma", "The examples' gains"), ("incremental_gain", "The measured incremental gain"),
+          ("sweep_summary", "The disturbance sweep"), ("velocity_metrics", "The velocity form's metrics")]
+
+
+def results_page(results: Path) -> str:
+    if not (results / "replication.md").is_file():
+        return ("```{note}\nNo pipeline run has left its results under `results/` yet. Run `make replicate` "
+                "(or `snakemake --cores 2`) and build the docs again: this page then shows the replication "
+                "summary, the tables and the figures of that run.\n```\n")
+    media = OUT / "results"
+    media.mkdir(parents=True, exist_ok=True)
+    summary = (results / "replication.md").read_text()
+    summary = "\n".join(("#" + line if line.startswith("#") else line) for line in summary.splitlines())
+    text = "## The replication summary\n\n" + summary + "\n"
+    text += "\n## Figures\n"
+    for name, caption in FIGURES:
+        png = results / "figures" / f"{name}.png"
+        if png.is_file():
+            shutil.copy2(png, media / png.name)
+            text += f"\n```{{figure}} results/{png.name}\n:width: 90%\n\n{caption}\n```\n"
+    text += "\n## Tables\n"
+    for name, title in TABLES:
+        table = results / "tables" / f"{name}.md"
+        if table.is_file():
+            text += f"\n### {title}\n\nFrom `results/tables/{name}.csv`.\n\n" + table.read_text() + "\n"
+    return text
+
+
+def generate(app=None) -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "config-keys.md").write_text(schema_reference("config.schema.yaml", ROOT / "config" / "config.yaml"))
+    (OUT / "system-keys.md").write_text(schema_reference("system.schema.yaml", None))
+    (OUT / "command-line.md").write_text(command_line())
+    (OUT / "results.md").write_text(results_page(ROOT / "results"))
+
+
+def setup(app):
+    app.connect("builder-inited", generate)
+    return {"parallel_read_safe": True}
