@@ -19,10 +19,10 @@ replicate: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest $(XDIST) -m "not cluster and not browser and not slow"
 
-# The unit tests that need no pipeline run (no Snakemake, no shared replication): under a
-# minute on 2 cores (benchmarks/pipeline.py --test-fast measures it).
+# The unit tests: no pipeline run, no Snakemake, Sphinx or fresh environment, no design of the
+# example systems. Under a minute on 2 cores (benchmarks/pipeline.py --test-fast measures it).
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest $(XDIST) -m "not pipeline and not slow and not cluster and not browser"
+	$(BIN)/python -m pytest $(XDIST) -m "not pipeline and not integration and not slow and not cluster and not browser"
 
 # make test, then the exhaustive tests marked slow (more whole pipeline runs: from scratch
 # twice, killed and resumed, the examples, a diverging scenario; the Sphinx build)
@@ -30,7 +30,7 @@ test-all: test
 	$(BIN)/python -m pytest -m "slow and not cluster and not browser"
 
 # The sweep through workflow/profiles/slurm on a single-node SLURM cluster that the test
-# installs (Debian's slurm-wlm, munge) and starts on this machine; needs root and apt.
+# installs (Debian's slurm-wlm, munge) and starts locally; needs root and apt.
 test-cluster: $(STAMP)
 	$(BIN)/python -m pytest -m cluster -s
 

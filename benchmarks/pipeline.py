@@ -1,10 +1,11 @@
-"""Benchmark of the whole pipeline against issue 13's targets (prints figures; not a test).
+"""Benchmark of the whole pipeline against its speed targets (prints figures; not a test).
 
 In a fresh copy of the repository, each timed as a `snakemake --cores 2` command: the full
 replication from an empty results/, a no-op rerun, and the rebuild of one figure after a
 plotting option (figures.dpi) changed; then each simulation's speed against real time.
 With ``--gain`` also `snakemake --cores 2 incremental_gain`, with ``--test`` also
-`make test` (minutes each; its floor is the suite's CPU time spread over the cores).
+`make test` (minutes each), with ``--test-fast`` also `make test-fast` (the floor of a test
+target is the suite's CPU time spread over the cores).
 
 Every target is printed with the measured value and a floor measured in the same run:
 
@@ -22,7 +23,7 @@ the three Snakemake targets in paired runs: both in fresh copies, alternating (t
 swapped every round), ``--runs`` rounds; the machine's speed varies by tens of per cent
 between hours, so a before/after is only read off runs of the same quarter hour.
 
-    python benchmarks/pipeline.py [--gain] [--test]
+    python benchmarks/pipeline.py [--gain] [--test] [--test-fast]
     python benchmarks/pipeline.py --against c5e19f1 [--runs 3]
 """
 
@@ -45,7 +46,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CORES = 2
-TARGETS = {"full": 20.0, "noop": 2.5, "figure": 5.0, "test": 180.0, "gain": 120.0, "realtime": 100.0}
+TARGETS = {"full": 20.0, "noop": 2.5, "figure": 5.0, "test": 180.0, "test-fast": 60.0, "gain": 120.0,
+           "realtime": 100.0}
 
 
 def snakemake(workdir: Path, *args, env=None) -> float:
@@ -111,7 +113,7 @@ def paired(parent: Path, revision: str, runs: int) -> None:
 def bare_snakemake(parent: Path) -> float:
     """A no-op of Snakemake itself: an empty workflow (one rule without inputs), with the
     workaround that lets a finished run exit at once (without it, Snakemake 9.27.1's exit
-    waits for its job-rate timer: 2.5 s instead of 1.3 s on 2026-12-18's machine)."""
+    waits for its job-rate timer: about twice as long)."""
     workdir = parent / "bare"
     workdir.mkdir()
     (workdir / "Snakefile").write_text("from inclpv.snakemake_workarounds import daemon_reevaluation_timers\n\n"
@@ -200,6 +202,18 @@ def simulation_speeds(workdir: Path) -> list[tuple[str, float, float, float]]:
     return rows
 
 
+def make_target(target: str) -> tuple[float, float]:
+    """Wall and CPU seconds of ``make TARGET`` in the repository (a stale .venv is rebuilt
+    first, not timed)."""
+    subprocess.run(["make", "env"], cwd=ROOT, check=True, capture_output=True)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    subprocess.run(["make", target], cwd=ROOT, check=True, capture_output=True)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
 def line(what: str, measured: float, target: float, floor: str, unit: str = "s", better: str = "<=") -> None:
     verdict = "met" if (measured <= target if better == "<=" else measured >= target) else "NOT met"
     print(f"{what:44s} {measured:8.1f} {unit:4s} target {better} {target:6.1f} {unit:4s} {verdict:8s} floor: {floor}")
@@ -208,7 +222,8 @@ def line(what: str, measured: float, target: float, floor: str, unit: str = "s",
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--gain", action="store_true", help="also time `snakemake incremental_gain` (minutes)")
-    parser.add_argument("--test", action="store_true", help="also time make test's pytest command (minutes)")
+    parser.add_argument("--test", action="store_true", help="also time make test (minutes)")
+    parser.add_argument("--test-fast", action="store_true", help="also time make test-fast (the unit tests)")
     parser.add_argument("--against", metavar="REV", help="paired runs of git revision REV and this tree instead")
     parser.add_argument("--runs", type=int, default=3, help="rounds of the paired runs (default 3)")
     args = parser.parse_args()
@@ -260,17 +275,12 @@ def main() -> None:
         line("slowest simulation, simulated s per wall s", slowest[1], TARGETS["realtime"],
              f"{slowest[0]}; {slowest[2]:.0f} us of wall time per right-hand side; its loop's code generated "
              f"in {slowest[3]:.2f} s before the run", unit="x", better=">=")
-        if args.test:
-            subprocess.run(["make", "env"], cwd=ROOT, check=True)  # a stale .venv is rebuilt first, not timed
-            before = resource.getrusage(resource.RUSAGE_CHILDREN)
-            start = time.perf_counter()
-            subprocess.run(["make", "test"], cwd=ROOT, check=True)
-            wall = time.perf_counter() - start
-            after = resource.getrusage(resource.RUSAGE_CHILDREN)
-            cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-            line("make test (two pytest-xdist workers)", wall, TARGETS["test"],
-                 f"{cpu / CORES:.1f} s = the suite's CPU time {cpu:.1f} s / {CORES} cores "
-                 f"(its one shared full replication included)")
+        for target, wanted, note in (("test", args.test, " (its one shared full replication included)"),
+                                     ("test-fast", args.test_fast, "")):
+            if wanted:
+                wall, cpu = make_target(target)
+                line(f"make {target} (two pytest-xdist workers)", wall, TARGETS[target],
+                     f"{cpu / CORES:.1f} s = the suite's CPU time {cpu:.1f} s / {CORES} cores{note}")
 
         print("\nper stage: jobs, in-process compute (s, all jobs), start-up of a job in its own process (s)")
         for stage, values in sorted(compute.items(), key=lambda kv: -sum(kv[1])):

@@ -72,7 +72,7 @@ analysis:
   certificate_tolerance: 1.0e-6
 
 simulation:
-  # a stiff integrator: the loops have poles from about -1 to -1e4 (design.md 8). CVODE:
+  # a stiff integrator: the loops have poles from about -1 to -1e4. CVODE:
   # SUNDIALS' variable-order BDF, stepping in C (scikit-sundae); or scipy's BDF, Radau or
   # LSODA (5-10x slower on these loops; RK45 takes minutes)
   method: CVODE
@@ -85,7 +85,7 @@ simulation:
   divergence_bound: 10
 
 velocity:
-  # the velocity-form controller (target `velocity`; design.md 10): realized from the
+  # the velocity-form controller (target `velocity`; docs/explanation/velocity-form.md): realized from the
   # incremental synthesis, scheduled on p = psi(x), no steady-state generator, no observer.
   # back-calculation anti-windup: eta' += gain * (sat(v) - v), v = u + W3 d_i the actuator's
   # pre-saturation command, 1/s (0: none)

@@ -11,8 +11,10 @@ import time
 import warnings
 from pathlib import Path
 
-from inclpv.reproducibility import pin_kernels
+from inclpv.reproducibility import PINNED_ENVIRONMENT, pin_kernels
 
+#: The kernel variables the environment set before the tests (kept, as for any user).
+SET_BY_THE_ENVIRONMENT = {name: os.environ[name] for name in PINNED_ENVIRONMENT if name in os.environ}
 if pin_kernels() and "numpy" in sys.modules:  # a plugin loaded it with the CPU's kernels, not the pipeline's
     raise RuntimeError("numpy was imported before tests/conftest.py pinned its kernels (inclpv.reproducibility)")
 
@@ -143,7 +145,7 @@ def pytest_collection_modifyitems(session, config, items):
 
 
 class SharedPipeline:
-    """The session's pipeline run in ``root`` (a directory every worker of the session sees)."""
+    """The test run's pipeline run in ``root`` (a directory every pytest-xdist worker sees)."""
 
     def __init__(self, root: Path):
         self.home = root / "shared-pipeline"
@@ -153,7 +155,7 @@ class SharedPipeline:
         self.process: subprocess.Popen | None = None
 
     def start(self) -> None:
-        """Copy the repository and start ``snakemake --cores 2`` in it, once per session
+        """Copy the repository and start ``snakemake --cores 2`` in it, once per test run
         (the directory's creation decides which process does)."""
         try:
             self.home.mkdir()
@@ -211,3 +213,13 @@ def _start_the_pipeline_early(request, shared_pipeline):
 def pipeline(shared_pipeline):
     """A copy of the repository in which `snakemake --cores 2` has run the whole pipeline."""
     return shared_pipeline.wait()
+
+
+@pytest.fixture
+def chromium():
+    """Debian's Chromium (installed by workflow/jupyter/chromium.sh when missing): its path."""
+    run = subprocess.run(["bash", str(ROOT / "workflow" / "jupyter" / "chromium.sh")], capture_output=True, text=True,
+                         timeout=900)
+    if run.returncode != 0:
+        pytest.skip(f"no Chromium here and it cannot be installed: {run.stderr.strip()}")
+    return run.stdout.strip().splitlines()[-1]

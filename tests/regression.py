@@ -28,7 +28,7 @@ TOLERANCES = {
     "gamma": (0.0, 1e-5, "(1 + backoff) gamma_opt"),
     "gamma_certified": (0.0, 1e-5, "analysis LMI: solver gap 1e-8, re-solves until gamma moves by < 1e-6"),
     # simulations: the values of scipy's BDF at rtol 1e-6, atol 1e-8, signals logged at 100 Hz; the
-    # tolerances are that integrator's (CVODE at rtol 1e-8 since the ninth session: its values are
+    # tolerances are that integrator's (CVODE at rtol 1e-8 for the simulations: its values are
     # closer to a rtol 1e-10 reference than these, and inside their tolerances)
     "overshoot_pct": (1e-3, 1e-4, "integrator rtol 1e-6 on a sampled maximum"),
     "settling_time": (0.011, 0.0, "one output sample (0.01 s)"),

@@ -269,9 +269,9 @@ def test_incremental_gain_table(beyond):
         assert row.max_ratio == pytest.approx(valid["ratio"].max())
         assert (valid["ratio"] > 0).all()
     inc = table[table["kind"] == "incremental"]
-    # against chi* (w = w*), the incremental controller's ratio stays below its certified gamma (Theorem 7)
+    # against chi* (w = w*), the incremental controller's ratio stays below its certified gamma (Theorem 8)
     assert (inc["max_steady_state_ratio"].fillna(0) <= inc["gamma_certified"]).all()
-    # the search relative to chi* reaches 90 % of the frozen gain at psi(x*) and stays below gamma (issue 12)
+    # the search relative to chi* reaches 90 % of the frozen gain at psi(x*) and stays below gamma
     assert (inc["max_chi_star_ratio"] >= 0.9 * inc["frozen_gain_at_chi_star"]).all()
     assert (inc["max_chi_star_ratio"] <= inc["gamma_certified"]).all()
     # the velocity loop's linearization at every rest point of the grid stays below the certified gamma

@@ -96,6 +96,21 @@ def test_observer_converges_to_the_disturbance(pipeline, system, specs):
     assert np.abs(late["d_hat"] - d_i).max() <= 0.01 * abs(d_i)
 
 
-def test_runs_record_their_cost(pipeline):
-    meta = read_artifact(pipeline / "results" / "simulation" / "disk" / "disturbed" / "incremental.csv").meta
-    assert meta["info"]["method"] == "CVODE" and meta["info"]["nfev"] > 0
+@pytest.mark.parametrize("system", ["duffing", "disk", "scorletti"])
+def test_every_run_is_logged_over_its_horizon_with_the_configured_integrator(pipeline, settings, specs, system):
+    """Each run's CSV holds the logged signals at the configured rate from 0 to the horizon,
+    and its sidecar the integrator and tolerances of config.yaml, the evaluations it made and
+    a speed consistent with its wall time."""
+    for scenario, spec in specs[system].scenarios.items():
+        for kind in ("standard", "incremental"):
+            artifact = read_artifact(pipeline / "results" / "simulation" / system / scenario / f"{kind}.csv")
+            frame, info = artifact.data, artifact.meta["info"]
+            rate = settings.simulation.output_rate
+            assert len(frame) == round(spec.horizon * rate) + 1
+            np.testing.assert_allclose(np.diff(frame["t"]), 1 / rate, rtol=1e-9)
+            assert frame["t"].iloc[-1] == pytest.approx(spec.horizon)
+            assert (info["method"], info["rtol"], info["atol"]) == (settings.simulation.method,
+                                                                    settings.simulation.rtol, settings.simulation.atol)
+            assert info["simulated_seconds"] == pytest.approx(spec.horizon)
+            assert info["nfev"] > spec.horizon * rate  # at least one evaluation per logged sample
+            assert info["simulated_seconds_per_second"] * info["wall_seconds"] == pytest.approx(spec.horizon)

@@ -1,7 +1,10 @@
-"""The docstring examples of the public modules run (doctest) and say what they show."""
+"""The documentation: the docstring examples run (doctest) and say what they show; the site
+builds with no warning, fails on a broken link, includes a run's results, and renders in a
+real browser."""
 
 import doctest
 import importlib
+import shutil
 
 import pytest
 
@@ -34,9 +37,13 @@ def test_public_names_resolve_and_unknown_ones_fail_clearly():
         inclpv.nothing
 
 
-# --------------------------------------------------------------------------- the API reference
+# --------------------------------------------------------------------------- the site
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+#: The pages every build has: the four kinds of documentation and their entry points.
+PAGES = ["index", "tutorial/first-plant", "howto/index", "explanation/index", "reference/index", "reference/api",
+         "reference/system-file", "reference/config-file", "reference/command-line", "reference/artifacts", "results",
+         "benchmarks", "development"]
 
 
 def _sphinx(source, out, *extra):
@@ -47,14 +54,113 @@ def _sphinx(source, out, *extra):
                            str(source), str(out)], capture_output=True, text=True, cwd=ROOT)
 
 
-def test_the_api_reference_builds_without_warnings(tmp_path):
-    """``make docs``: Sphinx autodoc with numpydoc's validation, every warning an error."""
-    run = _sphinx(ROOT / "docs", tmp_path / "html")
+def site_sources(target, results=None):
+    """A copy of what the site is built from (docs, the package, config) in ``target``, with
+    ``results`` as its results/ (none: no pipeline run yet)."""
+    for item in ("docs", "src", "config"):
+        shutil.copytree(ROOT / item, target / item, ignore=shutil.ignore_patterns("_generated", "__pycache__"))
+    if results is not None:
+        shutil.copytree(results, target / "results")
+    return target / "docs"
+
+
+def build_site(tmp_path, results=None):
+    """The site built from a copy, as ``make docs`` builds it; its html folder."""
+    docs = site_sources(tmp_path / "repo", results)
+    run = _sphinx(docs, tmp_path / "html")
     assert run.returncode == 0, run.stderr
-    page = (tmp_path / "html" / "api.html").read_text()
+    return tmp_path / "html"
+
+
+@pytest.mark.integration
+def test_the_site_builds_without_warnings(tmp_path):
+    """``make docs`` with no pipeline run: every page, every public name in the API
+    reference, the generated references, and the results page saying that no run exists."""
+    html = build_site(tmp_path)
+    for page in PAGES:
+        assert (html / f"{page}.html").is_file(), page
+    api = (html / "reference" / "api.html").read_text()
     for name in inclpv.__all__:  # every public name has its entry
         if name != "__version__":
-            assert f'id="inclpv.{name}"' in page, name
+            assert f'id="inclpv.{name}"' in api, name
+    config = (html / "reference" / "config-file.html").read_text()
+    assert "job_server" in config and "synthesis.recovery.solver_retries" in config and "1.0e-08" in config
+    assert "observer.decay_rate" in (html / "reference" / "system-file.html").read_text()
+    assert "check-config" in (html / "reference" / "command-line.html").read_text()
+    assert "No pipeline run has left its results" in (html / "results.html").read_text()
+
+
+@pytest.mark.integration
+def test_a_broken_internal_link_fails_the_build(tmp_path):
+    docs = site_sources(tmp_path / "repo")
+    page = docs / "howto" / "add-a-system.md"
+    page.write_text(page.read_text() + "\nSee [the missing page](no-such-page.md) and {doc}`../nowhere`.\n")
+    run = _sphinx(docs, tmp_path / "html")
+    assert run.returncode != 0
+    assert "no-such-page" in run.stderr and "nowhere" in run.stderr
+
+
+def test_the_results_page_includes_the_runs_tables_and_figures(pipeline, tmp_path):
+    """Built after a pipeline run, the results page shows that run's summary, figures and gain
+    table: the numbers are the run's own (gamma.csv), not typed into the docs."""
+    import pandas as pd
+
+    html = build_site(tmp_path, pipeline / "results")
+    page = (html / "results.html").read_text()
+    gamma = pd.read_csv(pipeline / "results" / "tables" / "gamma.csv")
+    for value in gamma["gamma_certified"]:
+        assert f"{value:.4f}" in page, value
+    for figure in ("duffing_undisturbed", "duffing_disturbed", "disk_undisturbed", "disk_disturbed", "scorletti"):
+        assert f"{figure}.png" in page and list(html.rglob(f"{figure}.png")), figure
+    assert (pipeline / "results" / "replication.md").read_text().splitlines()[0].lstrip("# ") in page
+
+
+def test_the_tutorials_library_script_is_the_readmes():
+    """The tutorial's script is the README's tested library example, word for word."""
+    import re
+
+    def script(text, heading):
+        return re.search(r"```python\n(.*?)```", text[text.index(heading):], re.S).group(1)
+
+    readme = script((ROOT / "README.md").read_text(), "## Use as a library")
+    tutorial = script((ROOT / "docs" / "tutorial" / "first-plant.md").read_text(), "## 4. The same plant from Python")
+    assert tutorial == readme
+
+
+@pytest.mark.browser
+def test_the_site_renders_in_a_real_browser(pipeline, chromium, tmp_path):
+    """The built site opened in headless Chromium: the index shows its four sections with
+    working links, the tutorial its headings and highlighted code, the results page its
+    figures loaded; screenshots saved."""
+    from playwright.sync_api import sync_playwright
+
+    html = build_site(tmp_path, pipeline / "results")
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=chromium, headless=True, args=[
+            "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+            "--disable-component-update", "--disable-sync"])
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        page.goto((html / "index.html").as_uri())
+        assert page.locator("h1").first.inner_text().strip().startswith("inclpv")
+        captions = page.locator(".caption-text").all_inner_texts()
+        assert {"Learn", "How-to guides", "Explanation", "Reference"} <= set(captions), captions
+        page.screenshot(path=str(tmp_path / "index.png"), full_page=True)
+        page.locator("a", has_text="Tutorial: a first plant").first.click()
+        page.wait_for_load_state()
+        assert page.url.endswith("tutorial/first-plant.html")
+        assert "from its equations to a certified controller" in page.locator("h1").first.inner_text()
+        assert page.locator("div.highlight-python pre").count() >= 1
+        assert page.locator("div.highlight-yaml pre").count() >= 1
+        assert page.locator("div.highlight-python pre span").count() > 50  # highlighted, not plain text
+        page.screenshot(path=str(tmp_path / "tutorial.png"), full_page=True)
+        page.goto((html / "results.html").as_uri())
+        loaded = page.evaluate("() => [...document.images].filter(i => i.complete && i.naturalWidth > 0).length")
+        assert loaded >= 5
+        page.screenshot(path=str(tmp_path / "results.png"), full_page=True)
+        browser.close()
+    for name in ("index", "tutorial", "results"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 20_000, name
+    print(f"\nscreenshots in {tmp_path}")
 
 
 def test_the_api_reference_fails_on_an_undocumented_parameter(tmp_path):
@@ -65,8 +171,10 @@ def test_the_api_reference_fails_on_an_undocumented_parameter(tmp_path):
         'def gain(plant, gamma):\n    """A gain.\n\n    Parameters\n    ----------\n    plant : object\n'
         '        The plant.\n\n    Returns\n    -------\n    float\n        The gain.\n    """\n')
     (tmp_path / "docs").mkdir()
+    shutil.copytree(ROOT / "docs" / "_ext", tmp_path / "docs" / "_ext")
     (tmp_path / "docs" / "conf.py").write_text(
-        f"import sys\nsys.path.insert(0, {str(tmp_path / 'src')!r})\n" + (ROOT / "docs" / "conf.py").read_text())
+        f"import sys\nsys.path.insert(0, {str(tmp_path / 'src')!r})\n" + (ROOT / "docs" / "conf.py").read_text()
+        + "\ninclpv_generated_pages = False\n")
     (tmp_path / "docs" / "index.rst").write_text("Sample\n======\n\n.. autofunction:: sample_module.gain\n")
     run = _sphinx(tmp_path / "docs", tmp_path / "html")
     assert run.returncode != 0

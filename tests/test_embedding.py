@@ -160,7 +160,7 @@ def test_two_scheduling_variables(specs, settings):
 
 
 def closed_forms(name, x, xs):
-    """design.md section 3, written out independently."""
+    """docs/explanation/realization.md, written out independently."""
     if name == "duffing":
         q, qs = x[..., 0], xs[..., 0]
         return (q**2 + q * qs + qs**2) / 3

@@ -23,6 +23,8 @@ from inclpv.nonlinear_plant import NonlinearPlant
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.integration  # designs and simulates every example system: make test, not make test-fast
+
 EXAMPLES = ROOT / "config" / "examples"
 RUNAWAY = ROOT / "tests" / "data" / "runaway_systems" / "runaway.yaml"
 

@@ -1,4 +1,4 @@
-"""Light jobs stay light (issue 13): what a stage's process imports, checked in a fresh
+"""Light jobs stay light: what a stage's process imports, checked in a fresh
 interpreter (no timing: which modules are loaded is the property; the seconds they cost
 are in benchmarks/pipeline.py)."""
 

@@ -20,6 +20,8 @@ from inclpv import jobserver
 
 from .conftest import ROOT, _snakemake_command, copy_repository
 
+pytestmark = pytest.mark.integration  # starts job servers and a Snakemake run: make test, not make test-fast
+
 DISK = ROOT / "config" / "systems" / "disk.yaml"
 
 

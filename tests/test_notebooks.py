@@ -1,4 +1,4 @@
-"""Notebook inspection (issue 14): the `notebooks` target executes every notebook on a run's
+"""Notebook inspection: the `notebooks` target executes every notebook on a run's
 artifacts into results/notebooks/NAME.ipynb and NAME.html, a failing cell fails its rule
 with one message, and (marked ``browser``, run by `make test-browser`) JupyterLab opens a
 py:percent notebook in a real headless Chromium that runs it and shows its outputs."""
@@ -73,7 +73,7 @@ ALL_CELLS_RAN = ("() => { const prompts = [...document.querySelectorAll('.jp-Not
 
 
 #: True in the page once the open notebook's kernel is started and idle. The notebook's
-#: execution indicator alone says "idle" before the session has a kernel (the toolbar then
+#: execution indicator alone says "idle" before its Jupyter session has a kernel (the toolbar then
 #: shows "No Kernel"); Run All Cells at that moment opens JupyterLab's Select Kernel dialog
 #: while the preferred kernel is still being started (this made the test flaky in CI).
 KERNEL_READY = ("() => { const names = [...document.querySelectorAll('.jp-NotebookPanel .jp-Toolbar-kernelName')]"
@@ -124,15 +124,6 @@ def _wait_for(url: str, seconds: float) -> None:
         except OSError:
             time.sleep(0.5)
     raise AssertionError(f"JupyterLab did not answer {url} within {seconds} s")
-
-
-@pytest.fixture
-def chromium():
-    run = subprocess.run(["bash", str(ROOT / "workflow" / "jupyter" / "chromium.sh")], capture_output=True, text=True,
-                         timeout=900)
-    if run.returncode != 0:
-        pytest.skip(f"no Chromium here and it cannot be installed: {run.stderr.strip()}")
-    return run.stdout.strip().splitlines()[-1]
 
 
 @pytest.mark.browser

@@ -1,67 +1,104 @@
-"""The package stands on its own: a wheel built from pyproject.toml carries its data
-(schemas) and works installed outside the repository."""
+"""The package stands on its own: a wheel built from pyproject.toml carries its data (the
+schemas, ``py.typed``), requires only what the library needs, and works in a fresh virtual
+environment outside the repository with no extras installed."""
 
+import re
+import shutil
 import subprocess
 import sys
 import zipfile
 
+import pytest
+
 from .conftest import ROOT
 
+pytestmark = pytest.mark.integration  # builds the wheel and installs it into a fresh environment
 
-import pytest
+#: What only an extra may bring: the workflow engine, the notebook stack, the test runner, Sphinx.
+EXTRAS_ONLY = ("snakemake", "snakemake_executor_plugin_slurm", "jupytext", "nbclient", "nbconvert", "ipykernel",
+               "jupyterlab", "playwright", "pytest", "xdist", "sphinx", "numpydoc", "myst_parser")
 
 
 @pytest.fixture(scope="module")
-def installed(tmp_path_factory):
-    """The wheel built from pyproject.toml, installed into a folder outside the repository."""
-    import shutil
-
+def wheel(tmp_path_factory):
+    """The wheel built from a copy of the sources (setuptools writes build/ beside them)."""
     tmp_path = tmp_path_factory.mktemp("wheel")
-    source, wheels, site = tmp_path / "source", tmp_path / "wheels", tmp_path / "site"
-    source.mkdir()  # build from a copy: setuptools writes build/ and *.egg-info beside the sources
+    source, wheels = tmp_path / "source", tmp_path / "wheels"
+    source.mkdir()
     shutil.copy2(ROOT / "pyproject.toml", source)
     shutil.copy2(ROOT / "README.md", source)
     shutil.copytree(ROOT / "src", source / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
                     "-w", str(wheels), str(source)], check=True, capture_output=True, text=True, cwd=tmp_path)
-    (wheel,) = wheels.glob("inclpv-*.whl")
-    names = zipfile.ZipFile(wheel).namelist()
-    assert "inclpv/schemas/system.schema.yaml" in names and "inclpv/schemas/config.schema.yaml" in names
-    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(site), str(wheel)],
-                   check=True, capture_output=True, text=True, cwd=tmp_path)
-    return site
+    (built,) = wheels.glob("inclpv-*.whl")
+    return built
 
 
-def _run(site, tmp_path, *args):
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=tmp_path,
-                          env={"PYTHONPATH": str(site), "PATH": "", "HOME": str(tmp_path)})
+@pytest.fixture(scope="module")
+def fresh(wheel, tmp_path_factory):
+    """A new virtual environment outside the repository with the wheel and its requirements,
+    no extras; the versions are the lock's (environment.lock as constraints)."""
+    tmp_path = tmp_path_factory.mktemp("fresh")
+    constraints = tmp_path / "constraints.txt"
+    constraints.write_text("".join(re.sub(r"\s*\\$", "", line) + "\n" for line in
+                                   (ROOT / "environment.lock").read_text().splitlines()
+                                   if re.match(r"^[A-Za-z0-9_.-]+==", line)))
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    run = subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "-c", str(constraints),
+                          str(wheel)], capture_output=True, text=True, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    return venv / "bin" / "python"
 
 
-def test_the_installed_wheel_loads_configs_outside_the_repository(installed, tmp_path):
-    site = installed
-    script = ("import inclpv.config as c, pathlib, sys; "
-              "assert pathlib.Path(c.__file__).is_relative_to(sys.argv[1]), c.__file__; "
-              "spec = c.load_system(sys.argv[2]); print(spec.name, spec.input_names)")
-    run = _run(site, tmp_path, "-c", script, str(site), str(ROOT / "config" / "examples" / "two_masses.yaml"))
+def _run(python, cwd, *args):
+    return subprocess.run([str(python), *args], capture_output=True, text=True, cwd=cwd,
+                          env={"PATH": "", "HOME": str(cwd)})
+
+
+def test_the_wheel_ships_its_data_and_requires_no_extra(wheel):
+    archive = zipfile.ZipFile(wheel)
+    names = archive.namelist()
+    assert {"inclpv/py.typed", "inclpv/schemas/system.schema.yaml", "inclpv/schemas/config.schema.yaml"} <= set(names)
+    metadata = archive.read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()
+    required = [line.split(":", 1)[1].strip() for line in metadata.splitlines() if line.startswith("Requires-Dist:")]
+    unconditional = {re.split(r"[<>=!;\[ ]", r)[0].lower().replace("-", "_") for r in required if "extra ==" not in r}
+    assert unconditional and not unconditional & set(EXTRAS_ONLY), unconditional
+    extras = {re.search(r'extra == "(\w+)"', r).group(1) for r in required if "extra ==" in r}
+    assert extras == {"workflow", "lab", "docs", "test"}
+
+
+def test_the_fresh_environment_has_no_extra(fresh, tmp_path):
+    script = ("import importlib.util, sys; "
+              "print(' '.join(n for n in sys.argv[1:] if importlib.util.find_spec(n) is not None))")
+    run = _run(fresh, tmp_path, "-c", script, *EXTRAS_ONLY)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == []
+
+
+def test_the_installed_wheel_loads_configs_outside_the_repository(fresh, tmp_path):
+    script = ("import inclpv, pathlib, sys; "
+              "assert not pathlib.Path(inclpv.__file__).is_relative_to(sys.argv[2]), inclpv.__file__; "
+              "spec = inclpv.load_system(sys.argv[1]); print(spec.name, spec.input_names)")
+    run = _run(fresh, tmp_path, "-c", script, str(ROOT / "config" / "examples" / "two_masses.yaml"), str(ROOT))
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "two_masses ('F1', 'F2')"
 
 
-def test_the_readme_library_example_runs_against_the_wheel(installed, tmp_path):
+def test_the_readme_library_example_runs_in_the_fresh_environment(fresh, tmp_path):
     """The first python block of the README's `## Use as a library`, as a script in an empty
     folder: it designs, certifies and simulates, and the loop tracks."""
-    import re
-
     text = (ROOT / "README.md").read_text()
     section = text[text.index("## Use as a library"):]
     block = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     script = tmp_path / "example.py"
     script.write_text(block)
-    run = _run(installed, tmp_path, "-W", "ignore", str(script))
+    run = _run(fresh, tmp_path, "-W", "ignore", str(script))
     assert run.returncode == 0, run.stderr
     gains, tracking = run.stdout.strip().splitlines()
     values = dict(item.split(" = ") for item in gains.split(", "))
-    assert float(values["gamma_opt"]) <= float(values["gamma"]) and float(values["certified"]) <= float(values["gamma"])
+    assert float(values["gamma_opt"]) <= float(values["certified"]) <= float(values["gamma"])
+    assert float(values["gamma"]) == pytest.approx(1.03 * float(values["gamma_opt"]), rel=1e-3)  # the 3 % back-off
     assert tracking.startswith("run completed: |y - r| <= ")
     assert float(tracking.split("<= ")[1].split()[0]) < 1e-3  # tracks the 0.8 rad step under the disturbance
     assert tracking.endswith("d_hat -> 4.0000")  # the observer found d_i

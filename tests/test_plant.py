@@ -1,4 +1,4 @@
-"""The generalized plant (design.md section 2): its transfer functions are the weighted
+"""The generalized plant (docs/explanation/generalized-plant.md): its transfer functions are the weighted
 interconnection of Fig. 4, only A depends on p, and the weights are balanced."""
 
 import warnings

@@ -1,4 +1,4 @@
-"""Realization identities (Theorem 4, Corollary 1), the steady-state generator, and the
+"""Realization identities (Theorem 7, Corollary 1), the steady-state generator, and the
 closed-loop equilibrium."""
 
 import numpy as np
@@ -45,7 +45,7 @@ def test_at_the_steady_state_the_controller_is_the_lpv_controller(name, specs, l
 
 
 def test_steady_state_formulas_of_design_md(specs, plants):
-    """design.md section 3: Duffing u* = k1 q* + k2 q*^3, disk u* = -(M g l tau / (J K_m)) sin(theta*)."""
+    """docs/explanation/realization.md: Duffing u* = k1 q* + k2 q*^3, disk u* = -(M g l tau / (J K_m)) sin(theta*)."""
     for r in (-0.7, 0.0, 0.5, 1.2):
         x, ubar, _ = steady_state_generator(specs["duffing"], plants["duffing"]).evaluate(np.zeros(0), r)
         np.testing.assert_allclose(x, [r, 0.0], atol=1e-12)

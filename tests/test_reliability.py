@@ -1,5 +1,5 @@
-"""The pipeline as a whole: interrupted runs recover, two runs from scratch give identical
-tables and figures, a corrupted artifact is refused by the next stage. (The notebooks run
+"""The pipeline as a whole: interrupted runs recover, a run without the job server gives the
+same artifacts as one with it, a corrupted artifact is refused by the next stage. (The notebooks run
 headlessly on the artifacts in tests/test_notebooks.py, through the notebooks target.)"""
 
 import hashlib
@@ -27,25 +27,45 @@ def artifacts_in(workdir: Path):
         yield data
 
 
+def processes(workdir: Path) -> set[str]:
+    """Where the heavy jobs of a run ran, from their resource records (results/benchmarks/)."""
+    return {line.split("\t")[3] for tsv in (workdir / "results" / "benchmarks").rglob("*.tsv")
+            for line in tsv.read_text().splitlines()[1:]}
+
+
 @pytest.mark.slow
-def test_two_runs_from_scratch_are_identical(pipeline, tmp_path):
+def test_a_run_without_the_job_server_gives_the_same_artifacts(pipeline, tmp_path):
+    """A second replication from scratch with ``job_server: false`` (one plain process per job)
+    against the shared run (served by the job server): the same tables (but their wall-clock
+    columns), byte-identical figures and simulations, identical arrays in every NPZ."""
     second = copy_repository(tmp_path / "repo")
-    snakemake(second, "--cores", "2", "--quiet")
-    for name in ("gamma", "metrics", "embedding", "table1_disk_parameters"):
-        a = pd.read_csv(pipeline / "results" / "tables" / f"{name}.csv")
-        b = pd.read_csv(second / "results" / "tables" / f"{name}.csv")
-        assert list(a.columns) == list(b.columns)
-        for column in a.columns:
-            if "seconds" in column:  # wall-clock measurements, not results
-                continue
-            if a[column].dtype.kind == "f":
-                np.testing.assert_allclose(a[column], b[column], rtol=1e-9, atol=0, equal_nan=True, err_msg=column)
-            else:
-                assert a[column].equals(b[column]), column
-    figures = sorted((second / "results" / "figures").iterdir())  # the default target's (the shared run has more)
+    snakemake(second, "--cores", "2", "--quiet", "--config", "job_server=false")
+    assert processes(pipeline) == {"job server child"} and processes(second) == {"own process"}
+    produced = sorted(artifacts_in(second))
+    assert len(produced) > 40
+    for other in produced:
+        mine = pipeline / other.relative_to(second)
+        if other.parent.name == "tables" and other.suffix == ".csv":
+            a, b = pd.read_csv(mine), pd.read_csv(other)
+            assert list(a.columns) == list(b.columns), other.name
+            for column in a.columns:
+                if "seconds" in column:  # wall-clock measurements, not results
+                    continue
+                if a[column].dtype.kind == "f":
+                    np.testing.assert_array_equal(a[column], b[column], err_msg=f"{other.name}: {column}")
+                else:
+                    assert a[column].equals(b[column]), (other.name, column)
+        elif other.suffix == ".npz":
+            with np.load(mine) as a, np.load(other) as b:
+                assert sorted(a.files) == sorted(b.files), other.name
+                for key in a.files:
+                    np.testing.assert_array_equal(a[key], b[key], err_msg=f"{other.name}: {key}")
+        elif other.suffix in (".csv", ".png", ".pdf"):
+            assert hashlib.sha256(mine.read_bytes()).digest() == hashlib.sha256(other.read_bytes()).digest(), other
+    figures = sorted((second / "results" / "figures").rglob("*.p[nd][gf]"))  # the default target's
     assert figures
     for other in figures:
-        figure = pipeline / "results" / "figures" / other.name
+        figure = pipeline / other.relative_to(second)
         assert hashlib.sha256(figure.read_bytes()).digest() == hashlib.sha256(other.read_bytes()).digest(), figure.name
 
 
@@ -119,6 +139,7 @@ def _run_in_parsed_workflow(tmp_path, script: str) -> list[str]:
     return run.stdout.splitlines()
 
 
+@pytest.mark.integration
 def test_a_sigterm_while_the_scheduler_holds_its_lock_stops_the_run(tmp_path):
     """workflow/rules/common.smk defers Snakemake's SIGTERM handler to a thread
     (inclpv.snakemake_workarounds): a SIGTERM that lands while the scheduler's main thread
@@ -127,6 +148,7 @@ def test_a_sigterm_while_the_scheduler_holds_its_lock_stops_the_run(tmp_path):
         "deferred: True", "handler returned, stop requested: None", "scheduler woken: True stop requested: graceful"]
 
 
+@pytest.mark.integration
 def test_a_finished_run_does_not_wait_for_the_job_rate_timer(tmp_path):
     """workflow/rules/common.smk starts Snakemake's re-evaluation timers as daemon threads
     (inclpv.snakemake_workarounds): they wake the scheduler as before, and the process of a

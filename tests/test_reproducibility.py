@@ -9,27 +9,33 @@ import sys
 import pytest
 
 from inclpv.artifacts import read_artifact
-from inclpv.reproducibility import PINNED_ENVIRONMENT, loaded_kernels, pin_kernels
+from inclpv.reproducibility import BASELINE_BLAS, PINNED_ENVIRONMENT, is_baseline, loaded_kernels, pin_kernels
 
-from .conftest import copy_repository
+from .conftest import SET_BY_THE_ENVIRONMENT, copy_repository
 
 pytestmark = pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="the pinned kernels are x86-64's")
 
-#: OpenBLAS's Prescott kernel, as numpy's copy and scipy's copy name it.
-BASELINE = {"Prescott", "Katmai"}
-
-
 def _assert_baseline(kernels):
-    assert kernels["blas"] and set(kernels["blas"].values()) <= BASELINE, kernels
+    assert kernels["blas"] and set(kernels["blas"].values()) <= BASELINE_BLAS, kernels
     assert kernels["numpy_simd"] == [], kernels
+    assert is_baseline(kernels)
 
 
-def test_the_test_processes_run_the_baseline_kernels():
+def test_the_test_processes_run_the_baseline_kernels_or_the_environments_own():
+    """The baseline kernels, unless the environment chose a BLAS kernel itself: then that one
+    (a value the user set is kept), and numpy's SIMD still pinned unless it chose that too."""
     import scipy.linalg  # noqa: F401 - loads scipy's own OpenBLAS
 
     kernels = loaded_kernels()
     assert {"numpy", "scipy"} <= set(kernels["blas"])  # and those other wheels bundle (slycot, scs, ...)
-    _assert_baseline(kernels)
+    if "OPENBLAS_CORETYPE" not in SET_BY_THE_ENVIRONMENT:
+        assert set(kernels["blas"].values()) <= BASELINE_BLAS, kernels
+    else:
+        chosen = SET_BY_THE_ENVIRONMENT["OPENBLAS_CORETYPE"].lower()
+        assert {kernel.lower() for kernel in kernels["blas"].values()} == {chosen}, kernels
+        assert not is_baseline(kernels) or chosen in {k.lower() for k in BASELINE_BLAS}
+    if "NPY_DISABLE_CPU_FEATURES" not in SET_BY_THE_ENVIRONMENT:
+        assert kernels["numpy_simd"] == [], kernels
 
 
 def test_a_users_own_choice_is_kept():
@@ -46,6 +52,7 @@ def unpinned(tmp_path_factory):
     return work, env
 
 
+@pytest.mark.integration
 def test_a_stage_started_without_the_variables_pins_itself(unpinned):
     work, env = unpinned
     output = work / "alone" / "standard.npz"
@@ -55,6 +62,7 @@ def test_a_stage_started_without_the_variables_pins_itself(unpinned):
     _assert_baseline(read_artifact(output, stage="embedding").meta["kernels"])
 
 
+@pytest.mark.integration
 def test_a_run_started_without_the_variables_pins_its_jobs(unpinned):
     work, env = unpinned
     # Table I's job is served: it runs in a child of the job server, whose numpy the server

@@ -1,4 +1,4 @@
-"""The velocity-form controller (design.md section 10, issue 12): its linearization at every
+"""The velocity-form controller (docs/explanation/velocity-form.md): its linearization at every
 rest point is the frozen design at psi(x0), it tracks and rejects with no observer and no
 steady-state generator, its conditions and its filter form are checked, and the anti-windup
 and rate terms do what they are documented to do."""
@@ -29,8 +29,8 @@ def designs(generalized, syntheses, certificates):
 @pytest.mark.parametrize("name", SYSTEM_NAMES)
 def test_the_linearization_at_every_rest_point_is_the_frozen_design(designs, specs, name):
     """At each rest point (r, d_i) of the incremental-gain grid, the velocity loop's
-    linearized H-infinity norm equals the frozen closed loop's at psi(x0) to 1e-6 (design.md
-    10: the rate terms vanish at an equilibrium) and stays below the certified gamma."""
+    linearized H-infinity norm equals the frozen closed loop's at psi(x0) to 1e-6 (the rate
+    terms vanish at an equilibrium) and stays below the certified gamma."""
     plant, lpv, certified = designs[name]
     spec = specs[name]
     loop = build_generalized_loop(spec, "velocity", lpv, spec.incremental_gain.operating_point)
@@ -57,7 +57,7 @@ def plant_output(spec, x):
 
 def test_the_usual_scheduling_is_not_the_frozen_design(designs, specs):
     """The mechanism the velocity form relies on: scheduling the incremental controller on
-    psi(x) about a chi* != x0 (Theorem 4's realization) gives a different linearization
+    psi(x) about a chi* != x0 (Theorem 7's realization) gives a different linearization
     than the frozen loop at psi(x0); the comparison above is not vacuous."""
     plant, lpv, _ = designs["duffing"]
     spec = specs["duffing"]

@@ -1,4 +1,4 @@
-# Unbalanced disk, paper Section V-B, eq. (disc), Table I; weights: design.md 2.
+# Unbalanced disk, paper Section V-B, eq. (disc), Table I; weights: docs/explanation/generalized-plant.md.
 name: disk
 title: Unbalanced disk
 parameters:       # Table I of the paper
@@ -33,7 +33,7 @@ weights:
   W2: (s + 40)/(s + 4000)
   W3: 0.5
   M: (s + pi)/s
-# disturbance observer (Theorem 5): decay rate of the estimation error, 1/s (design.md 8)
+# disturbance observer (Theorem 9): decay rate of the estimation error, 1/s (docs/explanation/observer.md)
 observer: {decay_rate: 100}
 targets:
   gamma: {standard: 1.1, incremental: 1.2}

@@ -1,4 +1,4 @@
-# Duffing oscillator, paper Section V-A, eq. (duffNL); weights and targets: design.md 1-2.
+# Duffing oscillator, paper Section V-A, eq. (duffNL); weights: docs/explanation/generalized-plant.md.
 name: duffing
 title: Duffing oscillator
 parameters:
@@ -32,7 +32,7 @@ weights:
   W2: 10*(s + 50)/(s + 5e4)
   W3: 1.5
   M: (s + 2*pi)/s
-# disturbance observer (Theorem 5): decay rate of the estimation error, 1/s (design.md 8)
+# disturbance observer (Theorem 9): decay rate of the estimation error, 1/s (docs/explanation/observer.md)
 observer: {decay_rate: 10}
 targets:
   gamma: {standard: 0.94, incremental: 1.2}

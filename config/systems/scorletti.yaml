@@ -1,6 +1,6 @@
 # Example of Scorletti et al. (2015), paper Section V-C, eq. (scorsys).
 # phi's linear branches use 49/18 instead of the printed 2.72: 49/18 makes phi continuous
-# at |x1| = 5/3 (with 2.72 it jumps by about 2e-3), design.md 8.
+# at |x1| = 5/3 (with 2.72 it jumps by about 2e-3), docs/explanation/embedding.md.
 name: scorletti
 title: Scorletti et al. example
 parameters:
@@ -33,7 +33,7 @@ weights:
   W2: 10*(s + 10)/(s + 1000)
   W3: 0.1
   M: (s + 2*pi)/s
-# disturbance observer (Theorem 5): decay rate of the estimation error, 1/s (design.md 8)
+# disturbance observer (Theorem 9): decay rate of the estimation error, 1/s (docs/explanation/observer.md)
 observer: {decay_rate: 300}
 targets:
   gamma: {incremental: 1.0}

@@ -93,14 +93,14 @@ def schema_reference(schema_file: str, defaults_file: Path | None) -> str:
     defaults = yaml.safe_load(defaults_file.read_text()) if defaults_file else None
     rows = [(f"``{name}``", kind, shown, description)
             for name, kind, shown, description in _rows(schema, defs, [], defaults, set(schema.get("required", [])))]
-    header = ("key", "type", "shipped value" if defaults is not None else "", "meaning")
+    header = ("key", "type", "shipped value" if defaults is not None else "needed", "meaning")
     text = _table(rows, header)
     nested = [(name, d) for name, d in defs.items() if name in ("embedding", "scenario", "signal")]
     for name, node in nested:
-        text += f"\n### `{name}` entries\n\n{' '.join(str(node.get('description', '')).split())}\n\n"
+        text += f"\n## `{name}` entries\n\n{' '.join(str(node.get('description', '')).split())}\n\n"
         text += _table([(f"``{n}``", k, s, d) for n, k, s, d in _rows(node, defs, [], None,
                                                                         set(node.get("required", [])))],
-                       ("key", "type", "", "meaning"))
+                       ("key", "type", "needed", "meaning"))
     return text
 
 
@@ -115,7 +115,7 @@ def command_line() -> str:
     stages = top.split("{", 1)[1].split("}", 1)[0].split(",")
     text = "```text\n$ python -m inclpv --help\n" + top + "```\n"
     for stage in stages:
-        text += f"\n### `{stage}`\n\n```text\n" + helptext(stage) + "```\n"
+        text += f"\n## `{stage}`\n\n```text\n" + helptext(stage) + "```\n"
     return text
 
 
@@ -125,7 +125,14 @@ FIGURES = [("duffing_undisturbed", "Fig. 5: Duffing, no disturbance"),
            ("duffing_disturbed", "Fig. 6: Duffing, input disturbance"),
            ("disk_undisturbed", "Fig. 8: unbalanced disk, no disturbance (simulated)"),
            ("disk_disturbed", "Fig. 9: unbalanced disk, 50 V input disturbance (simulated)"),
-           ("scorletti", "Fig. 10: the example of Scorletti et al.")]
+           ("scorletti", "Fig. 10: the example of Scorletti et al."),
+           *[(f"{system}_{what}", f"{title}: {caption}") for system, title in
+             (("duffing", "Duffing"), ("disk", "Unbalanced disk"), ("scorletti", "Scorletti et al."))
+             for what, caption in (("scheduling", "the scheduling signals of both controllers against P"),
+                                   ("frozen_gain", "the frozen closed-loop H-infinity norm over P under gamma"),
+                                   ("velocity", "the velocity-form controller against the other two"))],
+           ("incremental_gain", "The measured incremental gain of every closed loop against its gamma"),
+           ("sweep", "The disturbance sweep")]
 TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding", "The embeddings"),
           ("scheduling", "The scheduling ranges attained"), ("table1_disk_parameters", "Table I: the disk's parameters"),
           ("examples_gamma", "The examples' gains"), ("incremental_gain", "The measured incremental gain"),
@@ -137,17 +144,22 @@ def results_page(results: Path) -> str:
         return ("```{note}\nNo pipeline run has left its results under `results/` yet. Run `make replicate` "
                 "(or `snakemake --cores 2`) and build the docs again: this page then shows the replication "
                 "summary, the tables and the figures of that run.\n```\n")
-    media = OUT / "results"
-    media.mkdir(parents=True, exist_ok=True)
+    media = OUT / "figures"  # the summary's images are figures/NAME.png, relative to results/
+    if media.exists():
+        shutil.rmtree(media)
+    media.mkdir(parents=True)
+    for png in sorted((results / "figures").rglob("*.png")):
+        target = media / png.relative_to(results / "figures")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(png, target)
     summary = (results / "replication.md").read_text()
     summary = "\n".join(("#" + line if line.startswith("#") else line) for line in summary.splitlines())
     text = "## The replication summary\n\n" + summary + "\n"
     text += "\n## Figures\n"
     for name, caption in FIGURES:
-        png = results / "figures" / f"{name}.png"
-        if png.is_file():
-            shutil.copy2(png, media / png.name)
-            text += f"\n```{{figure}} results/{png.name}\n:width: 90%\n\n{caption}\n```\n"
+        shown = f"figures/{name}.png" in summary  # the summary shows the paper's figures itself
+        if (media / f"{name}.png").is_file() and not shown:  # a directive's path is relative to the including page
+            text += f"\n```{{figure}} _generated/figures/{name}.png\n:width: 90%\n\n{caption}\n```\n"
     text += "\n## Tables\n"
     for name, title in TABLES:
         table = results / "tables" / f"{name}.md"
@@ -157,6 +169,8 @@ def results_page(results: Path) -> str:
 
 
 def generate(app=None) -> None:
+    if app is not None and not app.config.inclpv_generated_pages:
+        return
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "config-keys.md").write_text(schema_reference("config.schema.yaml", ROOT / "config" / "config.yaml"))
     (OUT / "system-keys.md").write_text(schema_reference("system.schema.yaml", None))
@@ -165,5 +179,7 @@ def generate(app=None) -> None:
 
 
 def setup(app):
+    # False: a build of other sources (a test's sample project) that includes none of the pages
+    app.add_config_value("inclpv_generated_pages", True, "env")
     app.connect("builder-inited", generate)
     return {"parallel_read_safe": True}

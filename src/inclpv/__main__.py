@@ -48,7 +48,7 @@ def main(argv=None) -> int:
     p.add_argument("--synthesis", required=True)
     p.add_argument("--output", required=True)
 
-    p = sub.add_parser("observer", help="disturbance observer (Theorem 5) of one system")
+    p = sub.add_parser("observer", help="disturbance observer (Theorem 9) of one system")
     p.add_argument("--system", required=True)
     p.add_argument("--output", required=True)
 

@@ -6,7 +6,7 @@ Independent of the synthesis code path: the closed loops are formed by python-co
 
 1. :func:`certify_polytopic`: the closed-loop L2-gain analysis LMI with one constant
    Lyapunov matrix over all vertices, in the dual form (``Q = P^-1``), which solves
-   reliably on these loops (design.md section 6): ``gamma_certified``.
+   reliably on these loops (docs/explanation/synthesis.md): ``gamma_certified``.
 2. :func:`frozen_gains`: the frozen-parameter closed-loop H-infinity norm on a grid of P;
    every frozen loop must be stable, and the maximum ``gamma_frozen_max`` is a lower bound
    of any L2 gain over P.

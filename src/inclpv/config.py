@@ -127,6 +127,7 @@ def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
 
 
 def system_files(systems_dir: str | Path) -> list[Path]:
+    """The ``*.yaml`` files of a systems folder, sorted; a missing or empty folder is a ConfigError."""
     systems_dir = Path(systems_dir)
     if not systems_dir.is_dir():
         raise ConfigError(f"{systems_dir}: the systems folder does not exist")
@@ -168,7 +169,7 @@ def load_system(path: str | Path) -> SystemSpec:
 
 
 def check_gain_systems(gain: GainSettings, specs: dict[str, SystemSpec]) -> None:
-    """The measured systems exist and have an ``incremental_gain`` section."""
+    """The measured systems (SystemSpec or workflow_systems' entries) exist and have an ``incremental_gain`` section."""
     for name in gain.systems:
         if name not in specs:
             raise ConfigError(f"config.yaml: incremental_gain.systems: no system {name!r} (have {sorted(specs)})")

@@ -10,7 +10,7 @@ import numpy as np
 
 __all__ = ["LPVController", "CONTROLLER_ARRAYS"]
 
-#: Controller arrays in the artifact (design.md section 5), plus the affine coefficients.
+#: Controller arrays in the artifact (docs/reference/artifacts.md), plus the affine coefficients.
 CONTROLLER_ARRAYS = ("vertices", "Ak", "Bk", "Ck", "Dk", "Ak0", "Akp", "Bk0", "Bkp", "Ck0", "Ckp", "Dk0", "Dkp")
 
 

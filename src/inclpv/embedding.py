@@ -1,4 +1,4 @@
-"""LPV embeddings of a nonlinear plant (paper Section IV-C, Definition 3, and Section V).
+"""LPV embeddings of a nonlinear plant (paper Section IV-C, Definition 8, and Section V).
 
 Two kinds, both affine in the scheduling variables ``p = psi(x)``:
 

@@ -2,7 +2,7 @@
 scheduling trajectories against P and the frozen-parameter gains over P.
 
 Figures read simulation and certificate artifacts only; they never recompute a stage
-(and import neither a solver nor sympy). Colours are the paper's (design.md section 1).
+(and import neither a solver nor sympy). Colours are the paper's (the paper's figure captions).
 PDF and PNG metadata are fixed so that two runs give identical files.
 """
 

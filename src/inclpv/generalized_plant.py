@@ -1,4 +1,4 @@
-"""The generalized plant of the paper's Fig. 4 (reconstructed in design.md section 2),
+"""The generalized plant of the paper's Fig. 4 (reconstructed in docs/explanation/generalized-plant.md),
 for ``n_u`` inputs and ``n_y`` measured outputs:
 
     w = col(r, d_i),  plant input u + W3 d_i,  e = r - y,  ytilde = M e,
@@ -9,7 +9,7 @@ diagonal, one SISO filter per channel. The state is col(x_g, x_W3, x_M, x_W1, x_
 (channel by channel inside each weight). The interconnection is built with python-control
 at each vertex of P; only ``A`` depends on p (affinely), ``B_u`` and ``C_y`` are
 constant, which is what makes vertex LMIs exact in the synthesis stage. Every weight is
-realized with a diagonal state scaling that balances ``|B| = |C|`` (design.md section 6:
+realized with a diagonal state scaling that balances ``|B| = |C|`` (docs/explanation/generalized-plant.md:
 the plain realization of W2 makes Clarabel fail).
 """
 
@@ -27,7 +27,7 @@ from .names import columns
 __all__ = ["GeneralizedPlant", "GeneralizedPlantError", "build_generalized_plant", "realize_weight",
            "PLANT_ARRAYS", "signal_names"]
 
-#: The array names of a generalized plant inside an artifact (design.md section 5).
+#: The array names of a generalized plant inside an artifact (docs/reference/artifacts.md).
 PLANT_ARRAYS = ("vertices", "A", "A0", "Ap", "Bw", "Bu", "Cz", "Dzw", "Dzu", "Cy", "Dyw", "Dyu")
 
 
@@ -91,7 +91,7 @@ class GeneralizedPlant:
     """LPV generalized plant, affine in p, on the box P.
 
     ``dx = A(p) x + Bw w + Bu u``, ``z = Cz x + Dzw w + Dzu u``, ``y = Cy x + Dyw w + Dyu u``
-    with ``A(p) = A0 + sum_i p_i Ap[i]`` and ``A[v] = A(vertices[v])`` (design.md section 2:
+    with ``A(p) = A0 + sum_i p_i Ap[i]`` and ``A[v] = A(vertices[v])`` (docs/explanation/generalized-plant.md:
     w = (r, d_i), z = (W1 ytilde, W2 u), ytilde = M (r - y)). Made by
     :func:`build_generalized_plant`.
 
@@ -175,7 +175,7 @@ class GeneralizedPlant:
         return [self.at(v) for v in self.vertices]
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The arrays of design.md section 5, for an artifact."""
+        """The arrays of docs/reference/artifacts.md, for an artifact."""
         return {name: getattr(self, name) for name in PLANT_ARRAYS}
 
     @classmethod

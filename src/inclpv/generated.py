@@ -1,5 +1,5 @@
 """The closed loop's vector field at one state as generated code with common
-subexpressions (the means issue 13 names for the integrators' right-hand sides).
+subexpressions (the integrators' right-hand sides).
 
 :func:`generate` evaluates :class:`~inclpv.simulation.ClosedLoop`'s own vector field once
 on sympy symbols for the state, the reference r and the input disturbance d: the same code

@@ -1,6 +1,6 @@
-"""Empirical incremental L2-gain of a closed loop (paper Definition 6, Theorem 7).
+"""Empirical incremental L2-gain of a closed loop (paper Definition 5, Theorem 8).
 
-Theorem 7 bounds ``||z - z~||_2 <= gamma ||w - w~||_2`` for two generalized disturbances
+Theorem 8 bounds ``||z - z~||_2 <= gamma ||w - w~||_2`` for two generalized disturbances
 ``w, w~`` applied to the *same* closed loop ``F_l(P, K)`` from the same initial state, as
 long as the plant state stays where the embedding holds. This module measures that ratio
 on the nonlinear generalized plant of Fig. 4 (plant, W3, the filter M, the weights W1 and
@@ -9,9 +9,9 @@ W2, so ``z = col(z1, z2)`` is the performance output of the synthesis):
 * :class:`Signal` / :class:`Excitation`: piecewise-smooth test signals ``w = col(r, d_i)``
   (steps, ramps, sums of sinusoids) whose breakpoints the integrator is told about;
 * :class:`GeneralizedLoop`: ``F_l(P, K)`` with the standard controller scheduled on
-  ``psi_s(x)``, or the incremental controller of Theorem 4 realized about a *fixed*
+  ``psi_s(x)``, or the incremental controller of Theorem 7 realized about a *fixed*
   steady-state trajectory chi* (the equilibrium for ``w* = (r*, 0)``), which is the
-  setting of Theorem 7 (no observer: chi* is known);
+  setting of Theorem 8 (no observer: chi* is known);
 * :func:`measure_pair`: both runs integrated as one ODE (:func:`pair_ode`, with its
   Jacobian) with ``int |z - z~|^2`` and ``int |w - w~|^2`` as extra states, and the region
   check along the path between them;
@@ -40,7 +40,7 @@ __all__ = ["GainError", "Signal", "Excitation", "GeneralizedLoop", "PairResult",
 
 #: Random pair families: a change of w added at a random time (step, ramp, band-limited
 #: noise), a constant disturbance offset, and a pair whose first run is w = w* from chi*
-#: (the comparison Theorem 4's path integral is built on).
+#: (the comparison Theorem 7's path integral is built on).
 FAMILIES = ("step", "ramp", "noise", "offset", "steady_state")
 #: Largest relative size of the left null vectors' A and B residuals when the passive modes
 #: of a linearization are dropped (finite differences leave about 1e-9).
@@ -167,10 +167,10 @@ def pair_inputs(w: Excitation, w_tilde: Excitation):
 
 @dataclass
 class GeneralizedLoop:
-    """``F_l(P, K)``: the nonlinear generalized plant (design.md section 2) in closed loop,
+    """``F_l(P, K)``: the nonlinear generalized plant (docs/explanation/generalized-plant.md) in closed loop,
     for the measurement: :class:`~inclpv.simulation.ClosedLoop` (the same vector field as the
     simulations) with the performance weights W1, W2 and, for the incremental controller,
-    the fixed steady state chi* = (x*, u*) with ``ytilde* = 0`` (Theorem 4):
+    the fixed steady state chi* = (x*, u*) with ``ytilde* = 0`` (Theorem 7):
     ``u = u* + Ck(rho) Dxk + Dk(rho) ytilde``, ``rho = rho(x, x*)``, no observer.
 
     Input ``w = (r, d_i)``, output ``z = (z1, z2)`` with ``z1 = W1 M (r - y)``, ``z2 = W2 u``;
@@ -334,7 +334,7 @@ class GeneralizedLoop:
 
     def region_excess(self, x_a: np.ndarray, x_b: np.ndarray, points: int = 9) -> float:
         """How far the straight paths between the plant states of two runs (rows: times)
-        leave the state region or the scheduling box; 0 inside (Theorem 7's assumption)."""
+        leave the state region or the scheduling box; 0 inside (Theorem 8's assumption)."""
         lam = np.linspace(0.0, 1.0, points)
         path = x_b[:, None, :] + lam[None, :, None] * (x_a - x_b)[:, None, :]
         lo, hi = self.region
@@ -352,7 +352,7 @@ def drop_uncontrollable_integrators(A, B, C, count: int):
     does not reach (``q B = 0``): then ``q x`` stays 0 from rest and ``x = N x_r`` with N an
     orthonormal basis of ``{q x = 0}`` is exact, with the same transfer function. Here: the
     velocity loop's copy of M (``dx_m = e``), whose integral of e the closed loop drives to a
-    constant, so it only shifts z1 (design.md section 10)."""
+    constant, so it only shifts z1 (docs/explanation/velocity-form.md)."""
     from scipy.linalg import null_space
 
     if count == 0:
@@ -686,7 +686,7 @@ def measure_incremental_gain(loop: GeneralizedLoop, excitation, settings, chi_st
        and from a small sinusoid in the worst direction at the worst rest point;
     4. with ``chi_star_peak`` (:func:`frozen_peak` at psi(x*)), a third one relative to chi*
        (family ``search_chi_star``): w = w*, w~ = w* plus a small sinusoid at that peak in
-       its worst direction (Theorem 7's bound, which the frozen gain at psi(x*) approaches).
+       its worst direction (Theorem 8's bound, which the frozen gain at psi(x*) approaches).
     """
     r_lo, r_hi = excitation.reference
     d_lo, d_hi = excitation.disturbance

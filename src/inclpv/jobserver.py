@@ -3,7 +3,7 @@
 Every job of the pipeline is a ``python -m inclpv STAGE ...`` process, and every such process
 starts Python and imports what its stage needs: 0.4-0.9 s for a figure or table job
 (matplotlib, pandas), 1-2 s for a design or simulation job (sympy, cvxpy, python-control,
-scipy), more than many of them then compute (issue 13). For the duration of one ``snakemake``
+scipy), more than many of them then compute. For the duration of one ``snakemake``
 command on the local machine, the workflow (``workflow/rules/common.smk``, ``onstart``:
 :func:`start`) runs one server process. A job of a served stage (:data:`SERVED`: all but the
 notebooks, which start a kernel of their own) hands its command line, working directory,

@@ -12,7 +12,7 @@ __all__ = ["columns", "COMPLETED", "LEFT_REGION", "INTEGRATOR_FAILED", "STATUSES
 
 #: Controller kinds: the standard LPV controller (primal embedding) and the incremental one.
 KINDS = ("standard", "incremental")
-#: Beyond the paper: the incremental synthesis' controller in velocity form (design.md section 10).
+#: Beyond the paper: the incremental synthesis' controller in velocity form (docs/explanation/velocity-form.md).
 VELOCITY = "velocity"
 #: Every kind of realized controller.
 CONTROLLER_KINDS = (*KINDS, VELOCITY)

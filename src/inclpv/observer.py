@@ -1,4 +1,4 @@
-"""Disturbance observer (paper Section IV-G, Theorem 5) for the constant input
+"""Disturbance observer (paper Section IV-G, Theorem 9) for the constant input
 disturbance model (eq. (constdistmodel)).
 
 The extended state is ``x_e = col(x_g, d)`` with one disturbance per input,
@@ -7,7 +7,7 @@ The extended state is ``x_e = col(x_g, d)`` with one disturbance per input,
 P: ``A_e(p) = [[A(p), B W3], [0, 0]]``, ``C_e = [C, 0]``. The disturbances are observable
 only if the plant has no transmission zero at s = 0 from u to y and ``n_y >= n_u``; the
 LMI is infeasible otherwise.
-The gain comes from the LMI of Theorem 5 with a decay rate alpha, held at the vertices of
+The gain comes from the LMI of Theorem 9 with a decay rate alpha, held at the vertices of
 P (affine in p, so exact on the box):
 
     A_e(p)' P + P A_e(p) - C_e' F' - F C_e <= -2 alpha P,   P >= I,
@@ -37,7 +37,7 @@ class ObserverError(InclpvError, RuntimeError):
 
 @dataclass(frozen=True)
 class DisturbanceObserver:
-    """The observer of Theorem 5 for the extended state col(x_g, d) (design.md section 8).
+    """The observer of Theorem 9 for the extended state col(x_g, d) (docs/explanation/observer.md).
     Made by :func:`design_observer`.
 
     Parameters
@@ -109,11 +109,11 @@ def certified_decay_rate(Ae, Ce, L, P) -> float:
 def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARABEL",
                     solver_options: dict | None = None, margin: float = 1e-3,
                     retries=None) -> DisturbanceObserver:
-    """Solve the LMI of Theorem 5 on the incremental embedding ``model`` over P.
+    """Solve the LMI of Theorem 9 on the incremental embedding ``model`` over P.
 
     Among the gains with decay rate ``decay_rate`` the one of least ``||F||`` with
     ``P >= I`` is taken, which keeps the gain and the error poles moderate (a fast observer
-    peaks when d_i steps, design.md section 8); minimising trace(P) instead gives poles
+    peaks when d_i steps, docs/explanation/observer.md); minimising trace(P) instead gives poles
     near -5e5 on the Duffing plant.
 
     Parameters
@@ -186,7 +186,7 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
     except cp.error.SolverError as err:
         raise ObserverError(f"{what}: solver {solver} failed: {err}") from None
     if problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-        raise ObserverError(f"{what}: the LMI of Theorem 5 is infeasible for decay rate {decay_rate:g}")
+        raise ObserverError(f"{what}: the LMI of Theorem 9 is infeasible for decay rate {decay_rate:g}")
     if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         raise ObserverError(f"{what}: solver {solver} returned status {problem.status!r}")
     Pv = (P.value + P.value.T) / 2

@@ -1,5 +1,5 @@
 """Realization of the LPV controllers as controllers of the nonlinear plant (paper
-Section IV-E, Theorem 4, Corollary 1) and the steady-state trajectory generator
+Section IV-E, Theorem 7, Corollary 1) and the steady-state trajectory generator
 (Section IV-G).
 
 * :class:`IncrementalController`: ``dDxk = Ak Dxk + Bk Duk``, ``u = u* + Ck Dxk + Dk Duk``
@@ -9,12 +9,12 @@ Section IV-E, Theorem 4, Corollary 1) and the steady-state trajectory generator
   (incrMat) by Gauss-Legendre quadrature.
 * :class:`StandardController`: the LPV controller scheduled on ``p_s = psi_s(x)``.
 * :class:`VelocityController`: beyond the paper, the incremental synthesis' controller in
-  velocity form (design.md section 10), scheduled on ``p = psi(x)`` with no chi* at all.
+  velocity form (docs/explanation/velocity-form.md), scheduled on ``p = psi(x)`` with no chi* at all.
 * :class:`SteadyState`: x*(t) and the steady-state plant input ``ubar* = u* + W3 d*`` from
   the plant's own expressions (sympy): piecewise-constant equilibria, or, with a reference
   prefilter F(s), the inversion of a relative-degree-one output.
 
-Both controllers include the filter M of the generalized plant (design.md section 2): the
+Both controllers include the filter M of the generalized plant (docs/explanation/generalized-plant.md): the
 implemented controller is K(p) M(s) acting on the tracking error; the incremental one acts
 on its increment ``e - e* = y* - y``.
 """
@@ -99,7 +99,7 @@ class LTIFilter:
 
 @dataclass(frozen=True)
 class Observer:
-    """The disturbance observer of Theorem 5 in the loop: ``L`` for col(x, d), shape
+    """The disturbance observer of Theorem 9 in the loop: ``L`` for col(x, d), shape
     ``(n + n_u, n_y)``; ``ideal``: d_hat = d_i (ideal knowledge), the observer is not run."""
 
     L: np.ndarray | None
@@ -178,7 +178,7 @@ class StandardController:
 
 @dataclass(frozen=True)
 class IncrementalController:
-    """The incremental controller of Theorem 4 for an affine LPV controller (Corollary 1):
+    """The incremental controller of Theorem 7 for an affine LPV controller (Corollary 1):
     ``(Ak, Bk, Ck, Dk)`` at ``rho(x, x*)``; input ``Duk = M (y* - y)``, output
     ``u = u* + Ck Dxk + Dk Duk`` with the feedforward ``u* = ubar* - W3 d_hat``.
 
@@ -253,7 +253,7 @@ class IncrementalController:
     def evaluate(self, plant, W3, saturate, x, y, r, d, z: dict, log: bool = False):
         """``(u, derivatives by block, signals)`` at plant state x, output y, reference r and
         input disturbance d (used only by an ideal observer); ``saturate`` is the plant
-        input's saturation, which the observer's model contains (design.md section 8)."""
+        input's saturation, which the observer's model contains (docs/explanation/observer.md)."""
         n = plant.n_states
         xm, xk, xo = z["m"], z["k"], z["o"]
         x_star, ubar, dzs = self.steady.evaluate(z["s"], r)
@@ -279,7 +279,7 @@ class IncrementalController:
 
 def integral_filter(tfs, system: str = "") -> tuple[np.ndarray, np.ndarray]:
     """``(m0, m1)`` of a diagonal filter ``M = diag((m0_i s + m1_i) / s)``, the form the
-    velocity realization needs (design.md section 10); a clear error for any other M."""
+    velocity realization needs (docs/explanation/velocity-form.md); a clear error for any other M."""
     m0, m1 = [], []
     for k, (num, den) in enumerate(tfs):
         num, den = np.trim_zeros(np.asarray(num, float), "f"), np.trim_zeros(np.asarray(den, float), "f")
@@ -294,7 +294,7 @@ def integral_filter(tfs, system: str = "") -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class VelocityController:
-    """The velocity form of the incremental synthesis' controller (design.md section 10;
+    """The velocity form of the incremental synthesis' controller (docs/explanation/velocity-form.md;
     the velocity algorithm of Kaminer, Pascoal, Khargonekar and Coleman, 1995).
 
     With ``e = r - y``, ``M = diag((m0 s + m1)/s)`` and ``p = psi(x)``::
@@ -399,8 +399,8 @@ class VelocityController:
 
 
 def velocity_conditions(lpv: LPVController, grid, tolerance: float = 1e-9, system: str = "") -> dict:
-    """The conditions of the velocity realization on frozen points of P (design.md section
-    10): A_k(p) Hurwitz (so nonsingular: zeta = 0 at rest) and the DC matrix
+    """The conditions of the velocity realization on frozen points of P
+    (docs/explanation/velocity-form.md): A_k(p) Hurwitz (so nonsingular: zeta = 0 at rest) and the DC matrix
     ``[A_k B_k; C_k D_k]`` nonsingular (the rest point has e = 0: integral action survives).
 
     Parameters
@@ -478,7 +478,7 @@ class SteadyState:
 
     @classmethod
     def fixed(cls, x_star, u_star, r_star) -> "SteadyState":
-        """A fixed steady state chi* = (x*, u*) with output r* (Theorem 7's setting: the
+        """A fixed steady state chi* = (x*, u*) with output r* (Theorem 8's setting: the
         controller realized about one chi*, whatever the reference does)."""
         x_star, u_star = np.asarray(x_star, float), np.asarray(u_star, float)
         return cls(mode="fixed", n=0, equilibrium=lambda r: (x_star, u_star),

@@ -28,7 +28,7 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["PINNED_ENVIRONMENT", "pin_kernels", "loaded_kernels"]
+__all__ = ["PINNED_ENVIRONMENT", "BASELINE_BLAS", "pin_kernels", "loaded_kernels", "is_baseline"]
 
 #: The environment that selects the x86-64 baseline kernels: OpenBLAS's Prescott kernel
 #: (DYNAMIC_ARCH builds read OPENBLAS_CORETYPE when they are loaded) and none of numpy's
@@ -37,6 +37,9 @@ PINNED_ENVIRONMENT = {
     "OPENBLAS_CORETYPE": "Prescott",
     "NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4 AVX512_ICL AVX512_SPR",
 }
+
+#: OpenBLAS's x86-64 Prescott kernel, as the copies bundled by numpy and scipy name it.
+BASELINE_BLAS = frozenset({"Prescott", "Katmai"})
 
 
 def pin_kernels(environ=None) -> list[str]:
@@ -107,3 +110,29 @@ def _numpy_features() -> list[str]:
     from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
     return [name for name in __cpu_dispatch__ if __cpu_features__.get(name)]
+
+
+def is_baseline(kernels: dict) -> bool:
+    """Whether a record of :func:`loaded_kernels` (as every artifact's sidecar holds it) is
+    the x86-64 baseline: every BLAS on the Prescott kernel and no numpy SIMD target beyond
+    numpy's baseline. False where the environment chose other kernels (a user's
+    ``OPENBLAS_CORETYPE`` is kept), whose numbers differ in the last digits.
+
+    Parameters
+    ----------
+    kernels : dict
+        ``{"blas": {package: kernel}, "numpy_simd": [...]}``.
+
+    Returns
+    -------
+    bool
+        True for the baseline kernels.
+
+    Examples
+    --------
+    >>> is_baseline({"blas": {"numpy": "Prescott", "scipy": "Katmai"}, "numpy_simd": []})
+    True
+    >>> is_baseline({"blas": {"numpy": "Haswell"}, "numpy_simd": []})
+    False
+    """
+    return set(kernels["blas"].values()) <= BASELINE_BLAS and not kernels["numpy_simd"]

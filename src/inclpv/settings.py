@@ -205,7 +205,7 @@ class SimulationSettings:
 
 @dataclass(frozen=True)
 class VelocitySettings:
-    """The velocity-form controller (``velocity:`` in config.yaml, design.md section 10).
+    """The velocity-form controller (``velocity:`` in config.yaml, docs/explanation/velocity-form.md).
 
     Parameters
     ----------

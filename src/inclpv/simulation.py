@@ -5,7 +5,7 @@ number of inputs, outputs and scheduling variables.
 The loop: plant ``dx = f(x) + B sat(u + W3 d_i)``; the filter M of the generalized plant
 and the controller state (both part of the implemented controller); for the incremental
 controller also the disturbance observer (with the input saturation in its model,
-design.md section 8) and the steady-state generator. The horizon is integrated segment by
+docs/explanation/observer.md) and the steady-state generator. The horizon is integrated segment by
 segment between reference steps, so no step falls inside a solver step.
 
 A loop that diverges is a result, not a crash: a run whose plant state leaves the state
@@ -66,7 +66,7 @@ class ClosedLoop:
     ``IncrementalController`` of :mod:`inclpv.realization`); the loop does not know which
     kind it holds. With ``performance = (W1, W2)`` the loop also integrates the
     performance weights and returns ``z = (z1, z2) = (W1 ytilde, W2 u)`` (the generalized
-    plant's output, design.md section 2). ``W3`` is the diagonal of the static W3;
+    plant's output, docs/explanation/generalized-plant.md). ``W3`` is the diagonal of the static W3;
     ``scenario`` gives the constant d_i and the saturation of :meth:`rhs` and :func:`simulate`
     (none: d_i = 0, no saturation). :meth:`derivative` takes any d_i.
 

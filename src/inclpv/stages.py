@@ -102,7 +102,7 @@ def _system(config_path: str | Path, system: str):
 
 def embedding_stage(config_path: str | Path, system: str, kind: str, output: str | Path) -> dict:
     """Differential or standard LPV embedding and generalized plant of one system
-    (paper Section IV-C, Definition 3) -> ``results/embedding/{system}/{kind}.npz``."""
+    (paper Section IV-C, Definition 8) -> ``results/embedding/{system}/{kind}.npz``."""
     from .embedding import PathScheduling, derive_embedding
     from .generalized_plant import build_generalized_plant
     from .nonlinear_plant import NonlinearPlant
@@ -237,7 +237,7 @@ def certify_options(settings) -> dict:
 
 
 def observer_stage(config_path: str | Path, system: str, output: str | Path) -> dict:
-    """Disturbance observer of Theorem 5 on the incremental embedding over P."""
+    """Disturbance observer of Theorem 9 on the incremental embedding over P."""
     from .embedding import derive_embedding
     from .observer import design_observer
     from .nonlinear_plant import NonlinearPlant

@@ -1,4 +1,4 @@
-"""Polytopic L2-gain LPV output-feedback synthesis (paper Section IV-D, Theorem 3,
+"""Polytopic L2-gain LPV output-feedback synthesis (paper Section IV-D, Theorem 6,
 Assumption 1; Apkarian & Gahinet 1995; Scherer, Gahinet & Chilali 1997).
 
 Constant Lyapunov matrices X, Y (Assumption 1: the storage function must not depend on
@@ -8,7 +8,7 @@ the generalized plant depends on p (affinely) and B_u, C_y, D_zu, D_yw are const
 product in the LMIs is affine in p; the LMIs are therefore affine in p and holding them at
 the vertices of the box P is exact. :func:`synthesize` checks that structure first.
 
-What a naive solve gets wrong (design.md section 6) and what is done instead:
+What a naive solve gets wrong (docs/explanation/synthesis.md) and what is done instead:
 
 * The optimum is singular (the optimal controller has a pole at -infinity; hinfsyn's LTI
   controller has one near -4e8 on the Duffing plant), so an interior-point solver creeps
@@ -95,7 +95,7 @@ class SynthesisResult:
     gamma_opt : float
         The optimum of the synthesis LMIs.
     X, Y : ndarray
-        The Lyapunov matrices of the synthesis (Theorem 3's LMIs).
+        The Lyapunov matrices of the synthesis (Theorem 6's LMIs).
     info : dict
         Solver statuses, refinements, checks, conditioning, recovery attempts, timings.
 

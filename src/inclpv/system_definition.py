@@ -145,12 +145,6 @@ def _transfer_function_text(tf) -> str:
 
 
 
-def build_system(path: Path, raw: dict) -> SystemSpec:
-    """The :class:`SystemSpec` of a definition that passed :func:`validate_schema`: the semantic
-    checks, with ``path`` naming it in every message."""
-    return _build_system(path, raw)
-
-
 @cache
 def _schema(name: str) -> dict:
     return yaml.safe_load((SCHEMA_DIR / name).read_text())
@@ -241,7 +235,9 @@ class _Checker:
         return tuple(num), tuple(den)
 
 
-def _build_system(path: Path, raw: dict) -> SystemSpec:
+def build_system(path: Path, raw: dict) -> SystemSpec:
+    """The :class:`SystemSpec` of a definition that passed :func:`validate_schema`: the semantic
+    checks, with ``path`` naming it in every message."""
     import sympy as sp
 
     check = _Checker(path)

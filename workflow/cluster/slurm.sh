@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# A single-node SLURM cluster on this machine, for the cluster integration test
+# A single-node SLURM cluster on the local machine, for the cluster integration test
 # (`make test-cluster`): controller and node on loopback, every file under one run
 # directory; /etc/slurm/slurm.conf is a link to the generated config while the cluster
 # runs (srun inside a job reads the default path, not $SLURM_CONF of the submitting
-# shell). design.md section 9 records the facts behind it.
+# shell). docs/howto/slurm.md lists the facts it relies on.
 #
 #   workflow/cluster/slurm.sh install   # Debian's slurm-wlm and munge (needs root and apt)
 #   workflow/cluster/slurm.sh start     # munged, slurmctld, slurmd; waits until a job runs

@@ -214,7 +214,7 @@ def sweep_chunks():
             for system in SETTINGS.sweep.systems for kind in CONTROLLER_KINDS for chunk in range(SETTINGS.sweep.jobs)]
 
 
-# With `job_server: true` (config.yaml, the default) the jobs of a run on this machine start in
+# With `job_server: true` (config.yaml, the default) the jobs of a local run start in
 # a job server that has their stages' imports loaded (inclpv.jobserver); with false, and on a
 # cluster, every job is a process of its own. Both give the same artifacts (a test compares them).
 from inclpv import jobserver

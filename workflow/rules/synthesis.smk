@@ -1,8 +1,8 @@
 # Stages 1-2 of one system in one job (design): for each controller kind the differential
 # (incremental) or primal (standard) LPV embedding and generalized plant (paper Section IV-C,
-# Definition 3; design.md section 2), the polytopic L2-gain synthesis (Section IV-D) with its
+# Definition 8; docs/explanation/generalized-plant.md), the polytopic L2-gain synthesis (Section IV-D) with its
 # frozen-parameter LTI lower bound, its independent certificates (inclpv.analysis); then the
-# disturbance observer (Theorem 5). One job rather than seven: they share their inputs, and
+# disturbance observer (Theorem 9). One job rather than seven: they share their inputs, and
 # each job pays Python's start-up and the solver imports. Then the gain table.
 
 

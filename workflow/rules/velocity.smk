@@ -1,4 +1,4 @@
-# Beyond the paper: the velocity-form controller (design.md section 10), realized from the
+# Beyond the paper: the velocity-form controller (docs/explanation/velocity-form.md), realized from the
 # incremental synthesis and scheduled on p = psi(x), with no steady-state generator and no
 # observer. `snakemake --cores 2 velocity` runs it on every scenario of the paper's systems
 # (results/simulation/{system}/{scenario}/velocity.csv; the metrics of all three controllers

@@ -146,12 +146,12 @@ properties:
       W3: {$ref: "#/$defs/channels", description: "input-disturbance weight W3(s), per input (diagonal)"}
       M: {$ref: "#/$defs/channels", description: "integral-action filter M(s), per output (diagonal)"}
   observer:
-    description: "the disturbance observer (Theorem 5)"
+    description: "the disturbance observer (Theorem 9)"
     type: object
     additionalProperties: false
     required: [decay_rate]
     properties:
-      decay_rate: {type: number, exclusiveMinimum: 0, description: decay rate alpha of Theorem 5's LMI, 1/s}
+      decay_rate: {type: number, exclusiveMinimum: 0, description: decay rate alpha of Theorem 9's LMI, 1/s}
   targets:
     description: "the paper's reported values, compared against and never used"
     type: object

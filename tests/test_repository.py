@@ -1,0 +1,87 @@
+"""What a newcomer reads: the README is the front door, and no file of the repository narrates
+how the work went (history belongs in CHANGELOG.md and the commits) or cites notes outside it."""
+
+import re
+import subprocess
+
+import pytest
+
+from .conftest import ROOT
+
+#: Words of a development diary: which stretch of work a number came from, dates, "today",
+#: "this machine", issue numbers a user cannot see, a design note that is not in the repository.
+HISTORY = re.compile(
+    r"\b(first|second|third|fourth|fifth|sixth|seventh|eighth|ninth|tenth|eleventh|twelfth|thirteenth|"
+    r"fourteenth|fifteenth|\d+(st|nd|rd|th)) sessions?\b"
+    r"|\b(this|that|the|each|every|a|one|next|last|previous|earlier|later|per) sessions?\b"
+    r"|this machine|\btoday\b|\byesterday\b|\bissues? #?\d+\b|design\.md|\b20\d\d-\d\d-\d\d\b",
+    re.IGNORECASE)
+
+#: Where history and generated pins belong.
+EXEMPT = {"CHANGELOG.md", "environment.lock", "tests/test_repository.py"}
+
+
+def history_lines(files) -> list[str]:
+    """``path:line: text`` of every line of ``files`` (path -> text) that narrates the development."""
+    return [f"{path}:{number}: {line.strip()}" for path, text in files.items()
+            for number, line in enumerate(text.splitlines(), 1) if HISTORY.search(line)]
+
+
+def _tracked() -> dict[str, str]:
+    names = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True).stdout.split()
+    if not names:
+        pytest.skip("not a git checkout")
+    files = {}
+    for name in names:
+        path = ROOT / name
+        if name in EXEMPT or not path.is_file():
+            continue
+        try:
+            files[name] = path.read_text()
+        except UnicodeDecodeError:
+            continue
+    return files
+
+
+def test_no_file_narrates_the_development():
+    assert history_lines(_tracked()) == []
+
+
+@pytest.mark.parametrize("line", [
+    "measured on 2026-12-17 with the pinned kernels",
+    "(the ninth session's generated vector field)",
+    "the gain table of this session",
+    "on this machine today: 17.5 s",
+    "the targets of issue 13",
+    "reconstructed in design.md section 2",
+])
+def test_the_check_sees_a_diary_line(line):
+    assert history_lines({"README.md": "fine\n" + line + "\n"}) == [f"README.md:2: {line}"]
+
+
+@pytest.mark.parametrize("line", [
+    'scope="session"', "def pytest_collection_modifyitems(session, config, items):",
+    "before its Jupyter session has a kernel", "the closed-loop incremental gain (Theorem 8)",
+])
+def test_the_check_leaves_code_and_the_method_alone(line):
+    assert history_lines({"x.py": line}) == []
+
+
+def test_the_readme_is_the_front_door():
+    """Under 200 lines, starting with the two commands; the library example and the docs'
+    entry point in it."""
+    text = (ROOT / "README.md").read_text()
+    lines = text.splitlines()
+    assert len(lines) < 200
+    commands = re.search(r"```sh\n(.*?)```", text, re.S).group(1)
+    assert text.index("```sh") < 200 and [c.split()[:2] for c in commands.strip().splitlines()] == [
+        ["make", "replicate"], ["make", "test"]]
+    assert "## Use as a library" in text and "docs/index.md" in text
+
+
+def test_the_readme_links_exist():
+    text = (ROOT / "README.md").read_text()
+    targets = re.findall(r"\]\(([^)#]+)\)", text)
+    assert targets
+    missing = [t for t in targets if not t.startswith("http") and not (ROOT / t).exists()]
+    assert missing == []
