@@ -14,6 +14,7 @@ sys.path.insert(0, str(Path(__file__).parent / "_ext"))
 
 project = "inclpv"
 author = "the inclpv developers"
+copyright = "the inclpv developers; MIT License"
 extensions = ["sphinx.ext.autodoc", "numpydoc", "myst_parser", "inclpv_docs"]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "_generated"]

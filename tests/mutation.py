@@ -20,7 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 #: The tests that need no pipeline run (each well under a minute).
-FAST_TESTS = ["tests/test_closed_loop.py", "tests/test_generated.py", "tests/test_metrics.py", "tests/test_expressions.py",
+FAST_TESTS = ["tests/test_layers.py", "tests/test_closed_loop.py", "tests/test_generated.py", "tests/test_metrics.py", "tests/test_expressions.py",
               "tests/test_plant.py", "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py",
               "tests/test_artifacts.py", "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py",
               "tests/test_reproducibility.py",
@@ -38,6 +38,12 @@ class Defect:
 
 
 DEFECTS = [
+    Defect("library_imports_the_workflow", "src/inclpv/synthesis.py", "from .solvers import solve_with_retry\n",
+           "from .solvers import solve_with_retry\nfrom .artifacts import atomic_write  # noqa: F401\n",
+           "the synthesis (library) imports the artifacts module (workflow layer)"),
+    Defect("job_server_switch_ignored", "workflow/rules/common.smk",
+           'if config["job_server"] and workflow.local_exec', "if workflow.local_exec",
+           "a run with job_server: false still starts the job server"),
     Defect("stage_not_pinned", "src/inclpv/__main__.py", "pin_kernels()  # before numpy is loaded",
            "pass  # before numpy is loaded", "python -m inclpv and the job server on the CPU's own kernels"),
     Defect("solver_not_retried", "src/inclpv/solvers.py", "attempts = [{}, *retries]", "attempts = [{}]",

@@ -112,5 +112,5 @@ def test_every_run_is_logged_over_its_horizon_with_the_configured_integrator(pip
             assert (info["method"], info["rtol"], info["atol"]) == (settings.simulation.method,
                                                                     settings.simulation.rtol, settings.simulation.atol)
             assert info["simulated_seconds"] == pytest.approx(spec.horizon)
-            assert info["nfev"] > spec.horizon * rate  # at least one evaluation per logged sample
+            assert info["nfev"] > len(spec.reference)  # it stepped (CVODE interpolates between its steps)
             assert info["simulated_seconds_per_second"] * info["wall_seconds"] == pytest.approx(spec.horizon)

@@ -112,7 +112,9 @@ def test_the_results_page_includes_the_runs_tables_and_figures(pipeline, tmp_pat
         assert f"{value:.4f}" in page, value
     for figure in ("duffing_undisturbed", "duffing_disturbed", "disk_undisturbed", "disk_disturbed", "scorletti"):
         assert f"{figure}.png" in page and list(html.rglob(f"{figure}.png")), figure
-    assert (pipeline / "results" / "replication.md").read_text().splitlines()[0].lstrip("# ") in page
+    headings = [line.lstrip("# ") for line in (pipeline / "results" / "replication.md").read_text().splitlines()[1:]
+                if line.startswith("#")]
+    assert headings and all(heading.replace("'", "&#8217;") in page or heading in page for heading in headings)
 
 
 def test_the_tutorials_library_script_is_the_readmes():
@@ -141,14 +143,14 @@ def test_the_site_renders_in_a_real_browser(pipeline, chromium, tmp_path):
             "--disable-component-update", "--disable-sync"])
         page = browser.new_page(viewport={"width": 1280, "height": 900})
         page.goto((html / "index.html").as_uri())
-        assert page.locator("h1").first.inner_text().strip().startswith("inclpv")
+        assert page.locator("div.body h1").first.inner_text().strip().startswith("inclpv")
         captions = page.locator(".caption-text").all_inner_texts()
         assert {"Learn", "How-to guides", "Explanation", "Reference"} <= set(captions), captions
         page.screenshot(path=str(tmp_path / "index.png"), full_page=True)
         page.locator("a", has_text="Tutorial: a first plant").first.click()
         page.wait_for_load_state()
         assert page.url.endswith("tutorial/first-plant.html")
-        assert "from its equations to a certified controller" in page.locator("h1").first.inner_text()
+        assert "from its equations to a certified controller" in page.locator("div.body h1").first.inner_text()
         assert page.locator("div.highlight-python pre").count() >= 1
         assert page.locator("div.highlight-yaml pre").count() >= 1
         assert page.locator("div.highlight-python pre span").count() > 50  # highlighted, not plain text

@@ -182,19 +182,21 @@ def test_where_no_server_can_start_the_jobs_run_themselves(tmp_path, monkeypatch
 
 def test_a_run_serves_its_jobs_and_leaves_no_server(tmp_path):
     """Table I's job, in a Snakemake run: its process imports none of the stage's modules (the
-    server's child does), unlike with ``--no-hooks`` (no server); no server or socket remains."""
+    server's child does), unlike with ``job_server: false`` or ``--no-hooks`` (no server); no
+    server or socket remains."""
     workdir = copy_repository(tmp_path / "repo")
     target = "results/tables/table1_disk_parameters.csv"
     log = workdir / "results" / "logs" / "tables" / "table1.log"
     before = set(Path(tempfile.gettempdir()).glob("inclpv-jobs-*"))
     logs = {}
-    for hooks in ((), ("--no-hooks",)):
+    for hooks in ((), ("--config", "job_server=false"), ("--no-hooks",)):
         command, env = _snakemake_command(workdir, target, "--cores", "2", "--quiet", *hooks, "--forcerun", target)
         run = subprocess.run(command, cwd=workdir, capture_output=True, text=True, timeout=300, check=False,
                              env={**env, "PYTHONPROFILEIMPORTTIME": "1"})
         assert run.returncode == 0, run.stderr[-3000:]
         logs[hooks] = log.read_text()
     assert imported(logs[()], "inclpv.jobserver") and not imported(logs[()], "inclpv.report")
+    assert imported(logs[("--config", "job_server=false")], "inclpv.report")
     assert imported(logs[("--no-hooks",)], "inclpv.report")
     assert set(Path(tempfile.gettempdir()).glob("inclpv-jobs-*")) == before
     assert not [p for p in Path("/proc").glob("[0-9]*") if _is_server_of(p, workdir)]

@@ -152,14 +152,18 @@ def results_page(results: Path) -> str:
         target = media / png.relative_to(results / "figures")
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(png, target)
-    summary = (results / "replication.md").read_text()
-    summary = "\n".join(("#" + line if line.startswith("#") else line) for line in summary.splitlines())
+    summary = (results / "replication.md").read_text().splitlines()
+    if summary and summary[0].startswith("# "):  # its title: this section's heading
+        summary = summary[1:]
+    summary = "\n".join(("#" + line if line.startswith("#") else line) for line in summary)
     text = "## The replication summary\n\n" + summary + "\n"
-    text += "\n## Figures\n"
+    more = ""
     for name, caption in FIGURES:
-        shown = f"figures/{name}.png" in summary  # the summary shows the paper's figures itself
+        shown = f"figures/{name}.png" in summary  # the summary shows the replication's figures itself
         if (media / f"{name}.png").is_file() and not shown:  # a directive's path is relative to the including page
-            text += f"\n```{{figure}} _generated/figures/{name}.png\n:width: 90%\n\n{caption}\n```\n"
+            more += f"\n```{{figure}} _generated/figures/{name}.png\n:width: 90%\n\n{caption}\n```\n"
+    if more:
+        text += "\n## Figures of the targets beyond the replication\n" + more
     text += "\n## Tables\n"
     for name, title in TABLES:
         table = results / "tables" / f"{name}.md"
