@@ -10,7 +10,8 @@ results_dir: results
 # stages' imports loaded, instead of a Python process of its own (a full replication on 2
 # cores takes about two thirds of the time). false: one plain process per job. A cluster run
 # (--profile workflow/profiles/slurm) always starts each job as its own process.
-# One run without the server: snakemake --cores 2 --config job_server=false
+# One run without the server: snakemake --cores 2 --config job_server=False (capitalized:
+# on its command line Snakemake reads True and False as booleans, true and false as text)
 job_server: true
 
 embedding:

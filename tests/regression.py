@@ -1,4 +1,5 @@
-"""Regression values of the numbers the README reports, and the command that regenerates them.
+"""Regression values of the replication's numbers (what results/replication.md and the docs
+report), and the command that regenerates them.
 
     python -m tests.regression [RESULTS]      # writes tests/data/regression.csv from RESULTS (default results/)
     make regression                           # the same after `snakemake --cores 2`

@@ -28,8 +28,8 @@ def test_shipped_systems_load(specs):
     assert specs["scorletti"].parameters["c"] == pytest.approx(49 / 18)
 
 
-def test_the_metrics_settings_are_the_ones_the_readme_reports(settings):
-    """The README's settling times are 2 % settling times and its oscillations are over the
+def test_the_metrics_settings_are_the_ones_the_reports_use(settings):
+    """The reported settling times are 2 % settling times and the oscillations are over the
     last 30 % (a different band is a different table, not a detail)."""
     assert settings.metrics.settling_band == 0.02
     assert settings.metrics.oscillation_window == 0.3

@@ -189,14 +189,14 @@ def test_a_run_serves_its_jobs_and_leaves_no_server(tmp_path):
     log = workdir / "results" / "logs" / "tables" / "table1.log"
     before = set(Path(tempfile.gettempdir()).glob("inclpv-jobs-*"))
     logs = {}
-    for hooks in ((), ("--config", "job_server=false"), ("--no-hooks",)):
+    for hooks in ((), ("--config", "job_server=False"), ("--no-hooks",)):
         command, env = _snakemake_command(workdir, target, "--cores", "2", "--quiet", *hooks, "--forcerun", target)
         run = subprocess.run(command, cwd=workdir, capture_output=True, text=True, timeout=300, check=False,
                              env={**env, "PYTHONPROFILEIMPORTTIME": "1"})
         assert run.returncode == 0, run.stderr[-3000:]
         logs[hooks] = log.read_text()
     assert imported(logs[()], "inclpv.jobserver") and not imported(logs[()], "inclpv.report")
-    assert imported(logs[("--config", "job_server=false")], "inclpv.report")
+    assert imported(logs[("--config", "job_server=False")], "inclpv.report")
     assert imported(logs[("--no-hooks",)], "inclpv.report")
     assert set(Path(tempfile.gettempdir()).glob("inclpv-jobs-*")) == before
     assert not [p for p in Path("/proc").glob("[0-9]*") if _is_server_of(p, workdir)]

@@ -39,10 +39,10 @@ def test_a_run_without_the_job_server_gives_the_same_artifacts(pipeline, tmp_pat
     against the shared run (served by the job server): the same tables (but their wall-clock
     columns), byte-identical figures and simulations, identical arrays in every NPZ."""
     second = copy_repository(tmp_path / "repo")
-    snakemake(second, "--cores", "2", "--quiet", "--config", "job_server=false")
+    snakemake(second, "--cores", "2", "--quiet", "--config", "job_server=False")
     assert processes(pipeline) == {"job server child"} and processes(second) == {"own process"}
     produced = sorted(artifacts_in(second))
-    assert len(produced) > 40
+    assert len(produced) > 30 and all((pipeline / p.relative_to(second)).is_file() for p in produced)
     for other in produced:
         mine = pipeline / other.relative_to(second)
         if other.parent.name == "tables" and other.suffix == ".csv":

@@ -143,7 +143,7 @@ def load_system(path: str | Path) -> SystemSpec:
     Parameters
     ----------
     path : str or pathlib.Path
-        A system YAML file (see ``config/systems/`` and the README's configuration section).
+        A system YAML file (see ``config/systems/`` and docs/reference/system-file.md).
 
     Returns
     -------
