@@ -181,3 +181,41 @@ def test_the_api_reference_fails_on_an_undocumented_parameter(tmp_path):
     run = _sphinx(tmp_path / "docs", tmp_path / "html")
     assert run.returncode != 0
     assert "PR01" in run.stderr and "gamma" in run.stderr and "EX01" in run.stderr
+
+
+# --------------------------------------------------------------------------- the pages' scripts
+
+def _python_blocks(page: str) -> list[str]:
+    import re
+
+    return re.findall(r"```python\n(.*?)```", (ROOT / "docs" / page).read_text(), re.S)
+
+
+def _run_script(code: str, cwd) -> str:
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-W", "ignore", "-c", code], capture_output=True, text=True, cwd=cwd,
+                         env={"PYTHONPATH": str(ROOT / "src"), "PATH": ""})
+    assert run.returncode == 0, run.stderr
+    return run.stdout
+
+
+@pytest.mark.integration
+def test_the_python_control_guide_runs_and_tracks():
+    (block,) = _python_blocks("howto/python-control.md")
+    out = _run_script(block, ROOT)
+    y, u = (float(part.split("= ")[1].split()[0]) for part in out.strip().split(", "))
+    assert y == pytest.approx(0.5, abs=1e-3)  # the 0.5 m step, tracked under the disturbance
+    assert u != pytest.approx(0.0, abs=1e-3)  # the controller holds the step against the spring and d_i
+
+
+def test_the_artifacts_reference_snippet_runs_on_a_run(pipeline):
+    (block,) = _python_blocks("reference/artifacts.md")
+    out = _run_script(block + '\nprint(float(certificate.data["gamma_certified"]), certificate.meta["stage"])\n'
+                      'print(type(controller.at([1.0])).__name__, len(generalized.vertex_systems()))', pipeline)
+    (gamma, stage), (kind, vertices) = (line.split() for line in out.strip().splitlines())
+    assert stage == "certificate" and kind == "StateSpace" and vertices == "2"
+    table = __import__("pandas").read_csv(pipeline / "results" / "tables" / "gamma.csv")
+    certified = table[(table["system"] == "duffing") & (table["kind"] == "incremental")]["gamma_certified"]
+    assert float(gamma) == pytest.approx(float(certified.iloc[0]), rel=1e-12)

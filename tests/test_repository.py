@@ -85,3 +85,52 @@ def test_the_readme_links_exist():
     assert targets
     missing = [t for t in targets if not t.startswith("http") and not (ROOT / t).exists()]
     assert missing == []
+
+
+def _make(workdir, *args) -> str:
+    run = subprocess.run(["make", *args], cwd=workdir, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    return run.stdout
+
+
+def _makefile_copy(tmp_path):
+    import os
+    import shutil
+    import time
+
+    for name in ("Makefile", "pyproject.toml", "environment.lock"):
+        shutil.copy2(ROOT / name, tmp_path / name)
+    (tmp_path / ".venv").mkdir()
+    past = time.time() - 100
+    for name in ("environment.lock", "pyproject.toml"):
+        os.utime(tmp_path / name, (past, past))
+    for stamp in (".inclpv-locked", ".inclpv-installed"):
+        (tmp_path / ".venv" / stamp).touch()
+    return tmp_path
+
+
+def test_an_edited_pyproject_reinstalls_the_package_without_rebuilding_the_environment(tmp_path):
+    workdir = _makefile_copy(tmp_path)
+    assert "pip install" not in _make(workdir, "-n", "test")  # up to date: nothing to install
+    (workdir / "pyproject.toml").touch()
+    plan = _make(workdir, "-n", "test")
+    assert "install --quiet --no-deps --no-build-isolation -e ." in plan and "rm -rf .venv" not in plan
+    (workdir / "environment.lock").touch()
+    plan = _make(workdir, "-n", "test")
+    assert "rm -rf .venv" in plan and "-r environment.lock" in plan  # a new lock: a new environment
+
+
+def test_make_clean_removes_everything_a_run_wrote(tmp_path):
+    workdir = _makefile_copy(tmp_path)
+    results = workdir / "results"
+    for folder in ("embedding/duffing", "synthesis", "certificates/disk", "simulation", "tables", "figures", "logs",
+                   "sweep", "incremental_gain", "benchmarks", "notebooks"):
+        (results / folder).mkdir(parents=True)
+        (results / folder / "artifact").write_text("x")
+    (results / "replication.md").write_text("x")
+    (results / "README.md").write_text("kept")
+    for folder in (".snakemake/inclpv", "build/docs"):
+        (workdir / folder).mkdir(parents=True)
+    _make(workdir, "clean")
+    assert [p.name for p in results.iterdir()] == ["README.md"]
+    assert not (workdir / ".snakemake").exists() and not (workdir / "build").exists()
