@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FAST_TESTS = ["tests/test_layers.py", "tests/test_closed_loop.py", "tests/test_generated.py", "tests/test_metrics.py", "tests/test_expressions.py",
               "tests/test_plant.py", "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py",
               "tests/test_artifacts.py", "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py",
-              "tests/test_reproducibility.py",
+              "tests/test_reproducibility.py", "tests/test_lpv_problems.py",
               # the pair's compiled inputs (test_beyond's other tests need the shared pipeline run)
               "tests/test_beyond.py::test_a_segments_compiled_signals_are_the_signals_bit_for_bit"]
 
@@ -41,6 +41,11 @@ DEFECTS = [
     Defect("library_imports_the_workflow", "src/inclpv/synthesis.py", "from .solvers import solve_with_retry\n",
            "from .solvers import solve_with_retry\nfrom .artifacts import atomic_write  # noqa: F401\n",
            "the synthesis (library) imports the artifacts module (workflow layer)"),
+    Defect("performance_matrices_constant", "src/inclpv/synthesis.py",
+           "    B1, C1, D11 = plant.performance_matrices(vertex)", "    B1, C1, D11 = plant.Bw, plant.Cz, plant.Dzw",
+           "the synthesis LMI takes B_w, C_z, D_zw at p = 0 at every vertex (their dependence on p ignored)"),
+    Defect("reconstruction_stability_unchecked", "src/inclpv/synthesis.py", "        if not abscissa < 0:",
+           "        if False:", "a reconstructed controller that does not stabilize the loop is delivered"),
     Defect("job_server_switch_ignored", "workflow/rules/common.smk",
            'if config["job_server"] and workflow.local_exec', "if workflow.local_exec",
            "a run with job_server: false still starts the job server"),

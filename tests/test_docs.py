@@ -6,6 +6,7 @@ import doctest
 import importlib
 import shutil
 
+import numpy as np
 import pytest
 
 import inclpv
@@ -219,3 +220,56 @@ def test_the_artifacts_reference_snippet_runs_on_a_run(pipeline):
     table = __import__("pandas").read_csv(pipeline / "results" / "tables" / "gamma.csv")
     certified = table[(table["system"] == "duffing") & (table["kind"] == "incremental")]["gamma_certified"]
     assert float(gamma) == pytest.approx(float(certified.iloc[0]), rel=1e-12)
+
+
+def test_the_tutorials_system_file_is_its_python_system(tmp_path):
+    """The tutorial's pendulum file is a valid system file, and the same plant as the
+    tutorial's (and the README's) Python definition: the same dynamics, region, embeddings and
+    weights; both embeddings verify."""
+    import re
+
+    import sympy as sp
+
+    from inclpv.embedding import derive_embedding
+    from inclpv.nonlinear_plant import NonlinearPlant
+
+    text = (ROOT / "docs" / "tutorial" / "first-plant.md").read_text()
+    (yaml_block,) = re.findall(r"```yaml\n(.*?)```", text, re.S)
+    (tmp_path / "pendulum.yaml").write_text(yaml_block)
+    from_file = inclpv.load_system(tmp_path / "pendulum.yaml")
+    script = re.search(r"```python\n(.*?)```", text[text.index("## 4."):], re.S).group(1)
+    definition = script[script.index("spec = inclpv.system("):script.index("plant = ")]
+    namespace = {}
+    exec("import control as ct\nimport inclpv\n" + definition, namespace)  # noqa: S102 - the page's own code
+    from_python = namespace["spec"]
+    assert from_file.states == from_python.states and from_file.input_names == from_python.input_names
+    for a, b in zip(from_file.dynamics, from_python.dynamics):
+        assert sp.simplify(a - b) == 0
+    assert from_file.state_region == from_python.state_region
+    for kind in ("standard", "incremental"):
+        assert from_file.embeddings[kind].range == from_python.embeddings[kind].range
+        assert from_file.embeddings[kind].scheduling == from_python.embeddings[kind].scheduling
+        derive_embedding(NonlinearPlant.from_spec(from_file), kind)  # verified, or it raises
+    for weight in ("W1", "W3", "M"):
+        assert from_file.weights[weight] == from_python.weights[weight]
+    (num_file, den_file), = from_file.weights["W2"]
+    (num_py, den_py), = from_python.weights["W2"]
+    assert np.allclose(num_file, num_py) and np.allclose(den_file, den_py)
+
+
+@pytest.mark.integration
+def test_the_own_lpv_model_guide_runs_and_certifies(tmp_path):
+    """Both scripts of the "Bring your own LPV model" guide, in an empty folder: the printed
+    gains are in the order the guide says, every frozen gain below the certified gamma, the
+    figure written; the singular LTI problem's loop below its gamma."""
+    first, second = _python_blocks("howto/own-lpv-model.md")
+    out = _run_script(first, tmp_path).strip().splitlines()
+    values = dict(item.split(" = ") for item in out[0].split(", "))
+    lower, opt, certified, gamma = (float(values[k]) for k in ("frozen LTI lower bound", "gamma_opt", "certified",
+                                                                "gamma"))
+    assert lower <= opt <= certified <= gamma
+    assert float(out[1].split()[3]) <= certified
+    assert (tmp_path / "msd_frozen_gain.png").stat().st_size > 10_000
+    values = dict(item.split(" = ") if " = " in item else item.rsplit(" ", 1)
+                  for item in _run_script(second, tmp_path).strip().split(", "))
+    assert float(values["closed loop"]) <= float(values["gamma"])

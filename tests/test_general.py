@@ -243,6 +243,9 @@ def test_when_all_recovery_fails_the_message_lists_what_was_tried(generalized, s
     for gamma in gammas:
         assert f"gamma {gamma:.6g}" in text
     assert "largest_margin" in text and "bounded" in text and "coupling 1.1" in text
+    # at every gamma, from the optimum's X, Y and then anew from the identity
+    assert all({a["start"] for a in attempts if a["gamma"] == gamma} == {"given", "identity"} for gamma in gammas)
+    assert "from the identity X, Y" in text
 
 
 # --------------------------------------------------------------------------- a loop that diverges

@@ -61,6 +61,9 @@ class LPVController:
                 out = tuple(m + value * slope for m, slope in zip(out, slopes))
             return out if p.size else tuple(m.copy() for m in out)
         n_p = p.shape[-1]  # a stack: one matrix product per matrix (tensordot's own reshaping costs more)
+        if n_p == 0:  # an LTI controller: the constant parts, once per point of the stack
+            return tuple(np.broadcast_to(base, p.shape[:-1] + base.shape).copy()
+                         for base in (self.Ak0, self.Bk0, self.Ck0, self.Dk0))
         flat = p.reshape(-1, n_p)
         return tuple(base + (flat @ slope.reshape(n_p, -1)).reshape(p.shape[:-1] + base.shape)
                      for base, slope in ((self.Ak0, self.Akp), (self.Bk0, self.Bkp),

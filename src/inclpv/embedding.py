@@ -42,7 +42,7 @@ def box_vertices(lower, upper) -> np.ndarray:
     """The ``2**n_p`` corners of the box ``[lower, upper]`` (rows), first coordinate slowest.
 
     Degenerate intervals (``lower == upper``) contribute one point, so a single-point P
-    has one vertex.
+    has one vertex; so does an empty one (no scheduling variable: an LTI plant).
 
     Examples
     --------
@@ -50,6 +50,8 @@ def box_vertices(lower, upper) -> np.ndarray:
     [[0.0, -1.0], [0.0, 1.0], [2.0, -1.0], [2.0, 1.0]]
     """
     axes = [(lo,) if lo == hi else (lo, hi) for lo, hi in zip(lower, upper)]
+    if not axes:
+        return np.zeros((1, 0))
     return np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(axes))
 
 

@@ -144,8 +144,8 @@ def synthesis_lmis(plant: GeneralizedPlant, X, Y, Ahat, Bhat, Chat, Dhat, gamma,
     the bounded-real block (must be negative definite) and ``[[X, I], [I, Y]]`` (positive
     definite). Works on cvxpy expressions and on numpy arrays alike."""
     A = plant.state_matrix(vertex)
-    B1, B2, C1, C2 = plant.Bw, plant.Bu, plant.Cz, plant.Cy
-    D11, D12, D21 = plant.Dzw, plant.Dzu, plant.Dyw
+    B1, C1, D11 = plant.performance_matrices(vertex)
+    B2, C2, D12, D21 = plant.Bu, plant.Cy, plant.Dzu, plant.Dyw
     Ah, Bh, Ch, Dh = (_at(c, vertex) for c in (Ahat, Bhat, Chat, Dhat))
     n, nw, nz = A.shape[0], B1.shape[1], C1.shape[0]
     symbolic = any(isinstance(a, cp.Expression) for a in (X, Y, Ahat[0], Bhat[0], Chat[0], Dhat[0]))
@@ -264,20 +264,22 @@ class _Geometry:
         """:func:`reduced_lmis` posed in the scaled variables (congruence-transformed):
         the X inequality in coordinates Tx, the Y inequality in coordinates Ty, and the
         coupling ``[[X, mu I], [mu I, Y]]``."""
+        Bw, Cz, Dzw = plant.performance_matrices(vertex)
+
         def coordinates(T):
             Ti = np.linalg.inv(T)
-            return Ti @ plant.state_matrix(vertex) @ T, Ti @ plant.Bw, Ti @ plant.Bu, plant.Cz @ T, plant.Cy @ T
+            return Ti @ plant.state_matrix(vertex) @ T, Ti @ Bw, Ti @ plant.Bu, Cz @ T, plant.Cy @ T
 
-        nw, nz = plant.Bw.shape[1], plant.Cz.shape[0]
+        nw, nz = plant.n_w, plant.n_z
         stack = cp.bmat if isinstance(Xs, cp.Expression) else np.block
         A, B1, _, C1, C2 = coordinates(self.Tx)
         NX = block_diag(null_space(np.hstack([C2, plant.Dyw])), np.eye(nz))
-        LX = stack([[A.T @ Xs + Xs @ A, Xs @ B1, C1.T], [B1.T @ Xs, -gamma * np.eye(nw), plant.Dzw.T],
-                    [C1, plant.Dzw, -gamma * np.eye(nz)]])
+        LX = stack([[A.T @ Xs + Xs @ A, Xs @ B1, C1.T], [B1.T @ Xs, -gamma * np.eye(nw), Dzw.T],
+                    [C1, Dzw, -gamma * np.eye(nz)]])
         A, B1, B2, C1, _ = coordinates(self.Ty)
         NY = block_diag(null_space(np.hstack([B2.T, plant.Dzu.T])), np.eye(nw))
-        LY = stack([[A @ Ys + Ys @ A.T, Ys @ C1.T, B1], [C1 @ Ys, -gamma * np.eye(nz), plant.Dzw],
-                    [B1.T, plant.Dzw.T, -gamma * np.eye(nw)]])
+        LY = stack([[A @ Ys + Ys @ A.T, Ys @ C1.T, B1], [C1 @ Ys, -gamma * np.eye(nz), Dzw],
+                    [B1.T, Dzw.T, -gamma * np.eye(nw)]])
         K = mu * self.Tx.T @ np.linalg.inv(self.Ty).T
         return [NX.T @ LX @ NX, NY.T @ LY @ NY, stack([[Xs, K], [K.T, Ys]])]
 
@@ -490,14 +492,29 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
     solves: list = []
     attempts: list = []
     n = plant.n_states
-    X0, Y0 = (np.eye(n) if X is None else X), (np.eye(n) if Y is None else Y)
+    # where the given X, Y (the optimum's) give no controller, the least-size X, Y are sought
+    # again from the identity: near a singular optimum (a rank-deficient D_21 or D_12) the
+    # optimum's geometry is too ill-conditioned for the controller step
+    starts = [("given", X, Y)] if X is not None and Y is not None else []
+    starts.append(("identity", np.eye(n), np.eye(n)))
+    for start, X0, Y0 in starts:
+        result = _from_start(plant, gamma, X0, Y0, start, settings, what, solves, attempts)
+        if result is not None:
+            return result
+    raise _all_failed(what, attempts)
+
+
+def _from_start(plant, gamma, X0, Y0, start, settings, what, solves, attempts):
+    """:func:`synthesize_at`'s attempts from one starting geometry (X0, Y0): each coupling
+    ratio, each controller strategy; the result of the first that succeeds, else None."""
+    n = plant.n_states
     for coupling in dict.fromkeys((settings.coupling_ratio, *settings.recovery.coupling_ratios)):
         try:
             Xc, Yc, geometry = _conditioned_XY(plant, gamma, X0, Y0, replace(settings, coupling_ratio=coupling),
                                                what, solves)
         except SynthesisError as err:
             attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": "conditioned_XY",
-                             "status": "failed", "message": str(err)})
+                             "start": start, "status": "failed", "message": str(err)})
             if isinstance(err, InfeasibleError) or not attempts[:-1]:
                 # a failed or inconclusive solve at fixed gamma: decide by the optimum what it means
                 (gamma_opt, _, _), _, _ = _min_gamma(plant, settings, what)
@@ -510,10 +527,11 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
                 controller, Xr, Yr, checks = _controller_at(plant, gamma, Xc, Yc, geometry, settings, what, solves,
                                                             strategy)
             except SynthesisError as err:
-                attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy,
+                attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy, "start": start,
                                  "status": "failed", "message": str(err)})
                 continue
-            attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy, "status": "ok"})
+            attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy, "start": start,
+                             "status": "ok"})
             poles = np.concatenate([np.linalg.eigvals(a) for a in controller.Ak])
             info = {
                 "solves": solves,
@@ -529,12 +547,13 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
                 "slowest_controller_pole": float(poles.real.max()),
             }
             return SynthesisResult(controller=controller, gamma=gamma, gamma_opt=float("nan"), X=Xr, Y=Yr, info=info)
-    raise _all_failed(what, attempts)
+    return None
 
 
 def _all_failed(what: str, attempts: list) -> SynthesisError:
-    tried = "; ".join(f"gamma {a['gamma']:.6g}, coupling {a['coupling_ratio']:g}, {a['strategy']}: "
-                      f"{a['message'].removeprefix(what + ': ')}" for a in attempts)
+    tried = "; ".join(f"gamma {a['gamma']:.6g}, coupling {a['coupling_ratio']:g}, {a['strategy']}"
+                      + (f" from the {a['start']} X, Y" if "start" in a else "")
+                      + f": {a['message'].removeprefix(what + ': ')}" for a in attempts)
     error = SynthesisError(f"{what}: no controller came out of {len(attempts)} attempts ({tried})")
     error.attempts = attempts
     return error
@@ -679,7 +698,13 @@ def _check_reconstruction(plant, controller, X, Y, M, N, gamma, settings, what) 
     Xcl = closed_loop_lyapunov(X, Y, M, N)
     worst = -np.inf
     for vertex in plant.vertices:
-        lmi = bounded_real_lmi(*closed_loop_matrices(plant, controller, vertex), Xcl, gamma)
+        matrices = closed_loop_matrices(plant, controller, vertex)
+        abscissa = np.linalg.eigvals(matrices[0]).real.max()
+        if not abscissa < 0:  # an LMI check at a near-singular X_cl can pass a loop that is not even stable
+            raise SynthesisError(f"{what}: the reconstructed controller does not stabilize the loop at p = "
+                                 f"{vertex.tolist()} (closed-loop pole with real part {abscissa:.3g}); I - XY is "
+                                 f"too ill-conditioned (cond {np.linalg.cond(np.eye(X.shape[0]) - X @ Y):.3g})")
+        lmi = bounded_real_lmi(*matrices, Xcl, gamma)
         worst = max(worst, np.linalg.eigvalsh(lmi)[-1] / max(1.0, np.abs(lmi).max()))
     if worst > settings.reconstruction_tolerance:
         raise SynthesisError(
