@@ -225,3 +225,63 @@ def test_signal_sizes_that_do_not_match_are_refused():
                                        Dzu=[[0.0], [1.0]], Cy=[[1.0]], Dyw=[[1.0]])
     with pytest.raises(GeneralizedPlantError, match="leaves 0 disturbances"):
         GeneralizedPlant.from_vertex_systems([ct.ss([[-1.0]], [[1.0]], [[1.0], [1.0]], [[0.0], [0.0]])], n_u=1, n_y=1)
+
+
+# --------------------------------------------------------------------------- the observer's attainable rate
+
+
+@pytest.fixture(scope="module")
+def mass_chain():
+    """Three masses in a chain, forced and measured at its ends only: the middle one is seen
+    through the (cubic) springs alone, so the observer cannot be as fast as the paper's."""
+    import inclpv
+
+    def chain(decay_rate, minimum=0.0):
+        return inclpv.system(
+            "three_masses", states=["q1", "v1", "q2", "v2", "q3", "v3"], inputs=["F1", "F3"],
+            outputs={"q1": "q1", "q3": "q3"}, parameters={"k": 0.2, "c": 0.05, "k3": 0.1},
+            dynamics={"q1": "v1", "v1": "-k*(q1 - q2) - k3*(q1 - q2)**3 - c*v1 + F1",
+                      "q2": "v2", "v2": "k*(q1 - q2) + k3*(q1 - q2)**3 - k*(q2 - q3) - c*v2",
+                      "q3": "v3", "v3": "k*(q2 - q3) - c*v3 + F3"},
+            state_region={s: ((-1, 1) if s.startswith("q") else (-2, 2)) for s in ["q1", "v1", "q2", "v2", "q3", "v3"]},
+            embedding={kind: {"scheduling": {"p": "(q1 - q2)**2"}, "range": {"p": (0, 4)}}
+                       for kind in ("incremental", "standard")},
+            weights={"W1": "0.5*(s + 3)/(s + 2*pi)", "W2": "10*(s + 50)/(s + 5e4)", "W3": 1.0, "M": "(s + 2*pi)/s"},
+            scenarios={"step": {"horizon": 10, "reference": [[0, [0.0, 0.0]], [1, [0.3, -0.3]]],
+                                "disturbance": [0.1, 0.1]}},
+            observer_decay_rate=decay_rate, observer_minimum_decay_rate=minimum)
+
+    import inclpv as package
+
+    spec = chain(10.0)
+    model = package.derive_embedding(package.NonlinearPlant.from_spec(spec), "incremental")
+    return chain, spec, model
+
+
+def test_an_infeasible_observer_says_which_rate_is_attainable(mass_chain):
+    from inclpv.observer import ObserverError, design_observer, largest_decay_rate
+
+    chain, spec, model = mass_chain
+    attainable = largest_decay_rate(model, spec.static_W3())
+    assert 0.5 < attainable < 10  # well below the paper's 10 1/s
+    with pytest.raises(ObserverError, match=rf"infeasible for decay rate 10; the largest rate it certifies is "
+                                            rf"{attainable:.4g} 1/s"):
+        design_observer(model, spec.static_W3(), spec.observer_decay_rate)
+    # the bisection's answer is the boundary, to 1 %: just above it the LMI is infeasible (or so
+    # nearly that the solver cannot finish)
+    with pytest.raises(ObserverError, match="infeasible|solver CLARABEL failed"):
+        design_observer(model, spec.static_W3(), 1.01 * attainable)
+    assert design_observer(model, spec.static_W3(), attainable).certified_decay_rate >= attainable
+
+
+def test_decay_rate_max_gets_the_attainable_rate_and_respects_a_minimum(mass_chain):
+    from inclpv.observer import ObserverError, design_observer, largest_decay_rate
+
+    chain, spec, model = mass_chain
+    maximal = chain("max", minimum=0.5)
+    assert (maximal.observer_decay_rate, maximal.observer_minimum_decay_rate) == ("max", 0.5)
+    observer = design_observer(model, spec.static_W3(), "max", minimum_decay_rate=0.5)
+    assert observer.info["maximised"] and observer.decay_rate == largest_decay_rate(model, spec.static_W3())
+    assert observer.certified_decay_rate >= observer.decay_rate
+    with pytest.raises(ObserverError, match=r"largest decay rate .* below the minimum 50"):
+        design_observer(model, spec.static_W3(), "max", minimum_decay_rate=50.0)

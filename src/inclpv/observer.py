@@ -28,7 +28,7 @@ from .embedding import LPVModel
 from .errors import InclpvError
 from .solvers import solve_with_retry, with_defaults
 
-__all__ = ["ObserverError", "DisturbanceObserver", "design_observer", "certified_decay_rate"]
+__all__ = ["ObserverError", "DisturbanceObserver", "design_observer", "certified_decay_rate", "largest_decay_rate"]
 
 
 class ObserverError(InclpvError, RuntimeError):
@@ -106,56 +106,14 @@ def certified_decay_rate(Ae, Ce, L, P) -> float:
     return float(min(rates))
 
 
-def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARABEL",
-                    solver_options: dict | None = None, margin: float = 1e-3,
-                    retries=None) -> DisturbanceObserver:
-    """Solve the LMI of Theorem 9 on the incremental embedding ``model`` over P.
+#: Relative accuracy of the largest certified decay rate (bisection).
+RATE_TOLERANCE = 1e-3
+#: The bisection's search for an infeasible rate stops here, 1/s.
+RATE_CEILING = 1e7
 
-    Among the gains with decay rate ``decay_rate`` the one of least ``||F||`` with
-    ``P >= I`` is taken, which keeps the gain and the error poles moderate (a fast observer
-    peaks when d_i steps, docs/explanation/observer.md); minimising trace(P) instead gives poles
-    near -5e5 on the Duffing plant.
 
-    Parameters
-    ----------
-    model : LPVModel
-        The incremental embedding.
-    W3 : float or array_like
-        The diagonal of the static W3 (a number for one input).
-    decay_rate : float
-        The decay rate alpha of the error, 1/s.
-    solver : str
-        A cvxpy solver name.
-    solver_options : dict, optional
-        Its options.
-    margin : float
-        Strictness margin of the LMI.
-    retries : sequence of dict, optional
-        Option sets for the re-solves of a solve the solver ends in error
-        (:func:`~inclpv.solvers.solve_with_retry`); default ``synthesis.recovery.solver_retries``.
-
-    Returns
-    -------
-    DisturbanceObserver
-        ``L`` for col(x, d) (shape ``(n + n_u, n_y)``), its certificate ``P`` and the decay
-        rate that P certifies.
-
-    Raises
-    ------
-    ObserverError
-        The LMI is infeasible (e.g. the disturbances are not observable), the solver failed,
-        or its point does not certify the rate.
-
-    Examples
-    --------
-    >>> import inclpv
-    >>> spec = inclpv.load_system("config/examples/two_masses.yaml")
-    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
-    >>> observer = design_observer(model, spec.static_W3(), decay_rate=10.0)
-    >>> observer.L.shape, observer.certified_decay_rate >= 10.0
-    ((6, 2), True)
-    """
-    what = f"{model.system}: disturbance observer"
+def _extended(model: LPVModel, W3):
+    """``(vertices, Ae, Ce, n_u)`` of the extended plant col(x, d) at the vertices of P."""
     n = len(model.state_names)
     B, C = model.B, model.C
     n_u = B.shape[1]
@@ -163,7 +121,13 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
     vertices = model.vertices()
     Ae = np.stack([np.block([[model.state_matrix(v), B * W3], [np.zeros((n_u, n + n_u))]]) for v in vertices])
     Ce = np.hstack([C, np.zeros((C.shape[0], n_u))])
-    ne = n + n_u
+    return vertices, Ae, Ce, W3
+
+
+def _solve_rate(Ae, Ce, decay_rate, solver, solver_options, retries, margin, what):
+    """The least-``||F||`` point of Theorem 9's LMI at ``decay_rate``: ``(problem, L, P,
+    certified rate, retries)``; ``L`` is None where the LMI is infeasible."""
+    ne = Ae.shape[1]
     P = cp.Variable((ne, ne), symmetric=True)
     F = cp.Variable((ne, Ce.shape[0]))
     constraints = [P >> np.eye(ne)]
@@ -172,7 +136,6 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
         lmi = A.T @ P + P @ A - Ce.T @ F.T - F @ Ce + 2 * alpha * P
         constraints.append((lmi + lmi.T) / 2 << 0)
     problem = cp.Problem(cp.Minimize(cp.norm(F, "fro")), constraints)
-    solver_options, retries = with_defaults(solver_options, retries)
 
     def certifies(problem):  # an inaccurate point may miss the rate: the retries may not
         Pv = (P.value + P.value.T) / 2
@@ -186,20 +149,155 @@ def design_observer(model: LPVModel, W3, decay_rate: float, solver: str = "CLARA
     except cp.error.SolverError as err:
         raise ObserverError(f"{what}: solver {solver} failed: {err}") from None
     if problem.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-        raise ObserverError(f"{what}: the LMI of Theorem 9 is infeasible for decay rate {decay_rate:g}")
+        return problem, None, None, None, retried
     if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         raise ObserverError(f"{what}: solver {solver} returned status {problem.status!r}")
     Pv = (P.value + P.value.T) / 2
-    L = np.linalg.solve(Pv, F.value)
     try:
+        L = np.linalg.solve(Pv, F.value)
         certified = certified_decay_rate(Ae, Ce, L, Pv)
     except np.linalg.LinAlgError:
         raise ObserverError(f"{what}: the solver's P is not positive definite") from None
+    return problem, L, Pv, certified, retried
+
+
+def largest_decay_rate(model: LPVModel, W3, solver: str = "CLARABEL", solver_options: dict | None = None,
+                       margin: float = 1e-3, retries=None, tolerance: float = RATE_TOLERANCE) -> float:
+    """The largest decay rate that Theorem 9's LMI certifies over P, by bisection (to
+    ``tolerance``, relative): doubled from 1/s until the LMI is infeasible, then halved.
+
+    Parameters
+    ----------
+    model : LPVModel
+        The incremental embedding.
+    W3 : float or array_like
+        The diagonal of the static W3.
+    solver, solver_options, margin, retries
+        As for :func:`design_observer`.
+    tolerance : float
+        Relative accuracy of the bisection.
+
+    Returns
+    -------
+    float
+        A decay rate at which the LMI has a point that certifies it; 0 if there is none
+        (the disturbances are not observable).
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
+    >>> largest_decay_rate(model, spec.static_W3()) > spec.observer_decay_rate
+    True
+    """
+    what = f"{model.system}: disturbance observer"
+    _, Ae, Ce, _ = _extended(model, W3)
+    solver_options, retries = with_defaults(solver_options, retries)
+
+    def certified(rate):  # a solve the solver cannot finish (near the boundary) certifies nothing
+        try:
+            _, L, _, value, _ = _solve_rate(Ae, Ce, rate, solver, solver_options, retries, margin, what)
+        except ObserverError:
+            return False
+        return L is not None and value >= rate
+
+    low, high = 0.0, 1.0
+    while certified(high):  # the first rate that fails bounds the search
+        low, high = high, 2 * high
+        if high > RATE_CEILING:
+            return low
+    if low == 0.0:  # below 1/s: halve down towards the smallest rate of interest
+        while not certified(high / 2) and high > 1e-6:
+            high /= 2
+        if high <= 1e-6:
+            return 0.0
+        low, high = high / 2, high
+    while high - low > tolerance * low:
+        middle = (low + high) / 2
+        low, high = (middle, high) if certified(middle) else (low, middle)
+    return low
+
+
+def design_observer(model: LPVModel, W3, decay_rate, solver: str = "CLARABEL",
+                    solver_options: dict | None = None, margin: float = 1e-3,
+                    retries=None, minimum_decay_rate: float = 0.0) -> DisturbanceObserver:
+    """Solve the LMI of Theorem 9 on the incremental embedding ``model`` over P.
+
+    Among the gains with decay rate ``decay_rate`` the one of least ``||F||`` with
+    ``P >= I`` is taken, which keeps the gain and the error poles moderate (a fast observer
+    peaks when d_i steps, docs/explanation/observer.md); minimising trace(P) instead gives poles
+    near -5e5 on the Duffing plant.
+
+    Parameters
+    ----------
+    model : LPVModel
+        The incremental embedding.
+    W3 : float or array_like
+        The diagonal of the static W3 (a number for one input).
+    decay_rate : float or "max"
+        The decay rate alpha of the error, 1/s; ``"max"``: the largest that the LMI
+        certifies (:func:`largest_decay_rate`), at least ``minimum_decay_rate``.
+    solver : str
+        A cvxpy solver name.
+    solver_options : dict, optional
+        Its options.
+    margin : float
+        Strictness margin of the LMI.
+    retries : sequence of dict, optional
+        Option sets for the re-solves of a solve the solver ends in error
+        (:func:`~inclpv.solvers.solve_with_retry`); default ``synthesis.recovery.solver_retries``.
+    minimum_decay_rate : float
+        With ``decay_rate="max"``: the smallest rate accepted, 1/s.
+
+    Returns
+    -------
+    DisturbanceObserver
+        ``L`` for col(x, d) (shape ``(n + n_u, n_y)``), its certificate ``P`` and the decay
+        rate that P certifies.
+
+    Raises
+    ------
+    ObserverError
+        The LMI is infeasible at the rate asked for (the message gives the largest rate it
+        certifies), the disturbances are not observable, the solver failed, or its point does
+        not certify the rate.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/examples/two_masses.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
+    >>> observer = design_observer(model, spec.static_W3(), decay_rate=10.0)
+    >>> observer.L.shape, observer.certified_decay_rate >= 10.0
+    ((6, 2), True)
+    """
+    what = f"{model.system}: disturbance observer"
+    vertices, Ae, Ce, W3 = _extended(model, W3)
+    n_u = W3.shape[0]
+    solver_options, retries = with_defaults(solver_options, retries)
+    maximised = isinstance(decay_rate, str)
+    if maximised:
+        if decay_rate != "max":
+            raise ObserverError(f"{what}: decay_rate must be a number or 'max', got {decay_rate!r}")
+        decay_rate = largest_decay_rate(model, W3, solver, solver_options, margin, retries)
+        if decay_rate <= 0 or decay_rate < minimum_decay_rate:
+            raise ObserverError(f"{what}: the largest decay rate the LMI of Theorem 9 certifies is "
+                                f"{decay_rate:.4g}, below the minimum {minimum_decay_rate:g}")
+    problem, L, Pv, certified, retried = _solve_rate(Ae, Ce, decay_rate, solver, solver_options, retries, margin, what)
+    if L is None:
+        attainable = largest_decay_rate(model, W3, solver, solver_options, margin, retries)
+        hint = (f"the largest rate it certifies is {attainable:.4g} 1/s (bisection): lower the decay rate, or ask "
+                "for decay_rate: max" if attainable > 0 else "it certifies no rate: the disturbances are not "
+                "observable from the measured outputs")
+        raise ObserverError(f"{what}: the LMI of Theorem 9 is infeasible for decay rate {decay_rate:g}; {hint}")
     if certified < decay_rate:
         raise ObserverError(f"{what}: the solver's point certifies decay rate {certified:.6g}, "
                             f"below the requested {decay_rate:g}")
+    B = model.B
     return DisturbanceObserver(vertices=vertices, Ae=Ae, Be=np.vstack([B, np.zeros((n_u, n_u))]), Ce=Ce,
                                W3=np.array(W3), L=L, P=Pv,
                                decay_rate=decay_rate, certified_decay_rate=certified,
                                info={"status": problem.status, "iterations": problem.solver_stats.num_iters,
-                                     "retries": retried, "cond_P": float(np.linalg.cond(Pv))})
+                                     "retries": retried, "cond_P": float(np.linalg.cond(Pv)),
+                                     "maximised": maximised})

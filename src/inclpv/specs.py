@@ -149,8 +149,8 @@ class SystemSpec:
         Scheduling map and range per controller kind (``standard``, ``incremental``).
     weights : dict
         Per weight (W1, M per output; W2, W3 per input), one ``(num, den)`` per channel.
-    observer_decay_rate : float
-        Decay rate of the disturbance observer, 1/s.
+    observer_decay_rate : float or "max"
+        Decay rate of the disturbance observer, 1/s (``"max"``: the largest certified).
     targets : dict of str to float
         The paper's reported gamma per kind (compared against, never used).
     scenarios : dict of str to ScenarioSpec
@@ -159,6 +159,8 @@ class SystemSpec:
         The validated file as read (stored with every artifact for provenance).
     incremental_gain : GainExcitation, optional
         What the incremental-gain measurement draws its test pairs from.
+    observer_minimum_decay_rate : float
+        With ``observer_decay_rate == "max"``: the smallest rate accepted, 1/s.
 
     Examples
     --------
@@ -185,11 +187,12 @@ class SystemSpec:
     embeddings: dict[str, EmbeddingSpec]
     #: per weight, one ``(num, den)`` per channel (W1, M: outputs; W2, W3: inputs)
     weights: dict[str, tuple[tuple[tuple[float, ...], tuple[float, ...]], ...]]
-    observer_decay_rate: float
+    observer_decay_rate: float | str
     targets: dict[str, float]
     scenarios: dict[str, ScenarioSpec]
     raw: dict = field(repr=False)
     incremental_gain: GainExcitation | None = None
+    observer_minimum_decay_rate: float = 0.0
 
     @property
     def states(self) -> tuple[str, ...]:

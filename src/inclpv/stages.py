@@ -248,8 +248,8 @@ def observer_stage(config_path: str | Path, system: str, output: str | Path) -> 
         warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
         model = derive_embedding(NonlinearPlant.from_spec(spec), "incremental", settings.embedding)
     observer = design_observer(model, W3, spec.observer_decay_rate, settings.synthesis.solver,
-                               settings.synthesis.solver_options,
-                               retries=settings.synthesis.recovery.solver_retries)
+                               settings.synthesis.solver_options, retries=settings.synthesis.recovery.solver_retries,
+                               minimum_decay_rate=spec.observer_minimum_decay_rate)
     poles = observer.error_poles()
     info = {"system": system, "decay_rate": observer.decay_rate, "certified_decay_rate": observer.certified_decay_rate,
             "error_poles_real": poles.real.tolist(), "error_poles_imag": poles.imag.tolist(),

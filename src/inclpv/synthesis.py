@@ -414,7 +414,8 @@ def _check_structure(plant: GeneralizedPlant, what: str) -> None:
     if not np.allclose(plant.A, plant.state_matrix(plant.vertices), rtol=1e-12, atol=1e-12):
         raise SynthesisError(f"{what}: the vertex matrices A are not A0 + sum p_i Ap[i]; vertex LMIs would not be exact")
     if np.any(plant.Dyu != 0):
-        raise SynthesisError(f"{what}: D_yu must be 0 (the controller reconstruction assumes it)")
+        raise SynthesisError(f"{what}: D_yu must be 0 (the controller reconstruction assumes it); shift the loop: "
+                             "synthesize for ytilde = y - D_yu u and use the controller as K (I + D_yu K)^-1")
     for vertex, A in zip(plant.vertices, plant.A):
         for mode in np.linalg.eigvals(A):
             if mode.real < -PBH_STABLE * max(1.0, abs(mode)):

@@ -31,8 +31,8 @@ SCHEMA_DIR = resources.files("inclpv") / "schemas"
 
 
 def system(name: str, *, states, inputs, outputs, dynamics, state_region, embedding, weights,
-           scenarios, parameters=None, observer_decay_rate: float = 10.0, title: str | None = None,
-           allow_range_excess: bool = False, targets=None) -> SystemSpec:
+           scenarios, parameters=None, observer_decay_rate: float | str = 10.0, title: str | None = None,
+           allow_range_excess: bool = False, targets=None, observer_minimum_decay_rate: float = 0.0) -> SystemSpec:
     """A system defined in Python, validated exactly as a system file is.
 
     Parameters
@@ -58,14 +58,17 @@ def system(name: str, *, states, inputs, outputs, dynamics, state_region, embedd
         Name -> ``{"horizon", "reference", "disturbance", ...}`` as in a system file.
     parameters : dict, optional
         Named constants the expressions may use.
-    observer_decay_rate : float
-        Decay rate of the disturbance observer, 1/s.
+    observer_decay_rate : float or "max"
+        Decay rate of the disturbance observer, 1/s; ``"max"``: the largest the LMI
+        certifies, at least ``observer_minimum_decay_rate``.
     title : str, optional
         A readable title (default: the name).
     allow_range_excess : bool
         Accept a scheduling map that leaves its range on the state region (reported).
     targets : dict, optional
         Reference values of gamma per kind, for comparison only.
+    observer_minimum_decay_rate : float
+        With ``observer_decay_rate="max"``: the smallest rate accepted, 1/s.
 
     Returns
     -------
@@ -124,7 +127,8 @@ def system(name: str, *, states, inputs, outputs, dynamics, state_region, embedd
                              "range": {k: [expression(a), expression(b)] for k, (a, b) in e["range"].items()}}
                       for kind, e in embedding.items()},
         "weights": {k: channels(v) for k, v in weights.items()},
-        "observer": {"decay_rate": float(observer_decay_rate)},
+        "observer": {"decay_rate": observer_decay_rate if observer_decay_rate == "max" else float(observer_decay_rate),
+                     **({"minimum_decay_rate": float(observer_minimum_decay_rate)} if observer_minimum_decay_rate else {})},
         "targets": {"gamma": dict(targets or {})},
         "scenarios": scenarios,
     }
@@ -317,7 +321,9 @@ def build_system(path: Path, raw: dict) -> SystemSpec:
         allow_range_excess=bool(raw.get("allow_range_excess", False)),
         embeddings=embeddings,
         weights=weights,
-        observer_decay_rate=float(raw["observer"]["decay_rate"]),
+        observer_decay_rate=(raw["observer"]["decay_rate"] if raw["observer"]["decay_rate"] == "max"
+                             else float(raw["observer"]["decay_rate"])),
+        observer_minimum_decay_rate=float(raw["observer"].get("minimum_decay_rate", 0.0)),
         targets=dict(raw["targets"]["gamma"]),
         scenarios=scenarios,
         raw=raw,

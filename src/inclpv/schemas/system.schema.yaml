@@ -151,7 +151,15 @@ properties:
     additionalProperties: false
     required: [decay_rate]
     properties:
-      decay_rate: {type: number, exclusiveMinimum: 0, description: decay rate alpha of Theorem 9's LMI, 1/s}
+      decay_rate:
+        description: "decay rate alpha of Theorem 9's LMI, 1/s; max: the largest the LMI certifies (bisection)"
+        oneOf:
+          - {type: number, exclusiveMinimum: 0}
+          - {const: max}
+      minimum_decay_rate:
+        type: number
+        minimum: 0
+        description: "with decay_rate: max, the smallest rate accepted, 1/s (default 0)"
   targets:
     description: "the paper's reported values, compared against and never used"
     type: object
