@@ -59,7 +59,9 @@ def _rows(node: dict, defs: dict, path: list[str], defaults, required: set[str])
         description = " ".join(str(child.get("description") or target.get("description", "")).split())
         if defaults is not None:
             value = _lookup(defaults, path + [key])
-            shown = "" if isinstance(value, dict) else f"``{yaml.safe_dump(value, default_flow_style=True).strip().removesuffix('...').strip()}``"
+            section = isinstance(value, dict) and "properties" in target  # its keys have rows of their own
+            flow = yaml.safe_dump(value, default_flow_style=True, width=10**6).strip().removesuffix("...").strip()
+            shown = "" if section or value is None else f"``{flow}``"
         else:
             shown = "required" if key in required else "optional"
         bounds = _bounds(child)
