@@ -285,3 +285,45 @@ def test_decay_rate_max_gets_the_attainable_rate_and_respects_a_minimum(mass_cha
     assert observer.certified_decay_rate >= observer.decay_rate
     with pytest.raises(ObserverError, match=r"largest decay rate .* below the minimum 50"):
         design_observer(model, spec.static_W3(), "max", minimum_decay_rate=50.0)
+
+
+# --------------------------------------------------------------------------- state feedback
+
+
+def measured_state(systems):
+    """The plants with the measurement replaced by the whole state (C_y = I, D_yw = 0)."""
+    out = []
+    for sys in systems:
+        n, n_w = sys.nstates, sys.ninputs - 2
+        C = np.vstack([np.asarray(sys.C)[:3], np.eye(n)])
+        D = np.vstack([np.asarray(sys.D)[:3], np.zeros((n, sys.ninputs))])
+        out.append(ct.ss(sys.A, sys.B, C, D))
+    return out
+
+
+def test_state_feedback_is_certified_and_reaches_the_output_feedback_optimum():
+    """With the whole state measured, the static gain K(p) = W(p) Q^-1: its frozen loops are
+    stable with norms below the certified gamma, and its optimum is the output-feedback
+    synthesis' on the same plant (with y = x the two LMI problems coincide)."""
+    at, box, systems = two_parameter_plant()
+    from inclpv.synthesis import synthesize_state_feedback
+
+    plant = GeneralizedPlant.from_vertex_systems(measured_state(systems), n_u=2, n_y=2, box=box, system="msd_state")
+    result = synthesize_state_feedback(plant)
+    assert result.controller.n_states == 0 and result.gamma > result.gamma_opt
+    certified = certify_polytopic(plant, result.controller)["gamma_certified"]
+    assert certified <= result.gamma * (1 + 1e-6)
+    grid = parameter_grid(*plant.box, 5)
+    gains = frozen_gains(plant, result.controller, grid)
+    assert gains["stable"].all() and gains["gains"].max() <= certified * (1 + 1e-6)
+    output_feedback = synthesize(plant)
+    assert result.gamma_opt == pytest.approx(output_feedback.gamma_opt, rel=2e-3)
+
+
+def test_state_feedback_needs_the_state_measured():
+    from inclpv.synthesis import SynthesisError, synthesize_state_feedback
+
+    _, box, systems = two_parameter_plant()
+    plant = GeneralizedPlant.from_vertex_systems(systems, n_u=2, n_y=1, box=box, system="msd")
+    with pytest.raises(SynthesisError, match=r"needs the full state measured \(C_y = I and D_yw = 0\)"):
+        synthesize_state_feedback(plant)

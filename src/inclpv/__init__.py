@@ -41,7 +41,7 @@ _EXPORTS = {
     "GeneralizedPlant": "generalized_plant", "build_generalized_plant": "generalized_plant",
     "LPVController": "controller",
     "SynthesisResult": "synthesis", "SynthesisError": "synthesis", "synthesize": "synthesis",
-    "synthesize_at": "synthesis",
+    "synthesize_at": "synthesis", "synthesize_state_feedback": "synthesis",
     "certify_polytopic": "analysis", "frozen_gains": "analysis", "frozen_lti_lower_bound": "analysis",
     "parameter_grid": "analysis",
     "DisturbanceObserver": "observer", "design_observer": "observer",

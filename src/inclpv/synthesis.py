@@ -51,7 +51,8 @@ from .errors import InclpvError
 from .generalized_plant import GeneralizedPlant
 from .solvers import solve_with_retry
 
-__all__ = ["SynthesisError", "InfeasibleError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at", "synthesis_lmis",
+__all__ = ["SynthesisError", "InfeasibleError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at",
+           "synthesize_state_feedback", "synthesis_lmis",
            "reduced_lmis", "reduced_violation",
            "closed_loop_lyapunov"]
 
@@ -713,3 +714,116 @@ def _check_reconstruction(plant, controller, X, Y, M, N, gamma, settings, what) 
             f"(relative eigenvalue {worst:.3g} > {settings.reconstruction_tolerance:g}); I - XY is too ill-conditioned"
         )
     return float(worst)
+
+
+# --------------------------------------------------------------------------- state feedback
+
+
+def state_feedback_lmis(plant: GeneralizedPlant, Q, W, gamma, vertex):
+    """The bounded-real LMI of ``u = K(p) x`` with ``K(p) = W(p) Q^-1`` at one vertex, in
+    ``Q = P^-1`` (numpy or cvxpy; ``W`` the affine coefficients ``[W_0, W_1, ...]``):
+    ``[[A Q + Q A' + B_u W + W' B_u', B_w, (C_z Q + D_zu W)'], [B_w', -g I, D_zw'],
+    [C_z Q + D_zu W, D_zw, -g I]] < 0``, affine in p (Q constant), so exact at the vertices."""
+    A = plant.state_matrix(vertex)
+    Bw, Cz, Dzw = plant.performance_matrices(vertex)
+    Wv = _at(W, vertex)
+    stack = cp.bmat if isinstance(Q, cp.Expression) else np.block
+    AQ = A @ Q + plant.Bu @ Wv  # (A + B_u K) Q
+    CQ = Cz @ Q + plant.Dzu @ Wv
+    return stack([[AQ + AQ.T, Bw, CQ.T], [Bw.T, -gamma * np.eye(plant.n_w), Dzw.T],
+                  [CQ, Dzw, -gamma * np.eye(plant.n_z)]])
+
+
+def synthesize_state_feedback(plant: GeneralizedPlant, settings: SynthesisSettings | None = None) -> SynthesisResult:
+    """Polytopic L2-gain state-feedback synthesis where the full state is measured
+    (``C_y = I``, ``D_yw = 0``): a static gain ``u = K(p) x`` affine in p, ``K(p) = W(p) Q^-1``
+    with one constant ``Q > 0`` over the vertices of P.
+
+    gamma is minimised over the vertex LMIs (:func:`state_feedback_lmis`); the delivered gain
+    comes from a second solve at ``(1 + backoff) gamma_opt`` that minimises the size of W
+    with Q no smaller than half the optimum's (a gain of moderate size), and is checked against the closed-loop
+    bounded-real LMI with ``P = Q^-1`` at every vertex.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        Its measurement must be the state: ``C_y = I`` and ``D_yw = 0``.
+    settings : SynthesisSettings, optional
+        Solver, tolerances and back-off (default ``SynthesisSettings()``).
+
+    Returns
+    -------
+    SynthesisResult
+        The controller (an :class:`LPVController` without states: ``D_k(p) = K(p)``),
+        ``gamma``, ``gamma_opt``, ``X = Q^-1`` and ``Y = Q``.
+
+    Raises
+    ------
+    SynthesisError
+        The state is not measured, the LMIs are infeasible, or the solver failed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from inclpv.generalized_plant import GeneralizedPlant
+    >>> plant = GeneralizedPlant.from_matrices(
+    ...     A=[[[0, 1], [1, -0.1]], [[0, 0], [-2, 0]]], Bw=[[0], [1]], Bu=[[0], [1]],
+    ...     Cz=[[1, 0], [0, 0]], Dzw=[[0], [0]], Dzu=[[0], [0.1]], Cy=np.eye(2), Dyw=[[0], [0]],
+    ...     box={"p": (0, 1)})
+    >>> result = synthesize_state_feedback(plant)
+    >>> result.controller.n_states, result.gamma > result.gamma_opt
+    (0, True)
+    """
+    settings = SynthesisSettings() if settings is None else settings
+    what = f"{plant.system} ({plant.kind}): state feedback"
+    _check_structure(plant, f"{plant.system} ({plant.kind})")
+    n, n_u = plant.n_states, plant.n_u
+    if plant.Cy.shape != (n, n) or not np.array_equal(plant.Cy, np.eye(n)) or np.any(plant.Dyw):
+        raise SynthesisError(f"{what}: needs the full state measured (C_y = I and D_yw = 0); this plant has "
+                             f"C_y of shape {plant.Cy.shape} and D_yw {'non-zero' if np.any(plant.Dyw) else 'zero'}")
+    solves = []
+
+    def problem(gamma, objective, floor):
+        Q = cp.Variable((n, n), symmetric=True)
+        W = [cp.Variable((n_u, n)) for _ in range(plant.n_p + 1)]
+        margin = settings.lmi_margin if objective == "gamma" else settings.backoff_margin
+        constraints = [Q >> floor * np.eye(n)]
+        for vertex in plant.vertices:
+            lmi = state_feedback_lmis(plant, Q, W, gamma, vertex)
+            constraints.append(_sym(lmi) << -margin * np.eye(lmi.shape[0]))
+        goal = cp.Minimize(gamma) if objective == "gamma" else cp.Minimize(sum(cp.norm(w, "fro") for w in W))
+        return cp.Problem(goal, constraints), Q, W
+
+    started = time.perf_counter()
+    gamma_var = cp.Variable(nonneg=True)
+    minimise, Q_opt, _ = problem(gamma_var, "gamma", settings.lmi_margin)
+    solves.append(_solve(minimise, settings, f"{what}: minimising gamma"))
+    gamma_opt = float(gamma_var.value)
+    gamma = gamma_opt * (1 + settings.backoff)
+    # the gain of least size with Q no smaller than half the optimum's (a small Q is a large K)
+    floor = 0.5 * float(np.linalg.eigvalsh(_sym(Q_opt.value))[0])
+    deliver, Q, W = problem(gamma, "gain", max(floor, settings.lmi_margin))
+    solves.append(_solve(deliver, settings, f"{what}: the gain at gamma = {gamma:.6g}"))
+    Qv = _sym(Q.value)
+    P = np.linalg.inv(Qv)
+    gains = [w.value @ P for w in W]  # K_i = W_i Q^-1: affine in p with the constant Q
+    controller = LPVController(
+        vertices=plant.vertices, Ak0=np.zeros((0, 0)), Akp=np.zeros((plant.n_p, 0, 0)),
+        Bk0=np.zeros((0, n)), Bkp=np.zeros((plant.n_p, 0, n)), Ck0=np.zeros((n_u, 0)),
+        Ckp=np.zeros((plant.n_p, n_u, 0)), Dk0=gains[0], Dkp=np.array(gains[1:]).reshape(plant.n_p, n_u, n))
+    from .analysis import _dual_lmi, closed_loop_matrices
+
+    worst = -np.inf
+    for vertex in plant.vertices:  # the closed loop of the gain itself, in the dual form with Q
+        matrices = closed_loop_matrices(plant, controller, vertex)
+        if not np.linalg.eigvals(matrices[0]).real.max() < 0:
+            raise SynthesisError(f"{what}: the gain does not stabilize the loop at p = {vertex.tolist()}")
+        lmi = _sym(_dual_lmi(*matrices, Qv, gamma))
+        worst = max(worst, np.linalg.eigvalsh(lmi)[-1] / max(1.0, np.abs(lmi).max()))
+    if worst > settings.reconstruction_tolerance:
+        raise SynthesisError(f"{what}: the gain does not satisfy the closed-loop LMI with its Q "
+                             f"(relative eigenvalue {worst:.3g})")
+    info = {"solves": solves, "statuses": [r["status"] for r in solves], "solve_seconds": time.perf_counter() - started,
+            "backoff": settings.backoff, "closed_loop_lmi_max_relative_eigenvalue": float(worst),
+            "cond_Q": float(np.linalg.cond(Qv)), "largest_gain": float(max(np.abs(g).max() for g in gains))}
+    return SynthesisResult(controller=controller, gamma=gamma, gamma_opt=gamma_opt, X=P, Y=Qv, info=info)
