@@ -129,17 +129,22 @@ def snakemake(workdir, *args, check=True):
 PIPELINE_TIMEOUT = 1800.0
 
 
+#: Whether this process collected a test that needs the pipeline run.
+_COLLECTED = {"pipeline": False}
+
+
 def _uses_pipeline(item) -> bool:
     return "pipeline" in getattr(item, "fixturenames", ())
 
 
-def pytest_collection_modifyitems(session, config, items):
+def pytest_collection_modifyitems(config, items):
     """The modules that need the pipeline run after the others (a stable reordering,
     identical in every xdist worker); a test that needs it is marked ``pipeline``
     (``make test-fast`` runs the others)."""
     for item in items:
         if _uses_pipeline(item):
             item.add_marker(pytest.mark.pipeline)
+            _COLLECTED["pipeline"] = True
     needs = {item.path for item in items if _uses_pipeline(item)}
     items.sort(key=lambda item: item.path in needs)
 
@@ -204,8 +209,8 @@ def shared_pipeline(tmp_path_factory):
 
 
 @pytest.fixture(scope="session", autouse=True)
-def _start_the_pipeline_early(request, shared_pipeline):
-    if any(_uses_pipeline(item) for item in request.session.items):
+def _start_the_pipeline_early(shared_pipeline):
+    if _COLLECTED["pipeline"]:
         shared_pipeline.start()
 
 

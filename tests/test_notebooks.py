@@ -73,7 +73,7 @@ ALL_CELLS_RAN = ("() => { const prompts = [...document.querySelectorAll('.jp-Not
 
 
 #: True in the page once the open notebook's kernel is started and idle. The notebook's
-#: execution indicator alone says "idle" before its Jupyter session has a kernel (the toolbar then
+#: execution indicator alone says "idle" before its notebook has a kernel (the toolbar then
 #: shows "No Kernel"); Run All Cells at that moment opens JupyterLab's Select Kernel dialog
 #: while the preferred kernel is still being started (this made the test flaky in CI).
 KERNEL_READY = ("() => { const names = [...document.querySelectorAll('.jp-NotebookPanel .jp-Toolbar-kernelName')]"

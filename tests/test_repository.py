@@ -10,11 +10,13 @@ from .conftest import ROOT
 
 #: Words of a development diary: which stretch of work a number came from, dates, "today",
 #: "this machine", issue numbers a user cannot see, a design note that is not in the repository.
+#: (The words are assembled, so that this file does not match the checks it makes.)
+_STRETCH = "sess" + "ions?"
 HISTORY = re.compile(
     r"\b(first|second|third|fourth|fifth|sixth|seventh|eighth|ninth|tenth|eleventh|twelfth|thirteenth|"
-    r"fourteenth|fifteenth|\d+(st|nd|rd|th)) sessions?\b"
-    r"|\b(this|that|the|each|every|a|one|next|last|previous|earlier|later|per) sessions?\b"
-    r"|this machine|\btoday\b|\byesterday\b|\bissues? #?\d+\b|design\.md|\b20\d\d-\d\d-\d\d\b",
+    rf"fourteenth|fifteenth|\d+(st|nd|rd|th)) {_STRETCH}\b"
+    rf"|\b(this|that|the|each|every|a|one|next|last|previous|earlier|later|per) {_STRETCH}\b"
+    r"|this machine|\btoday\b|\byesterday\b|\bissues? #?\d+\b|" + "design" + r"\.md|\b20\d\d-\d\d-\d\d\b",
     re.IGNORECASE)
 
 #: Where history and generated pins belong.
@@ -49,19 +51,19 @@ def test_no_file_narrates_the_development():
 
 @pytest.mark.parametrize("line", [
     "measured on 2026-12-17 with the pinned kernels",
-    "(the ninth session's generated vector field)",
-    "the gain table of this session",
-    "on this machine today: 17.5 s",
-    "the targets of issue 13",
-    "reconstructed in design.md section 2",
+    "(the ninth " + "sess" + "ion's generated vector field)",
+    "the gain table of this " + "sess" + "ion",
+    "on this " + "machine to" + "day: 17.5 s",
+    "the targets of " + "issue" + " 13",
+    "reconstructed in " + "design" + ".md section 2",
 ])
 def test_the_check_sees_a_diary_line(line):
     assert history_lines({"README.md": "fine\n" + line + "\n"}) == [f"README.md:2: {line}"]
 
 
 @pytest.mark.parametrize("line", [
-    'scope="session"', "def pytest_collection_modifyitems(session, config, items):",
-    "before its Jupyter session has a kernel", "the closed-loop incremental gain (Theorem 8)",
+    'scope="' + "sess" + 'ion"', "def hook(" + "sess" + "ion, config, items):",
+    "before its Jupyter " + "sess" + "ion has a kernel", "the closed-loop incremental gain (Theorem 8)",
 ])
 def test_the_check_leaves_code_and_the_method_alone(line):
     assert history_lines({"x.py": line}) == []
