@@ -1,7 +1,8 @@
-"""The scheduling map of the differential embedding derived from the dynamics
-(inclpv.scheduling_map): on the paper's systems and the examples the same variables as the
-hand-written embeddings, ranges that contain what ψ attains on the region and are exact for
-functions of one state, and a derived embedding that gives the hand-written LPV model."""
+"""The scheduling maps derived from the dynamics (inclpv.scheduling_map): on the paper's
+systems and the examples, for both embeddings, the same variables as the hand-written ones,
+ranges that contain what ψ attains on the region and are exact for functions of one state,
+a derived embedding that gives the hand-written LPV model, and the fewest variables where a
+term of f splits in several ways."""
 
 from dataclasses import replace
 
@@ -20,48 +21,121 @@ SYSTEMS = [ROOT / "config" / "systems" / f"{n}.yaml" for n in ("duffing", "disk"
           [ROOT / "config" / "examples" / f"{n}.yaml" for n in ("two_masses", "softening_pendulum", "three_scheduling")]
 
 
-def _affine_match(auto, hand, states, region, rng) -> bool:
-    """Whether ``auto`` is an affine function of ``hand`` on random points of the region."""
+def _affine_image(auto, hand, states, region, rng) -> tuple[float, float] | None:
+    """``(a, b)`` with ``auto = a hand + b`` on random points of the region, else None."""
     points = {s: rng.uniform(*region[str(s)], 200) for s in states}
     a = sp.lambdify(states, auto, "numpy")(*points.values()) * np.ones(200)
     b = sp.lambdify(states, hand, "numpy")(*points.values()) * np.ones(200)
     fit = np.polyfit(b, a, 1, full=True)
-    return np.ptp(b) > 0 and float(np.abs(np.polyval(fit[0], b) - a).max()) < 1e-9 * max(1.0, np.abs(a).max())
+    if np.ptp(b) > 0 and float(np.abs(np.polyval(fit[0], b) - a).max()) < 1e-9 * max(1.0, np.abs(a).max()):
+        return float(fit[0][0]), float(fit[0][1])
+    return None
 
 
+@pytest.mark.parametrize("kind", ["incremental", "standard"])
 @pytest.mark.parametrize("path", SYSTEMS, ids=lambda p: p.stem)
-def test_the_derived_variables_are_the_hand_written_ones_and_their_ranges_cover_what_psi_attains(path, settings):
+def test_the_derived_variables_are_the_hand_written_ones_and_their_ranges_cover_what_psi_attains(path, kind,
+                                                                                                   settings):
     """As many variables as the hand-written embedding, each an affine function of one of
-    its variables; each range contains the range ψ attains on a fine grid of the region
-    (as derive_embedding measures it) and, where it is exact, equals it to 1e-6."""
+    its variables; the LPV model they give passes derive_embedding's symbolic and numerical
+    check (df/dx = A(ψ), or f(x) = A_s(ψ) x); each range contains the range ψ attains on a
+    fine grid of the region and, where it is exact, equals it to 1e-6 and lies inside the
+    hand-written range's image (or what ψ attains, where the hand-written range misses it)."""
     spec = inclpv.load_system(path)
     plant = NonlinearPlant.from_spec(spec)
-    derived = derive_scheduling(plant)
-    hand = spec.embeddings["incremental"]
-    assert len(derived.embedding.names) == len(hand.names)
+    derived = derive_scheduling(plant, kind)
+    hand = spec.embeddings[kind]
+    assert derived.embedding.kind == kind and len(derived.embedding.names) == len(hand.names)
     rng = np.random.default_rng(0)
-    for name, expr in derived.embedding.scheduling.items():
-        assert any(_affine_match(expr, h, spec.state_symbols, spec.state_region, rng) for h in hand.scheduling.values())
-    auto = replace(spec, embeddings={**spec.embeddings, "incremental": derived.embedding})
-    model = derive_embedding(NonlinearPlant.from_spec(auto), "incremental", settings.embedding)  # verifies df/dx = A(psi)
-    assert model.range_covered
-    for k, name in enumerate(derived.embedding.names):
+    auto = replace(spec, embeddings={**spec.embeddings, kind: derived.embedding})
+    model = derive_embedding(NonlinearPlant.from_spec(auto), kind, settings.embedding)
+    assert model.verification["symbolic"] and model.range_covered
+    for k, (name, expr) in enumerate(derived.embedding.scheduling.items()):
+        images = [(_affine_image(expr, h, spec.state_symbols, spec.state_region, rng), n)
+                  for n, h in hand.scheduling.items()]
+        (a, b), match = next((image, n) for image, n in images if image is not None)
         lo, hi = derived.embedding.range[name]
-        if derived.methods[name] == "exact":
+        if derived.methods[name].startswith("exact"):
             assert lo == pytest.approx(model.attained_min[k], abs=1e-6) and hi == pytest.approx(model.attained_max[k], abs=1e-6)
+            image = sorted(a * v + b for v in hand.range[match])
+            assert min(image[0], model.attained_min[k]) - 1e-6 <= lo and hi <= max(image[1], model.attained_max[k]) + 1e-6
 
 
+@pytest.mark.parametrize("kind", ["incremental", "standard"])
 @pytest.mark.parametrize("name", ["duffing", "disk"])
-def test_where_the_map_and_range_are_the_papers_the_lpv_model_is_the_papers(name, settings):
-    """Duffing (p = q^2 on [0, 2]) and the disk (p = cos(theta) on [-1, 1]): the derived
-    embedding gives the same A at the vertices as the hand-written one."""
+def test_where_the_map_is_the_papers_the_lpv_model_is_the_papers(name, kind, settings):
+    """Duffing (p = q^2 in both forms) and the disk (cos(theta), sinc(theta)): the derived
+    embedding gives the hand-written A0 and A_i (the same affine LPV model)."""
     spec = inclpv.load_system(ROOT / "config" / "systems" / f"{name}.yaml")
-    derived = derive_scheduling(NonlinearPlant.from_spec(spec)).embedding
-    hand = derive_embedding(NonlinearPlant.from_spec(spec), "incremental", settings.embedding)
-    auto = derive_embedding(NonlinearPlant.from_spec(replace(spec, embeddings={**spec.embeddings,
-                                                                              "incremental": derived})),
-                            "incremental", settings.embedding)
+    derived = derive_scheduling(NonlinearPlant.from_spec(spec), kind).embedding
+    hand = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
+    auto = derive_embedding(NonlinearPlant.from_spec(replace(spec, embeddings={**spec.embeddings, kind: derived})),
+                            kind, settings.embedding)
+    np.testing.assert_allclose(auto.A0, hand.A0, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(auto.A, hand.A, rtol=1e-12, atol=1e-9)
+
+
+def test_the_disks_sinc_range_is_exact_at_its_first_minimum():
+    """sinc(theta) on the disk's region reaches its minimum -0.21723 at tan(theta) = theta
+    (theta = 4.4934), found by root finding where sympy has no closed form; the paper's
+    hand-written range [-0.22, 1] rounds it outwards."""
+    spec = inclpv.load_system(ROOT / "config" / "systems" / "disk.yaml")
+    derived = derive_scheduling(NonlinearPlant.from_spec(spec), "standard")
+    theta = 4.493409457909064
+    assert derived.embedding.range["p"] == (pytest.approx(np.sin(theta) / theta, abs=1e-12), 1.0)
+    assert derived.methods["p"] == "exact, stationary points by root finding"
+
+
+def _own(dynamics, region, **kw):
+    return inclpv.system(
+        "own", states={s: "m" for s in region}, inputs=["u"], outputs={next(iter(region)): next(iter(region))},
+        dynamics=dynamics, state_region=region,
+        embedding=kw.pop("embedding", {"incremental": "auto", "standard": "auto"}),
+        weights={"W1": 1.0, "W2": 0.1, "W3": 1.0, "M": "(s + 1)/s"},
+        scenarios={"step": {"horizon": 1, "reference": [[0, 0.0]], "disturbance": 0.0}}, **kw)
+
+
+def test_the_split_with_the_fewest_variables_is_chosen_and_reported(settings):
+    """f_v = -q v^2 - v^3 + u: v^3 splits only as v * v^2, q v^2 as q * v^2 or v * (q v);
+    the first gives one variable (v^2) for both terms, the second two: the first is taken and
+    the explanation says there was a choice. The model verifies f(x) = A_s(p) x."""
+    spec = _own({"q": "v", "v": "-q*v**2 - v**3 + u"}, {"q": (-1, 1), "v": (-2, 2)})
+    derived = derive_scheduling(NonlinearPlant.from_spec(spec), "standard")
+    assert {str(e) for e in derived.embedding.scheduling.values()} == {"v**2"}
+    assert derived.embedding.range["p"] == (0.0, 4.0)
+    assert "q*v**2 = (q) * (v**2) (of 2 splits)" in derived.explain()
+    assert spec.embeddings["standard"].names == ("p",)
+    assert derive_embedding(NonlinearPlant.from_spec(spec), "standard", settings.embedding).verification["symbolic"]
+
+
+def test_a_term_of_several_states_is_split_at_its_linear_factor(settings):
+    """v sin(q - v) splits as (q - v) * (v sinc(q - v)) or v * sin(q - v); the second gives
+    the variable sin(q - v), the first v sinc(q - v): one variable either way, an enclosure
+    by interval arithmetic, and A_s(p) x = f(x) verified."""
+    spec = _own({"q": "v", "v": "-q - v*sin(q - v) + u"}, {"q": (-1, 1), "v": (-1, 1)})
+    derived = derive_scheduling(NonlinearPlant.from_spec(spec), "standard")
+    assert len(derived.embedding.names) == 1 and derived.methods["p"] == "interval arithmetic"
+    model = derive_embedding(NonlinearPlant.from_spec(spec), "standard", settings.embedding)
+    assert model.verification["symbolic"] and model.range_covered
+
+
+def test_what_cannot_be_derived_is_refused_with_its_reason():
+    """f(0) != 0 has no primal form; cos(q) - 1 has no split the derivation finds; sqrt(|q|)
+    has an unbounded derivative at 0 (not differentiable); a state-dependent input gain is
+    outside the method's class. One message each, naming the key."""
+    from inclpv.config import ConfigError
+
+    region = {"q": (-1, 1), "v": (-1, 1)}
+    with pytest.raises(ConfigError, match=r"embedding.standard: auto: f_v has the value 1 at x = 0"):
+        _own({"q": "v", "v": "1 - q**3 + u"}, region)
+    with pytest.raises(ConfigError, match=r"embedding.standard: auto: the term cos\(q\) of f_v"):
+        _own({"q": "v", "v": "cos(q) - 1 - v + u"}, region)
+    with pytest.raises(ConfigError, match="embedding.incremental: auto: incremental: the variable .* is unbounded: "
+                                          "f is not continuously differentiable"):
+        _own({"q": "v", "v": "-q - sqrt(Abs(q)) - v + u"}, region,
+             embedding={"incremental": "auto", "standard": {"scheduling": {"p": "q**2"}, "range": {"p": (0, 1)}}})
+    with pytest.raises(ConfigError, match="must enter affinely"):
+        _own({"q": "v", "v": "-q**3 + q*u"}, region)
 
 
 def test_the_scorletti_range_is_what_psi_attains_not_the_papers():
@@ -109,32 +183,29 @@ def test_an_unbounded_factor_is_refused():
 
 
 def test_embedding_auto_in_a_system_file_and_in_python(tmp_path, settings):
-    """``embedding: {incremental: auto}``: the loaded spec carries the derived ψ and P, which
-    derive_embedding verifies; the same from ``inclpv.system``. The standard kind cannot be
-    auto yet, and a linear plant has nothing to schedule: one message each."""
+    """``embedding: {incremental: auto, standard: auto}``: the loaded spec carries the
+    derived ψ and P of both kinds, which derive_embedding verifies; the same from
+    ``inclpv.system``; a linear plant has nothing to schedule: one message."""
     import yaml
 
     from inclpv.config import ConfigError, load_system
 
     raw = yaml.safe_load((ROOT / "config" / "systems" / "duffing.yaml").read_text())
-    raw["embedding"]["incremental"] = "auto"
+    raw["embedding"] = {"incremental": "auto", "standard": "auto"}
     path = tmp_path / "duffing.yaml"
     path.write_text(yaml.safe_dump(raw))
     spec = load_system(path)
-    embedding = spec.embeddings["incremental"]
-    assert {name: str(expr) for name, expr in embedding.scheduling.items()} == {"p": "q**2"}
-    assert embedding.range["p"] == pytest.approx((0.0, 2.0))
-    model = derive_embedding(NonlinearPlant.from_spec(spec), "incremental", settings.embedding)
-    assert model.range_covered and model.n_p == 1
-
-    raw["embedding"]["standard"] = "auto"
-    path.write_text(yaml.safe_dump(raw))
-    with pytest.raises(ConfigError, match="embedding.standard"):
-        load_system(path)
+    for kind in ("incremental", "standard"):
+        embedding = spec.embeddings[kind]
+        assert embedding.kind == kind
+        assert {name: str(expr) for name, expr in embedding.scheduling.items()} == {"p": "q**2"}
+        assert embedding.range["p"] == pytest.approx((0.0, 2.0))
+        model = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
+        assert model.range_covered and model.n_p == 1 and model.verification["symbolic"]
 
     linear = dict(states={"x": "m"}, inputs=["u"], outputs={"x": "x"}, dynamics={"x": "-x + u"},
                   state_region={"x": (-1, 1)}, weights={"W1": 1.0, "W2": 0.1, "W3": 1.0, "M": "(s + 1)/s"},
                   scenarios={"step": {"horizon": 1, "reference": [[0, 0.0]], "disturbance": 0.0}})
     standard = {"scheduling": {"p": "x**2"}, "range": {"p": (0, 1)}}
-    with pytest.raises(ConfigError, match="embedding.incremental: auto: df/dx does not depend on the states"):
+    with pytest.raises(ConfigError, match="embedding.incremental: auto: the dynamics are linear in the states"):
         inclpv.system("linear", embedding={"incremental": "auto", "standard": standard}, **linear)

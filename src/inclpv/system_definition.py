@@ -50,8 +50,8 @@ def system(name: str, *, states, inputs, outputs, dynamics, state_region, embedd
     state_region : dict
         ``(min, max)`` per state: the region X_p on which the embeddings must hold.
     embedding : dict
-        ``{"incremental": {"scheduling": {...}, "range": {...}}, "standard": {...}}``; the
-        incremental one may be ``"auto"`` (derived from df/dx: :func:`~inclpv.derive_scheduling`).
+        ``{"incremental": {"scheduling": {...}, "range": {...}}, "standard": {...}}``; either
+        may be ``"auto"`` (derived from the dynamics: :func:`~inclpv.derive_scheduling`).
     weights : dict
         W1, W2, W3, M: a transfer function in ``s`` (string, number, sympy expression or
         python-control ``TransferFunction``) for every channel, or a list per channel.
@@ -338,8 +338,8 @@ def build_system(path: Path, raw: dict) -> SystemSpec:
 
 
 def _derive_embeddings(check: "_Checker", spec: SystemSpec, kinds: list) -> SystemSpec:
-    """The spec with the embeddings given as ``auto`` derived from its dynamics
-    (:func:`~inclpv.scheduling_map.derive_scheduling`, the incremental kind)."""
+    """The spec with the embeddings given as ``auto`` derived from its dynamics and state
+    region (:func:`~inclpv.scheduling_map.derive_scheduling`)."""
     if not kinds:
         return spec
     from dataclasses import replace
@@ -348,13 +348,20 @@ def _derive_embeddings(check: "_Checker", spec: SystemSpec, kinds: list) -> Syst
     from .scheduling_map import derive_scheduling
 
     try:
-        derived = derive_scheduling(NonlinearPlant.from_spec(spec)).embedding
-    except InclpvError as err:
-        raise check.fail("embedding.incremental", f"auto: {err}") from None
-    if not derived.scheduling:
-        raise check.fail("embedding.incremental", "auto: df/dx does not depend on the states; the plant is linear "
-                         "and needs no scheduling")
-    return replace(spec, embeddings={**spec.embeddings, "incremental": derived})
+        plant = NonlinearPlant.from_spec(spec)
+    except InclpvError as err:  # not in the method's class (input-affine, linear outputs)
+        raise check.fail(f"embedding.{kinds[0]}", f"auto: {err}") from None
+    embeddings = dict(spec.embeddings)
+    for kind in kinds:
+        try:
+            derived = derive_scheduling(plant, kind).embedding
+        except InclpvError as err:
+            raise check.fail(f"embedding.{kind}", f"auto: {err}") from None
+        if not derived.scheduling:
+            raise check.fail(f"embedding.{kind}", "auto: the dynamics are linear in the states; the plant needs "
+                             "no scheduling")
+        embeddings[kind] = derived
+    return replace(spec, embeddings=embeddings)
 
 
 def _gain_excitation(check: _Checker, raw: dict | None, parameters) -> GainExcitation | None:

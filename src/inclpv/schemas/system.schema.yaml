@@ -138,7 +138,11 @@ properties:
         oneOf:
           - {$ref: "#/$defs/embedding"}
           - {const: auto}
-      standard: {$ref: "#/$defs/embedding", description: "for the primal embedding: f(x) = A_s(psi_s(x)) x affine in psi_s"}
+      standard:
+        description: "for the primal embedding: f(x) = A_s(psi_s(x)) x affine in psi_s; auto: psi_s and P derived from a factorisation of f (inclpv.derive_scheduling)"
+        oneOf:
+          - {$ref: "#/$defs/embedding"}
+          - {const: auto}
   weights:
     description: "the weighting filters of the generalized plant, transfer functions in s"
     type: object
