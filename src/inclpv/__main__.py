@@ -31,10 +31,14 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("check-config", help="validate config.yaml and every system file")
 
-    p = sub.add_parser("embedding", help="LPV embedding + generalized plant of one system and kind")
-    p.add_argument("--system", required=True)
-    p.add_argument("--kind", required=True, choices=("standard", "incremental"))
-    p.add_argument("--output", required=True)
+    p = sub.add_parser("embedding", help="LPV embedding + generalized plant of one system and kind; "
+                                          "--explain: how its scheduling maps are (or would be) derived")
+    p.add_argument("--system", required=True, help="a system of the config, or (with --explain) a system file")
+    p.add_argument("--kind", choices=("standard", "incremental"), help="required without --explain")
+    p.add_argument("--output", help="the artifact (required without --explain)")
+    p.add_argument("--explain", action="store_true",
+                   help="print the derivation of psi and P from the dynamics (the Jacobian or the primal "
+                        "factorisation, the variables, their ranges and how they were bounded) and exit")
 
     p = sub.add_parser("embedding-table", help="summary table of embedding artifacts")
     p.add_argument("--output", required=True)
@@ -213,7 +217,11 @@ def _run(args) -> int:
         settings = load_global_config(args.config)
         names = list(load_systems(settings.systems_dir))
         print(f"config OK: {args.config} and systems {', '.join(names)}")
+    elif args.stage == "embedding" and args.explain:
+        print(stages.explain_embedding(args.config, args.system, (args.kind,) if args.kind else stages.KINDS))
     elif args.stage == "embedding":
+        if args.kind is None or args.output is None:
+            raise stages.StageError("embedding: give --kind and --output (or --explain)")
         stages.embedding_stage(args.config, args.system, args.kind, args.output)
     elif args.stage == "embedding-table":
         stages.embedding_table_stage(args.inputs, args.output)

@@ -337,12 +337,23 @@ def _is_zero(expr: sp.Expr, eps: float = 1e-10) -> bool:
     for branch, condition in branches:
         branch = negligible(branch)
         for fact in condition.args if isinstance(condition, sp.And) else [condition]:
-            if fact is not sp.true:
+            if isinstance(fact, sp.Eq) and len(at := _solve_equality(fact)) == 1:
+                branch = branch.subs(at)  # a branch on a hyperplane, e.g. tanh(a)/a at a = 0
+            elif fact is not sp.true:
                 branch = sp.refine(branch, fact)
         branch = negligible(branch)  # refining Abs(x) to x can make terms cancel up to round-off
         if branch != 0 and negligible(sp.simplify(branch)) != 0:
             return False
     return True
+
+
+def _solve_equality(fact: sp.Eq) -> dict:
+    """``{symbol: value}`` solving an equality for one of its symbols, or ``{}``."""
+    for symbol in sorted(fact.free_symbols, key=str):
+        solutions = sp.solve(fact.lhs - fact.rhs, symbol, dict=True)
+        if len(solutions) == 1:
+            return solutions[0]
+    return {}
 
 
 def _attained_range(spec: SystemSpec, psi, grid_points: int):

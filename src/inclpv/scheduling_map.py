@@ -25,7 +25,7 @@ that ψ spans over the state region. The primal (standard) form needs ``f(x) = A
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import sympy as sp
@@ -421,4 +421,5 @@ def derive_scheduling(plant: NonlinearPlant, kind: str = "incremental") -> Deriv
                       else "the factorisation of f is singular on the region")
             raise SchedulingError(f"{kind}: the variable {name} = {factor} is unbounded: {reason} ({err})") from None
     embedding = EmbeddingSpec(kind=kind, scheduling=dict(zip(names, grouping.factors)), range=ranges)
-    return DerivedScheduling(embedding=embedding, methods=methods, matrix=matrix, choices=choices)
+    derived = DerivedScheduling(embedding=embedding, methods=methods, matrix=matrix, choices=choices)
+    return replace(derived, embedding=replace(embedding, derivation=derived.explain()))

@@ -51,6 +51,9 @@ class EmbeddingSpec:
         psi: one expression of the states per scheduling variable.
     range : dict of str to (float, float)
         P: an interval per scheduling variable.
+    derivation : str, optional
+        How ψ and P were derived from the dynamics (``embedding: auto``, the text of
+        :meth:`~inclpv.scheduling_map.DerivedScheduling.explain`); None when written by hand.
 
     Examples
     --------
@@ -63,6 +66,7 @@ class EmbeddingSpec:
     kind: str
     scheduling: dict[str, sp.Expr]
     range: dict[str, tuple[float, float]]
+    derivation: str | None = None
 
     @property
     def names(self) -> tuple[str, ...]:

@@ -129,6 +129,7 @@ def embedding_stage(config_path: str | Path, system: str, kind: str, output: str
         "states": list(spec.states),
         "plant_states": list(generalized.state_names),
         "scheduling": {n: str(e) for n, e in zip(model.scheduling_names, model.psi)},
+        "derivation": spec.embeddings[kind].derivation,
         "range": {n: [float(a), float(b)] for n, a, b in zip(model.scheduling_names, model.range_min, model.range_max)},
         "attained": {n: [float(a), float(b)] for n, a, b in
                      zip(model.scheduling_names, model.attained_min, model.attained_max)},
@@ -141,6 +142,31 @@ def embedding_stage(config_path: str | Path, system: str, kind: str, output: str
     }
     config = {"system": spec.raw, "embedding": settings.raw["embedding"]}
     return write_artifact(output, arrays, stage="embedding", config=config, info=info)
+
+
+def explain_embedding(config_path: str | Path, system: str, kinds=("incremental", "standard")) -> str:
+    """How each embedding of ``system`` (a name in the config, or a system file) is made:
+    the derivation of an ``auto`` one; for a hand-written one, its ψ and P beside what
+    :func:`~inclpv.scheduling_map.derive_scheduling` derives from the dynamics."""
+    from .nonlinear_plant import NonlinearPlant
+    from .scheduling_map import derive_scheduling
+
+    spec = load_system(system) if Path(system).suffix in (".yaml", ".yml") else _system(config_path, system)[1]
+    plant = NonlinearPlant.from_spec(spec)
+    parts = []
+    for kind in kinds:
+        embedding = spec.embeddings[kind]
+        if embedding.derivation is not None:
+            parts.append(embedding.derivation)
+            continue
+        written = "\n".join(f"  {n} = {e}  in [{embedding.range[n][0]:.6g}, {embedding.range[n][1]:.6g}]"
+                            for n, e in embedding.scheduling.items())
+        try:
+            derived = derive_scheduling(plant, kind).explain()
+        except InclpvError as err:
+            derived = f"{kind} embedding: cannot be derived from the dynamics: {err}"
+        parts.append(f"{kind} embedding written in the system file:\n{written}\n{derived}")
+    return f"{spec.name}: {spec.title}\n\n" + "\n\n".join(parts)
 
 
 def load_generalized_plant(path: str | Path):
@@ -440,6 +466,7 @@ def embedding_table_stage(inputs, output: str | Path) -> None:
                 "kind": info["kind"],
                 "scheduling": name,
                 "psi": expr,
+                "psi_source": "system file" if info.get("derivation") is None else "derived",
                 "P_min": info["range"][name][0],
                 "P_max": info["range"][name][1],
                 "attained_min": info["attained"][name][0],
