@@ -25,6 +25,7 @@ include: "workflow/rules/sweep.smk"
 include: "workflow/rules/examples.smk"
 include: "workflow/rules/velocity.smk"
 include: "workflow/rules/notebooks.smk"
+include: "workflow/rules/scheduling_reduction.smk"
 
 
 localrules:
@@ -34,6 +35,7 @@ localrules:
     examples,
     velocity,
     notebooks,
+    scheduling_reduction,
 
 
 rule all:

@@ -147,3 +147,12 @@ sweep:
   reference_factors: {start: 0.5, stop: 1.5, count: 3}
   # sweep points simulated by one job (one SLURM job on a cluster)
   points_per_job: 9
+
+# Beyond the paper: fewer scheduling variables (inclpv.reduce_scheduling, principal components of
+# the sampled psi): gamma, the embedding error and the vertex count against the number kept,
+# for an example with four variables in each form. `snakemake --cores 2 scheduling_reduction`.
+scheduling_reduction:
+  system: friction_oscillator
+  kinds: [incremental, standard]
+  samples: 4096
+  frozen_points: 40

@@ -253,3 +253,14 @@ def test_the_antiderivative_of_rho_is_searched_in_full_where_the_fast_methods_fa
     monkeypatch.setattr(embedding.sp, "integrate", without_fast_methods)
     assert embedding._antiderivative(sp.cos(theta), theta) == sp.sin(theta)
     assert calls == [{"heurisch": False}, {}]
+
+
+def test_a_psi_without_an_antiderivative_sympy_finds_gets_quadrature():
+    """tanh(2v)^2 (the Jacobian of a tanh friction): sympy leaves its integral unevaluated,
+    which has no numerical form; rho falls back to Gauss-Legendre quadrature and equals the
+    adaptive reference."""
+    q, v = sp.symbols("q v", real=True)
+    rho = PathScheduling([q, v], [sp.tanh(2 * v) ** 2, q**2])
+    assert rho.methods == ["quadrature", "polynomial"]
+    x, x_star = np.array([[0.3, 1.0], [-0.8, 0.1]]), np.array([[0.0, -0.5], [0.2, 0.1]])
+    np.testing.assert_allclose(rho(x, x_star), rho.adaptive(x, x_star), rtol=1e-12, atol=1e-14)

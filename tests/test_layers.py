@@ -19,7 +19,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "inclpv"
 LAYERS = {
     "foundation": {"errors", "names"},
     "model": {"expressions", "generated", "specs", "settings", "system_definition", "nonlinear_plant", "embedding",
-              "scheduling_map", "generalized_plant"},
+              "scheduling_map", "scheduling_reduction", "generalized_plant"},
     "design": {"solvers", "scaling", "controller", "discretization", "synthesis", "analysis", "observer"},
     "control": {"realization"},
     "closed loop": {"simulation", "metrics", "iosystems"},

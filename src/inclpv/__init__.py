@@ -39,6 +39,7 @@ _EXPORTS = {
     "NonlinearPlant": "nonlinear_plant",
     "LPVModel": "embedding", "derive_embedding": "embedding", "PathScheduling": "embedding",
     "derive_scheduling": "scheduling_map", "DerivedScheduling": "scheduling_map",
+    "reduce_scheduling": "scheduling_reduction", "ScheduleReduction": "scheduling_reduction",
     "GeneralizedPlant": "generalized_plant", "build_generalized_plant": "generalized_plant",
     "LPVController": "controller",
     "SynthesisResult": "synthesis", "SynthesisError": "synthesis", "synthesize": "synthesis",

@@ -40,6 +40,9 @@ def main(argv=None) -> int:
                    help="print the derivation of psi and P from the dynamics (the Jacobian or the primal "
                         "factorisation, the variables, their ranges and how they were bounded) and exit")
 
+    p = sub.add_parser("scheduling-reduction", help="gamma against the number of scheduling variables kept")
+    p.add_argument("--output", required=True)
+
     p = sub.add_parser("embedding-table", help="summary table of embedding artifacts")
     p.add_argument("--output", required=True)
     p.add_argument("inputs", nargs="+")
@@ -223,6 +226,8 @@ def _run(args) -> int:
         if args.kind is None or args.output is None:
             raise stages.StageError("embedding: give --kind and --output (or --explain)")
         stages.embedding_stage(args.config, args.system, args.kind, args.output)
+    elif args.stage == "scheduling-reduction":
+        stages.scheduling_reduction_stage(args.config, args.output)
     elif args.stage == "embedding-table":
         stages.embedding_table_stage(args.inputs, args.output)
     elif args.stage == "synthesis":

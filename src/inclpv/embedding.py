@@ -565,8 +565,9 @@ class PathScheduling:
         if len(deps) == 1:
             s = deps[0]
             antiderivative = _antiderivative(sp.piecewise_fold(expr.rewrite(sp.Piecewise)), s)
-            G = vectorize([antiderivative], [s])
-            if not antiderivative.has(sp.Integral) and self._evaluates(G):
+            # no closed form (sympy leaves an Integral, which has no numerical form): quadrature
+            G = None if antiderivative.has(sp.Integral) else vectorize([antiderivative], [s])
+            if G is not None and self._evaluates(G):
                 j = self.symbols.index(s)
                 self.methods.append("divided_difference")
                 self._symbolic_forms.append((s, antiderivative))

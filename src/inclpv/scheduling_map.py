@@ -327,7 +327,8 @@ def _exact_range(expr, x, lo: float, hi: float) -> tuple[tuple[float, float], st
 
 def factor_range(expr, region: dict) -> tuple[tuple[float, float], str]:
     """The range of ``expr`` over the box ``region`` (symbol -> (lo, hi)) and how it was found:
-    exact for a function of one state, interval arithmetic for several.
+    exact for a function of one state and for a sum of functions of disjoint sets of states
+    (the sum of their ranges), interval arithmetic otherwise.
 
     Parameters
     ----------
@@ -353,6 +354,14 @@ def factor_range(expr, region: dict) -> tuple[tuple[float, float], str]:
     if len(symbols) == 1:
         (x,) = symbols
         return _exact_range(expr, x, *region[x])
+    parts: dict = {}  # a sum of functions of disjoint sets of states: the sum of their ranges
+    for term in sp.Add.make_args(expr):
+        key = frozenset(term.free_symbols & set(symbols))
+        parts[key] = parts.get(key, 0) + term
+    if len(parts) > 1 and sum(len(k) for k in parts) == len(set().union(*parts)):
+        spans = [factor_range(part, region) if key else ((float(part),) * 2, "exact") for key, part in parts.items()]
+        how = "exact" if all(h.startswith("exact") for _, h in spans) else "interval arithmetic"
+        return (sum(lo for (lo, _), _ in spans), sum(hi for (_, hi), _ in spans)), how
     bounds = expr.subs({s: sp.AccumBounds(*region[s]) for s in symbols})
     if not isinstance(bounds, sp.AccumBounds) or not (bounds.min.is_finite and bounds.max.is_finite):
         raise SchedulingError(f"{expr}: interval arithmetic gives no bounded range on the region (got {bounds})")

@@ -169,6 +169,49 @@ def explain_embedding(config_path: str | Path, system: str, kinds=("incremental"
     return f"{spec.name}: {spec.title}\n\n" + "\n\n".join(parts)
 
 
+def scheduling_reduction_stage(config_path: str | Path, output: str | Path) -> None:
+    """γ against the number of scheduling variables kept by :func:`~inclpv.reduce_scheduling`
+    (``scheduling_reduction`` in the config): per kind and number, the vertices, γ of the
+    reduced design, the embedding error (bounded over the region and sampled), and the
+    largest frozen gain of the reduced design on the full model at states of the region
+    (the reduced γ is not a guarantee for the plant; that gain shows how far it holds)."""
+    import time
+
+    import pandas as pd
+
+    from .analysis import frozen_gains
+    from .embedding import derive_embedding
+    from .generalized_plant import build_generalized_plant
+    from .nonlinear_plant import NonlinearPlant
+    from .scheduling_reduction import SAMPLES, reduce_scheduling, state_samples
+    from .synthesis import synthesize
+
+    settings = load_global_config(config_path)
+    study = settings.raw.get("scheduling_reduction")
+    if study is None:
+        raise StageError(f"{config_path}: no scheduling_reduction section")
+    spec = load_system(settings.system_file(study["system"]))
+    rows = []
+    for kind in study["kinds"]:
+        full = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
+        full_plant = build_generalized_plant(spec, full)
+        points = full.scheduling(state_samples(full, spec.state_region, study.get("frozen_points", 40), seed=1))
+        for n in range(full.n_p, 0, -1):
+            reduction = reduce_scheduling(full, n, spec.state_region, study.get("samples", SAMPLES))
+            start = time.perf_counter()
+            result = synthesize(build_generalized_plant(spec, reduction.model), settings.synthesis)
+            seconds = time.perf_counter() - start
+            frozen = frozen_gains(full_plant, reduction.lift(result.controller), points)
+            rows.append({"system": spec.name, "kind": kind, "n_p": n, "vertices": 2**n, "gamma": result.gamma,
+                         "error_bound": reduction.error_bound, "error_sampled": reduction.error_sampled,
+                         "singular_value_dropped": float(reduction.singular_values[n]) if n < full.n_p else 0.0,
+                         "frozen_gain_on_full_model": frozen["gamma_frozen_max"],
+                         "frozen_all_stable": frozen["all_stable"], "solve_seconds": seconds})
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", config={"scheduling_reduction": study, "system": spec.raw})
+    _write_renderings(table, Path(output))
+
+
 def load_generalized_plant(path: str | Path):
     """The :class:`~inclpv.generalized_plant.GeneralizedPlant` stored in an embedding artifact."""
     from .generalized_plant import GeneralizedPlant

@@ -145,6 +145,20 @@ properties:
       disturbance_factors: {$ref: "#/$defs/range", description: "the factors of the scenario's input disturbance"}
       reference_factors: {$ref: "#/$defs/range", description: "the factors of the scenario's reference levels"}
       points_per_job: {type: integer, minimum: 1, description: sweep points simulated by one job}
+  scheduling_reduction:
+    description: "fewer scheduling variables by principal components (snakemake target scheduling_reduction)"
+    type: object
+    additionalProperties: false
+    required: [system, kinds]
+    properties:
+      system: {type: string, description: "the system reduced (of systems_dir or examples_dir)"}
+      kinds:
+        type: array
+        minItems: 1
+        items: {enum: [standard, incremental]}
+        description: the embeddings reduced
+      samples: {type: integer, minimum: 16, description: "states sampled on the region for the components (default 4096)"}
+      frozen_points: {type: integer, minimum: 1, description: "states of the region at which each design is frozen on the full model (default 40)"}
 $defs:
   range:
     description: "factors start + k (stop - start) / (count - 1), k = 0 .. count - 1, times the scenario's value"

@@ -1,0 +1,82 @@
+"""Fewer scheduling variables (inclpv.scheduling_reduction): the reduced model is A(p̂) with
+p̂ the principal-component reconstruction of ψ, its error is what it says (checked against
+the full model at the region's samples), bounded by its bound, zero when nothing is dropped;
+a lifted controller is the reduced one; a design on fewer variables has its γ."""
+
+import numpy as np
+import pytest
+
+import inclpv
+from inclpv.embedding import derive_embedding
+from inclpv.nonlinear_plant import NonlinearPlant
+from inclpv.scheduling_reduction import ReductionError, reduce_scheduling, state_samples
+
+from .conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def friction(settings):
+    """The example with four derived variables of q and of v, in both forms."""
+    spec = inclpv.load_system(ROOT / "config" / "examples" / "friction_oscillator.yaml")
+    plant = NonlinearPlant.from_spec(spec)
+    return spec, {kind: derive_embedding(plant, kind, settings.embedding) for kind in ("incremental", "standard")}
+
+
+@pytest.mark.parametrize("kind", ["incremental", "standard"])
+def test_the_reduced_model_error_is_the_difference_to_the_full_model_and_below_its_bound(friction, kind):
+    """At states of the region, ||A(ψ(x)) - A_r(ρ(x))||_2 computed from the two models is
+    the reported sampled error's kind of number: its largest value over fresh samples stays
+    below the bound; with all variables kept it is round-off; it grows as variables go."""
+    spec, models = friction
+    full = models[kind]
+    x = state_samples(full, spec.state_region, 500, seed=7)
+    errors = []
+    for n in range(full.n_p, 0, -1):
+        reduced = reduce_scheduling(full, n, spec.state_region)
+        assert reduced.model.n_p == n and len(reduced.model.vertices()) == 2**n
+        difference = full.state_matrix(full.scheduling(x)) - reduced.model.state_matrix(reduced.model.scheduling(x))
+        error = float(np.linalg.norm(difference, ord=2, axis=(1, 2)).max())
+        assert error <= reduced.error_bound * (1 + 1e-9) + 1e-12
+        assert reduced.error_sampled <= reduced.error_bound * (1 + 1e-9) + 1e-12
+        assert reduced.model.range_covered  # ρ(x) inside its bounded range
+        errors.append(error)
+    assert errors[0] < 1e-12 and errors[-1] > 0.1 and errors[-1] > errors[1]
+
+
+def test_dropping_a_direction_the_samples_barely_span_costs_little(friction):
+    """cos q, q^2 and q^4 nearly satisfy cos q = 1 - q^2/2 + q^4/24 on |q| <= 1, so the
+    smallest singular value is tiny and dropping it leaves an error below 1e-3, while
+    dropping the next costs more than 0.1."""
+    spec, models = friction
+    full = models["incremental"]
+    singular = reduce_scheduling(full, 3, spec.state_region).singular_values
+    assert singular[-1] < 1e-3 * singular[0]
+    assert reduce_scheduling(full, 3, spec.state_region).error_bound < 1e-3
+    assert reduce_scheduling(full, 2, spec.state_region).error_sampled > 0.1
+
+
+def test_a_lifted_controller_is_the_reduced_controller_and_the_reduced_design_has_its_gamma(friction, settings):
+    """A design on two variables (4 vertices instead of 16): its γ is certified on the reduced
+    model; lifted to p it gives the same matrices at p = ψ(x) as the reduced controller at
+    ρ(x); and its frozen loops with the full model are stable at states of the region."""
+    from inclpv.analysis import certify_polytopic, frozen_gains
+    from inclpv.stages import certify_options
+
+    spec, models = friction
+    full = models["incremental"]
+    reduced = reduce_scheduling(full, 2, spec.state_region)
+    plant = inclpv.build_generalized_plant(spec, reduced.model)
+    result = inclpv.synthesize(plant, settings.synthesis)
+    assert certify_polytopic(plant, result.controller, **certify_options(settings))["gamma_certified"] <= result.gamma * (1 + 1e-6)
+    lifted = reduced.lift(result.controller)
+    x = state_samples(full, spec.state_region, 20, seed=3)
+    for a, b in zip(lifted.matrices(full.scheduling(x)), result.controller.matrices(reduced.model.scheduling(x))):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
+    assert frozen_gains(inclpv.build_generalized_plant(spec, full), lifted, full.scheduling(x))["all_stable"]
+
+
+def test_a_number_of_variables_out_of_range_is_refused(friction):
+    spec, models = friction
+    for n in (0, 5):
+        with pytest.raises(ReductionError, match=f"cannot keep {n} of 4 scheduling variables"):
+            reduce_scheduling(models["standard"], n, spec.state_region)
