@@ -26,6 +26,7 @@ include: "workflow/rules/examples.smk"
 include: "workflow/rules/velocity.smk"
 include: "workflow/rules/notebooks.smk"
 include: "workflow/rules/scheduling_reduction.smk"
+include: "workflow/rules/derived_scheduling.smk"
 
 
 localrules:
@@ -36,6 +37,7 @@ localrules:
     velocity,
     notebooks,
     scheduling_reduction,
+    derived_scheduling,
 
 
 rule all:

@@ -5,6 +5,8 @@ real browser."""
 import doctest
 import importlib
 import shutil
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -71,6 +73,25 @@ def build_site(tmp_path, results=None):
     run = _sphinx(docs, tmp_path / "html")
     assert run.returncode == 0, run.stderr
     return tmp_path / "html"
+
+
+def test_the_tutorials_derived_embedding_is_what_explain_prints(tmp_path):
+    """Section 5: the pendulum file with ``embedding: {incremental: auto, standard: auto}``
+    loads, and ``inclpv embedding --explain`` prints the page's text (its numbers are the
+    command's, not typed)."""
+    import re
+
+    text = (ROOT / "docs" / "tutorial" / "first-plant.md").read_text()
+    section = text[text.index("## 5."):text.index("## Where next")]
+    line, shown = re.findall(r"```text\n(.*?)```", section, re.S)
+    yaml_block = re.findall(r"```yaml\n(.*?)```", text, re.S)[0]
+    auto = re.sub(r"embedding:\n(  .*\n)+", line, yaml_block)
+    assert auto.count("auto") == 2
+    (tmp_path / "pendulum.yaml").write_text(auto)
+    run = subprocess.run([sys.executable, "-m", "inclpv", "embedding", "--system", str(tmp_path / "pendulum.yaml"),
+                          "--explain"], capture_output=True, text=True, cwd=ROOT)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout == shown
 
 
 @pytest.mark.integration
@@ -234,7 +255,7 @@ def test_the_tutorials_system_file_is_its_python_system(tmp_path):
     from inclpv.nonlinear_plant import NonlinearPlant
 
     text = (ROOT / "docs" / "tutorial" / "first-plant.md").read_text()
-    (yaml_block,) = re.findall(r"```yaml\n(.*?)```", text, re.S)
+    yaml_block = re.findall(r"```yaml\n(.*?)```", text, re.S)[0]
     (tmp_path / "pendulum.yaml").write_text(yaml_block)
     from_file = inclpv.load_system(tmp_path / "pendulum.yaml")
     script = re.search(r"```python\n(.*?)```", text[text.index("## 4."):], re.S).group(1)

@@ -83,7 +83,7 @@ def test_the_disks_sinc_range_is_exact_at_its_first_minimum():
     derived = derive_scheduling(NonlinearPlant.from_spec(spec), "standard")
     theta = 4.493409457909064
     assert derived.embedding.range["p"] == (pytest.approx(np.sin(theta) / theta, abs=1e-12), 1.0)
-    assert derived.methods["p"] == "exact, stationary points by root finding"
+    assert derived.methods["p"] == "exact (stationary points by root finding)"
 
 
 def _own(dynamics, region, **kw):

@@ -141,7 +141,9 @@ FIGURES = [("duffing_undisturbed", "Fig. 5: Duffing, no disturbance"),
 TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding", "The embeddings"),
           ("scheduling", "The scheduling ranges attained"), ("table1_disk_parameters", "Table I: the disk's parameters"),
           ("examples_gamma", "The examples' gains"), ("incremental_gain", "The measured incremental gain"),
-          ("sweep_summary", "The disturbance sweep"), ("velocity_metrics", "The velocity form's metrics")]
+          ("sweep_summary", "The disturbance sweep"), ("velocity_metrics", "The velocity form's metrics"),
+          ("derived_scheduling", "Scheduling maps derived from the dynamics against the hand-written ones"),
+          ("scheduling_reduction", "Fewer scheduling variables: gamma against the number kept")]
 
 
 def results_page(results: Path) -> str:

@@ -43,6 +43,9 @@ def main(argv=None) -> int:
     p = sub.add_parser("scheduling-reduction", help="gamma against the number of scheduling variables kept")
     p.add_argument("--output", required=True)
 
+    p = sub.add_parser("derived-scheduling", help="derived against hand-written scheduling maps: psi, P, gamma")
+    p.add_argument("--output", required=True)
+
     p = sub.add_parser("embedding-table", help="summary table of embedding artifacts")
     p.add_argument("--output", required=True)
     p.add_argument("inputs", nargs="+")
@@ -221,13 +224,15 @@ def _run(args) -> int:
         names = list(load_systems(settings.systems_dir))
         print(f"config OK: {args.config} and systems {', '.join(names)}")
     elif args.stage == "embedding" and args.explain:
-        print(stages.explain_embedding(args.config, args.system, (args.kind,) if args.kind else stages.KINDS))
+        print(stages.explain_embedding(args.config, args.system, (args.kind,) if args.kind else ("incremental", "standard")))
     elif args.stage == "embedding":
         if args.kind is None or args.output is None:
             raise stages.StageError("embedding: give --kind and --output (or --explain)")
         stages.embedding_stage(args.config, args.system, args.kind, args.output)
     elif args.stage == "scheduling-reduction":
         stages.scheduling_reduction_stage(args.config, args.output)
+    elif args.stage == "derived-scheduling":
+        stages.derived_scheduling_stage(args.config, args.output)
     elif args.stage == "embedding-table":
         stages.embedding_table_stage(args.inputs, args.output)
     elif args.stage == "synthesis":

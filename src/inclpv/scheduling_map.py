@@ -103,10 +103,21 @@ class DerivedScheduling:
         return "\n".join(lines)
 
 
+def _tidy(expr):
+    """``a sign(a)`` written ``Abs(a)`` (the derivative of ``a Abs(a)`` comes as ``a sign(a) + Abs(a)``)."""
+    def absolute(product):
+        signs = [f for f in product.args if isinstance(f, sp.sign) and f.args[0] in product.args]
+        rest = [f for f in product.args if f not in signs and f not in [g.args[0] for g in signs]]
+        return sp.Mul(*rest, *(sp.Abs(g.args[0]) for g in signs))
+
+    return expr.replace(lambda n: n.is_Mul and any(isinstance(f, sp.sign) and f.args[0] in n.args for f in n.args),
+                        absolute)
+
+
 def _factors(entry, states) -> list:
     """The (coefficient, factor) pairs of an entry's terms; constant terms have factor 1."""
     out = []
-    for term in sp.Add.make_args(sp.sympify(entry)):
+    for term in sp.Add.make_args(_tidy(sp.sympify(entry))):
         coefficient, factor = term.as_independent(*states, as_Add=False)
         out.append((coefficient, factor))
     return out
@@ -312,7 +323,7 @@ def _exact_range(expr, x, lo: float, hi: float) -> tuple[tuple[float, float], st
             span = function_range(piece, x, sp.Interval(a, b))
         except NotImplementedError:  # sympy finds no closed form of the stationary points
             values += _stationary_values(piece, x, a, b)
-            how = "exact, stationary points by root finding"
+            how = "exact (stationary points by root finding)"
             continue
         if isinstance(span, sp.FiniteSet):  # a constant piece
             values += [float(v) for v in span]
