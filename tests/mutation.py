@@ -24,6 +24,7 @@ FAST_TESTS = ["tests/test_layers.py", "tests/test_closed_loop.py", "tests/test_g
               "tests/test_plant.py", "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py",
               "tests/test_artifacts.py", "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py",
               "tests/test_reproducibility.py", "tests/test_lpv_problems.py", "tests/test_scaling.py",
+              "tests/test_scheduling_map.py", "tests/test_scheduling_reduction.py",
               # the pair's compiled inputs (test_beyond's other tests need the shared pipeline run)
               "tests/test_beyond.py::test_a_segments_compiled_signals_are_the_signals_bit_for_bit"]
 
@@ -38,6 +39,26 @@ class Defect:
 
 
 DEFECTS = [
+    Defect("derived_factors_merged_regardless", "src/inclpv/scheduling_map.py",
+           "    return ratio if not (ratio.free_symbols & set(states)) else None",
+           "    return ratio",
+           "two factors of the Jacobian share a variable although their ratio depends on the states"),
+    Defect("primal_split_keeps_the_power", "src/inclpv/scheduling_map.py",
+           "            out.append((base, rest * base ** (exponent - 1)))",
+           "            out.append((base, rest * base ** exponent))",
+           "a power's split l^k = l * g keeps g = l^k instead of l^(k-1)"),
+    Defect("exact_range_without_stationary_points", "src/inclpv/scheduling_map.py",
+           "            values.append(float(f(brentq(derivative, left, right, xtol=1e-14))))",
+           "            pass",
+           "the range by root finding takes the ends of a piece only, not its stationary points"),
+    Defect("reduction_weights_not_normalized", "src/inclpv/scheduling_reduction.py",
+           "    basis, weights, offset = half[:, None] * V, V.T / half, centre + half * mean",
+           "    basis, weights, offset = half[:, None] * V, V.T * half, centre + half * mean",
+           "the reduced variables multiply by the half-widths where they must divide"),
+    Defect("reduction_error_bound_is_the_sampled_error", "src/inclpv/scheduling_reduction.py",
+           "        error_bound=_error_bound(model, residual_exprs, region),",
+           "        error_bound=_largest_error(model, (psi_samples - offset) @ projection.T),",
+           "the embedding error's bound is its largest value on random samples"),
     Defect("library_imports_the_workflow", "src/inclpv/synthesis.py", "from .solvers import solve_with_retry\n",
            "from .solvers import solve_with_retry\nfrom .artifacts import atomic_write  # noqa: F401\n",
            "the synthesis (library) imports the artifacts module (workflow layer)"),

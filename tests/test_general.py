@@ -375,20 +375,26 @@ def test_the_examples_target_builds_every_example(tmp_path):
     snakemake(repo, "examples", "--cores", "2", "--quiet")
     results = repo / "results"
     gamma = read_artifact(results / "tables" / "examples_gamma.csv").data
-    assert sorted(set(gamma["system"])) == ["softening_pendulum", "three_scheduling", "two_masses"]
-    assert len(gamma) == 6
+    assert sorted(set(gamma["system"])) == ["friction_oscillator", "softening_pendulum", "three_scheduling",
+                                            "two_masses"]
+    assert len(gamma) == 8
     assert (gamma["gamma_lti_lower"] <= gamma["gamma_opt"] * (1 + 1e-6)).all()
     assert (gamma["gamma_opt"] <= gamma["gamma"]).all()
     assert (gamma["gamma_certified"] <= gamma["gamma"] * (1 + 1e-6)).all()
     assert (gamma["gamma_frozen_max"] <= gamma["gamma_certified"] * (1 + 1e-6)).all()
     metrics = read_artifact(results / "tables" / "examples_metrics.csv").data
-    assert len(metrics) == 2 * 2 * (1 + 1 + 2)  # kinds x scenarios x outputs of the three examples
+    assert len(metrics) == 2 * 2 * (1 + 1 + 1 + 2)  # kinds x scenarios x outputs of the four examples
     assert (metrics["status"] == "completed").all() and metrics["settled_all_steps"].all()
     scheduling = read_artifact(results / "tables" / "examples_scheduling.csv").data
     three = scheduling[scheduling["system"] == "three_scheduling"]
     assert sorted(set(three["variable"])) == ["p1", "p2", "p3"]
+    embedding = read_artifact(results / "tables" / "examples_embedding.csv").data  # derived ψ (embedding: auto)
+    derived = embedding[embedding["system"] == "friction_oscillator"]
+    assert len(derived) == 8 and (derived["psi_source"] == "derived").all() and derived["inside_P"].all()
+    assert (embedding[embedding["system"] != "friction_oscillator"]["psi_source"] == "system file").all()
     assert not (results / "tables" / "gamma.csv").exists()  # the paper's tables are not built by `examples`
-    for system, scenarios in (("two_masses", 2), ("softening_pendulum", 2), ("three_scheduling", 2)):
+    for system, scenarios in (("two_masses", 2), ("softening_pendulum", 2), ("three_scheduling", 2),
+                              ("friction_oscillator", 2)):
         assert len(list((results / "figures" / "runs" / system).glob("*.png"))) == scenarios
 
 

@@ -24,12 +24,13 @@ def friction(settings):
 
 @pytest.mark.parametrize("kind", ["incremental", "standard"])
 def test_the_reduced_model_error_is_the_difference_to_the_full_model_and_below_its_bound(friction, kind):
-    """At states of the region, ||A(ψ(x)) - A_r(ρ(x))||_2 computed from the two models is
-    the reported sampled error's kind of number: its largest value over fresh samples stays
-    below the bound; with all variables kept it is round-off; it grows as variables go."""
+    """On a grid of the region (its edges and corners included), ||A(ψ(x)) - A_r(ρ(x))||_2
+    computed from the two models stays below the reported bound, as does the reported sampled
+    error; with all variables kept it is round-off; it grows as variables go."""
     spec, models = friction
     full = models[kind]
-    x = state_samples(full, spec.state_region, 500, seed=7)
+    grid = np.meshgrid(*(np.linspace(*spec.state_region[name], 61) for name in full.state_names))
+    x = np.column_stack([g.ravel() for g in grid])  # a grid with the region's edges and corners
     errors = []
     for n in range(full.n_p, 0, -1):
         reduced = reduce_scheduling(full, n, spec.state_region)

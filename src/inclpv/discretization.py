@@ -26,7 +26,7 @@ import numpy as np
 from .controller import LPVController
 from .errors import InclpvError
 
-__all__ = ["DiscretizationError", "DiscreteLPVController", "discretize", "METHODS"]
+__all__ = ["DiscretizationError", "DiscreteLPVController", "discretize", "discrete_matrices", "METHODS"]
 
 #: The methods and scipy's names for them.
 METHODS = {"exact": "zoh", "tustin": "bilinear", "euler": "euler"}
@@ -83,19 +83,8 @@ class DiscreteLPVController:
 
     def matrices(self, p):
         """``(Ad, Bd, Cd, Dd)`` at the scheduling ``p`` held over a sample."""
-        from scipy.signal import cont2discrete
-
-        A, B, C, D = self.continuous.matrices(np.asarray(p, float))
-        if self.n_states == 0:  # a static gain: nothing to discretize
-            return A, B, C, D
-        with np.errstate(over="ignore", invalid="ignore"):
-            Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, C, D), self.Ts, method=METHODS[self.method])
-        if not all(np.isfinite(m).all() for m in (Ad, Bd, Cd, Dd)):
-            raise DiscretizationError(
-                f"the {self.method} discretization at Ts = {self.Ts:g} s overflows at p = {np.asarray(p).tolist()}: "
-                f"the controller's fastest mode ({np.abs(np.linalg.eigvals(A)).max():.3g} rad/s) times Ts is too "
-                "large for its matrix exponential")
-        return Ad, Bd, Cd, Dd
+        return discrete_matrices(*self.continuous.matrices(np.asarray(p, float)), self.Ts, self.method,
+                                 where=f"p = {np.asarray(p).tolist()}")
 
     def step(self, state, e, p):
         """One sample: the next state and this sample's output ``u`` for the input ``e``."""
@@ -111,6 +100,36 @@ class DiscreteLPVController:
 
         return ct.ss(*self.matrices(p), self.Ts, inputs=columns("ytilde", self.continuous.n_inputs),
                      outputs=columns("u", self.continuous.n_outputs), name="Kd")
+
+
+def discrete_matrices(A, B, C, D, Ts: float, method: str, where: str = "") -> tuple:
+    """``(Ad, Bd, Cd, Dd)`` of the LTI system ``(A, B, C, D)`` (its input held over each sample)
+    by ``method`` (scipy's ``cont2discrete``); a system without states is returned as it is.
+
+    Raises
+    ------
+    DiscretizationError
+        The discretization overflows (``where`` says at which point, for the message).
+
+    Examples
+    --------
+    >>> Ad, Bd, Cd, Dd = discrete_matrices(-np.eye(1), np.eye(1), np.eye(1), np.zeros((1, 1)), 0.1, "euler")
+    >>> Ad.tolist(), Bd.tolist()
+    ([[0.9]], [[0.1]])
+    """
+    from scipy.signal import cont2discrete
+
+    if method not in METHODS:
+        raise DiscretizationError(f"unknown discretization method {method!r}; expected one of {list(METHODS)}")
+    if A.shape[0] == 0:  # a static gain: nothing to discretize
+        return A, B, C, D
+    with np.errstate(over="ignore", invalid="ignore"):
+        Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, C, D), Ts, method=METHODS[method])
+    if not all(np.isfinite(m).all() for m in (Ad, Bd, Cd, Dd)):
+        raise DiscretizationError(
+            f"the {method} discretization at Ts = {Ts:g} s overflows{' at ' + where if where else ''}: the fastest "
+            f"mode ({np.abs(np.linalg.eigvals(A)).max():.3g} rad/s) times Ts is too large for its matrix exponential")
+    return Ad, Bd, Cd, Dd
 
 
 def discretize(controller: LPVController, Ts: float, method: str = "exact") -> DiscreteLPVController:

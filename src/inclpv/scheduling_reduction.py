@@ -152,6 +152,14 @@ def reduce_scheduling(model: LPVModel, n: int, state_region: dict, samples: int 
     ------
     ReductionError
         ``n`` not between 1 and n_p.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/examples/friction_oscillator.yaml")
+    >>> full = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
+    >>> [round(reduce_scheduling(full, n, spec.state_region).error_bound, 4) for n in (4, 3, 1)]
+    [0.0, 0.0007, 1.4291]
     """
     if not 1 <= n <= model.n_p:
         raise ReductionError(f"{model.system} ({model.kind}): cannot keep {n} of {model.n_p} scheduling variables; "

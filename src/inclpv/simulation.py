@@ -31,6 +31,7 @@ from .specs import ScenarioSpec, SystemSpec
 from .errors import InclpvError
 from .generated import POINT_ERRORS, GeneratedField, clip, generate
 from .realization import IncrementalController, Observer, StandardController
+from .sampled import Sampling, sampled_controller
 from .names import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, VELOCITY, columns, designed_kind
 from .nonlinear_plant import NonlinearPlant
 
@@ -85,6 +86,10 @@ class ClosedLoop:
     generated_code : bool
         Evaluate one state at a time by the loop's generated code (:attr:`generated`,
         :mod:`inclpv.generated`; numpy where it has none), as the integrators do.
+    sampling : Sampling, optional
+        Run the controller on a computer (:mod:`inclpv.sampled`): sampled and quantized
+        measurements, the controller in discrete time, its output held; :func:`simulate`
+        then integrates the plant from sample to sample.
 
     Examples
     --------
@@ -107,9 +112,14 @@ class ClosedLoop:
     scenario: ScenarioSpec | None = None
     performance: tuple | None = None
     generated_code: bool = True
+    sampling: Sampling | None = None
 
     def __post_init__(self):
         n, n_u = self.plant.n_states, self.plant.n_inputs
+        self.discrete = None
+        if self.sampling is not None:  # a sampled-data loop: the controller's discrete counterpart
+            self.sampling.check(n, self.plant.spec.name)
+            self.discrete = sampled_controller(self.controller, self.sampling)
         self.W3 = np.asarray(self.W3, dtype=float).reshape(n_u)
         scenario = self.scenario
         self.disturbance = np.zeros(n_u) if scenario is None else np.asarray(scenario.disturbance, float).reshape(n_u)
@@ -533,6 +543,8 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec:
     settings = SimulationSettings() if settings is None else settings
     spec = loop.plant.spec if spec is None else spec
     inputs = LoopInputs.from_scenario(loop.scenario, loop.plant.n_inputs) if inputs is None else inputs
+    if loop.sampling is not None:
+        return _simulate_sampled(loop, settings, spec, inputs)
     horizon = inputs.horizon
     z = loop.initial_state(inputs.at(0.0, 0.0)[0])
     dt = 1.0 / settings.output_rate
@@ -571,6 +583,97 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec:
             "status": status, "ended_at": ended_at, "message": message,
             "divergence_bound": settings.divergence_bound}
     return frame, info
+
+
+def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: SystemSpec, inputs: "LoopInputs"):
+    """The sampled-data run (:mod:`inclpv.sampled`): at each sample the state is measured,
+    the discrete controller computes u, the plant is integrated to the next sample with the
+    applied input held (scipy's LSODA, ``odeint``, at the run's tolerances). Logged at the
+    samples: the continuous run's columns."""
+    import pandas as pd
+    from scipy.integrate import odeint
+
+    plant, K, sampling = loop.plant, loop.discrete, loop.sampling
+    Ts, horizon = sampling.Ts, inputs.horizon
+    steps = int(np.floor(horizon / Ts + 1e-9))
+    lo, hi = spec.region_bounds()
+    centre, reach = (lo + hi) / 2, settings.divergence_bound * (hi - lo) / 2
+    rng = np.random.default_rng(sampling.seed)
+    breaks = np.asarray(inputs.breakpoints if inputs.breakpoints else (0.0,), float)
+
+    def segment(t):  # the start of the input segment that holds t
+        return float(breaks[np.searchsorted(breaks, t + 1e-12, side="right") - 1])
+
+    drift = _point_drift(plant)
+    x = np.zeros(plant.n_states)
+    zc = K.initial(plant, inputs.at(0.0, 0.0)[0], x)
+    u_previous = np.zeros(plant.n_inputs)
+    rows, status, ended_at, message, started = [], COMPLETED, horizon, "", time.perf_counter()
+    for k in range(steps + 1):
+        t = k * Ts
+        r, d = (np.asarray(v, float) for v in inputs.at(t, segment(t)))
+        measured = sampling.measure(x, rng)
+        y_measured = plant.output(measured)
+        u, work = K.output(plant, loop.W3, loop.saturate, zc, measured, y_measured, r, d)
+        applied = u if sampling.delay == 0 else u_previous
+        signals = work["signals"]
+        rows.append((t, r, plant.output(x), u, loop.saturate(applied + loop.W3 * d), signals, x))
+        if k == steps:
+            break
+        zc = K.update(plant, loop.W3, loop.saturate, zc, work, applied, y_measured, d)
+        edges = [t, *(b for b in breaks if t < b < t + Ts), t + Ts]
+        for a, b in zip(edges[:-1], edges[1:]):  # d held over each piece (exact for piecewise-constant d)
+            Bu = plant.B @ loop.saturate(applied + loop.W3 * np.asarray(inputs.at(a, segment(a))[1], float))
+            x = odeint(lambda state, _t: drift(*state) + Bu, x, [a, b], rtol=settings.rtol, atol=settings.atol)[-1]
+        u_previous = u
+        if not np.isfinite(x).all():
+            status, ended_at, message = INTEGRATOR_FAILED, t + Ts, f"the plant state is not finite at t = {t + Ts:.6g} s"
+            break
+        if (np.abs(x - centre) > reach).any():
+            status, ended_at = LEFT_REGION, t + Ts
+            message = f"a plant state left the state region x {settings.divergence_bound:g} at t = {ended_at:.6g} s"
+            rows.append((ended_at, r, plant.output(x), u, loop.saturate(applied + loop.W3 * d), signals, x))
+            break
+    wall = time.perf_counter() - started
+    frame = _sampled_records(loop, spec, rows)
+    info = {"method": f"sampled ({sampling.method}, Ts = {Ts:g} s)", "rtol": settings.rtol, "atol": settings.atol,
+            "nfev": 0, "wall_seconds": wall, "simulated_seconds": ended_at,
+            "simulated_seconds_per_second": ended_at / wall if wall > 0 else None, "vector_field": "numpy",
+            "generated_seconds": 0.0, "status": status, "ended_at": ended_at, "message": message,
+            "divergence_bound": settings.divergence_bound, "sampling_time": Ts, "discretization": sampling.method,
+            "delay_samples": sampling.delay}
+    return frame, info
+
+
+def _point_drift(plant: NonlinearPlant):
+    """The drift ``f(x)`` at one state, from scalar arguments (math functions: an integrator
+    calls it a few times per sample)."""
+    import sympy as sp
+
+    fn = sp.lambdify(plant.spec.state_symbols, list(plant.drift), modules=["math", "scipy", "numpy"])
+    return lambda *x: np.array(fn(*x), dtype=float)
+
+
+def _sampled_records(loop: ClosedLoop, spec: SystemSpec, rows):
+    """The frame of a sampled run, with the continuous run's columns."""
+    import pandas as pd
+
+    n_p = loop.controller.lpv.Akp.shape[0]
+    n_y, n_u, n = loop.plant.n_outputs, loop.plant.n_inputs, loop.plant.n_states
+    counts = {"r": n_y, "y": n_y, "y_star": n_y, "u": n_u, "u_plant": n_u, "p": n_p, "rho": n_p, "d_hat": n_u}
+    names = ["t", *(c for name in LOGGED for c in columns(name, counts[name])), *spec.states,
+             *(f"{name}_star" for name in spec.states)]
+    table = np.empty((len(rows), len(names)))
+    for i, (t, r, y, u, u_plant, signals, x) in enumerate(rows):
+        values = {"r": r, "y": y, "u": u, "u_plant": u_plant}
+        for name in ("y_star", "p", "rho", "d_hat"):
+            values[name] = signals.get(name)
+        parts = [np.broadcast_to(np.nan if values[name] is None else np.asarray(values[name], float), (counts[name],))
+                 for name in LOGGED]
+        x_star = signals.get("x_star")
+        parts += [x, np.full(n, np.nan) if x_star is None else np.asarray(x_star, float)]
+        table[i, 0], table[i, 1:] = t, np.concatenate(parts)
+    return pd.DataFrame(table, columns=names)
 
 
 def build_velocity_controller(spec: SystemSpec, lpv, scenario: ScenarioSpec | None = None,
@@ -634,7 +737,7 @@ def _records(loop: ClosedLoop, spec: SystemSpec, rows, inputs: "LoopInputs"):
 
 def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, observer_gain=None,
                       ideal_observer: bool = False, quadrature_nodes: int = 16,
-                      velocity: VelocitySettings | None = None) -> ClosedLoop:
+                      velocity: VelocitySettings | None = None, sampling: Sampling | None = None) -> ClosedLoop:
     """The closed loop of ``spec`` with the LPV controller ``lpv`` of ``kind``: scheduled on
     psi_s(x) (standard), or realized through rho(x, x*) with feedforward and observer
     (incremental; ``observer_gain`` L of shape ``(n + n_u, n_y)`` is required unless
@@ -658,6 +761,8 @@ def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, 
     velocity : VelocitySettings, optional
         The velocity controller's anti-windup and rate terms (default
         :class:`~inclpv.settings.VelocitySettings`).
+    sampling : Sampling, optional
+        A sampled-data loop: the controller in discrete time (:mod:`inclpv.sampled`).
 
     Returns
     -------
@@ -691,10 +796,10 @@ def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, 
     psi = tuple(spec.embeddings[designed_kind(kind)].scheduling.values())
     if kind == "standard":
         controller = StandardController(lpv=lpv, psi=vectorize(psi, spec.state_symbols), M=M)
-        return ClosedLoop(plant=plant, controller=controller, scenario=scenario, W3=W3)
+        return ClosedLoop(plant=plant, controller=controller, scenario=scenario, W3=W3, sampling=sampling)
     if kind == VELOCITY:
         return ClosedLoop(plant=plant, controller=build_velocity_controller(spec, lpv, scenario, velocity),
-                          scenario=scenario, W3=W3)
+                          scenario=scenario, W3=W3, sampling=sampling)
     rho = PathScheduling(spec.state_symbols, psi, quadrature_nodes)
     steady = steady_state_generator(spec, plant, scenario.prefilter)
     if observer_gain is None and not ideal_observer:
@@ -703,4 +808,4 @@ def build_closed_loop(spec: SystemSpec, kind: str, lpv, scenario: ScenarioSpec, 
     shape = (plant.n_states + plant.n_inputs, plant.n_outputs)
     L = None if observer_gain is None else np.asarray(observer_gain, float).reshape(shape)
     controller = IncrementalController(lpv=lpv, rho=rho, M=M, steady=steady, observer=Observer(L=L, ideal=ideal_observer))
-    return ClosedLoop(plant=plant, controller=controller, W3=W3, scenario=scenario)
+    return ClosedLoop(plant=plant, controller=controller, W3=W3, scenario=scenario, sampling=sampling)

@@ -1,0 +1,128 @@
+"""The sampled-data loop (inclpv.sampled, simulate with a Sampling): the discrete controllers
+of every kind converge to the continuous loop as Ts -> 0 at the hold's first order; the
+computation delay, the hold and the quantization are wired as they say; a discrete standard
+loop equals an independent sample-by-sample implementation; bad settings get one message."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from inclpv.discretization import DiscretizationError, DiscreteLPVController, discrete_matrices
+from inclpv.observer import design_observer
+from inclpv.sampled import Sampling
+from inclpv.simulation import build_closed_loop, simulate
+
+
+@pytest.fixture(scope="module")
+def disk(specs, models, syntheses):
+    """The disk, its two controllers and its observer, and a short disturbed scenario: a step
+    of pi/4 rad at t = 0.5 s under d_i = 20 (W3 d_i = 10 V), the input saturated at 10 V."""
+    spec = specs["disk"]
+    scenario = replace(spec.scenarios["disturbed"], horizon=3.0, reference=((0.0, (0.0,)), (0.5, (np.pi / 4,))),
+                       disturbance=(20.0,))
+    L = design_observer(models["disk", "incremental"], spec.static_W3(), spec.observer_decay_rate).L
+    lpv = {"standard": syntheses["disk", "standard"].controller,
+           "incremental": syntheses["disk", "incremental"].controller}
+    lpv["velocity"] = lpv["incremental"]
+    return spec, scenario, lpv, L
+
+
+def _run(disk, kind, sampling=None, settings=None):
+    spec, scenario, lpv, L = disk
+    return simulate(build_closed_loop(spec, kind, lpv[kind], scenario, L, sampling=sampling), settings)
+
+
+@pytest.mark.parametrize("kind", ["standard", "incremental", "velocity"])
+def test_a_sampled_loop_converges_to_the_continuous_loop_at_first_order(disk, kind):
+    """The largest |y_sampled - y| at the continuous run's logged times, at Ts = 4 ms and
+    1 ms (exact discretization): below 0.03 rad at 1 ms and at least 2.5 times smaller than at
+    4 ms (the zero-order hold delays the input by Ts/2: first order); at the end, within 1e-3
+    of the continuous run."""
+    continuous, _ = _run(disk, kind)
+    errors = []
+    for Ts in (0.004, 0.001):
+        frame, info = _run(disk, kind, Sampling(Ts))
+        assert info["status"] == "completed" and info["sampling_time"] == Ts
+        def on_grid(f):
+            grid = f["t"] / 0.01
+            f = f[np.isclose(grid, np.round(grid), rtol=0, atol=1e-6)]
+            return f.set_index(np.round(f["t"] / 0.01).astype(int))["y"]
+
+        both = np.intersect1d((a := on_grid(frame)).index, (b := on_grid(continuous)).index)
+        assert len(both) > 100
+        errors.append(float(np.abs(a.loc[both].to_numpy() - b.loc[both].to_numpy()).max()))
+        assert abs(frame["y"].iloc[-1] - continuous["y"].iloc[-1]) < 1e-3
+    assert errors[1] < 0.03 and errors[1] * 2.5 < errors[0], errors
+
+
+def test_one_sample_of_delay_applies_the_previous_command(disk):
+    """With ``delay=1`` the plant input at sample k is sat(u[k-1] + W3 d_i); without, sat(u[k] + W3 d_i)."""
+    spec = disk[0]
+    W3d = spec.static_W3()[0] * 20.0
+    for delay in (0, 1):
+        frame, _ = _run(disk, "standard", Sampling(0.005, delay=delay))
+        u, u_plant = frame["u"].to_numpy(), frame["u_plant"].to_numpy()
+        applied = np.concatenate([[0.0], u[:-1]]) if delay else u
+        np.testing.assert_allclose(u_plant, np.clip(applied + W3d, -10, 10), rtol=0, atol=1e-12)
+
+
+def test_the_controller_schedules_on_the_quantized_measurement(disk):
+    """An encoder of 500 counts per revolution: the standard controller's p = sinc(theta_meas)
+    takes only values sinc(k 2 pi / 500); the run still tracks to within a count or two."""
+    step = 2 * np.pi / 500
+    frame, info = _run(disk, "standard", Sampling(0.005, resolution=(step, 0.0)))
+    theta_levels = np.arange(-60, 200) * step
+    levels = np.sinc(theta_levels / np.pi)
+    distance = np.abs(frame["p"].to_numpy()[:, None] - levels[None, :]).min(axis=1)
+    assert distance.max() < 1e-12
+    assert info["status"] == "completed" and abs(frame["theta"].iloc[-1] - np.pi / 4) < 3 * step
+
+
+def test_the_discrete_standard_loop_is_the_sample_by_sample_recursion(disk):
+    """An independent implementation of the standard controller at Ts = 5 ms (M and K by
+    Tustin, p = sinc(theta) at the sample, u held; the plant by scipy between samples): the
+    same u at every sample to 1e-9."""
+    from scipy.integrate import solve_ivp
+
+    from inclpv.nonlinear_plant import NonlinearPlant
+    from inclpv.realization import LTIFilter
+
+    spec, scenario, lpv, _ = disk
+    Ts = 0.005
+    from inclpv.settings import SimulationSettings
+
+    frame, _ = _run(disk, "standard", Sampling(Ts, "tustin"), SimulationSettings(rtol=1e-12, atol=1e-14))
+    plant = NonlinearPlant.from_spec(spec)
+    M = LTIFilter.diagonal(spec.weights["M"])
+    Am, Bm, Cm, Dm = discrete_matrices(M.A, M.B, M.C, M.D, Ts, "tustin")
+    K = DiscreteLPVController(lpv["standard"], Ts, "tustin")
+    x, m, k = np.zeros(2), np.zeros(M.n), np.zeros(K.n_states)
+    W3d = spec.static_W3() * 20.0
+    for n, t in enumerate(frame["t"].to_numpy()[:200]):
+        r = 0.0 if t < 0.5 - 1e-12 else np.pi / 4
+        e = np.array([r - x[0]])
+        du = Cm @ m + Dm @ e
+        Ad, Bd, Cd, Dd = K.matrices([np.sinc(x[0] / np.pi)])
+        u = Cd @ k + Dd @ du
+        assert u[0] == pytest.approx(frame["u"].iloc[n], rel=1e-9, abs=1e-9), t
+        m, k = Am @ m + Bm @ e, Ad @ k + Bd @ du
+        v = np.clip(u + W3d, -10, 10)
+        x = solve_ivp(lambda _t, s: plant.f(s, v), (t, t + Ts), x, rtol=1e-12, atol=1e-14).y[:, -1]
+
+
+def test_bad_sampling_settings_get_one_message(disk):
+    spec, scenario, lpv, L = disk
+    with pytest.raises(DiscretizationError, match="positive number of seconds"):
+        Sampling(0.0)
+    with pytest.raises(DiscretizationError, match="unknown discretization method 'zoh'"):
+        Sampling(0.005, "zoh")
+    with pytest.raises(DiscretizationError, match="0 or 1 sample"):
+        Sampling(0.005, delay=2)
+    with pytest.raises(DiscretizationError, match="one entry per state"):
+        build_closed_loop(spec, "standard", lpv["standard"], scenario, sampling=Sampling(0.005, resolution=(0.1,)))
+    from inclpv.settings import VelocitySettings
+
+    with pytest.raises(DiscretizationError, match="rate terms"):
+        build_closed_loop(spec, "velocity", lpv["velocity"], scenario, velocity=VelocitySettings(rate_terms=True),
+                          sampling=Sampling(0.005))
