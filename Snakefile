@@ -27,6 +27,7 @@ include: "workflow/rules/velocity.smk"
 include: "workflow/rules/notebooks.smk"
 include: "workflow/rules/scheduling_reduction.smk"
 include: "workflow/rules/derived_scheduling.smk"
+include: "workflow/rules/sampled.smk"
 
 
 localrules:
@@ -38,6 +39,7 @@ localrules:
     notebooks,
     scheduling_reduction,
     derived_scheduling,
+    sampled,
 
 
 rule all:
@@ -52,4 +54,7 @@ rule all:
         own_run_figures(),
         # Table I of the paper: the disk's parameters (when the disk is among the systems)
         [f"{RESULTS}/tables/table1_disk_parameters.csv"] if "disk" in SPECS else [],
+        # the experiment twin (workflow/rules/sampled.smk): the sampled-data runs and their figures
+        tables("sampled_metrics") if SAMPLED else [],
+        sampled_run_figures(),
         f"{RESULTS}/replication.md",

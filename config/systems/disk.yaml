@@ -50,6 +50,17 @@ scenarios:
     reference: [[0, 0.0], [10, pi/2], [20, 0.0], [30, -pi/2], [40, 0.0]]
     disturbance: 100                     # W3*d_i = 50 V, added before saturation
     saturation: 10
+# The experiment twin (inclpv.sampled): the paper's controllers ran at 5 ms, the lowest sampling
+# time of the setup, with the input saturated at 10 V (both given by the paper). The rest are
+# assumptions: zero-order-hold discretization, no computation delay, theta from an encoder of
+# 2000 counts per revolution, omega (estimated on the setup) with 0.01 rad/s of white noise.
+sampling:
+  time: 0.005
+  method: exact
+  delay: 0
+  resolution: {theta: 2*pi/2000}
+  noise: {omega: 0.01}
+  seed: 0
 # Empirical incremental gain (inclpv.incremental_gain): no input saturation in the
 # generalized plant; r in [-2, 2] rad, d_i in [-20, 20] (W3 d_i up to 10 V).
 incremental_gain:

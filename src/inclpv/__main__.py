@@ -70,6 +70,8 @@ def main(argv=None) -> int:
     p.add_argument("--system", required=True)
     p.add_argument("--kinds", nargs="+", required=True, choices=CONTROLLER_KINDS)
     p.add_argument("--results", required=True, help="the results directory with the syntheses; runs go under it")
+    p.add_argument("--sampled", action="store_true",
+                   help="the sampled-data runs of the system file's sampling (under RESULTS/sampled/simulation)")
 
     p = sub.add_parser("gamma-table", help="the gain table")
     p.add_argument("--output", required=True)
@@ -140,6 +142,8 @@ def main(argv=None) -> int:
     p.add_argument("--metrics", required=True)
     p.add_argument("--scheduling", required=True)
     p.add_argument("--velocity-metrics", help="the velocity target's metrics table, when it exists")
+    p.add_argument("--sampled-metrics", help="the experiment twin's metrics table (sampled-data runs)")
+    p.add_argument("--sampled-scheduling", help="the experiment twin's scheduling table")
     p.add_argument("--output", required=True)
     p.add_argument("figures", nargs="*")
 
@@ -213,7 +217,7 @@ def _run(args) -> int:
             report.table_one_stage(args.system_file, args.output)
         else:
             report.replication_stage(args.gamma, args.metrics, args.scheduling, args.figures, args.output,
-                                     args.velocity_metrics)
+                                     args.velocity_metrics, args.sampled_metrics, args.sampled_scheduling)
         return 0
     from . import stages
 
@@ -242,7 +246,7 @@ def _run(args) -> int:
     elif args.stage == "design":
         stages.design_stage(args.config, args.system, args.results)
     elif args.stage == "simulations":
-        stages.simulations_stage(args.config, args.system, args.kinds, args.results)
+        stages.simulations_stage(args.config, args.system, args.kinds, args.results, args.sampled)
     elif args.stage == "observer":
         stages.observer_stage(args.config, args.system, args.output)
     elif args.stage == "simulation":

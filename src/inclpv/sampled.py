@@ -73,6 +73,12 @@ class Sampling:
     seed: int = 0
     substeps: int = 1
 
+    @classmethod
+    def from_spec(cls, spec) -> "Sampling":
+        """The sampling of a system file (:class:`~inclpv.specs.SamplingSpec`)."""
+        return cls(Ts=spec.Ts, method=spec.method, delay=spec.delay, resolution=spec.resolution or None,
+                   noise=spec.noise if any(spec.noise) else None, seed=spec.seed)
+
     def __post_init__(self):
         if not (isinstance(self.Ts, (int, float, np.floating)) and np.isfinite(self.Ts) and self.Ts > 0):
             raise DiscretizationError(f"the sampling time must be a positive number of seconds, not {self.Ts!r}")

@@ -20,7 +20,7 @@ from .errors import ConfigError
 if TYPE_CHECKING:  # sympy loads when a system is built, not when a spec's module is imported
     import sympy as sp
 
-__all__ = ["WEIGHTS", "EmbeddingSpec", "ScenarioSpec", "SystemSpec", "GainExcitation"]
+__all__ = ["WEIGHTS", "EmbeddingSpec", "ScenarioSpec", "SystemSpec", "GainExcitation", "SamplingSpec"]
 
 #: The weighting filters of the generalized plant (the reconstructed Fig. 4; docs: explanation).
 WEIGHTS = ("W1", "W2", "W3", "M")
@@ -118,6 +118,38 @@ class ScenarioSpec:
 
 
 @dataclass(frozen=True)
+class SamplingSpec:
+    """A system file's ``sampling``: the controllers on a computer (:class:`inclpv.sampled.Sampling`).
+
+    Parameters
+    ----------
+    Ts : float
+        The sampling time, s.
+    method : str
+        ``exact``, ``tustin`` or ``euler``.
+    delay : int
+        Samples of computation delay (0 or 1).
+    resolution, noise : tuple of float
+        Per plant state: the measurement's step (0: exact) and noise standard deviation.
+    seed : int
+        Of the noise.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> inclpv.load_system("config/systems/disk.yaml").sampling.Ts
+    0.005
+    """
+
+    Ts: float
+    method: str = "exact"
+    delay: int = 0
+    resolution: tuple = ()
+    noise: tuple = ()
+    seed: int = 0
+
+
+@dataclass(frozen=True)
 class SystemSpec:
     """Everything the config says about one nonlinear plant.
 
@@ -163,6 +195,8 @@ class SystemSpec:
         The validated file as read (stored with every artifact for provenance).
     incremental_gain : GainExcitation, optional
         What the incremental-gain measurement draws its test pairs from.
+    sampling : SamplingSpec, optional
+        How the controllers run on a computer (the sampled-data runs).
     observer_minimum_decay_rate : float
         With ``observer_decay_rate == "max"``: the smallest rate accepted, 1/s.
 
@@ -196,6 +230,7 @@ class SystemSpec:
     scenarios: dict[str, ScenarioSpec]
     raw: dict = field(repr=False)
     incremental_gain: GainExcitation | None = None
+    sampling: SamplingSpec | None = None
     observer_minimum_decay_rate: float = 0.0
 
     @property

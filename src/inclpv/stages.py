@@ -82,17 +82,19 @@ def design_stage(config_path: str | Path, system: str, results: str | Path) -> N
     observer_stage(config_path, system, artifact_path(results, "synthesis", system, "observer"))
 
 
-def simulations_stage(config_path: str | Path, system: str, kinds, results: str | Path) -> None:
+def simulations_stage(config_path: str | Path, system: str, kinds, results: str | Path, sampled: bool = False) -> None:
     """Every scenario of one system with each controller kind of ``kinds``, in one process (one
-    pipeline job): the runs of :func:`simulation_stage`, written under ``results``."""
+    pipeline job): the runs of :func:`simulation_stage`, written under ``results``
+    (``sampled``: the sampled-data runs, under ``results/sampled/simulation``)."""
     spec = _system(config_path, system)[1]
     observer = artifact_path(results, "synthesis", system, "observer")
+    runs = Path(results) / "sampled" if sampled else results
     for scenario in spec.scenarios:
         for kind in kinds:
             simulation_stage(config_path, system, scenario, kind,
                              artifact_path(results, "synthesis", system, designed_kind(kind)),
-                             artifact_path(results, "simulation", f"{system}/{scenario}", kind, ".csv"),
-                             observer if kind == "incremental" else None)
+                             artifact_path(runs, "simulation", f"{system}/{scenario}", kind, ".csv"),
+                             observer if kind == "incremental" else None, sampled=sampled)
 
 
 def _system(config_path: str | Path, system: str):
@@ -414,12 +416,17 @@ def _ranges(spec, kind: str) -> dict[str, list[float]]:
 
 
 def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: str, synthesis: str | Path,
-                     output: str | Path, observer: str | Path | None = None) -> dict:
-    """One closed-loop run (Section V) -> ``results/simulation/{system}/{scenario}/{kind}.csv``.
+                     output: str | Path, observer: str | Path | None = None, sampled: bool = False) -> dict:
+    """One closed-loop run (Section V) -> ``results/simulation/{system}/{scenario}/{kind}.csv``;
+    ``sampled``: the sampled-data run of the system file's ``sampling`` (:mod:`inclpv.sampled`).
     A run that diverges is written with its status (``info["status"]``), not raised."""
+    from .sampled import Sampling
     from .simulation import build_closed_loop, simulate
 
     settings, spec = _system(config_path, system)
+    if sampled and spec.sampling is None:
+        raise ConfigError(f"{spec.path}: sampling: a sampled run needs a sampling section (time, ...)")
+    sampling = Sampling.from_spec(spec.sampling) if sampled else None
     if scenario not in spec.scenarios:
         raise ConfigError(f"{spec.path}: scenarios: no scenario {scenario!r} (have {sorted(spec.scenarios)})")
     lpv, plant, _ = load_controller(synthesis)
@@ -433,7 +440,8 @@ def simulation_stage(config_path: str | Path, system: str, scenario: str, kind: 
         gain = read_artifact(observer, stage="observer").data["L"]
     sc = spec.scenarios[scenario]
     loop = build_closed_loop(spec, kind, lpv, sc, gain, ideal_observer=sc.observer == "ideal",
-                             quadrature_nodes=settings.embedding.quadrature_nodes, velocity=settings.velocity)
+                             quadrature_nodes=settings.embedding.quadrature_nodes, velocity=settings.velocity,
+                             sampling=sampling)
     frame, record = simulate(loop, settings.simulation, spec)
     info = {"system": system, "scenario": scenario, "kind": kind, "observer": sc.observer if kind == "incremental"
             else None, "reference": [[t, list(levels)] for t, levels in sc.reference], "horizon": sc.horizon,
@@ -536,6 +544,8 @@ def metrics_stage(config_path: str | Path, simulations, output: str | Path, sche
                                  status=info["status"], ended_at=info["ended_at"]),
                    "wall_seconds": info["wall_seconds"],
                    "simulated_seconds_per_second": info["simulated_seconds_per_second"]}
+            if "sampling_time" in info:  # a sampled-data run
+                row |= {"sampling_time": info["sampling_time"], "discretization": info["discretization"]}
             if compare:
                 row |= input_deviation(frame, baseline[0], t_from=reference[1][0], output=k,
                                        statuses=(info["status"], baseline[1]["status"]))

@@ -19,7 +19,7 @@ import numpy as np
 import yaml
 
 from .errors import ConfigError, InclpvError
-from .specs import EmbeddingSpec, GainExcitation, ScenarioSpec, SystemSpec
+from .specs import EmbeddingSpec, GainExcitation, SamplingSpec, ScenarioSpec, SystemSpec
 
 if TYPE_CHECKING:  # sympy (and the expression parser) load when a system is built
     import sympy as sp
@@ -333,6 +333,7 @@ def build_system(path: Path, raw: dict) -> SystemSpec:
         scenarios=scenarios,
         raw=raw,
         incremental_gain=_gain_excitation(check, raw.get("incremental_gain"), parameters),
+        sampling=_sampling(check, raw.get("sampling"), parameters, state_names),
     )
     return _derive_embeddings(check, system_spec, derived)
 
@@ -375,6 +376,22 @@ def _gain_excitation(check: _Checker, raw: dict | None, parameters) -> GainExcit
         disturbance=check.interval(f"{key}.disturbance", raw["disturbance"], parameters, strict=True),
         bandwidth=float(raw["bandwidth"]),
     )
+
+
+def _sampling(check: _Checker, raw: dict | None, parameters, states) -> SamplingSpec | None:
+    if raw is None:
+        return None
+    per_state = {}
+    for name in ("resolution", "noise"):
+        values = raw.get(name, {})
+        unknown = [s for s in values if s not in states]
+        if unknown:
+            raise check.fail(f"sampling.{name}", f"unknown states {unknown}; the states are {list(states)}")
+        per_state[name] = tuple(check.number(f"sampling.{name}.{s}", values.get(s, 0), parameters) for s in states)
+        if any(v < 0 for v in per_state[name]):
+            raise check.fail(f"sampling.{name}", "must not be negative")
+    return SamplingSpec(Ts=float(raw["time"]), method=raw.get("method", "exact"), delay=int(raw.get("delay", 0)),
+                        resolution=per_state["resolution"], noise=per_state["noise"], seed=int(raw.get("seed", 0)))
 
 
 def _per_channel(check: _Checker, key: str, value, count: int, convert, parameters, what: str) -> tuple:

@@ -19,12 +19,14 @@ __all__ = ["SystemEntry", "workflow_systems"]
 @dataclass(frozen=True)
 class SystemEntry:
     """What a workflow needs of a validated system file (:func:`workflow_systems`): its name,
-    its file, its scenarios' names and whether it has an ``incremental_gain`` section."""
+    its file, its scenarios' names and whether it has an ``incremental_gain`` and a
+    ``sampling`` section."""
 
     name: str
     path: Path
     scenarios: tuple[str, ...]
     incremental_gain: bool
+    sampling: bool = False
 
 
 def workflow_systems(systems_dir: str | Path, cache_dir: str | Path) -> dict[str, SystemEntry]:
@@ -47,16 +49,19 @@ def workflow_systems(systems_dir: str | Path, cache_dir: str | Path) -> dict[str
     if path is not None:
         try:
             return {item["name"]: SystemEntry(item["name"], Path(item["path"]), tuple(item["scenarios"]),
-                                              bool(item["incremental_gain"])) for item in json.loads(path.read_text())}
+                                              bool(item["incremental_gain"]), bool(item["sampling"]))
+                    for item in json.loads(path.read_text())}
         except (OSError, ValueError, KeyError, TypeError):  # not validated yet (or an unreadable cache file)
             pass
-    entries = {name: SystemEntry(name, spec.path, tuple(spec.scenarios), spec.incremental_gain is not None)
+    entries = {name: SystemEntry(name, spec.path, tuple(spec.scenarios), spec.incremental_gain is not None,
+                                 spec.sampling is not None)
                for name, spec in load_systems(systems_dir).items()}  # its errors, where a file is not valid
     if path is not None:
         stale = path.name.rsplit("-", 1)[0] + "-*.json"  # systems-FOLDER-*.json: the folder's other contents
         try:  # best effort: a parse that cannot write the cache validates again next time
             store_cache(path, [{"name": e.name, "path": str(e.path), "scenarios": list(e.scenarios),
-                                "incremental_gain": e.incremental_gain} for e in entries.values()], stale)
+                                "incremental_gain": e.incremental_gain, "sampling": e.sampling}
+                               for e in entries.values()], stale)
         except OSError:
             pass
     return entries

@@ -106,11 +106,18 @@ def embedding_artifacts(systems=None):
     return artifacts("embedding", systems)
 
 
-def runs(systems=None, kinds=KINDS):
-    """Every simulation run: each system's scenarios, with each controller kind (the paper's two)."""
-    return [f"{RESULTS}/simulation/{system}/{scenario}/{kind}.csv"
+def runs(systems=None, kinds=KINDS, sampled=False):
+    """Every simulation run: each system's scenarios, with each controller kind (the paper's two);
+    ``sampled``: the sampled-data runs, under results/sampled/."""
+    folder = f"{RESULTS}/sampled" if sampled else RESULTS
+    return [f"{folder}/simulation/{system}/{scenario}/{kind}.csv"
             for system in (SYSTEMS if systems is None else systems) for scenario in ALL_SPECS[system].scenarios
             for kind in kinds]
+
+
+#: The paper's systems whose file declares a sampling: the experiment twin (their sampled-data
+#: runs with the three controllers, results/sampled/; workflow/rules/sampled.smk).
+SAMPLED = [system for system in SYSTEMS if ALL_SPECS[system].sampling]
 
 
 #: The two collections of systems: the paper's (tables gamma, metrics, ...) and the examples
@@ -121,8 +128,8 @@ COLLECTIONS = {"": SYSTEMS, "examples_": EXAMPLES}
 VELOCITY_METRICS = f"{RESULTS}/tables/velocity_metrics.csv"
 #: The systems and controller kinds of each metrics table: the collections', and the velocity
 #: target's (the paper's systems with all three kinds).
-METRICS_RUNS = {prefix: (systems, KINDS) for prefix, systems in COLLECTIONS.items()} | {
-    "velocity_": (SYSTEMS, CONTROLLER_KINDS)}
+METRICS_RUNS = {prefix: (systems, KINDS, False) for prefix, systems in COLLECTIONS.items()} | {
+    "velocity_": (SYSTEMS, CONTROLLER_KINDS, False), "sampled_": (SAMPLED, CONTROLLER_KINDS, True)}
 
 
 def tables(name):

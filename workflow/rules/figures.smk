@@ -99,6 +99,8 @@ rule replication:
         figures=[f for f in all_figures() + own_run_figures() if f.endswith(".png")],
         # the velocity target's table, when a run of `snakemake velocity` left one
         velocity=lambda wildcards: [VELOCITY_METRICS] if os.path.exists(VELOCITY_METRICS) else [],
+        # the experiment twin's claims, on the sampled runs (workflow/rules/sampled.smk)
+        sampled=[f"{RESULTS}/tables/sampled_metrics.csv", f"{RESULTS}/tables/sampled_scheduling.csv"] if SAMPLED else [],
         code=code("report.replication_stage"),
     output:
         report(f"{RESULTS}/replication.md", caption="../report/table.rst", category="Summary"),
@@ -107,6 +109,8 @@ rule replication:
     params:
         py=PY,
         velocity=lambda wildcards, input: f"--velocity-metrics {input.velocity}" if input.velocity else "",
+        sampled=lambda wildcards, input: f"--sampled-metrics {input.sampled[0]} --sampled-scheduling {input.sampled[1]}"
+        if input.sampled else "",
     shell:
         '"{params.py}" -m inclpv replication --gamma {input.gamma} --metrics {input.metrics} --scheduling {input.scheduling} --output {output} '
-        "{params.velocity} {input.figures} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+        "{params.velocity} {params.sampled} {input.figures} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"

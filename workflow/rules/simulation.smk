@@ -34,13 +34,13 @@ for _system in ALL_SPECS:
 # the metrics and scheduling tables of the paper's runs (metrics, scheduling), of the
 # examples' runs (examples_metrics, examples_scheduling) and of the velocity target's
 # (velocity_metrics, velocity_scheduling: the paper's systems with all three controllers)
-for _prefix, (_systems, _kinds) in METRICS_RUNS.items():
+for _prefix, (_systems, _kinds, _sampled) in METRICS_RUNS.items():
 
     rule:
         name:
             f"{_prefix}metrics"
         input:
-            runs(_systems, _kinds),
+            runs(_systems, _kinds, _sampled),
             systems=system_files(_systems),
             code=code("stages.metrics_stage"),
         output:
@@ -51,7 +51,7 @@ for _prefix, (_systems, _kinds) in METRICS_RUNS.items():
             f"{RESULTS}/logs/tables/{_prefix}metrics.log",
         params:
             py=PY,
-            runs=runs(_systems, _kinds),
+            runs=runs(_systems, _kinds, _sampled),
             settings=settings("metrics"),
         shell:
             '"{params.py}" -m inclpv metrics --output {output.csv} --scheduling {output.scheduling} {params.runs} '

@@ -187,6 +187,24 @@ properties:
     minProperties: 1
     propertyNames: {$ref: "#/$defs/identifier"}
     additionalProperties: {$ref: "#/$defs/scenario"}
+  sampling:
+    description: "how the controllers run on a computer, for the sampled-data runs (inclpv.sampled): the sampling time, the discretization, the measurements' resolution and noise"
+    type: object
+    additionalProperties: false
+    required: [time]
+    properties:
+      time: {type: number, exclusiveMinimum: 0, description: "sampling time Ts, s"}
+      method: {enum: [exact, tustin, euler], description: "the controllers' discretization (default exact: zero-order hold with the scheduling held)"}
+      delay: {enum: [0, 1], description: "samples of computation delay (default 0)"}
+      resolution:
+        description: "per measured state, the step its measurement is rounded to (an encoder of N counts per revolution: 2*pi/N)"
+        type: object
+        additionalProperties: {$ref: "#/$defs/expression"}
+      noise:
+        description: "per measured state, the standard deviation of white measurement noise"
+        type: object
+        additionalProperties: {$ref: "#/$defs/expression"}
+      seed: {type: integer, description: "seed of the measurement noise (default 0)"}
   incremental_gain:
     description: the excitation of the empirical incremental-gain measurement (inclpv.incremental_gain)
     type: object

@@ -1,0 +1,69 @@
+# The experiment twin: the paper's systems whose file declares a `sampling` (the disk, at the
+# 5 ms of the paper's experiment) with their controllers on a computer (inclpv.sampled):
+# sampled, quantized, noisy measurements, the three controllers in discrete time, the input
+# held. Everything carries `sampled` in its path: results/sampled/simulation/...,
+# results/sampled/figures/runs/..., results/tables/sampled_metrics.csv (simulation.smk), and
+# the claims on these runs in results/replication.md. Part of `rule all`;
+# `snakemake --cores 2 sampled` builds only them.
+import os
+
+
+for _system in SAMPLED:
+
+    rule:
+        name:
+            f"sampled_simulation_{_system}"
+        input:
+            **simulation_inputs(_system, CONTROLLER_KINDS),
+            config=str(ALL_SPECS[_system].path),
+            code=code("stages.simulations_stage"),
+        output:
+            [f"{run[:-len('.csv')]}{ext}" for run in runs([_system], CONTROLLER_KINDS, sampled=True)
+             for ext in (".csv", ".meta.json")],
+        log:
+            run=f"{RESULTS}/logs/sampled_simulation/{_system}.log",
+            resources=f"{RESULTS}/benchmarks/sampled_simulation/{_system}.tsv",
+        params:
+            py=PY,
+            system=_system,
+            kinds=" ".join(CONTROLLER_KINDS),
+            results=RESULTS,
+            settings=settings("simulation", "embedding", "velocity", "analysis"),
+        shell:
+            '"{params.py}" -m inclpv --resources {log.resources} simulations --system {params.system} '
+            "--kinds {params.kinds} --results {params.results} --sampled > {log.run} 2>&1 || "
+            "{{ cat {log.run} >&2; exit 1; }}"
+
+
+def sampled_run_figures():
+    """One figure per sampled run pair (the standard and the incremental controller)."""
+    return [f"{RESULTS}/sampled/figures/runs/{system}/{scenario}.{ext}" for system in SAMPLED
+            for scenario in ALL_SPECS[system].scenarios for ext in ("pdf", "png")]
+
+
+rule sampled_run_figure:
+    input:
+        lambda wildcards: [f"{RESULTS}/sampled/simulation/{wildcards.system}/{wildcards.scenario}/{kind}.csv"
+                           for kind in KINDS],
+        code=code("figures.run_figure_stage"),
+    output:
+        png=report(f"{RESULTS}/sampled/figures/runs/{{system}}/{{scenario}}.png", caption="../report/run_figure.rst",
+                   category="Experiment twin"),
+        pdf=f"{RESULTS}/sampled/figures/runs/{{system}}/{{scenario}}.pdf",
+    log:
+        f"{RESULTS}/logs/figures/sampled/{{system}}/{{scenario}}.log",
+    params:
+        py=PY,
+        results=f"{RESULTS}/sampled",
+        options=FIGURE_OPTIONS,
+    shell:
+        "\"{params.py}\" -m inclpv figure --kind run --system {wildcards.system} --scenarios {wildcards.scenario} "
+        "--results {params.results} --options '{params.options}' --output {output.pdf} "
+        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+
+
+rule sampled:
+    input:
+        runs(SAMPLED, CONTROLLER_KINDS, sampled=True),
+        tables("sampled_metrics"),
+        sampled_run_figures(),
