@@ -114,3 +114,31 @@ def test_every_run_is_logged_over_its_horizon_with_the_configured_integrator(pip
             assert info["simulated_seconds"] == pytest.approx(spec.horizon)
             assert info["nfev"] > len(spec.reference)  # it stepped (CVODE interpolates between its steps)
             assert info["simulated_seconds_per_second"] * info["wall_seconds"] == pytest.approx(spec.horizon)
+
+
+def test_the_disks_experiment_twin_is_built_and_its_claims_recomputed(pipeline, specs):
+    """The default target builds the disk's sampled-data runs (three controllers, both
+    scenarios) at the system file's 5 ms: the continuous runs' columns, one row per sample
+    from 0 to the horizon, the plant input held (it changes only at samples, by the
+    hold's construction) and saturated; their metrics carry the sampling time; the summary
+    states the disk's claim on them, supported or not, with its numbers."""
+    spec = specs["disk"]
+    Ts = spec.sampling.Ts
+    for scenario in spec.scenarios:
+        continuous = read_artifact(pipeline / "results" / "simulation" / "disk" / scenario / "standard.csv").data
+        for kind in ("standard", "incremental", "velocity"):
+            artifact = read_artifact(pipeline / "results" / "sampled" / "simulation" / "disk" / scenario / f"{kind}.csv")
+            frame, info = artifact.data, artifact.meta["info"]
+            assert list(frame.columns) == list(continuous.columns)
+            assert info["status"] == "completed" and info["sampling_time"] == Ts
+            assert len(frame) == round(spec.scenarios[scenario].horizon / Ts) + 1
+            np.testing.assert_allclose(np.diff(frame["t"]), Ts, rtol=1e-9)
+            assert frame["u_plant"].abs().max() <= 10 + 1e-12
+    table = read_artifact(pipeline / "results" / "tables" / "sampled_metrics.csv").data
+    assert (table["sampling_time"] == Ts).all() and len(table) == 6
+    summary = (pipeline / "results" / "replication.md").read_text()
+    twin = summary[summary.index("## The experiment twin"):]
+    assert "disk at Ts = 5 ms" in twin
+    assert twin.count("Unbalanced disk, 50 V input disturbance") == 1
+    for figure in ("disturbed", "undisturbed"):
+        assert (pipeline / "results" / "sampled" / "figures" / "runs" / "disk" / f"{figure}.png").stat().st_size > 10_000

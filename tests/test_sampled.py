@@ -126,3 +126,34 @@ def test_bad_sampling_settings_get_one_message(disk):
     with pytest.raises(DiscretizationError, match="rate terms"):
         build_closed_loop(spec, "velocity", lpv["velocity"], scenario, velocity=VelocitySettings(rate_terms=True),
                           sampling=Sampling(0.005))
+
+
+def test_a_system_files_sampling_section_is_validated(tmp_path):
+    """The disk's sampling: 5 ms, the encoder's step on theta, noise on omega only; a state
+    that does not exist, a negative resolution and a sampled run of a system without a
+    sampling section each get one message naming the key."""
+    import yaml
+
+    import inclpv
+    from inclpv.config import ConfigError
+
+    from .conftest import ROOT
+
+    spec = inclpv.load_system(ROOT / "config" / "systems" / "disk.yaml")
+    sampling = Sampling.from_spec(spec.sampling)
+    assert (sampling.Ts, sampling.method, sampling.delay) == (0.005, "exact", 0)
+    assert sampling.resolution == pytest.approx((2 * np.pi / 2000, 0.0)) and sampling.noise == (0.0, 0.01)
+    raw = yaml.safe_load((ROOT / "config" / "systems" / "disk.yaml").read_text())
+    for section, message in (({"time": 0.005, "resolution": {"phi": 0.1}}, r"sampling.resolution: unknown states \['phi'\]"),
+                             ({"time": 0.005, "noise": {"omega": -1}}, "sampling.noise: must not be negative"),
+                             ({"time": -1}, "sampling")):
+        raw["sampling"] = section
+        (tmp_path / "disk.yaml").write_text(yaml.safe_dump(raw))
+        with pytest.raises(ConfigError, match=message):
+            inclpv.load_system(tmp_path / "disk.yaml")
+    from inclpv.stages import simulation_stage
+
+    with pytest.raises(ConfigError, match="sampling: a sampled run needs a sampling section"):
+        simulation_stage(ROOT / "config" / "config.yaml", "duffing", "disturbed", "standard", tmp_path / "none.npz",
+                         tmp_path / "run.csv", sampled=True)
+    assert not (tmp_path / "run.csv").exists()
