@@ -561,6 +561,7 @@ def _symbolic_equilibrium(spec: SystemSpec, plant: NonlinearPlant, outputs):
         out = fn(as_array(levels).reshape(n_y))
         return out[:n], out[n:]
 
+    equilibrium.expressions = (r, list(x_star), list(solution[-n_u:]))  # for code generation (inclpv.export)
     return equilibrium
 
 

@@ -1,0 +1,139 @@
+"""Controller code for a target (inclpv.export_c): the generated C99 compiles without a
+warning, and run by ctypes in lockstep with the Python discrete controller inside a
+sampled-data loop (the same measurement, reference and disturbance at every sample) it gives
+the same command at every sample: on the full disturbed disk scenario with each controller
+kind, and on a two-input two-output example. What it does not cover is refused."""
+
+import ctypes
+import subprocess
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from inclpv.export import ExportError, export_c
+from inclpv.observer import design_observer
+from inclpv.sampled import Sampling
+from inclpv.simulation import build_closed_loop, simulate
+
+from .conftest import ROOT
+
+pytestmark = pytest.mark.integration
+
+#: Largest difference |u_C - u_Python| / max(1, |u_Python|) accepted at a sample. The two
+#: evaluate the same formulas in other orders (and the matrix exponential by another
+#: algorithm); what differs is round-off, carried by the controllers' own recursion over
+#: the 10 000 samples of a disk run.
+AGREEMENT = 1e-11
+
+
+@pytest.fixture(scope="module")
+def compiler():
+    run = subprocess.run(["bash", str(ROOT / "workflow" / "export" / "cc.sh")], capture_output=True, text=True,
+                         timeout=900)
+    if run.returncode != 0:
+        pytest.fail(f"no C compiler, and none can be installed: {run.stderr.strip()}")
+    return run.stdout.strip().splitlines()[-1]
+
+
+class Lockstep:
+    """The loop's discrete controller, with the compiled one stepped on the same inputs."""
+
+    def __init__(self, inner, library, name: str, n_state: int, n_u: int):
+        self.inner, self.n_u, self.worst, self.samples = inner, n_u, 0.0, 0
+        self.state = (ctypes.c_double * n_state)()
+        getattr(library, f"{name}_init")(self.state)
+        self.step = getattr(library, f"{name}_step")
+
+    def initial(self, *args):
+        return self.inner.initial(*args)
+
+    def output(self, plant, W3, saturate, z, x, y, r, d):
+        u, work = self.inner.output(plant, W3, saturate, z, x, y, r, d)
+        def array(v):
+            v = np.atleast_1d(np.asarray(v, float))
+            return (ctypes.c_double * len(v))(*v.tolist())
+        out = (ctypes.c_double * self.n_u)()
+        self.step(self.state, array(x), array(r), array(d), out)
+        self.worst = max(self.worst, float(np.max(np.abs(np.array(out[:]) - u) / np.maximum(1.0, np.abs(u)))))
+        self.samples += 1
+        return u, work
+
+    def update(self, *args):
+        return self.inner.update(*args)
+
+
+def _compiled(compiler, loop, tmp_path, name):
+    source, header = export_c(loop, tmp_path, name, design={"gamma": 1.0})
+    library = tmp_path / f"lib{name}.so"
+    run = subprocess.run([compiler, "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-shared", "-fPIC",
+                          "-o", str(library), str(source), "-lm"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    n_state = int(next(line for line in header.read_text().splitlines() if "_N_STATE " in line).split()[-1])
+    return ctypes.CDLL(str(library)), n_state
+
+
+@pytest.fixture(scope="module")
+def disk(specs, models, syntheses):
+    spec = specs["disk"]
+    L = design_observer(models["disk", "incremental"], spec.static_W3(), spec.observer_decay_rate).L
+    lpv = {"standard": syntheses["disk", "standard"].controller,
+           "incremental": syntheses["disk", "incremental"].controller}
+    lpv["velocity"] = lpv["incremental"]
+    return spec, lpv, L
+
+
+@pytest.mark.parametrize("kind", ["standard", "incremental", "velocity"])
+def test_the_exported_controller_is_the_python_controller_on_the_disturbed_disk(compiler, disk, kind, tmp_path):
+    """The disk's disturbed scenario (50 s, 10 001 samples at 5 ms, the encoder and the
+    noise of the system file, the input saturated): the C step's u equals the Python
+    controller's at every sample, and the run completes."""
+    spec, lpv, L = disk
+    loop = build_closed_loop(spec, kind, lpv[kind], spec.scenarios["disturbed"], L,
+                             sampling=Sampling.from_spec(spec.sampling))
+    library, n_state = _compiled(compiler, loop, tmp_path, f"disk_{kind}")
+    loop.discrete = Lockstep(loop.discrete, library, f"disk_{kind}", n_state, 1)
+    frame, info = simulate(loop)
+    assert info["status"] == "completed" and loop.discrete.samples == len(frame) == 10_001
+    assert loop.discrete.worst < AGREEMENT, loop.discrete.worst
+
+
+def test_the_exported_controller_of_a_two_input_two_output_plant(compiler, settings, tmp_path):
+    """two_masses (two inputs, two outputs), incremental controller with its observer, Tustin
+    at 2 ms with one sample of delay, on 5 s of its disturbed scenario: the same u in both
+    channels at every sample."""
+    import inclpv
+
+    spec = inclpv.load_system(ROOT / "config" / "examples" / "two_masses.yaml")
+    plant = inclpv.NonlinearPlant.from_spec(spec)
+    model = inclpv.derive_embedding(plant, "incremental", settings.embedding)
+    lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model), settings.synthesis).controller
+    L = design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
+    scenario = replace(spec.scenarios["disturbed"], horizon=5.0)
+    loop = build_closed_loop(spec, "incremental", lpv, scenario, L, sampling=Sampling(0.002, "tustin", delay=1))
+    library, n_state = _compiled(compiler, loop, tmp_path, "two_masses")
+    loop.discrete = Lockstep(loop.discrete, library, "two_masses", n_state, 2)
+    frame, info = simulate(loop)
+    assert info["status"] == "completed" and loop.discrete.samples == 2501
+    assert loop.discrete.worst < AGREEMENT, loop.discrete.worst
+
+
+def test_what_the_export_does_not_cover_is_refused(disk, specs, syntheses, tmp_path):
+    """A continuous loop, a name that is not a C identifier, and Scorletti's incremental
+    controller (its steady-state generator has states: a prefiltered reference) each get one
+    message; nothing is written."""
+    spec, lpv, L = disk
+    continuous = build_closed_loop(spec, "standard", lpv["standard"], spec.scenarios["disturbed"])
+    with pytest.raises(ExportError, match="needs a sampled-data loop"):
+        export_c(continuous, tmp_path)
+    sampled = build_closed_loop(spec, "standard", lpv["standard"], spec.scenarios["disturbed"],
+                                sampling=Sampling(0.005))
+    with pytest.raises(ExportError, match="not a C identifier"):
+        export_c(sampled, tmp_path, "disk-standard")
+    scorletti = specs["scorletti"]
+    prefiltered = next(s for s in scorletti.scenarios.values() if s.prefilter is not None)
+    loop = build_closed_loop(scorletti, "incremental", syntheses["scorletti", "incremental"].controller, prefiltered,
+                             ideal_observer=True, sampling=Sampling(0.001))
+    with pytest.raises(ExportError, match="steady-state generator with states"):
+        export_c(loop, tmp_path, "scorletti")
+    assert not list(tmp_path.iterdir())
