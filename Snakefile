@@ -40,6 +40,7 @@ localrules:
     scheduling_reduction,
     derived_scheduling,
     sampled,
+    code,
 
 
 rule all:

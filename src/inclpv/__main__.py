@@ -43,6 +43,13 @@ def main(argv=None) -> int:
     p = sub.add_parser("scheduling-reduction", help="gamma against the number of scheduling variables kept")
     p.add_argument("--output", required=True)
 
+    p = sub.add_parser("controller-code", help="the C99 code of one sampled controller (inclpv.export_c)")
+    p.add_argument("--system", required=True)
+    p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS)
+    p.add_argument("--synthesis", required=True)
+    p.add_argument("--observer")
+    p.add_argument("--output", required=True, help="the source file, NAME.c (the header goes beside it)")
+
     p = sub.add_parser("derived-scheduling", help="derived against hand-written scheduling maps: psi, P, gamma")
     p.add_argument("--output", required=True)
 
@@ -235,6 +242,8 @@ def _run(args) -> int:
         stages.embedding_stage(args.config, args.system, args.kind, args.output)
     elif args.stage == "scheduling-reduction":
         stages.scheduling_reduction_stage(args.config, args.output)
+    elif args.stage == "controller-code":
+        stages.controller_code_stage(args.config, args.system, args.kind, args.synthesis, args.output, args.observer)
     elif args.stage == "derived-scheduling":
         stages.derived_scheduling_stage(args.config, args.output)
     elif args.stage == "embedding-table":

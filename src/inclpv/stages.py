@@ -269,6 +269,32 @@ def derived_scheduling_stage(config_path: str | Path, output: str | Path) -> Non
     _write_renderings(table, Path(output))
 
 
+def controller_code_stage(config_path: str | Path, system: str, kind: str, synthesis: str | Path,
+                          output: str | Path, observer: str | Path | None = None) -> None:
+    """The C99 code of one sampled controller (:func:`~inclpv.export_c`) at the system file's
+    ``sampling`` -> ``results/code/{system}/{system}_{kind}.c`` and ``.h`` (the file name is the C
+    prefix of its functions), the comment block naming the
+    design (γ, the synthesis artifact's SHA-256)."""
+    from .export import export_c
+    from .sampled import Sampling
+    from .simulation import build_closed_loop
+
+    settings, spec = _system(config_path, system)
+    if spec.sampling is None:
+        raise ConfigError(f"{spec.path}: sampling: the controller code needs a sampling section (time, ...)")
+    lpv, plant, meta = load_controller(synthesis)
+    gain = read_artifact(observer, stage="observer").data["L"] if kind == "incremental" else None
+    scenario = next(iter(spec.scenarios.values()))  # its saturation: the actuator's limit
+    loop = build_closed_loop(spec, kind, lpv, scenario, gain, quadrature_nodes=settings.embedding.quadrature_nodes,
+                             velocity=settings.velocity, sampling=Sampling.from_spec(spec.sampling))
+    output = Path(output)
+    design = {"system": system, "kind": kind, "gamma": f"{meta['info']['gamma']:.6g}",
+              "synthesis artifact": f"{Path(synthesis).name} (sha256 {meta['sha256']})",
+              "saturation": "none" if scenario.saturation is None else list(scenario.saturation),
+              "inclpv": meta["inclpv_version"]}
+    export_c(loop, output.parent, output.stem, design)
+
+
 def load_generalized_plant(path: str | Path):
     """The :class:`~inclpv.generalized_plant.GeneralizedPlant` stored in an embedding artifact."""
     from .generalized_plant import GeneralizedPlant

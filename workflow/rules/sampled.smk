@@ -4,7 +4,8 @@
 # held. Everything carries `sampled` in its path: results/sampled/simulation/...,
 # results/sampled/figures/runs/..., results/tables/sampled_metrics.csv (simulation.smk), and
 # the claims on these runs in results/replication.md. Part of `rule all`;
-# `snakemake --cores 2 sampled` builds only them.
+# `snakemake --cores 2 sampled` builds only them. `snakemake --cores 2 code`: the controllers
+# as C99 for a target (inclpv.export_c), results/code/{system}/{system}_{kind}.c and .h.
 import os
 
 
@@ -60,6 +61,34 @@ rule sampled_run_figure:
         "\"{params.py}\" -m inclpv figure --kind run --system {wildcards.system} --scenarios {wildcards.scenario} "
         "--results {params.results} --options '{params.options}' --output {output.pdf} "
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+
+
+rule controller_code:
+    input:
+        unpack(controller_inputs),
+        config=system_config,
+        code=code("stages.controller_code_stage"),
+    output:
+        source=f"{RESULTS}/code/{{system}}/{{system}}_{{kind}}.c",
+        header=f"{RESULTS}/code/{{system}}/{{system}}_{{kind}}.h",
+    wildcard_constraints:
+        kind="|".join(CONTROLLER_KINDS),
+    log:
+        f"{RESULTS}/logs/code/{{system}}/{{kind}}.log",
+    params:
+        py=PY,
+        observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
+        settings=settings("embedding", "velocity"),
+    shell:
+        '"{params.py}" -m inclpv controller-code --system {wildcards.system} --kind {wildcards.kind} '
+        "--synthesis {input.synthesis} {params.observer} --output {output.source} > {log} 2>&1 || "
+        "{{ cat {log} >&2; exit 1; }}"
+
+
+rule code:
+    input:
+        [f"{RESULTS}/code/{system}/{system}_{kind}.{ext}" for system in SAMPLED for kind in CONTROLLER_KINDS
+         for ext in "ch"],
 
 
 rule sampled:
