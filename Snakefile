@@ -28,6 +28,7 @@ include: "workflow/rules/notebooks.smk"
 include: "workflow/rules/scheduling_reduction.smk"
 include: "workflow/rules/derived_scheduling.smk"
 include: "workflow/rules/sampled.smk"
+include: "workflow/rules/sampling_study.smk"
 
 
 localrules:
@@ -41,6 +42,7 @@ localrules:
     derived_scheduling,
     sampled,
     code,
+    sampling_study,
 
 
 rule all:

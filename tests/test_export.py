@@ -137,3 +137,20 @@ def test_what_the_export_does_not_cover_is_refused(disk, specs, syntheses, tmp_p
     with pytest.raises(ExportError, match="steady-state generator with states"):
         export_c(loop, tmp_path, "scorletti")
     assert not list(tmp_path.iterdir())
+
+
+def test_the_howtos_example_writes_code_that_compiles(compiler, tmp_path, monkeypatch):
+    """docs/howto/controller-code.md: its Python block runs as written (in a scratch
+    directory) and the code it writes compiles without a warning."""
+    import re
+    import shutil
+
+    text = (ROOT / "docs" / "howto" / "controller-code.md").read_text()
+    block = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    shutil.copytree(ROOT / "config", tmp_path / "config")
+    monkeypatch.chdir(tmp_path)
+    exec(block, {})  # noqa: S102 - the page's own code
+    source = tmp_path / "build" / "controller" / "disk_incremental.c"
+    run = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-c", str(source), "-o",
+                          str(tmp_path / "controller.o")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr

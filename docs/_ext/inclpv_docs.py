@@ -137,13 +137,16 @@ FIGURES = [("duffing_undisturbed", "Fig. 5: Duffing, no disturbance"),
                                    ("frozen_gain", "the frozen closed-loop H-infinity norm over P under gamma"),
                                    ("velocity", "the velocity-form controller against the other two"))],
            ("incremental_gain", "The measured incremental gain of every closed loop against its gamma"),
-           ("sweep", "The disturbance sweep")]
+           ("sweep", "The disturbance sweep"),
+           ("sampling_study", "The sampling-time study: the frozen discrete gain against the sampling time")]
 TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding", "The embeddings"),
           ("scheduling", "The scheduling ranges attained"), ("table1_disk_parameters", "Table I: the disk's parameters"),
           ("examples_gamma", "The examples' gains"), ("incremental_gain", "The measured incremental gain"),
           ("sweep_summary", "The disturbance sweep"), ("velocity_metrics", "The velocity form's metrics"),
           ("derived_scheduling", "Scheduling maps derived from the dynamics against the hand-written ones"),
-          ("scheduling_reduction", "Fewer scheduling variables: gamma against the number kept")]
+          ("scheduling_reduction", "Fewer scheduling variables: gamma against the number kept"),
+          ("sampled_metrics", "The experiment twin: the sampled-data runs' metrics"),
+          ("sampling_study_summary", "The sampling-time study: the largest Ts at which every claim holds")]
 
 
 def results_page(results: Path) -> str:

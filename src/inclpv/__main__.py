@@ -43,6 +43,17 @@ def main(argv=None) -> int:
     p = sub.add_parser("scheduling-reduction", help="gamma against the number of scheduling variables kept")
     p.add_argument("--output", required=True)
 
+    p = sub.add_parser("sampling-point", help="one point of the sampling-time study (one system, one Ts)")
+    p.add_argument("--system", required=True)
+    p.add_argument("--ts", required=True, type=float, help="the sampling time, s")
+    p.add_argument("--results", required=True, help="the results directory with the syntheses")
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("sampling-study-table", help="the sampling-time study's table and summary")
+    p.add_argument("--output", required=True)
+    p.add_argument("--summary", required=True)
+    p.add_argument("inputs", nargs="+")
+
     p = sub.add_parser("controller-code", help="the C99 code of one sampled controller (inclpv.export_c)")
     p.add_argument("--system", required=True)
     p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS)
@@ -128,7 +139,7 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("figure", help="one figure from the artifacts (never recomputes a stage)")
     p.add_argument("--kind", required=True, choices=("paper", "run", "scheduling", "frozen-gain", "incremental-gain",
-                                                     "sweep", "velocity"))
+                                                     "sweep", "velocity", "sampling-study"))
     p.add_argument("--name", help="paper figure name, e.g. duffing_disturbed")
     p.add_argument("--system")
     p.add_argument("--scenarios", nargs="*", default=())
@@ -207,6 +218,8 @@ def _run(args) -> int:
             figures.incremental_gain_figure_stage(args.results, options, args.output)
         elif args.kind == "sweep":
             figures.sweep_figure_stage(args.results, options, args.output)
+        elif args.kind == "sampling-study":
+            figures.sampling_study_figure_stage(args.results, options, args.output)
         elif args.kind == "velocity":
             figures.velocity_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
         else:
@@ -242,6 +255,10 @@ def _run(args) -> int:
         stages.embedding_stage(args.config, args.system, args.kind, args.output)
     elif args.stage == "scheduling-reduction":
         stages.scheduling_reduction_stage(args.config, args.output)
+    elif args.stage == "sampling-point":
+        stages.sampling_point_stage(args.config, args.system, args.ts, args.results, args.output)
+    elif args.stage == "sampling-study-table":
+        stages.sampling_study_table_stage(args.inputs, args.output, args.summary)
     elif args.stage == "controller-code":
         stages.controller_code_stage(args.config, args.system, args.kind, args.synthesis, args.output, args.observer)
     elif args.stage == "derived-scheduling":

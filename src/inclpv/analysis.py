@@ -29,7 +29,7 @@ from .errors import InclpvError
 from .generalized_plant import GeneralizedPlant
 from .solvers import solve_with_retry, with_defaults
 
-__all__ = ["AnalysisError", "closed_loop", "closed_loop_matrices", "bounded_real_lmi", "certify_polytopic",
+__all__ = ["AnalysisError", "frozen_discrete_gains", "closed_loop", "closed_loop_matrices", "bounded_real_lmi", "certify_polytopic",
            "frozen_gains", "frozen_lti_lower_bound", "parameter_grid"]
 
 
@@ -285,6 +285,53 @@ def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> dict:
     return {"grid": grid, "gains": gains, "stable": np.array(stable), "spectral_abscissa": np.array(abscissa),
             "gamma_frozen_max": float(gains.max()), "p_worst": grid[int(np.argmax(gains))].tolist(),
             "all_stable": bool(all(stable))}
+
+
+def frozen_discrete_gains(plant: GeneralizedPlant, discrete_controller, grid: np.ndarray) -> dict:
+    """Frozen-parameter ℓ2 gains of the discrete closed loop: at each point of ``grid`` the
+    generalized plant discretized by Tustin (which keeps its frequency response, warped) in
+    feedback with the discrete controller (:class:`~inclpv.discretization.DiscreteLPVController`)
+    at that point. An indicator of what sampling does to the design, not a sampled-data gain
+    (that would keep the plant and its weights continuous).
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+    discrete_controller : DiscreteLPVController
+    grid : ndarray, shape (N, n_p)
+
+    Returns
+    -------
+    dict
+        ``gains`` (inf where a frozen loop is unstable: a pole on or outside the unit
+        circle), ``gamma_frozen_max`` and ``all_stable``.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> from inclpv.discretization import discretize
+    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> gp = inclpv.build_generalized_plant(spec, model)
+    >>> result = inclpv.synthesize(gp)
+    >>> fine = frozen_discrete_gains(gp, discretize(result.controller, 1e-4), parameter_grid([0.0], [2.0], 3))
+    >>> continuous = frozen_gains(gp, result.controller, parameter_grid([0.0], [2.0], 3))
+    >>> bool(abs(fine["gamma_frozen_max"] / continuous["gamma_frozen_max"] - 1) < 0.01)
+    True
+    """
+    Ts = discrete_controller.Ts
+    gains = []
+    for p in np.atleast_2d(grid):
+        K = discrete_controller.at(p)
+        try:
+            cl = ct.c2d(plant.at(p), Ts, "tustin").lft(K, nu=plant.n_u, ny=plant.n_y)
+        except ValueError as err:
+            raise AnalysisError(f"{plant.system} ({plant.kind}): the discrete closed loop at p = {np.asarray(p).tolist()}: "
+                                f"{err}") from None
+        stable = bool(np.abs(cl.poles()).max() < 1)
+        gains.append(float(ct.linfnorm(cl, tol=1e-8)[0]) if stable else np.inf)
+    gains = np.array(gains)
+    return {"grid": grid, "gains": gains, "gamma_frozen_max": float(gains.max()), "all_stable": bool(np.isfinite(gains).all())}
 
 
 #: Where the gamma iteration of the LTI optimum starts (first grid point), and at how many

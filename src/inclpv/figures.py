@@ -294,6 +294,48 @@ def sweep_figure(table, options: dict):
     return fig
 
 
+def sampling_study_figure(table, options: dict):
+    """Per system: the frozen discrete closed loop's largest gain at the vertices over γ
+    against the sampling time (log-log), one line per designed controller; filled markers
+    where every claim of the system holds and every run completes and settles, open ones
+    where not; the paper's 5 ms marked."""
+    _style(options)
+    systems = list(dict.fromkeys(table["system"]))
+    fig, axes = plt.subplots(len(systems), 1, figsize=tuple(options.get("size", (6.4, 4.6))), layout="constrained",
+                             squeeze=False)
+    for ax, system in zip(axes[:, 0], systems):
+        data = table[table["system"] == system]
+        for kind in ("standard", "incremental"):
+            rows = data[data["kind"] == kind]
+            points = rows.groupby("Ts").agg(gain=("frozen_discrete_gain", "max"), gamma=("gamma", "first"))
+            holds = data.groupby("Ts").apply(lambda g: bool((g["status"] == "completed").all()
+                                                            and g["settled_all_steps"].all()
+                                                            and (g["claims_supported"] == g["claims"]).all()))
+            ratio = (points["gain"] / points["gamma"]).clip(upper=1e6)
+            ax.plot(points.index, ratio, color=COLORS[kind], lw=1.1, label=LABELS[kind])
+            good = holds.reindex(points.index).to_numpy(bool)
+            ax.scatter(points.index[good], ratio[good], color=COLORS[kind], s=14)
+            ax.scatter(points.index[~good], ratio[~good], facecolors="none", edgecolors=COLORS[kind], s=24)
+        ax.axvline(0.005, color="gray", lw=0.6, ls=":")
+        ax.axhline(1.0, color="gray", lw=0.6)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_ylabel("frozen discrete gain / γ")
+        ax.set_title(system, fontsize=options.get("font_size", 9))
+    axes[-1, 0].set_xlabel("sampling time Ts, s (dotted: the paper's 5 ms)")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    handles.append(plt.Line2D([], [], color="gray", marker="o", mfc="none", ls="none"))
+    labels.append("a claim fails or a run does not settle")
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, frameon=False,
+               fontsize=options.get("font_size", 9) - 1)
+    return fig
+
+
+def sampling_study_figure_stage(results: str | Path, options: dict, output: str | Path) -> None:
+    table = read_artifact(Path(results) / "tables" / "sampling_study.csv", stage="tables").data
+    save(sampling_study_figure(table, options), output, options.get("dpi", 200))
+
+
 def save(fig, stem: str | Path, dpi: int = 200) -> list[Path]:
     """Write ``stem.pdf`` and ``stem.png`` with fixed metadata (reproducible bytes), atomically."""
     from .artifacts import atomic_write

@@ -11,7 +11,7 @@ import yaml
 
 from .artifacts import atomic_write, read_artifact, write_artifact
 
-__all__ = ["table_one_stage", "replication_stage"]
+__all__ = ["table_one_stage", "replication_stage", "claim_results"]
 
 TABLE_ONE = ("g", "J", "Km", "l", "M", "tau")
 
@@ -52,13 +52,22 @@ def _fmt(value, digits=3) -> str:
 
 
 def _claims(m, ranges) -> list[str]:
-    """The claims of Section V on the runs of a metrics table (and its scheduling table), one
-    line each with the measured numbers; only those whose runs are in the table."""
+    """The claims of Section V on the runs of a metrics table, one line each with the
+    measured numbers (:func:`claim_results`)."""
+    return [f"- **{'supported' if holds else 'not supported'}**: {text} — {evidence}"
+            for _, text, evidence, holds in claim_results(m, ranges)]
+
+
+def claim_results(m, ranges) -> list[tuple[str, str, str, bool]]:
+    """The claims of Section V on the runs of a metrics table (and its scheduling table):
+    ``(system, claim, evidence, holds)`` for those whose runs are in the table."""
     run = {(r.system, r.scenario, r.kind): r for r in m.itertuples() if r.output == _first_output(m, r.system)}
     lines = []
 
     def claim(text, evidence, holds):
-        lines.append(f"- **{'supported' if holds else 'not supported'}**: {text} — {evidence}")
+        system = {"Duffing": "duffing", "Unbalanced disk": "disk", "Scorletti et al.": "scorletti"}[
+            text.split(",")[0].split(":")[0]]
+        lines.append((system, text, evidence, bool(holds)))
 
     d_std, d_inc = run.get(("duffing", "disturbed", "standard")), run.get(("duffing", "disturbed", "incremental"))
     u_std, u_inc = run.get(("duffing", "undisturbed", "standard")), run.get(("duffing", "undisturbed", "incremental"))

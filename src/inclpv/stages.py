@@ -14,7 +14,7 @@ from .config import KINDS, ConfigError
 from .config import load_global_config as _load_global_config
 from .config import load_system as _load_system
 from .errors import InclpvError
-from .names import VELOCITY, columns, designed_kind
+from .names import CONTROLLER_KINDS, VELOCITY, columns, designed_kind
 
 __all__ = ["embedding_stage", "embedding_table_stage", "load_generalized_plant", "synthesis_stage", "load_controller",
            "certificate_stage", "observer_stage", "design_stage", "gamma_table_stage", "simulation_stage",
@@ -550,14 +550,25 @@ def metrics_stage(config_path: str | Path, simulations, output: str | Path, sche
     the scheduling table: the range of every p_i and rho_i of every run against P."""
     import pandas as pd
 
-    from .metrics import input_deviation, run_metrics, scheduling_ranges
-
     settings = load_global_config(config_path)
     runs = {}
     for path in simulations:
         artifact = read_artifact(path, stage="simulation")
         info = artifact.meta["info"]
         runs[info["system"], info["scenario"], info["kind"]] = (artifact.data, info)
+    rows, ranges = _metric_rows(runs, settings)
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=list(simulations))
+    _write_renderings(table, Path(output))
+    table = pd.DataFrame(ranges)
+    write_artifact(scheduling, table, stage="tables", inputs=list(simulations))
+    _write_renderings(table, Path(scheduling))
+
+
+def _metric_rows(runs: dict, settings) -> tuple[list, list]:
+    """The metrics rows and scheduling ranges of runs ``{(system, scenario, kind): (frame, info)}``."""
+    from .metrics import input_deviation, run_metrics, scheduling_ranges
+
     rows, ranges = [], []
     for (system, scenario, kind), (frame, info) in sorted(runs.items()):
         reference = [(t, tuple(levels)) for t, levels in info["reference"]]
@@ -578,12 +589,93 @@ def metrics_stage(config_path: str | Path, simulations, output: str | Path, sche
             rows.append(row)
         ranges += [{"system": system, "scenario": scenario, "kind": kind, **r}
                    for r in scheduling_ranges(frame, info["ranges"])]
+    return rows, ranges
+
+
+def sampling_point_stage(config_path: str | Path, system: str, Ts: float, results: str | Path,
+                         output: str | Path) -> None:
+    """One point of the sampling-time study (``sampling_study`` in the config): every scenario
+    with the three controllers sampled at ``Ts`` (the system file's measurement model, where
+    it declares one), each run's metrics, the claims of Section V on them, and per designed
+    kind the frozen discrete closed loop's largest gain at the vertices of P against γ ->
+    ``results/sampling_study/{system}/{Ts in µs}.csv``."""
+    import pandas as pd
+
+    from .analysis import frozen_discrete_gains
+    from .discretization import discretize
+    from .report import claim_results
+    from .sampled import Sampling
+    from .simulation import build_closed_loop, simulate
+
+    settings, spec = _system(config_path, system)
+    study = settings.raw["sampling_study"]
+    measurement = spec.sampling
+    sampling = Sampling(Ts=float(Ts), method=study.get("method", "exact"),
+                        resolution=measurement.resolution or None if measurement else None,
+                        noise=(measurement.noise if measurement and any(measurement.noise) else None),
+                        seed=measurement.seed if measurement else 0)
+    gain = read_artifact(artifact_path(results, "synthesis", system, "observer"), stage="observer").data["L"]
+    controllers = {kind: load_controller(artifact_path(results, "synthesis", system, designed_kind(kind)))
+                   for kind in CONTROLLER_KINDS}
+    runs = {}
+    for scenario_name, scenario in spec.scenarios.items():
+        for kind in CONTROLLER_KINDS:
+            loop = build_closed_loop(spec, kind, controllers[kind][0], scenario, gain,
+                                     ideal_observer=scenario.observer == "ideal",
+                                     quadrature_nodes=settings.embedding.quadrature_nodes, velocity=settings.velocity,
+                                     sampling=sampling)
+            frame, info = simulate(loop, settings.simulation, spec)
+            info |= {"reference": [[t, list(levels)] for t, levels in scenario.reference], "horizon": scenario.horizon,
+                     "saturation": None if scenario.saturation is None else list(scenario.saturation),
+                     "ranges": _ranges(spec, designed_kind(kind)), "outputs": list(spec.output_names)}
+            runs[system, scenario_name, kind] = (frame, info)
+    rows, ranges = _metric_rows(runs, settings)
     table = pd.DataFrame(rows)
-    write_artifact(output, table, stage="tables", inputs=list(simulations))
+    claims = claim_results(table, pd.DataFrame(ranges))
+    gains = {}
+    for kind in KINDS:
+        lpv, plant, meta = controllers[kind]
+        frozen = frozen_discrete_gains(plant, discretize(lpv, float(Ts), sampling.method), lpv.vertices)
+        gains[kind] = (frozen["gamma_frozen_max"], meta["info"]["gamma"])
+    table["Ts"] = float(Ts)
+    table["claims"] = len(claims)
+    table["claims_supported"] = sum(holds for *_, holds in claims)
+    table["frozen_discrete_gain"] = [gains.get(kind, (np.nan, np.nan))[0] for kind in table["kind"]]
+    table["gamma"] = [gains.get(designed_kind(kind), (np.nan, np.nan))[1] for kind in table["kind"]]
+    write_artifact(output, table, stage="sampling_study",
+                   config={"sampling_study": study, "system": spec.raw, "simulation": settings.raw["simulation"]},
+                   inputs=[artifact_path(results, "synthesis", system, name) for name in ("standard", "incremental",
+                                                                                          "observer")],
+                   info={"system": system, "Ts": float(Ts), "claims": [list(c) for c in claims]})
+
+
+def sampling_study_table_stage(points, output: str | Path, summary: str | Path) -> None:
+    """The sampling-time study's table (every point's rows) and its summary: per system and
+    controller kind, the largest Ts up to which every run of the kind completes and settles
+    and every claim of the system holds, and the frozen discrete gain against γ there."""
+    import pandas as pd
+
+    table = pd.concat([read_artifact(p, stage="sampling_study").data for p in points], ignore_index=True)
+    table = table.sort_values(["system", "Ts", "kind", "scenario"]).reset_index(drop=True)
+    write_artifact(output, table, stage="tables", inputs=list(points))
     _write_renderings(table, Path(output))
-    table = pd.DataFrame(ranges)
-    write_artifact(scheduling, table, stage="tables", inputs=list(simulations))
-    _write_renderings(table, Path(scheduling))
+    rows = []
+    for (system, kind), group in table.groupby(["system", "kind"]):
+        fine = True
+        largest = np.nan
+        for Ts, point in group.groupby("Ts"):
+            holds = bool((point["status"] == "completed").all() and point["settled_all_steps"].all()
+                         and (point["claims_supported"] == point["claims"]).all())
+            fine = fine and holds
+            if fine:
+                largest = Ts
+        at = group[group["Ts"] == largest]
+        rows.append({"system": system, "kind": kind, "largest_Ts_all_claims": largest,
+                     "frozen_discrete_gain_there": float(at["frozen_discrete_gain"].max()) if len(at) else np.nan,
+                     "gamma": float(group["gamma"].iloc[0]), "points": int(group["Ts"].nunique())})
+    frame = pd.DataFrame(rows)
+    write_artifact(summary, frame, stage="tables", inputs=list(points))
+    _write_renderings(frame, Path(summary))
 
 
 def embedding_table_stage(inputs, output: str | Path) -> None:

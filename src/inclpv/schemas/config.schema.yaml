@@ -145,6 +145,19 @@ properties:
       disturbance_factors: {$ref: "#/$defs/range", description: "the factors of the scenario's input disturbance"}
       reference_factors: {$ref: "#/$defs/range", description: "the factors of the scenario's reference levels"}
       points_per_job: {type: integer, minimum: 1, description: sweep points simulated by one job}
+  sampling_study:
+    description: "the sampling-time study (snakemake target sampling_study): each system's scenarios with the three controllers sampled at each Ts, one job per system and Ts"
+    type: object
+    additionalProperties: false
+    required: [systems, sampling_times]
+    properties:
+      systems: {type: array, items: {type: string}, minItems: 1, description: "the systems studied (of systems_dir)"}
+      sampling_times:
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0}
+        description: "the sampling times, s"
+      method: {enum: [exact, tustin, euler], description: "the controllers' discretization (default exact)"}
   scheduling_reduction:
     description: "fewer scheduling variables by principal components (snakemake target scheduling_reduction)"
     type: object
