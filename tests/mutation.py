@@ -24,7 +24,9 @@ FAST_TESTS = ["tests/test_layers.py", "tests/test_closed_loop.py", "tests/test_g
               "tests/test_plant.py", "tests/test_embedding.py", "tests/test_realization.py", "tests/test_config.py",
               "tests/test_artifacts.py", "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py",
               "tests/test_reproducibility.py", "tests/test_lpv_problems.py", "tests/test_scaling.py",
-              "tests/test_scheduling_map.py", "tests/test_scheduling_reduction.py",
+              "tests/test_scheduling_map.py", "tests/test_scheduling_reduction.py", "tests/test_sampled.py",
+              "tests/test_export.py",
+              "tests/test_sampling_study.py::test_the_summary_takes_the_largest_ts_before_the_first_failure",
               # the pair's compiled inputs (test_beyond's other tests need the shared pipeline run)
               "tests/test_beyond.py::test_a_segments_compiled_signals_are_the_signals_bit_for_bit"]
 
@@ -39,6 +41,30 @@ class Defect:
 
 
 DEFECTS = [
+    Defect("sampled_delay_ignored", "src/inclpv/simulation.py",
+           "        applied = u if sampling.delay == 0 else u_previous", "        applied = u",
+           "a sampled loop with one sample of computation delay applies the command at once"),
+    Defect("sampled_schedules_on_the_true_state", "src/inclpv/simulation.py",
+           "u, work = K.output(plant, loop.W3, loop.saturate, zc, measured, y_measured, r, d)",
+           "u, work = K.output(plant, loop.W3, loop.saturate, zc, x, y_measured, r, d)",
+           "the sampled controller schedules on the plant's true state, not on the quantized measurement"),
+    Defect("sampled_velocity_without_integral_gain", "src/inclpv/sampled.py",
+           "[Ck @ Bk * c.m0 + Dk * c.m1, c.anti_windup_gain * np.eye(n_u)]",
+           "[Ck @ Bk * c.m0, c.anti_windup_gain * np.eye(n_u)]",
+           "the discrete velocity form drops Dk m1 e from eta's increment (the integral action)"),
+    Defect("sampled_observer_without_the_command", "src/inclpv/sampled.py",
+           "saturate(u_applied + W3 * state[n:])", "saturate(W3 * state[n:])",
+           "the sampled observer's plant model omits the applied command"),
+    Defect("exported_expm_not_squared", "src/inclpv/export.py",
+           "    for (int k = 0; k < s; ++k) { mat_mul(n, n, n, U, U, T); memcpy(U, T, sizeof(double) * n * n); }\n",
+           "", "the exported matrix exponential skips the squaring after its scaling"),
+    Defect("exported_tustin_feedthrough_uncorrected", "src/inclpv/export.py",
+           "    for (int i = 0; i < p * m; ++i) Dd[i] = D[i] + 0.5 * CB[i];",
+           "    for (int i = 0; i < p * m; ++i) Dd[i] = D[i];",
+           "the exported Tustin discretization keeps D instead of D + C Bd / 2"),
+    Defect("sampling_summary_ignores_earlier_failures", "src/inclpv/stages.py",
+           "            fine = fine and holds", "            fine = holds",
+           "the study's largest Ts counts a sampling time at which everything holds after a smaller one that failed"),
     Defect("derived_factors_merged_regardless", "src/inclpv/scheduling_map.py",
            "    return ratio if not (ratio.free_symbols & set(states)) else None",
            "    return ratio",
