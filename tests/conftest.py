@@ -220,11 +220,19 @@ def pipeline(shared_pipeline):
     return shared_pipeline.wait()
 
 
+def installed_tool(script: str) -> tuple[str | None, str]:
+    """``(path, "")`` of the tool a workflow script finds or installs (it prints the path),
+    or ``(None, why not)``."""
+    run = subprocess.run(["bash", str(ROOT / script)], capture_output=True, text=True, timeout=900)
+    if run.returncode != 0:
+        return None, run.stderr.strip()
+    return run.stdout.strip().splitlines()[-1], ""
+
+
 @pytest.fixture
 def chromium():
     """Debian's Chromium (installed by workflow/jupyter/chromium.sh when missing): its path."""
-    run = subprocess.run(["bash", str(ROOT / "workflow" / "jupyter" / "chromium.sh")], capture_output=True, text=True,
-                         timeout=900)
-    if run.returncode != 0:
-        pytest.skip(f"no Chromium here and it cannot be installed: {run.stderr.strip()}")
-    return run.stdout.strip().splitlines()[-1]
+    path, why = installed_tool("workflow/jupyter/chromium.sh")
+    if path is None:
+        pytest.skip(f"no Chromium here and it cannot be installed: {why}")
+    return path

@@ -16,7 +16,7 @@ from inclpv.observer import design_observer
 from inclpv.sampled import Sampling
 from inclpv.simulation import build_closed_loop, simulate
 
-from .conftest import ROOT
+from .conftest import ROOT, installed_tool
 
 pytestmark = pytest.mark.integration
 
@@ -29,11 +29,11 @@ AGREEMENT = 1e-11
 
 @pytest.fixture(scope="module")
 def compiler():
-    run = subprocess.run(["bash", str(ROOT / "workflow" / "export" / "cc.sh")], capture_output=True, text=True,
-                         timeout=900)
-    if run.returncode != 0:
-        pytest.fail(f"no C compiler, and none can be installed: {run.stderr.strip()}")
-    return run.stdout.strip().splitlines()[-1]
+    """The system C compiler (workflow/export/cc.sh installs gcc where it is missing)."""
+    path, why = installed_tool("workflow/export/cc.sh")
+    if path is None:
+        pytest.fail(f"no C compiler, and none can be installed: {why}")
+    return path
 
 
 class Lockstep:

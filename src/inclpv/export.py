@@ -210,6 +210,49 @@ static double saturate(double v, int channel) {
 """
 
 
+
+FILTER_AND_LPV = r"""
+/* du = CM m + DM e: the filter M's output */
+static void filter_output(const double *m, const double *e, double *du) {
+    for (int i = 0; i < N_Y; ++i) {
+        double v = 0.0;
+        for (int j = 0; j < N_M; ++j) v += CM[i * N_M + j] * m[j];
+        for (int j = 0; j < N_Y; ++j) v += DM_[i * N_Y + j] * e[j];
+        du[i] = v;
+    }
+}
+
+/* u += Cd k + Dd du: the discrete LPV controller's output */
+static void lpv_output(const double *Cd, const double *Dd, const double *k, const double *du, double *u) {
+    for (int i = 0; i < N_U; ++i) {
+        double v = u[i];
+        for (int j = 0; j < N_K; ++j) v += Cd[i * N_K + j] * k[j];
+        for (int j = 0; j < N_Y; ++j) v += Dd[i * N_Y + j] * du[j];
+        u[i] = v;
+    }
+}
+
+/* m <- AM m + BM e, k <- Ad k + Bd du */
+static void filter_and_lpv_update(double *m, double *k, const double *e, const double *du, const double *Ad,
+                                  const double *Bd) {
+    double t[N_M + N_K + 1];
+    for (int i = 0; i < N_M; ++i) {
+        double v = 0.0;
+        for (int j = 0; j < N_M; ++j) v += AM[i * N_M + j] * m[j];
+        for (int j = 0; j < N_Y; ++j) v += BM[i * N_Y + j] * e[j];
+        t[i] = v;
+    }
+    for (int i = 0; i < N_K; ++i) {
+        double v = 0.0;
+        for (int j = 0; j < N_K; ++j) v += Ad[i * N_K + j] * k[j];
+        for (int j = 0; j < N_Y; ++j) v += Bd[i * N_Y + j] * du[j];
+        t[N_M + i] = v;
+    }
+    memcpy(m, t, sizeof(double) * N_M);
+    memcpy(k, t + N_M, sizeof(double) * N_K);
+}
+"""
+
 def _sizes(loop) -> _Sizes:
     K = loop.discrete
     plant = loop.plant
@@ -420,40 +463,19 @@ def _kind_code(kind: str, K, loop, sizes: _Sizes, name: str, sampling) -> str:
                 f"    affine(N_U * N_K, CK0, CKP, {p}, Ck); affine(N_U * N_Y, DK0, DKP, {p}, Dk);\n")
 
     if kind == "standard":
-        body = f"""void {name}_step({name}_state *state, const double *x, const double *r, const double *d, double *u) {{
+        body = FILTER_AND_LPV + f"""
+void {name}_step({name}_state *state, const double *x, const double *r, const double *d, double *u) {{
     double *z = state->z, *m = z + OFF_M, *k = z + OFF_K;
-{common}    double e[N_Y], du[N_Y], p[N_P + 1], t[N_Y + N_K + 1];
+{common}    double e[N_Y], du[N_Y], p[N_P + 1];
     (void)d;
     for (int i = 0; i < N_Y; ++i) e[i] = r[i] - y[i];
-    for (int i = 0; i < N_Y; ++i) {{
-        double v = 0.0;
-        for (int j = 0; j < N_M; ++j) v += CM[i * N_M + j] * m[j];
-        for (int j = 0; j < N_Y; ++j) v += DM_[i * N_Y + j] * e[j];
-        du[i] = v;
-    }}
+    filter_output(m, e, du);
     psi(x, p);
 {lpv_at("p")}    double Ad[DN * DN], Bd[DN * DM], Cd[DP * DN], Dd[DP * DM];
     discretize(N_K, N_Y, N_U, Ak, Bk, Ck, Dk, Ad, Bd, Cd, Dd);
-    for (int i = 0; i < N_U; ++i) {{
-        double v = 0.0;
-        for (int j = 0; j < N_K; ++j) v += Cd[i * N_K + j] * k[j];
-        for (int j = 0; j < N_Y; ++j) v += Dd[i * N_Y + j] * du[j];
-        u[i] = v;
-    }}
-    for (int i = 0; i < N_M; ++i) {{
-        double v = 0.0;
-        for (int j = 0; j < N_M; ++j) v += AM[i * N_M + j] * m[j];
-        for (int j = 0; j < N_Y; ++j) v += BM[i * N_Y + j] * e[j];
-        t[i] = v;
-    }}
-    for (int i = 0; i < N_K; ++i) {{
-        double v = 0.0;
-        for (int j = 0; j < N_K; ++j) v += Ad[i * N_K + j] * k[j];
-        for (int j = 0; j < N_Y; ++j) v += Bd[i * N_Y + j] * du[j];
-        t[N_M + i] = v;
-    }}
-    memcpy(m, t, sizeof(double) * N_M);
-    memcpy(k, t + N_M, sizeof(double) * N_K);
+    for (int i = 0; i < N_U; ++i) u[i] = 0.0;
+    lpv_output(Cd, Dd, k, du, u);
+    filter_and_lpv_update(m, k, e, du, Ad, Bd);
     memcpy(z + OFF_U_PREV, u, sizeof(double) * N_U);
 }}
 """
@@ -488,22 +510,17 @@ static void observer_f(const double *o, double *dz) {{
             observer_update = ("    memcpy(obs_u, applied, sizeof(double) * N_U);\n"
                                "    memcpy(obs_y, y, sizeof(double) * N_Y);\n"
                                + _explicit_step(sampling.method, "N_X + N_U", "observer_f", "(z + OFF_O)"))
-        body = "\n".join(nodes) + f"""
+        body = FILTER_AND_LPV + "\n".join(nodes) + f"""
 void {name}_step({name}_state *state, const double *x, const double *r, const double *d, double *u) {{
     double *z = state->z, *m = z + OFF_M, *k = z + OFF_K;
     static const double zero_u[N_U] = {{0}};
-{common}    double x_star[N_X], ubar[N_U], y_star[N_Y], e[N_Y], du[N_Y], p[N_P + 1], rho[N_P + 1], t[N_M + N_K + 1];
+{common}    double x_star[N_X], ubar[N_U], y_star[N_Y], e[N_Y], du[N_Y], p[N_P + 1], rho[N_P + 1];
     const double *dh = {d_hat};
     (void)d; (void)zero_u;
     steady(r, x_star, ubar);
     mat_mul(N_Y, N_X, 1, C_Y, x_star, y_star);
     for (int i = 0; i < N_Y; ++i) e[i] = y_star[i] - y[i]{" + (r[i] - R_FIXED[i])" if fixed else ""};
-    for (int i = 0; i < N_Y; ++i) {{
-        double v = 0.0;
-        for (int j = 0; j < N_M; ++j) v += CM[i * N_M + j] * m[j];
-        for (int j = 0; j < N_Y; ++j) v += DM_[i * N_Y + j] * e[j];
-        du[i] = v;
-    }}
+    filter_output(m, e, du);
     for (int i = 0; i < N_P; ++i) rho[i] = 0.0;
     for (int g = 0; g < N_GL; ++g) {{
         double xs[N_X];
@@ -513,28 +530,11 @@ void {name}_step({name}_state *state, const double *x, const double *r, const do
     }}
 {lpv_at("rho")}    double Ad[DN * DN], Bd[DN * DM], Cd[DP * DN], Dd[DP * DM];
     discretize(N_K, N_Y, N_U, Ak, Bk, Ck, Dk, Ad, Bd, Cd, Dd);
-    for (int i = 0; i < N_U; ++i) {{
-        double v = ubar[i] - W3[i] * dh[i];
-        for (int j = 0; j < N_K; ++j) v += Cd[i * N_K + j] * k[j];
-        for (int j = 0; j < N_Y; ++j) v += Dd[i * N_Y + j] * du[j];
-        u[i] = v;
-    }}
+    for (int i = 0; i < N_U; ++i) u[i] = ubar[i] - W3[i] * dh[i];
+    lpv_output(Cd, Dd, k, du, u);
     double applied[N_U];
     memcpy(applied, DELAY ? z + OFF_U_PREV : u, sizeof(double) * N_U);
-    for (int i = 0; i < N_M; ++i) {{
-        double v = 0.0;
-        for (int j = 0; j < N_M; ++j) v += AM[i * N_M + j] * m[j];
-        for (int j = 0; j < N_Y; ++j) v += BM[i * N_Y + j] * e[j];
-        t[i] = v;
-    }}
-    for (int i = 0; i < N_K; ++i) {{
-        double v = 0.0;
-        for (int j = 0; j < N_K; ++j) v += Ad[i * N_K + j] * k[j];
-        for (int j = 0; j < N_Y; ++j) v += Bd[i * N_Y + j] * du[j];
-        t[N_M + i] = v;
-    }}
-    memcpy(m, t, sizeof(double) * N_M);
-    memcpy(k, t + N_M, sizeof(double) * N_K);
+    filter_and_lpv_update(m, k, e, du, Ad, Bd);
 {observer_update}    memcpy(z + OFF_U_PREV, u, sizeof(double) * N_U);
 }}
 """

@@ -286,10 +286,15 @@ def sweep_figure(table, options: dict):
         ax.set_ylabel("max |y - r| at segment ends")
         ax.set_title(system, fontsize=options.get("font_size", 9))
     axes[-1, 0].set_xlabel("input disturbance d_i")
+    return _legend_with_open_markers(fig, axes, "does not settle on every step", options, ncol=2)
+
+
+def _legend_with_open_markers(fig, axes, meaning: str, options: dict, ncol: int):
+    """The figure's legend below it: the first axes' lines, and what an open marker means."""
     handles, labels = axes[0, 0].get_legend_handles_labels()
     handles.append(plt.Line2D([], [], color="gray", marker="o", mfc="none", ls="none"))
-    labels.append("does not settle on every step")
-    fig.legend(handles, labels, loc="outside lower center", ncol=2, frameon=False,
+    labels.append(meaning)
+    fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False,
                fontsize=options.get("font_size", 9) - 1)
     return fig
 
@@ -323,12 +328,7 @@ def sampling_study_figure(table, options: dict):
         ax.set_ylabel("frozen discrete gain / γ")
         ax.set_title(system, fontsize=options.get("font_size", 9))
     axes[-1, 0].set_xlabel("sampling time Ts, s (dotted: the paper's 5 ms)")
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    handles.append(plt.Line2D([], [], color="gray", marker="o", mfc="none", ls="none"))
-    labels.append("a claim fails or a run does not settle")
-    fig.legend(handles, labels, loc="outside lower center", ncol=3, frameon=False,
-               fontsize=options.get("font_size", 9) - 1)
-    return fig
+    return _legend_with_open_markers(fig, axes, "a claim fails or a run does not settle", options, ncol=3)
 
 
 def sampling_study_figure_stage(results: str | Path, options: dict, output: str | Path) -> None:

@@ -142,11 +142,10 @@ def _layout(sizes: dict) -> dict:
 
 
 @dataclass
-class SampledStandard:
-    """The standard controller at a sample: ``p = psi_s(x̃)``, ``e = r - y``, M and K
-    discretized. State blocks ``m``, ``k``."""
+class _FilterAndLPV:
+    """A sampled controller with the filter M before the LPV controller K, both discretized."""
 
-    continuous: StandardController
+    continuous: object
     sampling: Sampling
     K: DiscreteLPVController = field(init=False)
     M: LTIFilter = field(init=False)
@@ -155,6 +154,18 @@ class SampledStandard:
         s = self.sampling
         self.K = DiscreteLPVController(self.continuous.lpv, s.Ts, s.method)
         self.M = _filter(self.continuous.M, s.Ts, s.method)
+        self.slices = None
+
+
+@dataclass
+class SampledStandard(_FilterAndLPV):
+    """The standard controller at a sample: ``p = psi_s(x̃)``, ``e = r - y``, M and K
+    discretized. State blocks ``m``, ``k``."""
+
+    continuous: StandardController
+
+    def __post_init__(self):
+        super().__post_init__()
         self.slices = _layout({"m": self.M.n, "k": self.K.n_states})
 
     @property
@@ -180,22 +191,13 @@ class SampledStandard:
 
 
 @dataclass
-class SampledIncremental:
+class SampledIncremental(_FilterAndLPV):
     """The incremental controller at a sample (Theorem 7 in discrete time): ``x*`` from the
     generator, ``rho(x̃, x*)``, ``Duk = M (y* - y)``, ``u = ubar* - W3 d_hat + Cd Dxk + Dd Duk``;
     the observer integrated over the sample with the applied input held. State blocks
     ``m``, ``k``, ``o``, ``s``."""
 
     continuous: IncrementalController
-    sampling: Sampling
-    K: DiscreteLPVController = field(init=False)
-    M: LTIFilter = field(init=False)
-
-    def __post_init__(self):
-        s = self.sampling
-        self.K = DiscreteLPVController(self.continuous.lpv, s.Ts, s.method)
-        self.M = _filter(self.continuous.M, s.Ts, s.method)
-        self.slices = None
 
     def _slices(self, plant) -> dict:
         if self.slices is None:
