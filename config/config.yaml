@@ -158,10 +158,12 @@ scheduling_reduction:
   frozen_points: 40
 
 # Beyond the paper: the sampling-time study (inclpv.sampled): each system's scenarios with the
-# three controllers sampled at each Ts (the system file's measurement model where it declares
-# one), the claims of Section V at each, and the frozen discrete gain against gamma.
+# three controllers sampled at each Ts (the state measured exactly, so that only Ts varies;
+# measurement: system for the system file's quantization and noise), the claims of Section V
+# at each, and the frozen discrete gain against gamma.
 # `snakemake --cores 2 sampling_study`; one job per system and Ts (SLURM: --profile workflow/profiles/slurm).
 sampling_study:
   systems: [duffing, disk, scorletti]
   sampling_times: [0.0005, 0.001, 0.002, 0.005, 0.01, 0.02]
   method: exact
+  measurement: ideal

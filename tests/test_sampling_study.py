@@ -22,12 +22,13 @@ def _point(Ts, kind, completed=True, settled=True, claims=(3, 3), gain=1.0):
 
 def test_the_summary_takes_the_largest_ts_before_the_first_failure(tmp_path):
     """Standard: fine at 1, 2 ms, a claim fails at 5 ms, fine again at 10 ms -> 2 ms.
-    Incremental: fine everywhere -> 10 ms. Velocity: does not settle at 1 ms -> none."""
+    Incremental: fine everywhere -> 10 ms. Velocity: a run stops at 1 ms -> none. Whether
+    a run settles is the claims' business (the disk's standard run must not)."""
     rows = []
     for Ts in (0.001, 0.002, 0.005, 0.01):
         rows.append(_point(Ts, "standard", claims=(3, 2) if Ts == 0.005 else (3, 3), gain=Ts * 100))
         rows.append(_point(Ts, "incremental", gain=Ts * 10))
-        rows.append(_point(Ts, "velocity", settled=Ts != 0.001))
+        rows.append(_point(Ts, "velocity", completed=Ts != 0.001, settled=False))
     paths = []
     for k, row in enumerate(rows):
         path = tmp_path / f"{k}.csv"

@@ -302,8 +302,8 @@ def _legend_with_open_markers(fig, axes, meaning: str, options: dict, ncol: int)
 def sampling_study_figure(table, options: dict):
     """Per system: the frozen discrete closed loop's largest gain at the vertices over γ
     against the sampling time (log-log), one line per designed controller; filled markers
-    where every claim of the system holds and every run completes and settles, open ones
-    where not; the paper's 5 ms marked."""
+    where every claim of the system holds and every run completes, open ones where not;
+    the paper's 5 ms marked."""
     _style(options)
     systems = list(dict.fromkeys(table["system"]))
     fig, axes = plt.subplots(len(systems), 1, figsize=tuple(options.get("size", (6.4, 4.6))), layout="constrained",
@@ -314,7 +314,6 @@ def sampling_study_figure(table, options: dict):
             rows = data[data["kind"] == kind]
             points = rows.groupby("Ts").agg(gain=("frozen_discrete_gain", "max"), gamma=("gamma", "first"))
             holds = data.groupby("Ts").apply(lambda g: bool((g["status"] == "completed").all()
-                                                            and g["settled_all_steps"].all()
                                                             and (g["claims_supported"] == g["claims"]).all()))
             ratio = (points["gain"] / points["gamma"]).clip(upper=1e6)
             ax.plot(points.index, ratio, color=COLORS[kind], lw=1.1, label=LABELS[kind])
@@ -328,7 +327,7 @@ def sampling_study_figure(table, options: dict):
         ax.set_ylabel("frozen discrete gain / γ")
         ax.set_title(system, fontsize=options.get("font_size", 9))
     axes[-1, 0].set_xlabel("sampling time Ts, s (dotted: the paper's 5 ms)")
-    return _legend_with_open_markers(fig, axes, "a claim fails or a run does not settle", options, ncol=3)
+    return _legend_with_open_markers(fig, axes, "a claim fails or a run stops", options, ncol=3)
 
 
 def sampling_study_figure_stage(results: str | Path, options: dict, output: str | Path) -> None:

@@ -595,8 +595,8 @@ def _metric_rows(runs: dict, settings) -> tuple[list, list]:
 def sampling_point_stage(config_path: str | Path, system: str, Ts: float, results: str | Path,
                          output: str | Path) -> None:
     """One point of the sampling-time study (``sampling_study`` in the config): every scenario
-    with the three controllers sampled at ``Ts`` (the system file's measurement model, where
-    it declares one), each run's metrics, the claims of Section V on them, and per designed
+    with the three controllers sampled at ``Ts`` (exact measurements, or with ``measurement:
+    system`` the system file's quantization and noise, where it declares them), each run's metrics, the claims of Section V on them, and per designed
     kind the frozen discrete closed loop's largest gain at the vertices of P against γ ->
     ``results/sampling_study/{system}/{Ts in µs}.csv``."""
     import pandas as pd
@@ -609,7 +609,7 @@ def sampling_point_stage(config_path: str | Path, system: str, Ts: float, result
 
     settings, spec = _system(config_path, system)
     study = settings.raw["sampling_study"]
-    measurement = spec.sampling
+    measurement = spec.sampling if study.get("measurement", "ideal") == "system" else None
     sampling = Sampling(Ts=float(Ts), method=study.get("method", "exact"),
                         resolution=measurement.resolution or None if measurement else None,
                         noise=(measurement.noise if measurement and any(measurement.noise) else None),
@@ -651,8 +651,9 @@ def sampling_point_stage(config_path: str | Path, system: str, Ts: float, result
 
 def sampling_study_table_stage(points, output: str | Path, summary: str | Path) -> None:
     """The sampling-time study's table (every point's rows) and its summary: per system and
-    controller kind, the largest Ts up to which every run of the kind completes and settles
-    and every claim of the system holds, and the frozen discrete gain against γ there."""
+    controller kind, the largest Ts up to which every run of the kind completes and every
+    claim of the system holds (the claims say which runs must settle), and the frozen
+    discrete gain against γ there."""
     import pandas as pd
 
     table = pd.concat([read_artifact(p, stage="sampling_study").data for p in points], ignore_index=True)
@@ -664,8 +665,7 @@ def sampling_study_table_stage(points, output: str | Path, summary: str | Path) 
         fine = True
         largest = np.nan
         for Ts, point in group.groupby("Ts"):
-            holds = bool((point["status"] == "completed").all() and point["settled_all_steps"].all()
-                         and (point["claims_supported"] == point["claims"]).all())
+            holds = bool((point["status"] == "completed").all() and (point["claims_supported"] == point["claims"]).all())
             fine = fine and holds
             if fine:
                 largest = Ts

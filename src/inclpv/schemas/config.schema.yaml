@@ -158,6 +158,7 @@ properties:
         items: {type: number, exclusiveMinimum: 0}
         description: "the sampling times, s"
       method: {enum: [exact, tustin, euler], description: "the controllers' discretization (default exact)"}
+      measurement: {enum: [ideal, system], description: "ideal: the state measured exactly (default), so that only Ts varies; system: the system file's sampling resolution and noise"}
   scheduling_reduction:
     description: "fewer scheduling variables by principal components (snakemake target scheduling_reduction)"
     type: object
