@@ -392,6 +392,9 @@ def test_the_examples_target_builds_every_example(tmp_path):
     derived = embedding[embedding["system"] == "friction_oscillator"]
     assert len(derived) == 8 and (derived["psi_source"] == "derived").all() and derived["inside_P"].all()
     assert (embedding[embedding["system"] != "friction_oscillator"]["psi_source"] == "system file").all()
+    sampled = read_artifact(results / "tables" / "examples_sampled_metrics.csv").data  # each example's sampling
+    assert len(sampled) == len(metrics) and (sampled["status"] == "completed").all()
+    assert sorted(set(sampled["sampling_time"])) == [0.002, 0.005]
     assert not (results / "tables" / "gamma.csv").exists()  # the paper's tables are not built by `examples`
     for system, scenarios in (("two_masses", 2), ("softening_pendulum", 2), ("three_scheduling", 2),
                               ("friction_oscillator", 2)):

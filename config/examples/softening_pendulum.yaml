@@ -46,3 +46,8 @@ scenarios:
     horizon: 20
     reference: [[0, 0.0], [2, 0.6], [10, -0.8]]
     disturbance: -4                     # W3*d_i = -6 N m at the plant input
+# The controllers on a computer (the sampled runs of `snakemake --cores 2 examples`): an assumed
+# sampling time, zero-order hold, exact measurements.
+sampling:
+  time: 0.005
+  method: exact

@@ -47,3 +47,8 @@ scenarios:
     horizon: 20
     reference: [[0, 0.0], [2, 0.5], [10, -0.7]]
     disturbance: -5
+# The controllers on a computer (the sampled runs of `snakemake --cores 2 examples`): an assumed
+# sampling time, zero-order hold, exact measurements.
+sampling:
+  time: 0.005
+  method: exact

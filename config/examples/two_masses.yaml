@@ -43,6 +43,11 @@ weights:                       # one entry per channel (W1, M: per output; W2, W
   W3: [1.0, 1.0]
   M: (s + 2*pi)/s
 observer: {decay_rate: 10}
+# The controllers on a computer (the sampled runs of `snakemake --cores 2 examples`): an assumed
+# sampling time, zero-order hold, exact measurements.
+sampling:
+  time: 0.002
+  method: exact
 # Empirical incremental gain (inclpv.incremental_gain): pairs of runs of 10 s from rest at
 # r* = 0 on both outputs, each reference channel drawn in [-0.5, 0.5] m, each disturbance
 # channel in [-2, 2] N, noise up to 10 rad/s.

@@ -118,6 +118,11 @@ def runs(systems=None, kinds=KINDS, sampled=False):
 #: The paper's systems whose file declares a sampling: the experiment twin (their sampled-data
 #: runs with the three controllers, results/sampled/; workflow/rules/sampled.smk).
 SAMPLED = [system for system in SYSTEMS if ALL_SPECS[system].sampling]
+#: The examples that declare one: their sampled runs with the standard and the incremental
+#: controller, built by the examples target (examples_sampled_metrics).
+SAMPLED_EXAMPLES = [system for system in EXAMPLES if ALL_SPECS[system].sampling]
+#: The controller kinds of each system's sampled runs.
+SAMPLED_KINDS = {**{system: CONTROLLER_KINDS for system in SAMPLED}, **{system: KINDS for system in SAMPLED_EXAMPLES}}
 
 
 #: The two collections of systems: the paper's (tables gamma, metrics, ...) and the examples
@@ -129,7 +134,8 @@ VELOCITY_METRICS = f"{RESULTS}/tables/velocity_metrics.csv"
 #: The systems and controller kinds of each metrics table: the collections', and the velocity
 #: target's (the paper's systems with all three kinds).
 METRICS_RUNS = {prefix: (systems, KINDS, False) for prefix, systems in COLLECTIONS.items()} | {
-    "velocity_": (SYSTEMS, CONTROLLER_KINDS, False), "sampled_": (SAMPLED, CONTROLLER_KINDS, True)}
+    "velocity_": (SYSTEMS, CONTROLLER_KINDS, False), "sampled_": (SAMPLED, CONTROLLER_KINDS, True),
+    "examples_sampled_": (SAMPLED_EXAMPLES, KINDS, True)}
 
 
 def tables(name):

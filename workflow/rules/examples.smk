@@ -26,6 +26,7 @@ rule run_figure:
 rule examples:
     input:
         embedding_artifacts(EXAMPLES),
+        tables("examples_sampled_metrics") if SAMPLED_EXAMPLES else [],
         [tables(f"examples_{name}") for name in ("embedding", "gamma", "metrics", "scheduling")],
         all_figures(EXAMPLE_FIGURES),
         run_figures(EXAMPLES),

@@ -9,17 +9,17 @@
 import os
 
 
-for _system in SAMPLED:
+for _system, _kinds in SAMPLED_KINDS.items():
 
     rule:
         name:
             f"sampled_simulation_{_system}"
         input:
-            **simulation_inputs(_system, CONTROLLER_KINDS),
+            **simulation_inputs(_system, _kinds),
             config=str(ALL_SPECS[_system].path),
             code=code("stages.simulations_stage"),
         output:
-            [f"{run[:-len('.csv')]}{ext}" for run in runs([_system], CONTROLLER_KINDS, sampled=True)
+            [f"{run[:-len('.csv')]}{ext}" for run in runs([_system], _kinds, sampled=True)
              for ext in (".csv", ".meta.json")],
         log:
             run=f"{RESULTS}/logs/sampled_simulation/{_system}.log",
@@ -27,7 +27,7 @@ for _system in SAMPLED:
         params:
             py=PY,
             system=_system,
-            kinds=" ".join(CONTROLLER_KINDS),
+            kinds=" ".join(_kinds),
             results=RESULTS,
             settings=settings("simulation", "embedding", "velocity", "analysis"),
         shell:
