@@ -411,7 +411,7 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
         f"#define DN2 {dn + dm}", "#define METHOD_EXACT 0", "#define METHOD_TUSTIN 1", "#define METHOD_EULER 2",
         f"#define METHOD METHOD_{sampling.method.upper()}", f"#define SUBSTEPS {int(sampling.substeps)}",
         f"#define DELAY {int(sampling.delay)}", f"#define HAS_LIMIT {int(limit is not None)}",
-        f"#define USES_SATURATE {int(kind == 'velocity' or (kind == "incremental" and K.continuous.estimates))}",
+        f"#define USES_SATURATE {int(kind == 'velocity' or (kind == 'incremental' and K.continuous.estimates))}",
         f"static const double TS = {float(sampling.Ts)!r};", _array("C_Y", plant.C),
         _array("AK0", lpv.Ak0), _array("AKP", lpv.Akp), _array("BK0", lpv.Bk0), _array("BKP", lpv.Bkp),
         _array("CK0", lpv.Ck0), _array("CKP", lpv.Ckp), _array("DK0", lpv.Dk0), _array("DKP", lpv.Dkp),
