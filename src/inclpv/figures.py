@@ -324,8 +324,10 @@ def sampling_study_figure(table, options: dict):
         ax.axhline(1.0, color="gray", lw=0.6)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_ylabel("frozen discrete gain / γ")
+        ax.set_ylabel("gain / γ")
         ax.set_title(system, fontsize=options.get("font_size", 9))
+    fig.supylabel("frozen discrete closed-loop gain at the vertices / γ (10⁶: unstable)",
+                  fontsize=options.get("font_size", 9) - 1)
     axes[-1, 0].set_xlabel("sampling time Ts, s (dotted: the paper's 5 ms)")
     return _legend_with_open_markers(fig, axes, "a claim fails or a run stops", options, ncol=3)
 
