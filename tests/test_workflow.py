@@ -143,8 +143,10 @@ def test_the_stored_stage_sources_follow_every_edit(tmp_path, monkeypatch):
     stored.write_text(stored.read_text().replace("src/inclpv/stages.py", "src/inclpv/read-from-the-file.py"))
     assert "src/inclpv/read-from-the-file.py" in fresh(entry)  # unchanged sources: the file answers
     stages = package / "stages.py"
-    stages.write_text(stages.read_text().replace("    import pandas as pd\n", "    import pandas as pd\n\n"
-                                                 "    from .figures import PAPER_FIGURES  # noqa: F401\n", 1))
+    text = stages.read_text()
+    head, body = text.split("def gamma_table_stage(", 1)  # the import goes into the entry's own function
+    stages.write_text(head + "def gamma_table_stage(" + body.replace(
+        "    import pandas as pd\n", "    import pandas as pd\n\n    from .figures import PAPER_FIGURES  # noqa: F401\n", 1))
     assert "src/inclpv/figures.py" in fresh(entry)  # the edit is seen
     assert [p.name for p in (tmp_path / "cache").glob("*.json")] != [stored.name]
     assert len(list((tmp_path / "cache").glob("*.json"))) == 1
