@@ -590,7 +590,6 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
     the discrete controller computes u, the plant is integrated to the next sample with the
     applied input held (scipy's LSODA, ``odeint``, at the run's tolerances). Logged at the
     samples: the continuous run's columns."""
-    import pandas as pd
     from scipy.integrate import odeint
 
     plant, K, sampling = loop.plant, loop.discrete, loop.sampling
