@@ -620,7 +620,7 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
         if k == steps:
             break
         zc = K.update(plant, loop.W3, loop.saturate, zc, work, applied, y_measured, d)
-        edges = [t, *(b for b in breaks if t < b < t + Ts), t + Ts]
+        edges = [t, *(b for b in breaks if t + 1e-9 * Ts < b < t + Ts - 1e-9 * Ts), t + Ts]  # not on a sample
         for a, b in zip(edges[:-1], edges[1:]):  # d held over each piece (exact for piecewise-constant d)
             Bu = plant.B @ loop.saturate(applied + loop.W3 * np.asarray(inputs.at(a, segment(a))[1], float))
             x = odeint(lambda state, _t: drift(*state) + Bu, x, [a, b], rtol=settings.rtol, atol=settings.atol)[-1]
