@@ -46,7 +46,7 @@ rule sampling_point:
 
 rule sampling_study_table:
     input:
-        points=sampling_points(),
+        points=lambda wildcards: sampling_points(),  # checked when the study is asked for, not at every parse
         code=code("stages.sampling_study_table_stage"),
     output:
         **table_outputs("sampling_study"),
