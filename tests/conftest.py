@@ -229,6 +229,15 @@ def installed_tool(script: str) -> tuple[str | None, str]:
     return run.stdout.strip().splitlines()[-1], ""
 
 
+@pytest.fixture(scope="session")
+def compiler():
+    """The system C compiler (workflow/export/cc.sh installs gcc where it is missing)."""
+    path, why = installed_tool("workflow/export/cc.sh")
+    if path is None:
+        pytest.fail(f"no C compiler, and none can be installed: {why}")
+    return path
+
+
 @pytest.fixture
 def chromium():
     """Debian's Chromium (installed by workflow/jupyter/chromium.sh when missing): its path."""

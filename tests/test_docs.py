@@ -294,3 +294,21 @@ def test_the_own_lpv_model_guide_runs_and_certifies(tmp_path):
     values = dict(item.split(" = ") if " = " in item else item.rsplit(" ", 1)
                   for item in _run_script(second, tmp_path).strip().split(", "))
     assert float(values["closed loop"]) <= float(values["gamma"])
+
+
+
+@pytest.mark.integration
+def test_the_howtos_example_writes_code_that_compiles(compiler, tmp_path, monkeypatch):
+    """docs/howto/controller-code.md: its Python block runs as written (in a scratch
+    directory) and the code it writes compiles without a warning."""
+    import re
+
+    text = (ROOT / "docs" / "howto" / "controller-code.md").read_text()
+    block = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    shutil.copytree(ROOT / "config", tmp_path / "config")
+    monkeypatch.chdir(tmp_path)
+    exec(block, {})  # noqa: S102 - the page's own code
+    source = tmp_path / "build" / "controller" / "disk_incremental.c"
+    run = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-c", str(source), "-o",
+                          str(tmp_path / "controller.o")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr

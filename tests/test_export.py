@@ -16,7 +16,7 @@ from inclpv.observer import design_observer
 from inclpv.sampled import Sampling
 from inclpv.simulation import build_closed_loop, simulate
 
-from .conftest import ROOT, installed_tool
+from .conftest import ROOT
 
 pytestmark = pytest.mark.integration
 
@@ -25,15 +25,6 @@ pytestmark = pytest.mark.integration
 #: algorithm); what differs is round-off, carried by the controllers' own recursion over
 #: the 10 000 samples of a disk run.
 AGREEMENT = 1e-11
-
-
-@pytest.fixture(scope="module")
-def compiler():
-    """The system C compiler (workflow/export/cc.sh installs gcc where it is missing)."""
-    path, why = installed_tool("workflow/export/cc.sh")
-    if path is None:
-        pytest.fail(f"no C compiler, and none can be installed: {why}")
-    return path
 
 
 class Lockstep:
@@ -138,19 +129,3 @@ def test_what_the_export_does_not_cover_is_refused(disk, specs, syntheses, tmp_p
         export_c(loop, tmp_path, "scorletti")
     assert not list(tmp_path.iterdir())
 
-
-def test_the_howtos_example_writes_code_that_compiles(compiler, tmp_path, monkeypatch):
-    """docs/howto/controller-code.md: its Python block runs as written (in a scratch
-    directory) and the code it writes compiles without a warning."""
-    import re
-    import shutil
-
-    text = (ROOT / "docs" / "howto" / "controller-code.md").read_text()
-    block = re.search(r"```python\n(.*?)```", text, re.S).group(1)
-    shutil.copytree(ROOT / "config", tmp_path / "config")
-    monkeypatch.chdir(tmp_path)
-    exec(block, {})  # noqa: S102 - the page's own code
-    source = tmp_path / "build" / "controller" / "disk_incremental.c"
-    run = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-c", str(source), "-o",
-                          str(tmp_path / "controller.o")], capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
