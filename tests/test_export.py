@@ -85,7 +85,8 @@ def test_the_exported_controller_is_the_python_controller_on_the_disturbed_disk(
     library, n_state = _compiled(compiler, loop, tmp_path, f"disk_{kind}")
     loop.discrete = Lockstep(loop.discrete, library, f"disk_{kind}", n_state, 1)
     frame, info = simulate(loop)
-    assert info["status"] == "completed" and loop.discrete.samples == len(frame) == 10_001
+    assert info["status"] == "completed" and loop.discrete.samples == 10_001
+    assert len(frame) == 10_001 + spec.sampling.intersample * 10_000
     assert loop.discrete.worst < AGREEMENT, loop.discrete.worst
 
 

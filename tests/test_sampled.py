@@ -82,7 +82,8 @@ def test_the_controller_schedules_on_the_quantized_measurement(disk):
 def test_the_discrete_standard_loop_is_the_sample_by_sample_recursion(disk):
     """An independent implementation of the standard controller at Ts = 5 ms (M and K by
     Tustin, p = sinc(theta) at the sample, u held; the plant by scipy between samples): the
-    same u at every sample to 1e-9."""
+    same u at every sample to 1e-9, and between two samples (four logged points) the plant's
+    state of that held input, with u held."""
     from scipy.integrate import solve_ivp
 
     from inclpv.nonlinear_plant import NonlinearPlant
@@ -92,23 +93,28 @@ def test_the_discrete_standard_loop_is_the_sample_by_sample_recursion(disk):
     Ts = 0.005
     from inclpv.settings import SimulationSettings
 
-    frame, _ = _run(disk, "standard", Sampling(Ts, "tustin"), SimulationSettings(rtol=1e-12, atol=1e-14))
+    frame, _ = _run(disk, "standard", Sampling(Ts, "tustin", intersample=4), SimulationSettings(rtol=1e-12, atol=1e-14))
+    assert np.allclose(np.diff(frame["t"].to_numpy()[:1000]), Ts / 5)
     plant = NonlinearPlant.from_spec(spec)
     M = LTIFilter.diagonal(spec.weights["M"])
     Am, Bm, Cm, Dm = discrete_matrices(M.A, M.B, M.C, M.D, Ts, "tustin")
     K = DiscreteLPVController(lpv["standard"], Ts, "tustin")
     x, m, k = np.zeros(2), np.zeros(M.n), np.zeros(K.n_states)
     W3d = spec.static_W3() * 20.0
-    for n, t in enumerate(frame["t"].to_numpy()[:200]):
+    for n, t in enumerate(frame["t"].to_numpy()[:1000:5]):
         r = 0.0 if t < 0.5 - 1e-12 else np.pi / 4
         e = np.array([r - x[0]])
         du = Cm @ m + Dm @ e
         Ad, Bd, Cd, Dd = K.matrices([np.sinc(x[0] / np.pi)])
         u = Cd @ k + Dd @ du
-        assert u[0] == pytest.approx(frame["u"].iloc[n], rel=1e-9, abs=1e-9), t
+        rows = frame.iloc[5 * n:5 * n + 5]
+        assert np.allclose(rows["u"], u[0], rtol=1e-9, atol=1e-9), t
         m, k = Am @ m + Bm @ e, Ad @ k + Bd @ du
         v = np.clip(u + W3d, -10, 10)
-        x = solve_ivp(lambda _t, s: plant.f(s, v), (t, t + Ts), x, rtol=1e-12, atol=1e-14).y[:, -1]
+        path = solve_ivp(lambda _t, s: plant.f(s, v), (t, t + Ts), x, t_eval=rows["t"].to_numpy()[1:], rtol=1e-12,
+                         atol=1e-14, dense_output=True)
+        assert np.allclose(rows[["theta", "omega"]].to_numpy()[1:], path.y.T, rtol=1e-7, atol=1e-9), t
+        x = path.sol(t + Ts)
 
 
 def test_bad_sampling_settings_get_one_message(disk):

@@ -54,6 +54,7 @@ scenarios:
 # time of the setup, with the input saturated at 10 V (both given by the paper). The rest are
 # assumptions: zero-order-hold discretization, no computation delay, theta from an encoder of
 # 2000 counts per revolution, omega (estimated on the setup) with 0.01 rad/s of white noise.
+# The logs hold the plant between the samples too (intersample), the controller's signals held.
 sampling:
   time: 0.005
   method: exact
@@ -61,6 +62,7 @@ sampling:
   resolution: {theta: 2*pi/2000}
   noise: {omega: 0.01}
   seed: 0
+  intersample: 4   # the plant logged every millisecond between the samples
 # Empirical incremental gain (inclpv.incremental_gain): no input saturation in the
 # generalized plant; r in [-2, 2] rad, d_i in [-20, 20] (W3 d_i up to 10 V).
 incremental_gain:

@@ -57,6 +57,9 @@ class Sampling:
     substeps : int
         Runge-Kutta steps per sample of the observer and the steady-state generator (``exact``).
         One step is accurate to the fifth order in Ts times their fastest rate.
+    intersample : int
+        Plant states logged between two samples, evenly spaced (the controller's signals held
+        there); 0: the run is logged at the samples only.
 
     Examples
     --------
@@ -72,12 +75,13 @@ class Sampling:
     noise: tuple | None = None
     seed: int = 0
     substeps: int = 1
+    intersample: int = 0
 
     @classmethod
     def from_spec(cls, spec) -> "Sampling":
         """The sampling of a system file (:class:`~inclpv.specs.SamplingSpec`)."""
         return cls(Ts=spec.Ts, method=spec.method, delay=spec.delay, resolution=spec.resolution or None,
-                   noise=spec.noise if any(spec.noise) else None, seed=spec.seed)
+                   noise=spec.noise if any(spec.noise) else None, seed=spec.seed, intersample=spec.intersample)
 
     def __post_init__(self):
         if not (isinstance(self.Ts, (int, float, np.floating)) and np.isfinite(self.Ts) and self.Ts > 0):
@@ -88,6 +92,8 @@ class Sampling:
             raise DiscretizationError(f"the computation delay is 0 or 1 sample, not {self.delay!r}")
         if int(self.substeps) < 1:
             raise DiscretizationError(f"substeps must be at least 1, not {self.substeps!r}")
+        if int(self.intersample) < 0:
+            raise DiscretizationError(f"intersample is a number of logged points, not {self.intersample!r}")
 
     def check(self, n_states: int, system: str = "") -> None:
         """The resolution and noise have one entry per plant state."""

@@ -589,7 +589,8 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
     """The sampled-data run (:mod:`inclpv.sampled`): at each sample the state is measured,
     the discrete controller computes u, the plant is integrated to the next sample with the
     applied input held (scipy's LSODA, ``odeint``, at the run's tolerances). Logged at the
-    samples: the continuous run's columns."""
+    samples, and ``sampling.intersample`` times between two (the plant's states and outputs, the
+    reference; the controller's signals held): the continuous run's columns."""
     from scipy.integrate import odeint
 
     plant, K, sampling = loop.plant, loop.discrete, loop.sampling
@@ -604,6 +605,7 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
         return float(breaks[np.searchsorted(breaks, t + 1e-12, side="right") - 1])
 
     drift = _point_drift(plant)
+    between = Ts * np.arange(1, sampling.intersample + 1) / (sampling.intersample + 1)  # logged within a sample
     x = np.zeros(plant.n_states)
     zc = K.initial(plant, inputs.at(0.0, 0.0)[0], x)
     u_previous = np.zeros(plant.n_inputs)
@@ -622,8 +624,16 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
         zc = K.update(plant, loop.W3, loop.saturate, zc, work, applied, y_measured, d)
         edges = [t, *(b for b in breaks if t + 1e-9 * Ts < b < t + Ts - 1e-9 * Ts), t + Ts]  # not on a sample
         for a, b in zip(edges[:-1], edges[1:]):  # d held over each piece (exact for piecewise-constant d)
-            Bu = plant.B @ loop.saturate(applied + loop.W3 * np.asarray(inputs.at(a, segment(a))[1], float))
-            x = odeint(lambda state, _t: drift(*state) + Bu, x, [a, b], rtol=settings.rtol, atol=settings.atol)[-1]
+            r_a, d_a = (np.asarray(v, float) for v in inputs.at(a, segment(a)))
+            u_plant = loop.saturate(applied + loop.W3 * d_a)
+            Bu = plant.B @ u_plant
+            logged = between[(between > a - t) & (between <= b - t - 1e-9 * Ts)] + t
+            grid = np.unique(np.concatenate([[a], logged, [b]]))
+            path = odeint(lambda state, _t: drift(*state) + Bu, x, grid, rtol=settings.rtol, atol=settings.atol)
+            for tm, xm in zip(grid[1:-1], path[1:-1]):  # the plant between the samples, the controller held
+                rows.append((tm, np.asarray(inputs.at(tm, segment(tm))[0], float), plant.output(xm), u, u_plant,
+                             signals, xm))
+            x = path[-1]
         u_previous = u
         if not np.isfinite(x).all():
             status, ended_at, message = INTEGRATOR_FAILED, t + Ts, f"the plant state is not finite at t = {t + Ts:.6g} s"

@@ -133,6 +133,8 @@ class SamplingSpec:
         Per plant state: the measurement's step (0: exact) and noise standard deviation.
     seed : int
         Of the noise.
+    intersample : int
+        Plant states logged between two samples (evenly spaced).
 
     Examples
     --------
@@ -147,6 +149,7 @@ class SamplingSpec:
     resolution: tuple = ()
     noise: tuple = ()
     seed: int = 0
+    intersample: int = 0
 
 
 @dataclass(frozen=True)

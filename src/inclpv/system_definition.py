@@ -391,7 +391,8 @@ def _sampling(check: _Checker, raw: dict | None, parameters, states) -> Sampling
         if any(v < 0 for v in per_state[name]):
             raise check.fail(f"sampling.{name}", "must not be negative")
     return SamplingSpec(Ts=float(raw["time"]), method=raw.get("method", "exact"), delay=int(raw.get("delay", 0)),
-                        resolution=per_state["resolution"], noise=per_state["noise"], seed=int(raw.get("seed", 0)))
+                        resolution=per_state["resolution"], noise=per_state["noise"], seed=int(raw.get("seed", 0)),
+                        intersample=int(raw.get("intersample", 0)))
 
 
 def _per_channel(check: _Checker, key: str, value, count: int, convert, parameters, what: str) -> tuple:

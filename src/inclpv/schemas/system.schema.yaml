@@ -205,6 +205,7 @@ properties:
         type: object
         additionalProperties: {$ref: "#/$defs/expression"}
       seed: {type: integer, description: "seed of the measurement noise (default 0)"}
+      intersample: {type: integer, minimum: 0, description: "plant states logged between two samples, evenly spaced (default 0: at the samples only)"}
   incremental_gain:
     description: the excitation of the empirical incremental-gain measurement (inclpv.incremental_gain)
     type: object
