@@ -49,7 +49,7 @@ int main(void) {
     NAME_state state;
     double u[NAME_N_U], sum = 0.0;
     struct timespec a, b;
-    NAME_init(&state);
+    NAME_init(&state, R[0]);
     clock_gettime(CLOCK_MONOTONIC, &a);
     for (long i = 0; i < CALLS; ++i) {
         NAME_step(&state, X[i % SAMPLES], R[i % SAMPLES], D, u);

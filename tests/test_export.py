@@ -27,25 +27,27 @@ pytestmark = pytest.mark.integration
 AGREEMENT = 1e-11
 
 
+def _doubles(values):
+    values = np.atleast_1d(np.asarray(values, float))
+    return (ctypes.c_double * len(values))(*values.tolist())
+
+
 class Lockstep:
     """The loop's discrete controller, with the compiled one stepped on the same inputs."""
 
     def __init__(self, inner, library, name: str, n_state: int, n_u: int):
         self.inner, self.n_u, self.worst, self.samples = inner, n_u, 0.0, 0
         self.state = (ctypes.c_double * n_state)()
-        getattr(library, f"{name}_init")(self.state)
-        self.step = getattr(library, f"{name}_step")
+        self.init, self.step = getattr(library, f"{name}_init"), getattr(library, f"{name}_step")
 
-    def initial(self, *args):
-        return self.inner.initial(*args)
+    def initial(self, plant, r0, x0):
+        self.init(self.state, _doubles(r0))
+        return self.inner.initial(plant, r0, x0)
 
     def output(self, plant, W3, saturate, z, x, y, r, d):
         u, work = self.inner.output(plant, W3, saturate, z, x, y, r, d)
-        def array(v):
-            v = np.atleast_1d(np.asarray(v, float))
-            return (ctypes.c_double * len(v))(*v.tolist())
         out = (ctypes.c_double * self.n_u)()
-        self.step(self.state, array(x), array(r), array(d), out)
+        self.step(self.state, _doubles(x), _doubles(r), _doubles(d), out)
         self.worst = max(self.worst, float(np.max(np.abs(np.array(out[:]) - u) / np.maximum(1.0, np.abs(u)))))
         self.samples += 1
         return u, work
@@ -110,10 +112,28 @@ def test_the_exported_controller_of_a_two_input_two_output_plant(compiler, setti
     assert loop.discrete.worst < AGREEMENT, loop.discrete.worst
 
 
+@pytest.mark.parametrize("kind", ["incremental", "velocity"])
+def test_the_exported_controller_with_a_prefiltered_reference(compiler, specs, syntheses, kind, tmp_path):
+    """Scorletti's prefiltered scenario (the reference through F(s) = 1000/(s + 1000): the
+    incremental controller's steady-state generator has states, the velocity form filters its
+    reference), at Ts = 0.1 ms for 1 s: the same u at every sample."""
+    spec = specs["scorletti"]
+    name, scenario = next((n, s) for n, s in spec.scenarios.items() if s.prefilter is not None)
+    loop = build_closed_loop(spec, kind, syntheses["scorletti", "incremental"].controller,
+                             replace(scenario, horizon=1.0), ideal_observer=True, sampling=Sampling(1e-4))
+    assert (loop.discrete.continuous.steady.n if kind == "incremental" else loop.discrete.F.n) > 0
+    library, n_state = _compiled(compiler, loop, tmp_path, f"scorletti_{kind}")
+    loop.discrete = Lockstep(loop.discrete, library, f"scorletti_{kind}", n_state, 1)
+    frame, info = simulate(loop)
+    assert info["status"] == "completed" and loop.discrete.samples == 10_001
+    assert loop.discrete.worst < AGREEMENT, loop.discrete.worst
+
+
 def test_what_the_export_does_not_cover_is_refused(disk, specs, syntheses, tmp_path):
-    """A continuous loop, a name that is not a C identifier, and Scorletti's incremental
-    controller (its steady-state generator has states: a prefiltered reference) each get one
-    message; nothing is written."""
+    """A continuous loop, a name that is not a C identifier, and a steady state found by
+    Newton's method (no closed form to print) each get one message; nothing is written."""
+    from inclpv.realization import SteadyState
+
     spec, lpv, L = disk
     continuous = build_closed_loop(spec, "standard", lpv["standard"], spec.scenarios["disturbed"])
     with pytest.raises(ExportError, match="needs a sampled-data loop"):
@@ -122,11 +142,10 @@ def test_what_the_export_does_not_cover_is_refused(disk, specs, syntheses, tmp_p
                                 sampling=Sampling(0.005))
     with pytest.raises(ExportError, match="not a C identifier"):
         export_c(sampled, tmp_path, "disk-standard")
-    scorletti = specs["scorletti"]
-    prefiltered = next(s for s in scorletti.scenarios.values() if s.prefilter is not None)
-    loop = build_closed_loop(scorletti, "incremental", syntheses["scorletti", "incremental"].controller, prefiltered,
-                             ideal_observer=True, sampling=Sampling(0.001))
-    with pytest.raises(ExportError, match="steady-state generator with states"):
-        export_c(loop, tmp_path, "scorletti")
+    loop = build_closed_loop(spec, "incremental", lpv["incremental"], spec.scenarios["disturbed"], L,
+                             sampling=Sampling(0.005))
+    newton = SteadyState(mode="equilibrium", n=0, equilibrium=lambda r: (np.zeros(2), np.zeros(1)), method="newton")
+    loop.discrete.continuous = replace(loop.discrete.continuous, steady=newton)
+    with pytest.raises(ExportError, match="mode 'equilibrium' \\(newton\\) has no C form"):
+        export_c(loop, tmp_path, "disk_newton")
     assert not list(tmp_path.iterdir())
-

@@ -278,6 +278,43 @@ def _drift_function(plant) -> str:
 
 
 def _steady_function(steady, n: int, n_u: int, n_y: int) -> str:
+    """C of the steady-state generator: ``steady(zs, r, x_star, ubar)``, and for a prefiltered
+    reference (generator states ``zs``: the filter F's, then the non-output plant states) its
+    derivative ``steady_f(zs, dz)`` at the held reference ``gen_r``, as
+    :meth:`inclpv.realization.SteadyState.evaluate`."""
+    if steady.mode == "prefiltered":
+        F, j = steady.prefilter, steady.output_index
+        others = [i for i in range(n) if i != j]
+        B = np.asarray(steady.B, float).ravel()
+        consts = [f"#define N_F {F.n}", _array("AF", F.A), _array("BF", F.B), _array("CF", F.C), _array("BG", B)]
+        x_star = "\n".join(f"    x_star[{i}] = " + (f"y_star / {steady.output_gain!r};" if i == j else f"zs[N_F + {others.index(i)}];")
+                           for i in range(n))
+        dz = "\n".join(f"    dz[N_F + {k}] = f[{i}] + BG[{i}] * ubar[0];" for k, i in enumerate(others))
+        return "\n".join(consts) + f"""
+static double gen_r[N_Y];
+static void steady_all(const double *zs, const double *r, double *x_star, double *ubar, double *dz) {{
+    static const double zero_u[N_U] = {{0}};
+    double y_star = 0.0, dy_star = 0.0, f[N_X];
+    for (int i = 0; i < N_F; ++i) {{
+        double v = 0.0;
+        for (int k = 0; k < N_F; ++k) v += AF[i * N_F + k] * zs[k];
+        dz[i] = v + BF[i] * r[0];
+    }}
+    for (int k = 0; k < N_F; ++k) {{ y_star += CF[k] * zs[k]; dy_star += CF[k] * dz[k]; }}
+{x_star}
+    plant_f(x_star, zero_u, f);
+    ubar[0] = (dy_star / {steady.output_gain!r} - f[{j}]) / BG[{j}];
+{dz}
+}}
+static void steady(const double *zs, const double *r, double *x_star, double *ubar) {{
+    double dz[N_S];
+    steady_all(zs, r, x_star, ubar, dz);
+}}
+static void steady_f(const double *zs, double *dz) {{
+    double x_star[N_X], ubar[N_U];
+    steady_all(zs, gen_r, x_star, ubar, dz);
+}}
+"""
     if steady.mode == "fixed":
         x_star, u_star = steady.equilibrium(None)
         lines = [f"    x_star[{i}] = {float(v)!r};" for i, v in enumerate(x_star)]
@@ -290,8 +327,9 @@ def _steady_function(steady, n: int, n_u: int, n_y: int) -> str:
         lines += [f"    ubar[{i}] = {_c(e, symbols, f'ubar*_{i}')};" for i, e in enumerate(u_exprs)]
     else:
         raise ExportError(f"the steady state of mode {steady.mode!r} ({steady.method}) has no C form: the export "
-                          "covers equilibria in closed form and a fixed steady state")
-    return "static void steady(const double *r, double *x_star, double *ubar) {\n" + "\n".join(lines) + "\n}\n"
+                          "covers equilibria in closed form, a fixed steady state and a prefiltered reference")
+    return ("static void steady(const double *zs, const double *r, double *x_star, double *ubar) {\n    (void)zs;\n"
+            + "\n".join(lines) + "\n}\n")
 
 
 def _explicit_step(method: str, size: str, derivative: str, z: str) -> str:
@@ -377,15 +415,12 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
     elif isinstance(K, SampledIncremental):
         kind = "incremental"
         c = K.continuous
-        blocks = {"m": sizes.n_m, "k": sizes.n_k, "o": plant.n_states + plant.n_inputs if c.estimates else 0}
-        if c.steady.n:
-            raise ExportError("a steady-state generator with states (a reference prefilter) has no C export yet")
+        blocks = {"m": sizes.n_m, "k": sizes.n_k, "o": plant.n_states + plant.n_inputs if c.estimates else 0,
+                  "s": c.steady.n}
         psi = _psi_function("psi", c.rho.psi, states)
     elif isinstance(K, SampledVelocity):
         kind = "velocity"
-        if K.F is not None:
-            raise ExportError("a velocity controller with a reference prefilter has no C export yet")
-        blocks = {"k": sizes.n_k, "v": sizes.n_u, "a": sizes.n_u}
+        blocks = {"k": sizes.n_k, "v": sizes.n_u, "a": sizes.n_u, "s": K.F.n if K.F is not None else 0}
         psi = _psi_function("psi", tuple(plant.spec.embeddings["incremental"].scheduling.values()), states)
     else:
         raise ExportError(f"no C export of a {type(K).__name__}")
@@ -423,6 +458,11 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
     if kind in ("standard", "incremental"):
         consts += [f"#define N_M {sizes.n_m}", _array("AM", K.M.A), _array("BM", K.M.B), _array("CM", K.M.C),
                    _array("DM_", K.M.D)]
+    consts.append(f"#define N_S {blocks.get('s', 0)}")
+    if kind == "velocity" and K.F is not None:
+        F = K.continuous.prefilter
+        consts += [_array("PF_A", K.F.A), _array("PF_B", K.F.B), _array("PF_C", K.F.C), _array("PF_D", K.F.D),
+                   _array("PF_REST", -np.linalg.solve(F.A, F.B))]
     if kind == "velocity":
         consts += [_array("M0", K.continuous.m0), _array("M1", K.continuous.m1),
                    f"static const double K_AW = {float(K.continuous.anti_windup_gain)!r};"]
@@ -438,7 +478,8 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
               f"#define {prefix}_N_STATE {n_z}\n#define {prefix}_N_X {sizes.n}\n#define {prefix}_N_U {sizes.n_u}\n"
               f"#define {prefix}_N_Y {sizes.n_y}\n#define {prefix}_TS {float(sampling.Ts)!r}\n\n"
               f"typedef struct {{ double z[{prefix}_N_STATE]; }} {name}_state;\n\n"
-              f"/* the controller at rest */\nvoid {name}_init({name}_state *state);\n"
+              f"/* the controller at rest, for the plant at rest in x = 0 and the reference r0 ({prefix}_N_Y values) */\n"
+              f"void {name}_init({name}_state *state, const double *r0);\n"
               f"/* one sample: x the measured state, r the reference, d the input disturbance (used only by the\n"
               f"   velocity form's anti-windup and an ideal observer); writes the command u and advances the state */\n"
               f"void {name}_step({name}_state *state, const double *x, const double *r, const double *d, double *u);\n"
@@ -454,7 +495,13 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
 
 
 def _kind_code(kind: str, K, loop, sizes: _Sizes, name: str, sampling) -> str:
-    init = f"void {name}_init({name}_state *state) {{ memset(state, 0, sizeof(*state)); }}\n"
+    rest = ""
+    if kind == "velocity" and K.F is not None:  # the prefilter at rest at r0 (the continuous rest point)
+        rest = ("    for (int i = 0; i < N_S; ++i) {\n        double v = 0.0;\n"
+                "        for (int j = 0; j < N_Y; ++j) v += PF_REST[i * N_Y + j] * r0[j];\n"
+                "        state->z[OFF_S + i] = v;\n    }\n")
+    init = (f"void {name}_init({name}_state *state, const double *r0) {{\n    memset(state, 0, sizeof(*state));\n"
+            f"{rest or '    (void)r0;'+chr(10)}}}\n")
     common = """    double y[N_Y], Ak[N_K * N_K + 1], Bk[N_K * N_Y + 1], Ck[N_U * N_K + 1], Dk[N_U * N_Y + 1];
     mat_mul(N_Y, N_X, 1, C_Y, x, y);
 """
@@ -488,7 +535,7 @@ void {name}_step({name}_state *state, const double *x, const double *r, const do
         observed = c.estimates
         ideal = c.observer is not None and c.observer.ideal
         nodes = [_array("GL_NODES", lam), _array("GL_WEIGHTS", w), f"#define N_GL {GAUSS_NODES}",
-                 _steady_function(c.steady, sizes.n, sizes.n_u, sizes.n_y), _drift_function(loop.plant)]
+                 _drift_function(loop.plant), _steady_function(c.steady, sizes.n, sizes.n_u, sizes.n_y)]
         if fixed:
             nodes.append(_array("R_FIXED", c.steady.reference))
         if observed:
@@ -510,6 +557,9 @@ static void observer_f(const double *o, double *dz) {{
             observer_update = ("    memcpy(obs_u, applied, sizeof(double) * N_U);\n"
                                "    memcpy(obs_y, y, sizeof(double) * N_Y);\n"
                                + _explicit_step(sampling.method, "N_X + N_U", "observer_f", "(z + OFF_O)"))
+        if c.steady.n:
+            observer_update += ("    memcpy(gen_r, r, sizeof(double) * N_Y);\n"
+                                + _explicit_step(sampling.method, "N_S", "steady_f", "(z + OFF_S)"))
         body = FILTER_AND_LPV + "\n".join(nodes) + f"""
 void {name}_step({name}_state *state, const double *x, const double *r, const double *d, double *u) {{
     double *z = state->z, *m = z + OFF_M, *k = z + OFF_K;
@@ -517,7 +567,7 @@ void {name}_step({name}_state *state, const double *x, const double *r, const do
 {common}    double x_star[N_X], ubar[N_U], y_star[N_Y], e[N_Y], du[N_Y], p[N_P + 1], rho[N_P + 1];
     const double *dh = {d_hat};
     (void)d; (void)zero_u;
-    steady(r, x_star, ubar);
+    steady(z + OFF_S, r, x_star, ubar);
     mat_mul(N_Y, N_X, 1, C_Y, x_star, y_star);
     for (int i = 0; i < N_Y; ++i) e[i] = y_star[i] - y[i]{" + (r[i] - R_FIXED[i])" if fixed else ""};
     filter_output(m, e, du);
@@ -539,12 +589,33 @@ void {name}_step({name}_state *state, const double *x, const double *r, const do
 }}
 """
         return init + body
-    # velocity: (zeta, eta) with inputs (e, sat(v) - v)
+    # velocity: (zeta, eta) with inputs (e, sat(v) - v); e from the prefiltered reference, if any
+    prefiltered, prefilter_update = "    for (int i = 0; i < N_Y; ++i) e[i] = r[i] - y[i];\n", ""
+    if K.F is not None:
+        prefiltered = """    double *zs = z + OFF_S, rf[N_Y];
+    for (int i = 0; i < N_Y; ++i) {
+        double v = 0.0;
+        for (int j = 0; j < N_S; ++j) v += PF_C[i * N_S + j] * zs[j];
+        for (int j = 0; j < N_Y; ++j) v += PF_D[i * N_Y + j] * r[j];
+        rf[i] = v;
+    }
+    for (int i = 0; i < N_Y; ++i) e[i] = rf[i] - y[i];
+"""
+        prefilter_update = """    {
+        double t2[N_S + 1];
+        for (int i = 0; i < N_S; ++i) {
+            double v = 0.0;
+            for (int j = 0; j < N_S; ++j) v += PF_A[i * N_S + j] * zs[j];
+            for (int j = 0; j < N_Y; ++j) v += PF_B[i * N_Y + j] * r[j];
+            t2[i] = v;
+        }
+        memcpy(zs, t2, sizeof(double) * N_S);
+    }
+"""
     body = f"""void {name}_step({name}_state *state, const double *x, const double *r, const double *d, double *u) {{
     double *z = state->z, *kz = z + OFF_K, *eta = z + OFF_V, *aw = z + OFF_A;
 {common}    double e[N_Y], p[N_P + 1];
-    for (int i = 0; i < N_Y; ++i) e[i] = r[i] - y[i];
-    psi(x, p);
+{prefiltered}    psi(x, p);
 {lpv_at("p")}    enum {{ NS = N_K + N_U, NI = N_Y + N_U }};
     double A[NS * NS], B[NS * NI], C[N_U * NS], D[N_U * NI], AB[N_K * N_Y + 1], CB[N_U * N_Y + 1];
     memset(A, 0, sizeof A); memset(B, 0, sizeof B); memset(C, 0, sizeof C); memset(D, 0, sizeof D);
@@ -583,7 +654,7 @@ void {name}_step({name}_state *state, const double *x, const double *r, const do
     memcpy(kz, t, sizeof(double) * N_K);
     memcpy(eta, t + N_K, sizeof(double) * N_U);
     for (int i = 0; i < N_U; ++i) {{ double v = applied[i] + W3[i] * d[i]; aw[i] = saturate(v, i) - v; }}
-    memcpy(z + OFF_U_PREV, u, sizeof(double) * N_U);
+{prefilter_update}    memcpy(z + OFF_U_PREV, u, sizeof(double) * N_U);
 }}
 """
     return init + body
