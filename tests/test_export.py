@@ -20,11 +20,11 @@ from .conftest import ROOT
 
 pytestmark = pytest.mark.integration
 
-#: Largest difference |u_C - u_Python| / max(1, |u_Python|) accepted at a sample. The two
-#: evaluate the same formulas in other orders (and the matrix exponential by another
-#: algorithm); what differs is round-off, carried by the controllers' own recursion over
-#: the 10 000 samples of a disk run.
-AGREEMENT = 1e-11
+#: Largest difference |u_C - u_Python| at a sample, relative to the run's largest |u_Python|
+#: (per channel: the command's scale; u crosses zero). The two evaluate the same formulas in
+#: other orders (and the matrix exponential by another algorithm); what differs is round-off,
+#: carried by the controllers' own recursion over the 10 000 samples of a disk run.
+AGREEMENT = 1e-12
 
 
 def _doubles(values):
@@ -36,7 +36,7 @@ class Lockstep:
     """The loop's discrete controller, with the compiled one stepped on the same inputs."""
 
     def __init__(self, inner, library, name: str, n_state: int, n_u: int):
-        self.inner, self.n_u, self.worst, self.samples = inner, n_u, 0.0, 0
+        self.inner, self.n_u, self.commands = inner, n_u, []
         self.state = (ctypes.c_double * n_state)()
         self.init, self.step = getattr(library, f"{name}_init"), getattr(library, f"{name}_step")
 
@@ -48,9 +48,18 @@ class Lockstep:
         u, work = self.inner.output(plant, W3, saturate, z, x, y, r, d)
         out = (ctypes.c_double * self.n_u)()
         self.step(self.state, _doubles(x), _doubles(r), _doubles(d), out)
-        self.worst = max(self.worst, float(np.max(np.abs(np.array(out[:]) - u) / np.maximum(1.0, np.abs(u)))))
-        self.samples += 1
+        self.commands.append((np.array(out[:]), np.asarray(u, float)))
         return u, work
+
+    @property
+    def samples(self) -> int:
+        return len(self.commands)
+
+    @property
+    def worst(self) -> float:
+        """The largest |u_C - u_Python| over the run, relative to the largest |u_Python|."""
+        c, python = (np.array(column) for column in zip(*self.commands))
+        return float((np.abs(c - python).max(axis=0) / np.abs(python).max(axis=0)).max())
 
     def update(self, *args):
         return self.inner.update(*args)
@@ -114,18 +123,19 @@ def test_the_exported_controller_of_a_two_input_two_output_plant(compiler, setti
 
 @pytest.mark.parametrize("kind", ["incremental", "velocity"])
 def test_the_exported_controller_with_a_prefiltered_reference(compiler, specs, syntheses, kind, tmp_path):
-    """Scorletti's prefiltered scenario (the reference through F(s) = 1000/(s + 1000): the
-    incremental controller's steady-state generator has states, the velocity form filters its
-    reference), at Ts = 0.1 ms for 1 s: the same u at every sample."""
+    """Scorletti's disturbed scenario, its reference through the prefilter F(s) = 1000/(s + 1000)
+    (the incremental controller's steady-state generator has states, the velocity form filters
+    its reference), at Ts = 0.1 ms for 2 s (the first step at 1 s): the same u at every sample."""
     spec = specs["scorletti"]
-    name, scenario = next((n, s) for n, s in spec.scenarios.items() if s.prefilter is not None)
-    loop = build_closed_loop(spec, kind, syntheses["scorletti", "incremental"].controller,
-                             replace(scenario, horizon=1.0), ideal_observer=True, sampling=Sampling(1e-4))
+    scenario = replace(spec.scenarios["disturbed"], horizon=2.0)
+    assert scenario.prefilter is not None
+    loop = build_closed_loop(spec, kind, syntheses["scorletti", "incremental"].controller, scenario,
+                             ideal_observer=True, sampling=Sampling(1e-4))
     assert (loop.discrete.continuous.steady.n if kind == "incremental" else loop.discrete.F.n) > 0
     library, n_state = _compiled(compiler, loop, tmp_path, f"scorletti_{kind}")
     loop.discrete = Lockstep(loop.discrete, library, f"scorletti_{kind}", n_state, 1)
     frame, info = simulate(loop)
-    assert info["status"] == "completed" and loop.discrete.samples == 10_001
+    assert info["status"] == "completed" and loop.discrete.samples == 20_001
     assert loop.discrete.worst < AGREEMENT, loop.discrete.worst
 
 
