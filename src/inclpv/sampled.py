@@ -25,6 +25,7 @@ rounded to the resolution of each measured signal): for their scheduling and, th
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -107,11 +108,21 @@ class Sampling:
         """The measured state: ``x`` plus noise, rounded to the resolution."""
         x = np.asarray(x, float)
         if self.noise is not None:
-            x = x + np.asarray(self.noise, float) * rng.standard_normal(x.shape)
+            x = x + self._noise * rng.standard_normal(x.shape)
         if self.resolution is not None:
-            step = np.asarray(self.resolution, float)
-            x = np.where(step > 0, np.round(x / np.where(step > 0, step, 1.0)) * step, x)
+            quantized, step, divisor = self._quantization
+            x = np.where(quantized, np.round(x / divisor) * step, x)
         return x
+
+    @cached_property
+    def _noise(self) -> np.ndarray:
+        return np.asarray(self.noise, float)
+
+    @cached_property
+    def _quantization(self) -> tuple:
+        """Which states are rounded, their steps, and the divisor (1 where not rounded)."""
+        step = np.asarray(self.resolution, float)
+        return step > 0, step, np.where(step > 0, step, 1.0)
 
 
 def _filter(F: LTIFilter, Ts: float, method: str) -> LTIFilter:

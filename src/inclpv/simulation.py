@@ -116,7 +116,7 @@ class ClosedLoop:
 
     def __post_init__(self):
         n, n_u = self.plant.n_states, self.plant.n_inputs
-        self.discrete = None
+        self.discrete, self.stepper = None, None  # compile_loop (inclpv.compiled) sets a compiled stepper
         if self.sampling is not None:  # a sampled-data loop: the controller's discrete counterpart
             self.sampling.check(n, self.plant.spec.name)
             self.discrete = sampled_controller(self.controller, self.sampling)
@@ -588,11 +588,10 @@ def simulate(loop: ClosedLoop, settings: SimulationSettings | None = None, spec:
 def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: SystemSpec, inputs: "LoopInputs"):
     """The sampled-data run (:mod:`inclpv.sampled`): at each sample the state is measured,
     the discrete controller computes u, the plant is integrated to the next sample with the
-    applied input held (scipy's LSODA, ``odeint``, at the run's tolerances). Logged at the
+    applied input held (scipy's LSODA, ``odeint``, at the run's tolerances; or compiled, by
+    :func:`inclpv.compile_loop`). Logged at the
     samples, and ``sampling.intersample`` times between two (the plant's states and outputs, the
     reference; the controller's signals held): the continuous run's columns."""
-    from scipy.integrate import odeint
-
     plant, K, sampling = loop.plant, loop.discrete, loop.sampling
     Ts, horizon = sampling.Ts, inputs.horizon
     steps = int(np.floor(horizon / Ts + 1e-9))
@@ -604,54 +603,78 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
     def segment(t):  # the start of the input segment that holds t
         return float(breaks[np.searchsorted(breaks, t + 1e-12, side="right") - 1])
 
-    drift = _point_drift(plant)
+    advance = (_lsoda_advance(plant, settings) if loop.stepper is None
+               else loop.stepper.advancer(settings.rtol, settings.atol))
     between = Ts * np.arange(1, sampling.intersample + 1) / (sampling.intersample + 1)  # logged within a sample
     x = np.zeros(plant.n_states)
     zc = K.initial(plant, inputs.at(0.0, 0.0)[0], x)
     u_previous = np.zeros(plant.n_inputs)
-    rows, status, ended_at, message, started = [], COMPLETED, horizon, "", time.perf_counter()
+    saturate = loop.saturate if loop.limit is None else (lambda v, lim=loop.limit: np.minimum(np.maximum(v, -lim), lim))
+    W3 = loop.W3
+    upcoming = [b for b in breaks if b > 0]  # breakpoints ahead, in order
+    log = _SampledLog((steps + 1) * (sampling.intersample + 1) + 1, plant.n_outputs, plant.n_inputs, plant.n_states)
+    logged_signals = []  # the controller's signals, per sample
+    status, ended_at, message, started = COMPLETED, horizon, "", time.perf_counter()
     for k in range(steps + 1):
         t = k * Ts
-        r, d = (np.asarray(v, float) for v in inputs.at(t, segment(t)))
+        while upcoming and upcoming[0] <= t + 1e-9 * Ts:  # passed, or on this sample
+            upcoming.pop(0)
+        start = segment(t)
+        r, d = (np.asarray(v, float) for v in inputs.at(t, start))
         measured = sampling.measure(x, rng)
         y_measured = plant.output(measured)
-        u, work = K.output(plant, loop.W3, loop.saturate, zc, measured, y_measured, r, d)
+        u, work = K.output(plant, W3, loop.saturate, zc, measured, y_measured, r, d)
         applied = u if sampling.delay == 0 else u_previous
-        signals = work["signals"]
-        rows.append((t, r, plant.output(x), u, loop.saturate(applied + loop.W3 * d), signals, x))
+        logged_signals.append(work["signals"])
+        u_plant = saturate(applied + W3 * d)
+        log.add(t, r, x, u, u_plant, k)
         if k == steps:
             break
-        zc = K.update(plant, loop.W3, loop.saturate, zc, work, applied, y_measured, d)
-        edges = [t, *(b for b in breaks if t + 1e-9 * Ts < b < t + Ts - 1e-9 * Ts), t + Ts]  # not on a sample
+        zc = K.update(plant, W3, loop.saturate, zc, work, applied, y_measured, d)
+        inside = [b for b in upcoming[:4] if b < t + Ts - 1e-9 * Ts]  # breakpoints within the sample
+        edges = [t, *inside, t + Ts]
         for a, b in zip(edges[:-1], edges[1:]):  # d held over each piece (exact for piecewise-constant d)
-            r_a, d_a = (np.asarray(v, float) for v in inputs.at(a, segment(a)))
-            u_plant = loop.saturate(applied + loop.W3 * d_a)
-            Bu = plant.B @ u_plant
-            logged = between[(between > a - t) & (between <= b - t - 1e-9 * Ts)] + t
-            grid = np.unique(np.concatenate([[a], logged, [b]]))
-            path = odeint(lambda state, _t: drift(*state) + Bu, x, grid, rtol=settings.rtol, atol=settings.atol)
-            for tm, xm in zip(grid[1:-1], path[1:-1]):  # the plant between the samples, the controller held
-                rows.append((tm, np.asarray(inputs.at(tm, segment(tm))[0], float), plant.output(xm), u, u_plant,
-                             signals, xm))
+            if a != t:  # a new input segment within the sample
+                start = segment(a)
+                u_plant = saturate(applied + W3 * np.asarray(inputs.at(a, start)[1], float))
+            logged = between[(between > a - t) & (between < b - t - 1e-9 * Ts)] + t  # strictly inside
+            path = advance(x, u_plant, np.concatenate([[a], logged, [b]]))
+            if len(logged):  # the plant between the samples, the controller's output held
+                log.add(logged, [inputs.at(tm, start)[0] for tm in logged], path[1:-1], u, u_plant, k)
             x = path[-1]
         u_previous = u
-        if not np.isfinite(x).all():
-            status, ended_at, message = INTEGRATOR_FAILED, t + Ts, f"the plant state is not finite at t = {t + Ts:.6g} s"
-            break
-        if (np.abs(x - centre) > reach).any():
-            status, ended_at = LEFT_REGION, t + Ts
+        if not (np.abs(x - centre) <= reach).all():  # left the region, or not finite
+            ended_at = t + Ts
+            if not np.isfinite(x).all():
+                status, message = INTEGRATOR_FAILED, f"the plant state is not finite at t = {ended_at:.6g} s"
+                break
+            status = LEFT_REGION
             message = f"a plant state left the state region x {settings.divergence_bound:g} at t = {ended_at:.6g} s"
-            rows.append((ended_at, r, plant.output(x), u, loop.saturate(applied + loop.W3 * d), signals, x))
+            log.add(ended_at, r, x, u, saturate(applied + W3 * d), k)
             break
     wall = time.perf_counter() - started
-    frame = _sampled_records(loop, spec, rows)
+    frame = _sampled_records(loop, spec, log, logged_signals)
     info = {"method": f"sampled ({sampling.method}, Ts = {Ts:g} s)", "rtol": settings.rtol, "atol": settings.atol,
             "nfev": 0, "wall_seconds": wall, "simulated_seconds": ended_at,
             "simulated_seconds_per_second": ended_at / wall if wall > 0 else None, "vector_field": "numpy",
             "generated_seconds": 0.0, "status": status, "ended_at": ended_at, "message": message,
             "divergence_bound": settings.divergence_bound, "sampling_time": Ts, "discretization": sampling.method,
-            "delay_samples": sampling.delay}
+            "delay_samples": sampling.delay, "controller": "python" if loop.stepper is None else "compiled C",
+            "plant_integrator": "LSODA" if loop.stepper is None else "Dormand-Prince 5(4), compiled"}
     return frame, info
+
+
+def _lsoda_advance(plant: NonlinearPlant, settings: SimulationSettings):
+    """``advance(x, u_plant, times)``: the plant's states at ``times`` (the first: x) with the
+    input held, by scipy's LSODA (``odeint``) at the run's tolerances."""
+    from scipy.integrate import odeint
+
+    drift = _point_drift(plant)
+
+    def advance(x, u_plant, times):
+        Bu = plant.B @ u_plant
+        return odeint(lambda state, _t: drift(*state) + Bu, x, times, rtol=settings.rtol, atol=settings.atol)
+    return advance
 
 
 def _point_drift(plant: NonlinearPlant):
@@ -663,7 +686,25 @@ def _point_drift(plant: NonlinearPlant):
     return lambda *x: np.array(fn(*x), dtype=float)
 
 
-def _sampled_records(loop: ClosedLoop, spec: SystemSpec, rows):
+class _SampledLog:
+    """The rows of a sampled run, in arrays allocated once: t, r, x, u, u_plant and the sample
+    each row belongs to (the controller's signals are those of that sample)."""
+
+    def __init__(self, capacity: int, n_y: int, n_u: int, n: int):
+        self.t, self.sample = np.empty(capacity), np.empty(capacity, dtype=int)
+        self.r, self.x = np.empty((capacity, n_y)), np.empty((capacity, n))
+        self.u, self.u_plant = np.empty((capacity, n_u)), np.empty((capacity, n_u))
+        self.size = 0
+
+    def add(self, t, r, x, u, u_plant, sample: int) -> None:
+        """One row (t a number), or several (t, r and x with one row each)."""
+        rows = self.size if isinstance(t, float) else slice(self.size, self.size + len(t))
+        self.t[rows], self.r[rows], self.x[rows], self.u[rows], self.u_plant[rows] = t, r, x, u, u_plant
+        self.sample[rows] = sample
+        self.size = rows + 1 if isinstance(rows, int) else rows.stop
+
+
+def _sampled_records(loop: ClosedLoop, spec: SystemSpec, log: _SampledLog, logged_signals):
     """The frame of a sampled run, with the continuous run's columns."""
     import pandas as pd
 
@@ -672,17 +713,24 @@ def _sampled_records(loop: ClosedLoop, spec: SystemSpec, rows):
     counts = {"r": n_y, "y": n_y, "y_star": n_y, "u": n_u, "u_plant": n_u, "p": n_p, "rho": n_p, "d_hat": n_u}
     names = ["t", *(c for name in LOGGED for c in columns(name, counts[name])), *spec.states,
              *(f"{name}_star" for name in spec.states)]
-    table = np.empty((len(rows), len(names)))
-    for i, (t, r, y, u, u_plant, signals, x) in enumerate(rows):
-        values = {"r": r, "y": y, "u": u, "u_plant": u_plant}
-        for name in ("y_star", "p", "rho", "d_hat"):
-            values[name] = signals.get(name)
-        parts = [np.broadcast_to(np.nan if values[name] is None else np.asarray(values[name], float), (counts[name],))
-                 for name in LOGGED]
-        x_star = signals.get("x_star")
-        parts += [x, np.full(n, np.nan) if x_star is None else np.asarray(x_star, float)]
-        table[i, 0], table[i, 1:] = t, np.concatenate(parts)
-    return pd.DataFrame(table, columns=names)
+    rows = slice(0, log.size)
+    x, sample = log.x[rows], log.sample[rows]
+    values = {"r": log.r[rows], "y": x @ loop.plant.C.T, "u": log.u[rows], "u_plant": log.u_plant[rows]}
+    for name in ("y_star", "p", "rho", "d_hat", "x_star"):  # held between the samples
+        size = n if name == "x_star" else counts[name]
+        values[name] = _stacked([signals.get(name) for signals in logged_signals], size)[sample]
+    parts = [log.t[rows].reshape(-1, 1), *(values[name] for name in LOGGED), x, values["x_star"]]
+    return pd.DataFrame(np.hstack(parts), columns=names)
+
+
+def _stacked(values: list, count: int) -> np.ndarray:
+    """``(len(values), count)``: one row per value (broadcast), NaN where a value is None."""
+    out = np.full((len(values), count), np.nan)
+    present = [i for i, v in enumerate(values) if v is not None]
+    if present:
+        stacked = np.array([values[i] for i in present], float).reshape(len(present), -1)
+        out[present] = stacked if stacked.shape[1] == count else np.broadcast_to(stacked, (len(present), count))
+    return out
 
 
 def build_velocity_controller(spec: SystemSpec, lpv, scenario: ScenarioSpec | None = None,
