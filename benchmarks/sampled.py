@@ -1,15 +1,16 @@
 """Benchmark of the experiment twin (prints figures; not a test).
 
 1. The sampled-data runs of each system that declares a ``sampling`` (the disk at 5 ms):
-   each scenario with the three controllers, in this process; wall time and simulated
-   seconds per wall second (the target: 100 times real time).
+   each scenario with the three controllers, in this process, with the Python controller and
+   plant integrator and compiled (:func:`inclpv.compile_loop`); the best wall time of
+   ``--repeats`` runs and simulated seconds per wall second (the target: 100 times real time).
 2. The exported C controllers (:func:`inclpv.export_c`): each compiled with ``gcc -O2`` into a
    harness that calls ``NAME_step`` on a recorded run's measurements, timed with
    ``clock_gettime``; the time per call (the target: under 5 µs).
 
 Needs the synthesis artifacts (snakemake first).
 
-    python benchmarks/sampled.py [--calls 100000]
+    python benchmarks/sampled.py [--calls 100000] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ pin_kernels()  # the pipeline's kernels, set before numpy is loaded
 import numpy as np  # noqa: E402
 
 from inclpv.artifacts import read_artifact  # noqa: E402
+from inclpv.compiled import compile_loop  # noqa: E402
 from inclpv.config import load_global_config, load_systems  # noqa: E402
 from inclpv.export import export_c  # noqa: E402
 from inclpv.names import CONTROLLER_KINDS, designed_kind  # noqa: E402
@@ -83,15 +85,28 @@ def c_step_microseconds(loop, frame, spec, calls: int) -> float:
         return float(out[0])
 
 
+def best_run(loop, settings, spec, repeats: int):
+    """``(frame, info, wall)`` of the fastest of ``repeats`` runs (the others: the machine's noise)."""
+    best = None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        frame, info = simulate(loop, settings, spec)
+        wall = time.perf_counter() - start
+        if best is None or wall < best[2]:
+            best = (frame, info, wall)
+    return best
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=100_000, help="calls of each C step timed")
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each loop; the fastest is reported")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     settings = load_global_config(ROOT / "config" / "config.yaml")
     results = ROOT / "results"
-    print(f"{'system':8s} {'scenario':12s} {'kind':12s} {'Ts ms':>6s} {'wall s':>7s} {'sim s / s':>10s} "
-          f"{'C step us':>10s}")
+    print(f"{'system':8s} {'scenario':12s} {'kind':12s} {'Ts ms':>6s} {'python s':>9s} {'x real':>7s} "
+          f"{'compiled s':>11s} {'x real':>7s} {'C step us':>10s}")
     for name, spec in load_systems(settings.systems_dir).items():
         if spec.sampling is None:
             continue
@@ -102,12 +117,13 @@ def main() -> None:
                 lpv, _, _ = load_controller(results / "synthesis" / name / f"{designed_kind(kind)}.npz")
                 loop = build_closed_loop(spec, kind, lpv, scenario, observer, scenario.observer == "ideal",
                                          settings.embedding.quadrature_nodes, settings.velocity, sampling=sampling)
-                start = time.perf_counter()
-                frame, info = simulate(loop, settings.simulation, spec)
-                wall = time.perf_counter() - start
+                frame, info, wall = best_run(loop, settings.simulation, spec, args.repeats)
+                _, _, compiled_wall = best_run(compile_loop(loop), settings.simulation, spec, args.repeats)
                 c_step = c_step_microseconds(loop, frame, spec, args.calls)
-                print(f"{name:8s} {scenario_name:12s} {kind:12s} {1000 * sampling.Ts:6.1f} {wall:7.2f} "
-                      f"{info['simulated_seconds'] / wall:10.1f} {c_step:10.2f}", flush=True)
+                horizon = info["simulated_seconds"]
+                print(f"{name:8s} {scenario_name:12s} {kind:12s} {1000 * sampling.Ts:6.1f} {wall:9.2f} "
+                      f"{horizon / wall:7.1f} {compiled_wall:11.3f} {horizon / compiled_wall:7.1f} {c_step:10.2f}",
+                      flush=True)
 
 
 if __name__ == "__main__":

@@ -299,15 +299,20 @@ def test_the_own_lpv_model_guide_runs_and_certifies(tmp_path):
 
 @pytest.mark.integration
 def test_the_howtos_example_writes_code_that_compiles(compiler, tmp_path, monkeypatch):
-    """docs/howto/controller-code.md: its Python block runs as written (in a scratch
-    directory) and the code it writes compiles without a warning."""
+    """docs/howto/controller-code.md: its Python blocks run as written (in a scratch
+    directory), the code it writes compiles without a warning, and the compiled loop's run
+    completes with the compiled controller."""
     import re
 
     text = (ROOT / "docs" / "howto" / "controller-code.md").read_text()
-    block = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
     shutil.copytree(ROOT / "config", tmp_path / "config")
     monkeypatch.chdir(tmp_path)
-    exec(block, {})  # noqa: S102 - the page's own code
+    namespace = {}
+    for block in blocks:
+        exec(block, namespace)  # noqa: S102 - the page's own code
+    assert len(blocks) == 2 and namespace["info"]["status"] == "completed"
+    assert namespace["info"]["controller"] == "compiled C"
     source = tmp_path / "build" / "controller" / "disk_incremental.c"
     run = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-c", str(source), "-o",
                           str(tmp_path / "controller.o")], capture_output=True, text=True)

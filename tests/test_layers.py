@@ -21,7 +21,7 @@ LAYERS = {
     "model": {"expressions", "generated", "specs", "settings", "system_definition", "nonlinear_plant", "embedding",
               "scheduling_map", "scheduling_reduction", "generalized_plant"},
     "design": {"solvers", "scaling", "controller", "discretization", "synthesis", "analysis", "observer"},
-    "control": {"realization", "sampled", "export"},
+    "control": {"realization", "sampled", "export", "compiled"},
     "closed loop": {"simulation", "metrics", "iosystems"},
     "studies": {"incremental_gain", "sweep"},
     "workflow": {"reproducibility", "artifacts", "code_dependencies", "config", "workflow_systems", "stages",

@@ -46,7 +46,7 @@ _EXPORTS = {
     "synthesize_at": "synthesis", "synthesize_state_feedback": "synthesis",
     "PlantScaling": "scaling", "balance_plant": "scaling",
     "discretize": "discretization", "DiscreteLPVController": "discretization", "Sampling": "sampled",
-    "export_c": "export",
+    "export_c": "export", "compile_loop": "compiled",
     "certify_polytopic": "analysis", "frozen_gains": "analysis", "frozen_lti_lower_bound": "analysis",
     "parameter_grid": "analysis",
     "DisturbanceObserver": "observer", "design_observer": "observer",
