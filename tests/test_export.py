@@ -139,9 +139,31 @@ def test_the_exported_controller_with_a_prefiltered_reference(compiler, specs, s
     assert loop.discrete.worst < AGREEMENT, loop.discrete.worst
 
 
+def test_the_exported_controller_of_a_plant_without_a_closed_form_equilibrium(compiler, settings, tmp_path):
+    """friction_oscillator (tanh friction: its equilibria by Newton's method), incremental
+    controller with its observer, on 14 s of its disturbed scenario at its 5 ms (two reference
+    steps): the C step's Newton gives the same steady state, and the same u at every sample."""
+    import inclpv
+
+    spec = inclpv.load_system(ROOT / "config" / "examples" / "friction_oscillator.yaml")
+    plant = inclpv.NonlinearPlant.from_spec(spec)
+    model = inclpv.derive_embedding(plant, "incremental", settings.embedding)
+    lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model), settings.synthesis).controller
+    L = design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
+    loop = build_closed_loop(spec, "incremental", lpv, replace(spec.scenarios["disturbed"], horizon=14.0), L,
+                             sampling=Sampling.from_spec(spec.sampling))
+    assert loop.discrete.continuous.steady.method == "newton"
+    library, n_state = _compiled(compiler, loop, tmp_path, "friction")
+    loop.discrete = Lockstep(loop.discrete, library, "friction", n_state, 1)
+    frame, info = simulate(loop)
+    assert info["status"] == "completed" and loop.discrete.samples == 2801
+    assert loop.discrete.worst < AGREEMENT, loop.discrete.worst
+
+
 def test_what_the_export_does_not_cover_is_refused(disk, specs, syntheses, tmp_path):
-    """A continuous loop, a name that is not a C identifier, and a steady state found by
-    Newton's method (no closed form to print) each get one message; nothing is written."""
+    """A continuous loop, a name that is not a C identifier, and a steady state the export
+    does not know (an equilibrium by an unknown method) each get one message; nothing is
+    written."""
     from inclpv.realization import SteadyState
 
     spec, lpv, L = disk
@@ -154,8 +176,8 @@ def test_what_the_export_does_not_cover_is_refused(disk, specs, syntheses, tmp_p
         export_c(sampled, tmp_path, "disk-standard")
     loop = build_closed_loop(spec, "incremental", lpv["incremental"], spec.scenarios["disturbed"], L,
                              sampling=Sampling(0.005))
-    newton = SteadyState(mode="equilibrium", n=0, equilibrium=lambda r: (np.zeros(2), np.zeros(1)), method="newton")
-    loop.discrete.continuous = replace(loop.discrete.continuous, steady=newton)
-    with pytest.raises(ExportError, match="mode 'equilibrium' \\(newton\\) has no C form"):
-        export_c(loop, tmp_path, "disk_newton")
+    table = SteadyState(mode="equilibrium", n=0, equilibrium=lambda r: (np.zeros(2), np.zeros(1)), method="table")
+    loop.discrete.continuous = replace(loop.discrete.continuous, steady=table)
+    with pytest.raises(ExportError, match="mode 'equilibrium' \\(table\\) has no C form"):
+        export_c(loop, tmp_path, "disk_table")
     assert not list(tmp_path.iterdir())

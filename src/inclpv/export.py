@@ -7,7 +7,9 @@ reference and input disturbance (the latter only where the controller uses it: t
 form's anti-windup, an ideal observer) and returns the command u. It computes what the Python
 controller computes, in the same order:
 
-* ψ, the plant's drift and the steady state by sympy's C printer;
+* ψ, the plant's drift and the steady state by sympy's C printer: an equilibrium in closed
+  form, or by Newton's method with the exact Jacobian (solved when the reference level
+  changes), or a prefiltered reference's generator, integrated over the sample;
 * ρ(x, x*) by Gauss–Legendre quadrature of ψ along the path (16 nodes);
 * the controller's matrices at the scheduling, affine in it, discretized at every sample:
   ``exact`` by the matrix exponential of ``[[A, B], [0, 0]] Ts`` (Padé approximant of degree
@@ -303,11 +305,14 @@ def _drift_function(plant) -> str:
     return "static void plant_f(const double *x, const double *u, double *dx) {\n" + "\n".join(lines) + "\n}\n"
 
 
-def _steady_function(steady, n: int, n_u: int, n_y: int) -> str:
+def _steady_function(steady, plant) -> str:
     """C of the steady-state generator: ``steady(zs, r, x_star, ubar)``, and for a prefiltered
     reference (generator states ``zs``: the filter F's, then the non-output plant states) its
     derivative ``steady_f(zs, dz)`` at the held reference ``gen_r``, as
     :meth:`inclpv.realization.SteadyState.evaluate`."""
+    n = plant.n_states
+    if steady.mode == "equilibrium" and steady.method == "newton":
+        return _newton_steady(plant)
     if steady.mode == "prefiltered":
         F, j = steady.prefilter, steady.output_index
         others = [i for i in range(n) if i != j]
@@ -353,9 +358,87 @@ static void steady_f(const double *zs, double *dz) {{
         lines += [f"    ubar[{i}] = {_c(e, symbols, f'ubar*_{i}')};" for i, e in enumerate(u_exprs)]
     else:
         raise ExportError(f"the steady state of mode {steady.mode!r} ({steady.method}) has no C form: the export "
-                          "covers equilibria in closed form, a fixed steady state and a prefiltered reference")
+                          "covers equilibria in closed form or by Newton's method, a fixed steady state and a "
+                          "prefiltered reference")
     return ("static void steady(const double *zs, const double *r, double *x_star, double *ubar) {\n    (void)zs;\n"
             + "\n".join(lines) + "\n}\n")
+
+
+def _newton_steady(plant) -> str:
+    """C of the equilibrium ``f(x*) + B ubar = 0``, ``C x* = r`` by Newton's method with the
+    exact Jacobian ``[[df/dx, B], [C, 0]]``, as :func:`inclpv.realization._numerical_equilibrium`:
+    a new reference level is solved from the last solution, then from ``(pinv(C) r, 0)``, and
+    kept until the level changes."""
+    from .realization import EQUILIBRIUM_TOLERANCE
+
+    n, n_u = plant.n_states, plant.n_inputs
+    symbols = {s: f"w[{j}]" for j, s in enumerate(plant.spec.state_symbols)}
+    q = n + n_u
+    entries = [f"    J[{i * q + j}] = {_c(plant.jacobian[i, j], symbols, f'df_{i}/dx_{j}')};"
+               for i in range(n) for j in range(n) if plant.jacobian[i, j] != 0]
+    entries += [f"    J[{i * q + n + j}] = {float(plant.B[i, j])!r};" for i in range(n) for j in range(n_u)
+                if plant.B[i, j] != 0]
+    entries += [f"    J[{(n + i) * q + j}] = {float(plant.C[i, j])!r};" for i in range(plant.n_outputs)
+                for j in range(n) if plant.C[i, j] != 0]
+    return _array("PINV_C", np.linalg.pinv(plant.C)) + f"""
+#define N_W (N_X + N_U)
+static double eq_last[N_W], eq_r[N_Y], eq_w[N_W];
+static int eq_known = 0;
+static void eq_residual(const double *w, const double *r, double *F) {{
+    plant_f(w, w + N_X, F);
+    for (int i = 0; i < N_Y; ++i) {{
+        double v = -r[i];
+        for (int j = 0; j < N_X; ++j) v += C_Y[i * N_X + j] * w[j];
+        F[N_X + i] = v;
+    }}
+}}
+static void eq_jacobian(const double *w, double *J) {{
+    memset(J, 0, sizeof(double) * N_W * N_W);
+{chr(10).join(entries)}
+}}
+/* Newton from start; 1 where the residual ends below the tolerance */
+static int eq_newton(const double *start, const double *r, double *w) {{
+    double F[N_W], J[N_W * N_W], norm = HUGE_VAL;
+    memcpy(w, start, sizeof(double) * N_W);
+    for (int it = 0; it < 60; ++it) {{
+        eq_residual(w, r, F);
+        double now = 0.0, scale = 1.0, step = 0.0;
+        for (int i = 0; i < N_W; ++i) {{ now = fmax(now, fabs(F[i])); scale = fmax(scale, 1.0 + fabs(w[i])); }}
+        if (now == 0.0 || (now >= norm && now <= {EQUILIBRIUM_TOLERANCE!r} * scale)) break;  /* converged */
+        norm = now;
+        eq_jacobian(w, J);
+        lu_solve(N_W, 1, J, F);
+        for (int i = 0; i < N_W; ++i) {{ w[i] -= F[i]; step = fmax(step, fabs(F[i])); }}
+        if (!isfinite(step)) return 0;
+        if (step <= 1e-15 * scale) break;
+    }}
+    eq_residual(w, r, F);
+    double worst = 0.0, scale = 1.0;
+    for (int i = 0; i < N_W; ++i) {{ worst = fmax(worst, fabs(F[i])); scale = fmax(scale, 1.0 + fabs(w[i])); }}
+    return worst <= {EQUILIBRIUM_TOLERANCE!r} * scale;
+}}
+static void steady(const double *zs, const double *r, double *x_star, double *ubar) {{
+    (void)zs;
+    int same = eq_known;
+    for (int i = 0; i < N_Y; ++i) same = same && r[i] == eq_r[i];
+    if (!same) {{
+        double start[N_W] = {{0}};
+        if (!eq_newton(eq_last, r, eq_w)) {{
+            for (int i = 0; i < N_X; ++i) {{
+                double v = 0.0;
+                for (int j = 0; j < N_Y; ++j) v += PINV_C[i * N_Y + j] * r[j];
+                start[i] = v;
+            }}
+            eq_newton(start, r, eq_w);  /* no equilibrium: the last iterate (the Python run stops here) */
+        }}
+        memcpy(eq_last, eq_w, sizeof(double) * N_W);
+        memcpy(eq_r, r, sizeof(double) * N_Y);
+        eq_known = 1;
+    }}
+    memcpy(x_star, eq_w, sizeof(double) * N_X);
+    memcpy(ubar, eq_w + N_X, sizeof(double) * N_U);
+}}
+"""
 
 
 def _explicit_step(method: str, size: str, derivative: str, z: str) -> str:
@@ -562,7 +645,7 @@ void {name}_step({name}_state *state, const double *x, const double *r, const do
         observed = c.estimates
         ideal = c.observer is not None and c.observer.ideal
         nodes = [_array("GL_NODES", lam), _array("GL_WEIGHTS", w), f"#define N_GL {GAUSS_NODES}",
-                 _drift_function(loop.plant), _steady_function(c.steady, sizes.n, sizes.n_u, sizes.n_y)]
+                 _drift_function(loop.plant), _steady_function(c.steady, loop.plant)]
         if fixed:
             nodes.append(_array("R_FIXED", c.steady.reference))
         if observed:
