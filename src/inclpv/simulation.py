@@ -606,6 +606,7 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
     advance = (_lsoda_advance(plant, settings) if loop.stepper is None
                else loop.stepper.advancer(settings.rtol, settings.atol))
     between = Ts * np.arange(1, sampling.intersample + 1) / (sampling.intersample + 1)  # logged within a sample
+    offsets = np.concatenate([[0.0], between, [Ts]])
     x = np.zeros(plant.n_states)
     zc = K.initial(plant, inputs.at(0.0, 0.0)[0], x)
     u_previous = np.zeros(plant.n_inputs)
@@ -637,8 +638,13 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
             if a != t:  # a new input segment within the sample
                 start = segment(a)
                 u_plant = saturate(applied + W3 * np.asarray(inputs.at(a, start)[1], float))
-            logged = between[(between > a - t) & (between < b - t - 1e-9 * Ts)] + t  # strictly inside
-            path = advance(x, u_plant, np.concatenate([[a], logged, [b]]))
+            if not inside:  # the whole sample: the grid of every sample, shifted
+                grid = t + offsets
+            else:
+                logged = between[(between > a - t) & (between < b - t - 1e-9 * Ts)] + t  # strictly inside
+                grid = np.concatenate([[a], logged, [b]])
+            logged = grid[1:-1]
+            path = advance(x, u_plant, grid)
             if len(logged):  # the plant between the samples, the controller's output held
                 log.add(logged, [inputs.at(tm, start)[0] for tm in logged], path[1:-1], u, u_plant, k)
             x = path[-1]
