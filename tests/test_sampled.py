@@ -125,6 +125,8 @@ def test_bad_sampling_settings_get_one_message(disk):
         Sampling(0.005, "zoh")
     with pytest.raises(DiscretizationError, match="0 or 1 sample"):
         Sampling(0.005, delay=2)
+    with pytest.raises(DiscretizationError, match="intersample is a number of logged points"):
+        Sampling(0.005, intersample=-1)
     with pytest.raises(DiscretizationError, match="one entry per state"):
         build_closed_loop(spec, "standard", lpv["standard"], scenario, sampling=Sampling(0.005, resolution=(0.1,)))
     from inclpv.settings import VelocitySettings
@@ -147,12 +149,13 @@ def test_a_system_files_sampling_section_is_validated(tmp_path):
 
     spec = inclpv.load_system(ROOT / "config" / "systems" / "disk.yaml")
     sampling = Sampling.from_spec(spec.sampling)
-    assert (sampling.Ts, sampling.method, sampling.delay) == (0.005, "exact", 0)
+    assert (sampling.Ts, sampling.method, sampling.delay, sampling.intersample) == (0.005, "exact", 0, 4)
     assert sampling.resolution == pytest.approx((2 * np.pi / 2000, 0.0)) and sampling.noise == (0.0, 0.01)
     raw = yaml.safe_load((ROOT / "config" / "systems" / "disk.yaml").read_text())
     for section, message in (({"time": 0.005, "resolution": {"phi": 0.1}}, r"sampling.resolution: unknown states \['phi'\]"),
                              ({"time": 0.005, "noise": {"omega": -1}}, "sampling.noise: must not be negative"),
-                             ({"time": -1}, "sampling")):
+                             ({"time": -1}, "sampling"),
+                             ({"time": 0.005, "intersample": -2}, "intersample")):
         raw["sampling"] = section
         (tmp_path / "disk.yaml").write_text(yaml.safe_dump(raw))
         with pytest.raises(ConfigError, match=message):
