@@ -10,7 +10,7 @@
 
 Needs the synthesis artifacts (snakemake first).
 
-    python benchmarks/sampled.py [--calls 100000] [--repeats 3]
+    python benchmarks/sampled.py [--calls 100000] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ def best_run(loop, settings, spec, repeats: int):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=100_000, help="calls of each C step timed")
-    parser.add_argument("--repeats", type=int, default=3, help="runs of each loop; the fastest is reported")
+    parser.add_argument("--repeats", type=int, default=5, help="runs of each loop; the fastest is reported")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     settings = load_global_config(ROOT / "config" / "config.yaml")
