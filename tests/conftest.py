@@ -87,6 +87,20 @@ def certificates(generalized, syntheses, settings):
                                                    **certify_options(settings)))
 
 
+@pytest.fixture(scope="session")
+def disk_controllers(specs, models, syntheses):
+    """The disk, its controllers by kind (the velocity form's is the incremental synthesis)
+    and its observer gain L: ``(spec, lpv, L)``."""
+    from inclpv.observer import design_observer
+
+    spec = specs["disk"]
+    L = design_observer(models["disk", "incremental"], spec.static_W3(), spec.observer_decay_rate).L
+    lpv = {"standard": syntheses["disk", "standard"].controller,
+           "incremental": syntheses["disk", "incremental"].controller}
+    lpv["velocity"] = lpv["incremental"]
+    return spec, lpv, L
+
+
 @pytest.fixture
 def system_dir(tmp_path):
     """A writable copy of config/systems for tests that edit or add system files."""

@@ -12,7 +12,6 @@ from scipy.integrate import solve_ivp
 
 from inclpv.compiled import compile_loop, find_compiler
 from inclpv.export import ExportError
-from inclpv.observer import design_observer
 from inclpv.sampled import Sampling
 from inclpv.settings import SimulationSettings
 from inclpv.simulation import LEFT_REGION, build_closed_loop, simulate
@@ -25,13 +24,8 @@ TIGHT = SimulationSettings(rtol=1e-11, atol=1e-13)
 
 
 @pytest.fixture(scope="module")
-def disk(specs, models, syntheses):
-    spec = specs["disk"]
-    L = design_observer(models["disk", "incremental"], spec.static_W3(), spec.observer_decay_rate).L
-    lpv = {"standard": syntheses["disk", "standard"].controller,
-           "incremental": syntheses["disk", "incremental"].controller}
-    lpv["velocity"] = lpv["incremental"]
-    return spec, lpv, L
+def disk(disk_controllers):
+    return disk_controllers
 
 
 def test_the_compiled_plant_integrator_meets_its_tolerance(compiler, settings):

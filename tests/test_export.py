@@ -76,13 +76,8 @@ def _compiled(compiler, loop, tmp_path, name):
 
 
 @pytest.fixture(scope="module")
-def disk(specs, models, syntheses):
-    spec = specs["disk"]
-    L = design_observer(models["disk", "incremental"], spec.static_W3(), spec.observer_decay_rate).L
-    lpv = {"standard": syntheses["disk", "standard"].controller,
-           "incremental": syntheses["disk", "incremental"].controller}
-    lpv["velocity"] = lpv["incremental"]
-    return spec, lpv, L
+def disk(disk_controllers):
+    return disk_controllers
 
 
 @pytest.mark.parametrize("kind", ["standard", "incremental", "velocity"])
