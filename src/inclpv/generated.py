@@ -60,8 +60,8 @@ def clip(v, limit):
     """``np.clip(v, -limit, limit)`` of a vector of numbers or, as :class:`Clip` per element,
     of sympy expressions."""
     v = np.asarray(v)
-    if v.dtype != object:
-        return np.clip(v, -limit, limit)
+    if v.dtype != object:  # np.clip's values, at a third of its cost on a few elements
+        return np.minimum(np.maximum(v, -limit), limit)
     limit = np.broadcast_to(limit, v.shape)
     return np.array([Clip(value, lim) for value, lim in zip(v.tolist(), limit.tolist())], dtype=object)
 

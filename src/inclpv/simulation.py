@@ -21,6 +21,7 @@ import time
 import warnings
 from dataclasses import dataclass
 from functools import cached_property
+from itertools import takewhile
 
 import numpy as np
 from scipy.integrate import BDF, solve_ivp
@@ -610,8 +611,7 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
     x = np.zeros(plant.n_states)
     zc = K.initial(plant, inputs.at(0.0, 0.0)[0], x)
     u_previous = np.zeros(plant.n_inputs)
-    saturate = loop.saturate if loop.limit is None else (lambda v, lim=loop.limit: np.minimum(np.maximum(v, -lim), lim))
-    W3 = loop.W3
+    saturate, W3 = loop.saturate, loop.W3
     upcoming = [b for b in breaks if b > 0]  # breakpoints ahead, in order
     log = _SampledLog((steps + 1) * (sampling.intersample + 1) + 1, plant.n_outputs, plant.n_inputs, plant.n_states)
     logged_signals = []  # the controller's signals, per sample
@@ -631,8 +631,8 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
         log.add(t, r, x, u, u_plant, k)
         if k == steps:
             break
-        zc = K.update(plant, W3, loop.saturate, zc, work, applied, y_measured, d)
-        inside = [b for b in upcoming[:4] if b < t + Ts - 1e-9 * Ts]  # breakpoints within the sample
+        zc = K.update(plant, W3, saturate, zc, work, applied, y_measured, d)
+        inside = list(takewhile(lambda b: b < t + Ts - 1e-9 * Ts, upcoming))  # breakpoints within the sample
         edges = [t, *inside, t + Ts]
         for a, b in zip(edges[:-1], edges[1:]):  # d held over each piece (exact for piecewise-constant d)
             if a != t:  # a new input segment within the sample
