@@ -25,7 +25,7 @@ FAST_TESTS = ["tests/test_layers.py", "tests/test_closed_loop.py", "tests/test_g
               "tests/test_artifacts.py", "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py",
               "tests/test_reproducibility.py", "tests/test_lpv_problems.py", "tests/test_scaling.py",
               "tests/test_scheduling_map.py", "tests/test_scheduling_reduction.py", "tests/test_sampled.py",
-              "tests/test_export.py", "tests/test_compiled.py",
+              "tests/test_export.py", "tests/test_compiled.py", "tests/test_sampled_data_gain.py",
               "tests/test_sampling_study.py::test_the_summary_takes_the_largest_ts_before_the_first_failure",
               # the pair's compiled inputs (test_beyond's other tests need the shared pipeline run)
               "tests/test_beyond.py::test_a_segments_compiled_signals_are_the_signals_bit_for_bit"]
@@ -66,6 +66,14 @@ DEFECTS = [
            "ubar[0] = (dy_star / {steady.output_gain!r} - f[{j}]) / BG[{j}];",
            "ubar[0] = (dy_star / {steady.output_gain!r} + f[{j}]) / BG[{j}];",
            "the exported prefiltered steady-state generator adds the drift instead of cancelling it"),
+    Defect("lifting_input_one_step_late", "src/inclpv/analysis.py",
+           "np.hstack([powers[fast - 1 - i] @ Gw for i in range(fast)])",
+           "np.hstack([powers[fast - i] @ Gw for i in range(fast)])",
+           "the lifted loop propagates each fast step's w one step too far to the next sample"),
+    Defect("lifting_without_the_held_input_in_z", "src/inclpv/analysis.py",
+           "(Cz @ sums[j] @ Gu + Dzu) @ Ku_x, (Cz @ sums[j] @ Gu + Dzu) @ Ku_k",
+           "(Cz @ sums[j] @ Gu) @ Ku_x, (Cz @ sums[j] @ Gu) @ Ku_k",
+           "the lifted loop's z omits the held command's direct term D_zu u"),
     Defect("exported_expm_not_squared", "src/inclpv/export.py",
            "    for (int k = 0; k < s; ++k) { mat_mul(n, n, n, U, U, T); memcpy(U, T, sizeof(double) * n * n); }\n",
            "", "the exported matrix exponential skips the squaring after its scaling"),

@@ -48,6 +48,7 @@ _EXPORTS = {
     "discretize": "discretization", "DiscreteLPVController": "discretization", "Sampling": "sampled",
     "export_c": "export", "compile_loop": "compiled",
     "certify_polytopic": "analysis", "frozen_gains": "analysis", "frozen_lti_lower_bound": "analysis",
+    "sampled_data_gain": "analysis", "sampled_data_gains": "analysis", "sampled_data_lifting": "analysis",
     "parameter_grid": "analysis",
     "DisturbanceObserver": "observer", "design_observer": "observer",
     "StandardController": "realization", "IncrementalController": "realization",

@@ -29,7 +29,7 @@ from .errors import InclpvError
 from .generalized_plant import GeneralizedPlant
 from .solvers import solve_with_retry, with_defaults
 
-__all__ = ["AnalysisError", "frozen_discrete_gains", "closed_loop", "closed_loop_matrices", "bounded_real_lmi", "certify_polytopic",
+__all__ = ["AnalysisError", "frozen_discrete_gains", "sampled_data_gain", "sampled_data_gains", "sampled_data_lifting", "closed_loop", "closed_loop_matrices", "bounded_real_lmi", "certify_polytopic",
            "frozen_gains", "frozen_lti_lower_bound", "parameter_grid"]
 
 
@@ -332,6 +332,154 @@ def frozen_discrete_gains(plant: GeneralizedPlant, discrete_controller, grid: np
         gains.append(float(ct.linfnorm(cl, tol=1e-8)[0]) if stable else np.inf)
     gains = np.array(gains)
     return {"grid": grid, "gains": gains, "gamma_frozen_max": float(gains.max()), "all_stable": bool(np.isfinite(gains).all())}
+
+
+def sampled_data_gain(P, K, n_y: int, n_u: int, fast: int = 32) -> float:
+    """The L2 gain from w to z of the continuous plant ``P`` in feedback with the discrete
+    controller ``K`` through a sampler and a zero-order hold: the ℓ2 gain of
+    :func:`sampled_data_lifting`, which tends to it as ``fast`` grows, with an error of order
+    1/fast or better (Keller and Anderson, IEEE TAC 37(4), 1992; Yamamoto, Madievski and
+    Anderson, IEEE TAC 44(4), 1999); :func:`sampled_data_gains` reports the change from
+    ``fast / 2``.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        The continuous generalized plant, inputs ``(w, u)``, outputs ``(z, y)``.
+    K : control.StateSpace
+        The discrete controller (``dt`` the sampling time), input y, output u.
+    n_y, n_u : int
+        The sizes of y (the last outputs of P) and u (its last inputs).
+    fast : int
+        Steps per sampling period.
+
+    Returns
+    -------
+    float
+        The gain; ``inf`` where the sampled-data loop is unstable.
+
+    Raises
+    ------
+    AnalysisError
+        As :func:`sampled_data_lifting`.
+
+    Examples
+    --------
+    A first-order plant under a sampled proportional controller; as Ts -> 0 the gain tends
+    to the continuous loop's, 1 / (1 + 2) at zero frequency:
+
+    >>> import control as ct
+    >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+    >>> round(sampled_data_gain(P, ct.ss([], [], [], [[-2.0]], 1e-3), n_y=1, n_u=1), 3)
+    0.333
+    """
+    lifted = sampled_data_lifting(P, K, n_y, n_u, fast)
+    if lifted.nstates and np.abs(np.linalg.eigvals(lifted.A)).max() >= 1:
+        return float("inf")
+    return float(ct.linfnorm(lifted, tol=1e-8)[0])
+
+
+def sampled_data_lifting(P, K, n_y: int, n_u: int, fast: int = 32):
+    """The sampled-data loop of :func:`sampled_data_gain` as one discrete LTI system at Ts.
+
+    Each sampling period Ts (``K.dt``) is cut into ``fast`` steps of h = Ts / fast; w is taken
+    constant over each step and z is read at the step's start, the plant discretized exactly
+    (zero-order hold) at h. The system's state is the plant's state at the sample and the
+    controller's; its input stacks one period's ``fast`` values of w, its output those of z.
+    With ``||w||² = h Σ |w_j|²`` on both sides its ℓ2 gain approximates the L2 gain.
+
+    Parameters
+    ----------
+    P, K, n_y, n_u, fast
+        As :func:`sampled_data_gain`.
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete (``dt = Ts``), ``fast * n_w`` inputs and ``fast * n_z`` outputs.
+
+    Raises
+    ------
+    AnalysisError
+        w enters y directly (``D_yw != 0``): the sampler then reads w itself, and the gain is
+        unbounded (a pulse of w of energy h moves a sample by its height, held for Ts);
+        ``I - Dk Dyu`` singular; K not discrete.
+    """
+    from scipy.linalg import expm
+
+    Ts = K.dt
+    if Ts is None or Ts is True or not Ts > 0:
+        raise AnalysisError(f"the sampled-data gain needs a discrete controller with a sampling time, not dt = {Ts!r}")
+    A, B, C, D = (np.asarray(M, float) for M in (P.A, P.B, P.C, P.D))
+    n, n_w, n_z = A.shape[0], B.shape[1] - n_u, C.shape[0] - n_y
+    Bw, Bu, Cz, Cy = B[:, :n_w], B[:, n_w:], C[:n_z], C[n_z:]
+    Dzw, Dzu, Dyw, Dyu = D[:n_z, :n_w], D[:n_z, n_w:], D[n_z:, :n_w], D[n_z:, n_w:]
+    if np.any(Dyw != 0):
+        raise AnalysisError("the sampled-data L2 gain is unbounded: w enters the sampled measurement directly "
+                            f"(D_yw = {Dyw.tolist()}); a strictly proper (anti-aliasing) path from w to y bounds it")
+    Ak, Bk, Ck, Dk = (np.asarray(M, float).reshape(shape) for M, shape in
+                      ((K.A, (K.nstates, K.nstates)), (K.B, (K.nstates, n_y)), (K.C, (n_u, K.nstates)),
+                       (K.D, (n_u, n_y))))
+    loop = np.eye(n_u) - Dk @ Dyu
+    if np.linalg.cond(loop) > 1e12:
+        raise AnalysisError("the sampled-data loop is not well posed: I - Dk Dyu is singular")
+    E = np.linalg.inv(loop)
+    Ku_x, Ku_k = E @ Dk @ Cy, E @ Ck  # u = Ku_x x_0 + Ku_k xk, held over the period
+    h = Ts / fast
+    q = n + n_w + n_u
+    M = np.zeros((q, q))
+    M[:n, :n], M[:n, n:] = A * h, np.hstack([Bw, Bu]) * h
+    E_h = expm(M)
+    Phi, Gw, Gu = E_h[:n, :n], E_h[:n, n:n + n_w], E_h[:n, n + n_w:]
+    powers, sums = [np.eye(n)], [np.zeros((n, n))]  # Phi^j and sum_{i<j} Phi^i, j = 0..fast
+    for _ in range(fast):
+        sums.append(sums[-1] + powers[-1])
+        powers.append(Phi @ powers[-1])
+    n_k = Ak.shape[0]
+    A_L = np.block([[powers[fast] + sums[fast] @ Gu @ Ku_x, sums[fast] @ Gu @ Ku_k],
+                    [Bk @ (Cy + Dyu @ Ku_x), Ak + Bk @ Dyu @ Ku_k]])
+    B_L = np.vstack([np.hstack([powers[fast - 1 - i] @ Gw for i in range(fast)]), np.zeros((n_k, fast * n_w))])
+    C_L = np.vstack([np.hstack([Cz @ powers[j] + (Cz @ sums[j] @ Gu + Dzu) @ Ku_x, (Cz @ sums[j] @ Gu + Dzu) @ Ku_k])
+                     for j in range(fast)])
+    D_L = np.zeros((fast * n_z, fast * n_w))
+    for j in range(fast):
+        D_L[j * n_z:(j + 1) * n_z, j * n_w:(j + 1) * n_w] = Dzw
+        for i in range(j):
+            D_L[j * n_z:(j + 1) * n_z, i * n_w:(i + 1) * n_w] = Cz @ powers[j - 1 - i] @ Gw
+    return ct.ss(A_L, B_L, C_L, D_L, Ts)
+
+
+
+
+def sampled_data_gains(plant: GeneralizedPlant, discrete_controller, grid: np.ndarray, fast: int = 32) -> dict:
+    """:func:`sampled_data_gain` of the generalized plant (continuous, weights included) and
+    the discrete controller (:class:`~inclpv.discretization.DiscreteLPVController`) frozen at
+    each point of ``grid``, and how much each moved from ``fast / 2`` steps per period.
+
+    Returns
+    -------
+    dict
+        ``gains``, ``gamma_max``, ``all_stable``, ``fast`` and ``convergence`` (the largest
+        relative change of a finite gain from ``fast / 2`` to ``fast`` steps).
+
+    Raises
+    ------
+    AnalysisError
+        As :func:`sampled_data_gain`, naming the plant and the point.
+    """
+    gains, halves = [], []
+    for p in np.atleast_2d(grid):
+        P, K = plant.at(p), discrete_controller.at(p)
+        try:
+            gains.append(sampled_data_gain(P, K, plant.n_y, plant.n_u, fast))
+            halves.append(sampled_data_gain(P, K, plant.n_y, plant.n_u, max(fast // 2, 1)))
+        except AnalysisError as err:
+            raise AnalysisError(f"{plant.system} ({plant.kind}) at p = {np.asarray(p).tolist()}: {err}") from None
+    gains, halves = np.array(gains), np.array(halves)
+    finite = np.isfinite(gains) & np.isfinite(halves)
+    change = float(np.max(np.abs(gains[finite] / halves[finite] - 1))) if finite.any() else float("nan")
+    return {"grid": grid, "gains": gains, "gamma_max": float(gains.max()), "all_stable": bool(np.isfinite(gains).all()),
+            "fast": fast, "convergence": change}
 
 
 #: Where the gamma iteration of the LTI optimum starts (first grid point), and at how many
