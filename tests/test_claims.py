@@ -119,11 +119,12 @@ def test_every_run_is_logged_over_its_horizon_with_the_configured_integrator(pip
 def test_the_disks_experiment_twin_is_built_and_its_claims_recomputed(pipeline, specs):
     """The default target builds the disk's sampled-data runs (three controllers, both
     scenarios) at the system file's 5 ms: the continuous runs' columns, one row per sample
-    from 0 to the horizon, the plant input held (it changes only at samples, by the
-    hold's construction) and saturated; their metrics carry the sampling time; the summary
-    states the disk's claim on them, supported or not, with its numbers."""
+    from 0 to the horizon and the file's `intersample` rows between two, the command held
+    between the samples (it changes only at a sample) and the plant input saturated; their
+    metrics carry the sampling time; the summary states the disk's claim on them, supported
+    or not, with its numbers."""
     spec = specs["disk"]
-    Ts = spec.sampling.Ts
+    Ts, between = spec.sampling.Ts, spec.sampling.intersample
     for scenario in spec.scenarios:
         continuous = read_artifact(pipeline / "results" / "simulation" / "disk" / scenario / "standard.csv").data
         for kind in ("standard", "incremental", "velocity"):
@@ -131,8 +132,11 @@ def test_the_disks_experiment_twin_is_built_and_its_claims_recomputed(pipeline, 
             frame, info = artifact.data, artifact.meta["info"]
             assert list(frame.columns) == list(continuous.columns)
             assert info["status"] == "completed" and info["sampling_time"] == Ts
-            assert len(frame) == round(spec.scenarios[scenario].horizon / Ts) + 1
-            np.testing.assert_allclose(np.diff(frame["t"]), Ts, rtol=1e-9)
+            samples = round(spec.scenarios[scenario].horizon / Ts) + 1
+            assert between > 0 and len(frame) == samples + between * (samples - 1)
+            np.testing.assert_allclose(np.diff(frame["t"]), Ts / (between + 1), rtol=1e-9)
+            held = frame["u"].to_numpy()[:-1].reshape(samples - 1, between + 1)
+            assert (held == held[:, :1]).all()
             assert frame["u_plant"].abs().max() <= 10 + 1e-12
     table = read_artifact(pipeline / "results" / "tables" / "sampled_metrics.csv").data
     assert (table["sampling_time"] == Ts).all() and len(table) == 6
