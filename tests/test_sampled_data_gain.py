@@ -107,6 +107,27 @@ def test_as_the_sampling_time_shrinks_the_gain_tends_to_the_continuous_loops():
     assert errors[1e-3] < 1e-3 and errors[1e-2] > 3 * errors[1e-3], (gains, continuous)
 
 
+def test_an_anti_aliasing_filter_bounds_the_gain_and_a_transparent_one_changes_nothing(specs, models):
+    """A first-order filter at 10^4 rad/s before the sampler of the oscillator's loop (whose
+    modes are near 2 rad/s) moves its gain by under 0.5 %; the paper's Duffing plant, refused
+    without one, gets a finite gain with a filter at the Nyquist frequency; a filter with a
+    feedthrough is refused."""
+    import inclpv
+    from inclpv.discretization import discretize
+
+    K = ct.ss([], [], [], [[-GAIN]], TS)
+    plain = sampled_data_gain(OSCILLATOR, K, 1, 1)
+    filtered = sampled_data_gain(OSCILLATOR, K, 1, 1, anti_aliasing=ct.tf([1e4], [1, 1e4]))
+    assert abs(filtered / plain - 1) < 5e-3, (plain, filtered)
+    plant = inclpv.build_generalized_plant(specs["duffing"], models["duffing", "standard"])
+    Ts = 0.001
+    result = sampled_data_gains(plant, discretize(inclpv.synthesize(plant).controller, Ts), plant.vertices,
+                                fast=16, anti_aliasing=ct.tf([np.pi / Ts], [1, np.pi / Ts]))
+    assert result["all_stable"] and np.isfinite(result["gamma_max"])
+    with pytest.raises(AnalysisError, match="strictly proper"):
+        sampled_data_gain(OSCILLATOR, K, 1, 1, anti_aliasing=ct.tf([1, 1], [1, 10]))
+
+
 def test_a_plant_whose_w_reaches_the_sampler_is_refused(specs, models):
     """The paper's generalized plants feed the reference r straight into the measured error
     (D_yw = [1, 0]): their sampled-data L2 gain is unbounded, and the message says why, naming

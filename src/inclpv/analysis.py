@@ -334,7 +334,7 @@ def frozen_discrete_gains(plant: GeneralizedPlant, discrete_controller, grid: np
     return {"grid": grid, "gains": gains, "gamma_frozen_max": float(gains.max()), "all_stable": bool(np.isfinite(gains).all())}
 
 
-def sampled_data_gain(P, K, n_y: int, n_u: int, fast: int = 32) -> float:
+def sampled_data_gain(P, K, n_y: int, n_u: int, fast: int = 32, anti_aliasing=None) -> float:
     """The L2 gain from w to z of the continuous plant ``P`` in feedback with the discrete
     controller ``K`` through a sampler and a zero-order hold: the ℓ2 gain of
     :func:`sampled_data_lifting`, which tends to it as ``fast`` grows, with an error of order
@@ -352,6 +352,9 @@ def sampled_data_gain(P, K, n_y: int, n_u: int, fast: int = 32) -> float:
         The sizes of y (the last outputs of P) and u (its last inputs).
     fast : int
         Steps per sampling period.
+    anti_aliasing : control.StateSpace or control.TransferFunction, optional
+        A continuous, strictly proper filter of y before the sampler (one for every channel, or
+        n_y by n_y): the loop's controller then reads the filtered y.
 
     Returns
     -------
@@ -373,10 +376,30 @@ def sampled_data_gain(P, K, n_y: int, n_u: int, fast: int = 32) -> float:
     >>> round(sampled_data_gain(P, ct.ss([], [], [], [[-2.0]], 1e-3), n_y=1, n_u=1), 3)
     0.333
     """
+    if anti_aliasing is not None:
+        P = _filtered_measurement(P, anti_aliasing, n_y, n_u)
     lifted = sampled_data_lifting(P, K, n_y, n_u, fast)
     if lifted.nstates and np.abs(np.linalg.eigvals(lifted.A)).max() >= 1:
         return float("inf")
     return float(ct.linfnorm(lifted, tol=1e-8)[0])
+
+
+def _filtered_measurement(P, F, n_y: int, n_u: int):
+    """``P`` with its measured output y through the filter F (strictly proper)."""
+    F = ct.ss(F)
+    if F.ninputs == 1 and n_y > 1:
+        F = ct.append(*([F] * n_y))
+    if (F.ninputs, F.noutputs) != (n_y, n_y) or np.any(np.asarray(F.D) != 0) or F.isdtime(strict=True):
+        raise AnalysisError(f"the anti-aliasing filter must be continuous, strictly proper and {n_y} by {n_y} "
+                            f"(one per measured output), not {F.noutputs} by {F.ninputs} with D = {np.asarray(F.D).tolist()}")
+    A, B, C, D = (np.asarray(M, float) for M in (P.A, P.B, P.C, P.D))
+    n, n_f, n_z = A.shape[0], F.nstates, C.shape[0] - n_y
+    Af, Bf, Cf = (np.asarray(M, float) for M in (F.A, F.B, F.C))
+    A_aug = np.block([[A, np.zeros((n, n_f))], [Bf @ C[n_z:], Af]])
+    B_aug = np.vstack([B, Bf @ D[n_z:]])
+    C_aug = np.block([[C[:n_z], np.zeros((n_z, n_f))], [np.zeros((n_y, n)), Cf]])
+    D_aug = np.vstack([D[:n_z], np.zeros((n_y, B.shape[1]))])
+    return ct.ss(A_aug, B_aug, C_aug, D_aug)
 
 
 def sampled_data_lifting(P, K, n_y: int, n_u: int, fast: int = 32):
@@ -451,10 +474,12 @@ def sampled_data_lifting(P, K, n_y: int, n_u: int, fast: int = 32):
 
 
 
-def sampled_data_gains(plant: GeneralizedPlant, discrete_controller, grid: np.ndarray, fast: int = 32) -> dict:
+def sampled_data_gains(plant: GeneralizedPlant, discrete_controller, grid: np.ndarray, fast: int = 32,
+                       anti_aliasing=None) -> dict:
     """:func:`sampled_data_gain` of the generalized plant (continuous, weights included) and
     the discrete controller (:class:`~inclpv.discretization.DiscreteLPVController`) frozen at
-    each point of ``grid``, and how much each moved from ``fast / 2`` steps per period.
+    each point of ``grid``, and how much each moved from ``fast / 2`` steps per period;
+    ``anti_aliasing`` filters y before the sampler, as in :func:`sampled_data_gain`.
 
     Returns
     -------
@@ -471,8 +496,8 @@ def sampled_data_gains(plant: GeneralizedPlant, discrete_controller, grid: np.nd
     for p in np.atleast_2d(grid):
         P, K = plant.at(p), discrete_controller.at(p)
         try:
-            gains.append(sampled_data_gain(P, K, plant.n_y, plant.n_u, fast))
-            halves.append(sampled_data_gain(P, K, plant.n_y, plant.n_u, max(fast // 2, 1)))
+            gains.append(sampled_data_gain(P, K, plant.n_y, plant.n_u, fast, anti_aliasing))
+            halves.append(sampled_data_gain(P, K, plant.n_y, plant.n_u, max(fast // 2, 1), anti_aliasing))
         except AnalysisError as err:
             raise AnalysisError(f"{plant.system} ({plant.kind}) at p = {np.asarray(p).tolist()}: {err}") from None
     gains, halves = np.array(gains), np.array(halves)
