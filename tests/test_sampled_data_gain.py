@@ -110,8 +110,9 @@ def test_as_the_sampling_time_shrinks_the_gain_tends_to_the_continuous_loops():
 def test_an_anti_aliasing_filter_bounds_the_gain_and_a_transparent_one_changes_nothing(specs, models):
     """A first-order filter at 10^4 rad/s before the sampler of the oscillator's loop (whose
     modes are near 2 rad/s) moves its gain by under 0.5 %; the paper's Duffing plant, refused
-    without one, gets a finite gain with a filter at the Nyquist frequency; a filter with a
-    feedthrough is refused."""
+    without one, gets a finite gain with a filter at the Nyquist frequency of 1 ms, and a
+    larger one (more than 1.5 times) with a filter ten times wider, which lets more of r
+    through to the sampler; a filter with a feedthrough is refused."""
     import inclpv
     from inclpv.discretization import discretize
 
@@ -121,9 +122,11 @@ def test_an_anti_aliasing_filter_bounds_the_gain_and_a_transparent_one_changes_n
     assert abs(filtered / plain - 1) < 5e-3, (plain, filtered)
     plant = inclpv.build_generalized_plant(specs["duffing"], models["duffing", "standard"])
     Ts = 0.001
-    result = sampled_data_gains(plant, discretize(inclpv.synthesize(plant).controller, Ts), plant.vertices,
-                                fast=16, anti_aliasing=ct.tf([np.pi / Ts], [1, np.pi / Ts]))
-    assert result["all_stable"] and np.isfinite(result["gamma_max"])
+    controller = discretize(inclpv.synthesize(plant).controller, Ts)
+    gains = [sampled_data_gains(plant, controller, plant.vertices, fast=16,
+                                anti_aliasing=ct.tf([width], [1, width]))["gamma_max"]
+             for width in (np.pi / Ts, 10 * np.pi / Ts)]
+    assert np.isfinite(gains).all() and gains[1] > 1.5 * gains[0], gains
     with pytest.raises(AnalysisError, match="strictly proper"):
         sampled_data_gain(OSCILLATOR, K, 1, 1, anti_aliasing=ct.tf([1, 1], [1, 10]))
 
