@@ -17,8 +17,10 @@ MODULES = sorted(set(inclpv._EXPORTS.values()) | {"names", "code_dependencies", 
 
 
 @pytest.mark.parametrize("name", MODULES)
-def test_docstring_examples_run(name, monkeypatch):
+def test_docstring_examples_run(name, monkeypatch, request):
     monkeypatch.chdir(__import__("pathlib").Path(__file__).resolve().parents[1])  # examples name repository files
+    if name == "compiled":  # its examples compile C: the system compiler, installed where missing
+        request.getfixturevalue("compiler")
     module = importlib.import_module(f"inclpv.{name}")
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0
