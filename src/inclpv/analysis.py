@@ -427,6 +427,17 @@ def sampled_data_lifting(P, K, n_y: int, n_u: int, fast: int = 32):
         w enters y directly (``D_yw != 0``): the sampler then reads w itself, and the gain is
         unbounded (a pulse of w of energy h moves a sample by its height, held for Ts);
         ``I - Dk Dyu`` singular; K not discrete.
+
+    Examples
+    --------
+    A first-order plant, a static controller at 0.1 s and 8 steps per period: 8 inputs and 8
+    outputs per period, one plant state (a static controller has none):
+
+    >>> import control as ct
+    >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+    >>> lifted = sampled_data_lifting(P, ct.ss([], [], [], [[-2.0]], 0.1), n_y=1, n_u=1, fast=8)
+    >>> lifted.ninputs, lifted.noutputs, lifted.nstates, lifted.dt
+    (8, 8, 1, 0.1)
     """
     from scipy.linalg import expm
 
@@ -478,8 +489,20 @@ def sampled_data_gains(plant: GeneralizedPlant, discrete_controller, grid: np.nd
                        anti_aliasing=None) -> dict:
     """:func:`sampled_data_gain` of the generalized plant (continuous, weights included) and
     the discrete controller (:class:`~inclpv.discretization.DiscreteLPVController`) frozen at
-    each point of ``grid``, and how much each moved from ``fast / 2`` steps per period;
-    ``anti_aliasing`` filters y before the sampler, as in :func:`sampled_data_gain`.
+    each point of ``grid``, and how much each moved from ``fast / 2`` steps per period.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        The continuous generalized plant.
+    discrete_controller : DiscreteLPVController
+        The controller at its sampling time (:func:`~inclpv.discretization.discretize`).
+    grid : ndarray, shape (N, n_p)
+        The frozen points (:func:`parameter_grid`, or ``plant.vertices``).
+    fast : int
+        Steps per sampling period.
+    anti_aliasing : control.StateSpace or control.TransferFunction, optional
+        A filter of y before the sampler, as in :func:`sampled_data_gain`.
 
     Returns
     -------
@@ -491,6 +514,24 @@ def sampled_data_gains(plant: GeneralizedPlant, discrete_controller, grid: np.nd
     ------
     AnalysisError
         As :func:`sampled_data_gain`, naming the plant and the point.
+
+    Examples
+    --------
+    The disk's standard design at 5 ms, its measurement through a first-order filter at the
+    Nyquist frequency: the sampled-data gain at the vertices is several times the
+    continuous γ (the design's modes are far above 628 rad/s):
+
+    >>> import control as ct
+    >>> import inclpv
+    >>> from inclpv.discretization import discretize
+    >>> spec = inclpv.load_system("config/systems/disk.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> gp = inclpv.build_generalized_plant(spec, model)
+    >>> result = inclpv.synthesize(gp)
+    >>> gains = sampled_data_gains(gp, discretize(result.controller, 0.005), gp.vertices, fast=16,
+    ...                            anti_aliasing=ct.tf([628.3], [1, 628.3]))
+    >>> bool(gains["all_stable"] and gains["gamma_max"] > 2 * result.gamma)
+    True
     """
     gains, halves = [], []
     for p in np.atleast_2d(grid):
