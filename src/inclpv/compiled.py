@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .export import ExportError, _drift_function, export_c
+from .sampled import SampledIncremental
 
 __all__ = ["compile_loop", "find_compiler", "CompiledController", "CompiledPlant"]
 
@@ -152,9 +153,10 @@ class _Buffer:
         return self.address
 
 
-def _void_arguments(function, count: int, restype=None):
+def _void_arguments(function, count: int):
+    """``function`` taking ``count`` addresses and returning nothing."""
     function.argtypes = [ctypes.c_void_p] * count
-    function.restype = restype
+    function.restype = None
     return function
 
 
@@ -165,13 +167,12 @@ class CompiledController:
     advances the state at once."""
 
     def __init__(self, loop, library: ctypes.CDLL, name: str, n_state: int):
-        self.continuous, self.kind = loop.discrete.continuous, type(loop.discrete).__name__
+        self.continuous, self.incremental = loop.discrete.continuous, isinstance(loop.discrete, SampledIncremental)
         plant = loop.plant
         n, n_u, n_y, n_p = plant.n_states, plant.n_inputs, plant.n_outputs, self.continuous.lpv.Akp.shape[0]
         self._init = _void_arguments(getattr(library, f"{name}_init"), 2)
         self._step = _void_arguments(getattr(library, f"{name}_step_logged"), 6)
         self._state, self._x, self._r, self._d, self._u = (_Buffer(k) for k in (n_state, n, n_y, n_u, n_u))
-        self._n_u = n_u
         sizes = (n_p, n_p, n, n_y, n_u)  # p, rho, x*, y*, d_hat in one buffer: one copy per sample
         self._logged, self._bounds = _Buffer(sum(sizes)), np.cumsum((0, *sizes))
 
@@ -185,11 +186,11 @@ class CompiledController:
                    self._logged.address)
         logged, b = self._logged.array.copy(), self._bounds
         p, rho, x_star, y_star, d_hat = (logged[b[i]:b[i + 1]] for i in range(5))
-        if self.kind == "SampledIncremental":
+        if self.incremental:
             signals = {"p": p, "rho": rho, "x_star": x_star, "y_star": y_star, "d_hat": d_hat}
         else:
             signals = {"p": p, "rho": None}
-        return self._u.array[:self._n_u].copy(), {"signals": signals}
+        return self._u.array[:len(self._u._view)].copy(), {"signals": signals}
 
     def update(self, plant, W3, saturate, z, work, u_applied, y, d) -> np.ndarray:
         return z

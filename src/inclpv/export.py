@@ -604,13 +604,12 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
 
 
 def _kind_code(kind: str, K, loop, sizes: _Sizes, name: str, sampling) -> str:
-    rest = ""
+    rest = "    (void)r0;\n"
     if kind == "velocity" and K.F is not None:  # the prefilter at rest at r0 (the continuous rest point)
         rest = ("    for (int i = 0; i < N_S; ++i) {\n        double v = 0.0;\n"
                 "        for (int j = 0; j < N_Y; ++j) v += PF_REST[i * N_Y + j] * r0[j];\n"
                 "        state->z[OFF_S + i] = v;\n    }\n")
-    init = (f"void {name}_init({name}_state *state, const double *r0) {{\n    memset(state, 0, sizeof(*state));\n"
-            f"{rest or '    (void)r0;'+chr(10)}}}\n")
+    init = f"void {name}_init({name}_state *state, const double *r0) {{\n    memset(state, 0, sizeof(*state));\n{rest}}}\n"
     common = """    double y[N_Y], Ak[N_K * N_K + 1], Bk[N_K * N_Y + 1], Ck[N_U * N_K + 1], Dk[N_U * N_Y + 1];
     mat_mul(N_Y, N_X, 1, C_Y, x, y);
 """
