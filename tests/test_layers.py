@@ -20,7 +20,7 @@ LAYERS = {
     "foundation": {"errors", "names"},
     "model": {"expressions", "generated", "specs", "settings", "system_definition", "nonlinear_plant", "embedding",
               "scheduling_map", "scheduling_reduction", "generalized_plant"},
-    "design": {"solvers", "scaling", "controller", "discretization", "synthesis", "analysis", "observer"},
+    "design": {"solvers", "scaling", "regions", "controller", "discretization", "synthesis", "analysis", "observer"},
     "control": {"realization", "sampled", "export", "compiled"},
     "closed loop": {"simulation", "metrics", "iosystems"},
     "studies": {"incremental_gain", "sweep"},

@@ -43,6 +43,7 @@ _EXPORTS = {
     "GeneralizedPlant": "generalized_plant", "build_generalized_plant": "generalized_plant",
     "LPVController": "controller",
     "SynthesisResult": "synthesis", "SynthesisError": "synthesis", "synthesize": "synthesis",
+    "PoleRegion": "regions", "PoleRegionError": "regions", "fixed_modes": "synthesis",
     "synthesize_at": "synthesis", "synthesize_state_feedback": "synthesis",
     "PlantScaling": "scaling", "balance_plant": "scaling",
     "discretize": "discretization", "DiscreteLPVController": "discretization", "Sampling": "sampled",

@@ -49,13 +49,14 @@ from .settings import SynthesisSettings
 from .controller import LPVController
 from .errors import InclpvError
 from .generalized_plant import GeneralizedPlant
+from .regions import PoleRegion
 from .scaling import SCALINGS, balance_plant, conditioning
 from .solvers import solve_with_retry
 
 __all__ = ["SynthesisError", "InfeasibleError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at",
            "synthesize_state_feedback", "synthesis_lmis",
            "reduced_lmis", "reduced_violation",
-           "closed_loop_lyapunov"]
+           "closed_loop_lyapunov", "closed_loop_variables", "fixed_modes"]
 
 
 
@@ -170,6 +171,22 @@ def synthesis_lmis(plant: GeneralizedPlant, X, Y, Ahat, Bhat, Chat, Dhat, gamma,
     ])
     coupling = (cp.bmat if isinstance(X, cp.Expression) else np.block)([[X, np.eye(n)], [np.eye(n), Y]])
     return [bounded_real, coupling]
+
+
+def closed_loop_variables(plant: GeneralizedPlant, X, Y, Ahat, Bhat, Chat, Dhat, vertex):
+    """``(P, calA)``: the closed loop's Lyapunov matrix and its product with the closed-loop
+    state matrix in the synthesis variables, ``Pi1' X_cl Pi1 = [[Y, I], [I, X]]`` and
+    ``Pi1' X_cl A_cl Pi1 = [[A Y + B_u Chat, A + B_u Dhat C_y], [Ahat, X A + Bhat C_y]]``
+    (Scherer, Gahinet & Chilali 1997), at one vertex (numpy or cvxpy). A pole region's LMI
+    on the closed loop is linear in them (:meth:`~inclpv.regions.PoleRegion.lmis` with
+    ``calA'`` in the place of ``A_cl' X_cl``)."""
+    A, B2, C2 = plant.state_matrix(vertex), plant.Bu, plant.Cy
+    Ah, Bh, Ch, Dh = (_at(c, vertex) for c in (Ahat, Bhat, Chat, Dhat))
+    symbolic = any(isinstance(a, cp.Expression) for a in (X, Y, Ah, Bh, Ch, Dh))
+    stack = cp.bmat if symbolic else np.block
+    identity = np.eye(A.shape[0])
+    return (stack([[Y, identity], [identity, X]]),
+            stack([[A @ Y + B2 @ Ch, A + B2 @ Dh @ C2], [Ah, X @ A + Bh @ C2]]))
 
 
 def _new_variables(plant: GeneralizedPlant) -> _Variables:
@@ -380,22 +397,40 @@ CONTROLLER_STRATEGIES = ("largest_margin", "bounded")
 BOUNDED_MARGIN_FRACTION = 0.1
 
 
+def _scaled_controller_variables(plant: GeneralizedPlant, geometry: _Geometry):
+    """New controller variables and Ahat, Bhat, Chat (affine coefficients) as expressions of
+    them in the geometry's coordinates, whose entries are of unit size near the solution."""
+    v = _new_variables(plant)
+    Txi_t = np.linalg.inv(geometry.Tx).T
+    return (v, [Txi_t @ a @ geometry.Ty.T for a in v.Ahat], [Txi_t @ b for b in v.Bhat],
+            [c @ geometry.Ty.T for c in v.Chat])
+
+
+def _scaled_lmis(plant: GeneralizedPlant, X, Y, Ahat, Bhat, Chat, Dhat, gamma, vertex, geometry: _Geometry,
+                 region: PoleRegion | None) -> list:
+    """The bounded-real block and the pole region's blocks at one vertex, each to be negative
+    definite, congruence-scaled by the geometry: rows (Y part, X part) by
+    ``T = diag(Ty^-T, Tx)``, the region's by ``I (x) T``."""
+    T = block_diag(np.linalg.inv(geometry.Ty).T, geometry.Tx)
+    congruence = block_diag(T, np.eye(plant.n_w), np.eye(plant.n_z))
+    bounded_real, _ = synthesis_lmis(plant, X, Y, Ahat, Bhat, Chat, Dhat, gamma, vertex)
+    blocks = [congruence.T @ bounded_real @ congruence]
+    if region is not None:
+        P, calA = closed_loop_variables(plant, X, Y, Ahat, Bhat, Chat, Dhat, vertex)
+        blocks += region.lmis(T.T @ P @ T, T.T @ calA.T @ T)
+    return blocks
+
+
 def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geometry, settings, what, solves,
-                          strategy: str = "largest_margin") -> dict:
-    """Ahat, Bhat, Chat, Dhat (affine in p) satisfying the full LMI at fixed X, Y; the LMI
-    rows (Y part, X part, w, z) scaled by the geometry's congruence.
+                          strategy: str = "largest_margin", region: PoleRegion | None = None) -> dict:
+    """Ahat, Bhat, Chat, Dhat (affine in p) satisfying the full LMI (and the pole region's, if
+    given) at fixed X, Y; the LMI rows (Y part, X part, w, z) scaled by the geometry's congruence.
 
     ``largest_margin`` maximises the LMI margin (capped at ``backoff_margin``); once the cap
     is reached the optimal set is unbounded, which can stall the solver. ``bounded`` holds a
     fixed margin (``BOUNDED_MARGIN_FRACTION`` of the cap) and minimises the size of the
     scaled variables instead, a problem with a bounded, unique optimum."""
-    v = _new_variables(plant)
-    Txi_t = np.linalg.inv(geometry.Tx).T
-    Ahat = [Txi_t @ a @ geometry.Ty.T for a in v.Ahat]
-    Bhat = [Txi_t @ b for b in v.Bhat]
-    Chat = [c @ geometry.Ty.T for c in v.Chat]
-    congruence = block_diag(np.linalg.inv(geometry.Ty).T, geometry.Tx, np.eye(plant.Bw.shape[1]),
-                            np.eye(plant.Cz.shape[0]))
+    v, Ahat, Bhat, Chat = _scaled_controller_variables(plant, geometry)
     if strategy == "largest_margin":
         margin = cp.Variable()
         constraints = [margin <= settings.backoff_margin]
@@ -407,9 +442,8 @@ def _controller_variables(plant: GeneralizedPlant, X, Y, gamma, geometry: _Geome
     else:
         raise SynthesisError(f"{what}: unknown controller strategy {strategy!r}; expected one of {CONTROLLER_STRATEGIES}")
     for vertex in plant.vertices:
-        bounded_real, _ = synthesis_lmis(plant, X, Y, Ahat, Bhat, Chat, v.Dhat, gamma, vertex)
-        scaled = congruence.T @ bounded_real @ congruence
-        constraints.append(_sym(scaled) << -margin * np.eye(scaled.shape[0]))
+        for block in _scaled_lmis(plant, X, Y, Ahat, Bhat, Chat, v.Dhat, gamma, vertex, geometry, region):
+            constraints.append(_sym(block) << -margin * np.eye(block.shape[0]))
     solves.append(_solve(cp.Problem(objective, constraints), settings, f"{what}: controller variables ({strategy})"))
     if margin.value <= 0:
         raise SynthesisError(f"{what}: no affine controller reaches gamma = {gamma:.6g} with these X, Y "
@@ -446,24 +480,41 @@ def _check_structure(plant: GeneralizedPlant, what: str) -> None:
                                          f"p = {vertex.tolist()} (mode s = {mode:.4g}); no controller exists")
 
 
-def _controller_at(plant, gamma, X, Y, geometry, settings, what, solves, strategy):
+def _full_violation(plant: GeneralizedPlant, point: dict, gamma, region: PoleRegion | None) -> float:
+    """Largest relative eigenvalue violation of the synthesis LMI, and of the pole region's
+    LMIs if given, at a point of the synthesis variables, over the vertices."""
+    def lmis(pl, X, Y, g, vertex):
+        bounded_real, coupling = synthesis_lmis(pl, X, Y, point["Ahat"], point["Bhat"], point["Chat"],
+                                                point["Dhat"], g, vertex)
+        if region is None:
+            return [bounded_real, coupling]
+        P, calA = closed_loop_variables(pl, X, Y, point["Ahat"], point["Bhat"], point["Chat"], point["Dhat"], vertex)
+        return [bounded_real, *region.lmis(P, calA.T), coupling]
+
+    return _violation(lmis, plant, point["X"], point["Y"], gamma)
+
+
+def _controller_at(plant, gamma, X, Y, geometry, settings, what, solves, strategy, region=None):
     """One attempt of the controller step at fixed X, Y: controller variables, their LMI
-    check, reconstruction and its closed-loop check. Returns the controller and its record."""
-    point = _controller_variables(plant, X, Y, gamma, geometry, settings, what, solves, strategy=strategy)
-    worst = _violation(lambda pl, X_, Y_, g, v: synthesis_lmis(pl, X_, Y_, point["Ahat"], point["Bhat"],
-                                                                 point["Chat"], point["Dhat"], g, v),
-                       plant, X, Y, gamma)
+    check, reconstruction and its closed-loop checks. Returns the controller and its record."""
+    point = _controller_variables(plant, X, Y, gamma, geometry, settings, what, solves, strategy=strategy,
+                                  region=region)
+    worst = _full_violation(plant, point, gamma, region)
     if worst > settings.check_tolerance:
         raise SynthesisError(f"{what}: the controller step's point violates the synthesis LMI "
                              f"(relative eigenvalue {worst:.3g} > {settings.check_tolerance:g})")
     controller, X, Y, M, N = _reconstruct(plant, point)
     reconstruction = _check_reconstruction(plant, controller, X, Y, M, N, gamma, settings, what)
-    return controller, X, Y, {"lmi_max_relative_eigenvalue": worst, "controller_lmi_margin": point["margin"],
-                              "reconstruction_max_relative_eigenvalue": reconstruction}
+    checks = {"lmi_max_relative_eigenvalue": worst, "controller_lmi_margin": point["margin"],
+              "reconstruction_max_relative_eigenvalue": reconstruction}
+    if region is not None:
+        checks["region_max_relative_eigenvalue"] = _check_region(plant, controller, X, Y, M, N, region, settings,
+                                                                 what)
+    return controller, X, Y, checks
 
 
 def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSettings | None = None, X=None,
-                  Y=None) -> SynthesisResult:
+                  Y=None, region: PoleRegion | None = None) -> SynthesisResult:
     """A controller with closed-loop L2-gain bound ``gamma`` (a feasibility problem).
 
     X, Y of least size with margins (started in the geometry of the given X, Y, e.g. the
@@ -482,6 +533,8 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
         Solver and tolerances (default :class:`~inclpv.settings.SynthesisSettings`).
     X, Y : ndarray, optional
         A previous solution whose geometry starts the least-size problem.
+    region : PoleRegion, optional
+        Where the closed-loop poles must lie (as in :func:`synthesize`).
 
     Returns
     -------
@@ -505,10 +558,15 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
         Every attempt failed; the message lists them.
     """
     settings = SynthesisSettings() if settings is None else settings
+    what = f"{plant.system} ({plant.kind})"
+    if region is not None and not region.is_empty_constraint:
+        _check_region_reachable(plant, region, what)
 
     def solve(scaled, scaling):
         X0, Y0 = (None, None) if X is None or Y is None else scaling.scale_lyapunov(X, Y)
-        return _synthesize_at(scaled, gamma, settings, X0, Y0)
+        if region is None or region.is_empty_constraint:
+            return _synthesize_at(scaled, gamma, settings, X0, Y0)
+        return _region_at(scaled, gamma, region, settings)
 
     return _in_scaled_units(plant, settings, solve)
 
@@ -617,8 +675,13 @@ def _all_failed(what: str, attempts: list) -> SynthesisError:
 
 
 def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings | None = None,
-               gamma_lower: float | None = None) -> SynthesisResult:
+               gamma_lower: float | None = None, region: PoleRegion | None = None) -> SynthesisResult:
     """Minimise gamma over the vertices of P, back off, reconstruct the controller.
+
+    With a pole ``region``, the closed loop's poles are also constrained to it at every
+    vertex, with the bounded-real lemma's Lyapunov matrices (Chilali & Gahinet 1996; mixed
+    H-infinity design with pole placement): gamma is then minimised over the full LMIs
+    (:mod:`inclpv.regions`), and ``info`` records the region and where the poles lie.
 
     The delivered gamma is ``(1 + backoff) gamma_opt`` (no less than :data:`GAMMA_FLOOR_MARGINS`
     times ``backoff_margin``, where the optimum is near 0); if no controller comes out there
@@ -635,6 +698,8 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings | None = Non
     gamma_lower : float, optional
         A known lower bound (the frozen-parameter LTI optimum); a ``gamma_opt`` below it
         is an error.
+    region : PoleRegion, optional
+        Where the closed-loop poles must lie (e.g. ``PoleRegion.for_sampling(Ts)``).
 
     Returns
     -------
@@ -644,9 +709,12 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings | None = Non
 
     Raises
     ------
+    InfeasibleError
+        The LMIs have no solution; with a region, also a fixed mode of the plant outside it
+        (named, with the state it lies in).
     SynthesisError
-        Infeasible LMIs, a failed solve, every recovery failed, or a gamma below the lower
-        bound. The message names the system and kind.
+        A failed solve, every recovery failed, or a gamma below the lower bound. The message
+        names the system and kind.
 
     Examples
     --------
@@ -656,9 +724,20 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings | None = Non
     >>> result = synthesize(inclpv.build_generalized_plant(spec, model))
     >>> round(result.gamma_opt, 3), result.gamma > result.gamma_opt, result.info["recovered"]
     (1.198, True, False)
+
+    A pole region costs gamma (here no mode faster than 500 rad/s):
+
+    >>> fitted = synthesize(inclpv.build_generalized_plant(spec, model, weights={"W2": "(s + 60)/(s + 400)"}),
+    ...                     region=inclpv.PoleRegion(max_modulus=500))
+    >>> fitted.info["closed_loop_max_modulus"] < 500
+    True
     """
     settings = SynthesisSettings() if settings is None else settings
-    return _in_scaled_units(plant, settings, lambda scaled, _: _synthesize(scaled, settings, gamma_lower))
+    if region is None or region.is_empty_constraint:
+        return _in_scaled_units(plant, settings, lambda scaled, _: _synthesize(scaled, settings, gamma_lower))
+    _check_region_reachable(plant, region, f"{plant.system} ({plant.kind})")
+    return _in_scaled_units(plant, settings,
+                            lambda scaled, _: _synthesize_in_region(scaled, region, settings, gamma_lower))
 
 
 #: The delivered gamma is at least this many times ``backoff_margin``: the back-off step's LMIs
@@ -716,6 +795,232 @@ def _synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lowe
     info["statuses"] = [s["status"] for s in info["solves"]]
     return SynthesisResult(controller=result.controller, gamma=result.gamma, gamma_opt=gamma_opt, X=result.X,
                            Y=result.Y, info=info)
+
+
+# --------------------------------------------------------------------------- pole regions
+
+
+def fixed_modes(plant: GeneralizedPlant, vertex) -> list[tuple[complex, str, str]]:
+    """The modes of ``A(vertex)`` that no controller moves: uncontrollable from u or
+    unobservable from y (PBH test), e.g. an output weight's pole. Each as
+    ``(mode, "uncontrollable from u" or "unobservable from y", the state it lies most in)``.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        The generalized plant.
+    vertex : array_like
+        The scheduling point.
+
+    Returns
+    -------
+    list of tuple
+        Every fixed mode, each once.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("config/systems/disk.yaml")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> gp = inclpv.build_generalized_plant(spec, model)
+    >>> [(round(m.real), why, state) for m, why, state in fixed_modes(gp, gp.vertices[0])]
+    [(-4000, 'unobservable from y', 'W2_x0')]
+    """
+    A = plant.state_matrix(np.asarray(vertex, dtype=float))
+    modes, vectors = np.linalg.eig(A)
+    found = []
+    for mode, vector in zip(modes, vectors.T):
+        shifted = A - mode * np.eye(A.shape[0])
+        for name, test in (("uncontrollable from u", np.hstack([shifted, plant.Bu])),
+                           ("unobservable from y", np.vstack([shifted, plant.Cy]))):
+            sv = np.linalg.svd(test, compute_uv=False)
+            if sv[-1] < PBH_RANK * max(sv[0], 1.0):
+                found.append((complex(mode), name, plant.state_names[int(np.argmax(np.abs(vector)))]))
+                break
+    return found
+
+
+def _check_region_reachable(plant: GeneralizedPlant, region: PoleRegion, what: str) -> None:
+    """A fixed mode outside the region makes the region's LMIs infeasible: say which."""
+    for vertex in plant.vertices:
+        for mode, why, state in fixed_modes(plant, vertex):
+            if region.violation([mode]) > 0:
+                raise InfeasibleError(
+                    f"{what}: infeasible with the pole region {region.describe()}: the generalized plant's mode "
+                    f"s = {mode:.4g} at p = {vertex.tolist()} (in state {state}) is {why}, so it is a closed-loop "
+                    "pole of every controller, and it lies outside the region; move that pole (a weight's) into "
+                    "the region or widen the region")
+
+
+def _region_problem(plant, geometry: _Geometry, gamma, region: PoleRegion, margin: float, mu: float = 1.0):
+    """The full synthesis LMIs and the region's at every vertex, in the geometry's
+    coordinates, with X, Y and the controller variables all free. Returns the unscaled
+    variables (as expressions), the scaled X, Y and the constraints."""
+    n = plant.n_states
+    Xs, Ys = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True)
+    X, Y = geometry.unscale(Xs, Ys)
+    v, Ahat, Bhat, Chat = _scaled_controller_variables(plant, geometry)
+    constraints = []
+    for vertex in plant.vertices:
+        for block in _scaled_lmis(plant, X, Y, Ahat, Bhat, Chat, v.Dhat, gamma, vertex, geometry, region):
+            constraints.append(_sym(block) << -margin * np.eye(block.shape[0]))
+    K = mu * geometry.Tx.T @ np.linalg.inv(geometry.Ty).T
+    constraints.append(_sym(cp.bmat([[Xs, K], [K.T, Ys]])) >> margin * np.eye(2 * n))
+    variables = {"X": X, "Y": Y, "Ahat": Ahat, "Bhat": Bhat, "Chat": Chat, "Dhat": v.Dhat}
+    return variables, Xs, Ys, constraints
+
+
+def _values(variables: dict) -> dict:
+    point = {key: [c.value for c in value] if isinstance(value, list) else _sym(value.value)
+             for key, value in variables.items()}
+    return point
+
+
+def _region_infeasible(what: str, region: PoleRegion, gamma=None):
+    at = "" if gamma is None else f" with gamma = {gamma:.6g}"
+    return InfeasibleError(f"{what}: infeasible with the pole region {region.describe()}: no affine controller "
+                           f"puts the closed-loop poles there at every vertex{at} (the LMIs of the region and the "
+                           "bounded-real lemma, with common Lyapunov matrices, have no solution)")
+
+
+def _min_gamma_in_region(plant: GeneralizedPlant, region: PoleRegion, settings: SynthesisSettings, what: str):
+    """Minimise gamma over the full synthesis LMIs and the region's, re-solving in the
+    geometry of the last point (as :func:`_min_gamma` does on the reduced LMIs, which a pole
+    region does not allow: it constrains the controller variables too)."""
+    geometry = _Geometry.identity(plant.n_states)
+    best, history, solves, stale = None, [], [], 0
+    for _ in range(settings.max_refinements + 1):
+        gamma = cp.Variable(nonneg=True)
+        variables, _, _, constraints = _region_problem(plant, geometry, gamma, region, settings.lmi_margin)
+        try:
+            record = _solve(cp.Problem(cp.Minimize(gamma), constraints), settings,
+                            f"{what}: minimising gamma in the pole region")
+        except InfeasibleError:
+            if best is None:
+                raise _region_infeasible(what, region) from None
+            break
+        except SynthesisError:
+            if best is None:
+                raise
+            break
+        point, value = _values(variables), float(gamma.value)
+        record["gamma"] = value
+        record["checked"] = _full_violation(plant, point, value, region) <= settings.check_tolerance
+        solves.append(record)
+        history.append(value)
+        improved = best is None or value < best[0] * (1 - settings.improvement_tolerance)
+        if record["checked"] and improved:
+            best, stale = (value, point["X"], point["Y"]), 0
+        elif record["checked"]:
+            stale += 1
+            if stale >= settings.patience:
+                break
+        try:
+            geometry = _Geometry.around(point["X"], point["Y"])
+        except np.linalg.LinAlgError:
+            break
+    if best is None:
+        raise SynthesisError(f"{what}: minimising gamma in the pole region {region.describe()}: no solver point "
+                             f"passed the LMI check (tolerance {settings.check_tolerance:g}); gammas: {history}")
+    return best, history, solves
+
+
+#: The region's X, Y at a fixed gamma are found along a path of gammas, each this ratio
+#: (at most) below the last, each solve in the geometry of the previous one: the full LMIs
+#: posed in the geometry of gamma_opt's point (near singular) or of the identity (badly scaled
+#: near gamma_opt) stall the solver, while each step of the path starts well scaled.
+REGION_PATH_RATIO = 1.15
+
+
+def _region_XY(plant, gamma, gamma_start, region, settings, what, solves):
+    """X, Y at ``gamma`` in the region, of least size: ``min trace(Xs) + trace(Ys)`` with the
+    back-off margin and ``[[X, mu I], [mu I, Y]] >= 0``, at gammas from ``gamma_start`` (one the
+    identity geometry reaches) down to ``gamma`` (:data:`REGION_PATH_RATIO`), then
+    ``conditioning_iterations`` rounds at ``gamma``. Returns X, Y and their geometry."""
+    geometry = _Geometry.identity(plant.n_states)
+    steps = max(1, math.ceil(math.log(max(gamma_start, gamma) / gamma) / math.log(REGION_PATH_RATIO)))
+    path = [gamma * (max(gamma_start, gamma) / gamma) ** ((steps - k) / steps) for k in range(1, steps + 1)]
+    for target in path + [gamma] * (settings.conditioning_iterations - 1):
+        variables, Xs, Ys, constraints = _region_problem(plant, geometry, target, region, settings.backoff_margin,
+                                                         settings.coupling_ratio)
+        solves.append(_solve(cp.Problem(cp.Minimize(cp.trace(Xs) + cp.trace(Ys)), constraints), settings,
+                             f"{what}: well-conditioned X, Y at gamma = {target:.6g} in the pole region"))
+        X, Y = _sym(variables["X"].value), _sym(variables["Y"].value)
+        found_in, geometry = geometry, _Geometry.around(X, Y)
+    return X, Y, found_in
+
+
+def _deliver_in_region(plant, gamma, gamma_start, region, settings, what, solves, attempts):
+    """A controller at ``gamma`` in the region (X, Y by :func:`_region_XY`): each coupling
+    ratio, each controller strategy; the result of the first that passes every check."""
+    for coupling in dict.fromkeys((settings.coupling_ratio, *settings.recovery.coupling_ratios)):
+        try:
+            Xc, Yc, geometry = _region_XY(plant, gamma, gamma_start, region,
+                                          replace(settings, coupling_ratio=coupling), what, solves)
+        except SynthesisError as err:
+            attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": "region_XY",
+                             "status": "failed", "message": str(err)})
+            continue
+        for strategy in CONTROLLER_STRATEGIES:
+            try:
+                controller, Xr, Yr, checks = _controller_at(plant, gamma, Xc, Yc, geometry, settings, what, solves,
+                                                            strategy, region)
+            except SynthesisError as err:
+                attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy,
+                                 "status": "failed", "message": str(err)})
+                continue
+            attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy, "status": "ok"})
+            return SynthesisResult(controller=controller, gamma=gamma, gamma_opt=float("nan"), X=Xr, Y=Yr,
+                                   info={**checks, **_pole_summary(plant, controller, region),
+                                         "coupling_ratio_used": coupling, "controller_strategy": strategy})
+    return None
+
+
+def _pole_summary(plant, controller, region: PoleRegion) -> dict:
+    """The region and where the closed-loop poles lie at the vertices."""
+    from .analysis import closed_loop_matrices
+
+    poles = np.concatenate([np.linalg.eigvals(closed_loop_matrices(plant, controller, v)[0]) for v in plant.vertices])
+    return {"pole_region": region.describe(), "closed_loop_max_modulus": float(np.abs(poles).max()),
+            "closed_loop_min_decay": float(-poles.real.max()),
+            "closed_loop_min_damping": float((-poles.real / np.maximum(np.abs(poles), 1e-300)).min())}
+
+
+def _region_at(plant, gamma, region, settings) -> SynthesisResult:
+    """:func:`synthesize_at` with a region, on a plant in the units it is solved in."""
+    result = _synthesize_in_region(plant, region, settings, None, gamma=gamma)
+    return replace(result, gamma_opt=gamma)
+
+
+def _synthesize_in_region(plant: GeneralizedPlant, region: PoleRegion, settings: SynthesisSettings,
+                          gamma_lower: float | None, gamma: float | None = None) -> SynthesisResult:
+    """:func:`synthesize` with a pole region, on a plant in the units it is solved in; with
+    ``gamma``, the controller at that bound instead of the backed-off optimum's."""
+    what = f"{plant.system} ({plant.kind})"
+    _check_structure(plant, what)
+    started = time.perf_counter()
+    (gamma_opt, X_opt, Y_opt), history, solves = _min_gamma_in_region(plant, region, settings, what)
+    if gamma_lower is not None and gamma_opt < gamma_lower * (1 - 10 * settings.check_tolerance):
+        raise SynthesisError(f"{what}: gamma_opt = {gamma_opt:.6g} in the pole region is below the lower bound "
+                             f"{gamma_lower:.6g}: the solver's answer cannot be right")
+    if gamma is not None and gamma <= gamma_opt:
+        raise InfeasibleError(f"{what}: infeasible: no controller reaches gamma = {gamma:.6g} in the pole region "
+                              f"{region.describe()}; the optimum there is {gamma_opt:.6g}")
+    attempts: list = []
+    backoffs = [settings.backoff] + sorted(b for b in set(settings.recovery.backoffs) if b > settings.backoff)
+    targets = [(gamma, math.nan)] if gamma is not None else \
+        [(delivered_gamma(gamma_opt, backoff, settings), backoff) for backoff in backoffs]
+    for target, backoff in targets:
+        result = _deliver_in_region(plant, target, 2 * history[0], region, settings, what, solves, attempts)
+        if result is not None:
+            break
+    else:
+        raise _all_failed(what, attempts)
+    info = {"gamma_history": history, "refinements": len(history) - 1, "solves": solves, "solver": settings.solver,
+            **result.info, "solve_seconds": time.perf_counter() - started, "backoff": backoff,
+            "backoff_requested": settings.backoff, "attempts": attempts, "recovered": len(attempts) > 1}
+    info["statuses"] = [s["status"] for s in solves]
+    return replace(result, gamma_opt=gamma_opt, info=info)
 
 
 # --------------------------------------------------------------------------- reconstruction
@@ -786,6 +1091,28 @@ def _check_reconstruction(plant, controller, X, Y, M, N, gamma, settings, what) 
             f"{what}: the reconstructed controller does not satisfy the closed-loop LMI "
             f"(relative eigenvalue {worst:.3g} > {settings.reconstruction_tolerance:g}); I - XY is too ill-conditioned"
         )
+    return float(worst)
+
+
+def _check_region(plant, controller, X, Y, M, N, region: PoleRegion, settings, what) -> float:
+    """The reconstructed closed loop satisfies the region's LMIs with ``X_cl`` at every
+    vertex, so that its poles lie in the region at every p of the box (the LMIs are affine
+    in the closed-loop state matrix, which is affine in p)."""
+    from .analysis import closed_loop_matrices
+
+    Xcl = closed_loop_lyapunov(X, Y, M, N)
+    worst = -np.inf
+    for vertex in plant.vertices:
+        A = closed_loop_matrices(plant, controller, vertex)[0]
+        for lmi in region.closed_loop_lmis(A, Xcl):
+            worst = max(worst, np.linalg.eigvalsh(lmi)[-1] / max(1.0, np.abs(lmi).max()))
+        outside = region.violation(np.linalg.eigvals(A))
+        if outside > settings.reconstruction_tolerance:
+            raise SynthesisError(f"{what}: the reconstructed closed loop has a pole outside the region "
+                                 f"{region.describe()} at p = {vertex.tolist()} (by {outside:.3g}, relative)")
+    if worst > settings.reconstruction_tolerance:
+        raise SynthesisError(f"{what}: the reconstructed closed loop does not satisfy the region's LMIs "
+                             f"(relative eigenvalue {worst:.3g} > {settings.reconstruction_tolerance:g})")
     return float(worst)
 
 

@@ -1,0 +1,191 @@
+"""Pole regions in the synthesis (Chilali & Gahinet LMI regions): the region's LMIs decide
+membership exactly, and a design asked to keep its closed-loop poles in a region does so at
+every scheduling point, still certified for its gamma, at a price in gamma that grows with the
+region's demands. On a plant written for these tests: two carts, two forces, two measured
+positions, two scheduling variables (the coupling stiffness and the damping)."""
+
+import itertools
+
+import control as ct
+import cvxpy as cp
+import numpy as np
+import pytest
+
+from inclpv.analysis import certify_polytopic, closed_loop_matrices, parameter_grid
+from inclpv.generalized_plant import GeneralizedPlant
+from inclpv.regions import PoleRegion, PoleRegionError
+from inclpv.synthesis import InfeasibleError, fixed_modes, synthesize, synthesize_at
+
+# --------------------------------------------------------------------------- the region itself
+
+DISK, HALF_PLANE, SECTOR = PoleRegion(max_modulus=10.0), PoleRegion(min_decay=2.0), PoleRegion(min_damping=0.5)
+
+
+@pytest.mark.parametrize("region, inside, outside", [
+    (DISK, [-9.9, -6 + 7.9j, 0.5j], [-10.1, -6 + 8.1j]),
+    (HALF_PLANE, [-2.1, -2.1 + 50j], [-1.9, -1.9 - 50j, 3.0]),
+    # damping 0.5: the sector |Im s| < tan(60 deg) (-Re s)
+    (SECTOR, [-1 + 1.7j, -1 - 1.7j, -100.0], [-1 + 1.8j, -1 - 1.8j, 1.0]),
+])
+def test_which_points_a_region_contains(region, inside, outside):
+    assert region.contains(inside)
+    assert all(not region.contains([s]) for s in outside)
+
+
+def _with_eigenvalues(values, seed=0) -> np.ndarray:
+    """A real matrix with these eigenvalues (complex ones in conjugate pairs), in random
+    coordinates."""
+    blocks = []
+    for s in values:
+        if abs(s.imag) > 0:
+            blocks.append(np.array([[s.real, s.imag], [-s.imag, s.real]]))
+        else:
+            blocks.append(np.array([[s.real]]))
+    from scipy.linalg import block_diag
+    D = block_diag(*blocks)
+    T = np.random.default_rng(seed).normal(size=D.shape) + 3 * np.eye(len(D))
+    return T @ D @ np.linalg.inv(T)
+
+
+def _lmis_feasible(region: PoleRegion, A: np.ndarray) -> bool:
+    """Whether some P >= I satisfies the region's LMIs for A (Chilali & Gahinet's test)."""
+    P = cp.Variable(A.shape, symmetric=True)
+    constraints = [P >> np.eye(len(A))]
+    for block in region.lmis(P, A.T @ P):
+        constraints.append((block + block.T) / 2 << -1e-6 * np.eye(block.shape[0]))
+    problem = cp.Problem(cp.Minimize(0), constraints)
+    problem.solve(solver="CLARABEL")
+    return problem.status == cp.OPTIMAL
+
+
+@pytest.mark.parametrize("region, inside, outside", [
+    (DISK, [-9 + 0j, -5 + 8j, -1 + 0j], [-5 + 8.9j, -1 + 0j]),
+    (HALF_PLANE, [-2.2 + 9j, -30 + 0j], [-1.8 + 9j, -30 + 0j]),
+    (SECTOR, [-1 + 1.6j, -20 + 0j], [-1 + 1.8j, -20 + 0j]),
+    (PoleRegion(max_modulus=10, min_decay=1, min_damping=0.7), [-3 + 3j, -9 + 0j], [-3 + 3.3j, -9 + 0j]),
+])
+def test_the_region_lmis_are_feasible_exactly_when_the_eigenvalues_lie_inside(region, inside, outside):
+    """The LMI characterization (L (x) P + M (x) A'P + M' (x) PA < 0) of each region, on
+    matrices whose eigenvalues lie just inside or just outside it."""
+    assert _lmis_feasible(region, _with_eigenvalues(inside))
+    assert not _lmis_feasible(region, _with_eigenvalues(outside))
+
+
+def test_bad_regions_are_refused_with_the_reason():
+    for bad, words in [({"max_modulus": 0.0}, "max_modulus must be positive"),
+                       ({"min_damping": 1.0}, "min_damping must lie in [0, 1)"),
+                       ({"min_decay": -1.0}, "min_decay must be non-negative"),
+                       ({"max_modulus": 1.0, "min_decay": 2.0}, "empty")]:
+        with pytest.raises(PoleRegionError, match=words.replace("[", r"\[").replace(")", r"\)")):
+            PoleRegion(**bad)
+    assert PoleRegion.from_config({"nyquist_fraction": 0.5, "sampling_time": 0.005}).max_modulus == \
+        pytest.approx(np.pi / 0.01)
+    with pytest.raises(PoleRegionError, match="needs a sampling_time"):
+        PoleRegion.from_config({"nyquist_fraction": 0.5})
+
+
+# --------------------------------------------------------------------------- the synthesis
+
+s = ct.tf("s")
+W1 = ct.append(*[ct.ss(0.5 * (s + 20) / (s + 1))] * 2)   # on each position error
+W2 = ct.append(*[ct.ss(0.2 * (s + 5) / (s + 100))] * 2)  # on each force
+
+
+def two_carts(k: float, c: float) -> ct.StateSpace:
+    """Two unit carts tied to the wall by unit springs, joined by a spring k and a damper c
+    (both scheduled), each pushed by its own force; both positions measured."""
+    A = np.array([[0, 1, 0, 0], [-k - 1, -c - 0.1, k, c], [0, 0, 0, 1], [k, c, -k - 1, -c - 0.1]])
+    B = np.array([[0, 0], [1, 0], [0, 0], [0, 1.0]])
+    return ct.ss(A, B, np.array([[1.0, 0, 0, 0], [0, 0, 1, 0]]), np.zeros((2, 2)))
+
+
+BOX = {"k": (0.5, 4.0), "c": (0.0, 0.5)}
+
+
+@pytest.fixture(scope="module")
+def carts() -> GeneralizedPlant:
+    systems = [ct.ss(ct.augw(two_carts(k, c), w1=W1, w2=W2)) for k, c in itertools.product(*BOX.values())]
+    return GeneralizedPlant.from_vertex_systems(systems, n_u=2, n_y=2, box=BOX, system="two_carts")
+
+
+DECAY = PoleRegion(min_decay=0.5)
+DECAY_AND_DAMPING = PoleRegion(min_decay=0.9, min_damping=0.6)
+
+
+@pytest.fixture(scope="module")
+def designs(carts):
+    return {region: synthesize(carts, region=region) for region in (None, DECAY, DECAY_AND_DAMPING)}
+
+
+def _poles_on_a_grid(plant, controller, points: int = 9) -> np.ndarray:
+    grid = parameter_grid(plant.vertices.min(axis=0), plant.vertices.max(axis=0), points)
+    return np.concatenate([np.linalg.eigvals(closed_loop_matrices(plant, controller, p)[0]) for p in grid])
+
+
+def test_the_unconstrained_design_leaves_the_regions(carts, designs):
+    poles = _poles_on_a_grid(carts, designs[None].controller)
+    assert not DECAY.contains(poles) and not DECAY_AND_DAMPING.contains(poles)
+
+
+@pytest.mark.parametrize("region", [DECAY, DECAY_AND_DAMPING], ids=["decay", "decay_and_damping"])
+def test_a_design_in_a_region_keeps_its_poles_there_at_every_point_and_its_gamma(carts, designs, region):
+    """Between the vertices too (a 9 x 9 grid of the box), and certified independently for
+    its gamma (the polytopic bounded-real certificate of the closed loop)."""
+    result = designs[region]
+    assert region.contains(_poles_on_a_grid(carts, result.controller), tolerance=1e-9)
+    certified = certify_polytopic(carts, result.controller)["gamma_certified"]
+    assert certified <= result.gamma * (1 + 1e-6)
+    assert result.info["pole_region"] == region.describe()
+
+
+def test_a_region_that_certifies_the_closed_loop(carts, designs):
+    """The delivered loop has a common Lyapunov matrix for the region's LMIs at the vertices
+    (found here from scratch), which puts the poles in the region for every p of the box."""
+    controller = designs[DECAY_AND_DAMPING].controller
+    P = cp.Variable((2 * carts.n_states,) * 2, symmetric=True)
+    constraints = [P >> np.eye(2 * carts.n_states)]
+    for vertex in carts.vertices:
+        A = closed_loop_matrices(carts, controller, vertex)[0]
+        for block in DECAY_AND_DAMPING.lmis(P, A.T @ P):
+            constraints.append((block + block.T) / 2 << 0)
+    problem = cp.Problem(cp.Minimize(0), constraints)
+    problem.solve(solver="CLARABEL")
+    assert problem.status == cp.OPTIMAL
+
+
+def test_the_price_of_a_region_grows_with_its_demands(designs):
+    gammas = [designs[r].gamma_opt for r in (None, DECAY, DECAY_AND_DAMPING)]
+    assert gammas[0] < gammas[1] < gammas[2]
+    assert gammas[1] > 1.02 * gammas[0]  # the decay rate is not free on this plant
+
+
+def test_a_loose_region_costs_nothing(carts, designs):
+    """Far beyond the unconstrained design's poles, the region's optimum is the reduced
+    LMIs' optimum (two different formulations of the same problem)."""
+    loose = synthesize(carts, region=PoleRegion(max_modulus=101.0))
+    assert loose.gamma_opt == pytest.approx(designs[None].gamma_opt, rel=1e-4)
+    assert loose.info["closed_loop_max_modulus"] < 101.0
+
+
+def test_a_fixed_mode_outside_the_region_is_named(carts):
+    """W1's pole at -1 is unobservable from y: no controller moves it, so a decay rate of 2
+    is infeasible, and the message says which mode and state."""
+    assert any(abs(mode + 1) < 1e-9 and why == "unobservable from y"
+               for mode, why, _ in fixed_modes(carts, carts.vertices[0]))
+    with pytest.raises(InfeasibleError, match=r"Re s < -2: .* s = -1\+0j .* unobservable from y"):
+        synthesize(carts, region=PoleRegion(min_decay=2.0))
+
+
+def test_the_paper_disk_cannot_fit_5_ms_with_its_weights(generalized):
+    """W2's pole at -4000 rad/s is a closed-loop pole of every controller."""
+    with pytest.raises(InfeasibleError, match=r"-4000.* W2_x0"):
+        synthesize(generalized["disk", "standard"], region=PoleRegion.for_sampling(0.005))
+
+
+def test_a_bound_in_the_region_below_its_optimum_is_infeasible(carts, designs):
+    optimum = designs[DECAY].gamma_opt
+    with pytest.raises(InfeasibleError, match="optimum there is"):
+        synthesize_at(carts, 0.99 * optimum, region=DECAY)
+    result = synthesize_at(carts, 1.2 * optimum, region=DECAY)
+    assert result.gamma == pytest.approx(1.2 * optimum)
+    assert DECAY.contains(_poles_on_a_grid(carts, result.controller, 3), tolerance=1e-9)
