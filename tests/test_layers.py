@@ -19,8 +19,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "inclpv"
 LAYERS = {
     "foundation": {"errors", "names"},
     "model": {"expressions", "generated", "specs", "settings", "system_definition", "nonlinear_plant", "embedding",
-              "scheduling_map", "scheduling_reduction", "generalized_plant"},
-    "design": {"solvers", "scaling", "regions", "controller", "discretization", "synthesis", "analysis", "observer"},
+              "scheduling_map", "scheduling_reduction", "generalized_plant", "regions"},
+    "design": {"solvers", "scaling", "controller", "discretization", "synthesis", "analysis", "observer"},
     "control": {"realization", "sampled", "export", "compiled"},
     "closed loop": {"simulation", "metrics", "iosystems"},
     "studies": {"incremental_gain", "sweep"},

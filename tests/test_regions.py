@@ -84,6 +84,40 @@ def test_bad_regions_are_refused_with_the_reason():
         PoleRegion.from_config({"nyquist_fraction": 0.5})
 
 
+@pytest.mark.parametrize("entry, expected", [
+    ({"nyquist_fraction": 0.5}, PoleRegion(max_modulus=np.pi / 0.01)),
+    ({"max_modulus": 100, "min_damping": 0.5}, PoleRegion(max_modulus=100, min_damping=0.5)),
+    ({"max_modulus": 1, "min_decay": 3}, "pole_region: empty: min_decay 3 is not below max_modulus 1"),
+    ({"nyquist_fraction": 0.5, "max_modulus": 3}, "pole_region: give nyquist_fraction or max_modulus, not both"),
+    ({"min_damping": 0.5, "decay": 1}, "pole_region: unknown key"),
+])
+def test_a_system_file_gives_its_pole_region(tmp_path, entry, expected):
+    """``pole_region:`` in a system file, the Nyquist fraction of its sampling time (5 ms)."""
+    import yaml
+
+    from inclpv import ConfigError, load_system
+
+    raw = yaml.safe_load(open("config/systems/disk.yaml"))
+    (tmp_path / "disk.yaml").write_text(yaml.safe_dump({**raw, "pole_region": entry}))
+    if isinstance(expected, str):
+        with pytest.raises(ConfigError, match=expected):
+            load_system(tmp_path / "disk.yaml")
+    else:
+        assert load_system(tmp_path / "disk.yaml").pole_region.describe() == expected.describe()
+
+
+def test_a_nyquist_fraction_needs_the_sampling_time(tmp_path):
+    import yaml
+
+    from inclpv import ConfigError, load_system
+
+    raw = yaml.safe_load(open("config/systems/disk.yaml"))
+    raw.pop("sampling")
+    (tmp_path / "disk.yaml").write_text(yaml.safe_dump({**raw, "pole_region": {"nyquist_fraction": 0.5}}))
+    with pytest.raises(ConfigError, match="pole_region.nyquist_fraction: needs a sampling block"):
+        load_system(tmp_path / "disk.yaml")
+
+
 # --------------------------------------------------------------------------- the synthesis
 
 s = ct.tf("s")

@@ -108,8 +108,10 @@ class PoleRegion:
         entry = dict(entry)
         if "nyquist_fraction" in entry:
             fraction = entry.pop("nyquist_fraction")
-            if "sampling_time" not in entry or "max_modulus" in entry:
-                raise PoleRegionError("pole region: nyquist_fraction needs a sampling_time and no max_modulus")
+            if "max_modulus" in entry:
+                raise PoleRegionError("pole region: give nyquist_fraction or max_modulus, not both")
+            if "sampling_time" not in entry:
+                raise PoleRegionError("pole region: nyquist_fraction needs a sampling_time")
             return cls.for_sampling(entry.pop("sampling_time"), fraction, **entry)
         entry.pop("sampling_time", None)
         return cls(**entry)

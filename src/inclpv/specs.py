@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .errors import ConfigError
+from .regions import PoleRegion
 
 if TYPE_CHECKING:  # sympy loads when a system is built, not when a spec's module is imported
     import sympy as sp
@@ -202,6 +203,9 @@ class SystemSpec:
         How the controllers run on a computer (the sampled-data runs).
     observer_minimum_decay_rate : float
         With ``observer_decay_rate == "max"``: the smallest rate accepted, 1/s.
+    pole_region : PoleRegion, optional
+        Where the closed-loop poles of a design that fits the sampling time must lie
+        (``synthesize(plant, region=spec.pole_region)``).
 
     Examples
     --------
@@ -235,6 +239,7 @@ class SystemSpec:
     incremental_gain: GainExcitation | None = None
     sampling: SamplingSpec | None = None
     observer_minimum_decay_rate: float = 0.0
+    pole_region: PoleRegion | None = None
 
     @property
     def states(self) -> tuple[str, ...]:

@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from .errors import ConfigError, InclpvError
+from .regions import PoleRegion, PoleRegionError
 from .specs import EmbeddingSpec, GainExcitation, SamplingSpec, ScenarioSpec, SystemSpec
 
 if TYPE_CHECKING:  # sympy (and the expression parser) load when a system is built
@@ -334,6 +335,7 @@ def build_system(path: Path, raw: dict) -> SystemSpec:
         raw=raw,
         incremental_gain=_gain_excitation(check, raw.get("incremental_gain"), parameters),
         sampling=_sampling(check, raw.get("sampling"), parameters, state_names),
+        pole_region=_pole_region(check, raw.get("pole_region"), raw.get("sampling")),
     )
     return _derive_embeddings(check, system_spec, derived)
 
@@ -393,6 +395,21 @@ def _sampling(check: _Checker, raw: dict | None, parameters, states) -> Sampling
     return SamplingSpec(Ts=float(raw["time"]), method=raw.get("method", "exact"), delay=int(raw.get("delay", 0)),
                         resolution=per_state["resolution"], noise=per_state["noise"], seed=int(raw.get("seed", 0)),
                         intersample=int(raw.get("intersample", 0)))
+
+
+def _pole_region(check: _Checker, raw: dict | None, sampling: dict | None) -> PoleRegion | None:
+    if raw is None:
+        return None
+    entry = dict(raw)
+    if "nyquist_fraction" in entry:
+        if sampling is None:
+            raise check.fail("pole_region.nyquist_fraction", "needs a sampling block (its time sets the Nyquist "
+                                                            "frequency pi / time)")
+        entry["sampling_time"] = float(sampling["time"])
+    try:
+        return PoleRegion.from_config(entry)
+    except PoleRegionError as err:
+        raise check.fail("pole_region", str(err).removeprefix("pole region: ")) from None
 
 
 def _per_channel(check: _Checker, key: str, value, count: int, convert, parameters, what: str) -> tuple:
