@@ -29,7 +29,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 
 from .errors import InclpvError
@@ -156,8 +155,12 @@ class PoleRegion:
         """The region's blocks ``L (x) P + M (x) AP + M' (x) AP'`` (each must be negative
         definite), for the Lyapunov matrix P and the product AP (numpy or cvxpy). The disk's
         block is divided by its radius so that its entries are of the size of P."""
-        symbolic = isinstance(P, cp.Expression) or isinstance(AP, cp.Expression)
-        stack = cp.bmat if symbolic else np.block
+        if isinstance(P, np.ndarray) and isinstance(AP, np.ndarray):
+            stack = np.block
+        else:  # cvxpy expressions (imported here: a system file's region must not load the solvers)
+            import cvxpy as cp
+
+            stack = cp.bmat
         blocks = []
         sym = AP + AP.T
         if self.max_modulus is not None:
