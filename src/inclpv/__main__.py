@@ -43,6 +43,9 @@ def main(argv=None) -> int:
     p = sub.add_parser("scheduling-reduction", help="gamma against the number of scheduling variables kept")
     p.add_argument("--output", required=True)
 
+    p = sub.add_parser("pole-regions", help="the price of the designs that fit the sampling time (pole regions)")
+    p.add_argument("--output", required=True)
+
     p = sub.add_parser("sampling-point", help="one point of the sampling-time study (one system, one Ts)")
     p.add_argument("--system", required=True)
     p.add_argument("--ts", required=True, type=float, help="the sampling time, s")
@@ -255,6 +258,8 @@ def _run(args) -> int:
         stages.embedding_stage(args.config, args.system, args.kind, args.output)
     elif args.stage == "scheduling-reduction":
         stages.scheduling_reduction_stage(args.config, args.output)
+    elif args.stage == "pole-regions":
+        stages.pole_regions_stage(args.config, args.output)
     elif args.stage == "sampling-point":
         stages.sampling_point_stage(args.config, args.system, args.ts, args.results, args.output)
     elif args.stage == "sampling-study-table":

@@ -154,6 +154,33 @@ class SamplingSpec:
 
 
 @dataclass(frozen=True)
+class SampledDesignSpec:
+    """A system file's ``sampled_design``: a design that fits the sampling time.
+
+    Parameters
+    ----------
+    region : PoleRegion
+        Where its closed-loop poles must lie.
+    weights : dict
+        The weights it is designed with: the system's, with those the block gives replaced
+        (as :attr:`SystemSpec.weights`).
+    replaced : tuple of str
+        The names of the weights replaced.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> design = inclpv.load_system("config/systems/disk.yaml").sampled_design
+    >>> design.region.describe(), design.replaced
+    ('|s| < 314.2 rad/s', ('W2',))
+    """
+
+    region: PoleRegion
+    weights: dict
+    replaced: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class SystemSpec:
     """Everything the config says about one nonlinear plant.
 
@@ -203,9 +230,8 @@ class SystemSpec:
         How the controllers run on a computer (the sampled-data runs).
     observer_minimum_decay_rate : float
         With ``observer_decay_rate == "max"``: the smallest rate accepted, 1/s.
-    pole_region : PoleRegion, optional
-        Where the closed-loop poles of a design that fits the sampling time must lie
-        (``synthesize(plant, region=spec.pole_region)``).
+    sampled_design : SampledDesignSpec, optional
+        A design that fits the sampling time: its pole region and weights.
 
     Examples
     --------
@@ -239,7 +265,7 @@ class SystemSpec:
     incremental_gain: GainExcitation | None = None
     sampling: SamplingSpec | None = None
     observer_minimum_decay_rate: float = 0.0
-    pole_region: PoleRegion | None = None
+    sampled_design: SampledDesignSpec | None = None
 
     @property
     def states(self) -> tuple[str, ...]:

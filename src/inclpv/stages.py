@@ -222,6 +222,68 @@ def scheduling_reduction_stage(config_path: str | Path, output: str | Path) -> N
     _write_renderings(table, Path(output))
 
 
+def pole_regions_stage(config_path: str | Path, output: str | Path) -> None:
+    """The price of a design that fits the sampling time: per system with a ``sampled_design``
+    (of systems_dir) and kind, gamma_opt and the fastest closed-loop and controller poles of
+    the design on the system's weights, why its pole region is or is not reachable with them
+    (:func:`~inclpv.synthesis.fixed_modes`), and the same on the design's weights without and
+    with the region (:func:`~inclpv.synthesize` with ``region=``)."""
+    import time
+    from dataclasses import replace
+
+    import pandas as pd
+
+    from .config import load_systems
+    from .embedding import derive_embedding
+    from .generalized_plant import build_generalized_plant
+    from .nonlinear_plant import NonlinearPlant
+    from .synthesis import InfeasibleError, synthesize
+
+    settings = load_global_config(config_path)
+    specs = {name: spec for name, spec in load_systems(settings.systems_dir).items() if spec.sampled_design}
+    if not specs:
+        raise StageError(f"{config_path}: no system of {settings.systems_dir} has a sampled_design block")
+    rows = []
+    for spec in specs.values():
+        design = spec.sampled_design
+        for kind in sorted(spec.embeddings):
+            model = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
+            plant = build_generalized_plant(spec, model)
+            fitted = build_generalized_plant(replace(spec, weights=design.weights), model)
+            start = time.perf_counter()
+            on_system, on_fitted = synthesize(plant, settings.synthesis), synthesize(fitted, settings.synthesis)
+            try:
+                synthesize(plant, settings.synthesis, region=design.region)
+                reachable = "yes"
+            except InfeasibleError as err:
+                reachable = str(err).split(": infeasible with the pole region ", 1)[-1].split(": ", 1)[-1]
+            in_region = synthesize(fitted, settings.synthesis, region=design.region)
+            rows.append({
+                "system": spec.name, "kind": kind, "region": design.region.describe(),
+                "weights_replaced": ", ".join(design.replaced) or "none",
+                "gamma_opt": on_system.gamma_opt, **_fastest_poles("", plant, on_system.controller),
+                "region_with_system_weights": reachable,
+                "gamma_opt_fitted_weights": on_fitted.gamma_opt,
+                **_fastest_poles("_fitted_weights", fitted, on_fitted.controller),
+                "gamma_opt_in_region": in_region.gamma_opt, "gamma_in_region": in_region.gamma,
+                **_fastest_poles("_in_region", fitted, in_region.controller),
+                "price_of_region": in_region.gamma_opt / on_fitted.gamma_opt,
+                "solve_seconds": time.perf_counter() - start,
+            })
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", config={"systems": {n: s.raw for n, s in specs.items()}})
+    _write_renderings(table, Path(output))
+
+
+def _fastest_poles(suffix: str, plant, controller) -> dict:
+    """The largest pole moduli over the vertices: of the closed loop and of the controller."""
+    from .analysis import closed_loop_matrices
+
+    loop = max(np.abs(np.linalg.eigvals(closed_loop_matrices(plant, controller, v)[0])).max() for v in plant.vertices)
+    own = max(np.abs(np.linalg.eigvals(controller.matrices(v)[0])).max() for v in plant.vertices)
+    return {f"fastest_loop_pole{suffix}": float(loop), f"fastest_controller_pole{suffix}": float(own)}
+
+
 def derived_scheduling_stage(config_path: str | Path, output: str | Path) -> None:
     """Per system (the paper's and the examples) and kind with a hand-written embedding: its
     ψ, P and γ beside those of :func:`~inclpv.derive_scheduling` (``embedding: auto``)."""

@@ -20,7 +20,7 @@ import yaml
 
 from .errors import ConfigError, InclpvError
 from .regions import PoleRegion, PoleRegionError
-from .specs import EmbeddingSpec, GainExcitation, SamplingSpec, ScenarioSpec, SystemSpec
+from .specs import EmbeddingSpec, GainExcitation, SampledDesignSpec, SamplingSpec, ScenarioSpec, SystemSpec
 
 if TYPE_CHECKING:  # sympy (and the expression parser) load when a system is built
     import sympy as sp
@@ -335,7 +335,7 @@ def build_system(path: Path, raw: dict) -> SystemSpec:
         raw=raw,
         incremental_gain=_gain_excitation(check, raw.get("incremental_gain"), parameters),
         sampling=_sampling(check, raw.get("sampling"), parameters, state_names),
-        pole_region=_pole_region(check, raw.get("pole_region"), raw.get("sampling")),
+        sampled_design=_sampled_design(check, raw, weights, channels, parameters),
     )
     return _derive_embeddings(check, system_spec, derived)
 
@@ -397,19 +397,24 @@ def _sampling(check: _Checker, raw: dict | None, parameters, states) -> Sampling
                         intersample=int(raw.get("intersample", 0)))
 
 
-def _pole_region(check: _Checker, raw: dict | None, sampling: dict | None) -> PoleRegion | None:
-    if raw is None:
+def _sampled_design(check: _Checker, raw: dict, weights: dict, channels: dict, parameters) -> SampledDesignSpec | None:
+    block = raw.get("sampled_design")
+    if block is None:
         return None
-    entry = dict(raw)
+    entry = dict(block["pole_region"])
     if "nyquist_fraction" in entry:
-        if sampling is None:
-            raise check.fail("pole_region.nyquist_fraction", "needs a sampling block (its time sets the Nyquist "
-                                                            "frequency pi / time)")
-        entry["sampling_time"] = float(sampling["time"])
+        if "sampling" not in raw:
+            raise check.fail("sampled_design.pole_region.nyquist_fraction",
+                             "needs a sampling block (its time sets the Nyquist frequency pi / time)")
+        entry["sampling_time"] = float(raw["sampling"]["time"])
     try:
-        return PoleRegion.from_config(entry)
+        region = PoleRegion.from_config(entry)
     except PoleRegionError as err:
-        raise check.fail("pole_region", str(err).removeprefix("pole region: ")) from None
+        raise check.fail("sampled_design.pole_region", str(err).removeprefix("pole region: ")) from None
+    replaced = {w: _per_channel(check, f"sampled_design.weights.{w}", value, channels[w], check.tf, parameters,
+                                "outputs" if w in ("W1", "M") else "inputs")
+                for w, value in block.get("weights", {}).items()}
+    return SampledDesignSpec(region=region, weights={**weights, **replaced}, replaced=tuple(replaced))
 
 
 def _per_channel(check: _Checker, key: str, value, count: int, convert, parameters, what: str) -> tuple:

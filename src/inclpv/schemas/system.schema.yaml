@@ -206,16 +206,32 @@ properties:
         additionalProperties: {$ref: "#/$defs/expression"}
       seed: {type: integer, description: "seed of the measurement noise (default 0)"}
       intersample: {type: integer, minimum: 0, description: "plant states logged between two samples, evenly spaced (default 0: at the samples only)"}
-  pole_region:
-    description: "where the closed-loop poles of a design that fits the sampling time must lie (inclpv.PoleRegion): the intersection of the parts given"
+  sampled_design:
+    description: "a design that fits the sampling time (snakemake target pole_regions): where its closed-loop poles must lie, and the weights it is designed with where they differ from the system's"
     type: object
     additionalProperties: false
-    minProperties: 1
+    required: [pole_region]
     properties:
-      max_modulus: {type: number, exclusiveMinimum: 0, description: "largest pole modulus |s|, rad/s"}
-      nyquist_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, description: "largest pole modulus as a fraction of the Nyquist frequency pi / sampling.time (instead of max_modulus)"}
-      min_decay: {type: number, minimum: 0, description: "smallest decay rate -Re s, 1/s"}
-      min_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "smallest damping ratio -Re s / |s|"}
+      pole_region:
+        description: "where the closed-loop poles must lie (inclpv.PoleRegion): the intersection of the parts given"
+        type: object
+        additionalProperties: false
+        minProperties: 1
+        properties:
+          max_modulus: {type: number, exclusiveMinimum: 0, description: "largest pole modulus |s|, rad/s"}
+          nyquist_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, description: "largest pole modulus as a fraction of the Nyquist frequency pi / sampling.time (instead of max_modulus)"}
+          min_decay: {type: number, minimum: 0, description: "smallest decay rate -Re s, 1/s"}
+          min_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "smallest damping ratio -Re s / |s|"}
+      weights:
+        description: "the weights that replace the system's in this design (a weight whose pole lies outside the region is a closed-loop pole of every controller)"
+        type: object
+        additionalProperties: false
+        minProperties: 1
+        properties:
+          W1: {$ref: "#/$defs/channels"}
+          W2: {$ref: "#/$defs/channels"}
+          W3: {$ref: "#/$defs/channels"}
+          M: {$ref: "#/$defs/channels"}
   incremental_gain:
     description: the excitation of the empirical incremental-gain measurement (inclpv.incremental_gain)
     type: object
