@@ -29,6 +29,7 @@ include: "workflow/rules/scheduling_reduction.smk"
 include: "workflow/rules/derived_scheduling.smk"
 include: "workflow/rules/sampled.smk"
 include: "workflow/rules/sampling_study.smk"
+include: "workflow/rules/pole_regions.smk"
 
 
 localrules:
@@ -43,6 +44,7 @@ localrules:
     sampled,
     code,
     sampling_study,
+    pole_regions,
 
 
 rule all:

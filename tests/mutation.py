@@ -25,7 +25,7 @@ FAST_TESTS = ["tests/test_layers.py", "tests/test_closed_loop.py", "tests/test_g
               "tests/test_artifacts.py", "tests/test_synthesis.py", "tests/test_velocity.py", "tests/test_jobserver.py",
               "tests/test_reproducibility.py", "tests/test_lpv_problems.py", "tests/test_scaling.py",
               "tests/test_scheduling_map.py", "tests/test_scheduling_reduction.py", "tests/test_sampled.py",
-              "tests/test_export.py", "tests/test_compiled.py", "tests/test_sampled_data_gain.py",
+              "tests/test_export.py", "tests/test_compiled.py", "tests/test_sampled_data_gain.py", "tests/test_regions.py",
               "tests/test_sampling_study.py::test_the_summary_takes_the_largest_ts_before_the_first_failure",
               # the pair's compiled inputs (test_beyond's other tests need the shared pipeline run)
               "tests/test_beyond.py::test_a_segments_compiled_signals_are_the_signals_bit_for_bit"]
@@ -77,6 +77,22 @@ DEFECTS = [
     Defect("anti_aliasing_without_the_direct_path", "src/inclpv/analysis.py",
            "B_aug = np.vstack([B, Bf @ D[n_z:]])", "B_aug = np.vstack([B, 0 * D[n_z:]])",
            "the anti-aliasing filter sees y without its direct part from w (r reaches the sampler unseen)"),
+    Defect("region_sector_without_its_skew_part", "src/inclpv/regions.py",
+           "stack([[sin * sym, cos * skew], [-cos * skew, sin * sym]])",
+           "stack([[sin * sym, cos * skew], [cos * skew, sin * sym]])",
+           "the damping sector's LMI loses its skew-symmetric coupling (it becomes a half-plane)"),
+    Defect("region_disk_without_its_radius", "src/inclpv/regions.py",
+           "W = AP / self.max_modulus", "W = AP",
+           "the pole-modulus disk's LMI forgets its radius (the unit disk)"),
+    Defect("region_closed_loop_off_diagonals_swapped", "src/inclpv/synthesis.py",
+           "stack([[A @ Y + B2 @ Ch, A + B2 @ Dh @ C2], [Ah, X @ A + Bh @ C2]])",
+           "stack([[A @ Y + B2 @ Ch, Ah], [A + B2 @ Dh @ C2, X @ A + Bh @ C2]])",
+           "the closed loop's A_cl in the synthesis variables with its off-diagonal blocks swapped"),
+    Defect("fixed_modes_without_observability", "src/inclpv/synthesis.py",
+           """        for name, test in (("uncontrollable from u", np.hstack([shifted, plant.Bu])),
+                           ("unobservable from y", np.vstack([shifted, plant.Cy]))):
+            sv""", """        for name, test in (("uncontrollable from u", np.hstack([shifted, plant.Bu])),):
+            sv""", "a mode that y does not see is not taken for fixed"),
     Defect("exported_expm_not_squared", "src/inclpv/export.py",
            "    for (int k = 0; k < s; ++k) { mat_mul(n, n, n, U, U, T); memcpy(U, T, sizeof(double) * n * n); }\n",
            "", "the exported matrix exponential skips the squaring after its scaling"),

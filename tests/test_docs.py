@@ -234,6 +234,18 @@ def test_the_python_control_guide_runs_and_tracks():
     assert u != pytest.approx(0.0, abs=1e-3)  # the controller holds the step against the spring and d_i
 
 
+@pytest.mark.integration
+def test_the_sampling_time_guide_runs_and_fits():
+    """docs/howto/fit-sampling-time.md as written: W2's pole is the fixed mode it names, and
+    the design in the region keeps its poles below 314 rad/s at a gamma_opt no lower than
+    without the region."""
+    (block,) = _python_blocks("howto/fit-sampling-time.md")
+    fixed, numbers = _run_script(block, ROOT).strip().splitlines()
+    assert "W2_x0" in fixed and "-4000" in fixed
+    free, fitted, fastest = (float(x) for x in numbers.split())
+    assert fitted >= free * (1 - 1e-6) and fastest < 314.16
+
+
 def test_the_artifacts_reference_snippet_runs_on_a_run(pipeline):
     (block,) = _python_blocks("reference/artifacts.md")
     out = _run_script(block + '\nprint(float(certificate.data["gamma_certified"]), certificate.meta["stage"])\n'

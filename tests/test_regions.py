@@ -223,3 +223,36 @@ def test_a_bound_in_the_region_below_its_optimum_is_infeasible(carts, designs):
     result = synthesize_at(carts, 1.2 * optimum, region=DECAY)
     assert result.gamma == pytest.approx(1.2 * optimum)
     assert DECAY.contains(_poles_on_a_grid(carts, result.controller, 3), tolerance=1e-9)
+
+
+# --------------------------------------------------------------------------- the pipeline's table
+
+
+def test_the_pole_regions_table_fits_the_disk_to_5_ms(tmp_path):
+    """The stage on the disk alone: with the paper's weights the region is unreachable (W2's
+    pole), with the design's weights every controller pole lies below the region's radius
+    (where the unconstrained design's do not), and the region's price is gamma_opt's ratio."""
+    import shutil
+
+    import pandas as pd
+    import yaml
+
+    from inclpv.stages import pole_regions_stage
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    (tmp_path / "systems").mkdir()
+    shutil.copy(root / "config" / "systems" / "disk.yaml", tmp_path / "systems")
+    data = yaml.safe_load((root / "config" / "config.yaml").read_text())
+    data["systems_dir"] = str(tmp_path / "systems")
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
+    pole_regions_stage(tmp_path / "config.yaml", tmp_path / "pole_regions.csv")
+    table = pd.read_csv(tmp_path / "pole_regions.csv")
+    assert sorted(table.kind) == ["incremental", "standard"]
+    radius = np.pi / (2 * 0.005)
+    for row in table.itertuples():
+        assert row.region_with_system_weights == "no: the mode -4000 of W2_x0 is unobservable from y"
+        assert row.fastest_loop_pole_in_region < radius and row.fastest_controller_pole_in_region < radius
+        assert row.fastest_controller_pole_fitted_weights > radius  # what the region changed
+        assert row.price_of_region == pytest.approx(row.gamma_opt_in_region / row.gamma_opt_fitted_weights)
+        assert row.price_of_region > 1 - 1e-6
+    assert (tmp_path / "pole_regions.md").is_file()

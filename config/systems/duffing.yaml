@@ -45,6 +45,14 @@ scenarios:
     horizon: 30
     reference: [[0, 0.0], [5, 0.5]]
     disturbance: -32/3                   # d_i; W3*d_i = -16 N at the plant input
+# A design that fits a 5 ms sampling, the disk's (inclpv.PoleRegion; `snakemake --cores 2
+# pole_regions`): no closed-loop pole faster than half its Nyquist frequency, 314 rad/s. W2's
+# pole at 5·10⁴ rad/s is a closed-loop pole of every controller, so this design's W2 is the
+# paper's below 280 rad/s: its pole moved to 280 rad/s, its gain scaled to stay unchanged below.
+sampled_design:
+  pole_region: {max_modulus: 314.16}
+  weights:
+    W2: 10*280/5e4*(s + 50)/(s + 280)
 # Empirical incremental gain (inclpv.incremental_gain): pairs of runs of 10 s from rest at
 # r* = 0, r drawn in [-0.8, 0.8] m, d_i in [-8, 8] (W3 d_i up to 12 N), noise up to 20 rad/s.
 incremental_gain:

@@ -49,6 +49,14 @@ scenarios:
     reference: [[0, 0.0], [1, 1.0], [3, 2.5], [5, 1.0], [7, -1.0], [9, -2.5], [11, 0.0]]
     disturbance: 5                       # W3*d_i = 0.5 at the plant input
     prefilter: 1000/(s + 1000)
+# A design that fits a 5 ms sampling, the disk's (inclpv.PoleRegion; `snakemake --cores 2
+# pole_regions`): no closed-loop pole faster than half its Nyquist frequency, 314 rad/s. W2's
+# pole at 1000 rad/s is a closed-loop pole of every controller, so this design's W2 is the
+# paper's below 280 rad/s: its pole moved to 280 rad/s, its gain scaled to stay unchanged below.
+sampled_design:
+  pole_region: {max_modulus: 314.16}
+  weights:
+    W2: 10*280/1000*(s + 10)/(s + 280)
 # Empirical incremental gain (inclpv.incremental_gain): a faster loop, shorter runs; r kept
 # in |x1| <= 1.5, below the band 1.66 < |x1| < 5/3 where psi leaves P = [-0.3, 2].
 incremental_gain:

@@ -146,7 +146,8 @@ TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding"
           ("derived_scheduling", "Scheduling maps derived from the dynamics against the hand-written ones"),
           ("scheduling_reduction", "Fewer scheduling variables: gamma against the number kept"),
           ("sampled_metrics", "The experiment twin: the sampled-data runs' metrics"),
-          ("sampling_study_summary", "The sampling-time study: the largest Ts at which every claim holds")]
+          ("sampling_study_summary", "The sampling-time study: the largest Ts at which every claim holds"),
+          ("pole_regions", "Designs that fit the sampling time: gamma without and with a pole region")]
 
 
 def results_page(results: Path) -> str:

@@ -237,7 +237,7 @@ def pole_regions_stage(config_path: str | Path, output: str | Path) -> None:
     from .embedding import derive_embedding
     from .generalized_plant import build_generalized_plant
     from .nonlinear_plant import NonlinearPlant
-    from .synthesis import InfeasibleError, synthesize
+    from .synthesis import synthesize
 
     settings = load_global_config(config_path)
     specs = {name: spec for name, spec in load_systems(settings.systems_dir).items() if spec.sampled_design}
@@ -252,11 +252,7 @@ def pole_regions_stage(config_path: str | Path, output: str | Path) -> None:
             fitted = build_generalized_plant(replace(spec, weights=design.weights), model)
             start = time.perf_counter()
             on_system, on_fitted = synthesize(plant, settings.synthesis), synthesize(fitted, settings.synthesis)
-            try:
-                synthesize(plant, settings.synthesis, region=design.region)
-                reachable = "yes"
-            except InfeasibleError as err:
-                reachable = str(err).split(": infeasible with the pole region ", 1)[-1].split(": ", 1)[-1]
+            reachable = _region_reachable(plant, design.region, settings.synthesis)
             in_region = synthesize(fitted, settings.synthesis, region=design.region)
             rows.append({
                 "system": spec.name, "kind": kind, "region": design.region.describe(),
@@ -273,6 +269,22 @@ def pole_regions_stage(config_path: str | Path, output: str | Path) -> None:
     table = pd.DataFrame(rows)
     write_artifact(output, table, stage="tables", config={"systems": {n: s.raw for n, s in specs.items()}})
     _write_renderings(table, Path(output))
+
+
+def _region_reachable(plant, region, settings) -> str:
+    """``yes``, or why no controller puts the closed-loop poles in the region: the first
+    fixed mode outside it, or the LMIs' infeasibility."""
+    from .synthesis import InfeasibleError, fixed_modes, synthesize
+
+    for vertex in plant.vertices:
+        for mode, why, state in fixed_modes(plant, vertex):
+            if region.violation([mode]) > 0:
+                return f"no: the mode {mode.real:.4g} of {state} is {why}"
+    try:
+        synthesize(plant, settings, region=region)
+    except InfeasibleError:
+        return "no: the LMIs are infeasible"
+    return "yes"
 
 
 def _fastest_poles(suffix: str, plant, controller) -> dict:
