@@ -40,6 +40,11 @@ class PoleRegionError(InclpvError, ValueError):
     """A pole region that is not a region (a negative radius, a damping outside [0, 1), an
     empty intersection).
 
+    Parameters
+    ----------
+    message : str
+        What is wrong, with the value given.
+
     Examples
     --------
     >>> PoleRegion(max_modulus=-1.0)

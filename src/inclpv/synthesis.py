@@ -725,12 +725,15 @@ def synthesize(plant: GeneralizedPlant, settings: SynthesisSettings | None = Non
     >>> round(result.gamma_opt, 3), result.gamma > result.gamma_opt, result.info["recovered"]
     (1.198, True, False)
 
-    A pole region costs gamma (here no mode faster than 500 rad/s):
+    No closed-loop pole faster than 300 rad/s, on the weights of the system file's
+    ``sampled_design`` (W2's pole moved from 5e4 to 280 rad/s):
 
-    >>> fitted = synthesize(inclpv.build_generalized_plant(spec, model, weights={"W2": "(s + 60)/(s + 400)"}),
-    ...                     region=inclpv.PoleRegion(max_modulus=500))
-    >>> fitted.info["closed_loop_max_modulus"] < 500
-    True
+    >>> import dataclasses
+    >>> fitted_spec = dataclasses.replace(spec, weights=spec.sampled_design.weights)
+    >>> fitted = synthesize(inclpv.build_generalized_plant(fitted_spec, model),
+    ...                     region=inclpv.PoleRegion(max_modulus=300))
+    >>> fitted.info["closed_loop_max_modulus"] < 300, round(fitted.gamma_opt, 3)
+    (True, 1.181)
     """
     settings = SynthesisSettings() if settings is None else settings
     if region is None or region.is_empty_constraint:
@@ -823,8 +826,11 @@ def fixed_modes(plant: GeneralizedPlant, vertex) -> list[tuple[complex, str, str
     >>> spec = inclpv.load_system("config/systems/disk.yaml")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = inclpv.build_generalized_plant(spec, model)
-    >>> [(round(m.real), why, state) for m, why, state in fixed_modes(gp, gp.vertices[0])]
-    [(-4000, 'unobservable from y', 'W2_x0')]
+    >>> [(round(m.real, 2), why, state) for m, why, state in fixed_modes(gp, gp.vertices[0])]
+    [(-3.14, 'uncontrollable from u', 'W1_x0'), (-4000.0, 'unobservable from y', 'W2_x0')]
+
+    W1's pole at -pi is cancelled by the zero of M = (s + pi)/s before it; W2's state is not
+    measured.
     """
     A = plant.state_matrix(np.asarray(vertex, dtype=float))
     modes, vectors = np.linalg.eig(A)
