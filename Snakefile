@@ -45,6 +45,7 @@ localrules:
     code,
     sampling_study,
     pole_regions,
+    sampled_design,
 
 
 rule all:

@@ -256,3 +256,31 @@ def test_the_pole_regions_table_fits_the_disk_to_5_ms(tmp_path):
         assert row.price_of_region == pytest.approx(row.gamma_opt_in_region / row.gamma_opt_fitted_weights)
         assert row.price_of_region > 1 - 1e-6
     assert (tmp_path / "pole_regions.md").is_file()
+
+
+@pytest.mark.integration
+def test_the_sampled_design_overshoots_in_the_twin_as_the_continuous_loop_does(tmp_path):
+    """The disk at 5 ms, encoder and noise as its file says: the continuous design's
+    incremental controller overshoots the first step by more than 80 %, the sampled design's
+    (its region, its weights, its observer at 30/s) by less than 30 % (the continuous loop: 25 %);
+    its controller poles lie below the region's radius, and every run completes."""
+    import shutil
+
+    import pandas as pd
+    import yaml
+
+    from inclpv.stages import sampled_design_stage
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    (tmp_path / "systems").mkdir()
+    shutil.copy(root / "config" / "systems" / "disk.yaml", tmp_path / "systems")
+    data = yaml.safe_load((root / "config" / "config.yaml").read_text())
+    data["systems_dir"] = str(tmp_path / "systems")
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
+    sampled_design_stage(tmp_path / "config.yaml", tmp_path / "sampled_design.csv")
+    table = pd.read_csv(tmp_path / "sampled_design.csv")
+    assert (table.status == "completed").all()
+    incremental = table[(table.kind == "incremental") & (table.scenario == "undisturbed")].set_index("design")
+    assert incremental.overshoot_pct["continuous"] > 80 and incremental.overshoot_pct["sampled"] < 30
+    assert incremental.fastest_controller_pole["sampled"] < np.pi / 0.01
+    assert incremental.observer_decay_rate.tolist() == [100.0, 30.0]

@@ -63,15 +63,17 @@ sampling:
   noise: {omega: 0.01}
   seed: 0
   intersample: 4   # the plant logged every millisecond between the samples
-# A design that fits the 5 ms sampling (inclpv.PoleRegion; `snakemake --cores 2 pole_regions`):
-# no closed-loop pole faster than half the Nyquist frequency, pi/(2 Ts) = 314 rad/s. W2's pole at
-# 4000 rad/s is a closed-loop pole of every controller (W2's state is not measured), so this
-# design's W2 is the paper's below 300 rad/s: its pole moved to 300 rad/s, its gain scaled by
-# 300/4000 so that it is unchanged below.
+# A design that fits the 5 ms sampling (inclpv.PoleRegion; `snakemake --cores 2 pole_regions
+# sampled_design`): no closed-loop pole faster than half the Nyquist frequency, pi/(2 Ts) = 314
+# rad/s. W2's pole at 4000 rad/s is a closed-loop pole of every controller (W2's state is not
+# measured), so this design's W2 is the paper's below 300 rad/s: its pole moved to 300 rad/s,
+# its gain scaled by 300/4000 so that it is unchanged below. The observer, integrated over each
+# sample with the measurement held, decays at 30/s instead of 100/s (alpha Ts = 0.15, not 0.5).
 sampled_design:
   pole_region: {nyquist_fraction: 0.5}
   weights:
     W2: 300/4000*(s + 40)/(s + 300)
+  observer: {decay_rate: 30}
 # Empirical incremental gain (inclpv.incremental_gain): no input saturation in the
 # generalized plant; r in [-2, 2] rad, d_i in [-20, 20] (W3 d_i up to 10 V).
 incremental_gain:

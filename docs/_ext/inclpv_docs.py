@@ -147,7 +147,8 @@ TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding"
           ("scheduling_reduction", "Fewer scheduling variables: gamma against the number kept"),
           ("sampled_metrics", "The experiment twin: the sampled-data runs' metrics"),
           ("sampling_study_summary", "The sampling-time study: the largest Ts at which every claim holds"),
-          ("pole_regions", "Designs that fit the sampling time: gamma without and with a pole region")]
+          ("pole_regions", "Designs that fit the sampling time: gamma without and with a pole region"),
+          ("sampled_design", "The continuous and the sampled design in the experiment twin")]
 
 
 def results_page(results: Path) -> str:

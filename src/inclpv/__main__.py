@@ -46,6 +46,9 @@ def main(argv=None) -> int:
     p = sub.add_parser("pole-regions", help="the price of the designs that fit the sampling time (pole regions)")
     p.add_argument("--output", required=True)
 
+    p = sub.add_parser("sampled-design", help="the continuous and the sampled design in the experiment twin")
+    p.add_argument("--output", required=True)
+
     p = sub.add_parser("sampling-point", help="one point of the sampling-time study (one system, one Ts)")
     p.add_argument("--system", required=True)
     p.add_argument("--ts", required=True, type=float, help="the sampling time, s")
@@ -260,6 +263,8 @@ def _run(args) -> int:
         stages.scheduling_reduction_stage(args.config, args.output)
     elif args.stage == "pole-regions":
         stages.pole_regions_stage(args.config, args.output)
+    elif args.stage == "sampled-design":
+        stages.sampled_design_stage(args.config, args.output)
     elif args.stage == "sampling-point":
         stages.sampling_point_stage(args.config, args.system, args.ts, args.results, args.output)
     elif args.stage == "sampling-study-table":

@@ -166,6 +166,8 @@ class SampledDesignSpec:
         (as :attr:`SystemSpec.weights`).
     replaced : tuple of str
         The names of the weights replaced.
+    observer_decay_rate : float, optional
+        The disturbance observer's decay rate in this design (None: the system's).
 
     Examples
     --------
@@ -178,6 +180,7 @@ class SampledDesignSpec:
     region: PoleRegion
     weights: dict
     replaced: tuple[str, ...] = ()
+    observer_decay_rate: float | None = None
 
 
 @dataclass(frozen=True)

@@ -271,6 +271,92 @@ def pole_regions_stage(config_path: str | Path, output: str | Path) -> None:
     _write_renderings(table, Path(output))
 
 
+def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
+    """The designs in the experiment twin: per system with a ``sampling`` and a
+    ``sampled_design`` block, the system's continuous design and the sampled design (its
+    weights, its pole region and its observer decay rate), each run in every scenario with
+    the three controllers sampled as the system file says (:mod:`inclpv.sampled`): the runs'
+    metrics, the claims of Section V on each design's runs, and per designed kind γ, the
+    fastest controller pole and the sampled-data gain at the vertices of P (:func:`~inclpv.
+    sampled_data_gains`, on the sampled design's weights, y through a first-order filter at the
+    Nyquist frequency)."""
+    from dataclasses import replace
+
+    import control as ct
+    import pandas as pd
+
+    from .analysis import sampled_data_gains
+    from .config import load_systems
+    from .discretization import discretize
+    from .embedding import derive_embedding
+    from .generalized_plant import build_generalized_plant
+    from .nonlinear_plant import NonlinearPlant
+    from .observer import design_observer
+    from .report import claim_results
+    from .sampled import Sampling
+    from .simulation import build_closed_loop, simulate
+    from .synthesis import synthesize
+
+    settings = load_global_config(config_path)
+    specs = {n: s for n, s in load_systems(settings.systems_dir).items() if s.sampling and s.sampled_design}
+    if not specs:
+        raise StageError(f"{config_path}: no system of {settings.systems_dir} has both a sampling and a "
+                         "sampled_design block")
+    tables, claims = [], []
+    for spec in specs.values():
+        design, m = spec.sampled_design, spec.sampling
+        sampling = Sampling(Ts=m.Ts, method=m.method, delay=m.delay, resolution=m.resolution or None,
+                            noise=m.noise if any(m.noise) else None, seed=m.seed, intersample=m.intersample)
+        models = {kind: derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding) for kind in KINDS}
+        fitted_spec = replace(spec, weights=design.weights)
+        evaluation = {kind: build_generalized_plant(fitted_spec, models[kind]) for kind in KINDS}
+        nyquist = np.pi / m.Ts
+        for name, weights_of, region, rate in (
+                ("continuous", spec, None, spec.observer_decay_rate),
+                ("sampled", fitted_spec, design.region, design.observer_decay_rate or spec.observer_decay_rate)):
+            results = {kind: synthesize(build_generalized_plant(weights_of, models[kind]), settings.synthesis,
+                                        region=region) for kind in KINDS}
+            observer = design_observer(models["incremental"], spec.static_W3(), rate, settings.synthesis.solver,
+                                       settings.synthesis.solver_options,
+                                       retries=settings.synthesis.recovery.solver_retries,
+                                       minimum_decay_rate=spec.observer_minimum_decay_rate)
+            runs = {}
+            for scenario_name, scenario in spec.scenarios.items():
+                for kind in CONTROLLER_KINDS:
+                    loop = build_closed_loop(spec, kind, results[designed_kind(kind)].controller, scenario,
+                                             observer.L, ideal_observer=scenario.observer == "ideal",
+                                             quadrature_nodes=settings.embedding.quadrature_nodes,
+                                             velocity=settings.velocity, sampling=sampling)
+                    frame, info = simulate(loop, settings.simulation, spec)
+                    info |= {"reference": [[t, list(levels)] for t, levels in scenario.reference],
+                             "horizon": scenario.horizon, "outputs": list(spec.output_names),
+                             "saturation": None if scenario.saturation is None else list(scenario.saturation),
+                             "ranges": _ranges(spec, designed_kind(kind))}
+                    runs[spec.name, scenario_name, kind] = (frame, info)
+            rows, ranges = _metric_rows(runs, settings)
+            table = pd.DataFrame(rows)
+            found = claim_results(table, pd.DataFrame(ranges))
+            claims += [[spec.name, name, text, evidence, holds] for _, text, evidence, holds in found]
+            per_kind = {}
+            for kind, result in results.items():
+                gains = sampled_data_gains(evaluation[kind], discretize(result.controller, m.Ts, m.method),
+                                           evaluation[kind].vertices, anti_aliasing=ct.tf([nyquist], [1, nyquist]))
+                fastest = _fastest_poles("", evaluation[kind], result.controller)["fastest_controller_pole"]
+                per_kind[kind] = {"gamma": result.gamma, "sampled_data_gain": gains["gamma_max"],
+                                  "fastest_controller_pole": fastest}
+            table.insert(1, "design", name)
+            for column in ("gamma", "sampled_data_gain", "fastest_controller_pole"):
+                table[column] = [per_kind[kind][column] if kind in per_kind else np.nan for kind in table["kind"]]
+            table["observer_decay_rate"] = float(observer.decay_rate)
+            table["claims_supported"] = f"{sum(c[-1] for c in claims if c[:2] == [spec.name, name])} of " \
+                                        f"{sum(1 for c in claims if c[:2] == [spec.name, name])}"
+            tables.append(table)
+    table = pd.concat(tables, ignore_index=True)
+    write_artifact(output, table, stage="tables", config={"systems": {n: s.raw for n, s in specs.items()}},
+                   info={"claims": claims})
+    _write_renderings(table, Path(output))
+
+
 def _region_reachable(plant, region, settings) -> str:
     """``yes``, or why no controller puts the closed-loop poles in the region: the first
     fixed mode outside it, or the LMIs' infeasibility."""

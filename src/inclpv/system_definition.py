@@ -414,7 +414,9 @@ def _sampled_design(check: _Checker, raw: dict, weights: dict, channels: dict, p
     replaced = {w: _per_channel(check, f"sampled_design.weights.{w}", value, channels[w], check.tf, parameters,
                                 "outputs" if w in ("W1", "M") else "inputs")
                 for w, value in block.get("weights", {}).items()}
-    return SampledDesignSpec(region=region, weights={**weights, **replaced}, replaced=tuple(replaced))
+    rate = block.get("observer", {}).get("decay_rate")
+    return SampledDesignSpec(region=region, weights={**weights, **replaced}, replaced=tuple(replaced),
+                             observer_decay_rate=None if rate is None else float(rate))
 
 
 def _per_channel(check: _Checker, key: str, value, count: int, convert, parameters, what: str) -> tuple:

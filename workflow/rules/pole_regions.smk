@@ -1,8 +1,10 @@
-# Beyond the paper: designs that fit the sampling time (inclpv.PoleRegion). For each system with
-# a `sampled_design` block: gamma_opt and the fastest poles of the design on the system's weights,
-# why its pole region is (not) reachable with them, and the design on the block's weights without
-# and with the region (the region's price in gamma). Not part of `rule all`:
-# `snakemake --cores 2 pole_regions`.
+# Beyond the paper: designs that fit the sampling time (inclpv.PoleRegion), for each system with
+# a `sampled_design` block. `pole_regions`: gamma_opt and the fastest poles of the design on the
+# system's weights, why its pole region is (not) reachable with them, and the design on the
+# block's weights without and with the region (the region's price in gamma). `sampled_design`
+# (systems with a `sampling` block too): the continuous and the sampled design in the experiment
+# twin, their runs' metrics, the claims and the sampled-data gains. Not part of `rule all`:
+# `snakemake --cores 2 pole_regions sampled_design`.
 
 
 rule pole_regions_table:
@@ -25,3 +27,25 @@ rule pole_regions_table:
 rule pole_regions:
     input:
         tables("pole_regions"),
+
+
+rule sampled_design_table:
+    input:
+        config=system_files(SPECS),
+        code=code("stages.sampled_design_stage"),
+    output:
+        **table_outputs("sampled_design"),
+    log:
+        run=f"{RESULTS}/logs/tables/sampled_design.log",
+        resources=f"{RESULTS}/benchmarks/tables/sampled_design.tsv",
+    params:
+        py=PY,
+        settings=settings("synthesis", "embedding", "simulation", "metrics", "velocity"),
+    shell:
+        '"{params.py}" -m inclpv --resources {log.resources} sampled-design --output {output.csv} '
+        "> {log.run} 2>&1 || {{ cat {log.run} >&2; exit 1; }}"
+
+
+rule sampled_design:
+    input:
+        tables("sampled_design"),

@@ -232,6 +232,13 @@ properties:
           W2: {$ref: "#/$defs/channels"}
           W3: {$ref: "#/$defs/channels"}
           M: {$ref: "#/$defs/channels"}
+      observer:
+        description: "the disturbance observer of this design"
+        type: object
+        additionalProperties: false
+        required: [decay_rate]
+        properties:
+          decay_rate: {type: number, exclusiveMinimum: 0, description: "decay rate of the estimation error, 1/s (default: the system's)"}
   incremental_gain:
     description: the excitation of the empirical incremental-gain measurement (inclpv.incremental_gain)
     type: object
