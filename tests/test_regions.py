@@ -87,23 +87,26 @@ def test_bad_regions_are_refused_with_the_reason():
 @pytest.mark.parametrize("entry, expected", [
     ({"nyquist_fraction": 0.5}, PoleRegion(max_modulus=np.pi / 0.01)),
     ({"max_modulus": 100, "min_damping": 0.5}, PoleRegion(max_modulus=100, min_damping=0.5)),
-    ({"max_modulus": 1, "min_decay": 3}, "pole_region: empty: min_decay 3 is not below max_modulus 1"),
-    ({"nyquist_fraction": 0.5, "max_modulus": 3}, "pole_region: give nyquist_fraction or max_modulus, not both"),
-    ({"min_damping": 0.5, "decay": 1}, "pole_region: unknown key"),
+    ({"max_modulus": 1, "min_decay": 3}, "sampled_design.pole_region: empty: min_decay 3 is not below max_modulus 1"),
+    ({"nyquist_fraction": 0.5, "max_modulus": 3},
+     "sampled_design.pole_region: give nyquist_fraction or max_modulus, not both"),
+    ({"min_damping": 0.5, "decay": 1}, "sampled_design.pole_region: unknown key"),
 ])
 def test_a_system_file_gives_its_pole_region(tmp_path, entry, expected):
-    """``pole_region:`` in a system file, the Nyquist fraction of its sampling time (5 ms)."""
+    """``sampled_design.pole_region`` in a system file, the Nyquist fraction of its sampling time (5 ms)."""
     import yaml
 
     from inclpv import ConfigError, load_system
 
     raw = yaml.safe_load(open("config/systems/disk.yaml"))
-    (tmp_path / "disk.yaml").write_text(yaml.safe_dump({**raw, "pole_region": entry}))
+    (tmp_path / "disk.yaml").write_text(yaml.safe_dump({**raw, "sampled_design": {"pole_region": entry}}))
     if isinstance(expected, str):
         with pytest.raises(ConfigError, match=expected):
             load_system(tmp_path / "disk.yaml")
     else:
-        assert load_system(tmp_path / "disk.yaml").pole_region.describe() == expected.describe()
+        design = load_system(tmp_path / "disk.yaml").sampled_design
+        assert design.region.describe() == expected.describe()
+        assert design.weights == load_system("config/systems/disk.yaml").weights and design.replaced == () and design.observer_decay_rate is None
 
 
 def test_a_nyquist_fraction_needs_the_sampling_time(tmp_path):
@@ -113,9 +116,20 @@ def test_a_nyquist_fraction_needs_the_sampling_time(tmp_path):
 
     raw = yaml.safe_load(open("config/systems/disk.yaml"))
     raw.pop("sampling")
-    (tmp_path / "disk.yaml").write_text(yaml.safe_dump({**raw, "pole_region": {"nyquist_fraction": 0.5}}))
-    with pytest.raises(ConfigError, match="pole_region.nyquist_fraction: needs a sampling block"):
+    raw["sampled_design"] = {"pole_region": {"nyquist_fraction": 0.5}}
+    (tmp_path / "disk.yaml").write_text(yaml.safe_dump(raw))
+    with pytest.raises(ConfigError, match="sampled_design.pole_region.nyquist_fraction: needs a sampling block"):
         load_system(tmp_path / "disk.yaml")
+
+
+def test_a_sampled_design_replaces_only_the_weights_it_names():
+    from inclpv import load_system
+
+    spec = load_system("config/systems/disk.yaml")
+    design = spec.sampled_design
+    assert design.replaced == ("W2",) and design.observer_decay_rate == 30.0
+    assert design.weights["W2"] == (((0.075, 3.0), (1.0, 300.0)),)
+    assert all(design.weights[w] == spec.weights[w] for w in ("W1", "W3", "M"))
 
 
 # --------------------------------------------------------------------------- the synthesis
@@ -225,28 +239,34 @@ def test_a_bound_in_the_region_below_its_optimum_is_infeasible(carts, designs):
     assert DECAY.contains(_poles_on_a_grid(carts, result.controller, 3), tolerance=1e-9)
 
 
-# --------------------------------------------------------------------------- the pipeline's table
+# --------------------------------------------------------------------------- the pipeline's tables
+
+
+def _run_on_the_disk_alone(stage, tmp_path, name: str):
+    """A table stage on the shipped config with the disk as its only system; its table."""
+    import shutil
+    from pathlib import Path
+
+    import pandas as pd
+    import yaml
+
+    root = Path(__file__).resolve().parents[1]
+    (tmp_path / "systems").mkdir()
+    shutil.copy(root / "config" / "systems" / "disk.yaml", tmp_path / "systems")
+    data = yaml.safe_load((root / "config" / "config.yaml").read_text())
+    data["systems_dir"] = str(tmp_path / "systems")
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
+    stage(tmp_path / "config.yaml", tmp_path / f"{name}.csv")
+    return pd.read_csv(tmp_path / f"{name}.csv")
 
 
 def test_the_pole_regions_table_fits_the_disk_to_5_ms(tmp_path):
     """The stage on the disk alone: with the paper's weights the region is unreachable (W2's
     pole), with the design's weights every controller pole lies below the region's radius
     (where the unconstrained design's do not), and the region's price is gamma_opt's ratio."""
-    import shutil
-
-    import pandas as pd
-    import yaml
-
     from inclpv.stages import pole_regions_stage
 
-    root = __import__("pathlib").Path(__file__).resolve().parents[1]
-    (tmp_path / "systems").mkdir()
-    shutil.copy(root / "config" / "systems" / "disk.yaml", tmp_path / "systems")
-    data = yaml.safe_load((root / "config" / "config.yaml").read_text())
-    data["systems_dir"] = str(tmp_path / "systems")
-    (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
-    pole_regions_stage(tmp_path / "config.yaml", tmp_path / "pole_regions.csv")
-    table = pd.read_csv(tmp_path / "pole_regions.csv")
+    table = _run_on_the_disk_alone(pole_regions_stage, tmp_path, "pole_regions")
     assert sorted(table.kind) == ["incremental", "standard"]
     radius = np.pi / (2 * 0.005)
     for row in table.itertuples():
@@ -264,21 +284,9 @@ def test_the_sampled_design_overshoots_in_the_twin_as_the_continuous_loop_does(t
     incremental controller overshoots the first step by more than 80 %, the sampled design's
     (its region, its weights, its observer at 30/s) by less than 30 % (the continuous loop: 25 %);
     its controller poles lie below the region's radius, and every run completes."""
-    import shutil
-
-    import pandas as pd
-    import yaml
-
     from inclpv.stages import sampled_design_stage
 
-    root = __import__("pathlib").Path(__file__).resolve().parents[1]
-    (tmp_path / "systems").mkdir()
-    shutil.copy(root / "config" / "systems" / "disk.yaml", tmp_path / "systems")
-    data = yaml.safe_load((root / "config" / "config.yaml").read_text())
-    data["systems_dir"] = str(tmp_path / "systems")
-    (tmp_path / "config.yaml").write_text(yaml.safe_dump(data))
-    sampled_design_stage(tmp_path / "config.yaml", tmp_path / "sampled_design.csv")
-    table = pd.read_csv(tmp_path / "sampled_design.csv")
+    table = _run_on_the_disk_alone(sampled_design_stage, tmp_path, "sampled_design")
     assert (table.status == "completed").all()
     incremental = table[(table.kind == "incremental") & (table.scenario == "undisturbed")].set_index("design")
     assert incremental.overshoot_pct["continuous"] > 80 and incremental.overshoot_pct["sampled"] < 30
