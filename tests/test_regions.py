@@ -118,7 +118,7 @@ def test_a_nyquist_fraction_needs_the_sampling_time(tmp_path):
     raw.pop("sampling")
     raw["sampled_design"] = {"pole_region": {"nyquist_fraction": 0.5}}
     (tmp_path / "disk.yaml").write_text(yaml.safe_dump(raw))
-    with pytest.raises(ConfigError, match="sampled_design.pole_region.nyquist_fraction: needs a sampling block"):
+    with pytest.raises(ConfigError, match="sampled_design.pole_region.nyquist_fraction: needs a sampling time"):
         load_system(tmp_path / "disk.yaml")
 
 

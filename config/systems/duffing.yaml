@@ -46,11 +46,13 @@ scenarios:
     reference: [[0, 0.0], [5, 0.5]]
     disturbance: -32/3                   # d_i; W3*d_i = -16 N at the plant input
 # A design that fits a 5 ms sampling, the disk's (inclpv.PoleRegion; `snakemake --cores 2
-# pole_regions`): no closed-loop pole faster than half its Nyquist frequency, 314 rad/s. W2's
-# pole at 5·10⁴ rad/s is a closed-loop pole of every controller, so this design's W2 is the
-# paper's below 280 rad/s: its pole moved to 280 rad/s, its gain scaled to stay unchanged below.
+# pole_regions sampled_design`, the twin with exact measurements): no closed-loop pole faster
+# than half its Nyquist frequency, 314 rad/s. W2's pole at 5·10⁴ rad/s is a closed-loop pole
+# of every controller, so this design's W2 is the paper's below 280 rad/s: its pole moved to
+# 280 rad/s, its gain scaled to stay unchanged below.
 sampled_design:
-  pole_region: {max_modulus: 314.16}
+  sampling_time: 0.005
+  pole_region: {nyquist_fraction: 0.5}
   weights:
     W2: 10*280/5e4*(s + 50)/(s + 280)
 # Empirical incremental gain (inclpv.incremental_gain): pairs of runs of 10 s from rest at

@@ -50,11 +50,13 @@ scenarios:
     disturbance: 5                       # W3*d_i = 0.5 at the plant input
     prefilter: 1000/(s + 1000)
 # A design that fits a 5 ms sampling, the disk's (inclpv.PoleRegion; `snakemake --cores 2
-# pole_regions`): no closed-loop pole faster than half its Nyquist frequency, 314 rad/s. W2's
-# pole at 1000 rad/s is a closed-loop pole of every controller, so this design's W2 is the
-# paper's below 280 rad/s: its pole moved to 280 rad/s, its gain scaled to stay unchanged below.
+# pole_regions sampled_design`, the twin with exact measurements): no closed-loop pole faster
+# than half its Nyquist frequency, 314 rad/s. W2's pole at 1000 rad/s is a closed-loop pole
+# of every controller, so this design's W2 is the paper's below 280 rad/s: its pole moved to
+# 280 rad/s, its gain scaled to stay unchanged below.
 sampled_design:
-  pole_region: {max_modulus: 314.16}
+  sampling_time: 0.005
+  pole_region: {nyquist_fraction: 0.5}
   weights:
     W2: 10*280/1000*(s + 10)/(s + 280)
 # Empirical incremental gain (inclpv.incremental_gain): a faster loop, shorter runs; r kept

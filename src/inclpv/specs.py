@@ -168,6 +168,9 @@ class SampledDesignSpec:
         The names of the weights replaced.
     observer_decay_rate : float, optional
         The disturbance observer's decay rate in this design (None: the system's).
+    sampling_time : float, optional
+        The sampling time it is designed for: the sampling block's, else its own (then the
+        twin samples with exact measurements and a zero-order hold).
 
     Examples
     --------
@@ -181,6 +184,7 @@ class SampledDesignSpec:
     weights: dict
     replaced: tuple[str, ...] = ()
     observer_decay_rate: float | None = None
+    sampling_time: float | None = None
 
 
 @dataclass(frozen=True)

@@ -247,7 +247,9 @@ def pole_regions_stage(config_path: str | Path, output: str | Path) -> None:
     for spec in specs.values():
         design = spec.sampled_design
         for kind in sorted(spec.embeddings):
-            model = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
+                model = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
             plant = build_generalized_plant(spec, model)
             fitted = build_generalized_plant(replace(spec, weights=design.weights), model)
             start = time.perf_counter()
@@ -295,19 +297,25 @@ def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
     from .report import claim_results
     from .sampled import Sampling
     from .simulation import build_closed_loop, simulate
+    from .specs import SamplingSpec
     from .synthesis import synthesize
 
     settings = load_global_config(config_path)
-    specs = {n: s for n, s in load_systems(settings.systems_dir).items() if s.sampling and s.sampled_design}
+    specs = {n: s for n, s in load_systems(settings.systems_dir).items()
+             if s.sampled_design and s.sampled_design.sampling_time}
     if not specs:
-        raise StageError(f"{config_path}: no system of {settings.systems_dir} has both a sampling and a "
-                         "sampled_design block")
+        raise StageError(f"{config_path}: no system of {settings.systems_dir} has a sampled_design block with a "
+                         "sampling time (its own, or the sampling block's)")
     tables, claims = [], []
     for spec in specs.values():
-        design, m = spec.sampled_design, spec.sampling
+        design = spec.sampled_design
+        m = spec.sampling or SamplingSpec(Ts=design.sampling_time)
         sampling = Sampling(Ts=m.Ts, method=m.method, delay=m.delay, resolution=m.resolution or None,
                             noise=m.noise if any(m.noise) else None, seed=m.seed, intersample=m.intersample)
-        models = {kind: derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding) for kind in KINDS}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
+            models = {kind: derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
+                      for kind in KINDS}
         fitted_spec = replace(spec, weights=design.weights)
         evaluation = {kind: build_generalized_plant(fitted_spec, models[kind]) for kind in KINDS}
         nyquist = np.pi / m.Ts

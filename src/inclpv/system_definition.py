@@ -402,11 +402,14 @@ def _sampled_design(check: _Checker, raw: dict, weights: dict, channels: dict, p
     if block is None:
         return None
     entry = dict(block["pole_region"])
+    if "sampling" in raw and "sampling_time" in block:
+        raise check.fail("sampled_design.sampling_time", "the sampling block's time is the design's; give one")
+    sampling_time = float(raw["sampling"]["time"]) if "sampling" in raw else block.get("sampling_time")
     if "nyquist_fraction" in entry:
-        if "sampling" not in raw:
+        if sampling_time is None:
             raise check.fail("sampled_design.pole_region.nyquist_fraction",
-                             "needs a sampling block (its time sets the Nyquist frequency pi / time)")
-        entry["sampling_time"] = float(raw["sampling"]["time"])
+                             "needs a sampling time (the sampling block's, or sampled_design.sampling_time)")
+        entry["sampling_time"] = sampling_time
     try:
         region = PoleRegion.from_config(entry)
     except PoleRegionError as err:
@@ -416,7 +419,8 @@ def _sampled_design(check: _Checker, raw: dict, weights: dict, channels: dict, p
                 for w, value in block.get("weights", {}).items()}
     rate = block.get("observer", {}).get("decay_rate")
     return SampledDesignSpec(region=region, weights={**weights, **replaced}, replaced=tuple(replaced),
-                             observer_decay_rate=None if rate is None else float(rate))
+                             observer_decay_rate=None if rate is None else float(rate),
+                             sampling_time=None if sampling_time is None else float(sampling_time))
 
 
 def _per_channel(check: _Checker, key: str, value, count: int, convert, parameters, what: str) -> tuple:

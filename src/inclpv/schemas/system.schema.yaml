@@ -212,6 +212,7 @@ properties:
     additionalProperties: false
     required: [pole_region]
     properties:
+      sampling_time: {type: number, exclusiveMinimum: 0, description: "the sampling time of the design, s, for a system without a sampling block (its twin then samples exact measurements through a zero-order hold)"}
       pole_region:
         description: "where the closed-loop poles must lie (inclpv.PoleRegion): the intersection of the parts given"
         type: object
