@@ -292,3 +292,29 @@ def test_the_sampled_design_overshoots_in_the_twin_as_the_continuous_loop_does(t
     assert incremental.overshoot_pct["continuous"] > 80 and incremental.overshoot_pct["sampled"] < 30
     assert incremental.fastest_controller_pole["sampled"] < np.pi / 0.01
     assert incremental.observer_decay_rate.tolist() == [100.0, 30.0]
+
+
+def test_the_sampled_design_figure_draws_what_the_table_says():
+    """One system: each undisturbed run's overshoot is a bar of that height (the sampled
+    design's hatched), a stopped run an open bar marked "stopped", and the designed kinds'
+    sampled-data gain over gamma the bars below."""
+    import pandas as pd
+
+    from inclpv.figures import sampled_design_figure
+
+    rows = []
+    for design, overshoot in (("continuous", 90.0), ("sampled", 25.0)):
+        for kind in ("incremental", "standard", "velocity"):
+            stopped = design == "continuous" and kind == "velocity"
+            rows.append({"system": "plant", "design": design, "scenario": "undisturbed", "kind": kind,
+                         "output": "y", "overshoot_pct": np.nan if stopped else overshoot + len(kind),
+                         "status": "left_region" if stopped else "completed", "gamma": 2.0,
+                         "sampled_data_gain": 3.0 if design == "continuous" else 2.5, "sampling_time": 0.005})
+    fig = sampled_design_figure(pd.DataFrame(rows), {})
+    top, bottom = fig.axes[0], fig.axes[1]
+    filled = sorted(round(p.get_height(), 6) for p in top.patches if p.get_facecolor()[3] > 0)
+    assert filled == sorted([90.0 + len("incremental"), 90.0 + len("standard"), 25.0 + len("incremental"),
+                             25.0 + len("standard"), 25.0 + len("velocity")])
+    assert sum(p.get_facecolor()[3] == 0 for p in top.patches) == 1 and [t.get_text() for t in top.texts] == ["stopped"]
+    assert sorted(round(p.get_height(), 6) for p in bottom.patches) == [1.25, 1.25, 1.5, 1.5]
+    assert sum(bool(p.get_hatch()) for p in bottom.patches) == 2

@@ -138,7 +138,9 @@ FIGURES = [("duffing_undisturbed", "Fig. 5: Duffing, no disturbance"),
                                    ("velocity", "the velocity-form controller against the other two"))],
            ("incremental_gain", "The measured incremental gain of every closed loop against its gamma"),
            ("sweep", "The disturbance sweep"),
-           ("sampling_study", "The sampling-time study: the frozen discrete gain against the sampling time")]
+           ("sampling_study", "The sampling-time study: the frozen discrete gain against the sampling time"),
+           ("sampled_design", "The continuous and the sampled design at the sampling time: overshoot and "
+                              "sampled-data gain")]
 TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding", "The embeddings"),
           ("scheduling", "The scheduling ranges attained"), ("table1_disk_parameters", "Table I: the disk's parameters"),
           ("examples_gamma", "The examples' gains"), ("incremental_gain", "The measured incremental gain"),

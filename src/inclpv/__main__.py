@@ -145,7 +145,7 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("figure", help="one figure from the artifacts (never recomputes a stage)")
     p.add_argument("--kind", required=True, choices=("paper", "run", "scheduling", "frozen-gain", "incremental-gain",
-                                                     "sweep", "velocity", "sampling-study"))
+                                                     "sweep", "velocity", "sampling-study", "sampled-design"))
     p.add_argument("--name", help="paper figure name, e.g. duffing_disturbed")
     p.add_argument("--system")
     p.add_argument("--scenarios", nargs="*", default=())
@@ -226,6 +226,8 @@ def _run(args) -> int:
             figures.sweep_figure_stage(args.results, options, args.output)
         elif args.kind == "sampling-study":
             figures.sampling_study_figure_stage(args.results, options, args.output)
+        elif args.kind == "sampled-design":
+            figures.sampled_design_figure_stage(args.results, options, args.output)
         elif args.kind == "velocity":
             figures.velocity_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
         else:

@@ -337,6 +337,54 @@ def sampling_study_figure_stage(results: str | Path, options: dict, output: str 
     save(sampling_study_figure(table, options), output, options.get("dpi", 200))
 
 
+def sampled_design_figure(table, options: dict):
+    """Per system (columns) at its sampling time: the first output's overshoot in the
+    undisturbed scenario (top) and the sampled-data gain at the vertices over γ (bottom),
+    per controller kind, the continuous design's bar beside the sampled design's (hatched); a
+    run that did not complete is an open bar at the axis' top, marked "stopped"."""
+    _style(options)
+    systems = list(dict.fromkeys(table["system"]))
+    fig, axes = plt.subplots(2, len(systems), figsize=tuple(options.get("size", (6.4, 4.6))), layout="constrained",
+                             squeeze=False)
+    width, designs = 0.38, ("continuous", "sampled")
+    for column, system in enumerate(systems):
+        data = table[(table["system"] == system) & (table["scenario"] == "undisturbed")]
+        data = data[data["output"] == data["output"].iloc[0]]
+        top, bottom = axes[0, column], axes[1, column]
+        ceiling = max(1.0, float(data["overshoot_pct"].max(skipna=True))) * 1.15
+        for k, kind in enumerate(CONTROLLER_KINDS):
+            for j, design in enumerate(designs):
+                row = data[(data["kind"] == kind) & (data["design"] == design)].iloc[0]
+                x, style = k + (j - 0.5) * width, {"hatch": "///" if design == "sampled" else None}
+                if row["status"] == "completed":
+                    top.bar(x, row["overshoot_pct"], width, color=COLORS[kind], **style)
+                else:
+                    top.bar(x, ceiling, width, facecolor="none", edgecolor=COLORS[kind], **style)
+                    top.text(x, ceiling, "stopped", rotation=90, ha="center", va="top", fontsize=6)
+                if kind in ("standard", "incremental"):  # the designed kinds
+                    ratio = min(float(row["sampled_data_gain"]) / float(row["gamma"]), 1e3)
+                    bottom.bar(x, ratio, width, color=COLORS[kind], **style)
+        for ax in (top, bottom):
+            ax.set_xticks(range(len(CONTROLLER_KINDS)), [LABELS[k].split()[0] for k in CONTROLLER_KINDS],
+                          fontsize=options.get("font_size", 9) - 2)
+        bottom.axhline(1.0, color="gray", lw=0.6)
+        Ts = float(data["sampling_time"].iloc[0])
+        top.set_title(f"{system}, Ts = {1e3 * Ts:g} ms", fontsize=options.get("font_size", 9))
+    axes[0, 0].set_ylabel("overshoot, %")
+    axes[1, 0].set_ylabel("sampled-data gain / γ")
+    from matplotlib.patches import Patch
+
+    fig.legend(handles=[Patch(facecolor="lightgray", label="continuous design"),
+                        Patch(facecolor="lightgray", hatch="///", label="sampled design")],
+               loc="outside lower center", ncol=2, fontsize=options.get("font_size", 9) - 1, frameon=False)
+    return fig
+
+
+def sampled_design_figure_stage(results: str | Path, options: dict, output: str | Path) -> None:
+    table = read_artifact(Path(results) / "tables" / "sampled_design.csv", stage="tables").data
+    save(sampled_design_figure(table, options), output, options.get("dpi", 200))
+
+
 def save(fig, stem: str | Path, dpi: int = 200) -> list[Path]:
     """Write ``stem.pdf`` and ``stem.png`` with fixed metadata (reproducible bytes), atomically."""
     from .artifacts import atomic_write

@@ -877,15 +877,14 @@ def _region_problem(plant, geometry: _Geometry, gamma, region: PoleRegion, margi
 
 
 def _values(variables: dict) -> dict:
-    point = {key: [c.value for c in value] if isinstance(value, list) else _sym(value.value)
-             for key, value in variables.items()}
-    return point
+    """The solved point of :func:`_region_problem`'s variables (X, Y symmetrised)."""
+    return {key: [c.value for c in value] if isinstance(value, list) else _sym(value.value)
+            for key, value in variables.items()}
 
 
-def _region_infeasible(what: str, region: PoleRegion, gamma=None):
-    at = "" if gamma is None else f" with gamma = {gamma:.6g}"
+def _region_infeasible(what: str, region: PoleRegion) -> InfeasibleError:
     return InfeasibleError(f"{what}: infeasible with the pole region {region.describe()}: no affine controller "
-                           f"puts the closed-loop poles there at every vertex{at} (the LMIs of the region and the "
+                           "puts the closed-loop poles there at every vertex (the LMIs of the region and the "
                            "bounded-real lemma, with common Lyapunov matrices, have no solution)")
 
 

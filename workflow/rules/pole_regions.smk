@@ -1,3 +1,6 @@
+import os
+
+
 # Beyond the paper: designs that fit the sampling time (inclpv.PoleRegion), for each system with
 # a `sampled_design` block. `pole_regions`: gamma_opt and the fastest poles of the design on the
 # system's weights, why its pole region is (not) reachable with them, and the design on the
@@ -46,6 +49,24 @@ rule sampled_design_table:
         "> {log.run} 2>&1 || {{ cat {log.run} >&2; exit 1; }}"
 
 
+rule sampled_design_figure:
+    input:
+        f"{RESULTS}/tables/sampled_design.csv",
+        code=code("figures.sampled_design_figure_stage"),
+    output:
+        **figure_files("sampled_design", "sampled_design", "Beyond the paper"),
+    log:
+        f"{RESULTS}/logs/figures/sampled_design.log",
+    params:
+        py=PY,
+        results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
+        options=FIGURE_OPTIONS,
+    shell:
+        "\"{params.py}\" -m inclpv figure --kind sampled-design --results {params.results} "
+        "--options '{params.options}' --output {output.pdf} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+
+
 rule sampled_design:
     input:
         tables("sampled_design"),
+        all_figures(["sampled_design"]),
