@@ -309,12 +309,14 @@ def test_the_sampled_design_figure_draws_what_the_table_says():
             rows.append({"system": "plant", "design": design, "scenario": "undisturbed", "kind": kind,
                          "output": "y", "overshoot_pct": np.nan if stopped else overshoot + len(kind),
                          "status": "left_region" if stopped else "completed", "gamma": 2.0,
-                         "sampled_data_gain": 3.0 if design == "continuous" else 2.5, "sampling_time": 0.005})
+                         "sampled_data_gain": (np.inf if kind == "standard" else 3.0) if design == "continuous"
+                         else 2.5, "sampling_time": 0.005})
     fig = sampled_design_figure(pd.DataFrame(rows), {})
     top, bottom = fig.axes[0], fig.axes[1]
     filled = sorted(round(p.get_height(), 6) for p in top.patches if p.get_facecolor()[3] > 0)
     assert filled == sorted([90.0 + len("incremental"), 90.0 + len("standard"), 25.0 + len("incremental"),
                              25.0 + len("standard"), 25.0 + len("velocity")])
     assert sum(p.get_facecolor()[3] == 0 for p in top.patches) == 1 and [t.get_text() for t in top.texts] == ["stopped"]
-    assert sorted(round(p.get_height(), 6) for p in bottom.patches) == [1.25, 1.25, 1.5, 1.5]
+    assert sorted(round(p.get_height(), 6) for p in bottom.patches if p.get_facecolor()[3] > 0) == [1.25, 1.25, 1.5]
+    assert [t.get_text() for t in bottom.texts] == ["unstable"]  # the continuous standard design's
     assert sum(bool(p.get_hatch()) for p in bottom.patches) == 2

@@ -341,7 +341,8 @@ def sampled_design_figure(table, options: dict):
     """Per system (columns) at its sampling time: the first output's overshoot in the
     undisturbed scenario (top) and the sampled-data gain at the vertices over γ (bottom),
     per controller kind, the continuous design's bar beside the sampled design's (hatched); a
-    run that did not complete is an open bar at the axis' top, marked "stopped"."""
+    run that did not complete, or a sampled loop unstable at a vertex, is an open bar at the
+    axis' top, marked "stopped" or "unstable"."""
     _style(options)
     systems = list(dict.fromkeys(table["system"]))
     fig, axes = plt.subplots(2, len(systems), figsize=tuple(options.get("size", (6.4, 4.6))), layout="constrained",
@@ -352,6 +353,8 @@ def sampled_design_figure(table, options: dict):
         data = data[data["output"] == data["output"].iloc[0]]
         top, bottom = axes[0, column], axes[1, column]
         ceiling = max(1.0, float(data["overshoot_pct"].max(skipna=True))) * 1.15
+        ratios = data["sampled_data_gain"] / data["gamma"]
+        gain_ceiling = max(1.2, float(ratios[np.isfinite(ratios)].max())) * 1.15 if np.isfinite(ratios).any() else 2.0
         for k, kind in enumerate(CONTROLLER_KINDS):
             for j, design in enumerate(designs):
                 row = data[(data["kind"] == kind) & (data["design"] == design)].iloc[0]
@@ -362,11 +365,15 @@ def sampled_design_figure(table, options: dict):
                     top.bar(x, ceiling, width, facecolor="none", edgecolor=COLORS[kind], **style)
                     top.text(x, ceiling, "stopped", rotation=90, ha="center", va="top", fontsize=6)
                 if kind in ("standard", "incremental"):  # the designed kinds
-                    ratio = min(float(row["sampled_data_gain"]) / float(row["gamma"]), 1e3)
-                    bottom.bar(x, ratio, width, color=COLORS[kind], **style)
-        for ax in (top, bottom):
-            ax.set_xticks(range(len(CONTROLLER_KINDS)), [LABELS[k].split()[0] for k in CONTROLLER_KINDS],
-                          fontsize=options.get("font_size", 9) - 2)
+                    ratio = float(row["sampled_data_gain"]) / float(row["gamma"])
+                    if np.isfinite(ratio):
+                        bottom.bar(x, ratio, width, color=COLORS[kind], **style)
+                    else:  # the sampled loop is unstable at a vertex
+                        bottom.bar(x, gain_ceiling, width, facecolor="none", edgecolor=COLORS[kind], **style)
+                        bottom.text(x, gain_ceiling, "unstable", rotation=90, ha="center", va="top", fontsize=6)
+        top.set_xticks(range(len(CONTROLLER_KINDS)), [])
+        bottom.set_xticks(range(len(CONTROLLER_KINDS)), [LABELS[k].split()[0] for k in CONTROLLER_KINDS],
+                          fontsize=options.get("font_size", 9) - 2, rotation=20)
         bottom.axhline(1.0, color="gray", lw=0.6)
         Ts = float(data["sampling_time"].iloc[0])
         top.set_title(f"{system}, Ts = {1e3 * Ts:g} ms", fontsize=options.get("font_size", 9))
