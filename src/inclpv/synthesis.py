@@ -532,7 +532,8 @@ def synthesize_at(plant: GeneralizedPlant, gamma: float, settings: SynthesisSett
     settings : SynthesisSettings, optional
         Solver and tolerances (default :class:`~inclpv.settings.SynthesisSettings`).
     X, Y : ndarray, optional
-        A previous solution whose geometry starts the least-size problem.
+        A previous solution whose geometry starts the least-size problem (without a region;
+        with one, the optimum in the region is found first and its path of γ starts it).
     region : PoleRegion, optional
         Where the closed-loop poles must lie (as in :func:`synthesize`).
 
