@@ -296,7 +296,6 @@ def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
     from .observer import design_observer
     from .report import claim_results
     from .sampled import Sampling
-    from .simulation import build_closed_loop, simulate
     from .specs import SamplingSpec
     from .synthesis import synthesize
 
@@ -328,20 +327,8 @@ def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
                                        settings.synthesis.solver_options,
                                        retries=settings.synthesis.recovery.solver_retries,
                                        minimum_decay_rate=spec.observer_minimum_decay_rate)
-            runs = {}
-            for scenario_name, scenario in spec.scenarios.items():
-                for kind in CONTROLLER_KINDS:
-                    loop = build_closed_loop(spec, kind, results[designed_kind(kind)].controller, scenario,
-                                             observer.L, ideal_observer=scenario.observer == "ideal",
-                                             quadrature_nodes=settings.embedding.quadrature_nodes,
-                                             velocity=settings.velocity, sampling=sampling)
-                    frame, info = simulate(loop, settings.simulation, spec)
-                    info |= {"reference": [[t, list(levels)] for t, levels in scenario.reference],
-                             "horizon": scenario.horizon, "outputs": list(spec.output_names),
-                             "saturation": None if scenario.saturation is None else list(scenario.saturation),
-                             "ranges": _ranges(spec, designed_kind(kind))}
-                    runs[spec.name, scenario_name, kind] = (frame, info)
-            rows, ranges = _metric_rows(runs, settings)
+            lpv = {kind: results[designed_kind(kind)].controller for kind in CONTROLLER_KINDS}
+            rows, ranges = _metric_rows(_sampled_runs(spec, lpv, observer.L, sampling, settings), settings)
             table = pd.DataFrame(rows)
             found = claim_results(table, pd.DataFrame(ranges))
             claims += [[spec.name, name, text, evidence, holds] for _, text, evidence, holds in found]
@@ -356,8 +343,7 @@ def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
             for column in ("gamma", "sampled_data_gain", "fastest_controller_pole"):
                 table[column] = [per_kind[kind][column] if kind in per_kind else np.nan for kind in table["kind"]]
             table["observer_decay_rate"] = float(observer.decay_rate)
-            table["claims_supported"] = f"{sum(c[-1] for c in claims if c[:2] == [spec.name, name])} of " \
-                                        f"{sum(1 for c in claims if c[:2] == [spec.name, name])}"
+            table["claims_supported"] = f"{sum(holds for *_, holds in found)} of {len(found)}"
             tables.append(table)
     table = pd.concat(tables, ignore_index=True)
     write_artifact(output, table, stage="tables", config={"systems": {n: s.raw for n, s in specs.items()}},
@@ -365,15 +351,36 @@ def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
     _write_renderings(table, Path(output))
 
 
+def _sampled_runs(spec, controllers: dict, observer_gain, sampling, settings) -> dict:
+    """Every scenario of ``spec`` with each controller kind (``controllers[kind]``: the LPV
+    controller it realizes) sampled by ``sampling``: ``{(system, scenario, kind): (frame, info)}``,
+    the info completed for :func:`_metric_rows`."""
+    from .simulation import build_closed_loop, simulate
+
+    runs = {}
+    for scenario_name, scenario in spec.scenarios.items():
+        for kind, controller in controllers.items():
+            loop = build_closed_loop(spec, kind, controller, scenario, observer_gain,
+                                     ideal_observer=scenario.observer == "ideal",
+                                     quadrature_nodes=settings.embedding.quadrature_nodes, velocity=settings.velocity,
+                                     sampling=sampling)
+            frame, info = simulate(loop, settings.simulation, spec)
+            info |= {"reference": [[t, list(levels)] for t, levels in scenario.reference], "horizon": scenario.horizon,
+                     "saturation": None if scenario.saturation is None else list(scenario.saturation),
+                     "ranges": _ranges(spec, designed_kind(kind)), "outputs": list(spec.output_names)}
+            runs[spec.name, scenario_name, kind] = (frame, info)
+    return runs
+
+
 def _region_reachable(plant, region, settings) -> str:
     """``yes``, or why no controller puts the closed-loop poles in the region: the first
     fixed mode outside it, or the LMIs' infeasibility."""
-    from .synthesis import InfeasibleError, fixed_modes, synthesize
+    from .synthesis import InfeasibleError, fixed_mode_outside, synthesize
 
-    for vertex in plant.vertices:
-        for mode, why, state in fixed_modes(plant, vertex):
-            if region.violation([mode]) > 0:
-                return f"no: the mode {mode.real:.4g} of {state} is {why}"
+    blocking = fixed_mode_outside(plant, region)
+    if blocking is not None:
+        mode, why, state, _ = blocking
+        return f"no: the mode {mode.real:.4g} of {state} is {why}"
     try:
         synthesize(plant, settings, region=region)
     except InfeasibleError:
@@ -773,7 +780,6 @@ def sampling_point_stage(config_path: str | Path, system: str, Ts: float, result
     from .discretization import discretize
     from .report import claim_results
     from .sampled import Sampling
-    from .simulation import build_closed_loop, simulate
 
     settings, spec = _system(config_path, system)
     study = settings.raw["sampling_study"]
@@ -785,18 +791,7 @@ def sampling_point_stage(config_path: str | Path, system: str, Ts: float, result
     gain = read_artifact(artifact_path(results, "synthesis", system, "observer"), stage="observer").data["L"]
     controllers = {kind: load_controller(artifact_path(results, "synthesis", system, designed_kind(kind)))
                    for kind in CONTROLLER_KINDS}
-    runs = {}
-    for scenario_name, scenario in spec.scenarios.items():
-        for kind in CONTROLLER_KINDS:
-            loop = build_closed_loop(spec, kind, controllers[kind][0], scenario, gain,
-                                     ideal_observer=scenario.observer == "ideal",
-                                     quadrature_nodes=settings.embedding.quadrature_nodes, velocity=settings.velocity,
-                                     sampling=sampling)
-            frame, info = simulate(loop, settings.simulation, spec)
-            info |= {"reference": [[t, list(levels)] for t, levels in scenario.reference], "horizon": scenario.horizon,
-                     "saturation": None if scenario.saturation is None else list(scenario.saturation),
-                     "ranges": _ranges(spec, designed_kind(kind)), "outputs": list(spec.output_names)}
-            runs[system, scenario_name, kind] = (frame, info)
+    runs = _sampled_runs(spec, {kind: controllers[kind][0] for kind in CONTROLLER_KINDS}, gain, sampling, settings)
     rows, ranges = _metric_rows(runs, settings)
     table = pd.DataFrame(rows)
     claims = claim_results(table, pd.DataFrame(ranges))

@@ -56,7 +56,7 @@ from .solvers import solve_with_retry
 __all__ = ["SynthesisError", "InfeasibleError", "LPVController", "SynthesisResult", "synthesize", "synthesize_at",
            "synthesize_state_feedback", "synthesis_lmis",
            "reduced_lmis", "reduced_violation",
-           "closed_loop_lyapunov", "closed_loop_variables", "fixed_modes"]
+           "closed_loop_lyapunov", "closed_loop_variables", "fixed_modes", "fixed_mode_outside"]
 
 
 
@@ -847,16 +847,26 @@ def fixed_modes(plant: GeneralizedPlant, vertex) -> list[tuple[complex, str, str
     return found
 
 
-def _check_region_reachable(plant: GeneralizedPlant, region: PoleRegion, what: str) -> None:
-    """A fixed mode outside the region makes the region's LMIs infeasible: say which."""
+def fixed_mode_outside(plant: GeneralizedPlant, region: PoleRegion):
+    """The first fixed mode (:func:`fixed_modes`) at a vertex that lies outside ``region``,
+    as ``(mode, why, state, vertex)``, or None: with one, no controller meets the region."""
     for vertex in plant.vertices:
         for mode, why, state in fixed_modes(plant, vertex):
             if region.violation([mode]) > 0:
-                raise InfeasibleError(
-                    f"{what}: infeasible with the pole region {region.describe()}: the generalized plant's mode "
-                    f"s = {mode:.4g} at p = {vertex.tolist()} (in state {state}) is {why}, so it is a closed-loop "
-                    "pole of every controller, and it lies outside the region; move that pole (a weight's) into "
-                    "the region or widen the region")
+                return mode, why, state, vertex
+    return None
+
+
+def _check_region_reachable(plant: GeneralizedPlant, region: PoleRegion, what: str) -> None:
+    """A fixed mode outside the region makes the region's LMIs infeasible: say which."""
+    blocking = fixed_mode_outside(plant, region)
+    if blocking is not None:
+        mode, why, state, vertex = blocking
+        raise InfeasibleError(
+            f"{what}: infeasible with the pole region {region.describe()}: the generalized plant's mode "
+            f"s = {mode:.4g} at p = {vertex.tolist()} (in state {state}) is {why}, so it is a closed-loop "
+            "pole of every controller, and it lies outside the region; move that pole (a weight's) into "
+            "the region or widen the region")
 
 
 def _region_problem(plant, geometry: _Geometry, gamma, region: PoleRegion, margin: float, mu: float = 1.0):
