@@ -26,7 +26,8 @@ import numpy as np
 from .controller import LPVController
 from .errors import InclpvError
 
-__all__ = ["DiscretizationError", "DiscreteLPVController", "discretize", "discrete_matrices", "METHODS"]
+__all__ = ["DiscretizationError", "DiscreteLPVController", "DiscretePolytopicController", "box_coordinates", "discretize",
+           "discrete_matrices", "METHODS"]
 
 #: The methods and scipy's names for them.
 METHODS = {"exact": "zoh", "tustin": "bilinear", "euler": "euler"}
@@ -164,3 +165,119 @@ def discretize(controller: LPVController, Ts: float, method: str = "exact") -> D
     True
     """
     return DiscreteLPVController(continuous=controller, Ts=Ts, method=method)
+
+
+def box_coordinates(vertices, p) -> np.ndarray:
+    """The multilinear coordinates ``lambda_v(p)`` of ``p`` in the box whose corners are
+    ``vertices``: ``p = sum_v lambda_v vertices[v]``, ``lambda_v = prod_i (t_i or 1 - t_i)``
+    with ``t_i = (p_i - lower_i) / (upper_i - lower_i)``; non-negative and summing to 1 inside
+    the box, affine in p for one scheduling variable, and extended by the same formula outside.
+
+    Parameters
+    ----------
+    vertices : ndarray, shape (2**n_p, n_p)
+        The corners of the box (any order).
+    p : array_like, shape (n_p,) or (..., n_p)
+        The point or points.
+
+    Returns
+    -------
+    ndarray, shape (2**n_p,) or (..., 2**n_p)
+
+    Examples
+    --------
+    >>> box_coordinates(np.array([[0.0, 0.0], [0.0, 1.0], [2.0, 0.0], [2.0, 1.0]]), [1.0, 0.25]).tolist()
+    [0.375, 0.125, 0.375, 0.125]
+    """
+    vertices = np.asarray(vertices, float)
+    p = np.asarray(p, float)
+    if vertices.shape[1] == 0:
+        return np.ones(p.shape[:-1] + (1,))
+    lower, upper = vertices.min(axis=0), vertices.max(axis=0)
+    span = np.where(upper > lower, upper - lower, 1.0)
+    t = (p - lower) / span
+    at_upper = vertices > lower  # per vertex and coordinate: the upper face (else the lower)
+    factors = np.where(at_upper, t[..., None, :], 1.0 - t[..., None, :])
+    return np.prod(factors, axis=-1)
+
+
+@dataclass(frozen=True)
+class DiscretePolytopicController:
+    """A controller designed in discrete time at sampling time ``Ts``:
+    ``xk[k+1] = Ak(p) xk[k] + Bk(p) e[k]``, ``u[k] = Ck xk[k] + Dk e[k]``, with
+    ``Ak(p) = sum_v lambda_v(p) Ak[v]`` (:func:`box_coordinates`: affine in p for one
+    scheduling variable, multilinear for more) and ``Ck``, ``Dk`` constant
+    (:func:`~inclpv.discrete_synthesis.synthesize_discrete`). The same interface as
+    :class:`DiscreteLPVController`, so a sampled controller (:mod:`inclpv.sampled`) runs it
+    as it runs a discretized one.
+
+    Parameters
+    ----------
+    vertices : ndarray, shape (n_v, n_p)
+        The corners of the box P the controller was designed on.
+    Ts : float
+        The sampling time, s.
+    Ak, Bk : ndarray, shapes (n_v, n_k, n_k) and (n_v, n_k, n_y)
+        The state and input matrices at the vertices.
+    Ck, Dk : ndarray, shapes (n_u, n_k) and (n_u, n_y)
+        The output matrices (the same at every p).
+
+    Examples
+    --------
+    >>> K = DiscretePolytopicController(np.array([[0.0], [1.0]]), 0.1, np.array([[[0.5]], [[0.9]]]),
+    ...                                 np.ones((2, 1, 1)), np.ones((1, 1)), np.zeros((1, 1)))
+    >>> K.matrices([0.5])[0].tolist(), K.method, K.at([1.0]).poles().tolist()
+    ([[0.7]], 'designed', [(0.9+0j)])
+    """
+
+    vertices: np.ndarray
+    Ts: float
+    Ak: np.ndarray
+    Bk: np.ndarray
+    Ck: np.ndarray
+    Dk: np.ndarray
+
+    #: How the controller came to discrete time (a :class:`DiscreteLPVController` names its method).
+    method = "designed"
+
+    def __post_init__(self):
+        if not (isinstance(self.Ts, (int, float, np.floating)) and np.isfinite(self.Ts) and self.Ts > 0):
+            raise DiscretizationError(f"the sampling time must be a positive number of seconds, not {self.Ts!r}")
+        n_v, n_k = len(self.vertices), np.shape(self.Ck)[1]
+        shapes = {"Ak": (n_v, n_k, n_k), "Bk": (n_v, n_k, np.shape(self.Dk)[1]), "Ck": (np.shape(self.Dk)[0], n_k)}
+        for name, shape in shapes.items():
+            if np.shape(getattr(self, name)) != shape:
+                raise DiscretizationError(f"the discrete controller's {name} has shape {np.shape(getattr(self, name))}, "
+                                          f"expected {shape}")
+
+    @property
+    def n_states(self) -> int:
+        return self.Ck.shape[1]
+
+    @property
+    def n_inputs(self) -> int:
+        return self.Dk.shape[1]
+
+    @property
+    def n_outputs(self) -> int:
+        return self.Dk.shape[0]
+
+    def matrices(self, p):
+        """``(Ak, Bk, Ck, Dk)`` at the scheduling ``p`` held over a sample."""
+        weights = box_coordinates(self.vertices, p)
+        return (np.tensordot(weights, self.Ak, axes=(-1, 0)), np.tensordot(weights, self.Bk, axes=(-1, 0)),
+                self.Ck, self.Dk)
+
+    def step(self, state, e, p):
+        """One sample: the next state and this sample's output ``u`` for the input ``e``."""
+        Ak, Bk, Ck, Dk = self.matrices(p)
+        return Ak @ state + Bk @ e, Ck @ state + Dk @ e
+
+    def at(self, p):
+        """The frozen controller at p as a python-control ``StateSpace`` (``dt = Ts``)."""
+        import control as ct
+
+        from .names import columns
+
+        return ct.ss(*self.matrices(p), self.Ts, inputs=columns("ytilde", self.n_inputs),
+                     outputs=columns("u", self.n_outputs), name="Kd")

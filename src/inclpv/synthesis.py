@@ -1043,30 +1043,15 @@ def _synthesize_in_region(plant: GeneralizedPlant, region: PoleRegion, settings:
 
 
 def _reconstruct(plant: GeneralizedPlant, point: dict):
-    """Controller matrices from the LMI variables, affine coefficient by coefficient.
-
-    With ``N M' = I - X Y`` (balanced split of its SVD), ``X_cl = [[X, N], [N', *]]``:
-    ``Dk = Dhat``, ``Ck = (Chat - Dk Cy Y) M'^-1``, ``Bk = N^-1 (Bhat - X Bu Dk)``,
-    ``Ak = N^-1 (Ahat - X (A + Bu Dk Cy) Y - N Bk Cy Y - X Bu Ck M') M'^-1``.
-    Every term is affine in p, so the controller is affine in p too.
-    """
-    X, Y = (point[k] for k in ("X", "Y"))
-    X, Y = (X + X.T) / 2, (Y + Y.T) / 2
-    n = X.shape[0]
-    U, s, Vt = np.linalg.svd(np.eye(n) - X @ Y)
-    N, M = U * np.sqrt(s), Vt.T * np.sqrt(s)  # N M' = I - X Y, so that X_cl Pi1 = Pi2
-    Mti, Ni = np.linalg.inv(M.T), np.linalg.inv(N)
-    B2, C2 = plant.Bu, plant.Cy
+    """Controller matrices from the LMI variables, affine coefficient by coefficient
+    (:func:`undo_change_of_variables` on each: every term is affine in p, so the controller
+    is affine in p too)."""
+    X, Y, M, N = split_coupling(point["X"], point["Y"])
     A_terms = [plant.A0, *plant.Ap]
-    n_p = len(A_terms) - 1
-    Dk = [point["Dhat"][j] for j in range(n_p + 1)]
-    Ck = [(point["Chat"][j] - Dk[j] @ C2 @ Y) @ Mti for j in range(n_p + 1)]
-    Bk = [Ni @ (point["Bhat"][j] - X @ B2 @ Dk[j]) for j in range(n_p + 1)]
-    Ak = []
-    for j in range(n_p + 1):  # each term is linear in (A, Ak, Bk, Ck, Dk): invert coefficient by coefficient
-        term = point["Ahat"][j] - X @ A_terms[j] @ Y - X @ B2 @ Dk[j] @ C2 @ Y - N @ Bk[j] @ C2 @ Y \
-            - X @ B2 @ Ck[j] @ M.T
-        Ak.append(Ni @ term @ Mti)
+    n, n_p = X.shape[0], len(A_terms) - 1
+    Ak, Bk, Ck, Dk = zip(*(undo_change_of_variables(X, Y, M, N, A_terms[j], plant.Bu, plant.Cy, point["Ahat"][j],
+                                                    point["Bhat"][j], point["Chat"][j], point["Dhat"][j])
+                           for j in range(n_p + 1)))
     controller = LPVController(
         vertices=plant.vertices,
         Ak0=Ak[0], Akp=np.array(Ak[1:]).reshape(n_p, n, n),
@@ -1075,6 +1060,28 @@ def _reconstruct(plant: GeneralizedPlant, point: dict):
         Dk0=Dk[0], Dkp=np.array(Dk[1:]).reshape(n_p, *Dk[0].shape),
     )
     return controller, X, Y, M, N
+
+
+def split_coupling(X, Y):
+    """``(X, Y, M, N)``: X, Y symmetrised and ``N M' = I - X Y`` (the balanced split of its
+    SVD), so that ``X_cl = [[X, N], [N', *]]`` (:func:`closed_loop_lyapunov`)."""
+    X, Y = (X + X.T) / 2, (Y + Y.T) / 2
+    U, s, Vt = np.linalg.svd(np.eye(X.shape[0]) - X @ Y)
+    return X, Y, Vt.T * np.sqrt(s), U * np.sqrt(s)
+
+
+def undo_change_of_variables(X, Y, M, N, A, Bu, Cy, Ahat, Bhat, Chat, Dhat):
+    """``(Ak, Bk, Ck, Dk)`` from the linearizing variables of Scherer, Gahinet & Chilali (1997)
+    (the same in continuous and in discrete time): ``Dk = Dhat``,
+    ``Ck = (Chat - Dk Cy Y) M'^-1``, ``Bk = N^-1 (Bhat - X Bu Dk)``,
+    ``Ak = N^-1 (Ahat - X (A + Bu Dk Cy) Y - N Bk Cy Y - X Bu Ck M') M'^-1``. Linear in
+    ``(A, Ahat, Bhat, Chat, Dhat)`` for fixed ``(X, Y, Bu, Cy)``."""
+    Mti, Ni = np.linalg.inv(M.T), np.linalg.inv(N)
+    Dk = Dhat
+    Ck = (Chat - Dk @ Cy @ Y) @ Mti
+    Bk = Ni @ (Bhat - X @ Bu @ Dk)
+    Ak = Ni @ (Ahat - X @ A @ Y - X @ Bu @ Dk @ Cy @ Y - N @ Bk @ Cy @ Y - X @ Bu @ Ck @ M.T) @ Mti
+    return Ak, Bk, Ck, Dk
 
 
 def closed_loop_lyapunov(X, Y, M, N) -> np.ndarray:
