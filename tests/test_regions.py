@@ -4,9 +4,6 @@ every scheduling point, still certified for its gamma, at a price in gamma that 
 region's demands. On a plant written for these tests: two carts, two forces, two measured
 positions, two scheduling variables (the coupling stiffness and the damping)."""
 
-import itertools
-
-import control as ct
 import cvxpy as cp
 import numpy as np
 import pytest
@@ -15,6 +12,8 @@ from inclpv.analysis import certify_polytopic, closed_loop_matrices, parameter_g
 from inclpv.generalized_plant import GeneralizedPlant
 from inclpv.regions import PoleRegion, PoleRegionError
 from inclpv.synthesis import InfeasibleError, fixed_modes, synthesize, synthesize_at
+
+from .plants import two_carts_plant
 
 # --------------------------------------------------------------------------- the region itself
 
@@ -134,26 +133,9 @@ def test_a_sampled_design_replaces_only_the_weights_it_names():
 
 # --------------------------------------------------------------------------- the synthesis
 
-s = ct.tf("s")
-W1 = ct.append(*[ct.ss(0.5 * (s + 20) / (s + 1))] * 2)   # on each position error
-W2 = ct.append(*[ct.ss(0.2 * (s + 5) / (s + 100))] * 2)  # on each force
-
-
-def two_carts(k: float, c: float) -> ct.StateSpace:
-    """Two unit carts tied to the wall by unit springs, joined by a spring k and a damper c
-    (both scheduled), each pushed by its own force; both positions measured."""
-    A = np.array([[0, 1, 0, 0], [-k - 1, -c - 0.1, k, c], [0, 0, 0, 1], [k, c, -k - 1, -c - 0.1]])
-    B = np.array([[0, 0], [1, 0], [0, 0], [0, 1.0]])
-    return ct.ss(A, B, np.array([[1.0, 0, 0, 0], [0, 0, 1, 0]]), np.zeros((2, 2)))
-
-
-BOX = {"k": (0.5, 4.0), "c": (0.0, 0.5)}
-
-
 @pytest.fixture(scope="module")
 def carts() -> GeneralizedPlant:
-    systems = [ct.ss(ct.augw(two_carts(k, c), w1=W1, w2=W2)) for k, c in itertools.product(*BOX.values())]
-    return GeneralizedPlant.from_vertex_systems(systems, n_u=2, n_y=2, box=BOX, system="two_carts")
+    return two_carts_plant()
 
 
 DECAY = PoleRegion(min_decay=0.5)

@@ -8,7 +8,7 @@ Estimation: A Unified Approach*, 1990): ``x[k+1] = x + Ts (A_δ x + B_δ w)``, w
 ``A_δ = (A_d - I) / Ts`` and ``B_δ = B_d / Ts`` computed from the matrix exponential's
 integral, not by a difference. The shift-operator lemma's blocks differ by O(Ts) at a fast
 sampling (``A_d`` is near I), so that an interior-point solver fails on it at 5 ms; in the
-delta operator, ``V = Ts x' P x`` and ``V(x[k+1]) - V(x) < Ts (γ|w|² - |z|²/γ)`` read
+delta operator, with ``V = x' P x``, ``(V(x[k+1]) - V(x)) / Ts < γ|w|² - |z|²/γ`` reads
 
     [[A_δ'P + P A_δ, P B_δ, C', Ts^½ A_δ'P],
      [B_δ'P,        -γ I,   D', Ts^½ B_δ'P],
@@ -47,14 +47,15 @@ from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
+from scipy.linalg import block_diag
 
 from .discretization import DiscretePolytopicController, DiscretizationError, box_coordinates
 from .errors import InclpvError
 from .generalized_plant import GeneralizedPlant
 from .scaling import balance_plant
 from .settings import SynthesisSettings
-from .synthesis import (InfeasibleError, SynthesisError, closed_loop_lyapunov, delivered_gamma, split_coupling,
-                        undo_change_of_variables, _solve)
+from .synthesis import (InfeasibleError, SynthesisError, _Geometry, _solve, closed_loop_lyapunov, delivered_gamma,
+                        split_coupling, undo_change_of_variables)
 
 __all__ = ["DiscreteGeneralizedPlant", "DiscreteSynthesisResult", "discretize_plant", "discrete_synthesis_lmi",
            "discrete_bounded_real_lmi", "delta_bounded_real_lmi", "synthesize_discrete", "discrete_closed_loop", "discrete_frozen_gains"]
@@ -257,13 +258,6 @@ def _check_stabilizable_detectable(plant: DiscreteGeneralizedPlant, what: str) -
                         "at Ts = π/ω); choose another Ts")
 
 
-def _variables(plant: DiscreteGeneralizedPlant) -> dict:
-    n, n_u, n_y, n_v = plant.n_states, plant.n_u, plant.n_y, len(plant.vertices)
-    return {"X": cp.Variable((n, n), symmetric=True), "Y": cp.Variable((n, n), symmetric=True),
-            "Ahat": [cp.Variable((n, n)) for _ in range(n_v)], "Bhat": [cp.Variable((n, n_y)) for _ in range(n_v)],
-            "Chat": cp.Variable((n_u, n)), "Dhat": cp.Variable((n_u, n_y))}
-
-
 def discrete_synthesis_lmi(plant: DiscreteGeneralizedPlant, X, Y, Ahat, Bhat, Chat, Dhat, gamma, v: int):
     """The delta-operator bounded-real LMI in the linearizing variables at vertex ``v`` (the
     module's block matrix, after the congruence; numpy or cvxpy; ``Ahat``, ``Bhat`` that
@@ -289,7 +283,8 @@ def discrete_synthesis_lmi(plant: DiscreteGeneralizedPlant, X, Y, Ahat, Bhat, Ch
 def delta_bounded_real_lmi(A, B, C, D, P, gamma, Ts: float):
     """The delta-operator bounded-real LMI of ``x[k+1] = x + Ts (A x + B w)``, ``z = C x + D w``:
     ``[[A'P + PA + Ts A'PA, PB + Ts A'PB, C'], [*, -γI + Ts B'PB, D'], [C, D, -γI]]``
-    (symmetrised), negative definite iff ``V = Ts x'Px`` certifies an ℓ2 gain below γ."""
+    (symmetrised), negative definite iff ``V = x'Px`` certifies an ℓ2 gain below γ:
+    ``(V(x[k+1]) - V(x)) / Ts < γ|w|² - |z|²/γ``, the shift operator's lemma with ``P / Ts``."""
     n_w, n_z = B.shape[1], C.shape[0]
     lmi = np.block([[A.T @ P + P @ A + Ts * A.T @ P @ A, P @ B + Ts * A.T @ P @ B, C.T],
                     [B.T @ P + Ts * B.T @ P @ A, -gamma * np.eye(n_w) + Ts * B.T @ P @ B, D.T],
@@ -416,80 +411,142 @@ def synthesize_discrete(plant: GeneralizedPlant, Ts: float, settings: SynthesisS
     started = time.perf_counter()
     scaling = balance_plant(plant, settings.scaling)
     scaled = discretize_plant(plant if scaling.is_identity else scaling.apply(plant), Ts)
-    gamma_opt, size, solves = _min_gamma(scaled, settings, what)
+    gamma_opt, points, solves = _min_gamma(scaled, settings, what)
     gamma = delivered_gamma(gamma_opt, settings.backoff, settings)
-    point = _conditioned_point(scaled, gamma, size, settings, what, solves)
-    controller, Xcl, certificate = _reconstruct(scaled, point, gamma, settings, what)
+    point, controller, Xcl, certificate, attempts = _deliver(scaled, gamma, points, settings, what, solves)
     X, Y = scaling.restore_lyapunov(point["X"], point["Y"])
     t = scaling.states  # x = T xs: the closed-loop state (x, xk) in the plant's units has Xcl_s in diag(T^-1, I)
     restore = np.concatenate([1.0 / t, np.ones(controller.n_states)])
     Xcl = restore[:, None] * Xcl * restore[None, :]
     radius = max(np.abs(np.linalg.eigvals(discrete_closed_loop(scaled, controller, v)[0])).max() for v in scaled.vertices)
     unscaled = discretize_plant(plant, Ts) if not scaling.is_identity else scaled
-    info = {"solves": solves, "statuses": [s["status"] for s in solves], "certificate": certificate,
+    info = {"solves": solves, "statuses": [s["status"] for s in solves], "attempts": attempts, "certificate": certificate,
             "spectral_radius": float(radius), "cond_I_minus_XY": float(np.linalg.cond(np.eye(len(X)) - X @ Y)),
             "scaling": scaling.summary(plant), "solve_seconds": time.perf_counter() - started, "Ts": float(Ts)}
     return DiscreteSynthesisResult(controller, gamma, gamma_opt, X, Y, Xcl, unscaled, info)
 
 
-def _lmis(plant: DiscreteGeneralizedPlant, v: dict, gamma, margin: float) -> list:
-    n = plant.n_states
-    return [discrete_synthesis_lmi(plant, v["X"], v["Y"], v["Ahat"][k], v["Bhat"][k], v["Chat"], v["Dhat"], gamma, k)
-            << -margin * np.eye(4 * n + plant.Bw_delta.shape[2] + plant.Cz.shape[1]) for k in range(len(plant.vertices))]
+class _Problem:
+    """The LMIs at every vertex posed in the geometry of a previous point
+    (:class:`~inclpv.synthesis._Geometry`, as the continuous synthesis): ``X = Tx^-T Xs Tx^-1``,
+    ``Y = Ty Ys Ty'``, the controller variables likewise, and each LMI's two state blocks
+    congruence-scaled by ``diag(Ty^-T, Tx)``, so that near that point the variables are near
+    identity and the LMI entries near unit size."""
+
+    def __init__(self, plant: DiscreteGeneralizedPlant, geometry: _Geometry, gamma, margin: float):
+        n, n_u, n_y, n_v = plant.n_states, plant.n_u, plant.n_y, len(plant.vertices)
+        self.scaled = {"X": cp.Variable((n, n), symmetric=True), "Y": cp.Variable((n, n), symmetric=True),
+                       "Ahat": [cp.Variable((n, n)) for _ in range(n_v)],
+                       "Bhat": [cp.Variable((n, n_y)) for _ in range(n_v)],
+                       "Chat": cp.Variable((n_u, n)), "Dhat": cp.Variable((n_u, n_y))}
+        v, Txi_t, Ty = self.scaled, np.linalg.inv(geometry.Tx).T, geometry.Ty
+        X, Y = geometry.unscale(v["X"], v["Y"])
+        self.point = {"X": X, "Y": Y, "Ahat": [Txi_t @ a @ Ty.T for a in v["Ahat"]],
+                      "Bhat": [Txi_t @ b for b in v["Bhat"]], "Chat": v["Chat"] @ Ty.T, "Dhat": v["Dhat"]}
+        T = block_diag(np.linalg.inv(Ty).T, geometry.Tx)
+        congruence = block_diag(T, np.eye(plant.Bw_delta.shape[2] + plant.Cz.shape[1]), T)
+        p = self.point
+        self.constraints = []
+        for k in range(n_v):
+            lmi = discrete_synthesis_lmi(plant, X, Y, p["Ahat"][k], p["Bhat"][k], p["Chat"], p["Dhat"], gamma, k)
+            scaled = congruence.T @ lmi @ congruence
+            self.constraints.append(_sym(scaled) << -margin * np.eye(scaled.shape[0]))
+
+    def values(self) -> dict:
+        """The point in the plant's coordinates (numpy)."""
+        return {k: [e.value for e in v] if isinstance(v, list) else _sym(v.value) if k in "XY" else v.value
+                for k, v in self.point.items()}
 
 
 def _violation(plant: DiscreteGeneralizedPlant, point: dict, gamma: float) -> float:
-    """The largest relative eigenvalue of minus the synthesis LMIs over the vertices."""
+    """The largest relative eigenvalue of the synthesis LMIs over the vertices, measured in
+    the point's own geometry (where X, Y are identities); ``inf`` if X or Y is not positive
+    definite."""
+    try:
+        geometry = _Geometry.around(point["X"], point["Y"])
+    except np.linalg.LinAlgError:
+        return float("inf")
+    T = block_diag(np.linalg.inv(geometry.Ty).T, geometry.Tx)
+    congruence = block_diag(T, np.eye(plant.Bw_delta.shape[2] + plant.Cz.shape[1]), T)
     worst = -np.inf
     for k in range(len(plant.vertices)):
         lmi = discrete_synthesis_lmi(plant, point["X"], point["Y"], point["Ahat"][k], point["Bhat"][k], point["Chat"],
                                      point["Dhat"], gamma, k)
-        worst = max(worst, np.linalg.eigvalsh(lmi)[-1] / max(1.0, np.abs(lmi).max()))
+        lmi = congruence.T @ lmi @ congruence
+        worst = max(worst, np.linalg.eigvalsh(_sym(lmi))[-1] / max(1.0, np.abs(lmi).max()))
     return float(worst)
 
 
-def _values(variables: dict) -> dict:
-    return {k: [e.value for e in v] if isinstance(v, list) else v.value for k, v in variables.items()}
-
-
 def _min_gamma(plant: DiscreteGeneralizedPlant, settings: SynthesisSettings, what: str):
-    """γ_opt: the least γ of the LMIs (the solver's point checked), the largest eigenvalue
-    of its X and Y, and the solve records."""
-    variables, gamma = _variables(plant), cp.Variable(nonneg=True)
-    solves = [_solve(cp.Problem(cp.Minimize(gamma), _lmis(plant, variables, gamma, settings.lmi_margin)), settings,
-                     f"{what}: minimising gamma")]
-    value, point = float(gamma.value), _values(variables)
-    solves[-1]["gamma"] = value
-    violation = _violation(plant, point, value)
-    solves[-1]["checked"] = violation <= settings.check_tolerance
-    if not solves[-1]["checked"]:
+    """γ_opt: the least γ of the LMIs, re-solved in the geometry of the last checked point
+    until it improves by less than ``improvement_tolerance`` (``max_refinements`` at most);
+    the checked points from the best to the first, and the solve records."""
+    geometry, best, solves, points = _Geometry.identity(plant.n_states), None, [], []
+    for _ in range(settings.max_refinements + 1):
+        gamma = cp.Variable(nonneg=True)
+        problem = _Problem(plant, geometry, gamma, settings.lmi_margin)
+        try:
+            record = _solve(cp.Problem(cp.Minimize(gamma), problem.constraints), settings, f"{what}: minimising gamma")
+        except SynthesisError as err:
+            if best is None or isinstance(err, InfeasibleError):
+                raise
+            break  # a failed refinement: keep the best checked point
+        point, value = problem.values(), float(gamma.value)
+        violation = _violation(plant, point, value)
+        solves.append(record | {"gamma": value, "checked": violation <= settings.check_tolerance})
+        if not solves[-1]["checked"]:
+            break
+        improved = best is None or value < best[0] * (1 - settings.improvement_tolerance)
+        points.append((value, point))
+        if best is None or value < best[0]:
+            best = (value, point)
+        if not improved:
+            break
+        geometry = _Geometry.around(point["X"], point["Y"])
+    if best is None:
         raise SynthesisError(f"{what}: minimising gamma: the solver's point violates the LMIs by {violation:.3g} "
                              f"(relative; tolerance {settings.check_tolerance:g}), status {solves[-1]['status']!r}")
-    size = max(np.linalg.eigvalsh(_sym(point[k]))[-1] for k in ("X", "Y"))
-    return value, size, solves
+    return best[0], [best[1], *[p for _, p in reversed(points) if p is not best[1]]], solves
 
 
-#: The delivered X, Y are bounded by this many times the largest eigenvalue of the optimum's X
-#: and Y: without a bound the least-trace problem with the coupling constraint makes Clarabel
-#: fail on the paper's systems at 5 ms (a bound far from active, which the optimum shows to be
-#: loose, keeps the problem's scale).
-SIZE_BOUND_FACTOR = 10.0
+def _deliver(plant: DiscreteGeneralizedPlant, gamma: float, points: list, settings: SynthesisSettings, what: str,
+             solves: list):
+    """The delivered point, controller, Xcl and certificate: the well-conditioned X, Y at γ
+    sought in the geometry of each checked point of the γ minimisation in turn (the optimum's
+    first, then the earlier, less singular ones), then in the identity's, until one gives a
+    controller that checks. Near a singular optimum (X growing without bound, Y towards
+    singular) the optimum's geometry is too extreme for the solver."""
+    attempts = []
+    starts = [(f"point {k}", _Geometry.around(p["X"], p["Y"])) for k, p in enumerate(points)]
+    for start, geometry in [*starts, ("identity", _Geometry.identity(plant.n_states))]:
+        try:
+            point = _conditioned_point(plant, gamma, geometry, settings, what, solves)
+            controller, Xcl, certificate = _reconstruct(plant, point, gamma, settings, what)
+        except InfeasibleError:
+            raise
+        except SynthesisError as err:
+            attempts.append({"start": start, "status": "failed", "message": str(err)})
+            continue
+        attempts.append({"start": start, "status": "delivered"})
+        return point, controller, Xcl, certificate, attempts
+    raise SynthesisError(f"{what}: no controller at gamma = {gamma:.6g}: " + "; ".join(
+        f"from {a['start']}: {a['message']}" for a in attempts))
 
 
-def _conditioned_point(plant: DiscreteGeneralizedPlant, gamma: float, size: float, settings: SynthesisSettings,
+def _conditioned_point(plant: DiscreteGeneralizedPlant, gamma: float, geometry: _Geometry, settings: SynthesisSettings,
                        what: str, solves: list) -> dict:
-    """The LMI variables at the delivered γ, with a strictness margin, ``[[X, mu I], [mu I, Y]] >= 0``
-    (``mu = coupling_ratio``: I - XY away from singular) and X, Y of least trace, below
-    ``SIZE_BOUND_FACTOR * size``."""
+    """The LMI variables at the delivered γ, posed in ``geometry``, with a strictness margin,
+    ``[[X, mu I], [mu I, Y]] >= 0`` (``mu = coupling_ratio``: I - XY away from singular) and
+    X, Y of least trace in that geometry (which shrinks the directions in which they grew near
+    the optimum)."""
     n, mu = plant.n_states, settings.coupling_ratio
-    variables = _variables(plant)
-    X, Y = variables["X"], variables["Y"]
-    bound = SIZE_BOUND_FACTOR * size * np.eye(n)
-    constraints = [*_lmis(plant, variables, gamma, settings.backoff_margin),
-                   cp.bmat([[X, mu * np.eye(n)], [mu * np.eye(n), Y]]) >> 0, X << bound, Y << bound]
-    solves.append(_solve(cp.Problem(cp.Minimize(cp.trace(X) + cp.trace(Y)), constraints), settings,
+    problem = _Problem(plant, geometry, gamma, settings.backoff_margin)
+    X, Y = problem.point["X"], problem.point["Y"]
+    coupling = cp.bmat([[X, mu * np.eye(n)], [mu * np.eye(n), Y]])
+    size = cp.trace(problem.scaled["X"]) + cp.trace(problem.scaled["Y"])
+    solves.append(_solve(cp.Problem(cp.Minimize(size), [*problem.constraints, _sym(coupling) >> 0]), settings,
                          f"{what}: well-conditioned X, Y at gamma = {gamma:.6g}"))
-    return _values(variables)
+    return problem.values()
 
 
 def _sym(m):

@@ -1,0 +1,175 @@
+"""The discrete-time synthesis: the generalized plant discretized at Ts, the delta-operator
+bounded-real lemma at the vertices, the reconstructed controller certified at every vertex.
+Known answers: an LTI plant's discrete optimum is the continuous optimum of its bilinear
+transform (python-control's hinfsyn), and as Ts -> 0 the discrete optimum tends to the
+continuous one; a Ts at which sampling merges two modes is refused. On plants written for the
+tests (an oscillator; two carts with two inputs and two scheduling variables) and on the
+paper's, in the experiment twin."""
+
+import control as ct
+import cvxpy as cp
+import numpy as np
+import pytest
+
+from inclpv.analysis import lti_optimum, parameter_grid
+from inclpv.discrete_synthesis import (DiscreteSynthesisError, delta_bounded_real_lmi, discrete_bounded_real_lmi,
+                                       discrete_closed_loop, discrete_frozen_gains, discretize_plant,
+                                       synthesize_discrete)
+from inclpv.discretization import DiscretePolytopicController, box_coordinates
+from inclpv.generalized_plant import GeneralizedPlant
+from inclpv.synthesis import synthesize
+
+from .plants import two_carts_plant
+
+s = ct.tf("s")
+#: A lightly damped oscillator, its error weighted by W1 (integral-like below 0.1 rad/s) and
+#: its input by W2 (a high-pass): z = (W1 (r - y), W2 u), y = r - G u.
+OSCILLATOR = ct.ss(ct.augw(ct.ss(ct.tf([1], [1, 0.2, 4])), w1=ct.ss(0.5 * (s + 10) / (s + 0.1)),
+                           w2=ct.ss(0.1 * (s + 1) / (s + 100))))
+
+
+@pytest.fixture(scope="module")
+def oscillator() -> GeneralizedPlant:
+    return GeneralizedPlant.from_vertex_systems([OSCILLATOR], n_u=1, n_y=1, system="oscillator")
+
+
+@pytest.fixture(scope="module")
+def carts() -> GeneralizedPlant:
+    return two_carts_plant()
+
+
+@pytest.fixture(scope="module")
+def carts_design(carts):
+    return synthesize_discrete(carts, 0.05)
+
+
+def _bilinear_optimum(P, Ts: float) -> float:
+    """The H-infinity optimum of the ZOH discretization of P at Ts, by hinfsyn on its bilinear
+    transform ``s = (z - 1) / (z + 1)`` (which keeps the infinity norm of every closed loop), its
+    D_yu set to zero (a loop shift: the same optimum)."""
+    Pd = ct.c2d(P, Ts, "zoh")
+    A, B, C, D = (np.asarray(m, float) for m in (Pd.A, Pd.B, Pd.C, Pd.D))
+    F = np.linalg.inv(A + np.eye(len(A)))
+    Dc = D - C @ F @ B
+    Dc[-1, -1] = 0.0
+    return lti_optimum(ct.ss(F @ (A - np.eye(len(A))), np.sqrt(2) * F @ B, np.sqrt(2) * C @ F, Dc), 1, 1)
+
+
+@pytest.mark.parametrize("Ts", [0.01, 0.05, 0.5])
+def test_an_lti_optimum_is_that_of_the_bilinear_transform(oscillator, Ts):
+    result = synthesize_discrete(oscillator, Ts)
+    assert result.gamma_opt == pytest.approx(_bilinear_optimum(OSCILLATOR, Ts), rel=1e-4)
+
+
+def test_the_delivered_lti_controller_meets_its_gamma(oscillator):
+    """The discrete closed loop's ℓ2 gain (python-control's linfnorm), below γ and near it."""
+    result = synthesize_discrete(oscillator, 0.05)
+    loop = ct.ss(*discrete_closed_loop(result.plant, result.controller, []), 0.05)
+    gain = ct.linfnorm(loop, tol=1e-10)[0]
+    assert result.gamma_opt * (1 - 1e-6) < gain < result.gamma
+
+
+def test_as_the_sampling_gets_faster_the_optimum_tends_to_the_continuous_one(oscillator):
+    """From above, and to first order in Ts (w held over a sample is an O(Ts) change of the
+    problem): the excess falls tenfold from 1 ms to 0.1 ms."""
+    continuous = synthesize(oscillator).gamma_opt
+    optima = [synthesize_discrete(oscillator, Ts).gamma_opt for Ts in (0.5, 0.05, 1e-3, 1e-4)]
+    assert optima[0] > optima[1] > optima[2] > optima[3] > continuous * (1 - 1e-6)
+    assert (optima[3] - continuous) / (optima[2] - continuous) == pytest.approx(0.1, abs=0.03)
+    assert optima[3] == pytest.approx(continuous, rel=2e-3)
+
+
+def test_the_zoh_is_exact_at_each_vertex(carts):
+    discrete = discretize_plant(carts, 0.05)
+    for k, vertex in enumerate(carts.vertices):
+        reference = ct.c2d(carts.at(vertex), 0.05, "zoh")
+        assert np.allclose(discrete.A[k], reference.A, atol=1e-12)
+        assert np.allclose(np.hstack([discrete.Bw[k], discrete.Bu[k]]), reference.B, atol=1e-12)
+        assert np.allclose(discrete.A_delta[k] * 0.05 + np.eye(carts.n_states), reference.A, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- the LPV design
+
+def test_the_design_is_certified_at_every_vertex_by_an_independent_check(carts_design):
+    """The shift-operator lemma (not the delta form the synthesis uses) holds for the
+    reconstructed loop with the returned Xcl at every vertex, and its poles are inside the
+    unit circle."""
+    result = carts_design
+    for vertex in result.plant.vertices:
+        A, B, C, D = discrete_closed_loop(result.plant, result.controller, vertex)
+        assert np.abs(np.linalg.eigvals(A)).max() < 1
+        lmi = discrete_bounded_real_lmi(A, B, C, D, result.Xcl / result.plant.Ts, result.gamma)
+        assert np.linalg.eigvalsh(lmi)[0] > 0
+        assert np.linalg.eigvalsh(delta_bounded_real_lmi((A - np.eye(len(A))) / 0.05, B / 0.05, C, D, result.Xcl,
+                                                         result.gamma, 0.05))[-1] < 0
+
+
+def test_one_lyapunov_matrix_found_from_scratch_certifies_the_polytope(carts_design):
+    """A common P for the four vertex loops, found by an LMI solve of its own, at the delivered γ."""
+    result = carts_design
+    loops = [discrete_closed_loop(result.plant, result.controller, v) for v in result.plant.vertices]
+    n = loops[0][0].shape[0]
+    P = cp.Variable((n, n), symmetric=True)
+    constraints = [P >> 1e-6 * np.eye(n)]
+    for A, B, C, D in loops:
+        n_w, n_z = B.shape[1], C.shape[0]
+        lmi = cp.bmat([[P, P @ A, P @ B, np.zeros((n, n_z))], [A.T @ P, P, np.zeros((n, n_w)), C.T],
+                       [B.T @ P, np.zeros((n_w, n)), result.gamma * np.eye(n_w), D.T],
+                       [np.zeros((n_z, n)), C, D, result.gamma * np.eye(n_z)]])
+        constraints.append((lmi + lmi.T) / 2 >> 1e-9 * np.eye(lmi.shape[0]))
+    problem = cp.Problem(cp.Minimize(0), constraints)
+    problem.solve(solver="CLARABEL")
+    assert problem.status == "optimal"
+
+
+def test_the_controller_is_the_polytope_of_its_vertex_controllers(carts, carts_design):
+    """Inside the box, Ak(p) is the multilinear interpolation of the vertex matrices; Ck, Dk
+    are constant; the frozen loops on a grid of the box (the plant's exact ZOH there, not the
+    polytopic model) are stable with gains near γ."""
+    K = carts_design.controller
+    middle = carts.vertices.mean(axis=0)
+    assert np.allclose(K.matrices(middle)[0], K.Ak.mean(axis=0))
+    assert np.allclose(box_coordinates(carts.vertices, carts.vertices[2]), np.eye(4)[2])
+    gains = discrete_frozen_gains(carts, K, parameter_grid(*carts.box, 5))
+    assert gains["all_stable"]
+    assert gains["gamma_frozen_max"] < 1.02 * carts_design.gamma
+
+
+def test_the_discrete_optimum_is_above_the_continuous_and_approaches_it(carts, carts_design):
+    """At 50 ms the carts' (slowest mode about 1 rad/s, W2 at 100 rad/s) discrete optimum pays for the
+    sampling; at 1 ms it is within 2 % of the continuous synthesis' (whose controller's C_k, D_k
+    may vary with p, where the discrete design's are constant)."""
+    continuous = synthesize(carts).gamma_opt
+    fast = synthesize_discrete(carts, 1e-3).gamma_opt
+    assert carts_design.gamma_opt > 1.3 * fast
+    assert fast == pytest.approx(continuous, rel=0.02)
+
+
+# --------------------------------------------------------------------------- bad input
+
+def test_a_sampling_time_that_merges_two_modes_is_refused():
+    """An undamped oscillation at 2 rad/s sampled at Ts = π/2: both modes map to z = -1, and one
+    input cannot steer the double mode (nor one output see it)."""
+    plant = GeneralizedPlant.from_matrices(A=[[0, 2.0], [-2.0, 0]], Bw=[[1.0], [0]], Bu=[[0], [1.0]],
+                                           Cz=[[1.0, 0]], Dzw=[[0]], Dzu=[[0.1]], Cy=[[1.0, 0]], Dyw=[[0.1]])
+    assert discretize_plant(plant, 0.5).Ts == 0.5
+    with pytest.raises(DiscreteSynthesisError, match=r"not stabilizable from u at p = \[\] \(mode z = -1"):
+        synthesize_discrete(plant, np.pi / 2)
+
+
+def test_a_feedthrough_no_controller_changes_sets_the_optimum():
+    """z = w, whatever u does: every controller has gain 1 from w to z, so γ_opt = 1."""
+    plant = GeneralizedPlant.from_matrices(A=[[-1.0]], Bw=[[1.0]], Bu=[[1.0]], Cz=[[0.0]], Dzw=[[1.0]], Dzu=[[0.0]],
+                                           Cy=[[1.0]], Dyw=[[0.1]])
+    result = synthesize_discrete(plant, 0.1)
+    assert result.gamma_opt == pytest.approx(1.0, rel=1e-5)
+
+
+def test_a_bad_sampling_time_and_a_bad_controller_are_refused(oscillator):
+    from inclpv.discretization import DiscretizationError
+
+    with pytest.raises(DiscretizationError, match="positive number of seconds"):
+        synthesize_discrete(oscillator, -0.1)
+    with pytest.raises(DiscretizationError, match="Bk has shape"):
+        DiscretePolytopicController(np.zeros((1, 0)), 0.1, np.zeros((1, 2, 2)), np.zeros((1, 3, 1)), np.zeros((1, 2)),
+                                    np.zeros((1, 1)))
