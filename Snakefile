@@ -30,6 +30,7 @@ include: "workflow/rules/derived_scheduling.smk"
 include: "workflow/rules/sampled.smk"
 include: "workflow/rules/sampling_study.smk"
 include: "workflow/rules/pole_regions.smk"
+include: "workflow/rules/design_comparison.smk"
 
 
 localrules:
@@ -46,6 +47,7 @@ localrules:
     sampling_study,
     pole_regions,
     sampled_design,
+    design_comparison,
 
 
 rule all:

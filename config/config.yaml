@@ -162,6 +162,9 @@ scheduling_reduction:
 # measurement: system for the system file's quantization and noise), the claims of Section V
 # at each, and the frozen discrete gain against gamma.
 # `snakemake --cores 2 sampling_study`; one job per system and Ts (SLURM: --profile workflow/profiles/slurm).
+# `snakemake --cores 2 design_comparison` compares, at the same Ts and for those of the same systems
+# with a sampled_design block, the continuous design discretized by each method, the pole-region
+# design and the discrete-time design (method and measurement do not apply there).
 sampling_study:
   systems: [duffing, disk, scorletti]
   sampling_times: [0.0005, 0.001, 0.002, 0.005, 0.01, 0.02]

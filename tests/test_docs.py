@@ -239,11 +239,23 @@ def test_the_sampling_time_guide_runs_and_fits():
     """docs/howto/fit-sampling-time.md as written: W2's pole is the fixed mode it names, and
     the design in the region keeps its poles below 314 rad/s at a gamma_opt no lower than
     without the region."""
-    (block,) = _python_blocks("howto/fit-sampling-time.md")
+    block = _python_blocks("howto/fit-sampling-time.md")[0]
     fixed, numbers = _run_script(block, ROOT).strip().splitlines()
     assert "W2_x0" in fixed and "-4000" in fixed
     free, fitted, fastest = (float(x) for x in numbers.split())
     assert fitted >= free * (1 - 1e-6) and fastest < 314.16
+
+
+@pytest.mark.integration
+def test_the_discrete_design_guide_runs_and_tracks():
+    """docs/howto/fit-sampling-time.md's discrete design: certified, above its optimum, and
+    in the twin at 5 ms it completes the disturbed run on the 0.5 m step."""
+    block = _python_blocks("howto/fit-sampling-time.md")[1]
+    design, run = _run_script(block, ROOT).strip().splitlines()
+    gamma_opt, gamma, certificate = (float(x) for x in design.split())
+    assert gamma > gamma_opt and certificate < 0
+    status, y = run.split()
+    assert status == "completed" and float(y) == pytest.approx(0.5, abs=1e-3)
 
 
 def test_the_artifacts_reference_snippet_runs_on_a_run(pipeline):

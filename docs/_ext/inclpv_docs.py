@@ -140,7 +140,8 @@ FIGURES = [("duffing_undisturbed", "Fig. 5: Duffing, no disturbance"),
            ("sweep", "The disturbance sweep"),
            ("sampling_study", "The sampling-time study: the frozen discrete gain against the sampling time"),
            ("sampled_design", "The continuous and the sampled design at the sampling time: overshoot and "
-                              "sampled-data gain")]
+                              "sampled-data gain"),
+           ("design_comparison", "The designs compared across sampling times: the sampled-data gain of each")]
 TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding", "The embeddings"),
           ("scheduling", "The scheduling ranges attained"), ("table1_disk_parameters", "Table I: the disk's parameters"),
           ("examples_gamma", "The examples' gains"), ("incremental_gain", "The measured incremental gain"),
@@ -150,7 +151,9 @@ TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding"
           ("sampled_metrics", "The experiment twin: the sampled-data runs' metrics"),
           ("sampling_study_summary", "The sampling-time study: the largest Ts at which every claim holds"),
           ("pole_regions", "Designs that fit the sampling time: gamma without and with a pole region"),
-          ("sampled_design", "The continuous and the sampled design in the experiment twin")]
+          ("sampled_design", "The continuous and the sampled design in the experiment twin"),
+          ("design_comparison", "The designs compared across sampling times: continuous (each discretization), "
+                                "pole region, discrete-time")]
 
 
 def results_page(results: Path) -> str:

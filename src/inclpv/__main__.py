@@ -55,6 +55,16 @@ def main(argv=None) -> int:
     p.add_argument("--results", required=True, help="the results directory with the syntheses")
     p.add_argument("--output", required=True)
 
+    p = sub.add_parser("design-point", help="one point of the design comparison (one system, one Ts)")
+    p.add_argument("--system", required=True)
+    p.add_argument("--ts", required=True, type=float, help="the sampling time, s")
+    p.add_argument("--measurement", required=True, choices=("ideal", "twin"))
+    p.add_argument("--output", required=True)
+
+    p = sub.add_parser("design-comparison-table", help="the design comparison's table")
+    p.add_argument("--output", required=True)
+    p.add_argument("inputs", nargs="+")
+
     p = sub.add_parser("sampling-study-table", help="the sampling-time study's table and summary")
     p.add_argument("--output", required=True)
     p.add_argument("--summary", required=True)
@@ -145,7 +155,8 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("figure", help="one figure from the artifacts (never recomputes a stage)")
     p.add_argument("--kind", required=True, choices=("paper", "run", "scheduling", "frozen-gain", "incremental-gain",
-                                                     "sweep", "velocity", "sampling-study", "sampled-design"))
+                                                     "sweep", "velocity", "sampling-study", "sampled-design",
+                                                     "design-comparison"))
     p.add_argument("--name", help="paper figure name, e.g. duffing_disturbed")
     p.add_argument("--system")
     p.add_argument("--scenarios", nargs="*", default=())
@@ -228,6 +239,8 @@ def _run(args) -> int:
             figures.sampling_study_figure_stage(args.results, options, args.output)
         elif args.kind == "sampled-design":
             figures.sampled_design_figure_stage(args.results, options, args.output)
+        elif args.kind == "design-comparison":
+            figures.design_comparison_figure_stage(args.results, options, args.output)
         elif args.kind == "velocity":
             figures.velocity_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
         else:
@@ -271,6 +284,10 @@ def _run(args) -> int:
         stages.sampling_point_stage(args.config, args.system, args.ts, args.results, args.output)
     elif args.stage == "sampling-study-table":
         stages.sampling_study_table_stage(args.inputs, args.output, args.summary)
+    elif args.stage == "design-point":
+        stages.design_comparison_point_stage(args.config, args.system, args.ts, args.measurement, args.output)
+    elif args.stage == "design-comparison-table":
+        stages.design_comparison_table_stage(args.inputs, args.output)
     elif args.stage == "controller-code":
         stages.controller_code_stage(args.config, args.system, args.kind, args.synthesis, args.output, args.observer)
     elif args.stage == "derived-scheduling":

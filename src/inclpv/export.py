@@ -517,6 +517,9 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
     sizes = _sizes(loop)
     states = list(plant.spec.state_symbols)
     lpv = K.continuous.lpv
+    if hasattr(lpv, "Ts"):
+        raise ExportError("export_c writes the discretization of a continuous controller; a controller designed in "
+                          "discrete time (synthesize_discrete) has no C export yet")
     blocks: dict[str, int] = {}
     if isinstance(K, SampledStandard):
         kind, blocks = "standard", {"m": sizes.n_m, "k": sizes.n_k}

@@ -392,6 +392,68 @@ def sampled_design_figure_stage(results: str | Path, options: dict, output: str 
     save(sampled_design_figure(table, options), output, options.get("dpi", 200))
 
 
+#: The designs of the design comparison, their line colours and markers.
+DESIGN_STYLES = {("continuous", "exact"): ((0.0, 0.447, 0.741), "o"), ("continuous", "tustin"): ((0.3, 0.745, 0.933), "s"),
+                 ("continuous", "euler"): ((0.494, 0.184, 0.556), "v"),
+                 ("pole region", "exact"): ((0.466, 0.674, 0.188), "D"), ("discrete", "designed"): ((0.85, 0.325, 0.098), "^")}
+
+
+def design_comparison_figure(table, options: dict):
+    """Per system (rows) and designed kind (columns): the sampled-data gain at the vertices of
+    P (on the ``sampled_design`` block's weights) against the sampling time, one line per
+    design (:data:`~inclpv.stages.COMPARED_DESIGNS`), with the state measured exactly; filled
+    markers where every run completes and every claim of the system holds with that design,
+    open ones where not; a design that does not exist at a Ts (or whose sampled loop is
+    unstable) has no point there. The paper's 5 ms dotted."""
+    _style(options)
+    table = table[table["measurement"] == "ideal"]
+    systems = list(dict.fromkeys(table["system"]))
+    kinds = ("standard", "incremental")
+    fig, axes = plt.subplots(len(systems), len(kinds), figsize=tuple(options.get("size", (6.4, 4.6))),
+                             layout="constrained", squeeze=False, sharex=True)
+    for row, system in enumerate(systems):
+        for column, kind in enumerate(kinds):
+            ax = axes[row, column]
+            data = table[table["system"] == system]
+            for (design, method), (color, marker) in DESIGN_STYLES.items():
+                rows = data[(data["design"] == design) & (data["discretization"] == method)]
+                gains = rows[rows["kind"] == kind].groupby("Ts")["sampled_data_gain"].max()
+                gains = gains[np.isfinite(gains)]
+                holds = rows.groupby("Ts").apply(lambda g: bool(
+                    (g["status"] == "completed").all() and (g["claims"] > 0).all()
+                    and (g["claims_supported"] == g["claims"]).all())).reindex(gains.index)
+                label = design if method in ("designed", "exact") and design != "continuous" else f"{design}, {method}"
+                ax.plot(gains.index, gains, color=color, lw=1.0, label=label)
+                good = holds.to_numpy(bool)
+                ax.scatter(gains.index[good], gains[good], color=color, marker=marker, s=14)
+                ax.scatter(gains.index[~good], gains[~good], facecolors="none", edgecolors=color, marker=marker, s=22)
+            ax.axvline(0.005, color="gray", lw=0.6, ls=":")
+            ax.set_xscale("log")
+            _log_scale_if_wide(ax)
+            ax.set_title(f"{system}, {LABELS[kind]}", fontsize=options.get("font_size", 9))
+    fig.supylabel("sampled-data gain at the vertices", fontsize=options.get("font_size", 9) - 1)
+    for ax in axes[-1]:
+        ax.set_xlabel("sampling time Ts, s")
+    return _legend_with_open_markers(fig, axes, "a claim fails or a run stops", options, ncol=3)
+
+
+def _log_scale_if_wide(ax) -> None:
+    """A logarithmic y axis with plain tick labels where the data span a decade or more."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    values = np.concatenate([line.get_ydata() for line in ax.get_lines() if len(line.get_ydata())] or [[1.0]])
+    values = values[np.isfinite(values) & (values > 0)]
+    if len(values) and values.max() >= 10 * values.min():
+        ax.set_yscale("log")
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.yaxis.set_minor_formatter(NullFormatter())
+
+
+def design_comparison_figure_stage(results: str | Path, options: dict, output: str | Path) -> None:
+    table = read_artifact(Path(results) / "tables" / "design_comparison.csv", stage="tables").data
+    save(design_comparison_figure(table, options), output, options.get("dpi", 200))
+
+
 def save(fig, stem: str | Path, dpi: int = 200) -> list[Path]:
     """Write ``stem.pdf`` and ``stem.png`` with fixed metadata (reproducible bytes), atomically."""
     from .artifacts import atomic_write

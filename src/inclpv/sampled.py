@@ -7,7 +7,8 @@ its structure:
 
 * the LPV controller K and the filter M by the discretization of
   :mod:`inclpv.discretization` (exact zero-order hold, Tustin or forward Euler; the
-  scheduling read at the sample and held over it: Tóth, Heuberger and Van den Hof 2010);
+  scheduling read at the sample and held over it: Tóth, Heuberger and Van den Hof 2010),
+  or K as designed at the sampling time (:func:`~inclpv.discrete_synthesis.synthesize_discrete`);
 * the incremental controller scheduled on ρ(x̃, x*) at the sample, its feedforward
   ``ubar* - W3 d_hat`` and its disturbance observer (Theorem 9), whose nonlinear model is
   integrated over the sample with the applied input held (forward Euler, Heun's explicit
@@ -29,7 +30,8 @@ from functools import cached_property
 
 import numpy as np
 
-from .discretization import METHODS, DiscreteLPVController, DiscretizationError, discrete_matrices
+from .discretization import (METHODS, DiscreteLPVController, DiscretePolytopicController, DiscretizationError,
+                             discrete_matrices)
 from .realization import IncrementalController, LTIFilter, StandardController, VelocityController, times
 
 __all__ = ["Sampling", "SampledStandard", "SampledIncremental", "SampledVelocity", "sampled_controller"]
@@ -125,6 +127,18 @@ class Sampling:
         return step > 0, step, np.where(step > 0, step, 1.0)
 
 
+def _discrete(lpv, sampling: Sampling):
+    """The LPV controller at the sample: a continuous one discretized by the sampling's
+    method, a discrete design (:class:`~inclpv.discretization.DiscretePolytopicController`)
+    as it is, if it was designed for this sampling time."""
+    if not isinstance(lpv, DiscretePolytopicController):
+        return DiscreteLPVController(lpv, sampling.Ts, sampling.method)
+    if not np.isclose(lpv.Ts, sampling.Ts, rtol=1e-12, atol=0.0):
+        raise DiscretizationError(f"the controller was designed for Ts = {lpv.Ts:g} s and cannot run at "
+                                  f"Ts = {sampling.Ts:g} s; design it again for that sampling time")
+    return lpv
+
+
 def _filter(F: LTIFilter, Ts: float, method: str) -> LTIFilter:
     """An LTI filter discretized (a discrete LTIFilter: ``z+ = A z + B e``, ``out = C z + D e``)."""
     return LTIFilter(*discrete_matrices(F.A, F.B, F.C, F.D, Ts, method))
@@ -169,7 +183,7 @@ class _FilterAndLPV:
 
     def __post_init__(self):
         s = self.sampling
-        self.K = DiscreteLPVController(self.continuous.lpv, s.Ts, s.method)
+        self.K = _discrete(self.continuous.lpv, s)
         self.M = _filter(self.continuous.M, s.Ts, s.method)
         self.slices = None
 
@@ -278,6 +292,10 @@ class SampledVelocity:
     F: LTIFilter | None = field(init=False)
 
     def __post_init__(self):
+        if isinstance(self.continuous.lpv, DiscretePolytopicController):
+            raise DiscretizationError("the velocity form is built from a continuous controller (its derivative "
+                                      "filter and integral act in continuous time); a controller designed in "
+                                      "discrete time runs in the standard or the incremental form")
         if self.continuous.psi_jacobian is not None:
             raise DiscretizationError("the velocity form's rate terms (velocity.rate_terms) need dp/dt, which a "
                                       "sampled controller does not have; switch them off for a sampled run")

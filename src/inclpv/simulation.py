@@ -118,6 +118,9 @@ class ClosedLoop:
     def __post_init__(self):
         n, n_u = self.plant.n_states, self.plant.n_inputs
         self.discrete, self.stepper = None, None  # compile_loop (inclpv.compiled) sets a compiled stepper
+        if self.sampling is None and hasattr(self.controller.lpv, "Ts"):
+            raise SimulationError(f"{self.plant.spec.name}: a controller designed in discrete time (Ts = "
+                                  f"{self.controller.lpv.Ts:g} s) runs in a sampled-data loop: pass sampling=")
         if self.sampling is not None:  # a sampled-data loop: the controller's discrete counterpart
             self.sampling.check(n, self.plant.spec.name)
             self.discrete = sampled_controller(self.controller, self.sampling)
@@ -631,6 +634,10 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
         log.add(t, r, x, u, u_plant, k)
         if k == steps:
             break
+        if not np.isfinite(u).all():  # the discrete controller diverged (an unstable discretization)
+            status, ended_at = LEFT_REGION, t
+            message = f"the controller's output is not finite at t = {t:.6g} s: the sampled loop diverged"
+            break
         zc = K.update(plant, W3, saturate, zc, work, applied, y_measured, d)
         inside = list(takewhile(lambda b: b < t + Ts - 1e-9 * Ts, upcoming))  # breakpoints within the sample
         edges = [t, *inside, t + Ts]
@@ -714,7 +721,7 @@ def _sampled_records(loop: ClosedLoop, spec: SystemSpec, log: _SampledLog, logge
     """The frame of a sampled run, with the continuous run's columns."""
     import pandas as pd
 
-    n_p = loop.controller.lpv.Akp.shape[0]
+    n_p = loop.controller.lpv.vertices.shape[1]
     n_y, n_u, n = loop.plant.n_outputs, loop.plant.n_inputs, loop.plant.n_states
     counts = {"r": n_y, "y": n_y, "y_star": n_y, "u": n_u, "u_plant": n_u, "p": n_p, "rho": n_p, "d_hat": n_u}
     names = ["t", *(c for name in LOGGED for c in columns(name, counts[name])), *spec.states,
@@ -772,7 +779,7 @@ def _records(loop: ClosedLoop, spec: SystemSpec, rows, inputs: "LoopInputs"):
     states and x* (the column names and channel counts worked out once, not per row)."""
     import pandas as pd
 
-    n_p = loop.controller.lpv.Akp.shape[0]
+    n_p = loop.controller.lpv.vertices.shape[1]
     counts = {"r": loop.plant.n_outputs, "y": loop.plant.n_outputs, "y_star": loop.plant.n_outputs,
               "u": loop.plant.n_inputs, "u_plant": loop.plant.n_inputs, "p": n_p, "rho": n_p,
               "d_hat": loop.plant.n_inputs}

@@ -351,6 +351,170 @@ def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
     _write_renderings(table, Path(output))
 
 
+#: The designs of the comparison at a sampling time: (design, discretization in the twin).
+COMPARED_DESIGNS = (("continuous", "exact"), ("continuous", "tustin"), ("continuous", "euler"),
+                    ("pole region", "exact"), ("discrete", "designed"))
+
+
+def design_comparison_point_stage(config_path: str | Path, system: str, Ts: float, measurement: str,
+                                  output: str | Path) -> None:
+    """One point of the design comparison: at sampling time ``Ts``, the system's continuous
+    design discretized by each method, the pole-region design (the ``sampled_design`` block's
+    weights and region, the region's radius scaled to this Ts) and the discrete-time design
+    (:func:`~inclpv.discrete_synthesis.synthesize_discrete` on the block's weights), each run in
+    every scenario with the standard and the incremental controller sampled at Ts (``measurement``:
+    ``ideal``, the state measured exactly, or ``twin``, the system file's quantization and
+    noise), with the block's observer for all; per design and kind γ, the sampled-data gain at
+    the vertices (on the block's weights, y through a first-order filter at the Nyquist
+    frequency), the fastest controller pole, the runs' metrics and the claims of Section V.
+    A design that does not exist at this Ts (a fixed mode outside the region, an infeasible
+    LMI) is a row that says why."""
+    from dataclasses import replace
+
+    import pandas as pd
+
+    from .config import load_systems
+    from .embedding import derive_embedding
+    from .generalized_plant import build_generalized_plant
+    from .nonlinear_plant import NonlinearPlant
+    from .sampled import Sampling
+
+    settings = load_global_config(config_path)
+    specs = load_systems(settings.systems_dir)
+    if system not in specs or specs[system].sampled_design is None:
+        raise StageError(f"{config_path}: the design comparison needs a sampled_design block in system {system!r}")
+    if measurement not in ("ideal", "twin"):
+        raise StageError(f"the design comparison's measurement is ideal or twin, not {measurement!r}")
+    spec = specs[system]
+    block = spec.sampled_design
+    m = spec.sampling if measurement == "twin" else None
+    if measurement == "twin" and m is None:
+        raise StageError(f"{system} has no sampling block: no twin measurement to compare with")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
+        models = {kind: derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding) for kind in KINDS}
+    fitted = {kind: build_generalized_plant(replace(spec, weights=block.weights), models[kind]) for kind in KINDS}
+    observer = _observer(models["incremental"], spec, block.observer_decay_rate or spec.observer_decay_rate, settings)
+    designs = _compared_designs(spec, models, fitted, block, float(Ts), settings)
+    tables, claims = [], []
+    for (design, method), (controllers, why) in designs.items():
+        sampling = Sampling(Ts=float(Ts), method="exact" if method == "designed" else method,
+                            resolution=(m.resolution or None) if m else None,
+                            noise=(m.noise if m and any(m.noise) else None), seed=m.seed if m else 0)
+        per_kind = {kind: _sampled_design_figures(fitted[kind], controllers[kind], sampling) if controllers else {}
+                    for kind in KINDS}
+        if controllers:
+            runs = _sampled_runs(spec, {kind: controllers[kind][0] for kind in KINDS}, observer.L, sampling, settings)
+            rows, ranges = _metric_rows(runs, settings)
+            table = pd.DataFrame(rows)
+            found = claim_results_of(table, ranges)
+        else:
+            table, found = pd.DataFrame({"system": [system] * len(KINDS), "kind": list(KINDS)}), []
+        claims += [[design, method, text, evidence, holds] for _, text, evidence, holds in found]
+        table.insert(1, "design", design)
+        table["discretization"] = method  # the runs' own column says "exact" for a discrete design
+        table["why_not"] = why
+        for column in ("gamma", "gamma_opt", "sampled_data_gain", "fastest_controller_pole"):
+            table[column] = [per_kind[kind].get(column, np.nan) if kind in per_kind else np.nan
+                             for kind in table["kind"]]
+        table["claims"] = len(found)
+        table["claims_supported"] = sum(holds for *_, holds in found)
+        tables.append(table)
+    table = pd.concat(tables, ignore_index=True)
+    table["Ts"] = float(Ts)
+    table["measurement"] = measurement
+    table["observer_decay_rate"] = float(observer.decay_rate)
+    write_artifact(output, table, stage="design_comparison",
+                   config={"system": spec.raw, "synthesis": settings.raw["synthesis"],
+                           "simulation": settings.raw["simulation"]},
+                   info={"system": system, "Ts": float(Ts), "measurement": measurement, "claims": claims})
+
+
+def claim_results_of(table, ranges) -> list:
+    """:func:`~inclpv.report.claim_results` on a metrics table and its ranges' rows."""
+    import pandas as pd
+
+    from .report import claim_results
+
+    return claim_results(table, pd.DataFrame(ranges))
+
+
+def _observer(model, spec, rate: float, settings):
+    """The disturbance observer of the incremental embedding at ``rate``."""
+    from .observer import design_observer
+
+    return design_observer(model, spec.static_W3(), rate, settings.synthesis.solver, settings.synthesis.solver_options,
+                           retries=settings.synthesis.recovery.solver_retries,
+                           minimum_decay_rate=spec.observer_minimum_decay_rate)
+
+
+def _compared_designs(spec, models, fitted, block, Ts: float, settings) -> dict:
+    """``{(design, discretization): ({kind: (controller, gamma, gamma_opt)} or None, why not)}``
+    for the designs of :data:`COMPARED_DESIGNS`."""
+    from dataclasses import replace
+
+    from .discrete_synthesis import DiscreteSynthesisError, synthesize_discrete
+    from .generalized_plant import build_generalized_plant
+    from .synthesis import InfeasibleError, fixed_mode_outside, synthesize
+
+    continuous = {kind: synthesize(build_generalized_plant(spec, models[kind]), settings.synthesis) for kind in KINDS}
+    region = block.region
+    if region.max_modulus is not None and block.sampling_time:  # the region in proportion to the Nyquist frequency
+        region = replace(region, max_modulus=region.max_modulus * block.sampling_time / Ts)
+    designs = {(d, m): ({k: (r.controller, r.gamma, r.gamma_opt) for k, r in continuous.items()}, "")
+               for d, m in COMPARED_DESIGNS if d == "continuous"}
+    blocked = [fixed_mode_outside(fitted[kind], region) for kind in KINDS]
+    if any(blocked):
+        mode, why, state, _ = next(b for b in blocked if b)
+        designs["pole region", "exact"] = (None, f"{region.describe()}: the mode {mode.real:.4g} of {state} is {why}")
+    else:
+        try:
+            results = {kind: synthesize(fitted[kind], settings.synthesis, region=region) for kind in KINDS}
+            designs["pole region", "exact"] = ({k: (r.controller, r.gamma, r.gamma_opt) for k, r in results.items()}, "")
+        except InfeasibleError as err:
+            designs["pole region", "exact"] = (None, f"{region.describe()}: {err}")
+    try:
+        results = {kind: synthesize_discrete(fitted[kind], Ts, settings.synthesis) for kind in KINDS}
+        designs["discrete", "designed"] = ({k: (r.controller, r.gamma, r.gamma_opt) for k, r in results.items()}, "")
+    except (DiscreteSynthesisError, InfeasibleError) as err:
+        designs["discrete", "designed"] = (None, str(err))
+    return designs
+
+
+def _sampled_design_figures(plant, design: tuple, sampling) -> dict:
+    """γ, γ_opt, the sampled-data gain at the vertices (y through a first-order filter at the
+    Nyquist frequency) and the fastest controller pole (rad/s; of a discrete controller,
+    ``|log z| / Ts``) of one design of a kind."""
+    import control as ct
+
+    from .analysis import sampled_data_gains
+    from .discretization import discretize
+
+    controller, gamma, gamma_opt = design
+    Ts = sampling.Ts
+    discrete = controller if hasattr(controller, "Ts") else discretize(controller, Ts, sampling.method)
+    nyquist = np.pi / Ts
+    gains = sampled_data_gains(plant, discrete, plant.vertices, anti_aliasing=ct.tf([nyquist], [1, nyquist]))
+    if hasattr(controller, "Ts"):
+        fastest = max(float(np.abs(np.log(np.linalg.eigvals(controller.matrices(v)[0]).astype(complex))).max()) / Ts
+                      for v in plant.vertices)
+    else:
+        fastest = _fastest_poles("", plant, controller)["fastest_controller_pole"]
+    return {"gamma": gamma, "gamma_opt": gamma_opt, "sampled_data_gain": gains["gamma_max"],
+            "fastest_controller_pole": fastest}
+
+
+def design_comparison_table_stage(points, output: str | Path) -> None:
+    """The design comparison's table: every point's rows."""
+    import pandas as pd
+
+    table = pd.concat([read_artifact(p, stage="design_comparison").data for p in points], ignore_index=True)
+    table = table.sort_values(["system", "measurement", "Ts", "design", "discretization", "kind", "scenario"],
+                              na_position="first").reset_index(drop=True)
+    write_artifact(output, table, stage="tables", inputs=list(points))
+    _write_renderings(table, Path(output))
+
+
 def _sampled_runs(spec, controllers: dict, observer_gain, sampling, settings) -> dict:
     """Every scenario of ``spec`` with each controller kind (``controllers[kind]``: the LPV
     controller it realizes) sampled by ``sampling``: ``{(system, scenario, kind): (frame, info)}``,

@@ -19,14 +19,16 @@ __all__ = ["SystemEntry", "workflow_systems"]
 @dataclass(frozen=True)
 class SystemEntry:
     """What a workflow needs of a validated system file (:func:`workflow_systems`): its name,
-    its file, its scenarios' names and whether it has an ``incremental_gain`` and a
-    ``sampling`` section."""
+    its file, its scenarios' names, whether it has an ``incremental_gain`` and a ``sampling``
+    section, the sampling block's Ts, and whether it has a ``sampled_design`` block."""
 
     name: str
     path: Path
     scenarios: tuple[str, ...]
     incremental_gain: bool
     sampling: bool = False
+    sampling_time: float | None = None
+    sampled_design: bool = False
 
 
 def workflow_systems(systems_dir: str | Path, cache_dir: str | Path) -> dict[str, SystemEntry]:
@@ -49,18 +51,21 @@ def workflow_systems(systems_dir: str | Path, cache_dir: str | Path) -> dict[str
     if path is not None:
         try:
             return {item["name"]: SystemEntry(item["name"], Path(item["path"]), tuple(item["scenarios"]),
-                                              bool(item["incremental_gain"]), bool(item["sampling"]))
+                                              bool(item["incremental_gain"]), bool(item["sampling"]),
+                                              item["sampling_time"], bool(item["sampled_design"]))
                     for item in json.loads(path.read_text())}
         except (OSError, ValueError, KeyError, TypeError):  # not validated yet (or an unreadable cache file)
             pass
     entries = {name: SystemEntry(name, spec.path, tuple(spec.scenarios), spec.incremental_gain is not None,
-                                 spec.sampling is not None)
+                                 spec.sampling is not None, spec.sampling.Ts if spec.sampling else None,
+                                 spec.sampled_design is not None)
                for name, spec in load_systems(systems_dir).items()}  # its errors, where a file is not valid
     if path is not None:
         stale = path.name.rsplit("-", 1)[0] + "-*.json"  # systems-FOLDER-*.json: the folder's other contents
         try:  # best effort: a parse that cannot write the cache validates again next time
             store_cache(path, [{"name": e.name, "path": str(e.path), "scenarios": list(e.scenarios),
-                                "incremental_gain": e.incremental_gain, "sampling": e.sampling}
+                                "incremental_gain": e.incremental_gain, "sampling": e.sampling,
+                                "sampling_time": e.sampling_time, "sampled_design": e.sampled_design}
                                for e in entries.values()], stale)
         except OSError:
             pass
