@@ -478,8 +478,8 @@ def _violation(plant: DiscreteGeneralizedPlant, point: dict, gamma: float) -> fl
 
 
 def _min_gamma(plant: DiscreteGeneralizedPlant, settings: SynthesisSettings, what: str):
-    """γ_opt: the least γ of the LMIs, re-solved in the geometry of the last checked point
-    until it improves by less than ``improvement_tolerance`` (``max_refinements`` at most);
+    """γ_opt: the least γ of the LMIs, re-solved in the geometry of the last point until a
+    checked point improves by less than ``improvement_tolerance`` (``max_refinements`` at most);
     the checked points from the best to the first, and the solve records."""
     geometry, best, solves, points = _Geometry.identity(plant.n_states), None, [], []
     for _ in range(settings.max_refinements + 1):
@@ -494,8 +494,12 @@ def _min_gamma(plant: DiscreteGeneralizedPlant, settings: SynthesisSettings, wha
         point, value = problem.values(), float(gamma.value)
         violation = _violation(plant, point, value)
         solves.append(record | {"gamma": value, "checked": violation <= settings.check_tolerance})
-        if not solves[-1]["checked"]:
-            break
+        if not solves[-1]["checked"]:  # says nothing about convergence: refine on, in its geometry
+            try:
+                geometry = _Geometry.around(point["X"], point["Y"])
+            except np.linalg.LinAlgError:
+                break
+            continue
         improved = best is None or value < best[0] * (1 - settings.improvement_tolerance)
         points.append((value, point))
         if best is None or value < best[0]:

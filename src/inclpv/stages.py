@@ -455,7 +455,7 @@ def _compared_designs(spec, models, fitted, block, Ts: float, settings) -> dict:
 
     from .discrete_synthesis import DiscreteSynthesisError, synthesize_discrete
     from .generalized_plant import build_generalized_plant
-    from .synthesis import InfeasibleError, fixed_mode_outside, synthesize
+    from .synthesis import SynthesisError, fixed_mode_outside, synthesize
 
     continuous = {kind: synthesize(build_generalized_plant(spec, models[kind]), settings.synthesis) for kind in KINDS}
     region = block.region
@@ -471,12 +471,12 @@ def _compared_designs(spec, models, fitted, block, Ts: float, settings) -> dict:
         try:
             results = {kind: synthesize(fitted[kind], settings.synthesis, region=region) for kind in KINDS}
             designs["pole region", "exact"] = ({k: (r.controller, r.gamma, r.gamma_opt) for k, r in results.items()}, "")
-        except InfeasibleError as err:
+        except SynthesisError as err:  # infeasible, or the solver failed: the table says which
             designs["pole region", "exact"] = (None, f"{region.describe()}: {err}")
     try:
         results = {kind: synthesize_discrete(fitted[kind], Ts, settings.synthesis) for kind in KINDS}
         designs["discrete", "designed"] = ({k: (r.controller, r.gamma, r.gamma_opt) for k, r in results.items()}, "")
-    except (DiscreteSynthesisError, InfeasibleError) as err:
+    except (DiscreteSynthesisError, SynthesisError) as err:
         designs["discrete", "designed"] = (None, str(err))
     return designs
 
