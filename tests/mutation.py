@@ -26,6 +26,7 @@ FAST_TESTS = ["tests/test_layers.py", "tests/test_closed_loop.py", "tests/test_g
               "tests/test_reproducibility.py", "tests/test_lpv_problems.py", "tests/test_scaling.py",
               "tests/test_scheduling_map.py", "tests/test_scheduling_reduction.py", "tests/test_sampled.py",
               "tests/test_export.py", "tests/test_compiled.py", "tests/test_sampled_data_gain.py", "tests/test_regions.py",
+              "tests/test_discrete_synthesis.py",
               "tests/test_sampling_study.py::test_the_summary_takes_the_largest_ts_before_the_first_failure",
               # the pair's compiled inputs (test_beyond's other tests need the shared pipeline run)
               "tests/test_beyond.py::test_a_segments_compiled_signals_are_the_signals_bit_for_bit"]
@@ -88,6 +89,20 @@ DEFECTS = [
            "stack([[A @ Y + B2 @ Ch, A + B2 @ Dh @ C2], [Ah, X @ A + Bh @ C2]])",
            "stack([[A @ Y + B2 @ Ch, Ah], [A + B2 @ Dh @ C2, X @ A + Bh @ C2]])",
            "the closed loop's A_cl in the synthesis variables with its off-diagonal blocks swapped"),
+    Defect("discrete_lemma_without_its_sampling_term", "src/inclpv/discrete_synthesis.py",
+           "I, O, r = np.eye(n), np.zeros, np.sqrt(plant.Ts)", "I, O, r = np.eye(n), np.zeros, 0.0",
+           "the delta-operator lemma loses its O(Ts) term (the continuous lemma on the discretized plant)"),
+    Defect("discrete_controller_without_the_identity", "src/inclpv/discrete_synthesis.py",
+           "np.array([np.eye(n_k) + Ts * a for a, *_ in deltas])", "np.array([Ts * a for a, *_ in deltas])",
+           "the delta-operator controller's state matrix comes back as Ts A_k,delta, not I + Ts A_k,delta"),
+    Defect("discrete_plant_held_w_without_its_gain", "src/inclpv/discrete_synthesis.py",
+           "    calB = stack([[Bw + Bu @ Dhat @ Dyw], [X @ Bw + Bhat @ Dyw]])",
+           "    calB = stack([[Bw + Bu @ Dhat @ Dyw], [Bw + Bhat @ Dyw]])",
+           "the linearized closed loop's input matrix forgets X in its second block"),
+    Defect("box_coordinates_of_the_lower_corner", "src/inclpv/discretization.py",
+           "    factors = np.where(at_upper, t[..., None, :], 1.0 - t[..., None, :])",
+           "    factors = np.where(at_upper, 1.0 - t[..., None, :], t[..., None, :])",
+           "the box's coordinates weight each vertex by the opposite corner's"),
     Defect("fixed_modes_without_observability", "src/inclpv/synthesis.py",
            """        for name, test in (("uncontrollable from u", np.hstack([shifted, plant.Bu])),
                            ("unobservable from y", np.vstack([shifted, plant.Cy]))):

@@ -173,3 +173,112 @@ def test_a_bad_sampling_time_and_a_bad_controller_are_refused(oscillator):
     with pytest.raises(DiscretizationError, match="Bk has shape"):
         DiscretePolytopicController(np.zeros((1, 0)), 0.1, np.zeros((1, 2, 2)), np.zeros((1, 3, 1)), np.zeros((1, 2)),
                                     np.zeros((1, 1)))
+
+
+# --------------------------------------------------------------------------- in the experiment twin
+
+@pytest.fixture(scope="module")
+def duffing_at_5ms():
+    import dataclasses
+
+    import inclpv
+
+    spec = inclpv.load_system("config/systems/duffing.yaml")
+    fitted = dataclasses.replace(spec, weights=spec.sampled_design.weights)
+    model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
+    design = synthesize_discrete(inclpv.build_generalized_plant(fitted, model), 0.005)
+    L = inclpv.design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
+    return spec, design, L
+
+
+def test_a_discrete_design_runs_in_the_twin_as_designed(duffing_at_5ms):
+    """The sampled controller steps with the design's own matrices (no discretization), and the
+    disturbed run tracks its step and estimates the disturbance."""
+    import inclpv
+
+    spec, design, L = duffing_at_5ms
+    scenario = spec.scenarios["disturbed"]
+    loop = inclpv.build_closed_loop(spec, "incremental", design.controller, scenario, L,
+                                    sampling=inclpv.Sampling(0.005))
+    assert loop.discrete.K is design.controller
+    frame, info = inclpv.simulate(loop)
+    assert info["status"] == "completed"
+    assert float(frame["y"].iloc[-1]) == pytest.approx(0.5, abs=1e-3)
+    assert float(frame["d_hat"].iloc[-1]) == pytest.approx(scenario.disturbance[0], rel=1e-3)
+
+
+def test_a_discrete_design_runs_only_where_it_was_designed(duffing_at_5ms, tmp_path):
+    import inclpv
+    from inclpv.discretization import DiscretizationError
+    from inclpv.export import ExportError
+    from inclpv.simulation import SimulationError
+
+    spec, design, L = duffing_at_5ms
+    scenario = spec.scenarios["undisturbed"]
+    with pytest.raises(DiscretizationError, match=r"designed for Ts = 0.005 s and cannot run at Ts = 0.01 s"):
+        inclpv.build_closed_loop(spec, "incremental", design.controller, scenario, L, sampling=inclpv.Sampling(0.01))
+    with pytest.raises(SimulationError, match="runs in a sampled-data loop"):
+        inclpv.build_closed_loop(spec, "incremental", design.controller, scenario, L)
+    with pytest.raises(DiscretizationError, match="velocity form is built from a continuous controller"):
+        inclpv.build_closed_loop(spec, "velocity", design.controller, scenario, sampling=inclpv.Sampling(0.005))
+    loop = inclpv.build_closed_loop(spec, "incremental", design.controller, scenario, L,
+                                    sampling=inclpv.Sampling(0.005))
+    with pytest.raises(ExportError, match="designed in discrete time"):
+        inclpv.export_c(loop, tmp_path)
+    assert not any(tmp_path.iterdir())
+
+
+# --------------------------------------------------------------------------- the comparison
+
+@pytest.mark.integration
+def test_the_comparison_at_20_ms_tells_each_design_apart(tmp_path):
+    """The disk at 20 ms, the state measured exactly: forward Euler makes the continuous
+    design's fast modes unstable (its sampled-data gain infinite, every run stopped there); the
+    pole region |s| < 78.5 rad/s cannot be met with W2's pole at -300 (named); the discrete
+    design is certified and its runs complete; each design's gain is on the same weights, and
+    the continuous design's is several times its γ."""
+    from inclpv.artifacts import read_artifact
+    from inclpv.stages import design_comparison_point_stage
+
+    design_comparison_point_stage("config/config.yaml", "disk", 0.02, "ideal", tmp_path / "point.csv")
+    table = read_artifact(tmp_path / "point.csv", stage="design_comparison").data
+    by = {name: rows for name, rows in table.groupby(["design", "discretization"])}
+    assert set(by) == {("continuous", "exact"), ("continuous", "tustin"), ("continuous", "euler"),
+                       ("pole region", "exact"), ("discrete", "designed")}
+    euler = by["continuous", "euler"]
+    assert np.isinf(euler.sampled_data_gain).all() and (euler.status == "left_region").all()
+    region = by["pole region", "exact"]
+    assert region.status.isna().all() and region.why_not.str.contains(r"-300 of W2_x0 is unobservable").all()
+    discrete = by["discrete", "designed"]
+    assert (discrete.status == "completed").all() and (discrete.gamma > discrete.gamma_opt).all()
+    assert np.isfinite(discrete.sampled_data_gain).all()
+    exact = by["continuous", "exact"]
+    assert (exact.sampled_data_gain > 5 * exact.gamma).all()
+    assert sorted(set(table.kind)) == ["incremental", "standard"] and set(table.Ts) == {0.02}
+
+
+def test_the_comparison_figure_draws_what_the_table_says():
+    """A design's gains are the points of its line; a Ts where a claim fails is an open marker,
+    a design that does not exist there has no point."""
+    import pandas as pd
+
+    from inclpv.figures import design_comparison_figure
+
+    rows = []
+    for Ts, gain, holds in ((0.001, 1.5, True), (0.01, 4.0, False)):
+        for design, method in (("discrete", "designed"), ("pole region", "exact")):
+            exists = not (design == "pole region" and Ts == 0.01)
+            for kind in ("standard", "incremental"):
+                rows.append({"system": "plant", "design": design, "discretization": method, "kind": kind,
+                             "scenario": "s", "Ts": Ts, "measurement": "ideal",
+                             "status": "completed" if exists else np.nan,
+                             "sampled_data_gain": gain + (kind == "incremental") if exists else np.nan,
+                             "claims": 1 if exists else 0, "claims_supported": int(holds) if exists else 0})
+    fig = design_comparison_figure(pd.DataFrame(rows), {})
+    incremental = fig.axes[1]
+    lines = {line.get_label(): line for line in incremental.get_lines() if not line.get_label().startswith("_")}
+    assert lines["discrete"].get_ydata().tolist() == [2.5, 5.0]
+    assert lines["pole region"].get_ydata().tolist() == [2.5]
+    filled = [c for c in incremental.collections if len(c.get_offsets()) and len(c.get_facecolor())
+              and c.get_facecolor()[0][3] > 0]
+    assert sorted(float(c.get_offsets()[0][1]) for c in filled) == [2.5, 2.5]  # the 1 ms points

@@ -512,14 +512,14 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
     if loop.discrete is None:
         raise ExportError("export_c needs a sampled-data loop: build it with sampling=Sampling(Ts, ...)")
     K, plant, sampling = loop.discrete, loop.plant, loop.sampling
+    if hasattr(loop.controller.lpv, "Ts"):
+        raise ExportError("export_c writes the discretization of a continuous controller; a controller designed in "
+                          "discrete time (synthesize_discrete) has no C export yet")
     if not name.isidentifier():
         raise ExportError(f"the name {name!r} is not a C identifier")
     sizes = _sizes(loop)
     states = list(plant.spec.state_symbols)
     lpv = K.continuous.lpv
-    if hasattr(lpv, "Ts"):
-        raise ExportError("export_c writes the discretization of a continuous controller; a controller designed in "
-                          "discrete time (synthesize_discrete) has no C export yet")
     blocks: dict[str, int] = {}
     if isinstance(K, SampledStandard):
         kind, blocks = "standard", {"m": sizes.n_m, "k": sizes.n_k}

@@ -417,12 +417,15 @@ def design_comparison_figure(table, options: dict):
             data = table[table["system"] == system]
             for (design, method), (color, marker) in DESIGN_STYLES.items():
                 rows = data[(data["design"] == design) & (data["discretization"] == method)]
+                label = design if method in ("designed", "exact") and design != "continuous" else f"{design}, {method}"
                 gains = rows[rows["kind"] == kind].groupby("Ts")["sampled_data_gain"].max()
                 gains = gains[np.isfinite(gains)]
+                if gains.empty:  # the design exists nowhere (or is never stable): in the legend only
+                    ax.plot([], [], color=color, lw=1.0, label=label)
+                    continue
                 holds = rows.groupby("Ts").apply(lambda g: bool(
                     (g["status"] == "completed").all() and (g["claims"] > 0).all()
                     and (g["claims_supported"] == g["claims"]).all())).reindex(gains.index)
-                label = design if method in ("designed", "exact") and design != "continuous" else f"{design}, {method}"
                 ax.plot(gains.index, gains, color=color, lw=1.0, label=label)
                 good = holds.to_numpy(bool)
                 ax.scatter(gains.index[good], gains[good], color=color, marker=marker, s=14)
