@@ -161,7 +161,25 @@ class DiscreteGeneralizedPlant:
 class DiscreteSynthesisError(InclpvError, ValueError):
     """A sampling time at which the discretized generalized plant is not stabilizable or
     not detectable (a mode no discrete controller can move), or a plant the discrete
-    synthesis does not take."""
+    synthesis does not take.
+
+    Parameters
+    ----------
+    message : str
+        The plant, the sampling time, the vertex and the mode.
+
+    Examples
+    --------
+    An oscillation at 2 rad/s sampled at Ts = π/2 (both its modes at z = -1):
+
+    >>> from inclpv.generalized_plant import GeneralizedPlant
+    >>> gp = GeneralizedPlant.from_matrices(A=[[0, 2.0], [-2.0, 0]], Bw=[[1.0], [0]], Bu=[[0], [1.0]],
+    ...                                     Cz=[[1.0, 0]], Dzw=[[0]], Dzu=[[0.1]], Cy=[[1.0, 0]], Dyw=[[0.1]])
+    >>> synthesize_discrete(gp, np.pi / 2)
+    Traceback (most recent call last):
+    ...
+    inclpv.discrete_synthesis.DiscreteSynthesisError: plant (lpv) at Ts = 1.5708 s: ... not stabilizable from u ...
+    """
 
 
 def discretize_plant(plant: GeneralizedPlant, Ts: float) -> DiscreteGeneralizedPlant:
