@@ -58,7 +58,8 @@ from .synthesis import (InfeasibleError, SynthesisError, _Geometry, _solve, clos
                         split_coupling, undo_change_of_variables)
 
 __all__ = ["DiscreteGeneralizedPlant", "DiscreteSynthesisResult", "discretize_plant", "discrete_synthesis_lmi",
-           "discrete_bounded_real_lmi", "delta_bounded_real_lmi", "synthesize_discrete", "discrete_closed_loop", "discrete_frozen_gains"]
+           "discrete_bounded_real_lmi", "delta_bounded_real_lmi", "synthesize_discrete", "discrete_closed_loop",
+           "discrete_frozen_gains"]
 
 #: A mode of the discretized plant counts as not asymptotically stable where ``|z| > 1 - this``
 #: (the PBH test of stabilizability and detectability is applied to it).
@@ -234,7 +235,8 @@ def discretize_plant(plant: GeneralizedPlant, Ts: float) -> DiscreteGeneralizedP
         Bu.append(b[:, plant.n_w:])
         Cz.append(cz)
         Dzw.append(dzw)
-    discrete = DiscreteGeneralizedPlant(plant.system, plant.kind, float(Ts), plant.vertices, *map(np.array, (A, Bw, Bu)),
+    discrete = DiscreteGeneralizedPlant(plant.system, plant.kind, float(Ts), plant.vertices,
+                                        *map(np.array, (A, Bw, Bu)),
                                         np.array(Cz), np.array(Dzw), plant.Dzu, plant.Cy, plant.Dyw,
                                         tuple(plant.state_names))
     _check_stabilizable_detectable(discrete, what)
@@ -436,9 +438,11 @@ def synthesize_discrete(plant: GeneralizedPlant, Ts: float, settings: SynthesisS
     t = scaling.states  # x = T xs: the closed-loop state (x, xk) in the plant's units has Xcl_s in diag(T^-1, I)
     restore = np.concatenate([1.0 / t, np.ones(controller.n_states)])
     Xcl = restore[:, None] * Xcl * restore[None, :]
-    radius = max(np.abs(np.linalg.eigvals(discrete_closed_loop(scaled, controller, v)[0])).max() for v in scaled.vertices)
+    radius = max(np.abs(np.linalg.eigvals(discrete_closed_loop(scaled, controller, v)[0])).max()
+                 for v in scaled.vertices)
     unscaled = discretize_plant(plant, Ts) if not scaling.is_identity else scaled
-    info = {"solves": solves, "statuses": [s["status"] for s in solves], "attempts": attempts, "certificate": certificate,
+    info = {"solves": solves, "statuses": [s["status"] for s in solves], "attempts": attempts,
+            "certificate": certificate,
             "spectral_radius": float(radius), "cond_I_minus_XY": float(np.linalg.cond(np.eye(len(X)) - X @ Y)),
             "scaling": scaling.summary(plant), "solve_seconds": time.perf_counter() - started, "Ts": float(Ts)}
     return DiscreteSynthesisResult(controller, gamma, gamma_opt, X, Y, Xcl, unscaled, info)
@@ -634,12 +638,14 @@ def discrete_frozen_gains(plant: GeneralizedPlant, controller: DiscretePolytopic
     gains, Ts = [], controller.Ts
     for p in np.atleast_2d(grid):
         Bw, Cz, Dzw = plant.performance_matrices(p)
-        A, B = _delta_zoh(plant.state_matrix(p), np.hstack([Bw, plant.Bu]), Ts, f"{plant.system} ({plant.kind}), p = {list(p)}")
+        A, B = _delta_zoh(plant.state_matrix(p), np.hstack([Bw, plant.Bu]), Ts,
+                          f"{plant.system} ({plant.kind}), p = {list(p)}")
         A, B = np.eye(len(A)) + Ts * A, Ts * B
         loop = _loop(A, B[:, :plant.n_w], B[:, plant.n_w:], Cz, Dzw, plant.Cy, plant.Dyw, plant.Dzu,
                      *controller.matrices(p))
         stable = np.abs(np.linalg.eigvals(loop[0])).max() < 1
         gains.append(float(ct.linfnorm(ct.ss(*loop, Ts), tol=1e-8)[0]) if stable else np.inf)
     gains = np.array(gains)
-    return {"grid": grid, "gains": gains, "gamma_frozen_max": float(gains.max()), "all_stable": bool(np.isfinite(gains).all())}
+    return {"grid": grid, "gains": gains, "gamma_frozen_max": float(gains.max()),
+            "all_stable": bool(np.isfinite(gains).all())}
 

@@ -393,9 +393,11 @@ def sampled_design_figure_stage(results: str | Path, options: dict, output: str 
 
 
 #: The designs of the design comparison, their line colours and markers.
-DESIGN_STYLES = {("continuous", "exact"): ((0.0, 0.447, 0.741), "o"), ("continuous", "tustin"): ((0.3, 0.745, 0.933), "s"),
+DESIGN_STYLES = {("continuous", "exact"): ((0.0, 0.447, 0.741), "o"),
+                 ("continuous", "tustin"): ((0.3, 0.745, 0.933), "s"),
                  ("continuous", "euler"): ((0.494, 0.184, 0.556), "v"),
-                 ("pole region", "exact"): ((0.466, 0.674, 0.188), "D"), ("discrete", "designed"): ((0.85, 0.325, 0.098), "^")}
+                 ("pole region", "exact"): ((0.466, 0.674, 0.188), "D"),
+                 ("discrete", "designed"): ((0.85, 0.325, 0.098), "^")}
 
 
 def design_comparison_figure(table, options: dict):

@@ -461,8 +461,7 @@ def _compared_designs(spec, models, fitted, block, Ts: float, settings) -> dict:
     region = block.region
     if region.max_modulus is not None and block.sampling_time:  # the region in proportion to the Nyquist frequency
         region = replace(region, max_modulus=region.max_modulus * block.sampling_time / Ts)
-    designs = {(d, m): ({k: (r.controller, r.gamma, r.gamma_opt) for k, r in continuous.items()}, "")
-               for d, m in COMPARED_DESIGNS if d == "continuous"}
+    designs = {(d, m): (_triples(continuous), "") for d, m in COMPARED_DESIGNS if d == "continuous"}
     blocked = [fixed_mode_outside(fitted[kind], region) for kind in KINDS]
     if any(blocked):
         mode, why, state, _ = next(b for b in blocked if b)
@@ -470,15 +469,20 @@ def _compared_designs(spec, models, fitted, block, Ts: float, settings) -> dict:
     else:
         try:
             results = {kind: synthesize(fitted[kind], settings.synthesis, region=region) for kind in KINDS}
-            designs["pole region", "exact"] = ({k: (r.controller, r.gamma, r.gamma_opt) for k, r in results.items()}, "")
+            designs["pole region", "exact"] = (_triples(results), "")
         except SynthesisError as err:  # infeasible, or the solver failed: the table says which
             designs["pole region", "exact"] = (None, f"{region.describe()}: {err}")
     try:
         results = {kind: synthesize_discrete(fitted[kind], Ts, settings.synthesis) for kind in KINDS}
-        designs["discrete", "designed"] = ({k: (r.controller, r.gamma, r.gamma_opt) for k, r in results.items()}, "")
+        designs["discrete", "designed"] = (_triples(results), "")
     except (DiscreteSynthesisError, SynthesisError) as err:
         designs["discrete", "designed"] = (None, str(err))
     return designs
+
+
+def _triples(results: dict) -> dict:
+    """``{kind: (controller, gamma, gamma_opt)}`` of the synthesis results of each kind."""
+    return {kind: (r.controller, r.gamma, r.gamma_opt) for kind, r in results.items()}
 
 
 def _sampled_design_figures(plant, design: tuple, sampling) -> dict:
