@@ -191,9 +191,10 @@ def duffing_at_5ms():
     return spec, design, L
 
 
-def test_a_discrete_design_runs_in_the_twin_as_designed(duffing_at_5ms):
+def test_a_discrete_design_runs_in_the_twin_as_designed(duffing_at_5ms, compiler):
     """The sampled controller steps with the design's own matrices (no discretization), and the
-    disturbed run tracks its step and estimates the disturbance."""
+    disturbed run tracks its step and estimates the disturbance; compiled (its C code,
+    inclpv.compile_loop), the run is the Python run."""
     import inclpv
 
     spec, design, L = duffing_at_5ms
@@ -205,12 +206,14 @@ def test_a_discrete_design_runs_in_the_twin_as_designed(duffing_at_5ms):
     assert info["status"] == "completed"
     assert float(frame["y"].iloc[-1]) == pytest.approx(0.5, abs=1e-3)
     assert float(frame["d_hat"].iloc[-1]) == pytest.approx(scenario.disturbance[0], rel=1e-3)
+    compiled, compiled_info = inclpv.simulate(inclpv.compile_loop(loop, compiler))
+    assert compiled_info["controller"] == "compiled C" and compiled_info["status"] == "completed"
+    assert np.abs(compiled["u"].to_numpy() - frame["u"].to_numpy()).max() < 1e-6 * np.abs(frame["u"]).max()
 
 
-def test_a_discrete_design_runs_only_where_it_was_designed(duffing_at_5ms, tmp_path):
+def test_a_discrete_design_runs_only_where_it_was_designed(duffing_at_5ms):
     import inclpv
     from inclpv.discretization import DiscretizationError
-    from inclpv.export import ExportError
     from inclpv.simulation import SimulationError
 
     spec, design, L = duffing_at_5ms
@@ -221,11 +224,6 @@ def test_a_discrete_design_runs_only_where_it_was_designed(duffing_at_5ms, tmp_p
         inclpv.build_closed_loop(spec, "incremental", design.controller, scenario, L)
     with pytest.raises(DiscretizationError, match="velocity form is built from a continuous controller"):
         inclpv.build_closed_loop(spec, "velocity", design.controller, scenario, sampling=inclpv.Sampling(0.005))
-    loop = inclpv.build_closed_loop(spec, "incremental", design.controller, scenario, L,
-                                    sampling=inclpv.Sampling(0.005))
-    with pytest.raises(ExportError, match="designed in discrete time"):
-        inclpv.export_c(loop, tmp_path)
-    assert not any(tmp_path.iterdir())
 
 
 # --------------------------------------------------------------------------- the comparison

@@ -96,6 +96,40 @@ def test_the_exported_controller_is_the_python_controller_on_the_disturbed_disk(
     assert loop.discrete.worst < AGREEMENT, loop.discrete.worst
 
 
+@pytest.fixture(scope="module")
+def disk_designed_at_5ms(settings):
+    """The disk's controllers designed at 5 ms (synthesize_discrete, the sampled_design block's
+    weights) and the block's observer."""
+    import inclpv
+    from inclpv.discrete_synthesis import synthesize_discrete
+
+    spec = inclpv.load_system(ROOT / "config" / "systems" / "disk.yaml")
+    fitted = replace(spec, weights=spec.sampled_design.weights)
+    models = {kind: inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), kind, settings.embedding)
+              for kind in ("standard", "incremental")}
+    designs = {kind: synthesize_discrete(inclpv.build_generalized_plant(fitted, model), 0.005, settings.synthesis)
+               for kind, model in models.items()}
+    L = design_observer(models["incremental"], spec.static_W3(), spec.sampled_design.observer_decay_rate).L
+    return spec, designs, L
+
+
+@pytest.mark.parametrize("kind", ["standard", "incremental"])
+def test_the_exported_discrete_design_is_the_python_controller(compiler, disk_designed_at_5ms, kind, tmp_path):
+    """A controller designed in discrete time: the C step interpolates its vertex matrices as
+    the Python one does, and gives the same u at every sample of the disturbed disk (encoder,
+    noise, saturation)."""
+    spec, designs, L = disk_designed_at_5ms
+    loop = build_closed_loop(spec, kind, designs[kind].controller, spec.scenarios["disturbed"], L,
+                             sampling=Sampling.from_spec(spec.sampling))
+    library, n_state = _compiled(compiler, loop, tmp_path, f"designed_{kind}")
+    source = (tmp_path / f"designed_{kind}.c").read_text()
+    assert "designed in discrete time" in source and "#define DESIGNED 1" in source
+    loop.discrete = Lockstep(loop.discrete, library, f"designed_{kind}", n_state, 1)
+    frame, info = simulate(loop)
+    assert info["status"] == "completed" and loop.discrete.samples == 10_001
+    assert loop.discrete.worst < AGREEMENT, loop.discrete.worst
+
+
 def test_the_exported_controller_of_a_two_input_two_output_plant(compiler, settings, tmp_path):
     """two_masses (two inputs, two outputs), incremental controller with its observer, Tustin
     at 2 ms with one sample of delay, on 5 s of its disturbed scenario: the same u in both

@@ -169,7 +169,7 @@ class CompiledController:
     def __init__(self, loop, library: ctypes.CDLL, name: str, n_state: int):
         self.continuous, self.incremental = loop.discrete.continuous, isinstance(loop.discrete, SampledIncremental)
         plant = loop.plant
-        n, n_u, n_y, n_p = plant.n_states, plant.n_inputs, plant.n_outputs, self.continuous.lpv.Akp.shape[0]
+        n, n_u, n_y, n_p = plant.n_states, plant.n_inputs, plant.n_outputs, self.continuous.lpv.vertices.shape[1]
         self._init = _void_arguments(getattr(library, f"{name}_init"), 2)
         self._step = _void_arguments(getattr(library, f"{name}_step_logged"), 6)
         self._state, self._x, self._r, self._d, self._u = (_Buffer(k) for k in (n_state, n, n_y, n_u, n_u))

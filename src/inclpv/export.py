@@ -13,7 +13,9 @@ controller computes, in the same order:
 * ρ(x, x*) by Gauss–Legendre quadrature of ψ along the path (16 nodes);
 * the controller's matrices at the scheduling, affine in it, discretized at every sample:
   ``exact`` by the matrix exponential of ``[[A, B], [0, 0]] Ts`` (Padé approximant of degree
-  13 with scaling and squaring, as Higham 2005), ``tustin`` by one LU solve, ``euler`` directly; M (LTI) is
+  13 with scaling and squaring, as Higham 2005), ``tustin`` by one LU solve, ``euler`` directly;
+  or, for a controller designed in discrete time (:func:`~inclpv.discrete_synthesis.synthesize_discrete`),
+  its vertex matrices combined with the box's multilinear coordinates of the scheduling; M (LTI) is
   discretized here, once;
 * the observer's step (Euler, Heun or RK4), the saturation, the computation delay and the
   anti-windup.
@@ -78,6 +80,7 @@ static void mat_mul(int r, int m, int c, const double *A, const double *B, doubl
         }
 }
 
+#if NEEDS_LU
 /* solve A X = B in place (A n x n, B n x c; B becomes X), LU with partial pivoting */
 static void lu_solve(int n, int c, double *A, double *B) {
     for (int k = 0; k < n; ++k) {
@@ -101,8 +104,9 @@ static void lu_solve(int n, int c, double *A, double *B) {
             B[k * c + j] = sum / A[k * n + k];
         }
 }
+#endif
 
-#if METHOD == METHOD_EXACT
+#if !DESIGNED && METHOD == METHOD_EXACT
 /* E = exp(A), A n x n: the Pade approximant of degree 13 after scaling to 1-norm <= 5.37, then
    squaring (Higham, SIAM J. Matrix Anal. Appl. 26(4), 2005) */
 static void expm(int n, const double *A, double *E) {
@@ -138,6 +142,7 @@ static void expm(int n, const double *A, double *E) {
 }
 #endif
 
+#if !DESIGNED
 /* the discretization of (A, B, C, D) (n states, m inputs, p outputs) at TS by METHOD */
 static void discretize(int n, int m, int p, const double *A, const double *B, const double *C, const double *D,
                        double *Ad, double *Bd, double *Cd, double *Dd) {
@@ -197,6 +202,7 @@ static void affine(int size, const double *base, const double *slopes, const dou
         out[j] = v;
     }
 }
+#endif
 
 #if USES_SATURATE
 static double saturate(double v, int channel) {
@@ -281,10 +287,49 @@ static void filter_and_lpv_update(double *m, double *k, const double *e, const d
 }
 """
 
+POLYTOPIC = r"""
+/* a controller designed in discrete time: its vertex matrices combined with the box's
+   multilinear coordinates of p (inclpv.discretization.box_coordinates); C and D constant */
+static void polytopic(const double *p, double *Ad, double *Bd, double *Cd, double *Dd) {
+    memset(Ad, 0, sizeof(double) * N_K * N_K);
+    memset(Bd, 0, sizeof(double) * N_K * N_Y);
+    for (int v = 0; v < N_V; ++v) {
+        double w = 1.0;
+        for (int i = 0; i < N_P; ++i) {
+            double t = (p[i] - P_LOWER[i]) / P_SPAN[i];
+            w *= V_UPPER[v * (N_P > 0 ? N_P : 1) + i] > 0.5 ? t : 1.0 - t;
+        }
+        for (int i = 0; i < N_K * N_K; ++i) Ad[i] += w * AKV[v * N_K * N_K + i];
+        for (int i = 0; i < N_K * N_Y; ++i) Bd[i] += w * BKV[v * N_K * N_Y + i];
+    }
+    memcpy(Cd, CKD, sizeof(double) * N_U * N_K);
+    memcpy(Dd, DKD, sizeof(double) * N_U * N_Y);
+}
+"""
+
+
+def _designed(lpv) -> bool:
+    """Whether the controller was designed in discrete time (it has its own sampling time)."""
+    return hasattr(lpv, "Ts")
+
+
+def _controller_arrays(lpv) -> list[str]:
+    """The controller's constants: a continuous design's affine coefficients, or a discrete
+    design's vertex matrices and the box they are combined on."""
+    if not _designed(lpv):
+        return [_array("AK0", lpv.Ak0), _array("AKP", lpv.Akp), _array("BK0", lpv.Bk0), _array("BKP", lpv.Bkp),
+                _array("CK0", lpv.Ck0), _array("CKP", lpv.Ckp), _array("DK0", lpv.Dk0), _array("DKP", lpv.Dkp)]
+    vertices = np.asarray(lpv.vertices, float)
+    lower, upper = vertices.min(axis=0), vertices.max(axis=0)
+    return [f"#define N_V {len(vertices)}", _array("AKV", lpv.Ak), _array("BKV", lpv.Bk), _array("CKD", lpv.Ck),
+            _array("DKD", lpv.Dk), _array("P_LOWER", lower), _array("P_SPAN", np.where(upper > lower, upper - lower, 1.0)),
+            _array("V_UPPER", (vertices > lower).astype(float))]
+
+
 def _sizes(loop) -> _Sizes:
     K = loop.discrete
     plant = loop.plant
-    n_p = K.continuous.lpv.Akp.shape[0]
+    n_p = K.continuous.lpv.vertices.shape[1]
     n_m = K.M.n if hasattr(K, "M") else 0
     return _Sizes(plant.n_states, plant.n_inputs, plant.n_outputs, n_p, K.continuous.lpv.n_states, n_m)
 
@@ -512,9 +557,6 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
     if loop.discrete is None:
         raise ExportError("export_c needs a sampled-data loop: build it with sampling=Sampling(Ts, ...)")
     K, plant, sampling = loop.discrete, loop.plant, loop.sampling
-    if hasattr(loop.controller.lpv, "Ts"):
-        raise ExportError("export_c writes the discretization of a continuous controller; a controller designed in "
-                          "discrete time (synthesize_discrete) has no C export yet")
     if not name.isidentifier():
         raise ExportError(f"the name {name!r} is not a C identifier")
     sizes = _sizes(loop)
@@ -552,16 +594,18 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
     design.setdefault("kind", kind)
     described = "\n".join(f" *   {key}: {value}" for key, value in design.items())
     limit = loop.limit
+    kind_code = _kind_code(kind, K, loop, sizes, name, sampling)
     consts = [
         f"#define N_X {sizes.n}", f"#define N_U {sizes.n_u}", f"#define N_Y {sizes.n_y}", f"#define N_P {sizes.n_p}",
         f"#define N_K {sizes.n_k}", f"#define DN {dn}", f"#define DM {dm}", f"#define DP {dp}",
         f"#define DN2 {dn + dm}", "#define METHOD_EXACT 0", "#define METHOD_TUSTIN 1", "#define METHOD_EULER 2",
         f"#define METHOD METHOD_{sampling.method.upper()}", f"#define SUBSTEPS {int(sampling.substeps)}",
         f"#define DELAY {int(sampling.delay)}", f"#define HAS_LIMIT {int(limit is not None)}",
+        f"#define DESIGNED {int(_designed(lpv))}",
+        f"#define NEEDS_LU {int(not _designed(lpv) or 'lu_solve(' in kind_code)}",
         f"#define USES_SATURATE {int(kind == 'velocity' or (kind == 'incremental' and K.continuous.estimates))}",
-        f"static const double TS = {float(sampling.Ts)!r};", _array("C_Y", plant.C),
-        _array("AK0", lpv.Ak0), _array("AKP", lpv.Akp), _array("BK0", lpv.Bk0), _array("BKP", lpv.Bkp),
-        _array("CK0", lpv.Ck0), _array("CKP", lpv.Ckp), _array("DK0", lpv.Dk0), _array("DKP", lpv.Dkp),
+        *([f"static const double TS = {float(sampling.Ts)!r};"] if not _designed(lpv) or "TS" in kind_code else []),
+        _array("C_Y", plant.C), *_controller_arrays(lpv),
     ]
     if kind != "standard":
         consts.append(_array("W3", loop.W3))
@@ -579,14 +623,15 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
         consts += [_array("M0", K.continuous.m0), _array("M1", K.continuous.m1),
                    f"static const double K_AW = {float(K.continuous.anti_windup_gain)!r};"]
     consts += [f"#define OFF_{b.upper()} {o}" for b, o in offsets.items()]
+    how = "designed in discrete time" if _designed(lpv) else f"{sampling.method} discretization"
     parts = [f"/* {name}.c: generated by inclpv.export_c; do not edit.\n *\n * The {kind} LPV controller of "
-             f"{plant.spec.name}, sampled at Ts = {sampling.Ts:g} s ({sampling.method} discretization, delay "
+             f"{plant.spec.name}, sampled at Ts = {sampling.Ts:g} s ({how}, delay "
              f"{sampling.delay} sample).\n{described}\n */",
              f'#include "{name}.h"', "#include <math.h>", "#include <string.h>", "", *consts, HELPERS, psi]
-    parts += [SIGNAL_STORE, _kind_code(kind, K, loop, sizes, name, sampling), STEP_LOGGED.replace("NAME", name)]
+    parts += [SIGNAL_STORE, kind_code, STEP_LOGGED.replace("NAME", name)]
     source = "\n".join(parts) + "\n"
     header = (f"/* {name}.h: generated by inclpv.export_c.\n *\n{described}\n *   sampling time: {sampling.Ts!r} s"
-              f"\n *   discretization: {sampling.method}\n */\n#ifndef {prefix}_H\n#define {prefix}_H\n\n"
+              f"\n *   discretization: {how}\n */\n#ifndef {prefix}_H\n#define {prefix}_H\n\n"
               f"#define {prefix}_N_STATE {n_z}\n#define {prefix}_N_X {sizes.n}\n#define {prefix}_N_U {sizes.n_u}\n"
               f"#define {prefix}_N_Y {sizes.n_y}\n#define {prefix}_TS {float(sampling.Ts)!r}\n\n"
               f"typedef struct {{ double z[{prefix}_N_STATE]; }} {name}_state;\n\n"
@@ -613,15 +658,27 @@ def _kind_code(kind: str, K, loop, sizes: _Sizes, name: str, sampling) -> str:
                 "        for (int j = 0; j < N_Y; ++j) v += PF_REST[i * N_Y + j] * r0[j];\n"
                 "        state->z[OFF_S + i] = v;\n    }\n")
     init = f"void {name}_init({name}_state *state, const double *r0) {{\n    memset(state, 0, sizeof(*state));\n{rest}}}\n"
-    common = """    double y[N_Y], Ak[N_K * N_K + 1], Bk[N_K * N_Y + 1], Ck[N_U * N_K + 1], Dk[N_U * N_Y + 1];
-    mat_mul(N_Y, N_X, 1, C_Y, x, y);
-"""
+    designed = _designed(K.continuous.lpv)
+    common = ("    double y[N_Y];\n" if designed else
+              "    double y[N_Y], Ak[N_K * N_K + 1], Bk[N_K * N_Y + 1], Ck[N_U * N_K + 1], Dk[N_U * N_Y + 1];\n")
+    common += "    mat_mul(N_Y, N_X, 1, C_Y, x, y);\n"
+
     def lpv_at(p: str) -> str:
         return (f"    affine(N_K * N_K, AK0, AKP, {p}, Ak); affine(N_K * N_Y, BK0, BKP, {p}, Bk);\n"
                 f"    affine(N_U * N_K, CK0, CKP, {p}, Ck); affine(N_U * N_Y, DK0, DKP, {p}, Dk);\n")
 
+    def at_sample(p: str) -> str:
+        """The discrete controller's matrices at the scheduling ``p``: a continuous design's
+        discretized, a discrete design's interpolated between its vertices."""
+        declared = "    double Ad[DN * DN], Bd[DN * DM], Cd[DP * DN], Dd[DP * DM];\n"
+        if designed:
+            return declared + f"    polytopic({p}, Ad, Bd, Cd, Dd);\n"
+        return lpv_at(p) + declared + "    discretize(N_K, N_Y, N_U, Ak, Bk, Ck, Dk, Ad, Bd, Cd, Dd);\n"
+
+    body_prefix = FILTER_AND_LPV + (POLYTOPIC if designed else "")
+
     if kind == "standard":
-        body = FILTER_AND_LPV + f"""
+        body = body_prefix + f"""
 void {name}_step({name}_state *state, const double *x, const double *r, const double *d, double *u) {{
     double *z = state->z, *m = z + OFF_M, *k = z + OFF_K;
 {common}    double e[N_Y], du[N_Y], p[N_P + 1];
@@ -630,9 +687,7 @@ void {name}_step({name}_state *state, const double *x, const double *r, const do
     filter_output(m, e, du);
     psi(x, p);
     LOG(sig_p, p, N_P);
-{lpv_at("p")}    double Ad[DN * DN], Bd[DN * DM], Cd[DP * DN], Dd[DP * DM];
-    discretize(N_K, N_Y, N_U, Ak, Bk, Ck, Dk, Ad, Bd, Cd, Dd);
-    for (int i = 0; i < N_U; ++i) u[i] = 0.0;
+{at_sample("p")}    for (int i = 0; i < N_U; ++i) u[i] = 0.0;
     lpv_output(Cd, Dd, k, du, u);
     filter_and_lpv_update(m, k, e, du, Ad, Bd);
     memcpy(z + OFF_U_PREV, u, sizeof(double) * N_U);
@@ -672,7 +727,7 @@ static void observer_f(const double *o, double *dz) {{
         if c.steady.n:
             observer_update += ("    memcpy(gen_r, r, sizeof(double) * N_Y);\n"
                                 + _explicit_step(sampling.method, "N_S", "steady_f", "(z + OFF_S)"))
-        body = FILTER_AND_LPV + "\n".join(nodes) + f"""
+        body = body_prefix + "\n".join(nodes) + f"""
 void {name}_step({name}_state *state, const double *x, const double *r, const double *d, double *u) {{
     double *z = state->z, *m = z + OFF_M, *k = z + OFF_K;
     static const double zero_u[N_U] = {{0}};
@@ -694,9 +749,7 @@ void {name}_step({name}_state *state, const double *x, const double *r, const do
     psi(x, sig_p);
 #endif
     LOG(sig_rho, rho, N_P); LOG(sig_x_star, x_star, N_X); LOG(sig_y_star, y_star, N_Y); LOG(sig_d_hat, dh, N_U);
-{lpv_at("rho")}    double Ad[DN * DN], Bd[DN * DM], Cd[DP * DN], Dd[DP * DM];
-    discretize(N_K, N_Y, N_U, Ak, Bk, Ck, Dk, Ad, Bd, Cd, Dd);
-    for (int i = 0; i < N_U; ++i) u[i] = ubar[i] - W3[i] * dh[i];
+{at_sample("rho")}    for (int i = 0; i < N_U; ++i) u[i] = ubar[i] - W3[i] * dh[i];
     lpv_output(Cd, Dd, k, du, u);
     double applied[N_U];
     memcpy(applied, DELAY ? z + OFF_U_PREV : u, sizeof(double) * N_U);
