@@ -402,10 +402,10 @@ def synthesize_discrete(plant: GeneralizedPlant, Ts: float, settings: SynthesisS
     Returns
     -------
     DiscreteSynthesisResult
-        ``info`` has the solves, ``certificate`` (the largest relative eigenvalue of minus the
-        discrete bounded-real LMI of the reconstructed loop with ``Xcl`` over the vertices:
-        negative, it holds) and ``spectral_radius`` (the largest closed-loop pole modulus over
-        the vertices).
+        ``info`` has the solves, ``certificate`` (the largest relative eigenvalue of the
+        delta-operator bounded-real LMI of the reconstructed loop with ``Xcl`` over the
+        vertices, :func:`delta_bounded_real_lmi`: negative, it holds) and ``spectral_radius``
+        (the largest closed-loop pole modulus over the vertices).
 
     Raises
     ------

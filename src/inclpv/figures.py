@@ -444,12 +444,13 @@ def design_comparison_figure(table, options: dict):
 
 def _log_scale_if_wide(ax) -> None:
     """A logarithmic y axis with plain tick labels where the data span a decade or more."""
-    from matplotlib.ticker import FuncFormatter, NullFormatter
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     values = np.concatenate([line.get_ydata() for line in ax.get_lines() if len(line.get_ydata())] or [[1.0]])
     values = values[np.isfinite(values) & (values > 0)]
     if len(values) and values.max() >= 10 * values.min():
         ax.set_yscale("log")
+        ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
         ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
         ax.yaxis.set_minor_formatter(NullFormatter())
 
