@@ -434,7 +434,7 @@ def synthesize_discrete(plant: GeneralizedPlant, Ts: float, settings: SynthesisS
     gamma_opt, points, solves = _min_gamma(scaled, settings, what)
     gamma = delivered_gamma(gamma_opt, settings.backoff, settings)
     point, controller, Xcl, certificate, attempts = _deliver(scaled, gamma, points, settings, what, solves)
-    X, Y = scaling.restore_lyapunov(point["X"], point["Y"])
+    X, Y = scaling.restore_lyapunov(point["X"], point["Y"])  # u and y are not scaled: the controller is the plant's
     t = scaling.states  # x = T xs: the closed-loop state (x, xk) in the plant's units has Xcl_s in diag(T^-1, I)
     restore = np.concatenate([1.0 / t, np.ones(controller.n_states)])
     Xcl = restore[:, None] * Xcl * restore[None, :]
@@ -465,8 +465,7 @@ class _Problem:
         X, Y = geometry.unscale(v["X"], v["Y"])
         self.point = {"X": X, "Y": Y, "Ahat": [Txi_t @ a @ Ty.T for a in v["Ahat"]],
                       "Bhat": [Txi_t @ b for b in v["Bhat"]], "Chat": v["Chat"] @ Ty.T, "Dhat": v["Dhat"]}
-        T = block_diag(np.linalg.inv(Ty).T, geometry.Tx)
-        congruence = block_diag(T, np.eye(plant.Bw_delta.shape[2] + plant.Cz.shape[1]), T)
+        congruence = _congruence(plant, geometry)
         p = self.point
         self.constraints = []
         for k in range(n_v):
@@ -480,6 +479,13 @@ class _Problem:
                 for k, v in self.point.items()}
 
 
+def _congruence(plant: DiscreteGeneralizedPlant, geometry: _Geometry) -> np.ndarray:
+    """``diag(T, I, I, T)`` with ``T = diag(Ty^-T, Tx)``: the LMI's two state blocks in the
+    geometry's coordinates."""
+    T = block_diag(np.linalg.inv(geometry.Ty).T, geometry.Tx)
+    return block_diag(T, np.eye(plant.Bw_delta.shape[2] + plant.Cz.shape[1]), T)
+
+
 def _violation(plant: DiscreteGeneralizedPlant, point: dict, gamma: float) -> float:
     """The largest relative eigenvalue of the synthesis LMIs over the vertices, measured in
     the point's own geometry (where X, Y are identities); ``inf`` if X or Y is not positive
@@ -488,8 +494,7 @@ def _violation(plant: DiscreteGeneralizedPlant, point: dict, gamma: float) -> fl
         geometry = _Geometry.around(point["X"], point["Y"])
     except np.linalg.LinAlgError:
         return float("inf")
-    T = block_diag(np.linalg.inv(geometry.Ty).T, geometry.Tx)
-    congruence = block_diag(T, np.eye(plant.Bw_delta.shape[2] + plant.Cz.shape[1]), T)
+    congruence = _congruence(plant, geometry)
     worst = -np.inf
     for k in range(len(plant.vertices)):
         lmi = discrete_synthesis_lmi(plant, point["X"], point["Y"], point["Ahat"][k], point["Bhat"][k], point["Chat"],
