@@ -284,17 +284,12 @@ def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
     Nyquist frequency)."""
     from dataclasses import replace
 
-    import control as ct
     import pandas as pd
 
-    from .analysis import sampled_data_gains
     from .config import load_systems
-    from .discretization import discretize
     from .embedding import derive_embedding
     from .generalized_plant import build_generalized_plant
     from .nonlinear_plant import NonlinearPlant
-    from .observer import design_observer
-    from .report import claim_results
     from .sampled import Sampling
     from .specs import SamplingSpec
     from .synthesis import synthesize
@@ -317,28 +312,18 @@ def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
                       for kind in KINDS}
         fitted_spec = replace(spec, weights=design.weights)
         evaluation = {kind: build_generalized_plant(fitted_spec, models[kind]) for kind in KINDS}
-        nyquist = np.pi / m.Ts
         for name, weights_of, region, rate in (
                 ("continuous", spec, None, spec.observer_decay_rate),
                 ("sampled", fitted_spec, design.region, design.observer_decay_rate or spec.observer_decay_rate)):
             results = {kind: synthesize(build_generalized_plant(weights_of, models[kind]), settings.synthesis,
                                         region=region) for kind in KINDS}
-            observer = design_observer(models["incremental"], spec.static_W3(), rate, settings.synthesis.solver,
-                                       settings.synthesis.solver_options,
-                                       retries=settings.synthesis.recovery.solver_retries,
-                                       minimum_decay_rate=spec.observer_minimum_decay_rate)
+            observer = _observer(models["incremental"], spec, rate, settings)
             lpv = {kind: results[designed_kind(kind)].controller for kind in CONTROLLER_KINDS}
             rows, ranges = _metric_rows(_sampled_runs(spec, lpv, observer.L, sampling, settings), settings)
             table = pd.DataFrame(rows)
-            found = claim_results(table, pd.DataFrame(ranges))
+            found = _claims_of(table, ranges)
             claims += [[spec.name, name, text, evidence, holds] for _, text, evidence, holds in found]
-            per_kind = {}
-            for kind, result in results.items():
-                gains = sampled_data_gains(evaluation[kind], discretize(result.controller, m.Ts, m.method),
-                                           evaluation[kind].vertices, anti_aliasing=ct.tf([nyquist], [1, nyquist]))
-                fastest = _fastest_poles("", evaluation[kind], result.controller)["fastest_controller_pole"]
-                per_kind[kind] = {"gamma": result.gamma, "sampled_data_gain": gains["gamma_max"],
-                                  "fastest_controller_pole": fastest}
+            per_kind = {kind: _design_numbers(evaluation[kind], _triples(results)[kind], sampling) for kind in results}
             table.insert(1, "design", name)
             for column in ("gamma", "sampled_data_gain", "fastest_controller_pole"):
                 table[column] = [per_kind[kind][column] if kind in per_kind else np.nan for kind in table["kind"]]
@@ -401,13 +386,13 @@ def design_comparison_point_stage(config_path: str | Path, system: str, Ts: floa
         sampling = Sampling(Ts=float(Ts), method="exact" if method == "designed" else method,
                             resolution=(m.resolution or None) if m else None,
                             noise=(m.noise if m and any(m.noise) else None), seed=m.seed if m else 0)
-        per_kind = {kind: _sampled_design_figures(fitted[kind], controllers[kind], sampling) if controllers else {}
+        per_kind = {kind: _design_numbers(fitted[kind], controllers[kind], sampling) if controllers else {}
                     for kind in KINDS}
         if controllers:
             runs = _sampled_runs(spec, {kind: controllers[kind][0] for kind in KINDS}, observer.L, sampling, settings)
             rows, ranges = _metric_rows(runs, settings)
             table = pd.DataFrame(rows)
-            found = claim_results_of(table, ranges)
+            found = _claims_of(table, ranges)
         else:
             table, found = pd.DataFrame({"system": [system] * len(KINDS), "kind": list(KINDS)}), []
         claims += [[design, method, text, evidence, holds] for _, text, evidence, holds in found]
@@ -430,7 +415,7 @@ def design_comparison_point_stage(config_path: str | Path, system: str, Ts: floa
                    info={"system": system, "Ts": float(Ts), "measurement": measurement, "claims": claims})
 
 
-def claim_results_of(table, ranges) -> list:
+def _claims_of(table, ranges) -> list:
     """:func:`~inclpv.report.claim_results` on a metrics table and its ranges' rows."""
     import pandas as pd
 
@@ -485,7 +470,7 @@ def _triples(results: dict) -> dict:
     return {kind: (r.controller, r.gamma, r.gamma_opt) for kind, r in results.items()}
 
 
-def _sampled_design_figures(plant, design: tuple, sampling) -> dict:
+def _design_numbers(plant, design: tuple, sampling) -> dict:
     """γ, γ_opt, the sampled-data gain at the vertices (y through a first-order filter at the
     Nyquist frequency) and the fastest controller pole (rad/s; of a discrete controller,
     ``|log z| / Ts``) of one design of a kind."""
