@@ -280,3 +280,38 @@ def test_the_comparison_figure_draws_what_the_table_says():
     filled = [c for c in incremental.collections if len(c.get_offsets()) and len(c.get_facecolor())
               and c.get_facecolor()[0][3] > 0]
     assert sorted(float(c.get_offsets()[0][1]) for c in filled) == [2.5, 2.5]  # the 1 ms points
+
+
+def test_the_comparison_summary_has_a_row_per_design_and_kind(tmp_path):
+    """Two points' rows (one design existing, one not): the summary counts each kind's completed
+    runs, keeps the design's numbers and says why a design does not exist."""
+    import pandas as pd
+
+    from inclpv.artifacts import read_artifact, write_artifact
+    from inclpv.stages import design_comparison_table_stage
+
+    points = []
+    for Ts in (0.001, 0.01):
+        rows = [{"system": "plant", "design": "discrete", "discretization": "designed", "kind": kind,
+                 "scenario": scenario, "status": "completed" if (scenario, Ts) != ("disturbed", 0.01) else "left_region",
+                 "gamma": 1.5, "sampled_data_gain": 2.0 * Ts * 1000, "fastest_controller_pole": 100.0,
+                 "claims": 1, "claims_supported": int(Ts < 0.005), "why_not": np.nan, "Ts": Ts, "measurement": "ideal"}
+                for kind in ("standard", "incremental") for scenario in ("undisturbed", "disturbed")]
+        rows += [{"system": "plant", "design": "pole region", "discretization": "exact", "kind": kind,
+                  "scenario": np.nan, "status": np.nan, "gamma": np.nan, "sampled_data_gain": np.nan,
+                  "fastest_controller_pole": np.nan, "claims": 0, "claims_supported": 0,
+                  "why_not": "the mode -300 of W2_x0 is unobservable from y", "Ts": Ts, "measurement": "ideal"}
+                 for kind in ("standard", "incremental")]
+        path = tmp_path / f"point_{round(Ts * 1e6)}us.csv"
+        write_artifact(path, pd.DataFrame(rows), stage="design_comparison")
+        points.append(path)
+    design_comparison_table_stage(points, tmp_path / "table.csv", tmp_path / "summary.csv")
+    summary = read_artifact(tmp_path / "summary.csv", stage="tables").data
+    assert len(summary) == 2 * 2 * 2  # Ts, design, kind
+    discrete = summary[summary.design == "discrete"].set_index(["Ts", "kind"])
+    assert discrete.loc[(0.001, "standard"), "runs_completed"] == "2 of 2"
+    assert discrete.loc[(0.01, "incremental"), "runs_completed"] == "1 of 2"
+    assert discrete.loc[(0.01, "standard"), "sampled_data_gain"] == 20.0
+    assert discrete.claims_held.tolist() == [1, 1, 0, 0]
+    region = summary[summary.design == "pole region"]
+    assert (region.runs_completed == "0 of 0").all() and region.why_not.str.contains("W2_x0").all()

@@ -152,8 +152,8 @@ TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding"
           ("sampling_study_summary", "The sampling-time study: the largest Ts at which every claim holds"),
           ("pole_regions", "Designs that fit the sampling time: gamma without and with a pole region"),
           ("sampled_design", "The continuous and the sampled design in the experiment twin"),
-          ("design_comparison", "The designs compared across sampling times: continuous (each discretization), "
-                                "pole region, discrete-time")]
+          ("design_comparison_summary", "The designs compared across sampling times: continuous (each "
+                                        "discretization), pole region, discrete-time")]
 
 
 def results_page(results: Path) -> str:

@@ -61,8 +61,9 @@ def main(argv=None) -> int:
     p.add_argument("--measurement", required=True, choices=("ideal", "twin"))
     p.add_argument("--output", required=True)
 
-    p = sub.add_parser("design-comparison-table", help="the design comparison's table")
+    p = sub.add_parser("design-comparison-table", help="the design comparison's table and summary")
     p.add_argument("--output", required=True)
+    p.add_argument("--summary", required=True)
     p.add_argument("inputs", nargs="+")
 
     p = sub.add_parser("sampling-study-table", help="the sampling-time study's table and summary")
@@ -287,7 +288,7 @@ def _run(args) -> int:
     elif args.stage == "design-point":
         stages.design_comparison_point_stage(args.config, args.system, args.ts, args.measurement, args.output)
     elif args.stage == "design-comparison-table":
-        stages.design_comparison_table_stage(args.inputs, args.output)
+        stages.design_comparison_table_stage(args.inputs, args.output, args.summary)
     elif args.stage == "controller-code":
         stages.controller_code_stage(args.config, args.system, args.kind, args.synthesis, args.output, args.observer)
     elif args.stage == "derived-scheduling":

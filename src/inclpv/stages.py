@@ -493,15 +493,26 @@ def _design_numbers(plant, design: tuple, sampling) -> dict:
             "fastest_controller_pole": fastest}
 
 
-def design_comparison_table_stage(points, output: str | Path) -> None:
-    """The design comparison's table: every point's rows."""
+def design_comparison_table_stage(points, output: str | Path, summary: str | Path) -> None:
+    """The design comparison's table (every point's rows) and its summary: per system,
+    measurement, Ts, design and kind, γ, the sampled-data gain, the fastest controller pole,
+    how many of the kind's runs completed, the claims held with the design, and why a design
+    does not exist there."""
     import pandas as pd
 
     table = pd.concat([read_artifact(p, stage="design_comparison").data for p in points], ignore_index=True)
-    table = table.sort_values(["system", "measurement", "Ts", "design", "discretization", "kind", "scenario"],
-                              na_position="first").reset_index(drop=True)
+    keys = ["system", "measurement", "Ts", "design", "discretization", "kind"]
+    table = table.sort_values([*keys, "scenario"], na_position="first").reset_index(drop=True)
     write_artifact(output, table, stage="tables", inputs=list(points))
     _write_renderings(table, Path(output))
+    frame = table.groupby(keys, sort=False, dropna=False).agg(
+        gamma=("gamma", "first"), sampled_data_gain=("sampled_data_gain", "first"),
+        fastest_controller_pole=("fastest_controller_pole", "first"),
+        runs_completed=("status", lambda s: f"{int((s == 'completed').sum())} of {int(s.notna().sum())}"),
+        claims_held=("claims_supported", "first"), claims=("claims", "first"),
+        why_not=("why_not", "first")).reset_index()
+    write_artifact(summary, frame, stage="tables", inputs=list(points))
+    _write_renderings(frame, Path(summary))
 
 
 def _sampled_runs(spec, controllers: dict, observer_gain, sampling, settings) -> dict:

@@ -48,13 +48,15 @@ rule design_comparison_table:
         code=code("stages.design_comparison_table_stage"),
     output:
         **table_outputs("design_comparison"),
+        summary=f"{RESULTS}/tables/design_comparison_summary.csv",
+        summary_renderings=multiext(f"{RESULTS}/tables/design_comparison_summary", ".md", ".tex", ".meta.json"),
     log:
         f"{RESULTS}/logs/tables/design_comparison.log",
     params:
         py=PY,
     shell:
-        '"{params.py}" -m inclpv design-comparison-table --output {output.csv} {input.points} '
-        "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
+        '"{params.py}" -m inclpv design-comparison-table --output {output.csv} --summary {output.summary} '
+        "{input.points} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 
 rule design_comparison_figure:
@@ -77,4 +79,5 @@ rule design_comparison_figure:
 rule design_comparison:
     input:
         tables("design_comparison"),
+        f"{RESULTS}/tables/design_comparison_summary.csv",
         all_figures(["design_comparison"]),
