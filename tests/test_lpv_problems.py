@@ -91,8 +91,10 @@ def test_a_problem_without_a_control_weight_gets_a_stabilizing_controller():
     X, Y make I - XY singular to working precision, and a controller reconstructed from them
     can pass the reconstruction LMI without stabilizing the loop; such a controller is
     refused and the next attempt delivers one whose loop is stable, with a norm below gamma.
-    On this problem the gamma minimisation stops 0.07 % above what the delivered controller
-    attains (an accuracy limit of the solve near the singular optimum)."""
+    How close gamma_opt comes to that norm is the accuracy of the solve near the singular
+    optimum, which the BLAS kernels decide: 0.07 % above it with OpenBLAS's Haswell kernel,
+    2.5 % below with the baseline (Prescott) kernel; never above it by more than the solve's
+    tolerance."""
     s = ct.tf([1, 0], 1)
     G = 200 / (10 * s + 1) / (0.05 * s + 1) ** 2
     P = ct.ss(ct.augw(G, w1=(s / 1.5 + 10) / (s + 10 * 1e-4), w3=ct.tf(0.5, 1)))
@@ -102,7 +104,7 @@ def test_a_problem_without_a_control_weight_gets_a_stabilizing_controller():
     assert loop.poles().real.max() < 0
     norm = ct.norm(loop, "inf")
     assert norm <= result.gamma * (1 + 1e-6)
-    assert result.gamma_opt == pytest.approx(norm, rel=1e-3)
+    assert result.gamma_opt <= norm * (1 + 1e-3)
 
 
 # --------------------------------------------------------------------------- any sizes, affine performance
@@ -278,10 +280,18 @@ def test_an_infeasible_observer_says_which_rate_is_attainable(mass_chain):
     with pytest.raises(ObserverError, match=rf"infeasible for decay rate 10; the largest rate it certifies is "
                                             rf"{attainable:.4g} 1/s"):
         design_observer(model, spec.static_W3(), spec.observer_decay_rate)
-    # the bisection's answer is the boundary, to 1 %: just above it the LMI is infeasible (or so
-    # nearly that the solver cannot finish)
-    with pytest.raises(ObserverError, match="infeasible|solver CLARABEL failed"):
-        design_observer(model, spec.static_W3(), 1.01 * attainable)
+    # the bisection's answer is the boundary, to 2 %: 1 % above it the LMI is infeasible, or so
+    # nearly that the solver cannot finish, or it certifies no more than 2 % above (near the
+    # boundary Clarabel fails at some rates and not at others, as the BLAS kernels decide, and a
+    # failed solve certifies nothing to the bisection)
+    try:
+        above = design_observer(model, spec.static_W3(), 1.01 * attainable).certified_decay_rate
+    except ObserverError as err:
+        assert "infeasible" in str(err) or "solver CLARABEL failed" in str(err)
+    else:
+        assert above < 1.02 * attainable
+    with pytest.raises(ObserverError, match="infeasible for decay rate"):  # well above: infeasible, said so
+        design_observer(model, spec.static_W3(), 1.5 * attainable)
     assert design_observer(model, spec.static_W3(), attainable).certified_decay_rate >= attainable
 
 
