@@ -26,7 +26,8 @@ import numpy as np
 from .controller import LPVController
 from .errors import InclpvError
 
-__all__ = ["DiscretizationError", "DiscreteLPVController", "DiscretePolytopicController", "box_coordinates", "discretize",
+__all__ = ["DiscretizationError", "DiscreteLPVController", "DiscretePolytopicController", "box_coordinates",
+           "designed_in_discrete_time", "discretize",
            "discrete_matrices", "METHODS"]
 
 #: The methods and scipy's names for them.
@@ -165,6 +166,12 @@ def discretize(controller: LPVController, Ts: float, method: str = "exact") -> D
     True
     """
     return DiscreteLPVController(continuous=controller, Ts=Ts, method=method)
+
+
+def designed_in_discrete_time(controller) -> bool:
+    """Whether an LPV controller was designed at a sampling time
+    (:class:`DiscretePolytopicController`), not designed continuous and discretized to run."""
+    return isinstance(controller, DiscretePolytopicController)
 
 
 def box_coordinates(vertices, p) -> np.ndarray:

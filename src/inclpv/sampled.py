@@ -30,7 +30,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .discretization import (METHODS, DiscreteLPVController, DiscretePolytopicController, DiscretizationError,
+from .discretization import (METHODS, DiscreteLPVController, DiscretizationError, designed_in_discrete_time,
                              discrete_matrices)
 from .realization import IncrementalController, LTIFilter, StandardController, VelocityController, times
 
@@ -131,7 +131,7 @@ def _discrete(lpv, sampling: Sampling):
     """The LPV controller at the sample: a continuous one discretized by the sampling's
     method, a discrete design (:class:`~inclpv.discretization.DiscretePolytopicController`)
     as it is, if it was designed for this sampling time."""
-    if not isinstance(lpv, DiscretePolytopicController):
+    if not designed_in_discrete_time(lpv):
         return DiscreteLPVController(lpv, sampling.Ts, sampling.method)
     if not np.isclose(lpv.Ts, sampling.Ts, rtol=1e-12, atol=0.0):
         raise DiscretizationError(f"the controller was designed for Ts = {lpv.Ts:g} s and cannot run at "
@@ -292,7 +292,7 @@ class SampledVelocity:
     F: LTIFilter | None = field(init=False)
 
     def __post_init__(self):
-        if isinstance(self.continuous.lpv, DiscretePolytopicController):
+        if designed_in_discrete_time(self.continuous.lpv):
             raise DiscretizationError("the velocity form is built from a continuous controller (its derivative "
                                       "filter and integral act in continuous time); a controller designed in "
                                       "discrete time runs in the standard or the incremental form")

@@ -32,6 +32,7 @@ from .specs import ScenarioSpec, SystemSpec
 from .errors import InclpvError
 from .generated import POINT_ERRORS, GeneratedField, clip, generate
 from .realization import IncrementalController, Observer, StandardController
+from .discretization import designed_in_discrete_time
 from .sampled import Sampling, sampled_controller
 from .names import COMPLETED, INTEGRATOR_FAILED, LEFT_REGION, VELOCITY, columns, designed_kind
 from .nonlinear_plant import NonlinearPlant
@@ -118,7 +119,7 @@ class ClosedLoop:
     def __post_init__(self):
         n, n_u = self.plant.n_states, self.plant.n_inputs
         self.discrete, self.stepper = None, None  # compile_loop (inclpv.compiled) sets a compiled stepper
-        if self.sampling is None and hasattr(self.controller.lpv, "Ts"):
+        if self.sampling is None and designed_in_discrete_time(self.controller.lpv):
             raise SimulationError(f"{self.plant.spec.name}: a controller designed in discrete time (Ts = "
                                   f"{self.controller.lpv.Ts:g} s) runs in a sampled-data loop: pass sampling=")
         if self.sampling is not None:  # a sampled-data loop: the controller's discrete counterpart

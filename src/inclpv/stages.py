@@ -477,14 +477,15 @@ def _design_numbers(plant, design: tuple, sampling) -> dict:
     import control as ct
 
     from .analysis import sampled_data_gains
-    from .discretization import discretize
+    from .discretization import designed_in_discrete_time, discretize
 
     controller, gamma, gamma_opt = design
     Ts = sampling.Ts
-    discrete = controller if hasattr(controller, "Ts") else discretize(controller, Ts, sampling.method)
+    designed = designed_in_discrete_time(controller)
+    discrete = controller if designed else discretize(controller, Ts, sampling.method)
     nyquist = np.pi / Ts
     gains = sampled_data_gains(plant, discrete, plant.vertices, anti_aliasing=ct.tf([nyquist], [1, nyquist]))
-    if hasattr(controller, "Ts"):
+    if designed:
         fastest = max(float(np.abs(np.log(np.linalg.eigvals(controller.matrices(v)[0]).astype(complex))).max()) / Ts
                       for v in plant.vertices)
     else:
