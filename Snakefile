@@ -3,7 +3,7 @@
 # Run: snakemake --cores 2   (or `make replicate` on a fresh machine)
 from snakemake.utils import min_version
 
-min_version("9.27.1")  # the tested series (pyproject.toml pins it; see inclpv.snakemake_workarounds)
+min_version("9.27.1")  # the tested series (pyproject.toml pins it; see inclpv.workflow.snakemake_workarounds)
 
 
 configfile: "config/config.yaml"

@@ -12,7 +12,7 @@ Every target is printed with the measured value and a floor measured in the same
 * Snakemake: a no-op of a bare Snakemake on an empty workflow (with the workflow's workaround
   for Snakemake's exit);
 * start-up: Python's start-up and the imports of each stage's job (``python -X importtime``);
-  the stages of ``inclpv.jobserver.SERVED`` pay theirs once per run, in the job server, and
+  the stages of ``inclpv.workflow.jobserver.SERVED`` pay theirs once per run, in the job server, and
   each of their jobs only a bare client's start-up;
 * compute: every job of the full replication (from Snakemake's own dry-run plan, the same
   command lines) run in one Python process, so that each module is imported once; the full
@@ -46,15 +46,19 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CORES = 2
-TARGETS = {"full": 20.0, "noop": 2.5, "figure": 5.0, "test": 180.0, "test-fast": 60.0, "gain": 120.0,
-           "realtime": 100.0}
+TARGETS = {"full": 20.0, "noop": 2.5, "figure": 5.0, "test": 180.0, "test-fast": 60.0, "gain": 120.0, "realtime": 100.0}
 
 
 def snakemake(workdir: Path, *args, env=None) -> float:
     """Seconds of one `snakemake ... --cores 2` command in ``workdir``."""
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "snakemake", *args, "--cores", str(CORES), "--quiet"], cwd=workdir,
-                   env=env or environment(workdir), check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "snakemake", *args, "--cores", str(CORES), "--quiet"],
+        cwd=workdir,
+        env=env or environment(workdir),
+        check=True,
+        capture_output=True,
+    )
     return time.perf_counter() - start
 
 
@@ -75,8 +79,12 @@ def copy_of_revision(parent: Path, name: str, revision: str) -> Path:
     """What :func:`fresh_copy` copies, as it is at git ``revision``."""
     workdir = parent / name
     workdir.mkdir()
-    archive = subprocess.run(["git", "archive", revision, "Snakefile", "workflow", "config", "src"], cwd=ROOT,
-                             check=True, capture_output=True).stdout
+    archive = subprocess.run(
+        ["git", "archive", revision, "Snakefile", "workflow", "config", "src"],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+    ).stdout
     subprocess.run(["tar", "-x", "-C", str(workdir)], input=archive, check=True)
     return workdir
 
@@ -97,7 +105,7 @@ def paired(parent: Path, revision: str, runs: int) -> None:
     copies = {"before": copy_of_revision(parent, "before", revision), "after": fresh_copy(parent, "after")}
     seconds = {side: defaultdict(list) for side in copies}
     for k in range(runs):
-        for side in (("before", "after") if k % 2 == 0 else ("after", "before")):
+        for side in ("before", "after") if k % 2 == 0 else ("after", "before"):
             for target, value in snakemake_targets(copies[side], dpi=150 + k).items():
                 seconds[side][target].append(value)
 
@@ -106,8 +114,10 @@ def paired(parent: Path, revision: str, runs: int) -> None:
 
     print(f"paired runs, {runs} rounds: {revision} (before) and this tree (after)")
     for target in ("full", "noop", "figure"):
-        print(f"  {target:8s} before {spread(seconds['before'][target])}   after {spread(seconds['after'][target])}"
-              f"   target <= {TARGETS[target]:.1f} s")
+        print(
+            f"  {target:8s} before {spread(seconds['before'][target])}   after {spread(seconds['after'][target])}"
+            f"   target <= {TARGETS[target]:.1f} s"
+        )
 
 
 def bare_snakemake(parent: Path) -> float:
@@ -116,9 +126,11 @@ def bare_snakemake(parent: Path) -> float:
     waits for its job-rate timer: about twice as long)."""
     workdir = parent / "bare"
     workdir.mkdir()
-    (workdir / "Snakefile").write_text("from inclpv.snakemake_workarounds import daemon_reevaluation_timers\n\n"
-                                       "daemon_reevaluation_timers()\n\n"
-                                       "rule all:\n    input: []\n")
+    (workdir / "Snakefile").write_text(
+        "from inclpv.workflow.snakemake_workarounds import daemon_reevaluation_timers\n\n"
+        "daemon_reevaluation_timers()\n\n"
+        "rule all:\n    input: []\n"
+    )
     snakemake(workdir, env=dict(os.environ))  # the first run writes .snakemake/
     return min(snakemake(workdir, env=dict(os.environ)) for _ in range(2))
 
@@ -126,13 +138,19 @@ def bare_snakemake(parent: Path) -> float:
 def planned_jobs(workdir: Path) -> list[list[str]]:
     """The argument lists of ``python -m inclpv`` of every job of the full replication, in
     Snakemake's order, from its dry-run plan (log redirections dropped)."""
-    plan = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-p", "--forceall", "--cores", str(CORES)],
-                          cwd=workdir, env=environment(workdir), check=True, capture_output=True, text=True).stdout
+    plan = subprocess.run(
+        [sys.executable, "-m", "snakemake", "-n", "-p", "--forceall", "--cores", str(CORES)],
+        cwd=workdir,
+        env=environment(workdir),
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     jobs = []
     for line in plan.splitlines():
         if " -m inclpv " in line:
             words = shlex.split(line.split(" -m inclpv ", 1)[1])
-            jobs.append(words[:words.index(">")] if ">" in words else words)
+            jobs.append(words[: words.index(">")] if ">" in words else words)
     return jobs
 
 
@@ -148,7 +166,7 @@ def in_process(workdir: Path, jobs) -> dict[str, list[float]]:
             if main(argv) != 0:
                 raise SystemExit(f"in-process job failed: {' '.join(argv)}")
 
-    from inclpv.jobserver import stage_of
+    from inclpv.workflow.jobserver import stage_of
 
     seconds, warmed = defaultdict(list), set()
     for argv in jobs:
@@ -166,18 +184,29 @@ def in_process(workdir: Path, jobs) -> dict[str, list[float]]:
 def start_up(workdir: Path, jobs) -> dict[str, float]:
     """Per stage: Python's start-up plus the imports of its first job, measured by running
     that job with ``python -X importtime`` (the sum of the top-level imports' cumulative times)."""
-    from inclpv.jobserver import stage_of
+    from inclpv.workflow.jobserver import stage_of
 
     first, seconds = {}, {}
     for argv in jobs:
         first.setdefault(stage_of(argv), argv)
     bare = min(_timed([sys.executable, "-c", "pass"], workdir) for _ in range(3))
     for stage, argv in first.items():
-        trace = subprocess.run([sys.executable, "-X", "importtime", "-m", "inclpv", *argv], cwd=workdir,
-                               env=environment(workdir), check=True, capture_output=True, text=True).stderr
+        trace = subprocess.run(
+            [sys.executable, "-X", "importtime", "-m", "inclpv", *argv],
+            cwd=workdir,
+            env=environment(workdir),
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stderr
         top = [line.split("|") for line in trace.splitlines() if line.startswith("import time:")]
-        seconds[stage] = bare + sum(int(cumulative) for _, cumulative, name in top[1:]
-                                    if name.startswith(" ") and not name.startswith("  ")) / 1e6
+        seconds[stage] = (
+            bare
+            + sum(
+                int(cumulative) for _, cumulative, name in top[1:] if name.startswith(" ") and not name.startswith("  ")
+            )
+            / 1e6
+        )
     return seconds
 
 
@@ -191,14 +220,19 @@ def simulation_speeds(workdir: Path) -> list[tuple[str, float, float, float]]:
     """(run, simulated seconds per wall second, wall microseconds per right-hand side, seconds
     the loop's vector field took to generate before the run) of every simulation of the full
     replication, from the runs' own records."""
-    from inclpv.artifacts import read_artifact
+    from inclpv.workflow.artifacts import read_artifact
 
     rows = []
     for meta in sorted((workdir / "results" / "simulation").rglob("*.csv")):
         info = read_artifact(meta, stage="simulation").meta["info"]
-        rows.append((str(meta.relative_to(workdir / "results" / "simulation").with_suffix("")),
-                     info["simulated_seconds_per_second"], 1e6 * info["wall_seconds"] / info["nfev"],
-                     info.get("generated_seconds", 0.0)))
+        rows.append(
+            (
+                str(meta.relative_to(workdir / "results" / "simulation").with_suffix("")),
+                info["simulated_seconds_per_second"],
+                1e6 * info["wall_seconds"] / info["nfev"],
+                info.get("generated_seconds", 0.0),
+            )
+        )
     return rows
 
 
@@ -244,50 +278,82 @@ def main() -> None:
         compute = in_process(plain, jobs)
         startup = start_up(plain, jobs)
         total = sum(sum(v) for v in compute.values())
-        from inclpv.jobserver import SERVED
+        from inclpv.workflow.jobserver import SERVED
 
-        client = min(_timed([sys.executable, "-c", "import inclpv.__main__, inclpv.jobserver"], workdir)
-                     for _ in range(3))
+        client = min(
+            _timed([sys.executable, "-c", "import inclpv.__main__, inclpv.workflow.jobserver"], workdir)
+            for _ in range(3)
+        )
         own = sum(startup[stage] * len(v) for stage, v in compute.items() if stage not in SERVED)
         served = sum(startup[stage] + client * len(v) for stage, v in compute.items() if stage in SERVED)
         figure_job = compute["figure"][0] + startup["figure"]
 
-        print(f"{len(jobs)} jobs; bare Snakemake no-op {bare:.2f} s; in-process compute {total:.1f} s; "
-              f"start-ups {own + served:.1f} s (one core): {own:.1f} s of the jobs in their own processes, "
-              f"{served:.1f} s of the job server's (each served stage's imports once, {client:.2f} s per job)\n")
-        line("full replication from an empty results/", full, TARGETS["full"],
-             f"{bare + total / CORES:.1f} s = Snakemake {bare:.1f} + compute {total:.1f} / {CORES} cores "
-             f"(+ start-ups {(own + served) / CORES:.1f} as jobs)")
+        print(
+            f"{len(jobs)} jobs; bare Snakemake no-op {bare:.2f} s; in-process compute {total:.1f} s; "
+            f"start-ups {own + served:.1f} s (one core): {own:.1f} s of the jobs in their own processes, "
+            f"{served:.1f} s of the job server's (each served stage's imports once, {client:.2f} s per job)\n"
+        )
+        line(
+            "full replication from an empty results/",
+            full,
+            TARGETS["full"],
+            f"{bare + total / CORES:.1f} s = Snakemake {bare:.1f} + compute {total:.1f} / {CORES} cores "
+            f"(+ start-ups {(own + served) / CORES:.1f} as jobs)",
+        )
         line("no-op rerun", noop, TARGETS["noop"], f"{bare:.1f} s (bare Snakemake)")
-        line("one figure after a plotting option", one, TARGETS["figure"],
-             f"{bare + figure_job:.1f} s = Snakemake {bare:.1f} + one figure job {figure_job:.1f} "
-             f"(start-up {startup['figure']:.1f})")
+        line(
+            "one figure after a plotting option",
+            one,
+            TARGETS["figure"],
+            f"{bare + figure_job:.1f} s = Snakemake {bare:.1f} + one figure job {figure_job:.1f} "
+            f"(start-up {startup['figure']:.1f})",
+        )
         if gain is not None:
-            from inclpv.artifacts import read_artifact
+            from inclpv.workflow.artifacts import read_artifact
 
-            measured = sum(read_artifact(p, stage="incremental_gain").meta["info"]["seconds"]
-                           for p in (workdir / "results" / "incremental_gain").rglob("*.csv"))
-            line("snakemake incremental_gain (after the replication)", gain, TARGETS["gain"],
-                 f"{bare + measured / CORES:.1f} s = Snakemake {bare:.1f} + the pairs' integration "
-                 f"{measured:.1f} / {CORES} cores")
+            measured = sum(
+                read_artifact(p, stage="incremental_gain").meta["info"]["seconds"]
+                for p in (workdir / "results" / "incremental_gain").rglob("*.csv")
+            )
+            line(
+                "snakemake incremental_gain (after the replication)",
+                gain,
+                TARGETS["gain"],
+                f"{bare + measured / CORES:.1f} s = Snakemake {bare:.1f} + the pairs' integration "
+                f"{measured:.1f} / {CORES} cores",
+            )
         speeds = simulation_speeds(workdir)
         slowest = min(speeds, key=lambda row: row[1])
-        line("slowest simulation, simulated s per wall s", slowest[1], TARGETS["realtime"],
-             f"{slowest[0]}; {slowest[2]:.0f} us of wall time per right-hand side; its loop's code generated "
-             f"in {slowest[3]:.2f} s before the run", unit="x", better=">=")
-        for target, wanted, note in (("test", args.test, " (its one shared full replication included)"),
-                                     ("test-fast", args.test_fast, "")):
+        line(
+            "slowest simulation, simulated s per wall s",
+            slowest[1],
+            TARGETS["realtime"],
+            f"{slowest[0]}; {slowest[2]:.0f} us of wall time per right-hand side; its loop's code generated "
+            f"in {slowest[3]:.2f} s before the run",
+            unit="x",
+            better=">=",
+        )
+        for target, wanted, note in (
+            ("test", args.test, " (its one shared full replication included)"),
+            ("test-fast", args.test_fast, ""),
+        ):
             if wanted:
                 wall, cpu = make_target(target)
-                line(f"make {target} (two pytest-xdist workers)", wall, TARGETS[target],
-                     f"{cpu / CORES:.1f} s = the suite's CPU time {cpu:.1f} s / {CORES} cores{note}")
+                line(
+                    f"make {target} (two pytest-xdist workers)",
+                    wall,
+                    TARGETS[target],
+                    f"{cpu / CORES:.1f} s = the suite's CPU time {cpu:.1f} s / {CORES} cores{note}",
+                )
 
         print("\nper stage: jobs, in-process compute (s, all jobs), start-up of a job in its own process (s)")
         for stage, values in sorted(compute.items(), key=lambda kv: -sum(kv[1])):
             where = "  (served: paid once)" if stage in SERVED else ""
             print(f"  {stage:16s} {len(values):3d} {sum(values):7.2f} {startup[stage]:6.2f}{where}")
-        print("\nsimulations: simulated s per wall s, us per right-hand side, s to generate the loop's code "
-              "(in their jobs)")
+        print(
+            "\nsimulations: simulated s per wall s, us per right-hand side, s to generate the loop's code "
+            "(in their jobs)"
+        )
         for run, speed, per_rhs, generated in speeds:
             print(f"  {run:40s} {speed:7.1f} {per_rhs:7.0f} {generated:7.2f}")
 

@@ -3,7 +3,7 @@
 A family of plants of our own (:func:`random_plant`, seeded), scheduled over
 P = [-1, 1]^n_p, which has 2^n_p vertices. For each size: the time of the full synthesis
 (:func:`inclpv.synthesize`), of its independent certificate
-(:func:`inclpv.analysis.certify_polytopic`) and the peak memory of the process that ran
+(:func:`inclpv.design.analysis.certify_polytopic`) and the peak memory of the process that ran
 them (each point in a fresh process, so that the peak is that point's: the solver's
 native allocations included).
 
@@ -32,7 +32,7 @@ def random_plant(n_states: int, n_p: int, seed: int = 0):
     one control input, y = a random combination of the states plus 0.01 noise."""
     import numpy as np
 
-    from inclpv.generalized_plant import GeneralizedPlant
+    from inclpv.design.generalized_plant import GeneralizedPlant
 
     rng = np.random.default_rng(seed)
     Q = np.linalg.qr(rng.standard_normal((n_states, n_states)))[0]
@@ -47,22 +47,30 @@ def random_plant(n_states: int, n_p: int, seed: int = 0):
     Cz = np.vstack([rng.standard_normal(n_states) / np.sqrt(n_states), np.zeros(n_states)])
     Cy = rng.standard_normal((1, n_states)) / np.sqrt(n_states)
     return GeneralizedPlant.from_matrices(
-        A=[A0, *slopes], Bw=Bw, Bu=Bu, Cz=Cz, Dzw=np.zeros((2, 2)), Dzu=np.array([[0.0], [0.1]]), Cy=Cy,
-        Dyw=np.array([[0.0, 0.01]]), box={f"p{i + 1}": (-1.0, 1.0) for i in range(n_p)},
-        system=f"random_{n_states}_{n_p}")
+        A=[A0, *slopes],
+        Bw=Bw,
+        Bu=Bu,
+        Cz=Cz,
+        Dzw=np.zeros((2, 2)),
+        Dzu=np.array([[0.0], [0.1]]),
+        Cy=Cy,
+        Dyw=np.array([[0.0, 0.01]]),
+        box={f"p{i + 1}": (-1.0, 1.0) for i in range(n_p)},
+        system=f"random_{n_states}_{n_p}",
+    )
 
 
 def measure(n_states: int, n_p: int) -> dict:
     """One point, in this process."""
     import warnings
 
-    from inclpv.reproducibility import pin_kernels
+    from inclpv.workflow.reproducibility import pin_kernels
 
     pin_kernels()
     warnings.simplefilter("ignore")
-    from inclpv.analysis import certify_polytopic
+    from inclpv.design.analysis import certify_polytopic
+    from inclpv.design.synthesis import synthesize
     from inclpv.errors import InclpvError
-    from inclpv.synthesis import synthesize
 
     plant = random_plant(n_states, n_p)
     start = time.perf_counter()
@@ -74,9 +82,16 @@ def measure(n_states: int, n_p: int) -> dict:
     except InclpvError:  # reported as not certified
         certified = float("nan")
     certify = time.perf_counter() - start
-    return {"states": n_states, "n_p": n_p, "vertices": len(plant.vertices), "gamma_opt": result.gamma_opt,
-            "gamma_certified": certified, "synthesis_s": synthesis, "certificate_s": certify,
-            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+    return {
+        "states": n_states,
+        "n_p": n_p,
+        "vertices": len(plant.vertices),
+        "gamma_opt": result.gamma_opt,
+        "gamma_certified": certified,
+        "synthesis_s": synthesis,
+        "certificate_s": certify,
+        "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    }
 
 
 def in_fresh_process(n_states: int, n_p: int) -> dict:
@@ -89,16 +104,19 @@ def in_fresh_process(n_states: int, n_p: int) -> dict:
 def row(point: dict) -> str:
     if "error" in point:
         return f"| {point['states']} | {point['n_p']} | {2 ** point['n_p']} | failed: {point['error']} | | | | |"
-    return (f"| {point['states']} | {point['n_p']} | {point['vertices']} | {point['gamma_opt']:.4f} | "
-            f"{'failed' if point['gamma_certified'] != point['gamma_certified'] else format(point['gamma_certified'], '.4f')} | {point['synthesis_s']:.1f} | {point['certificate_s']:.1f} | "
-            f"{point['peak_mb']:.0f} |")
+    return (
+        f"| {point['states']} | {point['n_p']} | {point['vertices']} | {point['gamma_opt']:.4f} | "
+        f"{'failed' if point['gamma_certified'] != point['gamma_certified'] else format(point['gamma_certified'], '.4f')} | {point['synthesis_s']:.1f} | {point['certificate_s']:.1f} | "
+        f"{point['peak_mb']:.0f} |"
+    )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--states", type=int, nargs="*", default=None, help="numbers of states (n_p = 1)")
-    parser.add_argument("--parameters", type=int, nargs="*", default=None, help="numbers of scheduling variables "
-                                                                                "(10 states)")
+    parser.add_argument(
+        "--parameters", type=int, nargs="*", default=None, help="numbers of scheduling variables (10 states)"
+    )
     parser.add_argument("--one", type=int, nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:

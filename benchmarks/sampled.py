@@ -22,20 +22,19 @@ import time
 import warnings
 from pathlib import Path
 
-from inclpv.reproducibility import pin_kernels
+from inclpv.workflow.reproducibility import pin_kernels
 
 pin_kernels()  # the pipeline's kernels, set before numpy is loaded
 
-import numpy as np  # noqa: E402
 
-from inclpv.artifacts import read_artifact  # noqa: E402
-from inclpv.compiled import compile_loop  # noqa: E402
-from inclpv.config import load_global_config, load_systems  # noqa: E402
-from inclpv.export import export_c  # noqa: E402
+from inclpv.control.compiled import compile_loop  # noqa: E402
+from inclpv.control.export import export_c  # noqa: E402
+from inclpv.control.sampled import Sampling  # noqa: E402
+from inclpv.loop.simulation import build_closed_loop, simulate  # noqa: E402
 from inclpv.names import CONTROLLER_KINDS, designed_kind  # noqa: E402
-from inclpv.sampled import Sampling  # noqa: E402
-from inclpv.simulation import build_closed_loop, simulate  # noqa: E402
-from inclpv.stages import load_controller  # noqa: E402
+from inclpv.workflow.artifacts import read_artifact  # noqa: E402
+from inclpv.workflow.config import load_global_config, load_systems  # noqa: E402
+from inclpv.workflow.stages import load_controller  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -75,12 +74,19 @@ def c_step_microseconds(loop, frame, spec, calls: int) -> float:
         export_c(loop, tmp, name)
         xs = frame[list(spec.states)].to_numpy()[:2000]
         rs = frame[[c for c in frame.columns if c == "r" or c.startswith("r[")]].to_numpy()[:2000]
-        harness = (HARNESS.replace("NAME_N_", f"{name.upper()}_N_").replace("NAME", name).replace("SAMPLES", str(len(xs))).replace("CALLS", str(calls))
-                   .replace("{XS}", _c_array(xs)).replace("{RS}", _c_array(rs))
-                   .replace("{DS}", "{" + ", ".join(repr(float(v)) for v in loop.disturbance) + "}"))
+        harness = (
+            HARNESS.replace("NAME_N_", f"{name.upper()}_N_")
+            .replace("NAME", name)
+            .replace("SAMPLES", str(len(xs)))
+            .replace("CALLS", str(calls))
+            .replace("{XS}", _c_array(xs))
+            .replace("{RS}", _c_array(rs))
+            .replace("{DS}", "{" + ", ".join(repr(float(v)) for v in loop.disturbance) + "}")
+        )
         Path(tmp, "main.c").write_text(harness)
-        subprocess.run(["gcc", "-O2", "-std=c99", "-o", f"{tmp}/bench", f"{tmp}/main.c", f"{tmp}/{name}.c", "-lm"],
-                       check=True)
+        subprocess.run(
+            ["gcc", "-O2", "-std=c99", "-o", f"{tmp}/bench", f"{tmp}/main.c", f"{tmp}/{name}.c", "-lm"], check=True
+        )
         out = subprocess.run([f"{tmp}/bench"], capture_output=True, text=True, check=True).stdout.split()
         return float(out[0])
 
@@ -105,8 +111,10 @@ def main() -> None:
     warnings.simplefilter("ignore")
     settings = load_global_config(ROOT / "config" / "config.yaml")
     results = ROOT / "results"
-    print(f"{'system':8s} {'scenario':12s} {'kind':12s} {'Ts ms':>6s} {'python s':>9s} {'x real':>7s} "
-          f"{'compiled s':>11s} {'x real':>7s} {'C step us':>10s}")
+    print(
+        f"{'system':8s} {'scenario':12s} {'kind':12s} {'Ts ms':>6s} {'python s':>9s} {'x real':>7s} "
+        f"{'compiled s':>11s} {'x real':>7s} {'C step us':>10s}"
+    )
     for name, spec in load_systems(settings.systems_dir).items():
         if spec.sampling is None:
             continue
@@ -115,15 +123,26 @@ def main() -> None:
         for scenario_name, scenario in spec.scenarios.items():
             for kind in CONTROLLER_KINDS:
                 lpv, _, _ = load_controller(results / "synthesis" / name / f"{designed_kind(kind)}.npz")
-                loop = build_closed_loop(spec, kind, lpv, scenario, observer, scenario.observer == "ideal",
-                                         settings.embedding.quadrature_nodes, settings.velocity, sampling=sampling)
+                loop = build_closed_loop(
+                    spec,
+                    kind,
+                    lpv,
+                    scenario,
+                    observer,
+                    scenario.observer == "ideal",
+                    settings.embedding.quadrature_nodes,
+                    settings.velocity,
+                    sampling=sampling,
+                )
                 frame, info, wall = best_run(loop, settings.simulation, spec, args.repeats)
                 _, _, compiled_wall = best_run(compile_loop(loop), settings.simulation, spec, args.repeats)
                 c_step = c_step_microseconds(loop, frame, spec, args.calls)
                 horizon = info["simulated_seconds"]
-                print(f"{name:8s} {scenario_name:12s} {kind:12s} {1000 * sampling.Ts:6.1f} {wall:9.2f} "
-                      f"{horizon / wall:7.1f} {compiled_wall:11.3f} {horizon / compiled_wall:7.1f} {c_step:10.2f}",
-                      flush=True)
+                print(
+                    f"{name:8s} {scenario_name:12s} {kind:12s} {1000 * sampling.Ts:6.1f} {wall:9.2f} "
+                    f"{horizon / wall:7.1f} {compiled_wall:11.3f} {horizon / compiled_wall:7.1f} {c_step:10.2f}",
+                    flush=True,
+                )
 
 
 if __name__ == "__main__":

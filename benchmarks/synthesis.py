@@ -15,16 +15,16 @@ import time
 import warnings
 from pathlib import Path
 
-from inclpv.reproducibility import pin_kernels
+from inclpv.workflow.reproducibility import pin_kernels
 
 pin_kernels()  # the pipeline's kernels, set before numpy is loaded
 
 import cvxpy as cp  # noqa: E402
 
-from inclpv.analysis import certify_polytopic, frozen_gains, frozen_lti_lower_bound, parameter_grid  # noqa: E402
-from inclpv.config import KINDS, load_global_config  # noqa: E402
-from inclpv.stages import certify_options, load_generalized_plant  # noqa: E402
-from inclpv.synthesis import _Geometry, _reduced_problem, reduced_violation, synthesize  # noqa: E402
+from inclpv.design.analysis import certify_polytopic, frozen_gains, frozen_lti_lower_bound, parameter_grid  # noqa: E402
+from inclpv.design.synthesis import _Geometry, _reduced_problem, reduced_violation, synthesize  # noqa: E402
+from inclpv.workflow.config import KINDS, load_global_config  # noqa: E402
+from inclpv.workflow.stages import certify_options, load_generalized_plant  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLVERS = {"CLARABEL": {}, "SCS": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 100000}}
@@ -48,8 +48,10 @@ def main() -> None:
     warnings.simplefilter("ignore")
     settings = load_global_config(ROOT / "config" / "config.yaml")
     systems = sorted(p.name for p in (ROOT / "results" / "embedding").iterdir())
-    print(f"{'system':10s} {'kind':12s} {'synth s':>8s} {'cert s':>7s} {'lower s':>8s} {'gamma_opt':>10s} | "
-          + " | ".join(f"{s:>8s} value  ok    time" for s in SOLVERS))
+    print(
+        f"{'system':10s} {'kind':12s} {'synth s':>8s} {'cert s':>7s} {'lower s':>8s} {'gamma_opt':>10s} | "
+        + " | ".join(f"{s:>8s} value  ok    time" for s in SOLVERS)
+    )
     table_seconds = 0.0
     for system in systems:
         for kind in KINDS:
@@ -63,16 +65,21 @@ def main() -> None:
             t_synth = time.perf_counter() - t
             t = time.perf_counter()
             certify_polytopic(plant, result.controller, **certify_options(settings))
-            frozen_gains(plant, result.controller,
-                         parameter_grid(plant.vertices.min(0), plant.vertices.max(0), settings.analysis.frozen_grid))
+            frozen_gains(
+                plant,
+                result.controller,
+                parameter_grid(plant.vertices.min(0), plant.vertices.max(0), settings.analysis.frozen_grid),
+            )
             t_cert = time.perf_counter() - t
             table_seconds += t_synth + t_cert + t_lower
             columns = []
             for solver, options in SOLVERS.items():
                 value, ok, seconds = single_solve(plant, solver, options, settings.synthesis.check_tolerance)
                 columns.append(f"{value:14.6f} {'yes' if ok else 'no ':3s} {seconds:6.2f}s")
-            print(f"{system:10s} {kind:12s} {t_synth:8.2f} {t_cert:7.2f} {t_lower:8.2f} {result.gamma_opt:10.6f} | "
-                  + " | ".join(columns))
+            print(
+                f"{system:10s} {kind:12s} {t_synth:8.2f} {t_cert:7.2f} {t_lower:8.2f} {result.gamma_opt:10.6f} | "
+                + " | ".join(columns)
+            )
     print(f"\nall six controllers with certificates and lower bounds (the gain table's work): {table_seconds:.1f} s")
 
 

@@ -37,7 +37,7 @@ synthesis:
   # Clarabel's default (as many threads as cores) is slower on LMIs of this size and
   # oversubscribes the cores when two jobs run at once (0 restores it)
   solver_options: {tol_gap_abs: 1.0e-8, tol_gap_rel: 1.0e-8, tol_feas: 1.0e-8, max_iter: 200, max_threads: 1}
-  # strictness margin of the LMIs when minimising gamma (scaled LMIs, see inclpv.synthesis)
+  # strictness margin of the LMIs when minimising gamma (scaled LMIs, see inclpv.design.synthesis)
   lmi_margin: 1.0e-8
   # a returned point counts only if no LMI is violated by more than this (relative eigenvalue)
   check_tolerance: 1.0e-7
@@ -157,7 +157,7 @@ scheduling_reduction:
   samples: 4096
   frozen_points: 40
 
-# Beyond the paper: the sampling-time study (inclpv.sampled): each system's scenarios with the
+# Beyond the paper: the sampling-time study (inclpv.control.sampled): each system's scenarios with the
 # three controllers sampled at each Ts (the state measured exactly, so that only Ts varies;
 # measurement: system for the system file's quantization and noise), the claims of Section V
 # at each, and the frozen discrete gain against gamma.

@@ -21,13 +21,17 @@ exclude_patterns = ["_build", "_generated"]
 myst_enable_extensions = ["colon_fence"]
 myst_heading_anchors = 3
 html_theme = "alabaster"
-html_theme_options = {"description": "incremental LPV control for nonlinear plants", "fixed_sidebar": True,
-                      "page_width": "1240px", "body_max_width": "none"}
+html_theme_options = {
+    "description": "incremental LPV control for nonlinear plants",
+    "fixed_sidebar": True,
+    "page_width": "1240px",
+    "body_max_width": "none",
+}
 html_sidebars = {"**": ["about.html", "navigation.html", "searchbox.html"]}
 html_static_path = ["_static"]
 html_css_files = ["inclpv.css"]
 autodoc_member_order = "bysource"
-autodoc_typehints = "none"          # the numpydoc sections carry the types
+autodoc_typehints = "none"  # the numpydoc sections carry the types
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 # Every public function and class: documented, all parameters described (and no unknown

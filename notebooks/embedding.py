@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from inclpv.artifacts import read_artifact
-from inclpv.stages import load_generalized_plant
+from inclpv.workflow.artifacts import read_artifact
+from inclpv.workflow.stages import load_generalized_plant
 
 # the repository root: the working directory, or its parent when the kernel starts in notebooks/
 ROOT = Path.cwd() if (Path.cwd() / "results").exists() else Path.cwd().parent
@@ -49,8 +49,9 @@ for path in sorted((RESULTS / "embedding").glob("*/*.npz")):
     plant = load_generalized_plant(path)
     for vertex, sys in zip(plant.vertices, plant.vertex_systems()):
         poles = np.sort_complex(sys.poles())
-        rows.append({"system": plant.system, "kind": plant.kind, "p": vertex.tolist(),
-                     "poles": np.round(poles, 3).tolist()})
+        rows.append(
+            {"system": plant.system, "kind": plant.kind, "p": vertex.tolist(), "poles": np.round(poles, 3).tolist()}
+        )
 pd.DataFrame(rows)
 
 # %% [markdown]
@@ -63,7 +64,7 @@ pd.DataFrame(rows)
 import matplotlib.pyplot as plt
 import sympy as sp
 
-from inclpv.config import load_system
+from inclpv.workflow.config import load_system
 
 fig, axes = plt.subplots(1, 3, figsize=(12, 3.2), constrained_layout=True)
 for ax, system in zip(axes, ("duffing", "disk", "scorletti")):
@@ -75,7 +76,9 @@ for ax, system in zip(axes, ("duffing", "disk", "scorletti")):
             j = next(k for k, s in enumerate(spec.state_symbols) if s in expr.free_symbols)
             grid = np.linspace(lo[j], hi[j], 401)
             centre = {s: 0.5 * (a + b) for s, a, b in zip(spec.state_symbols, lo, hi)}
-            f = sp.lambdify(spec.state_symbols[j], expr.subs({s: v for s, v in centre.items() if s != spec.state_symbols[j]}))
+            f = sp.lambdify(
+                spec.state_symbols[j], expr.subs({s: v for s, v in centre.items() if s != spec.state_symbols[j]})
+            )
             ax.plot(grid, np.broadcast_to(f(grid), grid.shape), color=color, label=f"{kind}: {name} = {expr}")
             for bound in embedding.range[name]:
                 ax.axhline(bound, color=color, ls="--", lw=0.8)

@@ -61,16 +61,24 @@ spec.weights["W2"]
 # What to look for: a larger gamma and a slower, smaller input.
 
 # %%
-heavier = dataclasses.replace(spec, weights=spec.weights | {
-    "W2": tuple((tuple(2 * c for c in num), den) for num, den in spec.weights["W2"])})
+heavier = dataclasses.replace(
+    spec, weights=spec.weights | {"W2": tuple((tuple(2 * c for c in num), den) for num, den in spec.weights["W2"])}
+)
 designs = {"paper's W2": (spec, *design(spec)), "2 x W2": (heavier, *design(heavier))}
 scenario = spec.scenarios["disturbed"]
 rows, frames = [], {}
 for label, (s, result, certified, observer) in designs.items():
     frames[label], metrics = run(s, result, observer, scenario)
-    rows.append({"design": label, "gamma_opt": result.gamma_opt, "gamma_certified": certified,
-                 "overshoot_pct": metrics["overshoot_pct"], "settling_time": metrics["settling_time"],
-                 "peak |u|": float(frames[label]["u"].abs().max())})
+    rows.append(
+        {
+            "design": label,
+            "gamma_opt": result.gamma_opt,
+            "gamma_certified": certified,
+            "overshoot_pct": metrics["overshoot_pct"],
+            "settling_time": metrics["settling_time"],
+            "peak |u|": float(frames[label]["u"].abs().max()),
+        }
+    )
 pd.DataFrame(rows)
 
 # %%
@@ -96,9 +104,11 @@ comparison = {}
 for label, sc in (("d_i as in the paper", scenario), ("2 x d_i", doubled)):
     frame, metrics = run(spec, result, observer, sc)
     comparison[label] = frame
-    print(f"{label}: d_i = {sc.disturbance[0]:.3g}, settled on every step: {metrics['settled_all_steps']}, "
-          f"largest error at a segment's end {metrics['max_segment_end_error']:.2e}, "
-          f"final d_hat {frame['d_hat'].iloc[-1]:.4g}")
+    print(
+        f"{label}: d_i = {sc.disturbance[0]:.3g}, settled on every step: {metrics['settled_all_steps']}, "
+        f"largest error at a segment's end {metrics['max_segment_end_error']:.2e}, "
+        f"final d_hat {frame['d_hat'].iloc[-1]:.4g}"
+    )
 fig, (a, b) = plt.subplots(2, 1, sharex=True, figsize=(8, 5), constrained_layout=True)
 for label, frame in comparison.items():
     a.plot(frame["t"], frame["y"], label=label)

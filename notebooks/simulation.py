@@ -22,7 +22,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from inclpv.artifacts import read_artifact
+from inclpv.workflow.artifacts import read_artifact
 
 # the repository root: the working directory, or its parent when the kernel starts in notebooks/
 ROOT = Path.cwd() if (Path.cwd() / "results").exists() else Path.cwd().parent
@@ -35,15 +35,27 @@ RESULTS = ROOT / "results"
 
 # %%
 metrics = read_artifact(RESULTS / "tables" / "metrics.csv").data
-metrics[["system", "scenario", "kind", "overshoot_pct", "settling_time", "oscillation_p2p",
-         "max_segment_oscillation_p2p", "u_plant_deviation"]]
+metrics[
+    [
+        "system",
+        "scenario",
+        "kind",
+        "overshoot_pct",
+        "settling_time",
+        "oscillation_p2p",
+        "max_segment_oscillation_p2p",
+        "u_plant_deviation",
+    ]
+]
 
 # %% [markdown]
 # ## The disk with the 50 V input disturbance: output, plant input and the estimate d_hat
 
 # %%
-runs = {kind: read_artifact(RESULTS / "simulation" / "disk" / "disturbed" / f"{kind}.csv").data
-        for kind in ("standard", "incremental")}
+runs = {
+    kind: read_artifact(RESULTS / "simulation" / "disk" / "disturbed" / f"{kind}.csv").data
+    for kind in ("standard", "incremental")
+}
 fig, (a, b, c) = plt.subplots(3, 1, sharex=True, figsize=(8, 6), constrained_layout=True)
 for kind, frame in runs.items():
     a.plot(frame["t"], frame["y"], label=kind)

@@ -24,8 +24,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from inclpv.artifacts import read_artifact
-from inclpv.stages import load_controller
+from inclpv.workflow.artifacts import read_artifact
+from inclpv.workflow.stages import load_controller
 
 # the repository root: the working directory, or its parent when the kernel starts in notebooks/
 ROOT = Path.cwd() if (Path.cwd() / "results").exists() else Path.cwd().parent

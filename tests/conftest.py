@@ -11,22 +11,24 @@ import time
 import warnings
 from pathlib import Path
 
-from inclpv.reproducibility import PINNED_ENVIRONMENT, pin_kernels
+from inclpv.workflow.reproducibility import PINNED_ENVIRONMENT, pin_kernels
 
 #: The kernel variables the environment set before the tests (kept, as for any user).
 SET_BY_THE_ENVIRONMENT = {name: os.environ[name] for name in PINNED_ENVIRONMENT if name in os.environ}
 if pin_kernels() and "numpy" in sys.modules:  # a plugin loaded it with the CPU's kernels, not the pipeline's
-    raise RuntimeError("numpy was imported before tests/conftest.py pinned its kernels (inclpv.reproducibility)")
+    raise RuntimeError(
+        "numpy was imported before tests/conftest.py pinned its kernels (inclpv.workflow.reproducibility)"
+    )
 
 import pytest  # noqa: E402
 
-from inclpv.analysis import certify_polytopic  # noqa: E402
-from inclpv.config import KINDS, load_global_config, load_systems  # noqa: E402
-from inclpv.embedding import derive_embedding  # noqa: E402
-from inclpv.generalized_plant import build_generalized_plant  # noqa: E402
-from inclpv.stages import certify_options  # noqa: E402
-from inclpv.synthesis import synthesize  # noqa: E402
-from inclpv.nonlinear_plant import NonlinearPlant  # noqa: E402
+from inclpv.design.analysis import certify_polytopic  # noqa: E402
+from inclpv.design.generalized_plant import build_generalized_plant  # noqa: E402
+from inclpv.design.synthesis import synthesize  # noqa: E402
+from inclpv.model.embedding import derive_embedding  # noqa: E402
+from inclpv.model.nonlinear_plant import NonlinearPlant  # noqa: E402
+from inclpv.workflow.config import KINDS, load_global_config, load_systems  # noqa: E402
+from inclpv.workflow.stages import certify_options  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEM_NAMES = ("duffing", "disk", "scorletti")
@@ -51,8 +53,11 @@ def plants(specs):
 def models(plants, settings):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # scorletti's documented range excess
-        return {(name, kind): derive_embedding(plant, kind, settings.embedding)
-                for name, plant in plants.items() for kind in KINDS}
+        return {
+            (name, kind): derive_embedding(plant, kind, settings.embedding)
+            for name, plant in plants.items()
+            for kind in KINDS
+        }
 
 
 @pytest.fixture(scope="session")
@@ -83,20 +88,23 @@ def syntheses(generalized, settings):
 @pytest.fixture(scope="session")
 def certificates(generalized, syntheses, settings):
     """The analysis certificate of each synthesis (the pipeline's options), on first use."""
-    return _Computed(lambda key: certify_polytopic(generalized[key], syntheses[key].controller,
-                                                   **certify_options(settings)))
+    return _Computed(
+        lambda key: certify_polytopic(generalized[key], syntheses[key].controller, **certify_options(settings))
+    )
 
 
 @pytest.fixture(scope="session")
 def disk_controllers(specs, models, syntheses):
     """The disk, its controllers by kind (the velocity form's is the incremental synthesis)
     and its observer gain L: ``(spec, lpv, L)``."""
-    from inclpv.observer import design_observer
+    from inclpv.design.observer import design_observer
 
     spec = specs["disk"]
     L = design_observer(models["disk", "incremental"], spec.static_W3(), spec.observer_decay_rate).L
-    lpv = {"standard": syntheses["disk", "standard"].controller,
-           "incremental": syntheses["disk", "incremental"].controller}
+    lpv = {
+        "standard": syntheses["disk", "standard"].controller,
+        "incremental": syntheses["disk", "incremental"].controller,
+    }
     lpv["velocity"] = lpv["incremental"]
     return spec, lpv, L
 
@@ -184,12 +192,15 @@ class SharedPipeline:
         command, env = _snakemake_command(self.repo, "--cores", "2", "--quiet")
         # the return code, written by a wrapper: the other workers cannot wait for this process
         done = str(self.returncode)
-        script = (f"import pathlib, subprocess; log = open({str(self.log)!r}, 'w'); "
-                  f"code = subprocess.call({command!r}, stdout=log, stderr=subprocess.STDOUT); "
-                  f"pathlib.Path({done!r} + '.tmp').write_text(str(code)); "
-                  f"pathlib.Path({done!r} + '.tmp').rename({done!r})")
-        self.process = subprocess.Popen([sys.executable, "-c", script], cwd=self.repo, env=env,
-                                        stdin=subprocess.DEVNULL)
+        script = (
+            f"import pathlib, subprocess; log = open({str(self.log)!r}, 'w'); "
+            f"code = subprocess.call({command!r}, stdout=log, stderr=subprocess.STDOUT); "
+            f"pathlib.Path({done!r} + '.tmp').write_text(str(code)); "
+            f"pathlib.Path({done!r} + '.tmp').rename({done!r})"
+        )
+        self.process = subprocess.Popen(
+            [sys.executable, "-c", script], cwd=self.repo, env=env, stdin=subprocess.DEVNULL
+        )
 
     def finish(self) -> None:
         """Wait for the run this process started (a worker whose own tests ended early
@@ -203,11 +214,14 @@ class SharedPipeline:
         deadline = time.monotonic() + PIPELINE_TIMEOUT
         while not self.returncode.exists():
             if time.monotonic() > deadline:
-                raise AssertionError(f"the shared pipeline run did not finish in {PIPELINE_TIMEOUT:.0f} s: "
-                                     f"{self.log.read_text() if self.log.exists() else ''}")
+                raise AssertionError(
+                    f"the shared pipeline run did not finish in {PIPELINE_TIMEOUT:.0f} s: "
+                    f"{self.log.read_text() if self.log.exists() else ''}"
+                )
             if self.process is not None and self.process.poll() is not None and not self.returncode.exists():
-                raise AssertionError(f"the shared pipeline run ended without a return code "
-                                     f"(exit {self.process.returncode})")
+                raise AssertionError(
+                    f"the shared pipeline run ended without a return code (exit {self.process.returncode})"
+                )
             time.sleep(0.2)
         if self.returncode.read_text() != "0":
             raise AssertionError(f"snakemake --cores 2 failed in the shared pipeline run:\n{self.log.read_text()}")

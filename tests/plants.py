@@ -5,10 +5,10 @@ import itertools
 import control as ct
 import numpy as np
 
-from inclpv.generalized_plant import GeneralizedPlant
+from inclpv.design.generalized_plant import GeneralizedPlant
 
 s = ct.tf("s")
-W1 = ct.append(*[ct.ss(0.5 * (s + 20) / (s + 1))] * 2)   # on each position error
+W1 = ct.append(*[ct.ss(0.5 * (s + 20) / (s + 1))] * 2)  # on each position error
 W2 = ct.append(*[ct.ss(0.2 * (s + 5) / (s + 100))] * 2)  # on each force
 
 

@@ -35,13 +35,23 @@ TOLERANCES = {
     "settling_time": (0.011, 0.0, "one output sample (0.01 s)"),
     "oscillation_p2p": (1e-6, 1e-3, "atol 1e-8 of the states times the loop gains"),
     "max_segment_oscillation_p2p": (1e-6, 1e-3, "as oscillation_p2p"),
-    "u_plant_deviation": (2e-6, 1e-3, "as oscillation_p2p, relative to the undisturbed input's peak, "
-                                      "between two runs (each to the integrator's tolerance)"),
+    "u_plant_deviation": (
+        2e-6,
+        1e-3,
+        "as oscillation_p2p, relative to the undisturbed input's peak, "
+        "between two runs (each to the integrator's tolerance)",
+    ),
     "y_deviation": (2e-6, 1e-3, "as u_plant_deviation"),
 }
 GAINS = ("gamma_opt", "gamma", "gamma_certified")
-RUN_METRICS = ("overshoot_pct", "settling_time", "oscillation_p2p", "max_segment_oscillation_p2p",
-               "u_plant_deviation", "y_deviation")
+RUN_METRICS = (
+    "overshoot_pct",
+    "settling_time",
+    "oscillation_p2p",
+    "max_segment_oscillation_p2p",
+    "u_plant_deviation",
+    "y_deviation",
+)
 
 
 def build_table(results: Path) -> pd.DataFrame:
@@ -50,11 +60,15 @@ def build_table(results: Path) -> pd.DataFrame:
     metrics = pd.read_csv(results / "tables" / "metrics.csv")
     rows = []
     for r in gamma.itertuples():
-        rows += [{"system": r.system, "scenario": "", "kind": r.kind, "quantity": q, "value": getattr(r, q)}
-                 for q in GAINS]
+        rows += [
+            {"system": r.system, "scenario": "", "kind": r.kind, "quantity": q, "value": getattr(r, q)} for q in GAINS
+        ]
     for r in metrics.itertuples():
-        rows += [{"system": r.system, "scenario": r.scenario, "kind": r.kind, "quantity": q, "value": getattr(r, q)}
-                 for q in RUN_METRICS if q in metrics.columns]
+        rows += [
+            {"system": r.system, "scenario": r.scenario, "kind": r.kind, "quantity": q, "value": getattr(r, q)}
+            for q in RUN_METRICS
+            if q in metrics.columns
+        ]
     table = pd.DataFrame(rows)
     table["abs_tol"] = [TOLERANCES[q][0] for q in table["quantity"]]
     table["rel_tol"] = [TOLERANCES[q][1] for q in table["quantity"]]
@@ -66,10 +80,14 @@ def read() -> pd.DataFrame:
 
 
 def write(table: pd.DataFrame) -> None:
-    header = "".join(f"# {line}\n" for line in [
-        "Regression values of the replication (python -m tests.regression RESULTS regenerates this file).",
-        "Regenerate only when a change explains why the numbers move. Tolerance: abs_tol + rel_tol * |value|:",
-        *(f"  {q}: abs {a:g}, rel {r:g} ({why})" for q, (a, r, why) in TOLERANCES.items())])
+    header = "".join(
+        f"# {line}\n"
+        for line in [
+            "Regression values of the replication (python -m tests.regression RESULTS regenerates this file).",
+            "Regenerate only when a change explains why the numbers move. Tolerance: abs_tol + rel_tol * |value|:",
+            *(f"  {q}: abs {a:g}, rel {r:g} ({why})" for q, (a, r, why) in TOLERANCES.items()),
+        ]
+    )
     FILE.write_text(header + table.to_csv(index=False, float_format="%.17g", na_rep="nan", lineterminator="\n"))
 
 

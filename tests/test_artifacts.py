@@ -7,9 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inclpv import artifacts
-from inclpv.artifacts import ARTIFACT_SCHEMA_VERSION, ArtifactError, read_artifact, sidecar_path, write_artifact
-from inclpv.stages import embedding_stage, load_generalized_plant
+from inclpv.errors import ArtifactError
+from inclpv.workflow import artifacts
+from inclpv.workflow.artifacts import ARTIFACT_SCHEMA_VERSION, read_artifact, sidecar_path, write_artifact
+from inclpv.workflow.stages import embedding_stage, load_generalized_plant
 
 from .conftest import ROOT
 
@@ -19,8 +20,14 @@ def npz(tmp_path):
     path = tmp_path / "stage" / "thing.npz"
     source = tmp_path / "input.json"
     write_artifact(source, {"a": 1}, stage="upstream")
-    write_artifact(path, {"A": np.arange(6.0).reshape(2, 3), "gamma": np.float64(1.2)}, stage="synthesis",
-                   config={"k": 1}, inputs=[source], info={"status": "optimal"})
+    write_artifact(
+        path,
+        {"A": np.arange(6.0).reshape(2, 3), "gamma": np.float64(1.2)},
+        stage="synthesis",
+        config={"k": 1},
+        inputs=[source],
+        info={"status": "optimal"},
+    )
     return path
 
 

@@ -12,13 +12,19 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inclpv.analysis import frozen_gains
-from inclpv.artifacts import read_artifact
-from inclpv.config import load_system
-from inclpv.incremental_gain import (Excitation, Signal, build_generalized_loop, measure_pair, pair_ode,
-                                     segment_signals)
-from inclpv.stages import load_controller
-from inclpv.sweep import failure_onsets
+from inclpv.design.analysis import frozen_gains
+from inclpv.studies.incremental_gain import (
+    Excitation,
+    Signal,
+    build_generalized_loop,
+    measure_pair,
+    pair_ode,
+    segment_signals,
+)
+from inclpv.studies.sweep import failure_onsets
+from inclpv.workflow.artifacts import read_artifact
+from inclpv.workflow.config import load_system
+from inclpv.workflow.stages import load_controller
 
 from .conftest import ROOT, snakemake
 
@@ -47,10 +53,14 @@ def test_a_segments_compiled_signals_are_the_signals_bit_for_bit():
 
     def random_signal(number):
         steps = tuple((number(t), number(h)) for t, h in zip(rng.uniform(0, 3, 4), rng.normal(0, 1, 4)))
-        ramps = tuple((number(a), number(a + b), number(h)) for a, b, h in
-                      zip(rng.uniform(0, 2, 2), rng.uniform(0.1, 1, 2), rng.normal(0, 1, 2)))
-        sines = tuple((number(a), number(w), number(p)) for a, w, p in
-                      zip(rng.normal(0, 1, 7), rng.uniform(0.1, 200, 7), rng.uniform(-4, 4, 7)))
+        ramps = tuple(
+            (number(a), number(a + b), number(h))
+            for a, b, h in zip(rng.uniform(0, 2, 2), rng.uniform(0.1, 1, 2), rng.normal(0, 1, 2))
+        )
+        sines = tuple(
+            (number(a), number(w), number(p))
+            for a, w, p in zip(rng.normal(0, 1, 7), rng.uniform(0.1, 200, 7), rng.uniform(-4, 4, 7))
+        )
         return Signal(steps, ramps, sines)
 
     signals = [random_signal(float), random_signal(float), random_signal(np.float64), Signal()]
@@ -70,8 +80,9 @@ def loops(pipeline):
         spec = load_system(ROOT / "config" / "systems" / f"{system}.yaml")
         for kind in ("standard", "incremental"):
             lpv, plant, _ = load_controller(pipeline / "results" / "synthesis" / system / f"{kind}.npz")
-            certified = read_artifact(pipeline / "results" / "certificates" / system / f"{kind}.npz",
-                                      stage="certificate").data["gamma_certified"]
+            certified = read_artifact(
+                pipeline / "results" / "certificates" / system / f"{kind}.npz", stage="certificate"
+            ).data["gamma_certified"]
             out[system, kind] = (build_generalized_loop(spec, kind, lpv), plant, lpv, float(certified))
     return out
 
@@ -97,8 +108,10 @@ def test_time_domain_ratio_approaches_the_linearized_gain(loops):
     local = loop.local_gain(0.0, 0.0)
     v, omega = local["direction"], local["omega"]
     eps = 1e-3
-    delta = Excitation(Signal(sines=((eps * abs(v[0]), omega, float(np.angle(v[0])) + np.pi / 2),)),
-                       Signal(sines=((eps * abs(v[1]), omega, float(np.angle(v[1])) + np.pi / 2),)))
+    delta = Excitation(
+        Signal(sines=((eps * abs(v[0]), omega, float(np.angle(v[0])) + np.pi / 2),)),
+        Signal(sines=((eps * abs(v[1]), omega, float(np.angle(v[1])) + np.pi / 2),)),
+    )
     result = measure_pair(loop, local["state"], Excitation(), delta, 30.0, rtol=1e-9, atol=1e-13)
     assert result.valid
     assert 0.9 * local["gain"] < result.ratio < local["gain"] * (1 + 1e-3)
@@ -106,8 +119,10 @@ def test_time_domain_ratio_approaches_the_linearized_gain(loops):
     assert not same.valid and same.reason == "w = w~"
 
 
-PAIR = (Excitation(Signal(steps=((0.0, 0.4),), sines=((0.2, 3.0, 0.1),)), Signal(steps=((0.0, 1.0),))),
-        Excitation(Signal(ramps=((0.0, 2.0, -0.3),)), Signal(sines=((2.0, 1.5, 0.7),))))
+PAIR = (
+    Excitation(Signal(steps=((0.0, 0.4),), sines=((0.2, 3.0, 0.1),)), Signal(steps=((0.0, 1.0),))),
+    Excitation(Signal(ramps=((0.0, 2.0, -0.3),)), Signal(sines=((2.0, 1.5, 0.7),))),
+)
 
 
 @pytest.mark.parametrize("system", ["duffing", "disk"])
@@ -121,7 +136,7 @@ def test_the_pair_jacobian_is_the_derivative_of_the_pair_ode(loops, system, kind
     n = loop.size
     rest = loop.rest_state(0.0)
     state = np.concatenate([rest, rest, [0.0, 0.0]])
-    state[:2 * n] += 0.05 * rng.standard_normal(2 * n) * (1.0 + np.abs(state[:2 * n]))
+    state[: 2 * n] += 0.05 * rng.standard_normal(2 * n) * (1.0 + np.abs(state[: 2 * n]))
     rhs, jac = pair_ode(loop, *PAIR)
     t = 0.7
     J = jac(t, state, t)
@@ -133,8 +148,8 @@ def test_the_pair_jacobian_is_the_derivative_of_the_pair_ode(loops, system, kind
         expected[:, j] = (rhs(t, state + e, t) - rhs(t, state - e, t)) / (2 * h)
     scale = 1.0 + np.abs(expected).max(axis=1, keepdims=True)
     np.testing.assert_allclose(J / scale, expected / scale, rtol=0, atol=2e-6)
-    assert np.abs(J[-2, :2 * n]).max() > 1e-3  # the coupling row is exercised
-    assert not J[:n, n:].any() and not J[n:2 * n, :n].any() and not J[:, -2:].any()
+    assert np.abs(J[-2, : 2 * n]).max() > 1e-3  # the coupling row is exercised
+    assert not J[:n, n:].any() and not J[n : 2 * n, :n].any() and not J[:, -2:].any()
 
 
 @pytest.mark.parametrize("system", ["duffing", "disk"])
@@ -150,8 +165,10 @@ def test_the_pairs_vector_field_is_the_loops_run_by_run(loops, system):
         state = np.concatenate([loop.rest_state(0.0)] * 2 + [[0.0, 0.0]]) + 0.05 * rng.standard_normal(2 * n + 2)
         ((r,), (d,)), ((rt,), (dt,)) = PAIR[0](t, t), PAIR[1](t, t)  # one channel each
         da, za = loop.derivative(state[:n], r, d)
-        db, zb = loop.derivative(state[n:2 * n], rt, dt)
-        expected = np.concatenate([da, db, [(za[0] - zb[0]) ** 2 + (za[1] - zb[1]) ** 2, (r - rt) ** 2 + (d - dt) ** 2]])
+        db, zb = loop.derivative(state[n : 2 * n], rt, dt)
+        expected = np.concatenate(
+            [da, db, [(za[0] - zb[0]) ** 2 + (za[1] - zb[1]) ** 2, (r - rt) ** 2 + (d - dt) ** 2]]
+        )
         assert np.array_equal(rhs(t, state, t), expected) and expected[-2] > 0 and expected[-1] > 0
 
 
@@ -171,7 +188,7 @@ def test_cvode_steps_with_the_pairs_jacobian(loops, monkeypatch):
     """CVODE's Newton iteration gets :func:`pair_ode`'s Jacobian: with it replaced by a
     wrong one (the coupling row and the runs' blocks halved), CVODE needs more steps and
     Jacobians, and the ratio stays the same (the Jacobian is only the iteration's)."""
-    import inclpv.incremental_gain as gain
+    import inclpv.studies.incremental_gain as gain
 
     loop, *_ = loops["duffing", "incremental"]
     counted = []
@@ -197,11 +214,11 @@ def test_cvode_steps_with_the_pairs_jacobian(loops, monkeypatch):
 def test_a_pair_that_does_not_end_inside_the_region_is_an_error(loops, monkeypatch, method):
     """The evaluation budget of a segment: a pair still inside the region when it is spent
     is an error that names the integrator and the segment, not a result."""
-    import inclpv.incremental_gain as gain
+    import inclpv.studies.incremental_gain as gain
 
     loop, *_ = loops["duffing", "incremental"]
     monkeypatch.setattr(gain, "MAX_EVALUATIONS", 2 * gain.CHECK_EVERY)
-    with pytest.raises(gain.GainError, match=f"{method}.*failed on a pair in \\[0, 1\\] s inside the region"):
+    with pytest.raises(gain.SimulationError, match=f"{method}.*failed on a pair in \\[0, 1\\] s inside the region"):
         measure_pair(loop, loop.rest_state(0.0), *PAIR, 1.0, method=method)
 
 
@@ -219,7 +236,7 @@ def test_a_pair_that_diverges_is_stopped_and_recorded(loops, monkeypatch, method
     with ever smaller steps (unchecked, neither integrator came back within minutes). The
     segment is stopped within a few checks of the run leaving the region by a whole span,
     and the pair is recorded as having left the region."""
-    import inclpv.incremental_gain as gain
+    import inclpv.studies.incremental_gain as gain
 
     loop, *_ = loops["duffing", "standard"]
     calls = []
@@ -240,10 +257,18 @@ def test_a_pair_that_diverges_is_stopped_and_recorded(loops, monkeypatch, method
 
 
 def test_failure_onsets_from_a_table():
-    table = pd.DataFrame({"system": "s", "kind": "k", "reference_factor": 1.0, "disturbance_factor": [0.0, 1.0, 2.0],
-                          "disturbance": [0.0, -5.0, -10.0], "reference_max": 0.5,
-                          "settled_all_steps": [True, True, False],
-                          "final_oscillation_p2p": [0.0, 0.02, 0.3]})
+    table = pd.DataFrame(
+        {
+            "system": "s",
+            "kind": "k",
+            "reference_factor": 1.0,
+            "disturbance_factor": [0.0, 1.0, 2.0],
+            "disturbance": [0.0, -5.0, -10.0],
+            "reference_max": 0.5,
+            "settled_all_steps": [True, True, False],
+            "final_oscillation_p2p": [0.0, 0.02, 0.3],
+        }
+    )
     row = failure_onsets(table, 0.02).iloc[0]
     assert row["failed_points"] == 2  # 0.02 > 0.02 * 0.5 oscillates, factor 2 does not settle
     assert row["first_failing_factor"] == 1.0 and row["first_failing_disturbance"] == 5.0
@@ -259,11 +284,13 @@ def beyond(pipeline):
 @pytest.mark.slow
 def test_incremental_gain_table(beyond):
     table = read_artifact(beyond / "results" / "tables" / "incremental_gain.csv", stage="tables").data
-    assert set(zip(table["system"], table["kind"])) == {(s, k) for s in ("duffing", "disk")
-                                                       for k in ("standard", "incremental", "velocity")}
+    assert set(zip(table["system"], table["kind"])) == {
+        (s, k) for s in ("duffing", "disk") for k in ("standard", "incremental", "velocity")
+    }
     for row in table.itertuples():
-        pairs = read_artifact(beyond / "results" / "incremental_gain" / row.system / f"{row.kind}.csv",
-                              stage="incremental_gain").data
+        pairs = read_artifact(
+            beyond / "results" / "incremental_gain" / row.system / f"{row.kind}.csv", stage="incremental_gain"
+        ).data
         searches = 3 if row.kind == "incremental" else 2  # the incremental loop's third: relative to chi*
         assert row.pairs_tried == len(pairs) and 5 <= len(pairs) <= 5 + searches * 4
         valid = pairs[pairs["valid"]]
@@ -303,7 +330,8 @@ def test_sweep_table_and_onsets(beyond):
 def test_bad_sweep_and_gain_config_gives_one_message(settings, specs):
     from dataclasses import replace
 
-    from inclpv.config import ConfigError, check_gain_systems, check_sweep
+    from inclpv.errors import ConfigError
+    from inclpv.workflow.config import check_gain_systems, check_sweep
 
     with pytest.raises(ConfigError, match="sweep.systems: no system 'pendulum'"):
         check_sweep(replace(settings.sweep, systems=("pendulum",)), specs)

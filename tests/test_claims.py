@@ -4,7 +4,7 @@
 import numpy as np
 import pytest
 
-from inclpv.artifacts import read_artifact
+from inclpv.workflow.artifacts import read_artifact
 
 
 @pytest.fixture(scope="module")
@@ -109,8 +109,11 @@ def test_every_run_is_logged_over_its_horizon_with_the_configured_integrator(pip
             assert len(frame) == round(spec.horizon * rate) + 1
             np.testing.assert_allclose(np.diff(frame["t"]), 1 / rate, rtol=1e-9)
             assert frame["t"].iloc[-1] == pytest.approx(spec.horizon)
-            assert (info["method"], info["rtol"], info["atol"]) == (settings.simulation.method,
-                                                                    settings.simulation.rtol, settings.simulation.atol)
+            assert (info["method"], info["rtol"], info["atol"]) == (
+                settings.simulation.method,
+                settings.simulation.rtol,
+                settings.simulation.atol,
+            )
             assert info["simulated_seconds"] == pytest.approx(spec.horizon)
             assert info["nfev"] > len(spec.reference)  # it stepped (CVODE interpolates between its steps)
             assert info["simulated_seconds_per_second"] * info["wall_seconds"] == pytest.approx(spec.horizon)
@@ -128,7 +131,9 @@ def test_the_disks_experiment_twin_is_built_and_its_claims_recomputed(pipeline, 
     for scenario in spec.scenarios:
         continuous = read_artifact(pipeline / "results" / "simulation" / "disk" / scenario / "standard.csv").data
         for kind in ("standard", "incremental", "velocity"):
-            artifact = read_artifact(pipeline / "results" / "sampled" / "simulation" / "disk" / scenario / f"{kind}.csv")
+            artifact = read_artifact(
+                pipeline / "results" / "sampled" / "simulation" / "disk" / scenario / f"{kind}.csv"
+            )
             frame, info = artifact.data, artifact.meta["info"]
             assert list(frame.columns) == list(continuous.columns)
             assert info["status"] == "completed" and info["sampling_time"] == Ts
@@ -141,8 +146,10 @@ def test_the_disks_experiment_twin_is_built_and_its_claims_recomputed(pipeline, 
     table = read_artifact(pipeline / "results" / "tables" / "sampled_metrics.csv").data
     assert (table["sampling_time"] == Ts).all() and len(table) == 6
     summary = (pipeline / "results" / "replication.md").read_text()
-    twin = summary[summary.index("## The experiment twin"):]
+    twin = summary[summary.index("## The experiment twin") :]
     assert "disk at Ts = 5 ms" in twin
     assert twin.count("Unbalanced disk, 50 V input disturbance") == 1
     for figure in ("disturbed", "undisturbed"):
-        assert (pipeline / "results" / "sampled" / "figures" / "runs" / "disk" / f"{figure}.png").stat().st_size > 10_000
+        assert (
+            pipeline / "results" / "sampled" / "figures" / "runs" / "disk" / f"{figure}.png"
+        ).stat().st_size > 10_000

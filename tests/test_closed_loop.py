@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from inclpv.config import load_system
-from inclpv.controller import LPVController
-from inclpv.embedding import PathScheduling
-from inclpv.simulation import build_closed_loop
+from inclpv.design.controller import LPVController
+from inclpv.loop.simulation import build_closed_loop
+from inclpv.model.embedding import PathScheduling
+from inclpv.workflow.config import load_system
 
 from .conftest import ROOT
 
@@ -32,18 +32,27 @@ def _spec(name):
 def _random_controller(rng, n_k, n_y, n_u, n_p):
     """An affine LPV controller with random coefficients (the loop's formulas do not care
     whether it was designed)."""
+
     def coefficients(rows, cols):
         return rng.normal(size=(rows, cols)), rng.normal(size=(n_p, rows, cols))
-    (Ak0, Akp), (Bk0, Bkp), (Ck0, Ckp), (Dk0, Dkp) = (coefficients(n_k, n_k), coefficients(n_k, n_y),
-                                                     coefficients(n_u, n_k), coefficients(n_u, n_y))
-    return LPVController(vertices=np.zeros((1, n_p)), Ak0=Ak0, Akp=Akp, Bk0=Bk0, Bkp=Bkp, Ck0=Ck0, Ckp=Ckp,
-                         Dk0=Dk0, Dkp=Dkp)
+
+    (Ak0, Akp), (Bk0, Bkp), (Ck0, Ckp), (Dk0, Dkp) = (
+        coefficients(n_k, n_k),
+        coefficients(n_k, n_y),
+        coefficients(n_u, n_k),
+        coefficients(n_u, n_y),
+    )
+    return LPVController(
+        vertices=np.zeros((1, n_p)), Ak0=Ak0, Akp=Akp, Bk0=Bk0, Bkp=Bkp, Ck0=Ck0, Ckp=Ckp, Dk0=Dk0, Dkp=Dkp
+    )
 
 
 def _at(lpv, p):
     """The controller matrices at p, by the affine formula (not LPVController.matrices)."""
-    return tuple(base + np.einsum("i,ijk->jk", p, slope) for base, slope in
-                 ((lpv.Ak0, lpv.Akp), (lpv.Bk0, lpv.Bkp), (lpv.Ck0, lpv.Ckp), (lpv.Dk0, lpv.Dkp)))
+    return tuple(
+        base + np.einsum("i,ijk->jk", p, slope)
+        for base, slope in ((lpv.Ak0, lpv.Akp), (lpv.Bk0, lpv.Bkp), (lpv.Ck0, lpv.Ckp), (lpv.Dk0, lpv.Dkp))
+    )
 
 
 def _plant_function(spec):
@@ -105,7 +114,7 @@ def test_the_vector_field_is_the_method_block_by_block(name, scenario, kind):
             e = C @ x_star - y
             p = path(x, x_star)  # Corollary 1: rho(x, x*) of PathScheduling ...
             np.testing.assert_allclose(p, path.adaptive(x, x_star)[0], atol=1e-6)  # ... which is the path integral
-            d_hat = z[s["o"]][len(x):]
+            d_hat = z[s["o"]][len(x) :]
         else:
             e = r - y
             p = np.atleast_1d(psi_fn(*x)).astype(float)  # psi_s(x)
@@ -117,7 +126,7 @@ def test_the_vector_field_is_the_method_block_by_block(name, scenario, kind):
         saturated += limit is not None and bool(np.any(np.abs(v) > limit))
         expected = {"x": f(x, u_plant), "m": loop.controller.M.A @ xm + loop.controller.M.B @ e, "k": Ak @ xk + Bk @ nu}
         if kind == "incremental":
-            x_hat = z[s["o"]][:len(x)]
+            x_hat = z[s["o"]][: len(x)]
             model_input = u + W3 * d_hat if limit is None else np.clip(u + W3 * d_hat, -limit, limit)
             expected["o"] = np.concatenate([f(x_hat, model_input), np.zeros(n_u)]) + L @ (y - C @ x_hat)
             expected["s"] = dzs
@@ -145,9 +154,9 @@ def test_a_batch_of_states_is_evaluated_as_each_state_alone(name, scenario, kind
     output and every logged signal must equal the one-state evaluation row by row, for each
     controller kind (the velocity form with its rate terms and anti-windup, a prefilter where
     the scenario has one) and an ideal observer too; also with one r and d per state."""
-    from inclpv.config import VelocitySettings
-    from inclpv.realization import LTIFilter
-    from inclpv.simulation import ClosedLoop
+    from inclpv.control.realization import LTIFilter
+    from inclpv.loop.simulation import ClosedLoop
+    from inclpv.workflow.config import VelocitySettings
 
     rng = np.random.default_rng(zlib.crc32(f"batch {name} {kind}".encode()))
     spec = _spec(name)
@@ -158,11 +167,12 @@ def test_a_batch_of_states_is_evaluated_as_each_state_alone(name, scenario, kind
     lpv = _random_controller(rng, 5, spec.n_outputs, spec.n_inputs, n_p)
     L = rng.normal(size=(len(spec.states) + spec.n_inputs, spec.n_outputs))
     velocity = VelocitySettings(rate_terms=True, anti_windup_gain=10.0)
-    for ideal in ([False, True] if kind == "incremental" else [False]):
+    for ideal in [False, True] if kind == "incremental" else [False]:
         built = build_closed_loop(spec, kind, lpv, sc, None if ideal else L, ideal_observer=ideal, velocity=velocity)
         W1, W2 = (LTIFilter.diagonal(spec.weights[w]) for w in ("W1", "W2"))
-        loop = ClosedLoop(plant=built.plant, controller=built.controller, W3=built.W3, scenario=sc,
-                          performance=(W1, W2))
+        loop = ClosedLoop(
+            plant=built.plant, controller=built.controller, W3=built.W3, scenario=sc, performance=(W1, W2)
+        )
         r = np.array(sc.reference[-1][1]) * rng.uniform(0.5, 1.5)
         d = np.array(sc.disturbance) * rng.uniform(0.5, 1.5)
         batch = np.array([_random_state(rng, spec, loop) for _ in range(6)])
@@ -193,8 +203,7 @@ def _assert_rows_are_single_evaluations(loop, batch, r, d):
         for key, value in loop.signals(state, rows_r[row], rows_d[row]).items():
             if value is not None:  # a batch's signal may be one value for all rows (r, a fixed x*)
                 got = np.broadcast_to(signals[key], (len(batch), *np.shape(value)))[row]
-                np.testing.assert_allclose(got, value, rtol=1e-12, atol=1e-12,
-                                           err_msg=f"{key} ({how} r, d)")
+                np.testing.assert_allclose(got, value, rtol=1e-12, atol=1e-12, err_msg=f"{key} ({how} r, d)")
 
 
 def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, syntheses, monkeypatch):
@@ -204,8 +213,8 @@ def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, syntheses, m
     raises as scipy.linalg's does."""
     import pandas as pd
 
-    import inclpv.simulation as simulation
-    from inclpv.observer import design_observer
+    import inclpv.loop.simulation as simulation
+    from inclpv.design.observer import design_observer
 
     solver = simulation.DenseBDF(lambda t, y: -y, 0.0, np.ones(3), 1.0)
     A, b = np.random.default_rng(3).normal(size=(3, 3)), np.arange(3.0)
@@ -226,17 +235,19 @@ def test_the_dense_bdf_takes_scipys_steps(settings, plants, models, syntheses, m
 
 @pytest.mark.parametrize("generated_code", [True, False], ids=["generated", "numpy"])
 @pytest.mark.parametrize("method", ["CVODE", "BDF"])
-def test_a_vector_field_that_turns_non_finite_stops_the_run_where_it_was_last_finite(settings, plants, syntheses,
-                                                                                      method, generated_code):
+def test_a_vector_field_that_turns_non_finite_stops_the_run_where_it_was_last_finite(
+    settings, plants, syntheses, method, generated_code
+):
     """A disturbance that is NaN from 0.3 s on: the run (Duffing, standard controller, the
     generated vector field and the numpy one) ends as an integrator failure that says so, at
     the last time its vector field was finite, with finite samples up to there."""
-    import inclpv.simulation as simulation
+    import inclpv.loop.simulation as simulation
     from inclpv.names import INTEGRATOR_FAILED
 
     spec = plants["duffing"].spec
-    loop = build_closed_loop(spec, "standard", syntheses["duffing", "standard"].controller,
-                             spec.scenarios["undisturbed"])
+    loop = build_closed_loop(
+        spec, "standard", syntheses["duffing", "standard"].controller, spec.scenarios["undisturbed"]
+    )
     loop.generated_code = generated_code
     inputs = simulation.LoopInputs.signals(1.0, 0.2, lambda t: np.nan if t > 0.3 else 0.0)
     frame, info = simulation.simulate(loop, replace(settings.simulation, method=method), spec, inputs)
@@ -251,8 +262,13 @@ def test_the_steady_state_generators_give_equilibria_and_follow_the_prefilter():
     rng = np.random.default_rng(5)
     for name in ("duffing", "disk", "two_masses"):
         spec = _spec(name)
-        loop = build_closed_loop(spec, "incremental", _random_controller(rng, 3, spec.n_outputs, spec.n_inputs, 1),
-                                 spec.scenarios["undisturbed"], np.zeros((len(spec.states) + spec.n_inputs, spec.n_outputs)))
+        loop = build_closed_loop(
+            spec,
+            "incremental",
+            _random_controller(rng, 3, spec.n_outputs, spec.n_inputs, 1),
+            spec.scenarios["undisturbed"],
+            np.zeros((len(spec.states) + spec.n_inputs, spec.n_outputs)),
+        )
         f = _plant_function(spec)
         C = np.array(sp.Matrix(spec.outputs).jacobian(spec.state_symbols), dtype=float)
         for _ in range(5):
@@ -261,8 +277,9 @@ def test_the_steady_state_generators_give_equilibria_and_follow_the_prefilter():
             np.testing.assert_allclose(C @ x_star, r, atol=1e-12)
             assert np.abs(f(x_star, ubar)).max() < 1e-9 and dz.size == 0
     spec = _spec("scorletti")
-    loop = build_closed_loop(spec, "incremental", _random_controller(rng, 3, 1, 1, 1), spec.scenarios["undisturbed"],
-                             np.zeros((3, 1)))
+    loop = build_closed_loop(
+        spec, "incremental", _random_controller(rng, 3, 1, 1, 1), spec.scenarios["undisturbed"], np.zeros((3, 1))
+    )
     F, f = loop.steady.prefilter, _plant_function(spec)
     zf, x2 = rng.normal(size=F.n), rng.normal()
     r = np.array([1.7])

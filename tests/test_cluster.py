@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inclpv.artifacts import read_artifact
+from inclpv.workflow.artifacts import read_artifact
 
 from .conftest import ROOT, snakemake
 
@@ -28,8 +28,11 @@ OVERLAY = ROOT / "tests" / "data" / "cluster_sweep.yaml"
 def _script(*args, env):
     run = subprocess.run(["bash", str(SCRIPT), *args], capture_output=True, text=True, env=env, timeout=600)
     if run.returncode != 0:
-        pytest.fail(f"SLURM could not be {'installed' if args[0] == 'install' else 'started'}: "
-                    f"{run.stderr.strip() or run.stdout.strip()}", pytrace=False)
+        pytest.fail(
+            f"SLURM could not be {'installed' if args[0] == 'install' else 'started'}: "
+            f"{run.stderr.strip() or run.stdout.strip()}",
+            pytrace=False,
+        )
     return run
 
 
@@ -66,8 +69,15 @@ def test_sweep_on_slurm_equals_local_run(cluster, tmp_path, monkeypatch):
     for name, value in cluster.items():
         monkeypatch.setenv(name, value)
     started = time.perf_counter()
-    run = snakemake(remote, "sweep", "--profile", "workflow/profiles/slurm", "--slurm-keep-successful-logs",
-                    "--configfile", str(OVERLAY))
+    run = snakemake(
+        remote,
+        "sweep",
+        "--profile",
+        "workflow/profiles/slurm",
+        "--slurm-keep-successful-logs",
+        "--configfile",
+        str(OVERLAY),
+    )
     slurm_seconds = time.perf_counter() - started
     log = run.stdout + run.stderr
     jobs = log.count("has been submitted with SLURM jobid")
@@ -78,5 +88,7 @@ def test_sweep_on_slurm_equals_local_run(cluster, tmp_path, monkeypatch):
     numeric = [c for c in a.columns if c != "wall_seconds" and pd.api.types.is_numeric_dtype(a[c])]
     np.testing.assert_allclose(b[numeric].to_numpy(float), a[numeric].to_numpy(float), rtol=1e-9, atol=1e-12)
     assert (a.drop(columns=numeric + ["wall_seconds"]) == b.drop(columns=numeric + ["wall_seconds"])).all().all()
-    print(f"\nsweep: local {local_seconds:.1f} s; SLURM {slurm_seconds:.1f} s for {jobs} jobs "
-          f"({60 * jobs / slurm_seconds:.1f} jobs/min)")
+    print(
+        f"\nsweep: local {local_seconds:.1f} s; SLURM {slurm_seconds:.1f} s for {jobs} jobs "
+        f"({60 * jobs / slurm_seconds:.1f} jobs/min)"
+    )

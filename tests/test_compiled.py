@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from inclpv.compiled import compile_loop, find_compiler
-from inclpv.export import ExportError
-from inclpv.sampled import Sampling
-from inclpv.settings import SimulationSettings
-from inclpv.simulation import LEFT_REGION, build_closed_loop, simulate
+from inclpv.control.compiled import compile_loop, find_compiler
+from inclpv.control.sampled import Sampling
+from inclpv.errors import ExportError
+from inclpv.loop.simulation import LEFT_REGION, build_closed_loop, simulate
+from inclpv.model.settings import SimulationSettings
 
 from .conftest import ROOT
 
@@ -38,13 +38,15 @@ def test_the_compiled_plant_integrator_meets_its_tolerance(compiler, settings):
     plant = inclpv.NonlinearPlant.from_spec(spec)
     model = inclpv.derive_embedding(plant, "standard", settings.embedding)
     lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model), settings.synthesis).controller
-    loop = compile_loop(build_closed_loop(spec, "standard", lpv, spec.scenarios["disturbed"],
-                                          sampling=Sampling(0.002)), compiler)
+    loop = compile_loop(
+        build_closed_loop(spec, "standard", lpv, spec.scenarios["disturbed"], sampling=Sampling(0.002)), compiler
+    )
     x0, u = np.array([0.8, -0.5, 0.3, 1.0]), np.array([1.5, -2.0])
     times = np.linspace(0.0, 0.5, 7)
     exact = solve_ivp(lambda _t, x: plant.f(x, u), (0, 0.5), x0, "DOP853", times, rtol=1e-13, atol=1e-15).y.T
-    errors = {rtol: np.abs(loop.stepper.advancer(rtol, rtol * 1e-2)(x0, u, times) - exact).max()
-              for rtol in (1e-9, 1e-5)}
+    errors = {
+        rtol: np.abs(loop.stepper.advancer(rtol, rtol * 1e-2)(x0, u, times) - exact).max() for rtol in (1e-9, 1e-5)
+    }
     assert errors[1e-9] < 1e-7 and errors[1e-5] > 10 * errors[1e-9], errors
 
 
@@ -75,8 +77,14 @@ def test_a_diverging_compiled_loop_stops_where_the_python_loop_does(compiler, sp
     """Scorletti's incremental controller at 5 ms (far too slow for its loop): both runs leave
     the state region, at the same sample."""
     spec = specs["scorletti"]
-    loop = build_closed_loop(spec, "incremental", syntheses["scorletti", "incremental"].controller,
-                             spec.scenarios["undisturbed"], ideal_observer=True, sampling=Sampling(0.005))
+    loop = build_closed_loop(
+        spec,
+        "incremental",
+        syntheses["scorletti", "incremental"].controller,
+        spec.scenarios["undisturbed"],
+        ideal_observer=True,
+        sampling=Sampling(0.005),
+    )
     _, python = simulate(loop)
     _, compiled = simulate(compile_loop(loop, compiler))
     assert python["status"] == compiled["status"] == LEFT_REGION

@@ -7,10 +7,11 @@ import sys
 import pytest
 import yaml
 
-from inclpv.config import ConfigError, load_global_config, load_system, load_systems
-from inclpv.embedding import derive_embedding
-from inclpv.generalized_plant import build_generalized_plant
-from inclpv.nonlinear_plant import NonlinearPlant
+from inclpv.design.generalized_plant import build_generalized_plant
+from inclpv.errors import ConfigError
+from inclpv.model.embedding import derive_embedding
+from inclpv.model.nonlinear_plant import NonlinearPlant
+from inclpv.workflow.config import load_global_config, load_system, load_systems
 
 from .conftest import ROOT, SYSTEM_NAMES
 
@@ -38,8 +39,14 @@ def test_the_metrics_settings_are_the_ones_the_reports_use(settings):
 def test_the_library_defaults_are_the_shipped_config(settings):
     """Every settings dataclass defaults to config/config.yaml's values: a script gets the
     pipeline's numbers without a config file, and neither can drift from the other."""
-    from inclpv.config import (AnalysisSettings, EmbeddingSettings, MetricsSettings, SimulationSettings,
-                               SynthesisSettings, VelocitySettings)
+    from inclpv.workflow.config import (
+        AnalysisSettings,
+        EmbeddingSettings,
+        MetricsSettings,
+        SimulationSettings,
+        SynthesisSettings,
+        VelocitySettings,
+    )
 
     assert EmbeddingSettings() == settings.embedding
     assert SynthesisSettings() == settings.synthesis
@@ -63,6 +70,7 @@ def _set(*keys, value):
         for key in keys[:-1]:
             node = node[key]
         node[keys[-1]] = value
+
     return edit
 
 
@@ -79,43 +87,85 @@ BAD_SYSTEMS = [
     ("missing field", _delete("dynamics"), "'dynamics' is a required property"),
     ("bad type", _set("parameters", "m", value=[1.0]), "parameters.m: [1.0] is not a number or an expression string"),
     ("does not parse", _set("dynamics", "v", value="(-k1*q"), "dynamics.v: '(-k1*q' does not parse"),
-    ("code in an expression", _set("dynamics", "v", value="__import__('os').getcwd()"),
-     "dynamics.v: \"__import__('os').getcwd()\": attribute access is not allowed"),
-    ("range min > max", _set("embedding", "incremental", "range", "p", value=[2, 0]),
-     "embedding.incremental.range.p: min 2 > max 0"),
+    (
+        "code in an expression",
+        _set("dynamics", "v", value="__import__('os').getcwd()"),
+        "dynamics.v: \"__import__('os').getcwd()\": attribute access is not allowed",
+    ),
+    (
+        "range min > max",
+        _set("embedding", "incremental", "range", "p", value=[2, 0]),
+        "embedding.incremental.range.p: min 2 > max 0",
+    ),
     ("state region min > max", _set("state_region", "q", value=[1, -1]), "state_region.q: min 1 > max -1"),
-    ("unknown name", _set("embedding", "standard", "scheduling", "p", value="qq**2"),
-     "embedding.standard.scheduling.p: 'qq**2': unknown name 'qq'"),
+    (
+        "unknown name",
+        _set("embedding", "standard", "scheduling", "p", value="qq**2"),
+        "embedding.standard.scheduling.p: 'qq**2': unknown name 'qq'",
+    ),
     ("dynamics keys", _rename_dynamics, "dynamics: missing states ['v']; unknown states ['w']"),
     ("file name", _set("name", value="other"), "name: 'other' must equal the file name 'duffing'"),
-    ("improper weight", _set("weights", "W1", value="s**2/(s + 1)"), "weights.W1: transfer function 's**2/(s + 1)' is improper"),
-    ("range keys", _set("embedding", "incremental", "range", value={"r": [0, 2]}),
-     "embedding.incremental.range: missing scheduling variables ['p']; unknown scheduling variables ['r']"),
-    ("scheduling clashes with a state", _set("embedding", "incremental", "scheduling", value={"q": "q**2"}),
-     "scheduling names ['q'] clash with states"),
-    ("reference order", _set("scenarios", "undisturbed", "reference", value=[[0, 0], [5, 1], [3, 0]]),
-     "scenarios.undisturbed.reference: step times must increase strictly"),
+    (
+        "improper weight",
+        _set("weights", "W1", value="s**2/(s + 1)"),
+        "weights.W1: transfer function 's**2/(s + 1)' is improper",
+    ),
+    (
+        "range keys",
+        _set("embedding", "incremental", "range", value={"r": [0, 2]}),
+        "embedding.incremental.range: missing scheduling variables ['p']; unknown scheduling variables ['r']",
+    ),
+    (
+        "scheduling clashes with a state",
+        _set("embedding", "incremental", "scheduling", value={"q": "q**2"}),
+        "scheduling names ['q'] clash with states",
+    ),
+    (
+        "reference order",
+        _set("scenarios", "undisturbed", "reference", value=[[0, 0], [5, 1], [3, 0]]),
+        "scenarios.undisturbed.reference: step times must increase strictly",
+    ),
     ("weight missing", lambda d: d["weights"].pop("W3"), "weights: 'W3' is a required property"),
     ("state as a number", _set("states", value=["q", "v"]), "states: ['q', 'v'] is not of type 'object'"),
     # the several-channel keys (inputs, outputs, per-channel weights, levels, disturbances)
-    ("the old single input key", lambda d: d.update(input={"name": "F"}),
-     "(top level): unknown key ('input' was unexpected)"),
+    (
+        "the old single input key",
+        lambda d: d.update(input={"name": "F"}),
+        "(top level): unknown key ('input' was unexpected)",
+    ),
     ("no outputs", _set("outputs", value=[]), "outputs: [] should be non-empty"),
-    ("an output without expression", _set("outputs", value=[{"name": "q"}]),
-     "outputs.0: 'expression' is a required property"),
-    ("duplicate output names", _set("outputs", value=[{"name": "y", "expression": "q"}, {"name": "y", "expression": "v"}]),
-     "outputs: output names must be unique"),
+    (
+        "an output without expression",
+        _set("outputs", value=[{"name": "q"}]),
+        "outputs.0: 'expression' is a required property",
+    ),
+    (
+        "duplicate output names",
+        _set("outputs", value=[{"name": "y", "expression": "q"}, {"name": "y", "expression": "v"}]),
+        "outputs: output names must be unique",
+    ),
     ("an input clashes with a state", _set("inputs", value=[{"name": "q"}]), "name 'q' is both a state and an input"),
-    ("weight channels", _set("weights", "W2", value=["(s + 40)/(s + 4000)", "1"]),
-     "weights.W2: expected one entry per input (1 inputs), got 2"),
-    ("reference levels per output", _set("scenarios", "undisturbed", "reference", value=[[0, [0, 1]], [5, [1, 1]]]),
-     "scenarios.undisturbed.reference[0][1]: expected one entry per output (1 outputs), got 2"),
-    ("disturbance per input", _set("scenarios", "disturbed", "disturbance", value=[1, 2]),
-     "scenarios.disturbed.disturbance: expected one entry per input (1 inputs), got 2"),
-    ("saturation per input", _set("scenarios", "disturbed", "saturation", value=[1, 2]),
-     "scenarios.disturbed.saturation: expected one entry per input (1 inputs), got 2"),
-    ("a negative saturation", _set("scenarios", "disturbed", "saturation", value=-1),
-     "scenarios.disturbed.saturation"),
+    (
+        "weight channels",
+        _set("weights", "W2", value=["(s + 40)/(s + 4000)", "1"]),
+        "weights.W2: expected one entry per input (1 inputs), got 2",
+    ),
+    (
+        "reference levels per output",
+        _set("scenarios", "undisturbed", "reference", value=[[0, [0, 1]], [5, [1, 1]]]),
+        "scenarios.undisturbed.reference[0][1]: expected one entry per output (1 outputs), got 2",
+    ),
+    (
+        "disturbance per input",
+        _set("scenarios", "disturbed", "disturbance", value=[1, 2]),
+        "scenarios.disturbed.disturbance: expected one entry per input (1 inputs), got 2",
+    ),
+    (
+        "saturation per input",
+        _set("scenarios", "disturbed", "saturation", value=[1, 2]),
+        "scenarios.disturbed.saturation: expected one entry per input (1 inputs), got 2",
+    ),
+    ("a negative saturation", _set("scenarios", "disturbed", "saturation", value=-1), "scenarios.disturbed.saturation"),
     ("a dynamic W3", _set("weights", "W3", value="1/(s + 1)"), None),
 ]
 
@@ -145,10 +195,18 @@ def test_yaml_syntax_error_names_line(system_dir):
         (lambda d: d.update(colour="blue"), "unknown key ('colour' was unexpected)"),
         (lambda d: d["embedding"].update(verify_samples="many"), "embedding.verify_samples: 'many' is not of type"),
         (lambda d: d["embedding"].pop("seed"), "embedding: 'seed' is a required property"),
-        (lambda d: d["simulation"].update(divergence_bound=0.5), "simulation.divergence_bound: 0.5 is less than or equal"),
-        (lambda d: d["synthesis"]["recovery"].update(backoffs=[-0.1]), "synthesis.recovery.backoffs.0: -0.1 is less than"),
-        (lambda d: d["synthesis"]["recovery"].pop("coupling_ratios"),
-         "synthesis.recovery: 'coupling_ratios' is a required property"),
+        (
+            lambda d: d["simulation"].update(divergence_bound=0.5),
+            "simulation.divergence_bound: 0.5 is less than or equal",
+        ),
+        (
+            lambda d: d["synthesis"]["recovery"].update(backoffs=[-0.1]),
+            "synthesis.recovery.backoffs.0: -0.1 is less than",
+        ),
+        (
+            lambda d: d["synthesis"]["recovery"].pop("coupling_ratios"),
+            "synthesis.recovery: 'coupling_ratios' is a required property",
+        ),
         (lambda d: d["analysis"].update(sampled_points=0), "analysis.sampled_points: 0 is less than the minimum"),
     ],
 )
@@ -167,8 +225,9 @@ def test_cli_reports_one_line_and_exit_code(system_dir, tmp_path):
     data["systems_dir"] = str(system_dir)
     config = tmp_path / "config.yaml"
     config.write_text(yaml.safe_dump(data))
-    run = subprocess.run([sys.executable, "-m", "inclpv", "--config", str(config), "check-config"],
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, "-m", "inclpv", "--config", str(config), "check-config"], capture_output=True, text=True
+    )
     assert run.returncode == 1
     assert "Traceback" not in run.stderr
     assert run.stderr.strip().splitlines() == [

@@ -7,20 +7,26 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inclpv.artifacts import read_artifact
-from inclpv.embedding import PathScheduling
-from inclpv.nonlinear_plant import vectorize
+from inclpv.model.embedding import PathScheduling
+from inclpv.model.nonlinear_plant import vectorize
+from inclpv.workflow.artifacts import read_artifact
 
 from .conftest import SYSTEM_NAMES
 
-RUNS = [(system, scenario, kind) for system in SYSTEM_NAMES for scenario in ("undisturbed", "disturbed")
-        for kind in ("standard", "incremental")]
+RUNS = [
+    (system, scenario, kind)
+    for system in SYSTEM_NAMES
+    for scenario in ("undisturbed", "disturbed")
+    for kind in ("standard", "incremental")
+]
 
 
 @pytest.fixture(scope="module")
 def runs(pipeline):
-    return {key: read_artifact(pipeline / "results" / "simulation" / key[0] / key[1] / f"{key[2]}.csv",
-                               stage="simulation") for key in RUNS}
+    return {
+        key: read_artifact(pipeline / "results" / "simulation" / key[0] / key[1] / f"{key[2]}.csv", stage="simulation")
+        for key in RUNS
+    }
 
 
 @pytest.mark.parametrize("system, scenario, kind", RUNS)

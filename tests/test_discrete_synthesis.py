@@ -11,21 +11,28 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from inclpv.analysis import lti_optimum, parameter_grid
-from inclpv.discrete_synthesis import (DiscreteSynthesisError, delta_bounded_real_lmi, discrete_bounded_real_lmi,
-                                       discrete_closed_loop, discrete_frozen_gains, discretize_plant,
-                                       synthesize_discrete)
-from inclpv.discretization import DiscretePolytopicController, box_coordinates
-from inclpv.generalized_plant import GeneralizedPlant
-from inclpv.synthesis import synthesize
+from inclpv.design.analysis import lti_optimum, parameter_grid
+from inclpv.design.discrete_synthesis import (
+    delta_bounded_real_lmi,
+    discrete_bounded_real_lmi,
+    discrete_closed_loop,
+    discrete_frozen_gains,
+    discretize_plant,
+    synthesize_discrete,
+)
+from inclpv.design.discretization import DiscretePolytopicController, box_coordinates
+from inclpv.design.generalized_plant import GeneralizedPlant
+from inclpv.design.synthesis import synthesize
+from inclpv.errors import ConfigError
 
 from .plants import two_carts_plant
 
 s = ct.tf("s")
 #: A lightly damped oscillator, its error weighted by W1 (integral-like below 0.1 rad/s) and
 #: its input by W2 (a high-pass): z = (W1 (r - y), W2 u), y = r - G u.
-OSCILLATOR = ct.ss(ct.augw(ct.ss(ct.tf([1], [1, 0.2, 4])), w1=ct.ss(0.5 * (s + 10) / (s + 0.1)),
-                           w2=ct.ss(0.1 * (s + 1) / (s + 100))))
+OSCILLATOR = ct.ss(
+    ct.augw(ct.ss(ct.tf([1], [1, 0.2, 4])), w1=ct.ss(0.5 * (s + 10) / (s + 0.1)), w2=ct.ss(0.1 * (s + 1) / (s + 100)))
+)
 
 
 @pytest.fixture(scope="module")
@@ -90,6 +97,7 @@ def test_the_zoh_is_exact_at_each_vertex(carts):
 
 # --------------------------------------------------------------------------- the LPV design
 
+
 def test_the_design_is_certified_at_every_vertex_by_an_independent_check(carts_design):
     """The shift-operator lemma (not the delta form the synthesis uses) holds for the
     reconstructed loop with the returned Xcl at every vertex, and its poles are inside the
@@ -100,8 +108,12 @@ def test_the_design_is_certified_at_every_vertex_by_an_independent_check(carts_d
         assert np.abs(np.linalg.eigvals(A)).max() < 1
         lmi = discrete_bounded_real_lmi(A, B, C, D, result.Xcl / result.plant.Ts, result.gamma)
         assert np.linalg.eigvalsh(lmi)[0] > 0
-        assert np.linalg.eigvalsh(delta_bounded_real_lmi((A - np.eye(len(A))) / 0.05, B / 0.05, C, D, result.Xcl,
-                                                         result.gamma, 0.05))[-1] < 0
+        assert (
+            np.linalg.eigvalsh(
+                delta_bounded_real_lmi((A - np.eye(len(A))) / 0.05, B / 0.05, C, D, result.Xcl, result.gamma, 0.05)
+            )[-1]
+            < 0
+        )
 
 
 def test_one_lyapunov_matrix_found_from_scratch_certifies_the_polytope(carts_design):
@@ -113,9 +125,14 @@ def test_one_lyapunov_matrix_found_from_scratch_certifies_the_polytope(carts_des
     constraints = [P >> 1e-6 * np.eye(n)]
     for A, B, C, D in loops:
         n_w, n_z = B.shape[1], C.shape[0]
-        lmi = cp.bmat([[P, P @ A, P @ B, np.zeros((n, n_z))], [A.T @ P, P, np.zeros((n, n_w)), C.T],
-                       [B.T @ P, np.zeros((n_w, n)), result.gamma * np.eye(n_w), D.T],
-                       [np.zeros((n_z, n)), C, D, result.gamma * np.eye(n_z)]])
+        lmi = cp.bmat(
+            [
+                [P, P @ A, P @ B, np.zeros((n, n_z))],
+                [A.T @ P, P, np.zeros((n, n_w)), C.T],
+                [B.T @ P, np.zeros((n_w, n)), result.gamma * np.eye(n_w), D.T],
+                [np.zeros((n_z, n)), C, D, result.gamma * np.eye(n_z)],
+            ]
+        )
         constraints.append((lmi + lmi.T) / 2 >> 1e-9 * np.eye(lmi.shape[0]))
     problem = cp.Problem(cp.Minimize(0), constraints)
     problem.solve(solver="CLARABEL")
@@ -147,35 +164,47 @@ def test_the_discrete_optimum_is_above_the_continuous_and_approaches_it(carts, c
 
 # --------------------------------------------------------------------------- bad input
 
+
 def test_a_sampling_time_that_merges_two_modes_is_refused():
     """An undamped oscillation at 2 rad/s sampled at Ts = π/2: both modes map to z = -1, and one
     input cannot steer the double mode (nor one output see it)."""
-    plant = GeneralizedPlant.from_matrices(A=[[0, 2.0], [-2.0, 0]], Bw=[[1.0], [0]], Bu=[[0], [1.0]],
-                                           Cz=[[1.0, 0]], Dzw=[[0]], Dzu=[[0.1]], Cy=[[1.0, 0]], Dyw=[[0.1]])
+    plant = GeneralizedPlant.from_matrices(
+        A=[[0, 2.0], [-2.0, 0]],
+        Bw=[[1.0], [0]],
+        Bu=[[0], [1.0]],
+        Cz=[[1.0, 0]],
+        Dzw=[[0]],
+        Dzu=[[0.1]],
+        Cy=[[1.0, 0]],
+        Dyw=[[0.1]],
+    )
     assert discretize_plant(plant, 0.5).Ts == 0.5
-    with pytest.raises(DiscreteSynthesisError, match=r"not stabilizable from u at p = \[\] \(mode z = -1"):
+    with pytest.raises(ConfigError, match=r"not stabilizable from u at p = \[\] \(mode z = -1"):
         synthesize_discrete(plant, np.pi / 2)
 
 
 def test_a_feedthrough_no_controller_changes_sets_the_optimum():
     """z = w, whatever u does: every controller has gain 1 from w to z, so γ_opt = 1."""
-    plant = GeneralizedPlant.from_matrices(A=[[-1.0]], Bw=[[1.0]], Bu=[[1.0]], Cz=[[0.0]], Dzw=[[1.0]], Dzu=[[0.0]],
-                                           Cy=[[1.0]], Dyw=[[0.1]])
+    plant = GeneralizedPlant.from_matrices(
+        A=[[-1.0]], Bw=[[1.0]], Bu=[[1.0]], Cz=[[0.0]], Dzw=[[1.0]], Dzu=[[0.0]], Cy=[[1.0]], Dyw=[[0.1]]
+    )
     result = synthesize_discrete(plant, 0.1)
     assert result.gamma_opt == pytest.approx(1.0, rel=1e-5)
 
 
 def test_a_bad_sampling_time_and_a_bad_controller_are_refused(oscillator):
-    from inclpv.discretization import DiscretizationError
+    from inclpv.errors import ConfigError
 
-    with pytest.raises(DiscretizationError, match="positive number of seconds"):
+    with pytest.raises(ConfigError, match="positive number of seconds"):
         synthesize_discrete(oscillator, -0.1)
-    with pytest.raises(DiscretizationError, match="Bk has shape"):
-        DiscretePolytopicController(np.zeros((1, 0)), 0.1, np.zeros((1, 2, 2)), np.zeros((1, 3, 1)), np.zeros((1, 2)),
-                                    np.zeros((1, 1)))
+    with pytest.raises(ConfigError, match="Bk has shape"):
+        DiscretePolytopicController(
+            np.zeros((1, 0)), 0.1, np.zeros((1, 2, 2)), np.zeros((1, 3, 1)), np.zeros((1, 2)), np.zeros((1, 1))
+        )
 
 
 # --------------------------------------------------------------------------- in the experiment twin
+
 
 @pytest.fixture(scope="module")
 def duffing_at_5ms():
@@ -199,8 +228,9 @@ def test_a_discrete_design_runs_in_the_twin_as_designed(duffing_at_5ms, compiler
 
     spec, design, L = duffing_at_5ms
     scenario = spec.scenarios["disturbed"]
-    loop = inclpv.build_closed_loop(spec, "incremental", design.controller, scenario, L,
-                                    sampling=inclpv.Sampling(0.005))
+    loop = inclpv.build_closed_loop(
+        spec, "incremental", design.controller, scenario, L, sampling=inclpv.Sampling(0.005)
+    )
     assert loop.discrete.K is design.controller
     frame, info = inclpv.simulate(loop)
     assert info["status"] == "completed"
@@ -213,20 +243,20 @@ def test_a_discrete_design_runs_in_the_twin_as_designed(duffing_at_5ms, compiler
 
 def test_a_discrete_design_runs_only_where_it_was_designed(duffing_at_5ms):
     import inclpv
-    from inclpv.discretization import DiscretizationError
-    from inclpv.simulation import SimulationError
+    from inclpv.errors import ConfigError, SimulationError
 
     spec, design, L = duffing_at_5ms
     scenario = spec.scenarios["undisturbed"]
-    with pytest.raises(DiscretizationError, match=r"designed for Ts = 0.005 s and cannot run at Ts = 0.01 s"):
+    with pytest.raises(ConfigError, match=r"designed for Ts = 0.005 s and cannot run at Ts = 0.01 s"):
         inclpv.build_closed_loop(spec, "incremental", design.controller, scenario, L, sampling=inclpv.Sampling(0.01))
     with pytest.raises(SimulationError, match="runs in a sampled-data loop"):
         inclpv.build_closed_loop(spec, "incremental", design.controller, scenario, L)
-    with pytest.raises(DiscretizationError, match="velocity form is built from a continuous controller"):
+    with pytest.raises(ConfigError, match="velocity form is built from a continuous controller"):
         inclpv.build_closed_loop(spec, "velocity", design.controller, scenario, sampling=inclpv.Sampling(0.005))
 
 
 # --------------------------------------------------------------------------- the comparison
+
 
 @pytest.mark.integration
 def test_the_comparison_at_20_ms_tells_each_design_apart(tmp_path):
@@ -235,14 +265,19 @@ def test_the_comparison_at_20_ms_tells_each_design_apart(tmp_path):
     pole region |s| < 78.5 rad/s cannot be met with W2's pole at -300 (named); the discrete
     design is certified and its runs complete; each design's gain is on the same weights, and
     the continuous design's is several times its γ."""
-    from inclpv.artifacts import read_artifact
-    from inclpv.stages import design_comparison_point_stage
+    from inclpv.workflow.artifacts import read_artifact
+    from inclpv.workflow.stages import design_comparison_point_stage
 
     design_comparison_point_stage("config/config.yaml", "disk", 0.02, "ideal", tmp_path / "point.csv")
     table = read_artifact(tmp_path / "point.csv", stage="design_comparison").data
     by = {name: rows for name, rows in table.groupby(["design", "discretization"])}
-    assert set(by) == {("continuous", "exact"), ("continuous", "tustin"), ("continuous", "euler"),
-                       ("pole region", "exact"), ("discrete", "designed")}
+    assert set(by) == {
+        ("continuous", "exact"),
+        ("continuous", "tustin"),
+        ("continuous", "euler"),
+        ("pole region", "exact"),
+        ("discrete", "designed"),
+    }
     euler = by["continuous", "euler"]
     assert np.isinf(euler.sampled_data_gain).all() and (euler.status == "left_region").all()
     region = by["pole region", "exact"]
@@ -260,25 +295,38 @@ def test_the_comparison_figure_draws_what_the_table_says():
     a design that does not exist there has no point."""
     import pandas as pd
 
-    from inclpv.figures import design_comparison_figure
+    from inclpv.workflow.figures import design_comparison_figure
 
     rows = []
     for Ts, gain, holds in ((0.001, 1.5, True), (0.01, 4.0, False)):
         for design, method in (("discrete", "designed"), ("pole region", "exact")):
             exists = not (design == "pole region" and Ts == 0.01)
             for kind in ("standard", "incremental"):
-                rows.append({"system": "plant", "design": design, "discretization": method, "kind": kind,
-                             "scenario": "s", "Ts": Ts, "measurement": "ideal",
-                             "status": "completed" if exists else np.nan,
-                             "sampled_data_gain": gain + (kind == "incremental") if exists else np.nan,
-                             "claims": 1 if exists else 0, "claims_supported": int(holds) if exists else 0})
+                rows.append(
+                    {
+                        "system": "plant",
+                        "design": design,
+                        "discretization": method,
+                        "kind": kind,
+                        "scenario": "s",
+                        "Ts": Ts,
+                        "measurement": "ideal",
+                        "status": "completed" if exists else np.nan,
+                        "sampled_data_gain": gain + (kind == "incremental") if exists else np.nan,
+                        "claims": 1 if exists else 0,
+                        "claims_supported": int(holds) if exists else 0,
+                    }
+                )
     fig = design_comparison_figure(pd.DataFrame(rows), {})
     incremental = fig.axes[1]
     lines = {line.get_label(): line for line in incremental.get_lines() if not line.get_label().startswith("_")}
     assert lines["discrete"].get_ydata().tolist() == [2.5, 5.0]
     assert lines["pole region"].get_ydata().tolist() == [2.5]
-    filled = [c for c in incremental.collections if len(c.get_offsets()) and len(c.get_facecolor())
-              and c.get_facecolor()[0][3] > 0]
+    filled = [
+        c
+        for c in incremental.collections
+        if len(c.get_offsets()) and len(c.get_facecolor()) and c.get_facecolor()[0][3] > 0
+    ]
     assert sorted(float(c.get_offsets()[0][1]) for c in filled) == [2.5, 2.5]  # the 1 ms points
 
 
@@ -287,21 +335,50 @@ def test_the_comparison_summary_has_a_row_per_design_and_kind(tmp_path):
     runs, keeps the design's numbers and says why a design does not exist."""
     import pandas as pd
 
-    from inclpv.artifacts import read_artifact, write_artifact
-    from inclpv.stages import design_comparison_table_stage
+    from inclpv.workflow.artifacts import read_artifact, write_artifact
+    from inclpv.workflow.stages import design_comparison_table_stage
 
     points = []
     for Ts in (0.001, 0.01):
-        rows = [{"system": "plant", "design": "discrete", "discretization": "designed", "kind": kind,
-                 "scenario": scenario, "status": "completed" if (scenario, Ts) != ("disturbed", 0.01) else "left_region",
-                 "gamma": 1.5, "sampled_data_gain": 2.0 * Ts * 1000, "fastest_controller_pole": 100.0,
-                 "claims": 1, "claims_supported": int(Ts < 0.005), "why_not": np.nan, "Ts": Ts, "measurement": "ideal"}
-                for kind in ("standard", "incremental") for scenario in ("undisturbed", "disturbed")]
-        rows += [{"system": "plant", "design": "pole region", "discretization": "exact", "kind": kind,
-                  "scenario": np.nan, "status": np.nan, "gamma": np.nan, "sampled_data_gain": np.nan,
-                  "fastest_controller_pole": np.nan, "claims": 0, "claims_supported": 0,
-                  "why_not": "the mode -300 of W2_x0 is unobservable from y", "Ts": Ts, "measurement": "ideal"}
-                 for kind in ("standard", "incremental")]
+        rows = [
+            {
+                "system": "plant",
+                "design": "discrete",
+                "discretization": "designed",
+                "kind": kind,
+                "scenario": scenario,
+                "status": "completed" if (scenario, Ts) != ("disturbed", 0.01) else "left_region",
+                "gamma": 1.5,
+                "sampled_data_gain": 2.0 * Ts * 1000,
+                "fastest_controller_pole": 100.0,
+                "claims": 1,
+                "claims_supported": int(Ts < 0.005),
+                "why_not": np.nan,
+                "Ts": Ts,
+                "measurement": "ideal",
+            }
+            for kind in ("standard", "incremental")
+            for scenario in ("undisturbed", "disturbed")
+        ]
+        rows += [
+            {
+                "system": "plant",
+                "design": "pole region",
+                "discretization": "exact",
+                "kind": kind,
+                "scenario": np.nan,
+                "status": np.nan,
+                "gamma": np.nan,
+                "sampled_data_gain": np.nan,
+                "fastest_controller_pole": np.nan,
+                "claims": 0,
+                "claims_supported": 0,
+                "why_not": "the mode -300 of W2_x0 is unobservable from y",
+                "Ts": Ts,
+                "measurement": "ideal",
+            }
+            for kind in ("standard", "incremental")
+        ]
         path = tmp_path / f"point_{round(Ts * 1e6)}us.csv"
         write_artifact(path, pd.DataFrame(rows), stage="design_comparison")
         points.append(path)

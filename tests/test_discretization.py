@@ -1,4 +1,4 @@
-"""Discrete LPV controllers (inclpv.discretization): the exact method is the zero-order hold
+"""Discrete LPV controllers (inclpv.design.discretization): the exact method is the zero-order hold
 to round-off, Euler and Tustin converge to the continuous controller at their orders, a
 frozen discrete controller is python-control's c2d, and bad input gets one message."""
 
@@ -8,8 +8,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from inclpv.controller import LPVController
-from inclpv.discretization import DiscretizationError, discretize
+from inclpv.design.controller import LPVController
+from inclpv.design.discretization import discretize
+from inclpv.errors import ConfigError
 
 
 def controller(n_p: int = 1) -> LPVController:
@@ -76,25 +77,39 @@ def test_euler_and_tustin_converge_at_their_orders(method, order):
     an error far below the signal's size."""
     errors = [_sampled_error(method, Ts) for Ts in (0.02, 0.01, 0.005)]
     ratios = [a / b for a, b in zip(errors, errors[1:])]
-    assert all(abs(r / 2 ** order - 1) < 0.15 for r in ratios), (errors, ratios)
+    assert all(abs(r / 2**order - 1) < 0.15 for r in ratios), (errors, ratios)
     assert errors[-1] < (0.01 if order == 1 else 3e-5)
 
 
 def test_a_static_gain_is_its_own_discretization():
     K = controller(0)
-    static = LPVController(vertices=K.vertices, Ak0=np.zeros((0, 0)), Akp=np.zeros((0, 0, 0)), Bk0=np.zeros((0, 2)),
-                           Bkp=np.zeros((0, 0, 2)), Ck0=np.zeros((1, 0)), Ckp=np.zeros((0, 1, 0)), Dk0=K.Dk0,
-                           Dkp=np.zeros((0, 1, 2)))
+    static = LPVController(
+        vertices=K.vertices,
+        Ak0=np.zeros((0, 0)),
+        Akp=np.zeros((0, 0, 0)),
+        Bk0=np.zeros((0, 2)),
+        Bkp=np.zeros((0, 0, 2)),
+        Ck0=np.zeros((1, 0)),
+        Ckp=np.zeros((0, 1, 0)),
+        Dk0=K.Dk0,
+        Dkp=np.zeros((0, 1, 2)),
+    )
     _, u = discretize(static, 0.005, "tustin").step(np.zeros(0), np.array([2.0, 1.0]), [])
     assert u.tolist() == [0.6]
 
 
-@pytest.mark.parametrize("Ts, method, message", [
-    (0.0, "exact", "positive number of seconds, not 0.0"), (-1e-3, "exact", "positive"),
-    (float("nan"), "exact", "positive"), ("5ms", "exact", "positive"),
-    (0.005, "zoh", "unknown discretization method 'zoh'; expected one of \\['exact', 'tustin', 'euler'\\]")])
+@pytest.mark.parametrize(
+    "Ts, method, message",
+    [
+        (0.0, "exact", "positive number of seconds, not 0.0"),
+        (-1e-3, "exact", "positive"),
+        (float("nan"), "exact", "positive"),
+        ("5ms", "exact", "positive"),
+        (0.005, "zoh", "unknown discretization method 'zoh'; expected one of \\['exact', 'tustin', 'euler'\\]"),
+    ],
+)
 def test_bad_input_is_refused_with_one_message(Ts, method, message):
-    with pytest.raises(DiscretizationError, match=message):
+    with pytest.raises(ConfigError, match=message):
         discretize(controller(), Ts, method)
 
 
@@ -102,7 +117,11 @@ def test_an_overflowing_matrix_exponential_is_refused():
     """A mode at +1000 rad/s over 1 s: exp(1000) overflows; the message says so and names the
     mode's size, rather than returning inf."""
     K = controller()
-    fast = LPVController(**{**{f: getattr(K, f) for f in ("vertices", "Akp", "Bk0", "Bkp", "Ck0", "Ckp", "Dk0", "Dkp")},
-                            "Ak0": np.diag([1000.0, -1.0])})
-    with pytest.raises(DiscretizationError, match=r"overflows at p = \[0.0\].*1e\+03 rad/s"):
+    fast = LPVController(
+        **{
+            **{f: getattr(K, f) for f in ("vertices", "Akp", "Bk0", "Bkp", "Ck0", "Ckp", "Dk0", "Dkp")},
+            "Ak0": np.diag([1000.0, -1.0]),
+        }
+    )
+    with pytest.raises(ConfigError, match=r"overflows at p = \[0.0\].*1e\+03 rad/s"):
         discretize(fast, 1.0, "exact").matrices([0.0])

@@ -13,18 +13,21 @@ import pytest
 
 import inclpv
 
-MODULES = sorted(set(inclpv._EXPORTS.values()) | {"names", "code_dependencies", "snakemake_workarounds", "solvers"})
+#: Every module that defines a public name, and the documented modules below the public API.
+MODULES = sorted({getattr(inclpv, name).__module__ for name in inclpv.__all__ if name != "__version__"}
+                 | {"inclpv.names", "inclpv.workflow.code_dependencies", "inclpv.workflow.snakemake_workarounds",
+                    "inclpv.design.solvers"})
 
 
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples_run(name, monkeypatch, request):
     monkeypatch.chdir(__import__("pathlib").Path(__file__).resolve().parents[1])  # examples name repository files
-    if name == "compiled":  # its examples compile C: the system compiler, installed where missing
+    if name == "inclpv.control.compiled":  # its examples compile C: the system compiler, installed where missing
         request.getfixturevalue("compiler")
-    module = importlib.import_module(f"inclpv.{name}")
+    module = importlib.import_module(name)
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0
-    if name != "code_dependencies":  # every module of the public API carries runnable examples
+    if name != "inclpv.workflow.code_dependencies":  # every module of the public API carries runnable examples
         assert result.attempted > 0
 
 
@@ -46,17 +49,33 @@ def test_public_names_resolve_and_unknown_ones_fail_clearly():
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 #: The pages every build has: the four kinds of documentation and their entry points.
-PAGES = ["index", "tutorial/first-plant", "howto/index", "explanation/index", "reference/index", "reference/api",
-         "reference/system-file", "reference/config-file", "reference/command-line", "reference/artifacts", "results",
-         "benchmarks", "development"]
+PAGES = [
+    "index",
+    "tutorial/first-plant",
+    "howto/index",
+    "explanation/index",
+    "reference/index",
+    "reference/api",
+    "reference/system-file",
+    "reference/config-file",
+    "reference/command-line",
+    "reference/artifacts",
+    "results",
+    "benchmarks",
+    "development",
+]
 
 
 def _sphinx(source, out, *extra):
     import subprocess
     import sys
 
-    return subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html", *extra,
-                           str(source), str(out)], capture_output=True, text=True, cwd=ROOT)
+    return subprocess.run(
+        [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html", *extra, str(source), str(out)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
 
 
 def site_sources(target, results=None):
@@ -84,14 +103,18 @@ def test_the_tutorials_derived_embedding_is_what_explain_prints(tmp_path):
     import re
 
     text = (ROOT / "docs" / "tutorial" / "first-plant.md").read_text()
-    section = text[text.index("## 5."):text.index("## Where next")]
+    section = text[text.index("## 5.") : text.index("## Where next")]
     line, shown = re.findall(r"```text\n(.*?)```", section, re.S)
     yaml_block = re.findall(r"```yaml\n(.*?)```", text, re.S)[0]
     auto = re.sub(r"embedding:\n(  .*\n)+", line, yaml_block)
     assert auto.count("auto") == 2
     (tmp_path / "pendulum.yaml").write_text(auto)
-    run = subprocess.run([sys.executable, "-m", "inclpv", "embedding", "--system", str(tmp_path / "pendulum.yaml"),
-                          "--explain"], capture_output=True, text=True, cwd=ROOT)
+    run = subprocess.run(
+        [sys.executable, "-m", "inclpv", "embedding", "--system", str(tmp_path / "pendulum.yaml"), "--explain"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert run.returncode == 0, run.stderr
     assert run.stdout == shown
 
@@ -136,8 +159,11 @@ def test_the_results_page_includes_the_runs_tables_and_figures(pipeline, tmp_pat
         assert f"{value:.4f}" in page, value
     for figure in ("duffing_undisturbed", "duffing_disturbed", "disk_undisturbed", "disk_disturbed", "scorletti"):
         assert f"{figure}.png" in page and list(html.rglob(f"{figure}.png")), figure
-    headings = [line.lstrip("# ") for line in (pipeline / "results" / "replication.md").read_text().splitlines()[1:]
-                if line.startswith("#")]
+    headings = [
+        line.lstrip("# ")
+        for line in (pipeline / "results" / "replication.md").read_text().splitlines()[1:]
+        if line.startswith("#")
+    ]
     assert headings and all(heading.replace("'", "&#8217;") in page or heading in page for heading in headings)
 
 
@@ -146,7 +172,7 @@ def test_the_tutorials_library_script_is_the_readmes():
     import re
 
     def script(text, heading):
-        return re.search(r"```python\n(.*?)```", text[text.index(heading):], re.S).group(1)
+        return re.search(r"```python\n(.*?)```", text[text.index(heading) :], re.S).group(1)
 
     readme = script((ROOT / "README.md").read_text(), "## Use as a library")
     tutorial = script((ROOT / "docs" / "tutorial" / "first-plant.md").read_text(), "## 4. The same plant from Python")
@@ -162,9 +188,19 @@ def test_the_site_renders_in_a_real_browser(pipeline, chromium, tmp_path):
 
     html = build_site(tmp_path, pipeline / "results")
     with sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=chromium, headless=True, args=[
-            "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-            "--disable-component-update", "--disable-sync"])
+        browser = playwright.chromium.launch(
+            executable_path=chromium,
+            headless=True,
+            args=[
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+            ],
+        )
         page = browser.new_page(viewport={"width": 1280, "height": 900})
         page.goto((html / "index.html").as_uri())
         assert page.locator("div.body h1").first.inner_text().strip().startswith("inclpv")
@@ -195,12 +231,15 @@ def test_the_api_reference_fails_on_an_undocumented_parameter(tmp_path):
     (tmp_path / "src").mkdir()
     (tmp_path / "src" / "sample_module.py").write_text(
         'def gain(plant, gamma):\n    """A gain.\n\n    Parameters\n    ----------\n    plant : object\n'
-        '        The plant.\n\n    Returns\n    -------\n    float\n        The gain.\n    """\n')
+        '        The plant.\n\n    Returns\n    -------\n    float\n        The gain.\n    """\n'
+    )
     (tmp_path / "docs").mkdir()
     shutil.copytree(ROOT / "docs" / "_ext", tmp_path / "docs" / "_ext")
     (tmp_path / "docs" / "conf.py").write_text(
-        f"import sys\nsys.path.insert(0, {str(tmp_path / 'src')!r})\n" + (ROOT / "docs" / "conf.py").read_text()
-        + "\ninclpv_generated_pages = False\n")
+        f"import sys\nsys.path.insert(0, {str(tmp_path / 'src')!r})\n"
+        + (ROOT / "docs" / "conf.py").read_text()
+        + "\ninclpv_generated_pages = False\n"
+    )
     (tmp_path / "docs" / "index.rst").write_text("Sample\n======\n\n.. autofunction:: sample_module.gain\n")
     run = _sphinx(tmp_path / "docs", tmp_path / "html")
     assert run.returncode != 0
@@ -208,6 +247,7 @@ def test_the_api_reference_fails_on_an_undocumented_parameter(tmp_path):
 
 
 # --------------------------------------------------------------------------- the pages' scripts
+
 
 def _python_blocks(page: str) -> list[str]:
     import re
@@ -219,8 +259,13 @@ def _run_script(code: str, cwd) -> str:
     import subprocess
     import sys
 
-    run = subprocess.run([sys.executable, "-W", "ignore", "-c", code], capture_output=True, text=True, cwd=cwd,
-                         env={"PYTHONPATH": str(ROOT / "src"), "PATH": ""})
+    run = subprocess.run(
+        [sys.executable, "-W", "ignore", "-c", code],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env={"PYTHONPATH": str(ROOT / "src"), "PATH": ""},
+    )
     assert run.returncode == 0, run.stderr
     return run.stdout
 
@@ -260,8 +305,11 @@ def test_the_discrete_design_guide_runs_and_tracks():
 
 def test_the_artifacts_reference_snippet_runs_on_a_run(pipeline):
     (block,) = _python_blocks("reference/artifacts.md")
-    out = _run_script(block + '\nprint(float(certificate.data["gamma_certified"]), certificate.meta["stage"])\n'
-                      'print(type(controller.at([1.0])).__name__, len(generalized.vertex_systems()))', pipeline)
+    out = _run_script(
+        block + '\nprint(float(certificate.data["gamma_certified"]), certificate.meta["stage"])\n'
+        "print(type(controller.at([1.0])).__name__, len(generalized.vertex_systems()))",
+        pipeline,
+    )
     (gamma, stage), (kind, vertices) = (line.split() for line in out.strip().splitlines())
     assert stage == "certificate" and kind == "StateSpace" and vertices == "2"
     table = __import__("pandas").read_csv(pipeline / "results" / "tables" / "gamma.csv")
@@ -277,17 +325,17 @@ def test_the_tutorials_system_file_is_its_python_system(tmp_path):
 
     import sympy as sp
 
-    from inclpv.embedding import derive_embedding
-    from inclpv.nonlinear_plant import NonlinearPlant
+    from inclpv.model.embedding import derive_embedding
+    from inclpv.model.nonlinear_plant import NonlinearPlant
 
     text = (ROOT / "docs" / "tutorial" / "first-plant.md").read_text()
     yaml_block = re.findall(r"```yaml\n(.*?)```", text, re.S)[0]
     (tmp_path / "pendulum.yaml").write_text(yaml_block)
     from_file = inclpv.load_system(tmp_path / "pendulum.yaml")
-    script = re.search(r"```python\n(.*?)```", text[text.index("## 4."):], re.S).group(1)
-    definition = script[script.index("spec = inclpv.system("):script.index("plant = ")]
+    script = re.search(r"```python\n(.*?)```", text[text.index("## 4.") :], re.S).group(1)
+    definition = script[script.index("spec = inclpv.system(") : script.index("plant = ")]
     namespace = {}
-    exec("import control as ct\nimport inclpv\n" + definition, namespace)  # noqa: S102 - the page's own code
+    exec("import control as ct\nimport inclpv\n" + definition, namespace)
     from_python = namespace["spec"]
     assert from_file.states == from_python.states and from_file.input_names == from_python.input_names
     for a, b in zip(from_file.dynamics, from_python.dynamics):
@@ -299,8 +347,8 @@ def test_the_tutorials_system_file_is_its_python_system(tmp_path):
         derive_embedding(NonlinearPlant.from_spec(from_file), kind)  # verified, or it raises
     for weight in ("W1", "W3", "M"):
         assert from_file.weights[weight] == from_python.weights[weight]
-    (num_file, den_file), = from_file.weights["W2"]
-    (num_py, den_py), = from_python.weights["W2"]
+    ((num_file, den_file),) = from_file.weights["W2"]
+    ((num_py, den_py),) = from_python.weights["W2"]
     assert np.allclose(num_file, num_py) and np.allclose(den_file, den_py)
 
 
@@ -312,15 +360,17 @@ def test_the_own_lpv_model_guide_runs_and_certifies(tmp_path):
     first, second = _python_blocks("howto/own-lpv-model.md")
     out = _run_script(first, tmp_path).strip().splitlines()
     values = dict(item.split(" = ") for item in out[0].split(", "))
-    lower, opt, certified, gamma = (float(values[k]) for k in ("frozen LTI lower bound", "gamma_opt", "certified",
-                                                                "gamma"))
+    lower, opt, certified, gamma = (
+        float(values[k]) for k in ("frozen LTI lower bound", "gamma_opt", "certified", "gamma")
+    )
     assert lower <= opt <= certified <= gamma
     assert float(out[1].split()[3]) <= certified
     assert (tmp_path / "msd_frozen_gain.png").stat().st_size > 10_000
-    values = dict(item.split(" = ") if " = " in item else item.rsplit(" ", 1)
-                  for item in _run_script(second, tmp_path).strip().split(", "))
+    values = dict(
+        item.split(" = ") if " = " in item else item.rsplit(" ", 1)
+        for item in _run_script(second, tmp_path).strip().split(", ")
+    )
     assert float(values["closed loop"]) <= float(values["gamma"])
-
 
 
 @pytest.mark.integration
@@ -336,10 +386,24 @@ def test_the_howtos_example_writes_code_that_compiles(compiler, tmp_path, monkey
     monkeypatch.chdir(tmp_path)
     namespace = {}
     for block in blocks:
-        exec(block, namespace)  # noqa: S102 - the page's own code
+        exec(block, namespace)
     assert len(blocks) == 2 and namespace["info"]["status"] == "completed"
     assert namespace["info"]["controller"] == "compiled C"
     source = tmp_path / "build" / "controller" / "disk_incremental.c"
-    run = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-c", str(source), "-o",
-                          str(tmp_path / "controller.o")], capture_output=True, text=True)
+    run = subprocess.run(
+        [
+            compiler,
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-c",
+            str(source),
+            "-o",
+            str(tmp_path / "controller.o"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr

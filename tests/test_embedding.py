@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from inclpv.config import KINDS
-from inclpv.embedding import EmbeddingError, PathScheduling, derive_embedding
-from inclpv.nonlinear_plant import NonlinearPlant
+from inclpv.errors import ConfigError
+from inclpv.model.embedding import PathScheduling, derive_embedding
+from inclpv.model.nonlinear_plant import NonlinearPlant
+from inclpv.workflow.config import KINDS
 
 from .conftest import SYSTEM_NAMES
 
@@ -15,8 +16,11 @@ C_SCORLETTI = 49 / 18
 
 def phi(x):
     """Scorletti's nonlinearity, written independently of the config."""
-    return np.where(np.abs(x) < 5 / 3, 0.9 * x**3 - 2 * np.abs(x) * x + 1.2 * x,
-                    np.where(x > 0, 2 * x - C_SCORLETTI, 2 * x + C_SCORLETTI))
+    return np.where(
+        np.abs(x) < 5 / 3,
+        0.9 * x**3 - 2 * np.abs(x) * x + 1.2 * x,
+        np.where(x > 0, 2 * x - C_SCORLETTI, 2 * x + C_SCORLETTI),
+    )
 
 
 def random_states(spec, n, seed):
@@ -71,8 +75,8 @@ def test_coefficients_are_the_papers(models, specs):
     """The fitted matrices equal the paper's eqs. (duffLPV), (duffincr), (discincrLPV), (scordifsys)."""
     duffing_inc, duffing_std = models["duffing", "incremental"], models["duffing", "standard"]
     np.testing.assert_allclose(duffing_inc.A0, [[0, 1], [-0.5, -0.2]], atol=1e-12)
-    np.testing.assert_allclose(duffing_inc.A[0], [[0, 0], [-15.0, 0]], atol=1e-12)   # -3 k2 / m
-    np.testing.assert_allclose(duffing_std.A[0], [[0, 0], [-5.0, 0]], atol=1e-12)    # -k2 / m
+    np.testing.assert_allclose(duffing_inc.A[0], [[0, 0], [-15.0, 0]], atol=1e-12)  # -3 k2 / m
+    np.testing.assert_allclose(duffing_std.A[0], [[0, 0], [-5.0, 0]], atol=1e-12)  # -k2 / m
     p = specs["disk"].parameters
     mgl_j = p["M"] * p["g"] * p["l"] / p["J"]
     for kind in KINDS:
@@ -88,7 +92,7 @@ def test_coefficients_are_the_papers(models, specs):
         (("duffing", "incremental"), 0.0, 2.0, True),
         (("duffing", "standard"), 0.0, 2.0, True),
         (("disk", "incremental"), -1.0, 1.0, True),
-        (("disk", "standard"), -0.21723362821, 1.0, True),        # min of sinc at tan(x) = x
+        (("disk", "standard"), -0.21723362821, 1.0, True),  # min of sinc at tan(x) = x
         (("scorletti", "incremental"), 1.2 - 4**2 / (4 * 2.7), 2.7 * 25 / 9 - 20 / 3 + 1.2, False),
         (("scorletti", "standard"), 4 / 45, 2 - C_SCORLETTI / 4, True),
     ],
@@ -116,10 +120,10 @@ def test_non_affine_scheduling_is_refused_naming_the_entry(specs, settings):
     spec = specs["duffing"]
     q = spec.state_symbols[0]
     bad = _variant(spec, "incremental", {"p": q}, {"p": (-2.0, 2.0)})
-    with pytest.raises(EmbeddingError, match=r"d f_v/d q = -15\.0\*q\*\*2 - 0\.5 is not A\(p\) affine"):
+    with pytest.raises(ConfigError, match=r"d f_v/d q = -15\.0\*q\*\*2 - 0\.5 is not A\(p\) affine"):
         derive_embedding(NonlinearPlant.from_spec(bad), "incremental", settings.embedding)
     bad = _variant(spec, "standard", {"p": sp.sin(q)}, {"p": (-1.0, 1.0)})
-    with pytest.raises(EmbeddingError, match=r"f_v = .* is not A_s\(p\) x affine"):
+    with pytest.raises(ConfigError, match=r"f_v = .* is not A_s\(p\) x affine"):
         derive_embedding(NonlinearPlant.from_spec(bad), "standard", settings.embedding)
 
 
@@ -127,7 +131,7 @@ def test_dependent_scheduling_variables_are_refused(specs, settings):
     spec = specs["duffing"]
     q = spec.state_symbols[0]
     bad = _variant(spec, "incremental", {"p1": q**2, "p2": 2 * q**2 + 1}, {"p1": (0, 2), "p2": (1, 5)})
-    with pytest.raises(EmbeddingError, match="affinely dependent"):
+    with pytest.raises(ConfigError, match="affinely dependent"):
         derive_embedding(NonlinearPlant.from_spec(bad), "incremental", settings.embedding)
 
 
@@ -135,7 +139,7 @@ def test_range_excess_is_refused_unless_allowed(specs, settings):
     spec = specs["duffing"]
     q = spec.state_symbols[0]
     narrow = _variant(spec, "incremental", {"p": q**2}, {"p": (0.0, 1.5)})
-    with pytest.raises(EmbeddingError, match=r"p attains \[0, 2\], P = \[0, 1\.5\]"):
+    with pytest.raises(ConfigError, match=r"p attains \[0, 2\], P = \[0, 1\.5\]"):
         derive_embedding(NonlinearPlant.from_spec(narrow), "incremental", settings.embedding)
     allowed = _variant(spec, "incremental", {"p": q**2}, {"p": (0.0, 1.5)}, allow_range_excess=True)
     with pytest.warns(UserWarning, match="allowed by allow_range_excess"):
@@ -174,8 +178,14 @@ def closed_forms(name, x, xs):
 
 @pytest.fixture(scope="module")
 def rhos(specs, settings):
-    return {name: PathScheduling(specs[name].state_symbols, specs[name].embeddings["incremental"].scheduling.values(),
-                                 settings.embedding.quadrature_nodes) for name in SYSTEM_NAMES}
+    return {
+        name: PathScheduling(
+            specs[name].state_symbols,
+            specs[name].embeddings["incremental"].scheduling.values(),
+            settings.embedding.quadrature_nodes,
+        )
+        for name in SYSTEM_NAMES
+    }
 
 
 @pytest.mark.parametrize("name", SYSTEM_NAMES)
@@ -239,7 +249,7 @@ def test_the_antiderivative_of_rho_is_searched_in_full_where_the_fast_methods_fa
     """rho's divided difference integrates psi without sympy's heurisch first (sinc: Si in
     0.13 s instead of 1.2-1.9 s), and with the full search where that leaves the integral
     unevaluated; on the disk's sinc both give Si."""
-    from inclpv import embedding
+    from inclpv.model import embedding
 
     theta = sp.Symbol("theta", real=True)
     assert embedding._antiderivative(sp.sinc(theta), theta) == sp.Si(theta)

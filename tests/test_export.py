@@ -11,10 +11,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from inclpv.export import ExportError, export_c
-from inclpv.observer import design_observer
-from inclpv.sampled import Sampling
-from inclpv.simulation import build_closed_loop, simulate
+from inclpv.control.export import export_c
+from inclpv.control.sampled import Sampling
+from inclpv.design.observer import design_observer
+from inclpv.errors import ExportError
+from inclpv.loop.simulation import build_closed_loop, simulate
 
 from .conftest import ROOT
 
@@ -68,8 +69,25 @@ class Lockstep:
 def _compiled(compiler, loop, tmp_path, name):
     source, header = export_c(loop, tmp_path, name, design={"gamma": 1.0})
     library = tmp_path / f"lib{name}.so"
-    run = subprocess.run([compiler, "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-shared", "-fPIC",
-                          "-o", str(library), str(source), "-lm"], capture_output=True, text=True)
+    run = subprocess.run(
+        [
+            compiler,
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-shared",
+            "-fPIC",
+            "-o",
+            str(library),
+            str(source),
+            "-lm",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr
     n_state = int(next(line for line in header.read_text().splitlines() if "_N_STATE " in line).split()[-1])
     return ctypes.CDLL(str(library)), n_state
@@ -86,8 +104,9 @@ def test_the_exported_controller_is_the_python_controller_on_the_disturbed_disk(
     noise of the system file, the input saturated): the C step's u equals the Python
     controller's at every sample, and the run completes."""
     spec, lpv, L = disk
-    loop = build_closed_loop(spec, kind, lpv[kind], spec.scenarios["disturbed"], L,
-                             sampling=Sampling.from_spec(spec.sampling))
+    loop = build_closed_loop(
+        spec, kind, lpv[kind], spec.scenarios["disturbed"], L, sampling=Sampling.from_spec(spec.sampling)
+    )
     library, n_state = _compiled(compiler, loop, tmp_path, f"disk_{kind}")
     loop.discrete = Lockstep(loop.discrete, library, f"disk_{kind}", n_state, 1)
     frame, info = simulate(loop)
@@ -101,14 +120,18 @@ def disk_designed_at_5ms(settings):
     """The disk's controllers designed at 5 ms (synthesize_discrete, the sampled_design block's
     weights) and the block's observer."""
     import inclpv
-    from inclpv.discrete_synthesis import synthesize_discrete
+    from inclpv.design.discrete_synthesis import synthesize_discrete
 
     spec = inclpv.load_system(ROOT / "config" / "systems" / "disk.yaml")
     fitted = replace(spec, weights=spec.sampled_design.weights)
-    models = {kind: inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), kind, settings.embedding)
-              for kind in ("standard", "incremental")}
-    designs = {kind: synthesize_discrete(inclpv.build_generalized_plant(fitted, model), 0.005, settings.synthesis)
-               for kind, model in models.items()}
+    models = {
+        kind: inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), kind, settings.embedding)
+        for kind in ("standard", "incremental")
+    }
+    designs = {
+        kind: synthesize_discrete(inclpv.build_generalized_plant(fitted, model), 0.005, settings.synthesis)
+        for kind, model in models.items()
+    }
     L = design_observer(models["incremental"], spec.static_W3(), spec.sampled_design.observer_decay_rate).L
     return spec, designs, L
 
@@ -119,8 +142,9 @@ def test_the_exported_discrete_design_is_the_python_controller(compiler, disk_de
     the Python one does, and gives the same u at every sample of the disturbed disk (encoder,
     noise, saturation)."""
     spec, designs, L = disk_designed_at_5ms
-    loop = build_closed_loop(spec, kind, designs[kind].controller, spec.scenarios["disturbed"], L,
-                             sampling=Sampling.from_spec(spec.sampling))
+    loop = build_closed_loop(
+        spec, kind, designs[kind].controller, spec.scenarios["disturbed"], L, sampling=Sampling.from_spec(spec.sampling)
+    )
     library, n_state = _compiled(compiler, loop, tmp_path, f"designed_{kind}")
     source = (tmp_path / f"designed_{kind}.c").read_text()
     assert "designed in discrete time" in source and "#define DESIGNED 1" in source
@@ -158,8 +182,14 @@ def test_the_exported_controller_with_a_prefiltered_reference(compiler, specs, s
     spec = specs["scorletti"]
     scenario = replace(spec.scenarios["disturbed"], horizon=2.0)
     assert scenario.prefilter is not None
-    loop = build_closed_loop(spec, kind, syntheses["scorletti", "incremental"].controller, scenario,
-                             ideal_observer=True, sampling=Sampling(1e-4))
+    loop = build_closed_loop(
+        spec,
+        kind,
+        syntheses["scorletti", "incremental"].controller,
+        scenario,
+        ideal_observer=True,
+        sampling=Sampling(1e-4),
+    )
     assert (loop.discrete.continuous.steady.n if kind == "incremental" else loop.discrete.F.n) > 0
     library, n_state = _compiled(compiler, loop, tmp_path, f"scorletti_{kind}")
     loop.discrete = Lockstep(loop.discrete, library, f"scorletti_{kind}", n_state, 1)
@@ -179,8 +209,14 @@ def test_the_exported_controller_of_a_plant_without_a_closed_form_equilibrium(co
     model = inclpv.derive_embedding(plant, "incremental", settings.embedding)
     lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model), settings.synthesis).controller
     L = design_observer(model, spec.static_W3(), spec.observer_decay_rate).L
-    loop = build_closed_loop(spec, "incremental", lpv, replace(spec.scenarios["disturbed"], horizon=14.0), L,
-                             sampling=Sampling.from_spec(spec.sampling))
+    loop = build_closed_loop(
+        spec,
+        "incremental",
+        lpv,
+        replace(spec.scenarios["disturbed"], horizon=14.0),
+        L,
+        sampling=Sampling.from_spec(spec.sampling),
+    )
     assert loop.discrete.continuous.steady.method == "newton"
     library, n_state = _compiled(compiler, loop, tmp_path, "friction")
     loop.discrete = Lockstep(loop.discrete, library, "friction", n_state, 1)
@@ -193,18 +229,20 @@ def test_what_the_export_does_not_cover_is_refused(disk, specs, syntheses, tmp_p
     """A continuous loop, a name that is not a C identifier, and a steady state the export
     does not know (an equilibrium by an unknown method) each get one message; nothing is
     written."""
-    from inclpv.realization import SteadyState
+    from inclpv.control.realization import SteadyState
 
     spec, lpv, L = disk
     continuous = build_closed_loop(spec, "standard", lpv["standard"], spec.scenarios["disturbed"])
     with pytest.raises(ExportError, match="needs a sampled-data loop"):
         export_c(continuous, tmp_path)
-    sampled = build_closed_loop(spec, "standard", lpv["standard"], spec.scenarios["disturbed"],
-                                sampling=Sampling(0.005))
+    sampled = build_closed_loop(
+        spec, "standard", lpv["standard"], spec.scenarios["disturbed"], sampling=Sampling(0.005)
+    )
     with pytest.raises(ExportError, match="not a C identifier"):
         export_c(sampled, tmp_path, "disk-standard")
-    loop = build_closed_loop(spec, "incremental", lpv["incremental"], spec.scenarios["disturbed"], L,
-                             sampling=Sampling(0.005))
+    loop = build_closed_loop(
+        spec, "incremental", lpv["incremental"], spec.scenarios["disturbed"], L, sampling=Sampling(0.005)
+    )
     table = SteadyState(mode="equilibrium", n=0, equilibrium=lambda r: (np.zeros(2), np.zeros(1)), method="table")
     loop.discrete.continuous = replace(loop.discrete.continuous, steady=table)
     with pytest.raises(ExportError, match="mode 'equilibrium' \\(table\\) has no C form"):

@@ -3,7 +3,8 @@
 import pytest
 import sympy as sp
 
-from inclpv.expressions import ExpressionError, parse_expression, parse_transfer_function
+from inclpv.errors import ConfigError
+from inclpv.model.expressions import parse_expression, parse_transfer_function
 
 x, y = sp.symbols("x y", real=True)
 NAMES = {"x": x, "y": y, "k": sp.Float(2.0)}
@@ -18,8 +19,10 @@ NAMES = {"x": x, "y": y, "k": sp.Float(2.0)}
         ("5/3", sp.Rational(5, 3)),
         ("2*pi", 2 * sp.pi),
         ("sinc(x)", sp.sinc(x)),
-        ("Piecewise((x, Abs(x) < 1), (1, x > 0 and y < 2), (0, True))",
-         sp.Piecewise((x, sp.Abs(x) < 1), (1, (x > 0) & (y < 2)), (0, True))),
+        (
+            "Piecewise((x, Abs(x) < 1), (1, x > 0 and y < 2), (0, True))",
+            sp.Piecewise((x, sp.Abs(x) < 1), (1, (x > 0) & (y < 2)), (0, True)),
+        ),
         (1.5, sp.Float(1.5)),
     ],
 )
@@ -75,7 +78,7 @@ def test_accepts_the_whitelisted_grammar(text, expected):
     ],
 )
 def test_refuses_everything_else(text, message):
-    with pytest.raises(ExpressionError, match=message.replace("(", r"\(").replace(")", r"\)")) as info:
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")) as info:
         parse_expression(text, NAMES)
     assert str(info.value).count("\n") == 0  # one message, one line
 
@@ -87,7 +90,7 @@ def test_always_returns_a_sympy_expression(text):
 
 def test_refused_code_never_runs(tmp_path):
     marker = tmp_path / "ran"
-    with pytest.raises(ExpressionError):
+    with pytest.raises(ConfigError):
         parse_expression(f"__import__('pathlib').Path('{marker}').touch()", NAMES)
     assert not marker.exists()
 
@@ -100,8 +103,9 @@ def test_transfer_function_coefficients():
     assert parse_transfer_function(1.5) == ([1.5], [1.0])
 
 
-@pytest.mark.parametrize("text, message", [("s**2/(s + 1)", "improper"), ("x/(s + 1)", "depends on"),
-                                           ("sin(s)", "not rational")])
+@pytest.mark.parametrize(
+    "text, message", [("s**2/(s + 1)", "improper"), ("x/(s + 1)", "depends on"), ("sin(s)", "not rational")]
+)
 def test_transfer_function_refusals(text, message):
-    with pytest.raises(ExpressionError, match=message):
+    with pytest.raises(ConfigError, match=message):
         parse_transfer_function(text, {"x": x})

@@ -9,17 +9,18 @@ import warnings
 import numpy as np
 import pytest
 
-from inclpv import synthesis as synthesis_module
-from inclpv.analysis import certify_polytopic, frozen_gains, parameter_grid
-from inclpv.config import load_system
-from inclpv.embedding import PathScheduling, box_vertices, derive_embedding
-from inclpv.observer import design_observer
-from inclpv.generalized_plant import build_generalized_plant
+from inclpv.design import synthesis as synthesis_module
+from inclpv.design.analysis import certify_polytopic, frozen_gains, parameter_grid
+from inclpv.design.generalized_plant import build_generalized_plant
+from inclpv.design.observer import design_observer
+from inclpv.design.synthesis import synthesize
+from inclpv.errors import SolverError
+from inclpv.loop.simulation import build_closed_loop, simulate
+from inclpv.model.embedding import PathScheduling, box_vertices, derive_embedding
+from inclpv.model.nonlinear_plant import NonlinearPlant
 from inclpv.names import INTEGRATOR_FAILED, LEFT_REGION, columns
-from inclpv.simulation import build_closed_loop, simulate
-from inclpv.stages import certify_options
-from inclpv.synthesis import SynthesisError, synthesize
-from inclpv.nonlinear_plant import NonlinearPlant
+from inclpv.workflow.config import load_system
+from inclpv.workflow.stages import certify_options
 
 from .conftest import ROOT
 
@@ -44,19 +45,27 @@ def designs(settings):
                 generalized = build_generalized_plant(spec, model)
                 result = synthesize(generalized, settings.synthesis)
                 certificate = certify_polytopic(generalized, result.controller, **certify_options(settings))
-            out[name, kind] = {"spec": spec, "plant": plant, "model": model, "generalized": generalized,
-                               "result": result, "certificate": certificate}
+            out[name, kind] = {
+                "spec": spec,
+                "plant": plant,
+                "model": model,
+                "generalized": generalized,
+                "result": result,
+                "certificate": certificate,
+            }
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            out[name, "observer"] = design_observer(out[name, "incremental"]["model"], spec.static_W3(),
-                                                    spec.observer_decay_rate)
+            out[name, "observer"] = design_observer(
+                out[name, "incremental"]["model"], spec.static_W3(), spec.observer_decay_rate
+            )
     return out
 
 
 def _loop(designs, name, kind, scenario):
     d = designs[name, kind]
-    return build_closed_loop(d["spec"], kind, d["result"].controller, d["spec"].scenarios[scenario],
-                             designs[name, "observer"].L)
+    return build_closed_loop(
+        d["spec"], kind, d["result"].controller, d["spec"].scenarios[scenario], designs[name, "observer"].L
+    )
 
 
 # --------------------------------------------------------------------------- two inputs, two outputs
@@ -91,9 +100,9 @@ def test_two_masses_generalized_plant_is_the_weighted_mimo_loop(designs):
             H = gp.at(p)(s)
             G = model.C @ np.linalg.solve(s * np.eye(4) - model.state_matrix(p), model.B)
             M, W1, W2, W3 = (np.diag([tf(c, s) for c in spec.weights[w]]) for w in ("M", "W1", "W2", "W3"))
-            expected = np.block([[W1 @ M, -W1 @ M @ G @ W3, -W1 @ M @ G],
-                                 [np.zeros((2, 4)), W2],
-                                 [M, -M @ G @ W3, -M @ G]])
+            expected = np.block(
+                [[W1 @ M, -W1 @ M @ G @ W3, -W1 @ M @ G], [np.zeros((2, 4)), W2], [M, -M @ G @ W3, -M @ G]]
+            )
             np.testing.assert_allclose(H, expected, rtol=1e-9, atol=1e-9)
             assert np.allclose(W2, W2[0, 0] * I2)  # one W2 entry in the file applies to both inputs
 
@@ -188,7 +197,7 @@ def test_the_bounded_strategy_recovers_when_the_first_attempt_fails(generalized,
     def failing_first(*args, strategy="largest_margin", **kwargs):
         calls.append(strategy)
         if strategy == "largest_margin":
-            raise SynthesisError("duffing (standard): controller variables: solver CLARABEL failed: injected")
+            raise SolverError("duffing (standard): controller variables: solver CLARABEL failed: injected")
         return original(*args, strategy=strategy, **kwargs)
 
     monkeypatch.setattr(synthesis_module, "_controller_variables", failing_first)
@@ -210,7 +219,7 @@ def test_a_larger_backoff_is_tried_when_every_strategy_fails(generalized, settin
     def failing_at_first_gamma(plant, X, Y, gamma, *args, **kwargs):
         first_gamma.append(gamma) if not first_gamma else None
         if gamma == first_gamma[0]:
-            raise SynthesisError("controller variables: injected failure")
+            raise SolverError("controller variables: injected failure")
         return original(plant, X, Y, gamma, *args, **kwargs)
 
     monkeypatch.setattr(synthesis_module, "_controller_variables", failing_at_first_gamma)
@@ -230,10 +239,10 @@ def test_a_larger_backoff_is_tried_when_every_strategy_fails(generalized, settin
 
 def test_when_all_recovery_fails_the_message_lists_what_was_tried(generalized, settings, monkeypatch):
     def always(*args, **kwargs):
-        raise SynthesisError("controller variables: injected failure")
+        raise SolverError("controller variables: injected failure")
 
     monkeypatch.setattr(synthesis_module, "_controller_variables", always)
-    with pytest.raises(SynthesisError) as info:
+    with pytest.raises(SolverError) as info:
         synthesize(generalized["duffing", "standard"], settings.synthesis)
     text, attempts = str(info.value), info.value.attempts
     assert f"no controller came out of {len(attempts)} attempts" in text
@@ -264,31 +273,41 @@ def runaway(settings):
 
 def test_a_diverging_run_stops_at_the_region_bound_with_its_status(runaway, settings):
     spec, controller = runaway
-    frame, info = simulate(build_closed_loop(spec, "standard", controller, spec.scenarios["runaway"]),
-                           settings.simulation, spec)
+    frame, info = simulate(
+        build_closed_loop(spec, "standard", controller, spec.scenarios["runaway"]), settings.simulation, spec
+    )
     assert info["status"] == LEFT_REGION and 1.0 < info["ended_at"] < spec.scenarios["runaway"].horizon
     assert frame["t"].iloc[-1] == info["ended_at"] and frame["t"].iloc[-2] < info["ended_at"]
     lo, hi = spec.state_region["v"]  # the last row is where v reached the bound (v leaves first here)
     assert abs(frame["v"].iloc[-1]) == pytest.approx(settings.simulation.divergence_bound * (hi - lo) / 2, rel=1e-6)
     assert np.isfinite(frame[list(spec.states)].to_numpy()).all()
-    from inclpv.metrics import run_metrics
+    from inclpv.loop.metrics import run_metrics
 
-    metrics = run_metrics(frame, spec.scenarios["runaway"].reference, 10.0, {"p": (0, 2.25)}, (0.05,),
-                          status=info["status"], ended_at=info["ended_at"])
+    metrics = run_metrics(
+        frame,
+        spec.scenarios["runaway"].reference,
+        10.0,
+        {"p": (0, 2.25)},
+        (0.05,),
+        status=info["status"],
+        ended_at=info["ended_at"],
+    )
     assert not metrics["settled_all_steps"] and np.isnan(metrics["settling_time"]) and np.isnan(metrics["iae"])
-    frame, info = simulate(build_closed_loop(spec, "standard", controller, spec.scenarios["undisturbed"]),
-                           settings.simulation, spec)
+    frame, info = simulate(
+        build_closed_loop(spec, "standard", controller, spec.scenarios["undisturbed"]), settings.simulation, spec
+    )
     assert info["status"] == "completed" and frame["t"].iloc[-1] == pytest.approx(10.0)
 
 
 def test_an_integrator_failure_is_recorded_not_raised(runaway, settings):
     """A disturbance signal that turns non-finite at 2.5 s: the run stops there with its samples."""
-    from inclpv.simulation import LoopInputs
+    from inclpv.loop.simulation import LoopInputs
 
     spec, controller = runaway
     loop = build_closed_loop(spec, "standard", controller, spec.scenarios["undisturbed"])
-    inputs = LoopInputs.signals(10.0, lambda t: 0.5 if t >= 1.0 else 0.0,
-                                lambda t: np.nan if t > 2.5 else 0.0, breakpoints=(1.0,))
+    inputs = LoopInputs.signals(
+        10.0, lambda t: 0.5 if t >= 1.0 else 0.0, lambda t: np.nan if t > 2.5 else 0.0, breakpoints=(1.0,)
+    )
     frame, info = simulate(loop, settings.simulation, spec, inputs)
     assert info["status"] == INTEGRATOR_FAILED and "not finite" in info["message"]
     assert 2.4 < info["ended_at"] <= 2.5 + 1e-9 and frame["t"].iloc[-1] <= info["ended_at"]
@@ -299,7 +318,7 @@ def test_any_reference_and_disturbance_signals(designs, settings):
     """simulate() with signals instead of a scenario: the scenario's own steps as a callable
     give the scenario's run (to the integrator's tolerance); a sinusoidal reference and a
     ramped disturbance given as samples are tracked and logged."""
-    from inclpv.simulation import LoopInputs
+    from inclpv.loop.simulation import LoopInputs
 
     spec = designs["softening_pendulum", "incremental"]["spec"]
     loop = _loop(designs, "softening_pendulum", "incremental", "disturbed")
@@ -307,9 +326,12 @@ def test_any_reference_and_disturbance_signals(designs, settings):
     steps = [(t, levels[0]) for t, levels in scenario.reference]
     level = lambda t: [v for tk, v in steps if tk <= t][-1]  # noqa: E731
     frame, _ = simulate(loop, settings.simulation, spec)
-    again, info = simulate(loop, settings.simulation, spec,
-                           LoopInputs.signals(scenario.horizon, level, scenario.disturbance[0],
-                                              breakpoints=[t for t, _ in steps]))
+    again, info = simulate(
+        loop,
+        settings.simulation,
+        spec,
+        LoopInputs.signals(scenario.horizon, level, scenario.disturbance[0], breakpoints=[t for t, _ in steps]),
+    )
     assert info["status"] == "completed"
     assert np.abs(again["y"] - frame["y"]).max() < 1e-5
     sine = LoopInputs.signals(12.0, lambda t: 0.4 * np.sin(0.5 * t), ([0.0, 6.0, 12.0], [0.0, -4.0, -4.0]))
@@ -339,7 +361,7 @@ def _copy_repository(tmp_path):
 def test_a_diverging_scenario_is_recorded_while_the_pipeline_completes(tmp_path):
     """The default target on a system whose scenario `runaway` diverges: every stage runs,
     the runs carry their status, the figures mark the end, the summary lists them."""
-    from inclpv.artifacts import read_artifact
+    from inclpv.workflow.artifacts import read_artifact
 
     from .conftest import snakemake
 
@@ -367,7 +389,7 @@ def test_a_diverging_scenario_is_recorded_while_the_pipeline_completes(tmp_path)
 
 @pytest.mark.slow
 def test_the_examples_target_builds_every_example(tmp_path):
-    from inclpv.artifacts import read_artifact
+    from inclpv.workflow.artifacts import read_artifact
 
     from .conftest import snakemake
 
@@ -375,8 +397,12 @@ def test_the_examples_target_builds_every_example(tmp_path):
     snakemake(repo, "examples", "--cores", "2", "--quiet")
     results = repo / "results"
     gamma = read_artifact(results / "tables" / "examples_gamma.csv").data
-    assert sorted(set(gamma["system"])) == ["friction_oscillator", "softening_pendulum", "three_scheduling",
-                                            "two_masses"]
+    assert sorted(set(gamma["system"])) == [
+        "friction_oscillator",
+        "softening_pendulum",
+        "three_scheduling",
+        "two_masses",
+    ]
     assert len(gamma) == 8
     assert (gamma["gamma_lti_lower"] <= gamma["gamma_opt"] * (1 + 1e-6)).all()
     assert (gamma["gamma_opt"] <= gamma["gamma"]).all()
@@ -396,30 +422,35 @@ def test_the_examples_target_builds_every_example(tmp_path):
     assert len(sampled) == len(metrics) and (sampled["status"] == "completed").all()
     assert sorted(set(sampled["sampling_time"])) == [0.002, 0.005]
     assert not (results / "tables" / "gamma.csv").exists()  # the paper's tables are not built by `examples`
-    for system, scenarios in (("two_masses", 2), ("softening_pendulum", 2), ("three_scheduling", 2),
-                              ("friction_oscillator", 2)):
+    for system, scenarios in (
+        ("two_masses", 2),
+        ("softening_pendulum", 2),
+        ("three_scheduling", 2),
+        ("friction_oscillator", 2),
+    ):
         assert len(list((results / "figures" / "runs" / system).glob("*.png"))) == scenarios
 
 
 # --------------------------------------------------------------------------- python-control systems
 
 
-@pytest.mark.parametrize("name, kind", [("two_masses", "incremental"), ("two_masses", "standard"),
-                                        ("softening_pendulum", "incremental")])
+@pytest.mark.parametrize(
+    "name, kind", [("two_masses", "incremental"), ("two_masses", "standard"), ("softening_pendulum", "incremental")]
+)
 def test_the_controllers_as_python_control_systems_are_the_closed_loop(designs, settings, name, kind):
     """plant_iosystem and controller_iosystem, connected by name with ct.interconnect, have
     the closed loop's vector field at random states and inputs, and simulate like it."""
     import control as ct
 
-    from inclpv.iosystems import controller_iosystem, plant_iosystem
+    from inclpv.loop.iosystems import controller_iosystem, plant_iosystem
 
     loop = _loop(designs, name, kind, "disturbed")
     spec, plant = loop.plant.spec, loop.plant
     P = plant_iosystem(plant, loop.W3)
     K = controller_iosystem(loop.controller, plant, loop.W3)
-    w_names = P.input_labels[plant.n_inputs:]
-    r_names = K.input_labels[:plant.n_outputs]
-    closed = ct.interconnect([P, K], inplist=r_names + w_names, outlist=P.output_labels[:plant.n_outputs])
+    w_names = P.input_labels[plant.n_inputs :]
+    r_names = K.input_labels[: plant.n_outputs]
+    closed = ct.interconnect([P, K], inplist=r_names + w_names, outlist=P.output_labels[: plant.n_outputs])
     assert closed.nstates == loop.size
     rng = np.random.default_rng(4)
     for _ in range(5):
@@ -430,22 +461,28 @@ def test_the_controllers_as_python_control_systems_are_the_closed_loop(designs, 
     # a step response with python-control's integrator tracks the reference like simulate() does
     t = np.linspace(0.0, 8.0, 801)
     levels = np.array(spec.scenarios["disturbed"].reference[1][1])
-    U = np.vstack([np.outer(levels, (t >= 2.0).astype(float)),
-                   np.outer(spec.scenarios["disturbed"].disturbance, np.ones_like(t))])
-    x0 = np.concatenate([np.zeros(plant.n_states), K.controller_initial(np.zeros(plant.n_outputs), np.zeros(plant.n_states))])
-    response = ct.input_output_response(closed, t, U, x0, solve_ivp_method="LSODA",
-                                        solve_ivp_kwargs={"rtol": 1e-7, "atol": 1e-9})
+    U = np.vstack(
+        [np.outer(levels, (t >= 2.0).astype(float)), np.outer(spec.scenarios["disturbed"].disturbance, np.ones_like(t))]
+    )
+    x0 = np.concatenate(
+        [np.zeros(plant.n_states), K.controller_initial(np.zeros(plant.n_outputs), np.zeros(plant.n_states))]
+    )
+    response = ct.input_output_response(
+        closed, t, U, x0, solve_ivp_method="LSODA", solve_ivp_kwargs={"rtol": 1e-7, "atol": 1e-9}
+    )
     y_end = np.atleast_2d(response.outputs)[:, -1]
     np.testing.assert_allclose(y_end, levels, atol=5e-3)
 
 
 def test_an_ideal_observer_has_no_python_control_form(designs):
-    from inclpv.iosystems import IOSystemError, controller_iosystem
+    from inclpv.errors import ConfigError
+    from inclpv.loop.iosystems import controller_iosystem
 
     d = designs["softening_pendulum", "incremental"]
-    loop = build_closed_loop(d["spec"], "incremental", d["result"].controller, d["spec"].scenarios["disturbed"],
-                             ideal_observer=True)
-    with pytest.raises(IOSystemError, match="ideal observer"):
+    loop = build_closed_loop(
+        d["spec"], "incremental", d["result"].controller, d["spec"].scenarios["disturbed"], ideal_observer=True
+    )
+    with pytest.raises(ConfigError, match="ideal observer"):
         controller_iosystem(loop.controller, loop.plant, loop.W3)
 
 
@@ -453,7 +490,7 @@ def test_an_ideal_observer_has_no_python_control_form(designs):
 
 
 def _gain_loop(designs, settings, kind):
-    from inclpv.incremental_gain import build_generalized_loop
+    from inclpv.studies.incremental_gain import build_generalized_loop
 
     d = designs["two_masses", "incremental" if kind == "velocity" else kind]
     return build_generalized_loop(d["spec"], kind, d["result"].controller, 0.0, velocity=settings.velocity), d
@@ -467,7 +504,7 @@ def test_two_masses_linearized_loop_is_the_frozen_weighted_loop_channel_by_chann
     inputs)), so the channels are in the order of the generalized plant."""
     import control as ct
 
-    from inclpv.analysis import closed_loop
+    from inclpv.design.analysis import closed_loop
 
     loop, d = _gain_loop(designs, settings, kind)
     state = loop.rest_state((0.0, 0.0), (0.0, 0.0))
@@ -483,7 +520,7 @@ def test_two_masses_pair_in_the_worst_direction_approaches_the_frozen_gain(desig
     """A small sinusoid at the peak frequency of the linearization at chi*, in its worst
     input direction over all four channels of w: the ratio of a pair tends to that H-infinity
     norm from below; the same pair in one channel only stays below it too."""
-    from inclpv.incremental_gain import Excitation, Signal, measure_pair
+    from inclpv.studies.incremental_gain import Excitation, Signal, measure_pair
 
     loop, d = _gain_loop(designs, settings, "incremental")
     local = loop.local_gain((0.0, 0.0), (0.0, 0.0))
@@ -508,16 +545,18 @@ def test_two_masses_measured_incremental_gain(designs, settings, kind):
     psi(x*), every family is represented and the rest points are tuples of both channels."""
     from dataclasses import replace
 
-    from inclpv.incremental_gain import FAMILIES, Excitation, frozen_peak, measure_incremental_gain
-    from inclpv.specs import GainExcitation
+    from inclpv.model.specs import GainExcitation
+    from inclpv.studies.incremental_gain import FAMILIES, Excitation, frozen_peak, measure_incremental_gain
 
     loop, d = _gain_loop(designs, settings, kind)
-    excitation = GainExcitation(horizon=10.0, operating_point=0.0, reference=(-0.5, 0.5), disturbance=(-2.0, 2.0),
-                                bandwidth=10.0)
+    excitation = GainExcitation(
+        horizon=10.0, operating_point=0.0, reference=(-0.5, 0.5), disturbance=(-2.0, 2.0), bandwidth=10.0
+    )
     peak = frozen_peak(d["generalized"], d["result"].controller, np.atleast_1d(loop.psi(loop.x_star)))
     gain_settings = replace(settings.incremental_gain, pairs=10, search_evaluations=20, operating_grid=(3, 2))
-    rows, local = measure_incremental_gain(loop, excitation, gain_settings,
-                                           chi_star_peak=peak if kind == "incremental" else None)
+    rows, local = measure_incremental_gain(
+        loop, excitation, gain_settings, chi_star_peak=peak if kind == "incremental" else None
+    )
     assert {row["family"] for row in rows} >= set(FAMILIES)
     assert all(len(g["r"]) == 2 and len(g["d"]) == 2 for g in local)
     certified = d["certificate"]["gamma_certified"]
@@ -535,7 +574,8 @@ def test_excitations_of_several_channels():
     form; excitations of different channel counts are not added."""
     import json
 
-    from inclpv.incremental_gain import Excitation, GainError, Signal
+    from inclpv.errors import SimulationError
+    from inclpv.studies.incremental_gain import Excitation, Signal
 
     w = Excitation((Signal(steps=((0.0, 0.4),)), Signal(sines=((0.1, 2.0, 0.3),))), (Signal(ramps=((1.0, 2.0, 3.0),)),))
     assert Excitation.from_json(w.to_json()) == w
@@ -543,7 +583,7 @@ def test_excitations_of_several_channels():
     assert isinstance(stored["r"], list) and isinstance(stored["d"], dict)
     assert w.scaled([2.0, 0.0], 1.0).r[1] == Signal(sines=((0.0, 2.0, 0.3),))
     assert w(1.5, 1.5) == ((0.4, 0.1 * np.sin(3.3)), (1.5,))
-    with pytest.raises(GainError, match="cannot be added"):
+    with pytest.raises(SimulationError, match="cannot be added"):
         w + Excitation()
 
 
@@ -553,11 +593,13 @@ def test_the_sweep_fails_a_point_where_any_channel_fails(designs, settings):
     (its reference never reached) fails as a whole."""
     import math
 
-    from inclpv.sweep import scaled_scenario, sweep_row
+    from inclpv.studies.sweep import scaled_scenario, sweep_row
 
     d = designs["two_masses", "incremental"]
     scenario = scaled_scenario(d["spec"].scenarios["disturbed"], 1.5, 1.0)
-    loop = build_closed_loop(d["spec"], "incremental", d["result"].controller, scenario, designs["two_masses", "observer"].L)
+    loop = build_closed_loop(
+        d["spec"], "incremental", d["result"].controller, scenario, designs["two_masses", "observer"].L
+    )
     frame, record = simulate(loop, settings.simulation, d["spec"])
     ranges = {n: d["spec"].embeddings["incremental"].range[n] for n in d["spec"].embeddings["incremental"].names}
     row = sweep_row((0, 1.5, 1.0), scenario, frame, ranges, settings.metrics, record, n_outputs=2)
@@ -567,4 +609,6 @@ def test_the_sweep_fails_a_point_where_any_channel_fails(designs, settings):
     broken = sweep_row((0, 1.5, 1.0), scenario, second, ranges, settings.metrics, record, n_outputs=2)
     first_only = sweep_row((0, 1.5, 1.0), scenario, second, ranges, settings.metrics, record, n_outputs=1)
     assert not broken["settled_all_steps"] and math.isnan(broken["settling_time"])
-    assert first_only["settled_all_steps"] and broken["max_segment_end_error"] > 10 * first_only["max_segment_end_error"]
+    assert (
+        first_only["settled_all_steps"] and broken["max_segment_end_error"] > 10 * first_only["max_segment_end_error"]
+    )

@@ -1,4 +1,4 @@
-"""The closed loop's generated vector field (inclpv.generated) is the loop's own: the same
+"""The closed loop's generated vector field (inclpv.loop.generated) is the loop's own: the same
 numbers as the numpy evaluation on every kind of controller of the paper's systems, at
 states that take every branch (saturation, the path integral's small-step quadrature,
 Piecewise dynamics); a loop with no symbolic form, or a point where the generated code fails,
@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from inclpv.generated import POINT_ERRORS, clip, generate, lambdify_point
-from inclpv.observer import design_observer
-from inclpv.simulation import LoopInputs, build_closed_loop, simulate
+from inclpv.design.observer import design_observer
+from inclpv.loop.generated import generate
+from inclpv.loop.simulation import LoopInputs, build_closed_loop, simulate
+from inclpv.model.pointcode import POINT_ERRORS, clip, lambdify_point
 
 SYSTEMS = ("duffing", "disk", "scorletti")
 KINDS = ("standard", "incremental", "velocity")
@@ -26,8 +27,12 @@ KINDS = ("standard", "incremental", "velocity")
 def observers(specs, models):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return {name: design_observer(models[name, "incremental"], specs[name].static_W3(),
-                                      specs[name].observer_decay_rate).L for name in SYSTEMS}
+        return {
+            name: design_observer(
+                models[name, "incremental"], specs[name].static_W3(), specs[name].observer_decay_rate
+            ).L
+            for name in SYSTEMS
+        }
 
 
 def _loop(specs, syntheses, observers, name, kind, scenario):
@@ -79,7 +84,7 @@ def test_the_generated_vector_field_is_the_loops_own(specs, syntheses, observers
 def test_the_performance_output_is_generated_too(specs, syntheses):
     """The incremental-gain measurement's loops (W1, W2 and a fixed chi*): dz/dt and
     z = (W1 M e, W2 u) from the generated code are numpy's."""
-    from inclpv.incremental_gain import build_generalized_loop
+    from inclpv.studies.incremental_gain import build_generalized_loop
 
     for name in SYSTEMS:
         for kind in KINDS:
@@ -101,22 +106,29 @@ def test_a_loop_with_no_symbolic_form_is_evaluated_by_numpy(specs, syntheses, ob
     q, v = spec.state_symbols
     F = spec.input_symbols[0]
     coupled = replace(spec, dynamics=(v + 0.1 * q**3 - 0.2 * F, -0.5 * q - 5 * v**3 - v * q**2 + F))
-    loop = build_closed_loop(coupled, "incremental", syntheses["duffing", "incremental"].controller,
-                             coupled.scenarios["undisturbed"], observers["duffing"])
+    loop = build_closed_loop(
+        coupled,
+        "incremental",
+        syntheses["duffing", "incremental"].controller,
+        coupled.scenarios["undisturbed"],
+        observers["duffing"],
+    )
     assert loop.controller.steady.method == "newton"
     field, reason = generate(loop)
     assert field is None and "no symbolic form" in reason
     z, r, d = loop.initial_state([0.3]) + 0.01, np.array([0.3]), np.array([0.5])
     assert np.array_equal(loop.point_derivative(z, r, d)[0], loop.derivative(z, r, d)[0])
-    off = build_closed_loop(spec, "standard", syntheses["duffing", "standard"].controller,
-                            spec.scenarios["undisturbed"])
+    off = build_closed_loop(
+        spec, "standard", syntheses["duffing", "standard"].controller, spec.scenarios["undisturbed"]
+    )
     off.generated_code = False
     assert off.generated is None and off.generated_reason == "generated_code is off"
 
 
 @pytest.mark.parametrize("failure", ["raises", "complex"])
-def test_a_point_where_the_generated_code_fails_is_evaluated_by_numpy(specs, syntheses, observers, monkeypatch,
-                                                                      failure):
+def test_a_point_where_the_generated_code_fails_is_evaluated_by_numpy(
+    specs, syntheses, observers, monkeypatch, failure
+):
     """The generated code raises (a division by zero, a domain error) or returns complex
     numbers (Python's power of a negative base, where numpy's is NaN): numpy evaluates."""
     loop = _loop(specs, syntheses, observers, "disk", "incremental", "disturbed")
@@ -160,7 +172,7 @@ def test_floats_are_printed_to_round_trip_and_clip_is_numpys():
 def test_cvodes_jacobian_is_the_loops(specs, syntheses, observers):
     """The Jacobian CVODE's Newton iteration gets (forward differences of the generated code)
     against central differences of the numpy loop, at seeded states of the stiffest loop."""
-    from inclpv.simulation import forward_jacobian
+    from inclpv.loop.simulation import forward_jacobian
 
     loop = _loop(specs, syntheses, observers, "scorletti", "incremental", "disturbed")
     rng = np.random.default_rng(2)
@@ -170,8 +182,12 @@ def test_cvodes_jacobian_is_the_loops(specs, syntheses, observers):
         z = loop.initial_state(r) + rng.normal(size=loop.size) * 0.1
         J = forward_jacobian(point, 0.0, z, point(0.0, z))
         steps = 1e-6 * np.maximum(1.0, np.abs(z))
-        central = np.column_stack([(loop.derivative(z + h * e, r, d)[0] - loop.derivative(z - h * e, r, d)[0]) / (2 * h)
-                                   for h, e in zip(steps, np.eye(loop.size))])
+        central = np.column_stack(
+            [
+                (loop.derivative(z + h * e, r, d)[0] - loop.derivative(z - h * e, r, d)[0]) / (2 * h)
+                for h, e in zip(steps, np.eye(loop.size))
+            ]
+        )
         assert np.abs(J - central).max() <= 1e-5 * (1 + np.abs(central).max())
 
 
@@ -181,7 +197,7 @@ def test_cvode_is_as_accurate_as_a_tight_scipy_run(specs, syntheses, observers, 
     run (Scorletti, incremental: the 1000 rad/s prefilter and the observer) through its first
     prefiltered step: the same trajectory to 1e-7, from the generated and from the numpy
     vector field alike."""
-    from inclpv.simulation import LoopInputs
+    from inclpv.loop.simulation import LoopInputs
 
     assert settings.simulation.method == "CVODE"
     loop = _loop(specs, syntheses, observers, "scorletti", "incremental", "undisturbed")

@@ -12,8 +12,14 @@ def _modules_after(code: str) -> set[str]:
     """The top-level names of the modules loaded in a fresh interpreter after ``code``;
     a module blocked by ``sys.modules[name] = None`` counts as not loaded."""
     script = code + "\nimport sys\nprint(' '.join(n for n, m in sys.modules.items() if m is not None))\n"
-    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, check=False,
-                         env={"PYTHONPATH": str(ROOT / "src"), "PATH": ""})
+    run = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+        env={"PYTHONPATH": str(ROOT / "src"), "PATH": ""},
+    )
     assert run.returncode == 0, run.stderr
     return set(run.stdout.split())
 
@@ -24,11 +30,12 @@ def test_a_simulation_job_loads_no_solver_no_plotting_and_no_signal_toolbox():
     are not loaded, nor jsonschema's IRI parser (1.9 s)."""
     loaded = _modules_after(
         "from inclpv import stages, simulation\n"
-        "from inclpv.config import load_system\n"
-        "from inclpv.realization import LTIFilter\n"
+        "from inclpv.workflow.config import load_system\n"
+        "from inclpv.control.realization import LTIFilter\n"
         "spec = load_system('config/systems/scorletti.yaml')\n"
         "filters = [LTIFilter.diagonal(spec.weights[name]) for name in ('M', 'W1', 'W2')]\n"
-        "assert filters[0].n == 1, filters[0]\n")
+        "assert filters[0].n == 1, filters[0]\n"
+    )
     assert "scipy.integrate" in loaded and "sympy" in loaded  # the check sees what the job does load
     assert not loaded & {"cvxpy", "control", "scipy.signal", "matplotlib", "rfc3987_syntax"}
 
@@ -36,15 +43,16 @@ def test_a_simulation_job_loads_no_solver_no_plotting_and_no_signal_toolbox():
 def test_a_notebook_job_loads_no_iri_parser():
     """execute_notebook imports nbformat, which validates with jsonschema, only after
     jsonschema was imported without rfc3987_syntax: the job gets as far as reading the
-    notebook (a missing file here, refused with NotebookError)."""
+    notebook (a missing file here, refused with ArtifactError)."""
     loaded = _modules_after(
-        "from inclpv.notebooks import NotebookError, execute_notebook\n"
+        "from inclpv.workflow.notebooks import ArtifactError, execute_notebook\n"
         "try:\n"
         "    execute_notebook('does/not/exist.py', 'out.ipynb')\n"
-        "except NotebookError:\n"
+        "except ArtifactError:\n"
         "    pass\n"
         "else:\n"
-        "    raise SystemExit('a missing notebook was not refused')\n")
+        "    raise SystemExit('a missing notebook was not refused')\n"
+    )
     assert {"jsonschema", "nbformat", "jupytext"} <= loaded
     assert "rfc3987_syntax" not in loaded
 
@@ -56,14 +64,15 @@ def test_a_refused_artifact_stops_a_stage_before_its_solvers_load(tmp_path):
     loaded = _modules_after(
         "import numpy as np\n"
         "from inclpv.__main__ import main\n"
-        "from inclpv.artifacts import write_artifact\n"
+        "from inclpv.workflow.artifacts import write_artifact\n"
         f"path = {str(tmp_path / 'incremental.npz')!r}\n"
         "write_artifact(path, {'A0': np.eye(2)}, stage='synthesis')\n"
         "payload = bytearray(open(path, 'rb').read()); payload[-30] ^= 1; open(path, 'wb').write(bytes(payload))\n"
         f"for stage, flag in (('certificate', '--synthesis'), ('synthesis', '--embedding')):\n"
         f"    code = main([stage, flag, path, '--output', {str(tmp_path / 'out.npz')!r}])\n"
-        "    assert code == 1, code\n")
-    assert "inclpv.artifacts" in loaded
+        "    assert code == 1, code\n"
+    )
+    assert "inclpv.workflow.artifacts" in loaded
     assert not loaded & {"cvxpy", "control"}
 
 
@@ -72,11 +81,13 @@ def test_a_workflow_parse_with_validated_systems_loads_no_sympy(tmp_path):
     ``workflow_systems``; the first parse validates every system file (sympy loaded), the
     next one, with the files unchanged, reads the remembered validation and loads no sympy
     (0.3 s of every Snakemake command)."""
-    parse = ("import yaml\n"
-             "from inclpv.config import global_config_from_dict\nfrom inclpv.workflow_systems import workflow_systems\n"
-             "config = yaml.safe_load(open('config/config.yaml'))\n"
-             "global_config_from_dict(config, 'config/config.yaml')\n"
-             f"for folder in ('config/systems', 'config/examples'):\n"
-             f"    assert workflow_systems(folder, {str(tmp_path)!r})\n")
+    parse = (
+        "import yaml\n"
+        "from inclpv.workflow.config import global_config_from_dict\nfrom inclpv.workflow.workflow_systems import workflow_systems\n"
+        "config = yaml.safe_load(open('config/config.yaml'))\n"
+        "global_config_from_dict(config, 'config/config.yaml')\n"
+        f"for folder in ('config/systems', 'config/examples'):\n"
+        f"    assert workflow_systems(folder, {str(tmp_path)!r})\n"
+    )
     assert "sympy" in _modules_after(parse)  # the check sees sympy where it is loaded
     assert "sympy" not in _modules_after(parse)

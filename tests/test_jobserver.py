@@ -1,4 +1,4 @@
-"""The job server (inclpv.jobserver): a served stage runs in a child of the server with the
+"""The job server (inclpv.workflow.jobserver): a served stage runs in a child of the server with the
 job's own streams, directory, environment and exit code; signals reach it; with no server the
 job runs itself; the server ends with the process that started it; a Snakemake run serves
 its jobs and leaves no server behind."""
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from inclpv import jobserver
+from inclpv.workflow import jobserver
 
 from .conftest import ROOT, _snakemake_command, copy_repository
 
@@ -35,15 +35,22 @@ def server():
 
 def inclpv(*args, cwd, env=None, **kwargs):
     """``python -X importtime -m inclpv ARGS`` (the job's own imports on its stderr)."""
-    return subprocess.run([sys.executable, "-X", "importtime", "-m", "inclpv", *args], cwd=cwd, capture_output=True,
-                          text=True, env={**os.environ, "PYTHONPATH": str(ROOT / "src"), **(env or {})}, check=False,
-                          **kwargs)
+    return subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "inclpv", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT / "src"), **(env or {})},
+        check=False,
+        **kwargs,
+    )
 
 
 def imported(stderr: str, module: str) -> bool:
     """Whether ``python -X importtime`` reports ``module`` imported (at any depth)."""
-    return any(line.startswith("import time:") and line.rsplit("|", 1)[-1].strip() == module
-               for line in stderr.splitlines())
+    return any(
+        line.startswith("import time:") and line.rsplit("|", 1)[-1].strip() == module for line in stderr.splitlines()
+    )
 
 
 def children(pid: int) -> list[int]:
@@ -68,10 +75,11 @@ def test_a_served_stage_runs_in_a_child_of_the_server_as_the_job_would(server, t
     for where in ("served", "own"):
         shutil.copy(DISK, tmp_path / where / "disk.yaml")
     served = inclpv("table-one", "--system-file", "disk.yaml", "--output", "t1.csv", cwd=tmp_path / "served")
-    own = inclpv("table-one", "--system-file", "disk.yaml", "--output", "t1.csv", cwd=tmp_path / "own",
-                 env={jobserver.ENV: ""})
+    own = inclpv(
+        "table-one", "--system-file", "disk.yaml", "--output", "t1.csv", cwd=tmp_path / "own", env={jobserver.ENV: ""}
+    )
     assert served.returncode == own.returncode == 0, served.stderr[-2000:] + own.stderr[-2000:]
-    assert not imported(served.stderr, "inclpv.report") and imported(own.stderr, "inclpv.report")
+    assert not imported(served.stderr, "inclpv.workflow.report") and imported(own.stderr, "inclpv.workflow.report")
     for name in ("t1.csv", "t1.md", "t1.tex"):
         assert (tmp_path / "served" / name).read_bytes() == (tmp_path / "own" / name).read_bytes(), name
 
@@ -82,8 +90,17 @@ def test_the_resource_record_says_where_the_job_ran(server, tmp_path):
     shutil.copy(DISK, tmp_path / "disk.yaml")
     records = {}
     for name, env in (("served", None), ("own", {jobserver.ENV: ""})):
-        run = inclpv("--resources", f"{name}.tsv", "table-one", "--system-file", "disk.yaml", "--output",
-                     f"{name}.csv", cwd=tmp_path, env=env)
+        run = inclpv(
+            "--resources",
+            f"{name}.tsv",
+            "table-one",
+            "--system-file",
+            "disk.yaml",
+            "--output",
+            f"{name}.csv",
+            cwd=tmp_path,
+            env=env,
+        )
         assert run.returncode == 0, run.stderr[-2000:]
         header, values = (tmp_path / f"{name}.tsv").read_text().splitlines()
         records[name] = dict(zip(header.split("\t"), values.split("\t")))
@@ -96,25 +113,41 @@ def test_a_served_stage_reads_the_jobs_environment_and_reports_on_its_stderr(ser
     """INCLPV_CONFIG (the workflow's config overlay) as the job has it; the stage's error
     message on the job's stderr (its log file) and its exit code."""
     missing = tmp_path / "no-such-config.yaml"
-    run = inclpv("gamma-table", "--output", "g.csv", "--synthesis", "s.npz", "--certificate", "c.npz", cwd=tmp_path,
-                 env={"INCLPV_CONFIG": str(missing)})
+    run = inclpv(
+        "gamma-table",
+        "--output",
+        "g.csv",
+        "--synthesis",
+        "s.npz",
+        "--certificate",
+        "c.npz",
+        cwd=tmp_path,
+        env={"INCLPV_CONFIG": str(missing)},
+    )
     assert run.returncode == 1
-    assert not imported(run.stderr, "inclpv.stages")
+    assert not imported(run.stderr, "inclpv.workflow.stages")
     assert "inclpv gamma-table: error:" in run.stderr and str(missing) in run.stderr
 
 
 def test_a_stage_that_is_not_served_runs_in_its_own_process(server, tmp_path):
     run = inclpv("check-config", cwd=ROOT)
     assert run.returncode == 0 and "config OK" in run.stdout
-    assert imported(run.stderr, "inclpv.config")
+    assert imported(run.stderr, "inclpv.workflow.config")
 
 
 def test_with_no_server_answering_the_job_runs_itself(tmp_path):
     shutil.copy(DISK, tmp_path / "disk.yaml")
-    run = inclpv("table-one", "--system-file", "disk.yaml", "--output", "t1.csv", cwd=tmp_path,
-                 env={jobserver.ENV: str(tmp_path / "no-server" / "socket")})
+    run = inclpv(
+        "table-one",
+        "--system-file",
+        "disk.yaml",
+        "--output",
+        "t1.csv",
+        cwd=tmp_path,
+        env={jobserver.ENV: str(tmp_path / "no-server" / "socket")},
+    )
     assert run.returncode == 0, run.stderr[-2000:]
-    assert imported(run.stderr, "inclpv.report") and (tmp_path / "t1.csv").exists()
+    assert imported(run.stderr, "inclpv.workflow.report") and (tmp_path / "t1.csv").exists()
 
 
 @pytest.mark.parametrize("kill", [signal.SIGTERM, signal.SIGKILL])
@@ -125,9 +158,12 @@ def test_a_killed_job_stops_its_child(server, tmp_path, kill):
     its pid (a signal before that ends the job without forwarding, which would pass unseen)."""
     fifo = tmp_path / "disk.yaml"
     os.mkfifo(fifo)
-    job = subprocess.Popen([sys.executable, "-m", "inclpv", "table-one", "--system-file", str(fifo), "--output",
-                            str(tmp_path / "t1.csv")], env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    job = subprocess.Popen(
+        [sys.executable, "-m", "inclpv", "table-one", "--system-file", str(fifo), "--output", str(tmp_path / "t1.csv")],
+        env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     deadline = time.monotonic() + 20
     while not children(server.pid) and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -152,10 +188,19 @@ def test_a_killed_job_stops_its_child(server, tmp_path, kill):
 def test_the_server_stops_with_the_process_that_started_it(tmp_path):
     """A Snakemake process killed with SIGKILL runs no exit handler: its server notices."""
     starter = subprocess.Popen(
-        [sys.executable, "-c", ("import time\nfrom inclpv import jobserver\njobserver.start()\n"
-                                "print(jobserver._running['server'].pid, jobserver._running['directory'], flush=True)\n"
-                                "time.sleep(600)")],
-        env={**os.environ, "PYTHONPATH": str(ROOT / "src")}, stdout=subprocess.PIPE, text=True)
+        [
+            sys.executable,
+            "-c",
+            (
+                "import time\nfrom inclpv import jobserver\njobserver.start()\n"
+                "print(jobserver._running['server'].pid, jobserver._running['directory'], flush=True)\n"
+                "time.sleep(600)"
+            ),
+        ],
+        env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     pid, directory = starter.stdout.readline().split()
     assert Path(directory, "socket").exists()
     starter.kill()
@@ -191,19 +236,29 @@ def test_a_run_serves_its_jobs_and_leaves_no_server(tmp_path):
     logs = {}
     for hooks in ((), ("--config", "job_server=False"), ("--no-hooks",)):
         command, env = _snakemake_command(workdir, target, "--cores", "2", "--quiet", *hooks, "--forcerun", target)
-        run = subprocess.run(command, cwd=workdir, capture_output=True, text=True, timeout=300, check=False,
-                             env={**env, "PYTHONPROFILEIMPORTTIME": "1"})
+        run = subprocess.run(
+            command,
+            cwd=workdir,
+            capture_output=True,
+            text=True,
+            timeout=300,
+            check=False,
+            env={**env, "PYTHONPROFILEIMPORTTIME": "1"},
+        )
         assert run.returncode == 0, run.stderr[-3000:]
         logs[hooks] = log.read_text()
-    assert imported(logs[()], "inclpv.jobserver") and not imported(logs[()], "inclpv.report")
-    assert imported(logs[("--config", "job_server=False")], "inclpv.report")
-    assert imported(logs[("--no-hooks",)], "inclpv.report")
+    assert imported(logs[()], "inclpv.workflow.jobserver") and not imported(logs[()], "inclpv.workflow.report")
+    assert imported(logs[("--config", "job_server=False")], "inclpv.workflow.report")
+    assert imported(logs[("--no-hooks",)], "inclpv.workflow.report")
     assert set(Path(tempfile.gettempdir()).glob("inclpv-jobs-*")) == before
     assert not [p for p in Path("/proc").glob("[0-9]*") if _is_server_of(p, workdir)]
 
 
 def _is_server_of(proc: Path, workdir: Path) -> bool:
     try:
-        return b"inclpv.jobserver" in (proc / "cmdline").read_bytes() and Path(os.readlink(proc / "cwd")) == workdir
+        return (
+            b"inclpv.workflow.jobserver" in (proc / "cmdline").read_bytes()
+            and Path(os.readlink(proc / "cwd")) == workdir
+        )
     except OSError:
         return False

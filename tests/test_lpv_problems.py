@@ -7,10 +7,11 @@ import control as ct
 import numpy as np
 import pytest
 
-from inclpv.analysis import certify_polytopic, frozen_gains, parameter_grid
-from inclpv.controller import LPVController
-from inclpv.generalized_plant import GeneralizedPlant, GeneralizedPlantError
-from inclpv.synthesis import synthesize
+from inclpv.design.analysis import certify_polytopic, frozen_gains, parameter_grid
+from inclpv.design.controller import LPVController
+from inclpv.design.generalized_plant import GeneralizedPlant
+from inclpv.design.synthesis import synthesize
+from inclpv.errors import ConfigError
 
 # --------------------------------------------------------------------------- reference problems
 
@@ -41,8 +42,9 @@ def lti(P: ct.StateSpace, name: str) -> GeneralizedPlant:
     return GeneralizedPlant.from_vertex_systems([P], n_u=1, n_y=1, system=name)
 
 
-@pytest.mark.parametrize("make, name", [(sgc97_example7, "sgc97_example7"),
-                                        (skogestad_example_2_11, "skogestad_example_2_11")])
+@pytest.mark.parametrize(
+    "make, name", [(sgc97_example7, "sgc97_example7"), (skogestad_example_2_11, "skogestad_example_2_11")]
+)
 def test_an_lti_problem_reaches_hinfsyns_optimum_and_is_certified(make, name):
     """As a one-vertex LPV problem (n_p = 0) the LMI optimum is python-control's hinfsyn
     value to 1e-4; the delivered controller's closed loop is stable with an H-infinity norm
@@ -115,6 +117,7 @@ def two_parameter_plant(bounds=((0.5, 2.0), (0.0, 1.0))):
     performance outputs, two controls, one measurement; p1 scales the damping, p2 the
     stiffness, and the performance output weights the position by (1 + 2 p2): C_z and
     D_zw depend on p, not only A."""
+
     def at(p1, p2):
         A = np.array([[0.0, 1.0], [-1.0 - 0.5 * p2, -0.4 * p1]])
         Bw = np.array([[0.0, 0.0], [1.0, 0.0]])
@@ -124,8 +127,15 @@ def two_parameter_plant(bounds=((0.5, 2.0), (0.0, 1.0))):
         Dzu = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
         Cy = np.array([[1.0, 0.0]])
         Dyw = np.array([[0.0, 0.1]])
-        return ct.ss(A, np.hstack([Bw, Bu]), np.vstack([Cz, Cy]), np.block([[Dzw, Dzu], [Dyw, np.zeros((1, 2))]]),
-                     inputs=["force", "noise", "u1", "u2"], outputs=["position", "effort1", "effort2", "y"])
+        return ct.ss(
+            A,
+            np.hstack([Bw, Bu]),
+            np.vstack([Cz, Cy]),
+            np.block([[Dzw, Dzu], [Dyw, np.zeros((1, 2))]]),
+            inputs=["force", "noise", "u1", "u2"],
+            outputs=["position", "effort1", "effort2", "y"],
+        )
+
     box = {"damping": bounds[0], "stiffness": bounds[1]}
     corners = [(a, b) for a in bounds[0] for b in bounds[1]]  # box_vertices' order: the first variable slowest
     return at, box, [at(*c) for c in corners]
@@ -135,8 +145,12 @@ def test_a_plant_of_any_sizes_from_vertex_systems_keeps_its_names_and_affine_for
     at, box, systems = two_parameter_plant()
     plant = GeneralizedPlant.from_vertex_systems(systems, n_u=2, n_y=1, box=box, system="two_parameter")
     assert (plant.n_w, plant.n_z, plant.n_u, plant.n_y, plant.n_p) == (2, 3, 2, 1, 2)
-    assert plant.signals == {"w": ("force", "noise"), "z": ("position", "effort1", "effort2"), "u": ("u1", "u2"),
-                             "y": ("y",)}
+    assert plant.signals == {
+        "w": ("force", "noise"),
+        "z": ("position", "effort1", "effort2"),
+        "u": ("u1", "u2"),
+        "y": ("y",),
+    }
     frozen = plant.at([1.2, 0.3])
     reference = at(1.2, 0.3)
     for name in ("A", "B", "C", "D"):
@@ -161,9 +175,17 @@ def test_the_synthesis_certifies_a_plant_whose_performance_output_depends_on_p()
     centre = np.mean(plant.box, axis=0)
     K, _, _, _ = ct.hinfsyn(at(*centre), 1, 2)
     n_k, n_p = K.nstates, plant.n_p
-    constant = LPVController(vertices=plant.vertices, Ak0=K.A, Akp=np.zeros((n_p, n_k, n_k)), Bk0=K.B,
-                             Bkp=np.zeros((n_p, n_k, 1)), Ck0=K.C, Ckp=np.zeros((n_p, 2, n_k)), Dk0=K.D,
-                             Dkp=np.zeros((n_p, 2, 1)))
+    constant = LPVController(
+        vertices=plant.vertices,
+        Ak0=K.A,
+        Akp=np.zeros((n_p, n_k, n_k)),
+        Bk0=K.B,
+        Bkp=np.zeros((n_p, n_k, 1)),
+        Ck0=K.C,
+        Ckp=np.zeros((n_p, 2, n_k)),
+        Dk0=K.D,
+        Dkp=np.zeros((n_p, 2, 1)),
+    )
     robust = certify_polytopic(plant, constant)["gamma_certified"]
     assert max(vertex_optima) <= result.gamma_opt <= robust
     grid = parameter_grid(*plant.box, 5)
@@ -178,25 +200,42 @@ def test_the_three_constructors_build_the_same_plant():
     at, box, systems = two_parameter_plant()
     from_vertices = GeneralizedPlant.from_vertex_systems(systems, n_u=2, n_y=1, box=box)
     base = at(0.0, 0.0)
-    slopes = [ct.ss(*(np.asarray(m1) - np.asarray(m0) for m1, m0 in zip(
-        (at(*e).A, at(*e).B, at(*e).C, at(*e).D), (base.A, base.B, base.C, base.D)))) for e in ((1, 0), (0, 1))]
+    slopes = [
+        ct.ss(
+            *(
+                np.asarray(m1) - np.asarray(m0)
+                for m1, m0 in zip((at(*e).A, at(*e).B, at(*e).C, at(*e).D), (base.A, base.B, base.C, base.D))
+            )
+        )
+        for e in ((1, 0), (0, 1))
+    ]
     from_affine = GeneralizedPlant.from_affine([base, *slopes], n_u=2, n_y=1, box=box)
     from_matrices = GeneralizedPlant.from_matrices(
-        A=[from_vertices.A0, *from_vertices.Ap], Bw=from_vertices.Bw, Bu=from_vertices.Bu,
-        Cz=[from_vertices.Cz, *from_vertices.Czp], Dzw=[from_vertices.Dzw, *from_vertices.Dzwp],
-        Dzu=from_vertices.Dzu, Cy=from_vertices.Cy, Dyw=from_vertices.Dyw, box=box)
+        A=[from_vertices.A0, *from_vertices.Ap],
+        Bw=from_vertices.Bw,
+        Bu=from_vertices.Bu,
+        Cz=[from_vertices.Cz, *from_vertices.Czp],
+        Dzw=[from_vertices.Dzw, *from_vertices.Dzwp],
+        Dzu=from_vertices.Dzu,
+        Cy=from_vertices.Cy,
+        Dyw=from_vertices.Dyw,
+        box=box,
+    )
     for other in (from_affine, from_matrices):
         for p in ([0.5, 0.0], [2.0, 1.0], [1.1, 0.2]):
-            for a, b in zip((from_vertices.at(p).A, from_vertices.at(p).B, from_vertices.at(p).C, from_vertices.at(p).D),
-                            (other.at(p).A, other.at(p).B, other.at(p).C, other.at(p).D)):
+            for a, b in zip(
+                (from_vertices.at(p).A, from_vertices.at(p).B, from_vertices.at(p).C, from_vertices.at(p).D),
+                (other.at(p).A, other.at(p).B, other.at(p).C, other.at(p).D),
+            ):
                 np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-13)
 
 
 def test_the_papers_generalized_plant_is_one_client_of_it(generalized):
     """The paper's plant rebuilt from its own vertex systems: the same matrices and names."""
     paper = generalized["disk", "incremental"]
-    rebuilt = GeneralizedPlant.from_vertex_systems(paper.vertex_systems(), n_u=paper.n_u, n_y=paper.n_y,
-                                                   box=dict(zip(paper.scheduling_names, zip(*paper.box))))
+    rebuilt = GeneralizedPlant.from_vertex_systems(
+        paper.vertex_systems(), n_u=paper.n_u, n_y=paper.n_y, box=dict(zip(paper.scheduling_names, zip(*paper.box)))
+    )
     assert rebuilt.signals == paper.signals
     for name in ("A0", "Ap", "Bw", "Bu", "Cz", "Dzw", "Dzu", "Cy", "Dyw", "Dyu"):
         np.testing.assert_allclose(getattr(rebuilt, name), getattr(paper, name), rtol=1e-12, atol=1e-12, err_msg=name)
@@ -208,35 +247,47 @@ def test_the_papers_generalized_plant_is_one_client_of_it(generalized):
 def test_matrices_that_are_not_affine_in_p_are_refused_with_the_matrix_and_the_vertex():
     def at(a, b):  # a bilinear term: affine in each variable, not in both
         return ct.ss([[-a - a * b]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+
     corners = [(1, 0), (1, 1), (2, 0), (2, 1)]
-    with pytest.raises(GeneralizedPlantError, match=r"A is not affine in p: at p = \[2.0, 1.0\]"):
+    with pytest.raises(ConfigError, match=r"A is not affine in p: at p = \[2.0, 1.0\]"):
         GeneralizedPlant.from_vertex_systems([at(*c) for c in corners], n_u=1, n_y=1, box={"a": (1, 2), "b": (0, 1)})
 
 
 def test_a_control_matrix_that_depends_on_p_is_refused():
     systems = [ct.ss([[-1.0]], [[1.0, b]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]]) for b in (1.0, 2.0)]
-    with pytest.raises(GeneralizedPlantError, match="Bu differs between the vertices"):
+    with pytest.raises(ConfigError, match="Bu differs between the vertices"):
         GeneralizedPlant.from_vertex_systems(systems, n_u=1, n_y=1, box={"p": (0, 1)})
     P0, P1 = systems
-    with pytest.raises(GeneralizedPlantError, match="P_1: Bu must be zero"):
+    with pytest.raises(ConfigError, match="P_1: Bu must be zero"):
         GeneralizedPlant.from_affine([P0, P1], n_u=1, n_y=1, box={"p": (0, 1)})
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"box": {"p": (0, 1)}}, "4 systems for the 2 vertices"),
-    ({"box": {"p": (1, 0)}}, "min <= max"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"box": {"p": (0, 1)}}, "4 systems for the 2 vertices"),
+        ({"box": {"p": (1, 0)}}, "min <= max"),
+    ],
+)
 def test_a_box_that_does_not_fit_is_refused(kwargs, message):
     system = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
-    with pytest.raises(GeneralizedPlantError, match=message):
+    with pytest.raises(ConfigError, match=message):
         GeneralizedPlant.from_vertex_systems([system] * 4, n_u=1, n_y=1, **kwargs)
 
 
 def test_signal_sizes_that_do_not_match_are_refused():
-    with pytest.raises(GeneralizedPlantError, match=r"Dzw has shape \(1, 1\), expected \(2, 1\)"):
-        GeneralizedPlant.from_matrices(A=[[-1.0]], Bw=[[1.0]], Bu=[[1.0]], Cz=[[1.0], [0.0]], Dzw=[[0.0]],
-                                       Dzu=[[0.0], [1.0]], Cy=[[1.0]], Dyw=[[1.0]])
-    with pytest.raises(GeneralizedPlantError, match="leaves 0 disturbances"):
+    with pytest.raises(ConfigError, match=r"Dzw has shape \(1, 1\), expected \(2, 1\)"):
+        GeneralizedPlant.from_matrices(
+            A=[[-1.0]],
+            Bw=[[1.0]],
+            Bu=[[1.0]],
+            Cz=[[1.0], [0.0]],
+            Dzw=[[0.0]],
+            Dzu=[[0.0], [1.0]],
+            Cy=[[1.0]],
+            Dyw=[[1.0]],
+        )
+    with pytest.raises(ConfigError, match="leaves 0 disturbances"):
         GeneralizedPlant.from_vertex_systems([ct.ss([[-1.0]], [[1.0]], [[1.0], [1.0]], [[0.0], [0.0]])], n_u=1, n_y=1)
 
 
@@ -251,18 +302,31 @@ def mass_chain():
 
     def chain(decay_rate, minimum=0.0):
         return inclpv.system(
-            "three_masses", states=["q1", "v1", "q2", "v2", "q3", "v3"], inputs=["F1", "F3"],
-            outputs={"q1": "q1", "q3": "q3"}, parameters={"k": 0.2, "c": 0.05, "k3": 0.1},
-            dynamics={"q1": "v1", "v1": "-k*(q1 - q2) - k3*(q1 - q2)**3 - c*v1 + F1",
-                      "q2": "v2", "v2": "k*(q1 - q2) + k3*(q1 - q2)**3 - k*(q2 - q3) - c*v2",
-                      "q3": "v3", "v3": "k*(q2 - q3) - c*v3 + F3"},
+            "three_masses",
+            states=["q1", "v1", "q2", "v2", "q3", "v3"],
+            inputs=["F1", "F3"],
+            outputs={"q1": "q1", "q3": "q3"},
+            parameters={"k": 0.2, "c": 0.05, "k3": 0.1},
+            dynamics={
+                "q1": "v1",
+                "v1": "-k*(q1 - q2) - k3*(q1 - q2)**3 - c*v1 + F1",
+                "q2": "v2",
+                "v2": "k*(q1 - q2) + k3*(q1 - q2)**3 - k*(q2 - q3) - c*v2",
+                "q3": "v3",
+                "v3": "k*(q2 - q3) - c*v3 + F3",
+            },
             state_region={s: ((-1, 1) if s.startswith("q") else (-2, 2)) for s in ["q1", "v1", "q2", "v2", "q3", "v3"]},
-            embedding={kind: {"scheduling": {"p": "(q1 - q2)**2"}, "range": {"p": (0, 4)}}
-                       for kind in ("incremental", "standard")},
+            embedding={
+                kind: {"scheduling": {"p": "(q1 - q2)**2"}, "range": {"p": (0, 4)}}
+                for kind in ("incremental", "standard")
+            },
             weights={"W1": "0.5*(s + 3)/(s + 2*pi)", "W2": "10*(s + 50)/(s + 5e4)", "W3": 1.0, "M": "(s + 2*pi)/s"},
-            scenarios={"step": {"horizon": 10, "reference": [[0, [0.0, 0.0]], [1, [0.3, -0.3]]],
-                                "disturbance": [0.1, 0.1]}},
-            observer_decay_rate=decay_rate, observer_minimum_decay_rate=minimum)
+            scenarios={
+                "step": {"horizon": 10, "reference": [[0, [0.0, 0.0]], [1, [0.3, -0.3]]], "disturbance": [0.1, 0.1]}
+            },
+            observer_decay_rate=decay_rate,
+            observer_minimum_decay_rate=minimum,
+        )
 
     import inclpv as package
 
@@ -272,13 +336,17 @@ def mass_chain():
 
 
 def test_an_infeasible_observer_says_which_rate_is_attainable(mass_chain):
-    from inclpv.observer import ObserverError, design_observer, largest_decay_rate
+    from inclpv.design.observer import design_observer, largest_decay_rate
+    from inclpv.errors import SolverError
 
     chain, spec, model = mass_chain
     attainable = largest_decay_rate(model, spec.static_W3())
     assert 0.5 < attainable < 10  # well below the paper's 10 1/s
-    with pytest.raises(ObserverError, match=rf"infeasible for decay rate 10; the largest rate it certifies is "
-                                            rf"{attainable:.4g} 1/s"):
+    with pytest.raises(
+        SolverError,
+        match=rf"infeasible for decay rate 10; the largest rate it certifies is "
+        rf"{attainable:.4g} 1/s",
+    ):
         design_observer(model, spec.static_W3(), spec.observer_decay_rate)
     # the bisection's answer is the boundary, to 2 %: 1 % above it the LMI is infeasible, or so
     # nearly that the solver cannot finish, or it certifies no more than 2 % above (near the
@@ -286,17 +354,18 @@ def test_an_infeasible_observer_says_which_rate_is_attainable(mass_chain):
     # failed solve certifies nothing to the bisection)
     try:
         above = design_observer(model, spec.static_W3(), 1.01 * attainable).certified_decay_rate
-    except ObserverError as err:
+    except SolverError as err:
         assert "infeasible" in str(err) or "solver CLARABEL failed" in str(err)
     else:
         assert above < 1.02 * attainable
-    with pytest.raises(ObserverError, match="infeasible for decay rate"):  # well above: infeasible, said so
+    with pytest.raises(SolverError, match="infeasible for decay rate"):  # well above: infeasible, said so
         design_observer(model, spec.static_W3(), 1.5 * attainable)
     assert design_observer(model, spec.static_W3(), attainable).certified_decay_rate >= attainable
 
 
 def test_decay_rate_max_gets_the_attainable_rate_and_respects_a_minimum(mass_chain):
-    from inclpv.observer import ObserverError, design_observer, largest_decay_rate
+    from inclpv.design.observer import design_observer, largest_decay_rate
+    from inclpv.errors import SolverError
 
     chain, spec, model = mass_chain
     maximal = chain("max", minimum=0.5)
@@ -304,7 +373,7 @@ def test_decay_rate_max_gets_the_attainable_rate_and_respects_a_minimum(mass_cha
     observer = design_observer(model, spec.static_W3(), "max", minimum_decay_rate=0.5)
     assert observer.info["maximised"] and observer.decay_rate == largest_decay_rate(model, spec.static_W3())
     assert observer.certified_decay_rate >= observer.decay_rate
-    with pytest.raises(ObserverError, match=r"largest decay rate .* below the minimum 50"):
+    with pytest.raises(SolverError, match=r"largest decay rate .* below the minimum 50"):
         design_observer(model, spec.static_W3(), "max", minimum_decay_rate=50.0)
 
 
@@ -327,7 +396,7 @@ def test_state_feedback_is_certified_and_reaches_the_output_feedback_optimum():
     stable with norms below the certified gamma, and its optimum is the output-feedback
     synthesis' on the same plant (with y = x the two LMI problems coincide)."""
     at, box, systems = two_parameter_plant()
-    from inclpv.synthesis import synthesize_state_feedback
+    from inclpv.design.synthesis import synthesize_state_feedback
 
     plant = GeneralizedPlant.from_vertex_systems(measured_state(systems), n_u=2, n_y=2, box=box, system="msd_state")
     result = synthesize_state_feedback(plant)
@@ -342,11 +411,12 @@ def test_state_feedback_is_certified_and_reaches_the_output_feedback_optimum():
 
 
 def test_state_feedback_needs_the_state_measured():
-    from inclpv.synthesis import SynthesisError, synthesize_state_feedback
+    from inclpv.design.synthesis import synthesize_state_feedback
+    from inclpv.errors import SolverError
 
     _, box, systems = two_parameter_plant()
     plant = GeneralizedPlant.from_vertex_systems(systems, n_u=2, n_y=1, box=box, system="msd")
-    with pytest.raises(SynthesisError, match=r"needs the full state measured \(C_y = I and D_yw = 0\)"):
+    with pytest.raises(SolverError, match=r"needs the full state measured \(C_y = I and D_yw = 0\)"):
         synthesize_state_feedback(plant)
 
 
@@ -369,12 +439,11 @@ def test_an_lti_plant_with_feedthrough_from_u_to_y_is_shifted_and_restored():
     assert not np.allclose(ct.norm(unshifted, "inf"), ct.norm(loop, "inf"), rtol=1e-3)
 
     at, box, systems = two_parameter_plant()
-    with_feedthrough = [ct.ss(s.A, s.B, s.C, np.asarray(s.D) + np.pad([[0.1, 0.0]], ((3, 0), (2, 0))))
-                        for s in systems]
+    with_feedthrough = [ct.ss(s.A, s.B, s.C, np.asarray(s.D) + np.pad([[0.1, 0.0]], ((3, 0), (2, 0)))) for s in systems]
     plant = GeneralizedPlant.from_vertex_systems(with_feedthrough, n_u=2, n_y=1, box=box, system="msd_feedthrough")
-    from inclpv.synthesis import SynthesisError
+    from inclpv.errors import SolverError
 
-    with pytest.raises(SynthesisError, match="D_yu must be 0 with scheduling variables"):
+    with pytest.raises(SolverError, match="D_yu must be 0 with scheduling variables"):
         synthesize(plant)
 
 
@@ -384,7 +453,7 @@ def test_a_problem_whose_optimum_is_zero_gets_a_controller_at_the_floor():
     w's effect on z entirely, so the infimum is 0 (hinfsyn returns about 1e-8). The LMIs find
     it; the delivered gamma cannot be below the back-off step's margins, so it is
     GAMMA_FLOOR_MARGINS times backoff_margin, and the loop's norm and its certificate are below it."""
-    from inclpv.synthesis import GAMMA_FLOOR_MARGINS
+    from inclpv.design.synthesis import GAMMA_FLOOR_MARGINS
 
     P = ct.ss(-1, [[1, 1]], [[1], [1]], [[0, 1], [1, 0]])
     _, _, reference, _ = ct.hinfsyn(P, 1, 1)

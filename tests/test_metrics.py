@@ -6,15 +6,23 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inclpv.metrics import END_ERROR_SHARE, input_deviation, run_metrics, scheduling_ranges, segment_metrics
+from inclpv.loop.metrics import END_ERROR_SHARE, input_deviation, run_metrics, scheduling_ranges, segment_metrics
 
 DT = 1e-3  # sampling of the synthetic signals; every time below is exact to DT
 
 
 def frame_of(t, r, y, **columns):
-    return pd.DataFrame({"t": t, "r": r, "y": y, "u_plant": columns.pop("u_plant", np.zeros_like(t)),
-                         "p": columns.pop("p", np.zeros_like(t)), "rho": columns.pop("rho", np.full_like(t, np.nan)),
-                         **columns})
+    return pd.DataFrame(
+        {
+            "t": t,
+            "r": r,
+            "y": y,
+            "u_plant": columns.pop("u_plant", np.zeros_like(t)),
+            "p": columns.pop("p", np.zeros_like(t)),
+            "rho": columns.pop("rho", np.full_like(t, np.nan)),
+            **columns,
+        }
+    )
 
 
 def step_response(kind: str, t0=1.0, height=2.0, horizon=20.0, tau=0.8, zeta=0.3, wn=3.0):
@@ -90,13 +98,16 @@ def test_a_run_that_did_not_complete_has_no_tracking_numbers():
 def test_saturation_share_scheduling_ranges_and_input_deviation():
     t = np.arange(0.0, 10.0, DT)
     u = np.where(t < 2.5, 5.0, 1.0)  # at the limit 5 for a quarter of the run
-    frame = frame_of(t, np.ones_like(t), np.ones_like(t), u_plant=u, p=np.linspace(0, 1.5, len(t)),
-                     rho=np.linspace(0.2, 0.4, len(t)))
+    frame = frame_of(
+        t, np.ones_like(t), np.ones_like(t), u_plant=u, p=np.linspace(0, 1.5, len(t)), rho=np.linspace(0.2, 0.4, len(t))
+    )
     m = run_metrics(frame, [(0.0, (1.0,))], 10.0, {"p": (0.0, 1.0)}, (5.0,))
     assert m["saturation_share"] == pytest.approx(0.25, abs=DT) and m["p_inside_P"] is False and m["rho_inside_P"]
     rows = scheduling_ranges(frame, {"p": (0.0, 1.0)})
-    assert [(row["signal"], row["min"], row["max"], row["inside_P"]) for row in rows] == \
-        [("p", 0.0, 1.5, False), ("rho", 0.2, pytest.approx(0.4), True)]
+    assert [(row["signal"], row["min"], row["max"], row["inside_P"]) for row in rows] == [
+        ("p", 0.0, 1.5, False),
+        ("rho", 0.2, pytest.approx(0.4), True),
+    ]
     other = frame.assign(u_plant=u + np.where(t > 6, 0.5, 0.0), y=frame["y"] + 0.1)
     deviation = input_deviation(other, frame, t_from=1.0)
     assert deviation["u_plant_deviation"] == pytest.approx(0.5 / 5.0) and deviation["y_deviation"] == pytest.approx(0.1)
@@ -104,8 +115,19 @@ def test_saturation_share_scheduling_ranges_and_input_deviation():
 
 def test_metrics_of_a_second_output_channel():
     t = np.arange(0.0, 10.0, DT)
-    frame = pd.DataFrame({"t": t, "r[0]": 1.0, "r[1]": 2.0, "y[0]": 1.0, "y[1]": 2.0 + 0.1 * np.sin(t),
-                          "u_plant[0]": 0.0, "u_plant[1]": 0.0, "p": 0.0, "rho": np.nan})
+    frame = pd.DataFrame(
+        {
+            "t": t,
+            "r[0]": 1.0,
+            "r[1]": 2.0,
+            "y[0]": 1.0,
+            "y[1]": 2.0 + 0.1 * np.sin(t),
+            "u_plant[0]": 0.0,
+            "u_plant[1]": 0.0,
+            "p": 0.0,
+            "rho": np.nan,
+        }
+    )
     reference = [(0.0, (1.0, 2.0))]
     assert run_metrics(frame, reference, 10.0, {"p": (0, 1)}, None, output=0)["oscillation_p2p"] == 0.0
     assert run_metrics(frame, reference, 10.0, {"p": (0, 1)}, None, output=1)["oscillation_p2p"] > 0.1

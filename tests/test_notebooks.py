@@ -68,24 +68,30 @@ def test_a_failing_cell_fails_its_rule_with_one_message(inspected, tmp_path):
 # --------------------------------------------------------------------------- a real browser
 
 #: True in the page once every code cell of the open notebook shows an execution count.
-ALL_CELLS_RAN = ("() => { const prompts = [...document.querySelectorAll('.jp-NotebookPanel .jp-CodeCell "
-                 ".jp-InputPrompt')]; return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent)); }")
+ALL_CELLS_RAN = (
+    "() => { const prompts = [...document.querySelectorAll('.jp-NotebookPanel .jp-CodeCell "
+    ".jp-InputPrompt')]; return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent)); }"
+)
 
 
 #: True in the page once the open notebook's kernel is started and idle. The notebook's
 #: execution indicator alone says "idle" before its notebook has a kernel (the toolbar then
 #: shows "No Kernel"); Run All Cells at that moment opens JupyterLab's Select Kernel dialog
 #: while the preferred kernel is still being started (this made the test flaky in CI).
-KERNEL_READY = ("() => { const names = [...document.querySelectorAll('.jp-NotebookPanel .jp-Toolbar-kernelName')]"
-                ".map(e => e.textContent.trim()); const indicator = document.querySelector('.jp-NotebookPanel "
-                ".jp-Notebook-ExecutionIndicator'); return names.length > 0 && names.every(n => n && n !== 'No Kernel') "
-                "&& indicator !== null && indicator.getAttribute('data-status') === 'idle'; }")
+KERNEL_READY = (
+    "() => { const names = [...document.querySelectorAll('.jp-NotebookPanel .jp-Toolbar-kernelName')]"
+    ".map(e => e.textContent.trim()); const indicator = document.querySelector('.jp-NotebookPanel "
+    ".jp-Notebook-ExecutionIndicator'); return names.length > 0 && names.every(n => n && n !== 'No Kernel') "
+    "&& indicator !== null && indicator.getAttribute('data-status') === 'idle'; }"
+)
 
 #: What the page shows of the kernel and of any dialog, for a failure's message.
-PAGE_STATE = ("() => ({kernel: [...document.querySelectorAll('.jp-NotebookPanel .jp-Toolbar-kernelName')]"
-              ".map(e => e.textContent.trim()), indicator: [...document.querySelectorAll('.jp-NotebookPanel "
-              ".jp-Notebook-ExecutionIndicator')].map(e => e.getAttribute('data-status')), dialogs: [...document"
-              ".querySelectorAll('.jp-Dialog')].map(e => e.innerText.replace(/\\s+/g, ' '))})")
+PAGE_STATE = (
+    "() => ({kernel: [...document.querySelectorAll('.jp-NotebookPanel .jp-Toolbar-kernelName')]"
+    ".map(e => e.textContent.trim()), indicator: [...document.querySelectorAll('.jp-NotebookPanel "
+    ".jp-Notebook-ExecutionIndicator')].map(e => e.getAttribute('data-status')), dialogs: [...document"
+    ".querySelectorAll('.jp-Dialog')].map(e => e.innerText.replace(/\\s+/g, ' '))})"
+)
 
 
 def _wait_in_page(page, condition: str, what: str, lab_log: Path) -> None:
@@ -96,8 +102,10 @@ def _wait_in_page(page, condition: str, what: str, lab_log: Path) -> None:
     try:
         page.wait_for_function(condition, timeout=180_000)
     except PlaywrightTimeout as err:
-        raise AssertionError(f"waited 180 s for {what}; the page shows {page.evaluate(PAGE_STATE)}; "
-                             f"JupyterLab's log ends:\n{lab_log.read_text()[-2000:]}") from err
+        raise AssertionError(
+            f"waited 180 s for {what}; the page shows {page.evaluate(PAGE_STATE)}; "
+            f"JupyterLab's log ends:\n{lab_log.read_text()[-2000:]}"
+        ) from err
 
 
 def _run_all_cells(page, lab_log: Path) -> None:
@@ -134,25 +142,52 @@ def test_jupyterlab_runs_a_notebook_in_a_real_browser(inspected, chromium, tmp_p
     from playwright.sync_api import sync_playwright
 
     port, token = _free_port(), secrets.token_hex(16)
-    env = {**os.environ, "INCLPV_BIN": str(Path(sys.executable).parent), "JUPYTER_RUNTIME_DIR": str(tmp_path / "rt"),
-           "JUPYTERLAB_SETTINGS_DIR": str(tmp_path / "settings"), "JUPYTERLAB_WORKSPACES_DIR": str(tmp_path / "ws")}
-    server = subprocess.Popen(["bash", str(inspected / "workflow" / "jupyter" / "lab.sh"), f"--port={port}",
-                               f"--IdentityProvider.token={token}", "--ServerApp.port_retries=0"],
-                              cwd=inspected, env=env, stdout=open(tmp_path / "lab.log", "w"), stderr=subprocess.STDOUT)
+    env = {
+        **os.environ,
+        "INCLPV_BIN": str(Path(sys.executable).parent),
+        "JUPYTER_RUNTIME_DIR": str(tmp_path / "rt"),
+        "JUPYTERLAB_SETTINGS_DIR": str(tmp_path / "settings"),
+        "JUPYTERLAB_WORKSPACES_DIR": str(tmp_path / "ws"),
+    }
+    server = subprocess.Popen(
+        [
+            "bash",
+            str(inspected / "workflow" / "jupyter" / "lab.sh"),
+            f"--port={port}",
+            f"--IdentityProvider.token={token}",
+            "--ServerApp.port_retries=0",
+        ],
+        cwd=inspected,
+        env=env,
+        stdout=open(tmp_path / "lab.log", "w"),
+        stderr=subprocess.STDOUT,
+    )
     started = time.perf_counter()
     try:
         _wait_for(f"http://127.0.0.1:{port}/api/status?token={token}", 90)
         with sync_playwright() as playwright:
-            browser = playwright.chromium.launch(executable_path=chromium, headless=True, args=[
-                "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-                "--disable-component-update", "--disable-sync"])
+            browser = playwright.chromium.launch(
+                executable_path=chromium,
+                headless=True,
+                args=[
+                    "--no-sandbox",
+                    "--disable-gpu",
+                    "--disable-quic",
+                    "--no-first-run",
+                    "--disable-background-networking",
+                    "--disable-component-update",
+                    "--disable-sync",
+                ],
+            )
             page = browser.new_page(viewport={"width": 1400, "height": 1000})
             page.goto(f"http://127.0.0.1:{port}/lab/tree/notebooks/simulation.py?token={token}")
             page.wait_for_selector(".jp-NotebookPanel .jp-Cell", timeout=90_000)  # opened as a notebook
             _run_all_cells(page, tmp_path / "lab.log")
             images = page.locator(".jp-NotebookPanel .jp-OutputArea-output img").count()
             tables = page.locator(".jp-NotebookPanel .jp-OutputArea-output table").count()
-            errors = page.locator(".jp-NotebookPanel .jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']").count()
+            errors = page.locator(
+                ".jp-NotebookPanel .jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']"
+            ).count()
             errors += page.locator(".jp-NotebookPanel .jp-OutputArea-output", has_text="Traceback").count()
             page.screenshot(path=str(tmp_path / "simulation.png"), full_page=True)
             browser.close()
@@ -160,7 +195,9 @@ def test_jupyterlab_runs_a_notebook_in_a_real_browser(inspected, chromium, tmp_p
         server.terminate()
         server.wait(timeout=30)
     seconds = time.perf_counter() - started
-    print(f"\nbrowser test: {seconds:.1f} s; {images} images, {tables} tables, screenshot {tmp_path / 'simulation.png'}")
+    print(
+        f"\nbrowser test: {seconds:.1f} s; {images} images, {tables} tables, screenshot {tmp_path / 'simulation.png'}"
+    )
     assert images >= 2 and tables >= 2
     assert errors == 0, (tmp_path / "lab.log").read_text()[-2000:]
     assert (tmp_path / "simulation.png").stat().st_size > 20_000

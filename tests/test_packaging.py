@@ -15,8 +15,21 @@ from .conftest import ROOT
 pytestmark = pytest.mark.integration  # builds the wheel and installs it into a fresh environment
 
 #: What only an extra may bring: the workflow engine, the notebook stack, the test runner, Sphinx.
-EXTRAS_ONLY = ("snakemake", "snakemake_executor_plugin_slurm", "jupytext", "nbclient", "nbconvert", "ipykernel",
-               "jupyterlab", "playwright", "pytest", "xdist", "sphinx", "numpydoc", "myst_parser")
+EXTRAS_ONLY = (
+    "snakemake",
+    "snakemake_executor_plugin_slurm",
+    "jupytext",
+    "nbclient",
+    "nbconvert",
+    "ipykernel",
+    "jupyterlab",
+    "playwright",
+    "pytest",
+    "xdist",
+    "sphinx",
+    "numpydoc",
+    "myst_parser",
+)
 
 
 @pytest.fixture(scope="module")
@@ -28,8 +41,24 @@ def wheel(tmp_path_factory):
     shutil.copy2(ROOT / "pyproject.toml", source)
     shutil.copy2(ROOT / "README.md", source)
     shutil.copytree(ROOT / "src", source / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
-                    "-w", str(wheels), str(source)], check=True, capture_output=True, text=True, cwd=tmp_path)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--quiet",
+            "--no-deps",
+            "--no-build-isolation",
+            "-w",
+            str(wheels),
+            str(source),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     (built,) = wheels.glob("inclpv-*.whl")
     return built
 
@@ -40,20 +69,29 @@ def fresh(wheel, tmp_path_factory):
     no extras; the versions are the lock's (environment.lock as constraints)."""
     tmp_path = tmp_path_factory.mktemp("fresh")
     constraints = tmp_path / "constraints.txt"
-    constraints.write_text("".join(re.sub(r"\s*\\$", "", line) + "\n" for line in
-                                   (ROOT / "environment.lock").read_text().splitlines()
-                                   if re.match(r"^[A-Za-z0-9_.-]+==", line)))
+    constraints.write_text(
+        "".join(
+            re.sub(r"\s*\\$", "", line) + "\n"
+            for line in (ROOT / "environment.lock").read_text().splitlines()
+            if re.match(r"^[A-Za-z0-9_.-]+==", line)
+        )
+    )
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
-    run = subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "-c", str(constraints),
-                          str(wheel)], capture_output=True, text=True, cwd=tmp_path)
+    run = subprocess.run(
+        [str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet", "-c", str(constraints), str(wheel)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert run.returncode == 0, run.stderr
     return venv / "bin" / "python"
 
 
 def _run(python, cwd, *args):
-    return subprocess.run([str(python), *args], capture_output=True, text=True, cwd=cwd,
-                          env={"PATH": "", "HOME": str(cwd)})
+    return subprocess.run(
+        [str(python), *args], capture_output=True, text=True, cwd=cwd, env={"PATH": "", "HOME": str(cwd)}
+    )
 
 
 def test_the_wheel_ships_its_data_and_requires_no_extra(wheel):
@@ -69,17 +107,21 @@ def test_the_wheel_ships_its_data_and_requires_no_extra(wheel):
 
 
 def test_the_fresh_environment_has_no_extra(fresh, tmp_path):
-    script = ("import importlib.util, sys; "
-              "print(' '.join(n for n in sys.argv[1:] if importlib.util.find_spec(n) is not None))")
+    script = (
+        "import importlib.util, sys; "
+        "print(' '.join(n for n in sys.argv[1:] if importlib.util.find_spec(n) is not None))"
+    )
     run = _run(fresh, tmp_path, "-c", script, *EXTRAS_ONLY)
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == []
 
 
 def test_the_installed_wheel_loads_configs_outside_the_repository(fresh, tmp_path):
-    script = ("import inclpv, pathlib, sys; "
-              "assert not pathlib.Path(inclpv.__file__).is_relative_to(sys.argv[2]), inclpv.__file__; "
-              "spec = inclpv.load_system(sys.argv[1]); print(spec.name, spec.input_names)")
+    script = (
+        "import inclpv, pathlib, sys; "
+        "assert not pathlib.Path(inclpv.__file__).is_relative_to(sys.argv[2]), inclpv.__file__; "
+        "spec = inclpv.load_system(sys.argv[1]); print(spec.name, spec.input_names)"
+    )
     run = _run(fresh, tmp_path, "-c", script, str(ROOT / "config" / "examples" / "two_masses.yaml"), str(ROOT))
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "two_masses ('F1', 'F2')"
@@ -89,7 +131,7 @@ def test_the_readme_library_example_runs_in_the_fresh_environment(fresh, tmp_pat
     """The first python block of the README's `## Use as a library`, as a script in an empty
     folder: it designs, certifies and simulates, and the loop tracks."""
     text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Use as a library"):]
+    section = text[text.index("## Use as a library") :]
     block = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     script = tmp_path / "example.py"
     script.write_text(block)

@@ -7,8 +7,8 @@ import control as ct
 import numpy as np
 import pytest
 
-from inclpv.config import KINDS
-from inclpv.generalized_plant import controllable_canonical_form, realize_weight
+from inclpv.design.generalized_plant import controllable_canonical_form, realize_weight
+from inclpv.workflow.config import KINDS
 
 from .conftest import SYSTEM_NAMES
 
@@ -31,11 +31,13 @@ def test_frozen_transfer_functions_are_the_weighted_loop(name, kind, specs, mode
             H = plant.at(p)(s)  # rows z1, z2, ytilde; columns r, d_i, u
             g = G(s)
             m, w1, w2, w3 = (tf_value(f, s) for f in (M, W1, W2, W3))
-            expected = np.array([
-                [w1 * m, -w1 * m * g * w3, -w1 * m * g],
-                [0, 0, w2],
-                [m, -m * g * w3, -m * g],
-            ])
+            expected = np.array(
+                [
+                    [w1 * m, -w1 * m * g * w3, -w1 * m * g],
+                    [0, 0, w2],
+                    [m, -m * g * w3, -m * g],
+                ]
+            )
             np.testing.assert_allclose(H, expected, rtol=1e-8, atol=1e-12)
 
 
@@ -60,8 +62,9 @@ def test_only_A_depends_on_p(key, models, generalized):
     assert plant.vertex_systems()[0].output_labels == ["z1", "z2", "ytilde"]
 
 
-@pytest.mark.parametrize("tf", [([10.0, 500.0], [1.0, 5e4]), ([1.0, 2 * np.pi], [1.0, 0.0]),
-                                ([50.0], [1.0, 2 * np.pi])])
+@pytest.mark.parametrize(
+    "tf", [([10.0, 500.0], [1.0, 5e4]), ([1.0, 2 * np.pi], [1.0, 0.0]), ([50.0], [1.0, 2 * np.pi])]
+)
 def test_weights_are_realized_balanced(tf):
     sys = realize_weight(*tf, "W", "in", "out")
     assert abs(sys.B[0, 0]) == pytest.approx(abs(sys.C[0, 0]), rel=1e-12)
@@ -70,7 +73,7 @@ def test_weights_are_realized_balanced(tf):
 
 
 def _weights_of_every_config():
-    from inclpv.config import load_systems
+    from inclpv.workflow.config import load_systems
 
     from .conftest import ROOT
 
@@ -90,12 +93,22 @@ def _assert_is_tf2ss(num, den):
         np.testing.assert_array_equal(ours, np.atleast_2d(theirs))
 
 
-RANDOM_TFS = [(np.random.default_rng(seed).normal(size=m), np.random.default_rng(seed + 99).normal(size=k))
-              for seed, (m, k) in enumerate([(1, 2), (2, 2), (1, 3), (3, 3), (2, 4), (4, 5), (5, 5)])]
+RANDOM_TFS = [
+    (np.random.default_rng(seed).normal(size=m), np.random.default_rng(seed + 99).normal(size=k))
+    for seed, (m, k) in enumerate([(1, 2), (2, 2), (1, 3), (3, 3), (2, 4), (4, 5), (5, 5)])
+]
 
 
-@pytest.mark.parametrize("tf", [*RANDOM_TFS, ([0.0, 0.0, 2.0, 1.0], [3.0, 1.0, 4.0]), ([1e-15, 1.0], [1.0, 2.0]),
-                                ([0.0, 5.0], [0.0, 2.0]), ([4.0], [2.0])])
+@pytest.mark.parametrize(
+    "tf",
+    [
+        *RANDOM_TFS,
+        ([0.0, 0.0, 2.0, 1.0], [3.0, 1.0, 4.0]),
+        ([1e-15, 1.0], [1.0, 2.0]),
+        ([0.0, 5.0], [0.0, 2.0]),
+        ([4.0], [2.0]),
+    ],
+)
 def test_the_canonical_form_is_scipys_tf2ss_bit_for_bit(tf):
     """Our replica of scipy.signal.tf2ss gives its matrices exactly: random proper transfer
     functions, leading zeros, a leading coefficient below scipy's 1e-14 trimming, a static gain."""

@@ -4,8 +4,9 @@ closed-loop equilibrium."""
 import numpy as np
 import pytest
 
-from inclpv.realization import RealizationError, steady_state_generator
-from inclpv.simulation import build_closed_loop
+from inclpv.control.realization import steady_state_generator
+from inclpv.errors import ConfigError
+from inclpv.loop.simulation import build_closed_loop
 
 from .conftest import SYSTEM_NAMES
 from .test_embedding import phi, random_states
@@ -18,8 +19,12 @@ def controllers(syntheses):
 
 @pytest.fixture(scope="module")
 def loops(specs, controllers):
-    return {name: build_closed_loop(specs[name], "incremental", controllers[name], specs[name].scenarios["disturbed"],
-                                    observer_gain=np.ones(3)) for name in SYSTEM_NAMES}
+    return {
+        name: build_closed_loop(
+            specs[name], "incremental", controllers[name], specs[name].scenarios["disturbed"], observer_gain=np.ones(3)
+        )
+        for name in SYSTEM_NAMES
+    }
 
 
 @pytest.mark.parametrize("name", SYSTEM_NAMES)
@@ -60,7 +65,9 @@ def test_steady_state_formulas_of_design_md(specs, plants):
 
 def test_prefiltered_steady_state_inverts_the_plant(specs, plants):
     """Scorletti: x1* = F r, x2* follows 70 x1* - 14 x2*, u* from the x1 equation."""
-    gen = steady_state_generator(specs["scorletti"], plants["scorletti"], specs["scorletti"].scenarios["undisturbed"].prefilter)
+    gen = steady_state_generator(
+        specs["scorletti"], plants["scorletti"], specs["scorletti"].scenarios["undisturbed"].prefilter
+    )
     z = np.array([0.3 / gen.prefilter.C[0, 0], 1.1])  # a filter state with y* = 0.3, and x2* = 1.1
     r = 2.0
     x, ubar, dz = gen.evaluate(z, r)
@@ -77,7 +84,7 @@ def test_equilibria_nonlinear_in_an_unmeasured_state_are_found_numerically(specs
     form, Newton's method on f(x) + B u = 0, C x = r instead; its point is an equilibrium."""
     from dataclasses import replace
 
-    from inclpv.nonlinear_plant import NonlinearPlant
+    from inclpv.model.nonlinear_plant import NonlinearPlant
 
     spec = specs["duffing"]
     q, v = spec.state_symbols
@@ -97,14 +104,14 @@ def test_equilibria_nonlinear_in_an_unmeasured_state_are_found_numerically(specs
 def test_steady_state_refusals(specs, plants):
     from dataclasses import replace
 
-    from inclpv.nonlinear_plant import NonlinearPlant
+    from inclpv.model.nonlinear_plant import NonlinearPlant
 
     spec = specs["duffing"]
-    with pytest.raises(RealizationError, match="relative degree one"):
+    with pytest.raises(ConfigError, match="relative degree one"):
         steady_state_generator(spec, plants["duffing"], ((1000.0,), (1.0, 1000.0)))
     q, v = spec.state_symbols
     two_outputs = replace(spec, outputs=(q, v), output_names=("q", "v"), output_units=("m", "m/s"))
-    with pytest.raises(RealizationError, match="as many inputs as outputs"):
+    with pytest.raises(ConfigError, match="as many inputs as outputs"):
         steady_state_generator(two_outputs, NonlinearPlant.from_spec(two_outputs))
 
 

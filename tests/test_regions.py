@@ -8,10 +8,11 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from inclpv.analysis import certify_polytopic, closed_loop_matrices, parameter_grid
-from inclpv.generalized_plant import GeneralizedPlant
-from inclpv.regions import PoleRegion, PoleRegionError
-from inclpv.synthesis import InfeasibleError, fixed_modes, synthesize, synthesize_at
+from inclpv.design.analysis import certify_polytopic, closed_loop_matrices, parameter_grid
+from inclpv.design.generalized_plant import GeneralizedPlant
+from inclpv.design.synthesis import fixed_modes, synthesize, synthesize_at
+from inclpv.errors import ConfigError, InfeasibleError
+from inclpv.model.regions import PoleRegion
 
 from .plants import two_carts_plant
 
@@ -20,12 +21,15 @@ from .plants import two_carts_plant
 DISK, HALF_PLANE, SECTOR = PoleRegion(max_modulus=10.0), PoleRegion(min_decay=2.0), PoleRegion(min_damping=0.5)
 
 
-@pytest.mark.parametrize("region, inside, outside", [
-    (DISK, [-9.9, -6 + 7.9j, 0.5j], [-10.1, -6 + 8.1j]),
-    (HALF_PLANE, [-2.1, -2.1 + 50j], [-1.9, -1.9 - 50j, 3.0]),
-    # damping 0.5: the sector |Im s| < tan(60 deg) (-Re s)
-    (SECTOR, [-1 + 1.7j, -1 - 1.7j, -100.0], [-1 + 1.8j, -1 - 1.8j, 1.0]),
-])
+@pytest.mark.parametrize(
+    "region, inside, outside",
+    [
+        (DISK, [-9.9, -6 + 7.9j, 0.5j], [-10.1, -6 + 8.1j]),
+        (HALF_PLANE, [-2.1, -2.1 + 50j], [-1.9, -1.9 - 50j, 3.0]),
+        # damping 0.5: the sector |Im s| < tan(60 deg) (-Re s)
+        (SECTOR, [-1 + 1.7j, -1 - 1.7j, -100.0], [-1 + 1.8j, -1 - 1.8j, 1.0]),
+    ],
+)
 def test_which_points_a_region_contains(region, inside, outside):
     assert region.contains(inside)
     assert all(not region.contains([s]) for s in outside)
@@ -41,6 +45,7 @@ def _with_eigenvalues(values, seed=0) -> np.ndarray:
         else:
             blocks.append(np.array([[s.real]]))
     from scipy.linalg import block_diag
+
     D = block_diag(*blocks)
     T = np.random.default_rng(seed).normal(size=D.shape) + 3 * np.eye(len(D))
     return T @ D @ np.linalg.inv(T)
@@ -57,12 +62,15 @@ def _lmis_feasible(region: PoleRegion, A: np.ndarray) -> bool:
     return problem.status == cp.OPTIMAL
 
 
-@pytest.mark.parametrize("region, inside, outside", [
-    (DISK, [-9 + 0j, -5 + 8j, -1 + 0j], [-5 + 8.9j, -1 + 0j]),
-    (HALF_PLANE, [-2.2 + 9j, -30 + 0j], [-1.8 + 9j, -30 + 0j]),
-    (SECTOR, [-1 + 1.6j, -20 + 0j], [-1 + 1.8j, -20 + 0j]),
-    (PoleRegion(max_modulus=10, min_decay=1, min_damping=0.7), [-3 + 3j, -9 + 0j], [-3 + 3.3j, -9 + 0j]),
-])
+@pytest.mark.parametrize(
+    "region, inside, outside",
+    [
+        (DISK, [-9 + 0j, -5 + 8j, -1 + 0j], [-5 + 8.9j, -1 + 0j]),
+        (HALF_PLANE, [-2.2 + 9j, -30 + 0j], [-1.8 + 9j, -30 + 0j]),
+        (SECTOR, [-1 + 1.6j, -20 + 0j], [-1 + 1.8j, -20 + 0j]),
+        (PoleRegion(max_modulus=10, min_decay=1, min_damping=0.7), [-3 + 3j, -9 + 0j], [-3 + 3.3j, -9 + 0j]),
+    ],
+)
 def test_the_region_lmis_are_feasible_exactly_when_the_eigenvalues_lie_inside(region, inside, outside):
     """The LMI characterization (L (x) P + M (x) A'P + M' (x) PA < 0) of each region, on
     matrices whose eigenvalues lie just inside or just outside it."""
@@ -71,26 +79,37 @@ def test_the_region_lmis_are_feasible_exactly_when_the_eigenvalues_lie_inside(re
 
 
 def test_bad_regions_are_refused_with_the_reason():
-    for bad, words in [({"max_modulus": 0.0}, "max_modulus must be positive"),
-                       ({"min_damping": 1.0}, "min_damping must lie in [0, 1)"),
-                       ({"min_decay": -1.0}, "min_decay must be non-negative"),
-                       ({"max_modulus": 1.0, "min_decay": 2.0}, "empty")]:
-        with pytest.raises(PoleRegionError, match=words.replace("[", r"\[").replace(")", r"\)")):
+    for bad, words in [
+        ({"max_modulus": 0.0}, "max_modulus must be positive"),
+        ({"min_damping": 1.0}, "min_damping must lie in [0, 1)"),
+        ({"min_decay": -1.0}, "min_decay must be non-negative"),
+        ({"max_modulus": 1.0, "min_decay": 2.0}, "empty"),
+    ]:
+        with pytest.raises(ConfigError, match=words.replace("[", r"\[").replace(")", r"\)")):
             PoleRegion(**bad)
-    assert PoleRegion.from_config({"nyquist_fraction": 0.5, "sampling_time": 0.005}).max_modulus == \
-        pytest.approx(np.pi / 0.01)
-    with pytest.raises(PoleRegionError, match="needs a sampling_time"):
+    assert PoleRegion.from_config({"nyquist_fraction": 0.5, "sampling_time": 0.005}).max_modulus == pytest.approx(
+        np.pi / 0.01
+    )
+    with pytest.raises(ConfigError, match="needs a sampling_time"):
         PoleRegion.from_config({"nyquist_fraction": 0.5})
 
 
-@pytest.mark.parametrize("entry, expected", [
-    ({"nyquist_fraction": 0.5}, PoleRegion(max_modulus=np.pi / 0.01)),
-    ({"max_modulus": 100, "min_damping": 0.5}, PoleRegion(max_modulus=100, min_damping=0.5)),
-    ({"max_modulus": 1, "min_decay": 3}, "sampled_design.pole_region: empty: min_decay 3 is not below max_modulus 1"),
-    ({"nyquist_fraction": 0.5, "max_modulus": 3},
-     "sampled_design.pole_region: give nyquist_fraction or max_modulus, not both"),
-    ({"min_damping": 0.5, "decay": 1}, "sampled_design.pole_region: unknown key"),
-])
+@pytest.mark.parametrize(
+    "entry, expected",
+    [
+        ({"nyquist_fraction": 0.5}, PoleRegion(max_modulus=np.pi / 0.01)),
+        ({"max_modulus": 100, "min_damping": 0.5}, PoleRegion(max_modulus=100, min_damping=0.5)),
+        (
+            {"max_modulus": 1, "min_decay": 3},
+            "sampled_design.pole_region: empty: min_decay 3 is not below max_modulus 1",
+        ),
+        (
+            {"nyquist_fraction": 0.5, "max_modulus": 3},
+            "sampled_design.pole_region: give nyquist_fraction or max_modulus, not both",
+        ),
+        ({"min_damping": 0.5, "decay": 1}, "sampled_design.pole_region: unknown key"),
+    ],
+)
 def test_a_system_file_gives_its_pole_region(tmp_path, entry, expected):
     """``sampled_design.pole_region`` in a system file, the Nyquist fraction of its sampling time (5 ms)."""
     import yaml
@@ -105,7 +124,11 @@ def test_a_system_file_gives_its_pole_region(tmp_path, entry, expected):
     else:
         design = load_system(tmp_path / "disk.yaml").sampled_design
         assert design.region.describe() == expected.describe()
-        assert design.weights == load_system("config/systems/disk.yaml").weights and design.replaced == () and design.observer_decay_rate is None
+        assert (
+            design.weights == load_system("config/systems/disk.yaml").weights
+            and design.replaced == ()
+            and design.observer_decay_rate is None
+        )
 
 
 def test_a_nyquist_fraction_needs_the_sampling_time(tmp_path):
@@ -132,6 +155,7 @@ def test_a_sampled_design_replaces_only_the_weights_it_names():
 
 
 # --------------------------------------------------------------------------- the synthesis
+
 
 @pytest.fixture(scope="module")
 def carts() -> GeneralizedPlant:
@@ -200,8 +224,9 @@ def test_a_loose_region_costs_nothing(carts, designs):
 def test_a_fixed_mode_outside_the_region_is_named(carts):
     """W1's pole at -1 is unobservable from y: no controller moves it, so a decay rate of 2
     is infeasible, and the message says which mode and state."""
-    assert any(abs(mode + 1) < 1e-9 and why == "unobservable from y"
-               for mode, why, _ in fixed_modes(carts, carts.vertices[0]))
+    assert any(
+        abs(mode + 1) < 1e-9 and why == "unobservable from y" for mode, why, _ in fixed_modes(carts, carts.vertices[0])
+    )
     with pytest.raises(InfeasibleError, match=r"Re s < -2: .* s = -1\+0j .* unobservable from y"):
         synthesize(carts, region=PoleRegion(min_decay=2.0))
 
@@ -246,7 +271,7 @@ def test_the_pole_regions_table_fits_the_disk_to_5_ms(tmp_path):
     """The stage on the disk alone: with the paper's weights the region is unreachable (W2's
     pole), with the design's weights every controller pole lies below the region's radius
     (where the unconstrained design's do not), and the region's price is gamma_opt's ratio."""
-    from inclpv.stages import pole_regions_stage
+    from inclpv.workflow.stages import pole_regions_stage
 
     table = _run_on_the_disk_alone(pole_regions_stage, tmp_path, "pole_regions")
     assert sorted(table.kind) == ["incremental", "standard"]
@@ -266,7 +291,7 @@ def test_the_sampled_design_overshoots_in_the_twin_as_the_continuous_loop_does(t
     incremental controller overshoots the first step by more than 80 %, the sampled design's
     (its region, its weights, its observer at 30/s) by less than 30 % (the continuous loop: 25 %);
     its controller poles lie below the region's radius, and every run completes."""
-    from inclpv.stages import sampled_design_stage
+    from inclpv.workflow.stages import sampled_design_stage
 
     table = _run_on_the_disk_alone(sampled_design_stage, tmp_path, "sampled_design")
     assert (table.status == "completed").all()
@@ -282,22 +307,38 @@ def test_the_sampled_design_figure_draws_what_the_table_says():
     sampled-data gain over gamma the bars below."""
     import pandas as pd
 
-    from inclpv.figures import sampled_design_figure
+    from inclpv.workflow.figures import sampled_design_figure
 
     rows = []
     for design, overshoot in (("continuous", 90.0), ("sampled", 25.0)):
         for kind in ("incremental", "standard", "velocity"):
             stopped = design == "continuous" and kind == "velocity"
-            rows.append({"system": "plant", "design": design, "scenario": "undisturbed", "kind": kind,
-                         "output": "y", "overshoot_pct": np.nan if stopped else overshoot + len(kind),
-                         "status": "left_region" if stopped else "completed", "gamma": 2.0,
-                         "sampled_data_gain": (np.inf if kind == "standard" else 3.0) if design == "continuous"
-                         else 2.5, "sampling_time": 0.005})
+            rows.append(
+                {
+                    "system": "plant",
+                    "design": design,
+                    "scenario": "undisturbed",
+                    "kind": kind,
+                    "output": "y",
+                    "overshoot_pct": np.nan if stopped else overshoot + len(kind),
+                    "status": "left_region" if stopped else "completed",
+                    "gamma": 2.0,
+                    "sampled_data_gain": (np.inf if kind == "standard" else 3.0) if design == "continuous" else 2.5,
+                    "sampling_time": 0.005,
+                }
+            )
     fig = sampled_design_figure(pd.DataFrame(rows), {})
     top, bottom = fig.axes[0], fig.axes[1]
     filled = sorted(round(p.get_height(), 6) for p in top.patches if p.get_facecolor()[3] > 0)
-    assert filled == sorted([90.0 + len("incremental"), 90.0 + len("standard"), 25.0 + len("incremental"),
-                             25.0 + len("standard"), 25.0 + len("velocity")])
+    assert filled == sorted(
+        [
+            90.0 + len("incremental"),
+            90.0 + len("standard"),
+            25.0 + len("incremental"),
+            25.0 + len("standard"),
+            25.0 + len("velocity"),
+        ]
+    )
     assert sum(p.get_facecolor()[3] == 0 for p in top.patches) == 1 and [t.get_text() for t in top.texts] == ["stopped"]
     assert sorted(round(p.get_height(), 6) for p in bottom.patches if p.get_facecolor()[3] > 0) == [1.25, 1.25, 1.5]
     assert [t.get_text() for t in bottom.texts] == ["unstable"]  # the continuous standard design's

@@ -7,15 +7,18 @@ import math
 
 import pytest
 
-from inclpv.reproducibility import is_baseline
+from inclpv.workflow.reproducibility import is_baseline
 
 from .regression import build_table, read
 
 
 def run_kernels(results) -> list[dict]:
     """The kernels every synthesis and simulation process of a run recorded in its sidecars."""
-    return [json.loads(meta.read_text())["kernels"] for folder in ("synthesis", "simulation")
-            for meta in sorted((results / folder).rglob("*.meta.json"))]
+    return [
+        json.loads(meta.read_text())["kernels"]
+        for folder in ("synthesis", "simulation")
+        for meta in sorted((results / folder).rglob("*.meta.json"))
+    ]
 
 
 def test_the_reported_numbers_have_not_moved(pipeline):
@@ -25,12 +28,16 @@ def test_the_reported_numbers_have_not_moved(pipeline):
     runs a few percent apart, so the comparison needs the run to have used the baseline."""
     other = [k for k in run_kernels(pipeline / "results") if not is_baseline(k)]
     if other:
-        pytest.skip(f"the run did not use the baseline kernels (the environment chose {other[0]}): "
-                    "its numbers are not comparable with the baseline's regression values")
+        pytest.skip(
+            f"the run did not use the baseline kernels (the environment chose {other[0]}): "
+            "its numbers are not comparable with the baseline's regression values"
+        )
     expected = read()
     actual = build_table(pipeline / "results")
     key = ["system", "scenario", "kind", "quantity"]
-    assert sorted(map(tuple, expected[key].fillna("").to_numpy())) == sorted(map(tuple, actual[key].fillna("").to_numpy()))
+    assert sorted(map(tuple, expected[key].fillna("").to_numpy())) == sorted(
+        map(tuple, actual[key].fillna("").to_numpy())
+    )
     got = {tuple(row[key]): row["value"] for _, row in actual.fillna({"scenario": ""}).iterrows()}
     moved = []
     for _, row in expected.fillna({"scenario": ""}).iterrows():

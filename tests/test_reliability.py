@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inclpv.artifacts import read_artifact, sidecar_path
+from inclpv.workflow.artifacts import read_artifact, sidecar_path
 
 from .conftest import copy_repository, snakemake
 
@@ -29,8 +29,11 @@ def artifacts_in(workdir: Path):
 
 def processes(workdir: Path) -> set[str]:
     """Where the heavy jobs of a run ran, from their resource records (results/benchmarks/)."""
-    return {line.split("\t")[3] for tsv in (workdir / "results" / "benchmarks").rglob("*.tsv")
-            for line in tsv.read_text().splitlines()[1:]}
+    return {
+        line.split("\t")[3]
+        for tsv in (workdir / "results" / "benchmarks").rglob("*.tsv")
+        for line in tsv.read_text().splitlines()[1:]
+    }
 
 
 @pytest.mark.slow
@@ -76,8 +79,14 @@ def test_killed_run_recovers_and_every_artifact_verifies(tmp_path, kill):
     env = {**os.environ, "PYTHONPATH": str(workdir / "src")}
     rng = np.random.default_rng(int(kill))
     for delay in rng.uniform(4.0, 25.0, size=2):  # two interruptions at random points of the run
-        run = subprocess.Popen([sys.executable, "-m", "snakemake", "--cores", "2", "--quiet"], cwd=workdir, env=env,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        run = subprocess.Popen(
+            [sys.executable, "-m", "snakemake", "--cores", "2", "--quiet"],
+            cwd=workdir,
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
         time.sleep(delay)
         os.killpg(run.pid, kill)  # the whole process group: snakemake and its running jobs
         run.wait(timeout=60)
@@ -94,7 +103,7 @@ def test_killed_run_recovers_and_every_artifact_verifies(tmp_path, kill):
 
 
 #: The start of a script for a fresh interpreter: the workflow parsed as `snakemake -n` parses
-#: it (common.smk applies inclpv.snakemake_workarounds), and a bare scheduler to act on.
+#: it (common.smk applies inclpv.workflow.snakemake_workarounds), and a bare scheduler to act on.
 PARSED_WORKFLOW = """
 import os, signal, sys, threading
 import snakemake.cli
@@ -111,7 +120,9 @@ scheduler._lock, scheduler._open_jobs, scheduler._user_kill = threading.Lock(), 
 #: Deliver a SIGTERM to the process while its main thread holds the scheduler's lock, as it
 #: does while it post-processes finished jobs (Snakemake 9.27's own handler deadlocks there:
 #: it takes that lock).
-SIGTERM_WHILE_LOCKED = PARSED_WORKFLOW + """
+SIGTERM_WHILE_LOCKED = (
+    PARSED_WORKFLOW
+    + """
 print("deferred:", getattr(JobScheduler.exit_gracefully, "inclpv_workaround", False), flush=True)
 signal.signal(signal.SIGTERM, scheduler.exit_gracefully)
 with scheduler._lock:
@@ -119,22 +130,32 @@ with scheduler._lock:
     print("handler returned, stop requested:", scheduler._user_kill, flush=True)
 print("scheduler woken:", scheduler._open_jobs.acquire(timeout=10), "stop requested:", scheduler._user_kill)
 """
+)
 
 #: Schedule the scheduler's re-evaluation as Snakemake 9.27 does after every round of jobs: it
 #: must wake the scheduler as before, and a process that ends with one pending must not wait.
-REEVALUATION_AT_EXIT = PARSED_WORKFLOW + """
+REEVALUATION_AT_EXIT = (
+    PARSED_WORKFLOW
+    + """
 scheduler._schedule_reevalutation(0.05)
 print("scheduler woken:", scheduler._open_jobs.acquire(timeout=10), flush=True)
 scheduler._schedule_reevalutation(600)  # pending when the run ends
 print("timers are daemons:", all(t.daemon for t in threading.enumerate() if isinstance(t, threading.Timer)))
 """
+)
 
 
 def _run_in_parsed_workflow(tmp_path, script: str) -> list[str]:
     """Run ``script`` in a fresh interpreter in a copy of the repository; its output lines."""
     workdir = copy_repository(tmp_path / "repo")
-    run = subprocess.run([sys.executable, "-c", script], cwd=workdir, capture_output=True, text=True,
-                         env={**os.environ, "PYTHONPATH": str(workdir / "src")}, timeout=30)
+    run = subprocess.run(
+        [sys.executable, "-c", script],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(workdir / "src")},
+        timeout=30,
+    )
     assert run.returncode == 0, run.stderr[-3000:]
     return run.stdout.splitlines()
 
@@ -142,27 +163,35 @@ def _run_in_parsed_workflow(tmp_path, script: str) -> list[str]:
 @pytest.mark.integration
 def test_a_sigterm_while_the_scheduler_holds_its_lock_stops_the_run(tmp_path):
     """workflow/rules/common.smk defers Snakemake's SIGTERM handler to a thread
-    (inclpv.snakemake_workarounds): a SIGTERM that lands while the scheduler's main thread
+    (inclpv.workflow.snakemake_workarounds): a SIGTERM that lands while the scheduler's main thread
     holds its lock returns at once and the scheduler sees the request when it is free."""
     assert _run_in_parsed_workflow(tmp_path, SIGTERM_WHILE_LOCKED)[-3:] == [
-        "deferred: True", "handler returned, stop requested: None", "scheduler woken: True stop requested: graceful"]
+        "deferred: True",
+        "handler returned, stop requested: None",
+        "scheduler woken: True stop requested: graceful",
+    ]
 
 
 @pytest.mark.integration
 def test_a_finished_run_does_not_wait_for_the_job_rate_timer(tmp_path):
     """workflow/rules/common.smk starts Snakemake's re-evaluation timers as daemon threads
-    (inclpv.snakemake_workarounds): they wake the scheduler as before, and the process of a
+    (inclpv.workflow.snakemake_workarounds): they wake the scheduler as before, and the process of a
     finished run exits with one pending instead of sitting until it fires (up to 1 s after
     every run that ran jobs; here a 600 s timer, which outlasts the subprocess timeout)."""
     assert _run_in_parsed_workflow(tmp_path, REEVALUATION_AT_EXIT)[-2:] == [
-        "scheduler woken: True", "timers are daemons: True"]
+        "scheduler woken: True",
+        "timers are daemons: True",
+    ]
 
 
-@pytest.mark.parametrize("damage, message", [
-    ("bytes", "does not match the SHA-256"),
-    ("sidecar", "sidecar incremental.meta.json missing"),
-    ("version", "artifact schema version"),
-])
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        ("bytes", "does not match the SHA-256"),
+        ("sidecar", "sidecar incremental.meta.json missing"),
+        ("version", "artifact schema version"),
+    ],
+)
 def test_next_stage_refuses_a_corrupted_artifact(pipeline, tmp_path, damage, message):
     results = tmp_path / "results"
     shutil.copytree(pipeline / "results" / "synthesis", results / "synthesis")
@@ -177,9 +206,23 @@ def test_next_stage_refuses_a_corrupted_artifact(pipeline, tmp_path, damage, mes
         meta = json.loads(sidecar_path(target).read_text())
         meta["artifact_schema_version"] += 1
         sidecar_path(target).write_text(json.dumps(meta))
-    run = subprocess.run([sys.executable, "-m", "inclpv", "--config", str(pipeline / "config" / "config.yaml"),
-                          "certificate", "--synthesis", str(target), "--output", str(tmp_path / "c.npz")],
-                         capture_output=True, text=True, cwd=pipeline)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "inclpv",
+            "--config",
+            str(pipeline / "config" / "config.yaml"),
+            "certificate",
+            "--synthesis",
+            str(target),
+            "--output",
+            str(tmp_path / "c.npz"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=pipeline,
+    )
     assert run.returncode == 1
     assert "Traceback" not in run.stderr
     assert message in run.stderr and "rebuild it: snakemake --cores 2 --forcerun" in run.stderr

@@ -17,7 +17,8 @@ HISTORY = re.compile(
     rf"fourteenth|fifteenth|\d+(st|nd|rd|th)) {_STRETCH}\b"
     rf"|\b(this|that|the|each|every|a|one|next|last|previous|earlier|later|per) {_STRETCH}\b"
     r"|this machine|\btoday\b|\byesterday\b|\bissues? #?\d+\b|" + "design" + r"\.md|\b20\d\d-\d\d-\d\d\b",
-    re.IGNORECASE)
+    re.IGNORECASE,
+)
 
 #: Where history and generated pins belong.
 EXEMPT = {"CHANGELOG.md", "environment.lock", "tests/test_repository.py"}
@@ -25,8 +26,12 @@ EXEMPT = {"CHANGELOG.md", "environment.lock", "tests/test_repository.py"}
 
 def history_lines(files) -> list[str]:
     """``path:line: text`` of every line of ``files`` (path -> text) that narrates the development."""
-    return [f"{path}:{number}: {line.strip()}" for path, text in files.items()
-            for number, line in enumerate(text.splitlines(), 1) if HISTORY.search(line)]
+    return [
+        f"{path}:{number}: {line.strip()}"
+        for path, text in files.items()
+        for number, line in enumerate(text.splitlines(), 1)
+        if HISTORY.search(line)
+    ]
 
 
 def _tracked() -> dict[str, str]:
@@ -49,22 +54,30 @@ def test_no_file_narrates_the_development():
     assert history_lines(_tracked()) == []
 
 
-@pytest.mark.parametrize("line", [
-    "measured on 2026-12-17 with the pinned kernels",
-    "(the ninth " + "sess" + "ion's generated vector field)",
-    "the gain table of this " + "sess" + "ion",
-    "on this " + "machine to" + "day: 17.5 s",
-    "the targets of " + "issue" + " 13",
-    "reconstructed in " + "design" + ".md section 2",
-])
+@pytest.mark.parametrize(
+    "line",
+    [
+        "measured on 2026-12-17 with the pinned kernels",
+        "(the ninth " + "sess" + "ion's generated vector field)",
+        "the gain table of this " + "sess" + "ion",
+        "on this " + "machine to" + "day: 17.5 s",
+        "the targets of " + "issue" + " 13",
+        "reconstructed in " + "design" + ".md section 2",
+    ],
+)
 def test_the_check_sees_a_diary_line(line):
     assert history_lines({"README.md": "fine\n" + line + "\n"}) == [f"README.md:2: {line}"]
 
 
-@pytest.mark.parametrize("line", [
-    'scope="' + "sess" + 'ion"', "def hook(" + "sess" + "ion, config, items):",
-    "before its Jupyter " + "sess" + "ion has a kernel", "the closed-loop incremental gain (Theorem 8)",
-])
+@pytest.mark.parametrize(
+    "line",
+    [
+        'scope="' + "sess" + 'ion"',
+        "def hook(" + "sess" + "ion, config, items):",
+        "before its Jupyter " + "sess" + "ion has a kernel",
+        "the closed-loop incremental gain (Theorem 8)",
+    ],
+)
 def test_the_check_leaves_code_and_the_method_alone(line):
     assert history_lines({"x.py": line}) == []
 
@@ -77,7 +90,9 @@ def test_the_readme_is_the_front_door():
     assert len(lines) < 200
     commands = re.search(r"```sh\n(.*?)```", text, re.S).group(1)
     assert text.index("```sh") < 200 and [c.split()[:2] for c in commands.strip().splitlines()] == [
-        ["make", "replicate"], ["make", "test"]]
+        ["make", "replicate"],
+        ["make", "test"],
+    ]
     assert "## Use as a library" in text and "docs/index.md" in text
 
 
@@ -125,8 +140,19 @@ def test_an_edited_pyproject_reinstalls_the_package_without_rebuilding_the_envir
 def test_make_clean_removes_everything_a_run_wrote(tmp_path):
     workdir = _makefile_copy(tmp_path)
     results = workdir / "results"
-    for folder in ("embedding/duffing", "synthesis", "certificates/disk", "simulation", "tables", "figures", "logs",
-                   "sweep", "incremental_gain", "benchmarks", "notebooks"):
+    for folder in (
+        "embedding/duffing",
+        "synthesis",
+        "certificates/disk",
+        "simulation",
+        "tables",
+        "figures",
+        "logs",
+        "sweep",
+        "incremental_gain",
+        "benchmarks",
+        "notebooks",
+    ):
         (results / folder).mkdir(parents=True)
         (results / folder / "artifact").write_text("x")
     (results / "replication.md").write_text("x")

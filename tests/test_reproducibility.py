@@ -1,5 +1,5 @@
 """The same numbers on every x86-64 CPU: every process of the pipeline runs the x86-64
-baseline kernels (inclpv.reproducibility), whoever starts it, and the artifacts say so."""
+baseline kernels (inclpv.workflow.reproducibility), whoever starts it, and the artifacts say so."""
 
 import os
 import platform
@@ -8,12 +8,13 @@ import sys
 
 import pytest
 
-from inclpv.artifacts import read_artifact
-from inclpv.reproducibility import BASELINE_BLAS, PINNED_ENVIRONMENT, is_baseline, loaded_kernels, pin_kernels
+from inclpv.workflow.artifacts import read_artifact
+from inclpv.workflow.reproducibility import BASELINE_BLAS, PINNED_ENVIRONMENT, is_baseline, loaded_kernels, pin_kernels
 
 from .conftest import SET_BY_THE_ENVIRONMENT, copy_repository
 
 pytestmark = pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="the pinned kernels are x86-64's")
+
 
 def _assert_baseline(kernels):
     assert kernels["blas"] and set(kernels["blas"].values()) <= BASELINE_BLAS, kernels
@@ -43,7 +44,10 @@ def test_the_test_processes_run_the_baseline_kernels_or_the_environments_own():
 def test_a_users_own_choice_is_kept():
     env = {"OPENBLAS_CORETYPE": "Haswell"}
     assert pin_kernels(env) == ["NPY_DISABLE_CPU_FEATURES"]
-    assert env == {"OPENBLAS_CORETYPE": "Haswell", "NPY_DISABLE_CPU_FEATURES": PINNED_ENVIRONMENT["NPY_DISABLE_CPU_FEATURES"]}
+    assert env == {
+        "OPENBLAS_CORETYPE": "Haswell",
+        "NPY_DISABLE_CPU_FEATURES": PINNED_ENVIRONMENT["NPY_DISABLE_CPU_FEATURES"],
+    }
 
 
 @pytest.fixture(scope="module")
@@ -58,8 +62,25 @@ def unpinned(tmp_path_factory):
 def test_a_stage_started_without_the_variables_pins_itself(unpinned):
     work, env = unpinned
     output = work / "alone" / "standard.npz"
-    run = subprocess.run([sys.executable, "-m", "inclpv", "embedding", "--system", "duffing", "--kind", "standard",
-                          "--output", str(output)], cwd=work, env=env, capture_output=True, text=True, timeout=600)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "inclpv",
+            "embedding",
+            "--system",
+            "duffing",
+            "--kind",
+            "standard",
+            "--output",
+            str(output),
+        ],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert run.returncode == 0, run.stderr
     _assert_baseline(read_artifact(output, stage="embedding").meta["kernels"])
 
@@ -70,7 +91,13 @@ def test_a_run_started_without_the_variables_pins_its_jobs(unpinned):
     # Table I's job is served: it runs in a child of the job server, whose numpy the server
     # loaded with the environment of the Snakemake process (the job's own pin comes too late)
     target = work / "results" / "tables" / "table1_disk_parameters.csv"
-    run = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "1", str(target.relative_to(work))],
-                         cwd=work, env=env, capture_output=True, text=True, timeout=600)
+    run = subprocess.run(
+        [sys.executable, "-m", "snakemake", "--cores", "1", str(target.relative_to(work))],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert run.returncode == 0, run.stdout + run.stderr
     _assert_baseline(read_artifact(target).meta["kernels"])

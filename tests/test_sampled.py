@@ -1,4 +1,4 @@
-"""The sampled-data loop (inclpv.sampled, simulate with a Sampling): the discrete controllers
+"""The sampled-data loop (inclpv.control.sampled, simulate with a Sampling): the discrete controllers
 of every kind converge to the continuous loop as Ts -> 0 at the hold's first order; the
 computation delay, the hold and the quantization are wired as they say; a discrete standard
 loop equals an independent sample-by-sample implementation; bad settings get one message."""
@@ -8,10 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from inclpv.discretization import DiscretizationError, DiscreteLPVController, discrete_matrices
-from inclpv.observer import design_observer
-from inclpv.sampled import Sampling
-from inclpv.simulation import build_closed_loop, simulate
+from inclpv.control.sampled import Sampling
+from inclpv.design.discretization import DiscreteLPVController, discrete_matrices
+from inclpv.design.observer import design_observer
+from inclpv.errors import ConfigError
+from inclpv.loop.simulation import build_closed_loop, simulate
 
 
 @pytest.fixture(scope="module")
@@ -19,11 +20,14 @@ def disk(specs, models, syntheses):
     """The disk, its two controllers and its observer, and a short disturbed scenario: a step
     of pi/4 rad at t = 0.5 s under d_i = 20 (W3 d_i = 10 V), the input saturated at 10 V."""
     spec = specs["disk"]
-    scenario = replace(spec.scenarios["disturbed"], horizon=3.0, reference=((0.0, (0.0,)), (0.5, (np.pi / 4,))),
-                       disturbance=(20.0,))
+    scenario = replace(
+        spec.scenarios["disturbed"], horizon=3.0, reference=((0.0, (0.0,)), (0.5, (np.pi / 4,))), disturbance=(20.0,)
+    )
     L = design_observer(models["disk", "incremental"], spec.static_W3(), spec.observer_decay_rate).L
-    lpv = {"standard": syntheses["disk", "standard"].controller,
-           "incremental": syntheses["disk", "incremental"].controller}
+    lpv = {
+        "standard": syntheses["disk", "standard"].controller,
+        "incremental": syntheses["disk", "incremental"].controller,
+    }
     lpv["velocity"] = lpv["incremental"]
     return spec, scenario, lpv, L
 
@@ -44,6 +48,7 @@ def test_a_sampled_loop_converges_to_the_continuous_loop_at_first_order(disk, ki
     for Ts in (0.004, 0.001):
         frame, info = _run(disk, kind, Sampling(Ts))
         assert info["status"] == "completed" and info["sampling_time"] == Ts
+
         def on_grid(f):
             grid = f["t"] / 0.01
             f = f[np.isclose(grid, np.round(grid), rtol=0, atol=1e-6)]
@@ -86,12 +91,12 @@ def test_the_discrete_standard_loop_is_the_sample_by_sample_recursion(disk):
     state of that held input, with u held."""
     from scipy.integrate import solve_ivp
 
-    from inclpv.nonlinear_plant import NonlinearPlant
-    from inclpv.realization import LTIFilter
+    from inclpv.control.realization import LTIFilter
+    from inclpv.model.nonlinear_plant import NonlinearPlant
 
     spec, scenario, lpv, _ = disk
     Ts = 0.005
-    from inclpv.settings import SimulationSettings
+    from inclpv.model.settings import SimulationSettings
 
     frame, _ = _run(disk, "standard", Sampling(Ts, "tustin", intersample=4), SimulationSettings(rtol=1e-12, atol=1e-14))
     assert np.allclose(np.diff(frame["t"].to_numpy()[:1000]), Ts / 5)
@@ -107,33 +112,46 @@ def test_the_discrete_standard_loop_is_the_sample_by_sample_recursion(disk):
         du = Cm @ m + Dm @ e
         Ad, Bd, Cd, Dd = K.matrices([np.sinc(x[0] / np.pi)])
         u = Cd @ k + Dd @ du
-        rows = frame.iloc[5 * n:5 * n + 5]
+        rows = frame.iloc[5 * n : 5 * n + 5]
         assert np.allclose(rows["u"], u[0], rtol=1e-9, atol=1e-9), t
         m, k = Am @ m + Bm @ e, Ad @ k + Bd @ du
         v = np.clip(u + W3d, -10, 10)
-        path = solve_ivp(lambda _t, s: plant.f(s, v), (t, t + Ts), x, t_eval=rows["t"].to_numpy()[1:], rtol=1e-12,
-                         atol=1e-14, dense_output=True)
+        path = solve_ivp(
+            lambda _t, s: plant.f(s, v),
+            (t, t + Ts),
+            x,
+            t_eval=rows["t"].to_numpy()[1:],
+            rtol=1e-12,
+            atol=1e-14,
+            dense_output=True,
+        )
         assert np.allclose(rows[["theta", "omega"]].to_numpy()[1:], path.y.T, rtol=1e-7, atol=1e-9), t
         x = path.sol(t + Ts)
 
 
 def test_bad_sampling_settings_get_one_message(disk):
     spec, scenario, lpv, L = disk
-    with pytest.raises(DiscretizationError, match="positive number of seconds"):
+    with pytest.raises(ConfigError, match="positive number of seconds"):
         Sampling(0.0)
-    with pytest.raises(DiscretizationError, match="unknown discretization method 'zoh'"):
+    with pytest.raises(ConfigError, match="unknown discretization method 'zoh'"):
         Sampling(0.005, "zoh")
-    with pytest.raises(DiscretizationError, match="0 or 1 sample"):
+    with pytest.raises(ConfigError, match="0 or 1 sample"):
         Sampling(0.005, delay=2)
-    with pytest.raises(DiscretizationError, match="intersample is a number of logged points"):
+    with pytest.raises(ConfigError, match="intersample is a number of logged points"):
         Sampling(0.005, intersample=-1)
-    with pytest.raises(DiscretizationError, match="one entry per state"):
+    with pytest.raises(ConfigError, match="one entry per state"):
         build_closed_loop(spec, "standard", lpv["standard"], scenario, sampling=Sampling(0.005, resolution=(0.1,)))
-    from inclpv.settings import VelocitySettings
+    from inclpv.model.settings import VelocitySettings
 
-    with pytest.raises(DiscretizationError, match="rate terms"):
-        build_closed_loop(spec, "velocity", lpv["velocity"], scenario, velocity=VelocitySettings(rate_terms=True),
-                          sampling=Sampling(0.005))
+    with pytest.raises(ConfigError, match="rate terms"):
+        build_closed_loop(
+            spec,
+            "velocity",
+            lpv["velocity"],
+            scenario,
+            velocity=VelocitySettings(rate_terms=True),
+            sampling=Sampling(0.005),
+        )
 
 
 def test_a_system_files_sampling_section_is_validated(tmp_path):
@@ -143,7 +161,7 @@ def test_a_system_files_sampling_section_is_validated(tmp_path):
     import yaml
 
     import inclpv
-    from inclpv.config import ConfigError
+    from inclpv.errors import ConfigError
 
     from .conftest import ROOT
 
@@ -152,17 +170,26 @@ def test_a_system_files_sampling_section_is_validated(tmp_path):
     assert (sampling.Ts, sampling.method, sampling.delay, sampling.intersample) == (0.005, "exact", 0, 4)
     assert sampling.resolution == pytest.approx((2 * np.pi / 2000, 0.0)) and sampling.noise == (0.0, 0.01)
     raw = yaml.safe_load((ROOT / "config" / "systems" / "disk.yaml").read_text())
-    for section, message in (({"time": 0.005, "resolution": {"phi": 0.1}}, r"sampling.resolution: unknown states \['phi'\]"),
-                             ({"time": 0.005, "noise": {"omega": -1}}, "sampling.noise: must not be negative"),
-                             ({"time": -1}, "sampling"),
-                             ({"time": 0.005, "intersample": -2}, "intersample")):
+    for section, message in (
+        ({"time": 0.005, "resolution": {"phi": 0.1}}, r"sampling.resolution: unknown states \['phi'\]"),
+        ({"time": 0.005, "noise": {"omega": -1}}, "sampling.noise: must not be negative"),
+        ({"time": -1}, "sampling"),
+        ({"time": 0.005, "intersample": -2}, "intersample"),
+    ):
         raw["sampling"] = section
         (tmp_path / "disk.yaml").write_text(yaml.safe_dump(raw))
         with pytest.raises(ConfigError, match=message):
             inclpv.load_system(tmp_path / "disk.yaml")
-    from inclpv.stages import simulation_stage
+    from inclpv.workflow.stages import simulation_stage
 
     with pytest.raises(ConfigError, match="sampling: a sampled run needs a sampling section"):
-        simulation_stage(ROOT / "config" / "config.yaml", "duffing", "disturbed", "standard", tmp_path / "none.npz",
-                         tmp_path / "run.csv", sampled=True)
+        simulation_stage(
+            ROOT / "config" / "config.yaml",
+            "duffing",
+            "disturbed",
+            "standard",
+            tmp_path / "none.npz",
+            tmp_path / "run.csv",
+            sampled=True,
+        )
     assert not (tmp_path / "run.csv").exists()

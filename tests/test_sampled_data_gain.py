@@ -1,4 +1,4 @@
-"""The sampled-data gain (inclpv.analysis.sampled_data_gain, by fast-rate lifting), on plants
+"""The sampled-data gain (inclpv.design.analysis.sampled_data_gain, by fast-rate lifting), on plants
 written here: the lifted loop's response is the continuous plant's, integrated exactly under
 a sinusoidal w with the controller's output held (an independent computation), to the order
 of the fast step; the gain bounds what a sinusoid gets through and comes within a few per
@@ -11,14 +11,16 @@ import pytest
 from scipy.linalg import expm
 from scipy.optimize import minimize_scalar
 
-from inclpv.analysis import AnalysisError, sampled_data_gain, sampled_data_gains, sampled_data_lifting
+from inclpv.design.analysis import sampled_data_gain, sampled_data_gains, sampled_data_lifting
+from inclpv.errors import SolverError
 
 #: A lightly damped oscillator: w and u act on the velocity, z = (position, u / 10), y = position.
 A = np.array([[0.0, 1.0], [-4.0, -0.4]])
 B_W, B_U = np.array([[0.0], [1.0]]), np.array([[0.0], [1.0]])
 C_Z, D_ZU, C_Y = np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0], [0.1]]), np.array([[1.0, 0.0]])
-OSCILLATOR = ct.ss(A, np.hstack([B_W, B_U]), np.vstack([C_Z, C_Y]),
-                   np.block([[np.zeros((2, 1)), D_ZU], [np.zeros((1, 2))]]))
+OSCILLATOR = ct.ss(
+    A, np.hstack([B_W, B_U]), np.vstack([C_Z, C_Y]), np.block([[np.zeros((2, 1)), D_ZU], [np.zeros((1, 2))]])
+)
 TS, GAIN = 0.2, 1.5  # a proportional controller u = -1.5 y sampled at 0.2 s
 
 
@@ -77,8 +79,9 @@ def test_the_gain_bounds_a_sinusoid_and_the_worst_one_comes_close():
 
     omegas = np.linspace(1.0, 3.5, 26)
     start = omegas[np.argmax([ratio(w) for w in omegas])]
-    best = minimize_scalar(lambda w: -ratio(w), bounds=(start - 0.1, start + 0.1), method="bounded",
-                           options={"xatol": 1e-4})
+    best = minimize_scalar(
+        lambda w: -ratio(w), bounds=(start - 0.1, start + 0.1), method="bounded", options={"xatol": 1e-4}
+    )
     worst = -best.fun
     assert worst <= gain * (1 + 1e-3) and worst >= 0.95 * gain, (worst, gain)
     assert sampled_data_gain(OSCILLATOR, ct.ss([], [], [], [[-5.0]], TS), n_y=1, n_u=1) == np.inf
@@ -114,7 +117,7 @@ def test_an_anti_aliasing_filter_bounds_the_gain_and_a_transparent_one_changes_n
     larger one (more than 1.5 times) with a filter ten times wider, which lets more of r
     through to the sampler; a filter with a feedthrough is refused."""
     import inclpv
-    from inclpv.discretization import discretize
+    from inclpv.design.discretization import discretize
 
     K = ct.ss([], [], [], [[-GAIN]], TS)
     plain = sampled_data_gain(OSCILLATOR, K, 1, 1)
@@ -123,11 +126,14 @@ def test_an_anti_aliasing_filter_bounds_the_gain_and_a_transparent_one_changes_n
     plant = inclpv.build_generalized_plant(specs["duffing"], models["duffing", "standard"])
     Ts = 0.001
     controller = discretize(inclpv.synthesize(plant).controller, Ts)
-    gains = [sampled_data_gains(plant, controller, plant.vertices, fast=16,
-                                anti_aliasing=ct.tf([width], [1, width]))["gamma_max"]
-             for width in (np.pi / Ts, 10 * np.pi / Ts)]
+    gains = [
+        sampled_data_gains(plant, controller, plant.vertices, fast=16, anti_aliasing=ct.tf([width], [1, width]))[
+            "gamma_max"
+        ]
+        for width in (np.pi / Ts, 10 * np.pi / Ts)
+    ]
     assert np.isfinite(gains).all() and gains[1] > 1.5 * gains[0], gains
-    with pytest.raises(AnalysisError, match="strictly proper"):
+    with pytest.raises(SolverError, match="strictly proper"):
         sampled_data_gain(OSCILLATOR, K, 1, 1, anti_aliasing=ct.tf([1, 1], [1, 10]))
 
 
@@ -136,13 +142,16 @@ def test_a_plant_whose_w_reaches_the_sampler_is_refused(specs, models):
     (D_yw = [1, 0]): their sampled-data L2 gain is unbounded, and the message says why, naming
     the plant and the point."""
     import inclpv
-    from inclpv.discretization import discretize
+    from inclpv.design.discretization import discretize
 
     spec = specs["duffing"]
     plant = inclpv.build_generalized_plant(spec, models["duffing", "standard"])
     controller = discretize(inclpv.synthesize(plant).controller, 0.005)
-    with pytest.raises(AnalysisError, match=r"duffing \(standard\) at p = \[0.0\]: the sampled-data L2 gain is "
-                                            r"unbounded: w enters the sampled measurement directly"):
+    with pytest.raises(
+        SolverError,
+        match=r"duffing \(standard\) at p = \[0.0\]: the sampled-data L2 gain is "
+        r"unbounded: w enters the sampled measurement directly",
+    ):
         sampled_data_gains(plant, controller, np.array([[0.0]]))
-    with pytest.raises(AnalysisError, match="needs a discrete controller"):
+    with pytest.raises(SolverError, match="needs a discrete controller"):
         sampled_data_gain(OSCILLATOR, ct.ss([], [], [], [[-GAIN]]), 1, 1)

@@ -8,16 +8,25 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inclpv.analysis import frozen_discrete_gains, frozen_gains
-from inclpv.artifacts import read_artifact, write_artifact
-from inclpv.discretization import discretize
-from inclpv.stages import sampling_study_table_stage
+from inclpv.design.analysis import frozen_discrete_gains, frozen_gains
+from inclpv.design.discretization import discretize
+from inclpv.workflow.artifacts import read_artifact, write_artifact
+from inclpv.workflow.stages import sampling_study_table_stage
 
 
 def _point(Ts, kind, completed=True, settled=True, claims=(3, 3), gain=1.0):
-    return {"system": "plant", "kind": kind, "scenario": "disturbed", "Ts": Ts,
-            "status": "completed" if completed else "left_region", "settled_all_steps": settled,
-            "claims": claims[0], "claims_supported": claims[1], "frozen_discrete_gain": gain, "gamma": 1.0}
+    return {
+        "system": "plant",
+        "kind": kind,
+        "scenario": "disturbed",
+        "Ts": Ts,
+        "status": "completed" if completed else "left_region",
+        "settled_all_steps": settled,
+        "claims": claims[0],
+        "claims_supported": claims[1],
+        "frozen_discrete_gain": gain,
+        "gamma": 1.0,
+    }
 
 
 def test_the_summary_takes_the_largest_ts_before_the_first_failure(tmp_path):
@@ -43,8 +52,7 @@ def test_the_summary_takes_the_largest_ts_before_the_first_failure(tmp_path):
     assert len(read_artifact(tmp_path / "table.csv").data) == 12
 
 
-def test_the_frozen_discrete_gain_is_the_continuous_one_at_small_ts_and_infinite_when_unstable(generalized,
-                                                                                                syntheses):
+def test_the_frozen_discrete_gain_is_the_continuous_one_at_small_ts_and_infinite_when_unstable(generalized, syntheses):
     """Duffing's incremental design: at Ts = 10 µs (exact) the frozen discrete gains at the
     vertices are the continuous ones to 0.5 %; forward Euler at 5 ms puts the fast controller
     poles (about 1000 rad/s) outside the unit circle: infinite gain, not stable."""
@@ -62,14 +70,15 @@ def test_a_point_of_the_study_runs_every_scenario_with_every_controller(pipeline
     """Duffing at Ts = 20 ms: both scenarios with the three controllers, each row with the
     point's Ts, the three Duffing claims stated, a frozen discrete gain for each designed
     controller (its γ beside it) and none for the velocity form."""
-    from inclpv.stages import sampling_point_stage
+    from inclpv.workflow.stages import sampling_point_stage
 
     output = tmp_path / "point.csv"
     sampling_point_stage(pipeline / "config" / "config.yaml", "duffing", 0.02, pipeline / "results", output)
     artifact = read_artifact(output, stage="sampling_study")
     table, info = artifact.data, artifact.meta["info"]
     assert sorted(zip(table["scenario"], table["kind"])) == sorted(
-        (s, k) for s in ("disturbed", "undisturbed") for k in ("incremental", "standard", "velocity"))
+        (s, k) for s in ("disturbed", "undisturbed") for k in ("incremental", "standard", "velocity")
+    )
     assert (table["Ts"] == 0.02).all() and (table["sampling_time"] == 0.02).all() and (table["claims"] == 3).all()
     assert len(info["claims"]) == 3 and all(c[0] == "duffing" for c in info["claims"])
     designed = table[table["kind"] != "velocity"]

@@ -1,4 +1,4 @@
-"""Units that do not matter (inclpv.scaling): gamma_opt of a plant does not depend on the
+"""Units that do not matter (inclpv.design.scaling): gamma_opt of a plant does not depend on the
 units its states are written in, the scaling is undone exactly in the controller and the
 Lyapunov matrices, and a problem the LMIs cannot take says how its data are conditioned."""
 
@@ -6,11 +6,12 @@ import control as ct
 import numpy as np
 import pytest
 
-from inclpv.analysis import certify_polytopic
-from inclpv.generalized_plant import GeneralizedPlant
-from inclpv.scaling import AUTO_GAIN, PlantScaling, balance_plant
-from inclpv.settings import SynthesisSettings
-from inclpv.synthesis import SynthesisError, synthesize, synthesize_state_feedback
+from inclpv.design.analysis import certify_polytopic
+from inclpv.design.generalized_plant import GeneralizedPlant
+from inclpv.design.scaling import AUTO_GAIN, PlantScaling, balance_plant
+from inclpv.design.synthesis import synthesize, synthesize_state_feedback
+from inclpv.errors import SolverError
+from inclpv.model.settings import SynthesisSettings
 
 from .test_lpv_problems import lti, measured_state, sgc97_example7, skogestad_example_2_11, two_parameter_plant
 
@@ -45,9 +46,17 @@ def six_decades(units=(0, 0)) -> GeneralizedPlant:
     Cy = np.array([[-1.0, 0, 0, 0]])
     Dyw = np.array([[1.0, -1e-3]])
     return GeneralizedPlant.from_matrices(
-        A=[a * t[None, :] / t[:, None] for a in affine], Bw=Bw / t[:, None], Bu=Bu / t[:, None],
-        Cz=Cz * t[None, :], Dzw=Dzw, Dzu=Dzu, Cy=Cy * t[None, :], Dyw=Dyw,
-        box={"stiffness": (lower[0], upper[0]), "damping": (lower[1], upper[1])}, system="six_decades")
+        A=[a * t[None, :] / t[:, None] for a in affine],
+        Bw=Bw / t[:, None],
+        Bu=Bu / t[:, None],
+        Cz=Cz * t[None, :],
+        Dzw=Dzw,
+        Dzu=Dzu,
+        Cy=Cy * t[None, :],
+        Dyw=Dyw,
+        box={"stiffness": (lower[0], upper[0]), "damping": (lower[1], upper[1])},
+        system="six_decades",
+    )
 
 
 @pytest.mark.parametrize("make", [skogestad_example_2_11, sgc97_example7])
@@ -66,7 +75,7 @@ def test_gamma_opt_does_not_depend_on_the_units_of_the_states(make, decades):
     assert result.gamma_opt == pytest.approx(own, rel=1e-5) and own == pytest.approx(reference, rel=1e-5)
     loop = scaled_plant.lft(result.controller.at([]), nu=1, ny=1)
     assert loop.poles().real.max() < 0 and ct.norm(loop, "inf") <= result.gamma * (1 + 1e-6)
-    with pytest.raises(SynthesisError, match=r"badly conditioned.*span [0-9.e+]+, from \|.*balance would reduce"):
+    with pytest.raises(SolverError, match=r"badly conditioned.*span [0-9.e+]+, from \|.*balance would reduce"):
         synthesize(lti(scaled_plant, "other_units"), SynthesisSettings(scaling="none"))
 
 
@@ -107,8 +116,9 @@ def test_the_scaling_is_undone_exactly():
     same closed loop (eigenvalues and norm) and the same storage on the plant's own states;
     with powers of two the plant comes back bit for bit."""
     plant = six_decades(units=(3, -3))
-    scaling = PlantScaling(states=np.array([2.0 ** -10, 0.5, 4.0, 2.0 ** 9]), inputs=np.array([8.0]),
-                           outputs=np.array([0.25]))
+    scaling = PlantScaling(
+        states=np.array([2.0**-10, 0.5, 4.0, 2.0**9]), inputs=np.array([8.0]), outputs=np.array([0.25])
+    )
     scaled = scaling.apply(plant)
     inverse = PlantScaling(1 / scaling.states, 1 / scaling.inputs, 1 / scaling.outputs)
     assert all(np.array_equal(a, b) for a, b in zip(inverse.apply(scaled).arrays().values(), plant.arrays().values()))
@@ -134,5 +144,5 @@ def test_auto_keeps_a_well_scaled_plant_as_written():
     assert 1 < balance_plant(own, "auto").norm_reduction < AUTO_GAIN and balance_plant(own, "auto").is_identity
     assert not balance_plant(own, "balance").is_identity
     assert not balance_plant(other, "auto").is_identity and balance_plant(other, "none").is_identity
-    with pytest.raises(SynthesisError, match="unknown synthesis.scaling 'units'"):
+    with pytest.raises(SolverError, match="unknown synthesis.scaling 'units'"):
         synthesize(own, SynthesisSettings(scaling="units"))

@@ -1,4 +1,4 @@
-"""The scheduling maps derived from the dynamics (inclpv.scheduling_map): on the paper's
+"""The scheduling maps derived from the dynamics (inclpv.model.scheduling_map): on the paper's
 systems and the examples, for both embeddings, the same variables as the hand-written ones,
 ranges that contain what ψ attains on the region and are exact for functions of one state,
 a derived embedding that gives the hand-written LPV model, and the fewest variables where a
@@ -11,14 +11,16 @@ import pytest
 import sympy as sp
 
 import inclpv
-from inclpv.embedding import derive_embedding
-from inclpv.nonlinear_plant import NonlinearPlant
-from inclpv.scheduling_map import SchedulingError, derive_scheduling, factor_range
+from inclpv.errors import ConfigError
+from inclpv.model.embedding import derive_embedding
+from inclpv.model.nonlinear_plant import NonlinearPlant
+from inclpv.model.scheduling_map import derive_scheduling, factor_range
 
 from .conftest import ROOT
 
-SYSTEMS = [ROOT / "config" / "systems" / f"{n}.yaml" for n in ("duffing", "disk", "scorletti")] + \
-          [ROOT / "config" / "examples" / f"{n}.yaml" for n in ("two_masses", "softening_pendulum", "three_scheduling")]
+SYSTEMS = [ROOT / "config" / "systems" / f"{n}.yaml" for n in ("duffing", "disk", "scorletti")] + [
+    ROOT / "config" / "examples" / f"{n}.yaml" for n in ("two_masses", "softening_pendulum", "three_scheduling")
+]
 
 
 def _affine_image(auto, hand, states, region, rng) -> tuple[float, float] | None:
@@ -34,8 +36,7 @@ def _affine_image(auto, hand, states, region, rng) -> tuple[float, float] | None
 
 @pytest.mark.parametrize("kind", ["incremental", "standard"])
 @pytest.mark.parametrize("path", SYSTEMS, ids=lambda p: p.stem)
-def test_the_derived_variables_are_the_hand_written_ones_and_their_ranges_cover_what_psi_attains(path, kind,
-                                                                                                   settings):
+def test_the_derived_variables_are_the_hand_written_ones_and_their_ranges_cover_what_psi_attains(path, kind, settings):
     """As many variables as the hand-written embedding, each an affine function of one of
     its variables; the LPV model they give passes derive_embedding's symbolic and numerical
     check (df/dx = A(ψ), or f(x) = A_s(ψ) x); each range contains the range ψ attains on a
@@ -51,14 +52,19 @@ def test_the_derived_variables_are_the_hand_written_ones_and_their_ranges_cover_
     model = derive_embedding(NonlinearPlant.from_spec(auto), kind, settings.embedding)
     assert model.verification["symbolic"] and model.range_covered
     for k, (name, expr) in enumerate(derived.embedding.scheduling.items()):
-        images = [(_affine_image(expr, h, spec.state_symbols, spec.state_region, rng), n)
-                  for n, h in hand.scheduling.items()]
+        images = [
+            (_affine_image(expr, h, spec.state_symbols, spec.state_region, rng), n) for n, h in hand.scheduling.items()
+        ]
         (a, b), match = next((image, n) for image, n in images if image is not None)
         lo, hi = derived.embedding.range[name]
         if derived.methods[name].startswith("exact"):
-            assert lo == pytest.approx(model.attained_min[k], abs=1e-6) and hi == pytest.approx(model.attained_max[k], abs=1e-6)
+            assert lo == pytest.approx(model.attained_min[k], abs=1e-6) and hi == pytest.approx(
+                model.attained_max[k], abs=1e-6
+            )
             image = sorted(a * v + b for v in hand.range[match])
-            assert min(image[0], model.attained_min[k]) - 1e-6 <= lo and hi <= max(image[1], model.attained_max[k]) + 1e-6
+            assert (
+                min(image[0], model.attained_min[k]) - 1e-6 <= lo and hi <= max(image[1], model.attained_max[k]) + 1e-6
+            )
 
 
 @pytest.mark.parametrize("kind", ["incremental", "standard"])
@@ -69,8 +75,9 @@ def test_where_the_map_is_the_papers_the_lpv_model_is_the_papers(name, kind, set
     spec = inclpv.load_system(ROOT / "config" / "systems" / f"{name}.yaml")
     derived = derive_scheduling(NonlinearPlant.from_spec(spec), kind).embedding
     hand = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
-    auto = derive_embedding(NonlinearPlant.from_spec(replace(spec, embeddings={**spec.embeddings, kind: derived})),
-                            kind, settings.embedding)
+    auto = derive_embedding(
+        NonlinearPlant.from_spec(replace(spec, embeddings={**spec.embeddings, kind: derived})), kind, settings.embedding
+    )
     np.testing.assert_allclose(auto.A0, hand.A0, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(auto.A, hand.A, rtol=1e-12, atol=1e-9)
 
@@ -88,11 +95,17 @@ def test_the_disks_sinc_range_is_exact_at_its_first_minimum():
 
 def _own(dynamics, region, **kw):
     return inclpv.system(
-        "own", states={s: "m" for s in region}, inputs=["u"], outputs={next(iter(region)): next(iter(region))},
-        dynamics=dynamics, state_region=region,
+        "own",
+        states={s: "m" for s in region},
+        inputs=["u"],
+        outputs={next(iter(region)): next(iter(region))},
+        dynamics=dynamics,
+        state_region=region,
         embedding=kw.pop("embedding", {"incremental": "auto", "standard": "auto"}),
         weights={"W1": 1.0, "W2": 0.1, "W3": 1.0, "M": "(s + 1)/s"},
-        scenarios={"step": {"horizon": 1, "reference": [[0, 0.0]], "disturbance": 0.0}}, **kw)
+        scenarios={"step": {"horizon": 1, "reference": [[0, 0.0]], "disturbance": 0.0}},
+        **kw,
+    )
 
 
 def test_the_split_with_the_fewest_variables_is_chosen_and_reported(settings):
@@ -123,17 +136,23 @@ def test_what_cannot_be_derived_is_refused_with_its_reason():
     """f(0) != 0 has no primal form; cos(q) - 1 has no split the derivation finds; sqrt(|q|)
     has an unbounded derivative at 0 (not differentiable); a state-dependent input gain is
     outside the method's class. One message each, naming the key."""
-    from inclpv.config import ConfigError
+    from inclpv.errors import ConfigError
 
     region = {"q": (-1, 1), "v": (-1, 1)}
     with pytest.raises(ConfigError, match=r"embedding.standard: auto: f_v has the value 1 at x = 0"):
         _own({"q": "v", "v": "1 - q**3 + u"}, region)
     with pytest.raises(ConfigError, match=r"embedding.standard: auto: the term cos\(q\) of f_v"):
         _own({"q": "v", "v": "cos(q) - 1 - v + u"}, region)
-    with pytest.raises(ConfigError, match="embedding.incremental: auto: incremental: the variable .* is unbounded: "
-                                          "f is not continuously differentiable"):
-        _own({"q": "v", "v": "-q - sqrt(Abs(q)) - v + u"}, region,
-             embedding={"incremental": "auto", "standard": {"scheduling": {"p": "q**2"}, "range": {"p": (0, 1)}}})
+    with pytest.raises(
+        ConfigError,
+        match="embedding.incremental: auto: incremental: the variable .* is unbounded: "
+        "f is not continuously differentiable",
+    ):
+        _own(
+            {"q": "v", "v": "-q - sqrt(Abs(q)) - v + u"},
+            region,
+            embedding={"incremental": "auto", "standard": {"scheduling": {"p": "q**2"}, "range": {"p": (0, 1)}}},
+        )
     with pytest.raises(ConfigError, match="must enter affinely"):
         _own({"q": "v", "v": "-q**3 + q*u"}, region)
 
@@ -152,13 +171,20 @@ def test_terms_that_are_constant_multiples_share_a_variable():
     """A plant of our own: 3 k q1^2, -6 k q1^2, (q1 - q2)^2 and (q2 - q1)^2 in different rows:
     two variables, not four; A(p) affine in them."""
     spec = inclpv.system(
-        "shared", states={"q1": "m", "q2": "m"}, inputs=["u"], outputs={"q1": "q1"}, parameters={"k": 2.0},
+        "shared",
+        states={"q1": "m", "q2": "m"},
+        inputs=["u"],
+        outputs={"q1": "q1"},
+        parameters={"k": 2.0},
         dynamics={"q1": "-k*q1**3 + (q1 - q2)**3/3 + u", "q2": "2*k*q1**3 - (q2 - q1)**3/3"},
         state_region={"q1": (-1, 1), "q2": (-1, 1)},
-        embedding={"incremental": {"scheduling": {"p": "q1**2"}, "range": {"p": (0, 1)}},
-                   "standard": {"scheduling": {"p": "q1**2"}, "range": {"p": (0, 1)}}},
+        embedding={
+            "incremental": {"scheduling": {"p": "q1**2"}, "range": {"p": (0, 1)}},
+            "standard": {"scheduling": {"p": "q1**2"}, "range": {"p": (0, 1)}},
+        },
         weights={"W1": 1.0, "W2": 0.1, "W3": 1.0, "M": "(s + 1)/s"},
-        scenarios={"step": {"horizon": 1, "reference": [[0, 0.0]], "disturbance": 0.0}})
+        scenarios={"step": {"horizon": 1, "reference": [[0, 0.0]], "disturbance": 0.0}},
+    )
     derived = derive_scheduling(NonlinearPlant.from_spec(spec))
     assert len(derived.embedding.names) == 2
     assert {str(e) for e in derived.embedding.scheduling.values()} == {"q1**2", "(q1 - q2)**2"}
@@ -178,7 +204,7 @@ def test_a_function_of_one_state_gets_its_exact_range_not_an_enclosure():
 
 def test_an_unbounded_factor_is_refused():
     x = sp.Symbol("x", real=True)
-    with pytest.raises(SchedulingError, match="no bounded range"):
+    with pytest.raises(ConfigError, match="no bounded range"):
         factor_range(1 / x, {x: (-1.0, 1.0)})
 
 
@@ -188,7 +214,8 @@ def test_embedding_auto_in_a_system_file_and_in_python(tmp_path, settings):
     ``inclpv.system``; a linear plant has nothing to schedule: one message."""
     import yaml
 
-    from inclpv.config import ConfigError, load_system
+    from inclpv.errors import ConfigError
+    from inclpv.workflow.config import load_system
 
     raw = yaml.safe_load((ROOT / "config" / "systems" / "duffing.yaml").read_text())
     raw["embedding"] = {"incremental": "auto", "standard": "auto"}
@@ -203,9 +230,15 @@ def test_embedding_auto_in_a_system_file_and_in_python(tmp_path, settings):
         model = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
         assert model.range_covered and model.n_p == 1 and model.verification["symbolic"]
 
-    linear = dict(states={"x": "m"}, inputs=["u"], outputs={"x": "x"}, dynamics={"x": "-x + u"},
-                  state_region={"x": (-1, 1)}, weights={"W1": 1.0, "W2": 0.1, "W3": 1.0, "M": "(s + 1)/s"},
-                  scenarios={"step": {"horizon": 1, "reference": [[0, 0.0]], "disturbance": 0.0}})
+    linear = dict(
+        states={"x": "m"},
+        inputs=["u"],
+        outputs={"x": "x"},
+        dynamics={"x": "-x + u"},
+        state_region={"x": (-1, 1)},
+        weights={"W1": 1.0, "W2": 0.1, "W3": 1.0, "M": "(s + 1)/s"},
+        scenarios={"step": {"horizon": 1, "reference": [[0, 0.0]], "disturbance": 0.0}},
+    )
     standard = {"scheduling": {"p": "x**2"}, "range": {"p": (0, 1)}}
     with pytest.raises(ConfigError, match="embedding.incremental: auto: the dynamics are linear in the states"):
         inclpv.system("linear", embedding={"incremental": "auto", "standard": standard}, **linear)

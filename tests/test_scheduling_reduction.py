@@ -1,4 +1,4 @@
-"""Fewer scheduling variables (inclpv.scheduling_reduction): the reduced model is A(p̂) with
+"""Fewer scheduling variables (inclpv.model.scheduling_reduction): the reduced model is A(p̂) with
 p̂ the principal-component reconstruction of ψ, its error is what it says (checked against
 the full model at the region's samples), bounded by its bound, zero when nothing is dropped;
 a lifted controller is the reduced one; a design on fewer variables has its γ."""
@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 import inclpv
-from inclpv.embedding import derive_embedding
-from inclpv.nonlinear_plant import NonlinearPlant
-from inclpv.scheduling_reduction import ReductionError, reduce_scheduling, state_samples
+from inclpv.errors import ConfigError
+from inclpv.model.embedding import derive_embedding
+from inclpv.model.nonlinear_plant import NonlinearPlant
+from inclpv.model.scheduling_reduction import reduce_scheduling, state_samples
 
 from .conftest import ROOT
 
@@ -60,15 +61,17 @@ def test_a_lifted_controller_is_the_reduced_controller_and_the_reduced_design_ha
     """A design on two variables (4 vertices instead of 16): its γ is certified on the reduced
     model; lifted to p it gives the same matrices at p = ψ(x) as the reduced controller at
     ρ(x); and its frozen loops with the full model are stable at states of the region."""
-    from inclpv.analysis import certify_polytopic, frozen_gains
-    from inclpv.stages import certify_options
+    from inclpv.design.analysis import certify_polytopic, frozen_gains
+    from inclpv.workflow.stages import certify_options
 
     spec, models = friction
     full = models["incremental"]
     reduced = reduce_scheduling(full, 2, spec.state_region)
     plant = inclpv.build_generalized_plant(spec, reduced.model)
     result = inclpv.synthesize(plant, settings.synthesis)
-    assert certify_polytopic(plant, result.controller, **certify_options(settings))["gamma_certified"] <= result.gamma * (1 + 1e-6)
+    assert certify_polytopic(plant, result.controller, **certify_options(settings))[
+        "gamma_certified"
+    ] <= result.gamma * (1 + 1e-6)
     lifted = reduced.lift(result.controller)
     x = state_samples(full, spec.state_region, 20, seed=3)
     for a, b in zip(lifted.matrices(full.scheduling(x)), result.controller.matrices(reduced.model.scheduling(x))):
@@ -79,5 +82,5 @@ def test_a_lifted_controller_is_the_reduced_controller_and_the_reduced_design_ha
 def test_a_number_of_variables_out_of_range_is_refused(friction):
     spec, models = friction
     for n in (0, 5):
-        with pytest.raises(ReductionError, match=f"cannot keep {n} of 4 scheduling variables"):
+        with pytest.raises(ConfigError, match=f"cannot keep {n} of 4 scheduling variables"):
             reduce_scheduling(models["standard"], n, spec.state_region)

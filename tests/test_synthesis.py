@@ -9,11 +9,17 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from inclpv.analysis import (bounded_real_lmi, closed_loop_matrices, frozen_gains,
-                             frozen_lti_lower_bound, parameter_grid)
-from inclpv.config import KINDS
-from inclpv.observer import certified_decay_rate, design_observer
-from inclpv.synthesis import SynthesisError, closed_loop_lyapunov, reduced_lmis, synthesize, synthesize_at
+from inclpv.design.analysis import (
+    bounded_real_lmi,
+    closed_loop_matrices,
+    frozen_gains,
+    frozen_lti_lower_bound,
+    parameter_grid,
+)
+from inclpv.design.observer import certified_decay_rate, design_observer
+from inclpv.design.synthesis import closed_loop_lyapunov, reduced_lmis, synthesize, synthesize_at
+from inclpv.errors import SolverError
+from inclpv.workflow.config import KINDS
 
 from .conftest import SYSTEM_NAMES
 
@@ -22,9 +28,15 @@ KEYS = [(n, k) for n in SYSTEM_NAMES for k in KINDS]
 
 @pytest.fixture(scope="module")
 def lower_bounds(generalized, settings):
-    return {key: frozen_lti_lower_bound(generalized[key], parameter_grid(generalized[key].vertices.min(0),
-                                        generalized[key].vertices.max(0), settings.analysis.lti_grid))
-            for key in KEYS}
+    return {
+        key: frozen_lti_lower_bound(
+            generalized[key],
+            parameter_grid(
+                generalized[key].vertices.min(0), generalized[key].vertices.max(0), settings.analysis.lti_grid
+            ),
+        )
+        for key in KEYS
+    }
 
 
 @pytest.mark.parametrize("key", KEYS)
@@ -45,8 +57,9 @@ def test_reconstructed_controller_satisfies_the_closed_loop_lmi(key, generalized
 
 
 @pytest.mark.parametrize("key", KEYS)
-def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(key, generalized, syntheses, lower_bounds, settings,
-                                                                   certificates):
+def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(
+    key, generalized, syntheses, lower_bounds, settings, certificates
+):
     plant, result = generalized[key], syntheses[key]
     lower = lower_bounds[key]["gamma_lti_lower"]
     assert lower < result.gamma_opt < result.gamma
@@ -88,8 +101,11 @@ def test_the_certificate_re_solves_until_gamma_has_converged(key, certificates, 
 
 def test_single_point_P_agrees_with_hinfsyn(generalized, settings):
     """LPV synthesis on a one-point P is LTI H-infinity synthesis: within 1 % of Riccati."""
-    for key, p in ((("duffing", "incremental"), 0.0), (("disk", "incremental"), 1.0),
-                   (("scorletti", "incremental"), 0.5)):
+    for key, p in (
+        (("duffing", "incremental"), 0.0),
+        (("disk", "incremental"), 1.0),
+        (("scorletti", "incremental"), 0.5),
+    ):
         plant = generalized[key]
         point = replace(plant, vertices=np.array([[p]]), A=plant.state_matrix(np.array([[p]])))
         riccati = ct.hinfsyn(point.at([p]), 1, 1)[2]
@@ -126,22 +142,26 @@ def test_gamma_targets_of_the_paper(syntheses, specs):
 def test_unstabilizable_plant_is_infeasible(generalized, settings):
     plant = generalized["duffing", "incremental"]
     unstable = replace(plant, Bu=np.zeros_like(plant.Bu))  # u reaches nothing but z2
-    with pytest.raises(SynthesisError, match=r"duffing \(incremental\): infeasible: the generalized plant is not "
-                                             r"stabilizable from u at p = \[0.0\]"):
+    with pytest.raises(
+        SolverError,
+        match=r"duffing \(incremental\): infeasible: the generalized plant is not "
+        r"stabilizable from u at p = \[0.0\]",
+    ):
         synthesize(unstable, settings.synthesis)
 
 
 def test_impossible_gamma_ceiling_is_infeasible(generalized, lower_bounds, settings):
     plant = generalized["duffing", "standard"]
     too_small = 0.5 * lower_bounds["duffing", "standard"]["gamma_lti_lower"]
-    with pytest.raises(SynthesisError, match="infeasible|no affine controller"):
+    with pytest.raises(SolverError, match="infeasible|no affine controller"):
         synthesize_at(plant, too_small, settings.synthesis)
 
 
 def test_an_infeasible_solve_is_an_infeasibility_not_a_solution(settings):
     """The solver's own infeasibility certificate is read as such (InfeasibleError), and
     a solved point always carries its status."""
-    from inclpv.synthesis import InfeasibleError, _solve
+    from inclpv.design.synthesis import _solve
+    from inclpv.errors import InfeasibleError
 
     X = cp.Variable((2, 2), symmetric=True)
     infeasible = cp.Problem(cp.Minimize(cp.trace(X)), [X >> np.eye(2), X << -np.eye(2)])
@@ -152,7 +172,7 @@ def test_an_infeasible_solve_is_an_infeasibility_not_a_solution(settings):
 
 
 def test_gamma_below_the_lower_bound_is_refused(generalized, settings):
-    with pytest.raises(SynthesisError, match="below the frozen-parameter lower bound"):
+    with pytest.raises(SolverError, match="below the frozen-parameter lower bound"):
         synthesize(generalized["scorletti", "incremental"], settings.synthesis, gamma_lower=5.0)
 
 
@@ -161,7 +181,7 @@ def test_solver_failure_is_reported(generalized, settings, monkeypatch):
         raise cp.error.SolverError("simulated failure")
 
     monkeypatch.setattr(cp.Problem, "solve", fail)
-    with pytest.raises(SynthesisError, match="solver CLARABEL failed: simulated failure"):
+    with pytest.raises(SolverError, match="solver CLARABEL failed: simulated failure"):
         synthesize(generalized["disk", "standard"], settings.synthesis)
 
 
@@ -186,9 +206,8 @@ def _trace_problem():
     return cp.Problem(cp.Minimize(cp.trace(X)), [X >> np.eye(2)])
 
 
-def test_a_solve_that_ends_in_error_is_re_solved_with_the_retry_options(generalized, syntheses, settings,
-                                                                         monkeypatch):
-    from inclpv.solvers import solve_with_retry
+def test_a_solve_that_ends_in_error_is_re_solved_with_the_retry_options(generalized, syntheses, settings, monkeypatch):
+    from inclpv.design.solvers import solve_with_retry
 
     monkeypatch.setattr(cp.Problem, "solve", _fails_without("max_step_fraction"))
     problem = _trace_problem()
@@ -200,15 +219,16 @@ def test_a_solve_that_ends_in_error_is_re_solved_with_the_retry_options(generali
     with pytest.raises(cp.error.SolverError, match=r"and again with each of \[\{'max_iter': 50\}\]"):
         solve_with_retry(problem, "CLARABEL", {}, [{"max_iter": 50}])
     # every solve of a whole synthesis needed a retry, and each record says so
-    monkeypatch.setattr(cp.Problem, "solve", _fails_without(*(k for r in settings.synthesis.recovery.solver_retries
-                                                              for k in r)))
+    monkeypatch.setattr(
+        cp.Problem, "solve", _fails_without(*(k for r in settings.synthesis.recovery.solver_retries for k in r))
+    )
     result = synthesize(generalized["duffing", "standard"], settings.synthesis)
     assert result.info["solves"] and all(record["retries"] >= 1 for record in result.info["solves"])
     assert result.gamma_opt == pytest.approx(syntheses["duffing", "standard"].gamma_opt, rel=0.01)  # a checked point
 
 
 def test_a_retry_that_claims_infeasibility_after_a_numerical_error_does_not_count(monkeypatch):
-    from inclpv.solvers import solve_with_retry
+    from inclpv.design.solvers import solve_with_retry
 
     monkeypatch.setattr(cp.Problem, "solve", _fails_without("static_regularization_constant", status=cp.INFEASIBLE))
     with pytest.raises(cp.error.SolverError, match="simulated NumericalError"):
@@ -216,7 +236,7 @@ def test_a_retry_that_claims_infeasibility_after_a_numerical_error_does_not_coun
 
 
 def test_a_solution_the_callers_check_refuses_is_re_solved_too():
-    from inclpv.solvers import solve_with_retry
+    from inclpv.design.solvers import solve_with_retry
 
     seen = []
 
@@ -288,7 +308,7 @@ def test_observer_decays_at_the_configured_rate(name, specs, models):
 def test_the_warm_started_lti_optimum_is_hinfsyn_s(generalized, settings):
     """The lower bound's SB10AD started near the optimum gives python-control's hinfsyn value
     at every grid point, and a start below the optimum falls back to hinfsyn's own start."""
-    from inclpv.analysis import lti_optimum, parameter_grid
+    from inclpv.design.analysis import lti_optimum, parameter_grid
 
     plant = generalized["disk", "incremental"]
     grid = parameter_grid(plant.vertices.min(0), plant.vertices.max(0), 5)

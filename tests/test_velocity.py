@@ -5,16 +5,16 @@ and rate terms do what they are documented to do."""
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
-from inclpv.analysis import frozen_gains
-from inclpv.config import VelocitySettings
-from inclpv.controller import LPVController
-from inclpv.incremental_gain import build_generalized_loop, drop_uncontrollable_integrators, operating_grid
-from inclpv.realization import RealizationError, integral_filter, velocity_conditions
-from inclpv.simulation import build_closed_loop, simulate
+from inclpv.control.realization import integral_filter, velocity_conditions
+from inclpv.design.analysis import frozen_gains
+from inclpv.design.controller import LPVController
+from inclpv.errors import ConfigError
+from inclpv.loop.simulation import build_closed_loop, simulate
+from inclpv.studies.incremental_gain import build_generalized_loop, drop_uncontrollable_integrators, operating_grid
+from inclpv.workflow.config import VelocitySettings
 
 from .conftest import SYSTEM_NAMES
 
@@ -22,8 +22,14 @@ from .conftest import SYSTEM_NAMES
 @pytest.fixture(scope="module")
 def designs(generalized, syntheses, certificates):
     """The incremental synthesis of each paper system and its certified gamma."""
-    return {name: (generalized[name, "incremental"], syntheses[name, "incremental"].controller,
-                   certificates[name, "incremental"]["gamma_certified"]) for name in SYSTEM_NAMES}
+    return {
+        name: (
+            generalized[name, "incremental"],
+            syntheses[name, "incremental"].controller,
+            certificates[name, "incremental"]["gamma_certified"],
+        )
+        for name in SYSTEM_NAMES
+    }
 
 
 @pytest.mark.parametrize("name", SYSTEM_NAMES)
@@ -100,8 +106,11 @@ def test_it_tracks_every_step_with_and_without_the_disturbance(designs, specs, s
         ends = [t for t, _ in scenario.reference[1:]] + [scenario.horizon]
         for k, (level, end) in enumerate(zip(levels, ends)):
             step = abs(level - levels[k - 1]) if k else max(abs(level), 1.0)
-            y_end = float(frame.loc[frame["t"] < end - 1e-9, "y"].iloc[-1]) if end < scenario.horizon \
+            y_end = (
+                float(frame.loc[frame["t"] < end - 1e-9, "y"].iloc[-1])
+                if end < scenario.horizon
                 else float(frame["y"].iloc[-1])
+            )
             assert abs(y_end - level) <= 1e-3 * max(step, 1e-3), (scenario.name, k, y_end, level)
         assert frame["d_hat"].isna().all() and frame["y_star"].isna().all()  # no observer, no chi*
 
@@ -110,12 +119,17 @@ def test_the_anti_windup_acts_only_where_the_input_saturates(designs, specs, set
     """Back-calculation changes the disk's runs (saturated at +-10 V) and lowers their
     overshoot; on the unsaturated Duffing loop the gain changes nothing (to rounding: the
     generated code of the two loops orders its operations differently)."""
-    from inclpv.metrics import run_metrics
+    from inclpv.loop.metrics import run_metrics
 
     def run(name, scenario, gain):
         spec = specs[name]
-        loop = build_closed_loop(spec, "velocity", designs[name][1], spec.scenarios[scenario],
-                                 velocity=VelocitySettings(anti_windup_gain=gain))
+        loop = build_closed_loop(
+            spec,
+            "velocity",
+            designs[name][1],
+            spec.scenarios[scenario],
+            velocity=VelocitySettings(anti_windup_gain=gain),
+        )
         return simulate(loop, settings.simulation, spec)[0]
 
     with_aw, without = run("disk", "disturbed", settings.velocity.anti_windup_gain), run("disk", "disturbed", 0.0)
@@ -143,16 +157,25 @@ def test_the_rate_terms_vanish_at_rest_and_act_in_transients(designs, specs, set
 
 def test_the_conditions_are_checked_with_a_clear_error():
     """A_k not Hurwitz, or a singular DC matrix, is refused with the point of P named."""
+
     def controller(ak, dk=0.0, bk=1.0, ck=1.0):
-        return LPVController(vertices=np.array([[0.0], [1.0]]), Ak0=np.array([[ak]]), Akp=np.zeros((1, 1, 1)),
-                             Bk0=np.array([[bk]]), Bkp=np.zeros((1, 1, 1)), Ck0=np.array([[ck]]),
-                             Ckp=np.zeros((1, 1, 1)), Dk0=np.array([[dk]]), Dkp=np.zeros((1, 1, 1)))
+        return LPVController(
+            vertices=np.array([[0.0], [1.0]]),
+            Ak0=np.array([[ak]]),
+            Akp=np.zeros((1, 1, 1)),
+            Bk0=np.array([[bk]]),
+            Bkp=np.zeros((1, 1, 1)),
+            Ck0=np.array([[ck]]),
+            Ckp=np.zeros((1, 1, 1)),
+            Dk0=np.array([[dk]]),
+            Dkp=np.zeros((1, 1, 1)),
+        )
 
     grid = np.array([[0.0], [1.0]])
     assert velocity_conditions(controller(-1.0), grid)["min_dc_singular_ratio"] > 0.1
-    with pytest.raises(RealizationError, match="A_k\\(p\\) Hurwitz.*spectral abscissa is 1"):
+    with pytest.raises(ConfigError, match="A_k\\(p\\) Hurwitz.*spectral abscissa is 1"):
         velocity_conditions(controller(1.0), grid, system="test")
-    with pytest.raises(RealizationError, match="nonsingular"):  # det [-1 1; 1 -1] = 0
+    with pytest.raises(ConfigError, match="nonsingular"):  # det [-1 1; 1 -1] = 0
         velocity_conditions(controller(-1.0, dk=-1.0), grid, system="test")
 
 
@@ -160,21 +183,28 @@ def test_the_filter_must_integrate():
     m0, m1 = integral_filter([((1.0, 2 * np.pi), (1.0, 0.0)), ((3.0,), (2.0, 0.0))])
     np.testing.assert_allclose(m0, [1.0, 0.0])
     np.testing.assert_allclose(m1, [2 * np.pi, 1.5])
-    with pytest.raises(RealizationError, match="M = \\(m0 s \\+ m1\\)/s"):
+    with pytest.raises(ConfigError, match="M = \\(m0 s \\+ m1\\)/s"):
         integral_filter([((1.0, 2.0), (1.0, 3.0))], "test")
 
 
 def test_the_pipeline_realizes_it_only_from_the_incremental_synthesis(tmp_path, designs, specs):
     """Handing the standard synthesis to the velocity kind is a clear error, not a silent run."""
-    from inclpv.stages import StageError, simulation_stage
+    from inclpv.errors import ConfigError
+    from inclpv.workflow.stages import simulation_stage
 
-    with pytest.raises(StageError, match="incremental synthesis"):
-        simulation_stage("config/config.yaml", "duffing", "undisturbed", "velocity",
-                         _standard_artifact(tmp_path), tmp_path / "run.csv")
+    with pytest.raises(ConfigError, match="incremental synthesis"):
+        simulation_stage(
+            "config/config.yaml",
+            "duffing",
+            "undisturbed",
+            "velocity",
+            _standard_artifact(tmp_path),
+            tmp_path / "run.csv",
+        )
 
 
 def _standard_artifact(tmp_path):
-    from inclpv.stages import embedding_stage, synthesis_stage
+    from inclpv.workflow.stages import embedding_stage, synthesis_stage
 
     embedding = tmp_path / "embedding.npz"
     embedding_stage("config/config.yaml", "duffing", "standard", embedding)

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from inclpv.artifacts import read_artifact
+from inclpv.workflow.artifacts import read_artifact
 
 from .conftest import ROOT, SYSTEM_NAMES, snakemake
 
@@ -26,7 +26,9 @@ def test_full_run_builds_every_artifact(workdir):
             read_artifact(workdir / "results" / "synthesis" / system / f"{kind}.npz", stage="synthesis")
             read_artifact(workdir / "results" / "certificates" / system / f"{kind}.npz", stage="certificate")
             for scenario in ("undisturbed", "disturbed"):
-                read_artifact(workdir / "results" / "simulation" / system / scenario / f"{kind}.csv", stage="simulation")
+                read_artifact(
+                    workdir / "results" / "simulation" / system / scenario / f"{kind}.csv", stage="simulation"
+                )
         read_artifact(workdir / "results" / "synthesis" / system / "observer.npz", stage="observer")
     table = read_artifact(workdir / "results" / "tables" / "embedding.csv").data
     assert len(table) == 6
@@ -67,8 +69,10 @@ def test_bad_config_stops_with_one_message(workdir, tmp_path):
     assert run.returncode != 0
     output = run.stdout + run.stderr
     assert "Traceback" not in output
-    assert "inclpv: configuration error: config/systems/duffing.yaml: embedding.incremental.range.p: min 2 > max 0" \
+    assert (
+        "inclpv: configuration error: config/systems/duffing.yaml: embedding.incremental.range.p: min 2 > max 0"
         in output
+    )
 
 
 def test_a_plotting_option_reruns_only_the_figures(workdir, tmp_path):
@@ -88,27 +92,31 @@ def test_the_html_report_builds(workdir, tmp_path):
 
 
 def _planned_stages(copy) -> set[str]:
-    from inclpv.jobserver import stage_of
+    from inclpv.workflow.jobserver import stage_of
 
     plan = snakemake(copy, "-n", "--printshellcmds").stdout
     return {stage_of(line.split(" -m inclpv ")[1].split()) for line in plan.splitlines() if " -m inclpv " in line}
 
 
-@pytest.mark.parametrize("module, runs, not_runs", [
-    # synthesis.py is run by the design job (and what reads its artifacts), not by Table I
-    ("synthesis", {"design"}, {"table-one"}),
-    # simulation.py by the simulation jobs, not by the design jobs they read
-    ("simulation", {"simulations"}, {"design", "table-one"}),
-    # metrics.py only by the metrics stage (and what reads its table)
-    ("metrics", {"metrics", "replication"}, {"design", "simulations", "embedding-table", "gamma-table"}),
-])
+@pytest.mark.parametrize(
+    "module, runs, not_runs",
+    [
+        # synthesis.py is run by the design job (and what reads its artifacts), not by Table I
+        ("synthesis", {"design"}, {"table-one"}),
+        # simulation.py by the simulation jobs, not by the design jobs they read
+        ("simulation", {"simulations"}, {"design", "table-one"}),
+        # metrics.py only by the metrics stage (and what reads its table)
+        ("metrics", {"metrics", "replication"}, {"design", "simulations", "embedding-table", "gamma-table"}),
+    ],
+)
 def test_editing_a_module_reruns_exactly_the_stages_that_run_it(workdir, tmp_path, module, runs, not_runs):
-    from inclpv.code_dependencies import stage_sources
+    from inclpv.workflow.code_dependencies import stage_sources
 
     assert f"src/inclpv/{module}.py" in stage_sources(f"stages.{next(iter(sorted(runs - {'replication'})))}_stage")
     for stage in not_runs:
         assert f"src/inclpv/{module}.py" not in stage_sources(
-            {"table-one": "report.table_one_stage"}.get(stage, f"stages.{stage.replace('-', '_')}_stage"))
+            {"table-one": "report.table_one_stage"}.get(stage, f"stages.{stage.replace('-', '_')}_stage")
+        )
     copy = copy_of_the_run(workdir, tmp_path)
     time.sleep(1.1)
     path = copy / "src" / "inclpv" / f"{module}.py"
@@ -123,13 +131,18 @@ def test_the_stored_stage_sources_follow_every_edit(tmp_path, monkeypatch):
     answer from a new file, the old one removed."""
     import shutil
 
-    from inclpv import code_dependencies
+    from inclpv.workflow import code_dependencies
 
     package = tmp_path / "src" / "inclpv"
     shutil.copytree(code_dependencies.PACKAGE_DIR, package, ignore=shutil.ignore_patterns("__pycache__", "schemas"))
     monkeypatch.setattr(code_dependencies, "PACKAGE_DIR", package)
-    caches = (code_dependencies._tree, code_dependencies._module_imports, code_dependencies._module_level,
-              code_dependencies._everything, code_dependencies._stored)
+    caches = (
+        code_dependencies._tree,
+        code_dependencies._module_imports,
+        code_dependencies._module_level,
+        code_dependencies._everything,
+        code_dependencies._stored,
+    )
 
     def fresh(entry):  # a new process: nothing in memory, only the file
         for cached in caches:
@@ -138,16 +151,23 @@ def test_the_stored_stage_sources_follow_every_edit(tmp_path, monkeypatch):
 
     entry = "stages.gamma_table_stage"
     assert fresh(entry) == code_dependencies.stage_sources(entry)
-    assert "src/inclpv/figures.py" not in fresh(entry)
+    assert "src/inclpv/workflow/figures.py" not in fresh(entry)
     (stored,) = (tmp_path / "cache").glob("code-dependencies-*.json")
-    stored.write_text(stored.read_text().replace("src/inclpv/stages.py", "src/inclpv/read-from-the-file.py"))
+    stored.write_text(stored.read_text().replace("src/inclpv/workflow/stages.py", "src/inclpv/read-from-the-file.py"))
     assert "src/inclpv/read-from-the-file.py" in fresh(entry)  # unchanged sources: the file answers
-    stages = package / "stages.py"
+    stages = package / "workflow" / "stages.py"
     text = stages.read_text()
     head, body = text.split("def gamma_table_stage(", 1)  # the import goes into the entry's own function
-    stages.write_text(head + "def gamma_table_stage(" + body.replace(
-        "    import pandas as pd\n", "    import pandas as pd\n\n    from .figures import PAPER_FIGURES  # noqa: F401\n", 1))
-    assert "src/inclpv/figures.py" in fresh(entry)  # the edit is seen
+    stages.write_text(
+        head
+        + "def gamma_table_stage("
+        + body.replace(
+            "    import pandas as pd\n",
+            "    import pandas as pd\n\n    from .figures import PAPER_FIGURES  # noqa: F401\n",
+            1,
+        )
+    )
+    assert "src/inclpv/workflow/figures.py" in fresh(entry)  # the edit is seen
     assert [p.name for p in (tmp_path / "cache").glob("*.json")] != [stored.name]
     assert len(list((tmp_path / "cache").glob("*.json"))) == 1
 
@@ -159,9 +179,10 @@ def test_the_remembered_system_validation_follows_every_edit(tmp_path, monkeypat
     file (an invalid one refused with load_systems' message) or of the package's schemas."""
     import shutil
 
-    from inclpv import code_dependencies
-    from inclpv.config import ConfigError, load_systems
-    from inclpv.workflow_systems import workflow_systems
+    from inclpv.errors import ConfigError
+    from inclpv.workflow import code_dependencies
+    from inclpv.workflow.config import load_systems
+    from inclpv.workflow.workflow_systems import workflow_systems
 
     systems, cache = tmp_path / "systems", tmp_path / "cache"
     shutil.copytree(ROOT / "config" / "systems", systems)
@@ -174,7 +195,10 @@ def test_the_remembered_system_validation_follows_every_edit(tmp_path, monkeypat
     for name, spec in specs.items():
         entry = entries[name]
         assert (entry.path, entry.scenarios, entry.incremental_gain) == (
-            spec.path, tuple(spec.scenarios), spec.incremental_gain is not None)
+            spec.path,
+            tuple(spec.scenarios),
+            spec.incremental_gain is not None,
+        )
     (stored,) = cache.glob("systems-*.json")
     stored.write_text(stored.read_text().replace('"undisturbed"', '"read-from-the-file"'))
     assert "read-from-the-file" in workflow_systems(systems, cache)["duffing"].scenarios  # unchanged: the file answers
@@ -201,16 +225,32 @@ def test_the_remembered_system_validation_follows_every_edit(tmp_path, monkeypat
 def test_stage_sources_follow_the_imports():
     """Derived from the imports: the synthesis stage runs the controller and the analysis (for
     its lower bound), not the figures or the simulation; the figures run no solver module."""
-    from inclpv.code_dependencies import stage_sources
+    from inclpv.workflow.code_dependencies import stage_sources
 
     synthesis = set(stage_sources("stages.synthesis_stage"))
-    assert {"src/inclpv/synthesis.py", "src/inclpv/controller.py", "src/inclpv/analysis.py",
-            "src/inclpv/embedding.py", "src/inclpv/__main__.py"} <= synthesis
-    assert not {"src/inclpv/figures.py", "src/inclpv/simulation.py", "src/inclpv/observer.py"} & synthesis
+    assert {
+        "src/inclpv/design/synthesis.py",
+        "src/inclpv/design/controller.py",
+        "src/inclpv/design/analysis.py",
+        "src/inclpv/model/embedding.py",
+        "src/inclpv/__main__.py",
+    } <= synthesis
+    assert (
+        not {"src/inclpv/workflow/figures.py", "src/inclpv/loop/simulation.py", "src/inclpv/design/observer.py"}
+        & synthesis
+    )
     design = set(stage_sources("stages.design_stage"))
-    assert synthesis | set(stage_sources("stages.observer_stage")) | set(stage_sources("stages.embedding_stage")) <= design
-    assert not {"src/inclpv/figures.py", "src/inclpv/simulation.py", "src/inclpv/realization.py"} & design
+    assert (
+        synthesis | set(stage_sources("stages.observer_stage")) | set(stage_sources("stages.embedding_stage")) <= design
+    )
+    assert (
+        not {"src/inclpv/workflow/figures.py", "src/inclpv/loop/simulation.py", "src/inclpv/control/realization.py"}
+        & design
+    )
     figure = set(stage_sources("figures.paper_figure_stage"))
-    assert "src/inclpv/figures.py" in figure and not {"src/inclpv/synthesis.py", "src/inclpv/nonlinear_plant.py"} & figure
+    assert (
+        "src/inclpv/workflow/figures.py" in figure
+        and not {"src/inclpv/design/synthesis.py", "src/inclpv/model/nonlinear_plant.py"} & figure
+    )
     with pytest.raises(KeyError, match="no function or class 'nothing'"):
         stage_sources("stages.nothing")

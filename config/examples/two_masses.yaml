@@ -48,7 +48,7 @@ observer: {decay_rate: 10}
 sampling:
   time: 0.002
   method: exact
-# Empirical incremental gain (inclpv.incremental_gain): pairs of runs of 10 s from rest at
+# Empirical incremental gain (inclpv.studies.incremental_gain): pairs of runs of 10 s from rest at
 # r* = 0 on both outputs, each reference channel drawn in [-0.5, 0.5] m, each disturbance
 # channel in [-2, 2] N, noise up to 10 rad/s.
 incremental_gain:

@@ -50,7 +50,7 @@ scenarios:
     reference: [[0, 0.0], [10, pi/2], [20, 0.0], [30, -pi/2], [40, 0.0]]
     disturbance: 100                     # W3*d_i = 50 V, added before saturation
     saturation: 10
-# The experiment twin (inclpv.sampled): the paper's controllers ran at 5 ms, the lowest sampling
+# The experiment twin (inclpv.control.sampled): the paper's controllers ran at 5 ms, the lowest sampling
 # time of the setup, with the input saturated at 10 V (both given by the paper). The rest are
 # assumptions: zero-order-hold discretization, no computation delay, theta from an encoder of
 # 2000 counts per revolution, omega (estimated on the setup) with 0.01 rad/s of white noise.
@@ -74,7 +74,7 @@ sampled_design:
   weights:
     W2: 300/4000*(s + 40)/(s + 300)
   observer: {decay_rate: 30}
-# Empirical incremental gain (inclpv.incremental_gain): no input saturation in the
+# Empirical incremental gain (inclpv.studies.incremental_gain): no input saturation in the
 # generalized plant; r in [-2, 2] rad, d_i in [-20, 20] (W3 d_i up to 10 V).
 incremental_gain:
   horizon: 10

@@ -55,7 +55,7 @@ sampled_design:
   pole_region: {nyquist_fraction: 0.5}
   weights:
     W2: 10*280/5e4*(s + 50)/(s + 280)
-# Empirical incremental gain (inclpv.incremental_gain): pairs of runs of 10 s from rest at
+# Empirical incremental gain (inclpv.studies.incremental_gain): pairs of runs of 10 s from rest at
 # r* = 0, r drawn in [-0.8, 0.8] m, d_i in [-8, 8] (W3 d_i up to 12 N), noise up to 20 rad/s.
 incremental_gain:
   horizon: 10

@@ -59,7 +59,7 @@ sampled_design:
   pole_region: {nyquist_fraction: 0.5}
   weights:
     W2: 10*280/1000*(s + 10)/(s + 280)
-# Empirical incremental gain (inclpv.incremental_gain): a faster loop, shorter runs; r kept
+# Empirical incremental gain (inclpv.studies.incremental_gain): a faster loop, shorter runs; r kept
 # in |x1| <= 1.5, below the band 1.66 < |x1| < 5/3 where psi leaves P = [-0.3, 2].
 incremental_gain:
   horizon: 3

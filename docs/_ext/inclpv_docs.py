@@ -26,13 +26,21 @@ SCHEMAS = ROOT / "src" / "inclpv" / "schemas"
 
 # --------------------------------------------------------------------------- schema reference
 
+
 def _type(node: dict, defs: dict) -> str:
     if "$ref" in node:
         name = node["$ref"].rsplit("/", 1)[-1]
-        return {"expression": "number or expression", "identifier": "name", "interval": "[min, max]",
-                "channels": "value or list (one per channel)", "embedding": "mapping", "scenario": "mapping",
-                "signal": "mapping", "range": "mapping (start, stop, count)",
-                "reference_step": "[time, level]"}.get(name, name)
+        return {
+            "expression": "number or expression",
+            "identifier": "name",
+            "interval": "[min, max]",
+            "channels": "value or list (one per channel)",
+            "embedding": "mapping",
+            "scenario": "mapping",
+            "signal": "mapping",
+            "range": "mapping (start, stop, count)",
+            "reference_step": "[time, level]",
+        }.get(name, name)
     if "enum" in node:
         return "one of " + ", ".join(f"``{v}``" for v in node["enum"])
     if "const" in node:
@@ -41,8 +49,15 @@ def _type(node: dict, defs: dict) -> str:
         return " or ".join(_type(option, defs) for option in node["oneOf"])
     kind = node.get("type", "any")
     kinds = kind if isinstance(kind, list) else [kind]
-    words = {"object": "mapping", "array": "list", "number": "number", "integer": "integer", "string": "text",
-             "boolean": "true/false", "null": "null"}
+    words = {
+        "object": "mapping",
+        "array": "list",
+        "number": "number",
+        "integer": "integer",
+        "string": "text",
+        "boolean": "true/false",
+        "null": "null",
+    }
     return " or ".join(words.get(k, k) for k in kinds)
 
 
@@ -87,6 +102,7 @@ def _lookup(data, path):
 def _table(rows, header) -> str:
     def cell(text):
         return str(text).replace("|", "\\|")
+
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(cell(c) for c in row) + " |" for row in rows]
     return "\n".join(lines) + "\n"
@@ -96,26 +112,36 @@ def schema_reference(schema_file: str, defaults_file: Path | None) -> str:
     schema = yaml.safe_load((SCHEMAS / schema_file).read_text())
     defs = schema.get("$defs", {})
     defaults = yaml.safe_load(defaults_file.read_text()) if defaults_file else None
-    rows = [(f"``{name}``", kind, shown, description)
-            for name, kind, shown, description in _rows(schema, defs, [], defaults, set(schema.get("required", [])))]
+    rows = [
+        (f"``{name}``", kind, shown, description)
+        for name, kind, shown, description in _rows(schema, defs, [], defaults, set(schema.get("required", [])))
+    ]
     header = ("key", "type", "shipped value" if defaults is not None else "needed", "meaning")
     text = _table(rows, header)
     nested = [(name, d) for name, d in defs.items() if name in ("embedding", "scenario", "signal")]
     for name, node in nested:
         text += f"\n## `{name}` entries\n\n{' '.join(str(node.get('description', '')).split())}\n\n"
-        text += _table([(f"``{n}``", k, s, d) for n, k, s, d in _rows(node, defs, [], None,
-                                                                        set(node.get("required", [])))],
-                       ("key", "type", "needed", "meaning"))
+        text += _table(
+            [(f"``{n}``", k, s, d) for n, k, s, d in _rows(node, defs, [], None, set(node.get("required", [])))],
+            ("key", "type", "needed", "meaning"),
+        )
     return text
 
 
 # --------------------------------------------------------------------------- command line
 
+
 def command_line() -> str:
     def helptext(*args):
-        run = subprocess.run([sys.executable, "-m", "inclpv", *args, "--help"], capture_output=True, text=True,
-                             cwd=ROOT, env={"PYTHONPATH": str(ROOT / "src"), "PATH": "", "COLUMNS": "100"})
+        run = subprocess.run(
+            [sys.executable, "-m", "inclpv", *args, "--help"],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            env={"PYTHONPATH": str(ROOT / "src"), "PATH": "", "COLUMNS": "100"},
+        )
         return run.stdout
+
     top = helptext()
     stages = top.split("{", 1)[1].split("}", 1)[0].split(",")
     text = "```text\n$ python -m inclpv --help\n" + top + "```\n"
@@ -126,41 +152,57 @@ def command_line() -> str:
 
 # --------------------------------------------------------------------------- results
 
-FIGURES = [("duffing_undisturbed", "Fig. 5: Duffing, no disturbance"),
-           ("duffing_disturbed", "Fig. 6: Duffing, input disturbance"),
-           ("disk_undisturbed", "Fig. 8: unbalanced disk, no disturbance (simulated)"),
-           ("disk_disturbed", "Fig. 9: unbalanced disk, 50 V input disturbance (simulated)"),
-           ("scorletti", "Fig. 10: the example of Scorletti et al."),
-           *[(f"{system}_{what}", f"{title}: {caption}") for system, title in
-             (("duffing", "Duffing"), ("disk", "Unbalanced disk"), ("scorletti", "Scorletti et al."))
-             for what, caption in (("scheduling", "the scheduling signals of both controllers against P"),
-                                   ("frozen_gain", "the frozen closed-loop H-infinity norm over P under gamma"),
-                                   ("velocity", "the velocity-form controller against the other two"))],
-           ("incremental_gain", "The measured incremental gain of every closed loop against its gamma"),
-           ("sweep", "The disturbance sweep"),
-           ("sampling_study", "The sampling-time study: the frozen discrete gain against the sampling time"),
-           ("sampled_design", "The continuous and the sampled design at the sampling time: overshoot and "
-                              "sampled-data gain"),
-           ("design_comparison", "The designs compared across sampling times: the sampled-data gain of each")]
-TABLES = [("gamma", "The gains"), ("metrics", "The runs' metrics"), ("embedding", "The embeddings"),
-          ("scheduling", "The scheduling ranges attained"), ("table1_disk_parameters", "Table I: the disk's parameters"),
-          ("examples_gamma", "The examples' gains"), ("incremental_gain", "The measured incremental gain"),
-          ("sweep_summary", "The disturbance sweep"), ("velocity_metrics", "The velocity form's metrics"),
-          ("derived_scheduling", "Scheduling maps derived from the dynamics against the hand-written ones"),
-          ("scheduling_reduction", "Fewer scheduling variables: gamma against the number kept"),
-          ("sampled_metrics", "The experiment twin: the sampled-data runs' metrics"),
-          ("sampling_study_summary", "The sampling-time study: the largest Ts at which every claim holds"),
-          ("pole_regions", "Designs that fit the sampling time: gamma without and with a pole region"),
-          ("sampled_design", "The continuous and the sampled design in the experiment twin"),
-          ("design_comparison_summary", "The designs compared across sampling times: continuous (each "
-                                        "discretization), pole region, discrete-time")]
+FIGURES = [
+    ("duffing_undisturbed", "Fig. 5: Duffing, no disturbance"),
+    ("duffing_disturbed", "Fig. 6: Duffing, input disturbance"),
+    ("disk_undisturbed", "Fig. 8: unbalanced disk, no disturbance (simulated)"),
+    ("disk_disturbed", "Fig. 9: unbalanced disk, 50 V input disturbance (simulated)"),
+    ("scorletti", "Fig. 10: the example of Scorletti et al."),
+    *[
+        (f"{system}_{what}", f"{title}: {caption}")
+        for system, title in (("duffing", "Duffing"), ("disk", "Unbalanced disk"), ("scorletti", "Scorletti et al."))
+        for what, caption in (
+            ("scheduling", "the scheduling signals of both controllers against P"),
+            ("frozen_gain", "the frozen closed-loop H-infinity norm over P under gamma"),
+            ("velocity", "the velocity-form controller against the other two"),
+        )
+    ],
+    ("incremental_gain", "The measured incremental gain of every closed loop against its gamma"),
+    ("sweep", "The disturbance sweep"),
+    ("sampling_study", "The sampling-time study: the frozen discrete gain against the sampling time"),
+    ("sampled_design", "The continuous and the sampled design at the sampling time: overshoot and sampled-data gain"),
+    ("design_comparison", "The designs compared across sampling times: the sampled-data gain of each"),
+]
+TABLES = [
+    ("gamma", "The gains"),
+    ("metrics", "The runs' metrics"),
+    ("embedding", "The embeddings"),
+    ("scheduling", "The scheduling ranges attained"),
+    ("table1_disk_parameters", "Table I: the disk's parameters"),
+    ("examples_gamma", "The examples' gains"),
+    ("incremental_gain", "The measured incremental gain"),
+    ("sweep_summary", "The disturbance sweep"),
+    ("velocity_metrics", "The velocity form's metrics"),
+    ("derived_scheduling", "Scheduling maps derived from the dynamics against the hand-written ones"),
+    ("scheduling_reduction", "Fewer scheduling variables: gamma against the number kept"),
+    ("sampled_metrics", "The experiment twin: the sampled-data runs' metrics"),
+    ("sampling_study_summary", "The sampling-time study: the largest Ts at which every claim holds"),
+    ("pole_regions", "Designs that fit the sampling time: gamma without and with a pole region"),
+    ("sampled_design", "The continuous and the sampled design in the experiment twin"),
+    (
+        "design_comparison_summary",
+        "The designs compared across sampling times: continuous (each discretization), pole region, discrete-time",
+    ),
+]
 
 
 def results_page(results: Path) -> str:
     if not (results / "replication.md").is_file():
-        return ("```{note}\nNo pipeline run has left its results under `results/` yet. Run `make replicate` "
-                "(or `snakemake --cores 2`) and build the docs again: this page then shows the replication "
-                "summary, the tables and the figures of that run.\n```\n")
+        return (
+            "```{note}\nNo pipeline run has left its results under `results/` yet. Run `make replicate` "
+            "(or `snakemake --cores 2`) and build the docs again: this page then shows the replication "
+            "summary, the tables and the figures of that run.\n```\n"
+        )
     media = OUT / "figures"  # the summary's images are figures/NAME.png, relative to results/
     if media.exists():
         shutil.rmtree(media)

@@ -7,8 +7,17 @@ channels as ``name[k]`` (``y[0]``, ``y[1]``), as python-control names vector sig
 
 from __future__ import annotations
 
-__all__ = ["columns", "COMPLETED", "LEFT_REGION", "INTEGRATOR_FAILED", "STATUSES", "KINDS", "VELOCITY",
-           "CONTROLLER_KINDS", "designed_kind"]
+__all__ = [
+    "columns",
+    "COMPLETED",
+    "LEFT_REGION",
+    "INTEGRATOR_FAILED",
+    "STATUSES",
+    "KINDS",
+    "VELOCITY",
+    "CONTROLLER_KINDS",
+    "designed_kind",
+]
 
 #: Controller kinds: the standard LPV controller (primal embedding) and the incremental one.
 KINDS = ("standard", "incremental")

@@ -1,14 +1,14 @@
-# Shared helpers: the systems found in config/systems (each validated by inclpv.config),
+# Shared helpers: the systems found in config/systems (each validated by inclpv.workflow.config),
 # the interpreter, and the source files each stage depends on (so a code change reruns
 # exactly the stages that use it).
 import sys
 from pathlib import Path
 
-from inclpv.code_dependencies import cached_stage_sources
+from inclpv.workflow.code_dependencies import cached_stage_sources
 from inclpv.names import CONTROLLER_KINDS, VELOCITY, designed_kind
-from inclpv.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict
-from inclpv.workflow_systems import workflow_systems
-from inclpv.snakemake_workarounds import apply_workarounds
+from inclpv.workflow.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict
+from inclpv.workflow.workflow_systems import workflow_systems
+from inclpv.workflow.snakemake_workarounds import apply_workarounds
 
 PY = sys.executable
 # On the tested Snakemake versions: a SIGTERM (kill, a time limit) stops the run instead of
@@ -17,7 +17,7 @@ apply_workarounds()
 
 try:  # schema + semantic validation; one readable message, no traceback
     SETTINGS = global_config_from_dict(config, "config/config.yaml")
-    # each system's name, file and scenarios (inclpv.workflow_systems.SystemEntry): every file validated by
+    # each system's name, file and scenarios (inclpv.workflow.workflow_systems.SystemEntry): every file validated by
     # load_systems, once for its contents (sympy is not loaded when none changed)
     SPECS = workflow_systems(config["systems_dir"], ".snakemake/inclpv")  # the paper's systems: the default target
     EXAMPLE_SPECS = workflow_systems(config["examples_dir"], ".snakemake/inclpv") if config.get("examples_dir") else {}
@@ -174,7 +174,7 @@ def controller_inputs(wildcards):
 # --- figures (workflow/rules/figures.smk)
 import json
 
-from inclpv.figures import PAPER_FIGURES
+from inclpv.workflow.figures import PAPER_FIGURES
 
 FIGURE_OPTIONS = json.dumps(config["figures"])
 # the paper's figures of the paper's systems present in systems_dir, and ours of every system
@@ -228,9 +228,9 @@ def sweep_chunks():
 
 
 # With `job_server: true` (config.yaml, the default) the jobs of a local run start in
-# a job server that has their stages' imports loaded (inclpv.jobserver); with false, and on a
+# a job server that has their stages' imports loaded (inclpv.workflow.jobserver); with false, and on a
 # cluster, every job is a process of its own. Both give the same artifacts (a test compares them).
-from inclpv import jobserver
+from inclpv.workflow import jobserver
 
 
 onstart:

@@ -1,6 +1,6 @@
 # Beyond the paper: the empirical incremental L2-gain of every closed loop (the standard,
 # the incremental and the velocity-form controller) against its gamma
-# (inclpv.incremental_gain). Not part of `rule all`: `snakemake --cores 2 incremental_gain`.
+# (inclpv.studies.incremental_gain). Not part of `rule all`: `snakemake --cores 2 incremental_gain`.
 
 
 rule incremental_gain_pairs:

@@ -1,5 +1,5 @@
 # Notebook inspection: each jupytext notebook of notebooks/ executed on this run's artifacts
-# (inclpv.notebooks: nbclient + nbconvert) -> results/notebooks/NAME.ipynb and NAME.html,
+# (inclpv.workflow.notebooks: nbclient + nbconvert) -> results/notebooks/NAME.ipynb and NAME.html,
 # linked from the HTML report. `snakemake --cores 2 notebooks`; not part of the default target.
 
 

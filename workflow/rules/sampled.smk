@@ -1,5 +1,5 @@
 # The experiment twin: the paper's systems whose file declares a `sampling` (the disk, at the
-# 5 ms of the paper's experiment) with their controllers on a computer (inclpv.sampled):
+# 5 ms of the paper's experiment) with their controllers on a computer (inclpv.control.sampled):
 # sampled, quantized, noisy measurements, the three controllers in discrete time, the input
 # held. Everything carries `sampled` in its path: results/sampled/simulation/...,
 # results/sampled/figures/runs/..., results/tables/sampled_metrics.csv (simulation.smk), and

@@ -1,5 +1,5 @@
 # Beyond the paper: the sampling-time study (config `sampling_study`): each system's scenarios
-# with the three controllers sampled at each Ts (inclpv.sampled), the claims of Section V on
+# with the three controllers sampled at each Ts (inclpv.control.sampled), the claims of Section V on
 # them, and the frozen discrete closed loop's gain against gamma. One job per system and Ts
 # (one SLURM job each with `--profile workflow/profiles/slurm`); the table, its summary (per
 # system and controller, the largest Ts at which every claim still holds) and a figure.

@@ -1,5 +1,5 @@
 # Beyond the paper: the scenario's input disturbance and reference scaled over a grid
-# (inclpv.sweep), in chunks of `sweep.points_per_job` points, one job each (one SLURM job
+# (inclpv.studies.sweep), in chunks of `sweep.points_per_job` points, one job each (one SLURM job
 # with `--profile workflow/profiles/slurm`). Not part of `rule all`: `snakemake --cores 2 sweep`.
 
 

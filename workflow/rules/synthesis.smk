@@ -1,7 +1,7 @@
 # Stages 1-2 of one system in one job (design): for each controller kind the differential
 # (incremental) or primal (standard) LPV embedding and generalized plant (paper Section IV-C,
 # Definition 8; docs/explanation/generalized-plant.md), the polytopic L2-gain synthesis (Section IV-D) with its
-# frozen-parameter LTI lower bound, its independent certificates (inclpv.analysis); then the
+# frozen-parameter LTI lower bound, its independent certificates (inclpv.design.analysis); then the
 # disturbance observer (Theorem 9). One job rather than seven: they share their inputs, and
 # each job pays Python's start-up and the solver imports. Then the gain table.
 

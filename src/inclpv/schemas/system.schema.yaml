@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: inclpv system configuration (config/systems/NAME.yaml)
 description: >
   One nonlinear plant with its embeddings, weights, targets and scenarios. Expressions are
-  strings (or numbers) in the whitelisted grammar of inclpv.expressions.
+  strings (or numbers) in the whitelisted grammar of inclpv.model.expressions.
 $defs:
   expression:
     description: a number or an expression string (numbers, declared names, + - * / **, whitelisted functions)
@@ -188,7 +188,7 @@ properties:
     propertyNames: {$ref: "#/$defs/identifier"}
     additionalProperties: {$ref: "#/$defs/scenario"}
   sampling:
-    description: "how the controllers run on a computer, for the sampled-data runs (inclpv.sampled): the sampling time, the discretization, the measurements' resolution and noise"
+    description: "how the controllers run on a computer, for the sampled-data runs (inclpv.control.sampled): the sampling time, the discretization, the measurements' resolution and noise"
     type: object
     additionalProperties: false
     required: [time]
@@ -241,7 +241,7 @@ properties:
         properties:
           decay_rate: {type: number, exclusiveMinimum: 0, description: "decay rate of the estimation error, 1/s (default: the system's)"}
   incremental_gain:
-    description: the excitation of the empirical incremental-gain measurement (inclpv.incremental_gain)
+    description: the excitation of the empirical incremental-gain measurement (inclpv.studies.incremental_gain)
     type: object
     additionalProperties: false
     required: [horizon, reference, disturbance, bandwidth]

@@ -1,0 +1,1529 @@
+"""Entry points of the pipeline stages: load the config, call the science modules, write
+versioned artifacts. Snakemake rules call these through ``python -m inclpv``."""
+
+from __future__ import annotations
+
+import warnings
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, InclpvError
+from ..names import CONTROLLER_KINDS, VELOCITY, columns, designed_kind
+from .artifacts import read_artifact, write_artifact
+from .config import KINDS
+from .config import load_global_config as _load_global_config
+from .config import load_system as _load_system
+
+__all__ = [
+    "embedding_stage",
+    "embedding_table_stage",
+    "load_generalized_plant",
+    "synthesis_stage",
+    "load_controller",
+    "certificate_stage",
+    "observer_stage",
+    "design_stage",
+    "gamma_table_stage",
+    "simulation_stage",
+    "simulations_stage",
+    "metrics_stage",
+    "artifact_path",
+]
+
+
+#: The certificate's sidecar flags a certified gamma more than this (relative) above the delivered one.
+CERTIFIED_WITHIN = 0.05
+
+
+def _stamp(path: str | Path) -> tuple:
+    """A file's identity for the in-process caches: resolved path, modification time, size
+    (a missing file: the config's own error)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: file not found")
+    status = path.stat()
+    return str(path.resolve()), status.st_mtime_ns, status.st_size
+
+
+@cache
+def _cached_config(stamp: tuple):
+    return _load_global_config(stamp[0])
+
+
+@cache
+def _cached_system(stamp: tuple):
+    return _load_system(stamp[0])
+
+
+def load_global_config(path: str | Path = "config/config.yaml"):
+    """:func:`inclpv.workflow.config.load_global_config`, parsed once per process while the file is
+    unchanged: the merged jobs (:func:`design_stage`, :func:`simulations_stage`) run several
+    stages on the same files."""
+    return _cached_config(_stamp(path))
+
+
+def load_system(path: str | Path):
+    """:func:`inclpv.workflow.config.load_system`, parsed once per process while the file is unchanged."""
+    return _cached_system(_stamp(path))
+
+
+def artifact_path(results: str | Path, stage: str, system: str, name: str, suffix: str = ".npz") -> Path:
+    """Where the pipeline keeps an artifact: ``results/{stage}/{system}/{name}{suffix}``, e.g.
+    ``results/synthesis/duffing/incremental.npz`` (the observer: ``synthesis/{system}/observer.npz``)."""
+    return Path(results) / stage / system / f"{name}{suffix}"
+
+
+def design_stage(config_path: str | Path, system: str, results: str | Path) -> None:
+    """Everything designed for one system, in one process (one pipeline job): for each
+    controller kind the embedding, the synthesis with its lower bound and the certificates,
+    then the disturbance observer. The artifacts are those of the single stages
+    (:func:`embedding_stage`, :func:`synthesis_stage`, :func:`certificate_stage`,
+    :func:`observer_stage`), written in that order under ``results``."""
+    for kind in KINDS:
+        embedding = artifact_path(results, "embedding", system, kind)
+        synthesis = artifact_path(results, "synthesis", system, kind)
+        embedding_stage(config_path, system, kind, embedding)
+        synthesis_stage(config_path, embedding, synthesis)
+        certificate_stage(config_path, synthesis, artifact_path(results, "certificates", system, kind))
+    observer_stage(config_path, system, artifact_path(results, "synthesis", system, "observer"))
+
+
+def simulations_stage(config_path: str | Path, system: str, kinds, results: str | Path, sampled: bool = False) -> None:
+    """Every scenario of one system with each controller kind of ``kinds``, in one process (one
+    pipeline job): the runs of :func:`simulation_stage`, written under ``results``
+    (``sampled``: the sampled-data runs, under ``results/sampled/simulation``)."""
+    spec = _system(config_path, system)[1]
+    observer = artifact_path(results, "synthesis", system, "observer")
+    runs = Path(results) / "sampled" if sampled else results
+    for scenario in spec.scenarios:
+        for kind in kinds:
+            simulation_stage(
+                config_path,
+                system,
+                scenario,
+                kind,
+                artifact_path(results, "synthesis", system, designed_kind(kind)),
+                artifact_path(runs, "simulation", f"{system}/{scenario}", kind, ".csv"),
+                observer if kind == "incremental" else None,
+                sampled=sampled,
+            )
+
+
+def _system(config_path: str | Path, system: str):
+    settings = load_global_config(config_path)
+    return settings, load_system(settings.system_file(system))
+
+
+def embedding_stage(config_path: str | Path, system: str, kind: str, output: str | Path) -> dict:
+    """Differential or standard LPV embedding and generalized plant of one system
+    (paper Section IV-C, Definition 8) -> ``results/embedding/{system}/{kind}.npz``."""
+    from ..design.generalized_plant import build_generalized_plant
+    from ..model.embedding import PathScheduling, derive_embedding
+    from ..model.nonlinear_plant import NonlinearPlant
+
+    if kind not in KINDS:
+        raise ConfigError(f"unknown controller kind {kind!r}; expected one of {KINDS}")
+    settings, spec = _system(config_path, system)
+    plant = NonlinearPlant.from_spec(spec)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = derive_embedding(plant, kind, settings.embedding)
+    generalized = build_generalized_plant(spec, model)
+    rho = PathScheduling(spec.state_symbols, model.psi, settings.embedding.quadrature_nodes)
+    rho_check = rho.accuracy(*spec.region_bounds(), seed=settings.embedding.seed)
+
+    arrays = generalized.arrays() | {
+        "lpv_A0": model.A0,
+        "lpv_A": model.A,
+        "lpv_B": model.B,
+        "lpv_C": model.C,
+        "range_min": model.range_min,
+        "range_max": model.range_max,
+        "attained_min": model.attained_min,
+        "attained_max": model.attained_max,
+    }
+    info = {
+        "system": system,
+        "kind": kind,
+        "states": list(spec.states),
+        "plant_states": list(generalized.state_names),
+        "scheduling": {n: str(e) for n, e in zip(model.scheduling_names, model.psi)},
+        "derivation": spec.embeddings[kind].derivation,
+        "range": {n: [float(a), float(b)] for n, a, b in zip(model.scheduling_names, model.range_min, model.range_max)},
+        "attained": {
+            n: [float(a), float(b)] for n, a, b in zip(model.scheduling_names, model.attained_min, model.attained_max)
+        },
+        "range_covered": model.range_covered,
+        "warnings": [str(w.message) for w in caught],
+        "verification": model.verification,
+        "rho_methods": dict(zip(model.scheduling_names, rho.methods)),
+        "rho_vs_adaptive_quadrature_max_abs": rho_check,
+        "weights": {k: [{"num": list(num), "den": list(den)} for num, den in v] for k, v in spec.weights.items()},
+    }
+    config = {"system": spec.raw, "embedding": settings.raw["embedding"]}
+    return write_artifact(output, arrays, stage="embedding", config=config, info=info)
+
+
+def explain_embedding(config_path: str | Path, system: str, kinds=("incremental", "standard")) -> str:
+    """How each embedding of ``system`` (a name in the config, or a system file) is made:
+    the derivation of an ``auto`` one; for a hand-written one, its ψ and P beside what
+    :func:`~inclpv.model.scheduling_map.derive_scheduling` derives from the dynamics."""
+    from ..model.nonlinear_plant import NonlinearPlant
+    from ..model.scheduling_map import derive_scheduling
+
+    spec = load_system(system) if Path(system).suffix in (".yaml", ".yml") else _system(config_path, system)[1]
+    plant = NonlinearPlant.from_spec(spec)
+    parts = []
+    for kind in kinds:
+        embedding = spec.embeddings[kind]
+        if embedding.derivation is not None:
+            parts.append(embedding.derivation)
+            continue
+        written = "\n".join(
+            f"  {n} = {e}  in [{embedding.range[n][0]:.6g}, {embedding.range[n][1]:.6g}]"
+            for n, e in embedding.scheduling.items()
+        )
+        try:
+            derived = derive_scheduling(plant, kind).explain()
+        except InclpvError as err:
+            derived = f"{kind} embedding: cannot be derived from the dynamics: {err}"
+        parts.append(f"{kind} embedding written in the system file:\n{written}\n{derived}")
+    return f"{spec.name}: {spec.title}\n\n" + "\n\n".join(parts)
+
+
+def scheduling_reduction_stage(config_path: str | Path, output: str | Path) -> None:
+    """γ against the number of scheduling variables kept by :func:`~inclpv.reduce_scheduling`
+    (``scheduling_reduction`` in the config): per kind, the design on ψ itself, then per number
+    of principal components kept the vertices, γ of the reduced design, the embedding error (bounded over the region and sampled), and the
+    largest frozen gain of the reduced design on the full model at states of the region
+    (the reduced γ is not a guarantee for the plant; that gain shows how far it holds)."""
+    import time
+
+    import pandas as pd
+
+    from ..design.analysis import frozen_gains
+    from ..design.generalized_plant import build_generalized_plant
+    from ..design.synthesis import synthesize
+    from ..model.embedding import derive_embedding
+    from ..model.nonlinear_plant import NonlinearPlant
+    from ..model.scheduling_reduction import SAMPLES, reduce_scheduling, state_samples
+
+    settings = load_global_config(config_path)
+    study = settings.raw.get("scheduling_reduction")
+    if study is None:
+        raise ConfigError(f"{config_path}: no scheduling_reduction section")
+    spec = load_system(settings.system_file(study["system"]))
+    rows = []
+
+    def row(kind, variables, n, model, controller_on_full, result, seconds, error=(0.0, 0.0), dropped=0.0):
+        frozen = frozen_gains(full_plant, controller_on_full, points)
+        return {
+            "system": spec.name,
+            "kind": kind,
+            "variables": variables,
+            "n_p": n,
+            "vertices": 2**n,
+            "gamma": result.gamma,
+            "error_bound": error[0],
+            "error_sampled": error[1],
+            "singular_value_dropped": dropped,
+            "frozen_gain_on_full_model": frozen["gamma_frozen_max"],
+            "frozen_all_stable": frozen["all_stable"],
+            "solve_seconds": seconds,
+        }
+
+    for kind in study["kinds"]:
+        full = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
+        full_plant = build_generalized_plant(spec, full)
+        points = full.scheduling(state_samples(full, spec.state_region, study.get("frozen_points", 40), seed=1))
+        start = time.perf_counter()
+        result = synthesize(full_plant, settings.synthesis)
+        rows.append(row(kind, "psi", full.n_p, full, result.controller, result, time.perf_counter() - start))
+        for n in range(full.n_p, 0, -1):
+            reduction = reduce_scheduling(full, n, spec.state_region, study.get("samples", SAMPLES))
+            start = time.perf_counter()
+            result = synthesize(build_generalized_plant(spec, reduction.model), settings.synthesis)
+            seconds = time.perf_counter() - start
+            dropped = float(reduction.singular_values[n]) if n < full.n_p else 0.0
+            rows.append(
+                row(
+                    kind,
+                    "principal components",
+                    n,
+                    reduction.model,
+                    reduction.lift(result.controller),
+                    result,
+                    seconds,
+                    (reduction.error_bound, reduction.error_sampled),
+                    dropped,
+                )
+            )
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", config={"scheduling_reduction": study, "system": spec.raw})
+    _write_renderings(table, Path(output))
+
+
+def pole_regions_stage(config_path: str | Path, output: str | Path) -> None:
+    """The price of a design that fits the sampling time: per system with a ``sampled_design``
+    (of systems_dir) and kind, gamma_opt and the fastest closed-loop and controller poles of
+    the design on the system's weights, why its pole region is or is not reachable with them
+    (:func:`~inclpv.design.synthesis.fixed_modes`), and the same on the design's weights without and
+    with the region (:func:`~inclpv.synthesize` with ``region=``)."""
+    import time
+    from dataclasses import replace
+
+    import pandas as pd
+
+    from ..design.generalized_plant import build_generalized_plant
+    from ..design.synthesis import synthesize
+    from ..model.embedding import derive_embedding
+    from ..model.nonlinear_plant import NonlinearPlant
+    from .config import load_systems
+
+    settings = load_global_config(config_path)
+    specs = {name: spec for name, spec in load_systems(settings.systems_dir).items() if spec.sampled_design}
+    if not specs:
+        raise ConfigError(f"{config_path}: no system of {settings.systems_dir} has a sampled_design block")
+    rows = []
+    for spec in specs.values():
+        design = spec.sampled_design
+        for kind in sorted(spec.embeddings):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
+                model = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
+            plant = build_generalized_plant(spec, model)
+            fitted = build_generalized_plant(replace(spec, weights=design.weights), model)
+            start = time.perf_counter()
+            on_system, on_fitted = synthesize(plant, settings.synthesis), synthesize(fitted, settings.synthesis)
+            reachable = _region_reachable(plant, design.region, settings.synthesis)
+            in_region = synthesize(fitted, settings.synthesis, region=design.region)
+            rows.append(
+                {
+                    "system": spec.name,
+                    "kind": kind,
+                    "region": design.region.describe(),
+                    "weights_replaced": ", ".join(design.replaced) or "none",
+                    "gamma_opt": on_system.gamma_opt,
+                    **_fastest_poles("", plant, on_system.controller),
+                    "region_with_system_weights": reachable,
+                    "gamma_opt_fitted_weights": on_fitted.gamma_opt,
+                    **_fastest_poles("_fitted_weights", fitted, on_fitted.controller),
+                    "gamma_opt_in_region": in_region.gamma_opt,
+                    "gamma_in_region": in_region.gamma,
+                    **_fastest_poles("_in_region", fitted, in_region.controller),
+                    "price_of_region": in_region.gamma_opt / on_fitted.gamma_opt,
+                    "solve_seconds": time.perf_counter() - start,
+                }
+            )
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", config={"systems": {n: s.raw for n, s in specs.items()}})
+    _write_renderings(table, Path(output))
+
+
+def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
+    """The designs in the experiment twin: per system with a ``sampling`` and a
+    ``sampled_design`` block, the system's continuous design and the sampled design (its
+    weights, its pole region and its observer decay rate), each run in every scenario with
+    the three controllers sampled as the system file says (:mod:`inclpv.control.sampled`): the runs'
+    metrics, the claims of Section V on each design's runs, and per designed kind γ, the
+    fastest controller pole and the sampled-data gain at the vertices of P (:func:`~inclpv.
+    sampled_data_gains`, on the sampled design's weights, y through a first-order filter at the
+    Nyquist frequency)."""
+    from dataclasses import replace
+
+    import pandas as pd
+
+    from ..control.sampled import Sampling
+    from ..design.generalized_plant import build_generalized_plant
+    from ..design.synthesis import synthesize
+    from ..model.embedding import derive_embedding
+    from ..model.nonlinear_plant import NonlinearPlant
+    from ..model.specs import SamplingSpec
+    from .config import load_systems
+
+    settings = load_global_config(config_path)
+    specs = {
+        n: s
+        for n, s in load_systems(settings.systems_dir).items()
+        if s.sampled_design and s.sampled_design.sampling_time
+    }
+    if not specs:
+        raise ConfigError(
+            f"{config_path}: no system of {settings.systems_dir} has a sampled_design block with a "
+            "sampling time (its own, or the sampling block's)"
+        )
+    tables, claims = [], []
+    for spec in specs.values():
+        design = spec.sampled_design
+        m = spec.sampling or SamplingSpec(Ts=design.sampling_time)
+        sampling = Sampling(
+            Ts=m.Ts,
+            method=m.method,
+            delay=m.delay,
+            resolution=m.resolution or None,
+            noise=m.noise if any(m.noise) else None,
+            seed=m.seed,
+            intersample=m.intersample,
+        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
+            models = {
+                kind: derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding) for kind in KINDS
+            }
+        fitted_spec = replace(spec, weights=design.weights)
+        evaluation = {kind: build_generalized_plant(fitted_spec, models[kind]) for kind in KINDS}
+        for name, weights_of, region, rate in (
+            ("continuous", spec, None, spec.observer_decay_rate),
+            ("sampled", fitted_spec, design.region, design.observer_decay_rate or spec.observer_decay_rate),
+        ):
+            results = {
+                kind: synthesize(build_generalized_plant(weights_of, models[kind]), settings.synthesis, region=region)
+                for kind in KINDS
+            }
+            observer = _observer(models["incremental"], spec, rate, settings)
+            lpv = {kind: results[designed_kind(kind)].controller for kind in CONTROLLER_KINDS}
+            rows, ranges = _metric_rows(_sampled_runs(spec, lpv, observer.L, sampling, settings), settings)
+            table = pd.DataFrame(rows)
+            found = _claims_of(table, ranges)
+            claims += [[spec.name, name, text, evidence, holds] for _, text, evidence, holds in found]
+            per_kind = {kind: _design_numbers(evaluation[kind], _triples(results)[kind], sampling) for kind in results}
+            table.insert(1, "design", name)
+            for column in ("gamma", "sampled_data_gain", "fastest_controller_pole"):
+                table[column] = [per_kind[kind][column] if kind in per_kind else np.nan for kind in table["kind"]]
+            table["observer_decay_rate"] = float(observer.decay_rate)
+            table["claims_supported"] = f"{sum(holds for *_, holds in found)} of {len(found)}"
+            tables.append(table)
+    table = pd.concat(tables, ignore_index=True)
+    write_artifact(
+        output, table, stage="tables", config={"systems": {n: s.raw for n, s in specs.items()}}, info={"claims": claims}
+    )
+    _write_renderings(table, Path(output))
+
+
+#: The designs of the comparison at a sampling time: (design, discretization in the twin).
+COMPARED_DESIGNS = (
+    ("continuous", "exact"),
+    ("continuous", "tustin"),
+    ("continuous", "euler"),
+    ("pole region", "exact"),
+    ("discrete", "designed"),
+)
+
+
+def design_comparison_point_stage(
+    config_path: str | Path, system: str, Ts: float, measurement: str, output: str | Path
+) -> None:
+    """One point of the design comparison: at sampling time ``Ts``, the system's continuous
+    design discretized by each method, the pole-region design (the ``sampled_design`` block's
+    weights and region, the region's radius scaled to this Ts) and the discrete-time design
+    (:func:`~inclpv.design.discrete_synthesis.synthesize_discrete` on the block's weights), each run in
+    every scenario with the standard and the incremental controller sampled at Ts (``measurement``:
+    ``ideal``, the state measured exactly, or ``twin``, the system file's quantization and
+    noise), with the block's observer for all; per design and kind γ, the sampled-data gain at
+    the vertices (on the block's weights, y through a first-order filter at the Nyquist
+    frequency), the fastest controller pole, the runs' metrics and the claims of Section V.
+    A design that does not exist at this Ts (a fixed mode outside the region, an infeasible
+    LMI) is a row that says why."""
+    from dataclasses import replace
+
+    import pandas as pd
+
+    from ..control.sampled import Sampling
+    from ..design.generalized_plant import build_generalized_plant
+    from ..model.embedding import derive_embedding
+    from ..model.nonlinear_plant import NonlinearPlant
+    from .config import load_systems
+
+    settings = load_global_config(config_path)
+    specs = load_systems(settings.systems_dir)
+    if system not in specs or specs[system].sampled_design is None:
+        raise ConfigError(f"{config_path}: the design comparison needs a sampled_design block in system {system!r}")
+    if measurement not in ("ideal", "twin"):
+        raise ConfigError(f"the design comparison's measurement is ideal or twin, not {measurement!r}")
+    spec = specs[system]
+    block = spec.sampled_design
+    m = spec.sampling if measurement == "twin" else None
+    if measurement == "twin" and m is None:
+        raise ConfigError(f"{system} has no sampling block: no twin measurement to compare with")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
+        models = {kind: derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding) for kind in KINDS}
+    fitted = {kind: build_generalized_plant(replace(spec, weights=block.weights), models[kind]) for kind in KINDS}
+    observer = _observer(models["incremental"], spec, block.observer_decay_rate or spec.observer_decay_rate, settings)
+    designs = _compared_designs(spec, models, fitted, block, float(Ts), settings)
+    tables, claims = [], []
+    for (design, method), (controllers, why) in designs.items():
+        sampling = Sampling(
+            Ts=float(Ts),
+            method="exact" if method == "designed" else method,
+            resolution=(m.resolution or None) if m else None,
+            noise=(m.noise if m and any(m.noise) else None),
+            seed=m.seed if m else 0,
+        )
+        per_kind = {
+            kind: _design_numbers(fitted[kind], controllers[kind], sampling) if controllers else {} for kind in KINDS
+        }
+        if controllers:
+            runs = _sampled_runs(spec, {kind: controllers[kind][0] for kind in KINDS}, observer.L, sampling, settings)
+            rows, ranges = _metric_rows(runs, settings)
+            table = pd.DataFrame(rows)
+            found = _claims_of(table, ranges)
+        else:
+            table, found = pd.DataFrame({"system": [system] * len(KINDS), "kind": list(KINDS)}), []
+        claims += [[design, method, text, evidence, holds] for _, text, evidence, holds in found]
+        table.insert(1, "design", design)
+        table["discretization"] = method  # the runs' own column says "exact" for a discrete design
+        table["why_not"] = why
+        for column in ("gamma", "gamma_opt", "sampled_data_gain", "fastest_controller_pole"):
+            table[column] = [
+                per_kind[kind].get(column, np.nan) if kind in per_kind else np.nan for kind in table["kind"]
+            ]
+        table["claims"] = len(found)
+        table["claims_supported"] = sum(holds for *_, holds in found)
+        tables.append(table)
+    table = pd.concat(tables, ignore_index=True)
+    table["Ts"] = float(Ts)
+    table["measurement"] = measurement
+    table["observer_decay_rate"] = float(observer.decay_rate)
+    write_artifact(
+        output,
+        table,
+        stage="design_comparison",
+        config={"system": spec.raw, "synthesis": settings.raw["synthesis"], "simulation": settings.raw["simulation"]},
+        info={"system": system, "Ts": float(Ts), "measurement": measurement, "claims": claims},
+    )
+
+
+def _claims_of(table, ranges) -> list:
+    """:func:`~inclpv.workflow.report.claim_results` on a metrics table and its ranges' rows."""
+    import pandas as pd
+
+    from .report import claim_results
+
+    return claim_results(table, pd.DataFrame(ranges))
+
+
+def _observer(model, spec, rate: float, settings):
+    """The disturbance observer of the incremental embedding at ``rate``."""
+    from ..design.observer import design_observer
+
+    return design_observer(
+        model,
+        spec.static_W3(),
+        rate,
+        settings.synthesis.solver,
+        settings.synthesis.solver_options,
+        retries=settings.synthesis.recovery.solver_retries,
+        minimum_decay_rate=spec.observer_minimum_decay_rate,
+    )
+
+
+def _compared_designs(spec, models, fitted, block, Ts: float, settings) -> dict:
+    """``{(design, discretization): ({kind: (controller, gamma, gamma_opt)} or None, why not)}``
+    for the designs of :data:`COMPARED_DESIGNS`."""
+    from dataclasses import replace
+
+    from ..design.discrete_synthesis import synthesize_discrete
+    from ..design.generalized_plant import build_generalized_plant
+    from ..design.synthesis import fixed_mode_outside, synthesize
+    from ..errors import ConfigError, SolverError
+
+    continuous = {kind: synthesize(build_generalized_plant(spec, models[kind]), settings.synthesis) for kind in KINDS}
+    region = block.region
+    if region.max_modulus is not None and block.sampling_time:  # the region in proportion to the Nyquist frequency
+        region = replace(region, max_modulus=region.max_modulus * block.sampling_time / Ts)
+    designs = {(d, m): (_triples(continuous), "") for d, m in COMPARED_DESIGNS if d == "continuous"}
+    blocked = [fixed_mode_outside(fitted[kind], region) for kind in KINDS]
+    if any(blocked):
+        mode, why, state, _ = next(b for b in blocked if b)
+        designs["pole region", "exact"] = (None, f"{region.describe()}: the mode {mode.real:.4g} of {state} is {why}")
+    else:
+        try:
+            results = {kind: synthesize(fitted[kind], settings.synthesis, region=region) for kind in KINDS}
+            designs["pole region", "exact"] = (_triples(results), "")
+        except SolverError as err:  # infeasible, or the solver failed: the table says which
+            designs["pole region", "exact"] = (None, f"{region.describe()}: {err}")
+    try:
+        results = {kind: synthesize_discrete(fitted[kind], Ts, settings.synthesis) for kind in KINDS}
+        designs["discrete", "designed"] = (_triples(results), "")
+    except (ConfigError, SolverError) as err:
+        designs["discrete", "designed"] = (None, str(err))
+    return designs
+
+
+def _triples(results: dict) -> dict:
+    """``{kind: (controller, gamma, gamma_opt)}`` of the synthesis results of each kind."""
+    return {kind: (r.controller, r.gamma, r.gamma_opt) for kind, r in results.items()}
+
+
+def _design_numbers(plant, design: tuple, sampling) -> dict:
+    """γ, γ_opt, the sampled-data gain at the vertices (y through a first-order filter at the
+    Nyquist frequency) and the fastest controller pole (rad/s; of a discrete controller,
+    ``|log z| / Ts``) of one design of a kind."""
+    import control as ct
+
+    from ..design.analysis import sampled_data_gains
+    from ..design.discretization import designed_in_discrete_time, discretize
+
+    controller, gamma, gamma_opt = design
+    Ts = sampling.Ts
+    designed = designed_in_discrete_time(controller)
+    discrete = controller if designed else discretize(controller, Ts, sampling.method)
+    nyquist = np.pi / Ts
+    gains = sampled_data_gains(plant, discrete, plant.vertices, anti_aliasing=ct.tf([nyquist], [1, nyquist]))
+    if designed:
+        fastest = max(
+            float(np.abs(np.log(np.linalg.eigvals(controller.matrices(v)[0]).astype(complex))).max()) / Ts
+            for v in plant.vertices
+        )
+    else:
+        fastest = _fastest_poles("", plant, controller)["fastest_controller_pole"]
+    return {
+        "gamma": gamma,
+        "gamma_opt": gamma_opt,
+        "sampled_data_gain": gains["gamma_max"],
+        "fastest_controller_pole": fastest,
+    }
+
+
+def design_comparison_table_stage(points, output: str | Path, summary: str | Path) -> None:
+    """The design comparison's table (every point's rows) and its summary: per system,
+    measurement, Ts, design and kind, γ, the sampled-data gain, the fastest controller pole,
+    how many of the kind's runs completed, the claims held with the design, and why a design
+    does not exist there."""
+    import pandas as pd
+
+    table = pd.concat([read_artifact(p, stage="design_comparison").data for p in points], ignore_index=True)
+    keys = ["system", "measurement", "Ts", "design", "discretization", "kind"]
+    table = table.sort_values([*keys, "scenario"], na_position="first").reset_index(drop=True)
+    write_artifact(output, table, stage="tables", inputs=list(points))
+    _write_renderings(table, Path(output))
+    frame = (
+        table.groupby(keys, sort=False, dropna=False)
+        .agg(
+            gamma=("gamma", "first"),
+            sampled_data_gain=("sampled_data_gain", "first"),
+            fastest_controller_pole=("fastest_controller_pole", "first"),
+            runs_completed=("status", lambda s: f"{int((s == 'completed').sum())} of {int(s.notna().sum())}"),
+            claims_held=("claims_supported", "first"),
+            claims=("claims", "first"),
+            why_not=("why_not", "first"),
+        )
+        .reset_index()
+    )
+    write_artifact(summary, frame, stage="tables", inputs=list(points))
+    _write_renderings(frame, Path(summary))
+
+
+def _sampled_runs(spec, controllers: dict, observer_gain, sampling, settings) -> dict:
+    """Every scenario of ``spec`` with each controller kind (``controllers[kind]``: the LPV
+    controller it realizes) sampled by ``sampling``: ``{(system, scenario, kind): (frame, info)}``,
+    the info completed for :func:`_metric_rows`."""
+    from ..loop.simulation import build_closed_loop, simulate
+
+    runs = {}
+    for scenario_name, scenario in spec.scenarios.items():
+        for kind, controller in controllers.items():
+            loop = build_closed_loop(
+                spec,
+                kind,
+                controller,
+                scenario,
+                observer_gain,
+                ideal_observer=scenario.observer == "ideal",
+                quadrature_nodes=settings.embedding.quadrature_nodes,
+                velocity=settings.velocity,
+                sampling=sampling,
+            )
+            frame, info = simulate(loop, settings.simulation, spec)
+            info |= {
+                "reference": [[t, list(levels)] for t, levels in scenario.reference],
+                "horizon": scenario.horizon,
+                "saturation": None if scenario.saturation is None else list(scenario.saturation),
+                "ranges": _ranges(spec, designed_kind(kind)),
+                "outputs": list(spec.output_names),
+            }
+            runs[spec.name, scenario_name, kind] = (frame, info)
+    return runs
+
+
+def _region_reachable(plant, region, settings) -> str:
+    """``yes``, or why no controller puts the closed-loop poles in the region: the first
+    fixed mode outside it, or the LMIs' infeasibility."""
+    from ..design.synthesis import fixed_mode_outside, synthesize
+    from ..errors import InfeasibleError
+
+    blocking = fixed_mode_outside(plant, region)
+    if blocking is not None:
+        mode, why, state, _ = blocking
+        return f"no: the mode {mode.real:.4g} of {state} is {why}"
+    try:
+        synthesize(plant, settings, region=region)
+    except InfeasibleError:
+        return "no: the LMIs are infeasible"
+    return "yes"
+
+
+def _fastest_poles(suffix: str, plant, controller) -> dict:
+    """The largest pole moduli over the vertices: of the closed loop and of the controller."""
+    from ..design.analysis import closed_loop_matrices
+
+    loop = max(np.abs(np.linalg.eigvals(closed_loop_matrices(plant, controller, v)[0])).max() for v in plant.vertices)
+    own = max(np.abs(np.linalg.eigvals(controller.matrices(v)[0])).max() for v in plant.vertices)
+    return {f"fastest_loop_pole{suffix}": float(loop), f"fastest_controller_pole{suffix}": float(own)}
+
+
+def derived_scheduling_stage(config_path: str | Path, output: str | Path) -> None:
+    """Per system (the paper's and the examples) and kind with a hand-written embedding: its
+    ψ, P and γ beside those of :func:`~inclpv.derive_scheduling` (``embedding: auto``)."""
+    from dataclasses import replace
+
+    import pandas as pd
+
+    from ..design.generalized_plant import build_generalized_plant
+    from ..design.synthesis import synthesize
+    from ..model.embedding import derive_embedding
+    from ..model.nonlinear_plant import NonlinearPlant
+    from ..model.scheduling_map import derive_scheduling
+    from .config import load_systems
+
+    settings = load_global_config(config_path)
+    specs = {
+        **load_systems(settings.systems_dir),
+        **(load_systems(settings.examples_dir) if settings.examples_dir else {}),
+    }
+    rows = []
+    for spec in specs.values():
+        plant = NonlinearPlant.from_spec(spec)
+        for kind in KINDS:
+            hand = spec.embeddings[kind]
+            if hand.derivation is not None:  # already auto: nothing written by hand to compare with
+                continue
+            derived = derive_scheduling(plant, kind)
+            gammas = []
+            for embedding in (hand, derived.embedding):
+                model = derive_embedding(
+                    NonlinearPlant.from_spec(replace(spec, embeddings={**spec.embeddings, kind: embedding})),
+                    kind,
+                    settings.embedding,
+                )
+                gammas.append(synthesize(build_generalized_plant(spec, model), settings.synthesis).gamma)
+
+            def text(embedding):
+                return "; ".join(
+                    f"{n} = {e} in [{embedding.range[n][0]:.4g}, {embedding.range[n][1]:.4g}]"
+                    for n, e in embedding.scheduling.items()
+                )
+
+            rows.append(
+                {
+                    "system": spec.name,
+                    "kind": kind,
+                    "n_p_hand": len(hand.names),
+                    "n_p_derived": len(derived.embedding.names),
+                    "psi_hand": text(hand),
+                    "psi_derived": text(derived.embedding),
+                    "range_methods": "; ".join(derived.methods.values()),
+                    "gamma_hand": gammas[0],
+                    "gamma_derived": gammas[1],
+                    "gamma_change_pct": 100 * (gammas[1] / gammas[0] - 1),
+                }
+            )
+    table = pd.DataFrame(rows)
+    write_artifact(
+        output,
+        table,
+        stage="tables",
+        config={"embedding": settings.raw["embedding"], "synthesis": settings.raw["synthesis"]},
+    )
+    _write_renderings(table, Path(output))
+
+
+def controller_code_stage(
+    config_path: str | Path,
+    system: str,
+    kind: str,
+    synthesis: str | Path,
+    output: str | Path,
+    observer: str | Path | None = None,
+) -> None:
+    """The C99 code of one sampled controller (:func:`~inclpv.export_c`) at the system file's
+    ``sampling`` -> ``results/code/{system}/{system}_{kind}.c`` and ``.h`` (the file name is the C
+    prefix of its functions), the comment block naming the
+    design (γ, the synthesis artifact's SHA-256)."""
+    from ..control.export import export_c
+    from ..control.sampled import Sampling
+    from ..loop.simulation import build_closed_loop
+
+    settings, spec = _system(config_path, system)
+    if spec.sampling is None:
+        raise ConfigError(f"{spec.path}: sampling: the controller code needs a sampling section (time, ...)")
+    lpv, plant, meta = load_controller(synthesis)
+    gain = read_artifact(observer, stage="observer").data["L"] if kind == "incremental" else None
+    scenario = next(iter(spec.scenarios.values()))  # its saturation: the actuator's limit
+    loop = build_closed_loop(
+        spec,
+        kind,
+        lpv,
+        scenario,
+        gain,
+        quadrature_nodes=settings.embedding.quadrature_nodes,
+        velocity=settings.velocity,
+        sampling=Sampling.from_spec(spec.sampling),
+    )
+    output = Path(output)
+    design = {
+        "system": system,
+        "kind": kind,
+        "gamma": f"{meta['info']['gamma']:.6g}",
+        "synthesis artifact": f"{Path(synthesis).name} (sha256 {meta['sha256']})",
+        "saturation": "none" if scenario.saturation is None else list(scenario.saturation),
+        "inclpv": meta["inclpv_version"],
+    }
+    export_c(loop, output.parent, output.stem, design)
+
+
+def load_generalized_plant(path: str | Path):
+    """The :class:`~inclpv.design.generalized_plant.GeneralizedPlant` stored in an embedding artifact."""
+    from ..design.generalized_plant import GeneralizedPlant
+
+    artifact = read_artifact(path, stage="embedding")
+    info = artifact.meta["info"]
+    return GeneralizedPlant.from_arrays(
+        artifact.data, info["system"], info["kind"], list(info["scheduling"]), info["plant_states"]
+    )
+
+
+def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str | Path) -> dict:
+    """Polytopic L2-gain synthesis on one generalized plant (Section IV-D) with the
+    frozen-parameter LTI lower bound -> ``results/synthesis/{system}/{kind}.npz``."""
+    settings = load_global_config(config_path)
+    plant = load_generalized_plant(embedding)  # a bad artifact is refused before the solvers are imported
+    from ..design.analysis import frozen_lti_lower_bound
+    from ..design.synthesis import synthesize
+
+    grid = _grid(plant, settings.analysis, settings.analysis.lti_grid)
+    lower = frozen_lti_lower_bound(plant, grid)
+    result = synthesize(plant, settings.synthesis, lower["gamma_lti_lower"])
+    arrays = (
+        plant.arrays()
+        | result.controller.arrays()
+        | {
+            "Ak": result.controller.Ak,
+            "Bk": result.controller.Bk,
+            "Ck": result.controller.Ck,
+            "Dk": result.controller.Dk,
+            "gamma": np.float64(result.gamma),
+            "gamma_opt": np.float64(result.gamma_opt),
+            "gamma_lti_lower": np.float64(lower["gamma_lti_lower"]),
+            "lti_grid": lower["grid"],
+            "gamma_lti": lower["gamma_lti"],
+            "X": result.X,
+            "Y": result.Y,
+        }
+    )
+    info = {
+        "system": plant.system,
+        "kind": plant.kind,
+        "scheduling": list(plant.scheduling_names),
+        "plant_states": list(plant.state_names),
+        "gamma": result.gamma,
+        "gamma_opt": result.gamma_opt,
+        "gamma_lti_lower": lower["gamma_lti_lower"],
+        "p_lti_worst": lower["p_worst"],
+    } | result.info
+    config = {"synthesis": settings.raw["synthesis"], "lti_grid": settings.analysis.lti_grid}
+    return write_artifact(output, arrays, stage="synthesis", config=config, inputs=[embedding], info=info)
+
+
+def _grid(plant, analysis, points: int):
+    """The frozen-parameter grid of P for the certificates and the lower bound."""
+    from ..design.analysis import parameter_grid
+
+    return parameter_grid(
+        plant.vertices.min(axis=0), plant.vertices.max(axis=0), points, analysis.sampled_points, analysis.seed
+    )
+
+
+def load_controller(path: str | Path):
+    """``(LPVController, GeneralizedPlant, meta)`` from a synthesis artifact."""
+    from ..design.controller import LPVController
+    from ..design.generalized_plant import GeneralizedPlant
+
+    artifact = read_artifact(path, stage="synthesis")
+    info = artifact.meta["info"]
+    plant = GeneralizedPlant.from_arrays(
+        artifact.data, info["system"], info["kind"], info["scheduling"], info["plant_states"]
+    )
+    return LPVController.from_arrays(artifact.data), plant, artifact.meta
+
+
+def certificate_stage(config_path: str | Path, synthesis: str | Path, output: str | Path) -> dict:
+    """Independent certificates of a delivered controller (inclpv.design.analysis): the
+    closed-loop analysis LMI and the frozen-parameter H-infinity norms over P."""
+    settings = load_global_config(config_path)
+    controller, plant, meta = load_controller(synthesis)  # a bad artifact is refused before the solvers load
+    from ..design.analysis import certify_polytopic, frozen_gains
+
+    certificate = certify_polytopic(plant, controller, **certify_options(settings))
+    Q = certificate.pop("Q")
+    grid = _grid(plant, settings.analysis, settings.analysis.frozen_grid)
+    frozen = frozen_gains(plant, controller, grid)
+    gamma = meta["info"]["gamma"]
+    arrays = {
+        "grid": frozen["grid"],
+        "gains": frozen["gains"],
+        "stable": frozen["stable"],
+        "spectral_abscissa": frozen["spectral_abscissa"],
+        "gamma": np.float64(gamma),
+        "gamma_certified": np.float64(certificate["gamma_certified"]),
+        "gamma_frozen_max": np.float64(frozen["gamma_frozen_max"]),
+        "Q": Q,
+    }
+    info = {
+        "system": plant.system,
+        "kind": plant.kind,
+        "gamma": gamma,
+        **certificate,
+        "gamma_frozen_max": frozen["gamma_frozen_max"],
+        "p_frozen_worst": frozen["p_worst"],
+        "all_stable": frozen["all_stable"],
+        "certified_within_5_percent": certificate["gamma_certified"] <= (1 + CERTIFIED_WITHIN) * gamma,
+        "frozen_below_gamma": frozen["gamma_frozen_max"] <= gamma,
+    }
+    config = {"analysis": settings.raw["analysis"]} | _solver_config(settings)
+    return write_artifact(output, arrays, stage="certificate", config=config, inputs=[synthesis], info=info)
+
+
+def _solver_config(settings) -> dict:
+    """The config subtree of a stage's LMIs beyond its own: the synthesis' solver and retries."""
+    synthesis = settings.raw["synthesis"]
+    return {"solver": synthesis["solver"], "solver_retries": synthesis["recovery"]["solver_retries"]}
+
+
+def certify_options(settings) -> dict:
+    """The keyword options of :func:`~inclpv.design.analysis.certify_polytopic` from a GlobalConfig:
+    the synthesis' solver, the analysis' tolerance."""
+    return {
+        "solver": settings.synthesis.solver,
+        "solver_options": settings.synthesis.solver_options,
+        "retries": settings.synthesis.recovery.solver_retries,
+        "tolerance": settings.analysis.certificate_tolerance,
+    }
+
+
+def observer_stage(config_path: str | Path, system: str, output: str | Path) -> dict:
+    """Disturbance observer of Theorem 9 on the incremental embedding over P."""
+    from ..design.observer import design_observer
+    from ..model.embedding import derive_embedding
+    from ..model.nonlinear_plant import NonlinearPlant
+
+    settings, spec = _system(config_path, system)
+    W3 = spec.static_W3()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
+        model = derive_embedding(NonlinearPlant.from_spec(spec), "incremental", settings.embedding)
+    observer = design_observer(
+        model,
+        W3,
+        spec.observer_decay_rate,
+        settings.synthesis.solver,
+        settings.synthesis.solver_options,
+        retries=settings.synthesis.recovery.solver_retries,
+        minimum_decay_rate=spec.observer_minimum_decay_rate,
+    )
+    poles = observer.error_poles()
+    info = {
+        "system": system,
+        "decay_rate": observer.decay_rate,
+        "certified_decay_rate": observer.certified_decay_rate,
+        "error_poles_real": poles.real.tolist(),
+        "error_poles_imag": poles.imag.tolist(),
+        "states": list(spec.states) + columns("d", spec.n_inputs),
+    } | observer.info
+    config = {"system": spec.raw} | _solver_config(settings)
+    return write_artifact(output, observer.arrays(), stage="observer", config=config, info=info)
+
+
+def gamma_table_stage(config_path: str | Path, syntheses, certificates, output: str | Path) -> None:
+    """The gain table: per system and kind the optimum, the delivered bound, the
+    certificates, the lower bound and the paper's value (from config ``targets``)."""
+    import pandas as pd
+
+    settings = load_global_config(config_path)
+    rows = []
+    for synthesis, certificate in zip(syntheses, certificates):
+        s = read_artifact(synthesis, stage="synthesis").meta["info"]
+        c = read_artifact(certificate, stage="certificate").meta["info"]
+        if (s["system"], s["kind"]) != (c["system"], c["kind"]):
+            raise ConfigError(f"{certificate} does not certify {synthesis}")
+        target = load_system(settings.system_file(s["system"])).targets.get(s["kind"])
+        rows.append(
+            {
+                "system": s["system"],
+                "kind": s["kind"],
+                "gamma_opt": s["gamma_opt"],
+                "gamma": s["gamma"],
+                "gamma_certified": c["gamma_certified"],
+                "gamma_frozen_max": c["gamma_frozen_max"],
+                "gamma_lti_lower": s["gamma_lti_lower"],
+                "gamma_paper": target,
+                "deviation_from_paper": (s["gamma_opt"] / target - 1) if target else None,
+                "cond_I_minus_XY": s["cond_I_minus_XY"],
+                "fastest_controller_pole": s["fastest_controller_pole"],
+                "solve_seconds": s["solve_seconds"],
+            }
+        )
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=[*syntheses, *certificates])
+    _write_renderings(table, Path(output))
+
+
+def _ranges(spec, kind: str) -> dict[str, list[float]]:
+    """The box P of a controller kind, by scheduling variable."""
+    return {name: list(interval) for name, interval in spec.embeddings[kind].range.items()}
+
+
+def simulation_stage(
+    config_path: str | Path,
+    system: str,
+    scenario: str,
+    kind: str,
+    synthesis: str | Path,
+    output: str | Path,
+    observer: str | Path | None = None,
+    sampled: bool = False,
+) -> dict:
+    """One closed-loop run (Section V) -> ``results/simulation/{system}/{scenario}/{kind}.csv``;
+    ``sampled``: the sampled-data run of the system file's ``sampling`` (:mod:`inclpv.control.sampled`).
+    A run that diverges is written with its status (``info["status"]``), not raised."""
+    from ..control.sampled import Sampling
+    from ..loop.simulation import build_closed_loop, simulate
+
+    settings, spec = _system(config_path, system)
+    if sampled and spec.sampling is None:
+        raise ConfigError(f"{spec.path}: sampling: a sampled run needs a sampling section (time, ...)")
+    sampling = Sampling.from_spec(spec.sampling) if sampled else None
+    if scenario not in spec.scenarios:
+        raise ConfigError(f"{spec.path}: scenarios: no scenario {scenario!r} (have {sorted(spec.scenarios)})")
+    lpv, plant, _ = load_controller(synthesis)
+    if plant.kind != designed_kind(kind):
+        raise ConfigError(
+            f"the {kind} controller is realized from the {designed_kind(kind)} synthesis, not {synthesis}"
+        )
+    conditions = velocity_conditions_of(settings, lpv, plant) if kind == VELOCITY else None
+    gain = None
+    if kind == "incremental":
+        if observer is None:
+            raise ConfigError("the incremental controller needs the observer artifact (--observer)")
+        gain = read_artifact(observer, stage="observer").data["L"]
+    sc = spec.scenarios[scenario]
+    loop = build_closed_loop(
+        spec,
+        kind,
+        lpv,
+        sc,
+        gain,
+        ideal_observer=sc.observer == "ideal",
+        quadrature_nodes=settings.embedding.quadrature_nodes,
+        velocity=settings.velocity,
+        sampling=sampling,
+    )
+    frame, record = simulate(loop, settings.simulation, spec)
+    info = {
+        "system": system,
+        "scenario": scenario,
+        "kind": kind,
+        "observer": sc.observer if kind == "incremental" else None,
+        "reference": [[t, list(levels)] for t, levels in sc.reference],
+        "horizon": sc.horizon,
+        "disturbance": list(sc.disturbance),
+        "saturation": None if sc.saturation is None else list(sc.saturation),
+        "states": list(spec.states),
+        "ranges": _ranges(spec, designed_kind(kind)),
+        "velocity_conditions": conditions,
+        "outputs": list(spec.output_names),
+        "inputs": list(spec.input_names),
+        "units": {"outputs": list(spec.output_units), "inputs": list(spec.input_units)},
+    } | record
+    config = {
+        "system": spec.raw,
+        "simulation": settings.raw["simulation"],
+        "quadrature_nodes": settings.embedding.quadrature_nodes,
+    } | (
+        {"velocity": settings.raw["velocity"], "frozen_grid": settings.analysis.frozen_grid} if kind == VELOCITY else {}
+    )
+    inputs = [synthesis] + ([observer] if kind == "incremental" else [])
+    return write_artifact(output, frame, stage="simulation", config=config, inputs=inputs, info=info)
+
+
+def velocity_conditions_of(settings, lpv, plant) -> dict:
+    """The velocity realization's conditions on the frozen grid of P (raises if one fails)."""
+    from ..control.realization import velocity_conditions
+
+    return velocity_conditions(
+        lpv,
+        _grid(plant, settings.analysis, settings.analysis.frozen_grid),
+        settings.velocity.dc_condition_tolerance,
+        plant.system,
+    )
+
+
+def velocity_variants_stage(config_path: str | Path, syntheses, output: str | Path) -> None:
+    """The velocity controller's variants against its configured form, every scenario of
+    each system (``syntheses``: the incremental synthesis artifacts): the conditions, and
+    the rate terms kept, and the anti-windup off (scenarios with saturation) or on (without
+    it) -> ``results/tables/velocity_variants.csv`` (one row per run: the metrics, and how far
+    the output and plant input move from the configured form's)."""
+    import dataclasses
+
+    import pandas as pd
+
+    from ..loop.metrics import run_metrics
+    from ..loop.simulation import build_closed_loop, simulate
+    from ..model.settings import VelocitySettings
+
+    settings = load_global_config(config_path)
+    base = settings.velocity
+    switched_gain = 0.0 if base.anti_windup_gain else VelocitySettings().anti_windup_gain  # off, or the default on
+    variants = {
+        "configured": base,
+        "rate_terms": dataclasses.replace(base, rate_terms=not base.rate_terms),
+        "anti_windup": dataclasses.replace(base, anti_windup_gain=switched_gain),
+    }
+    rows = []
+    for path in syntheses:
+        lpv, plant, _ = load_controller(path)
+        spec = load_system(settings.system_file(plant.system))
+        conditions = velocity_conditions_of(settings, lpv, plant)
+        for name, sc in spec.scenarios.items():
+            runs = {}
+            for variant, velocity in variants.items():
+                if variant == "anti_windup" and sc.saturation is None:
+                    continue
+                loop = build_closed_loop(spec, VELOCITY, lpv, sc, velocity=velocity)
+                runs[variant] = frame, info = simulate(loop, settings.simulation, spec)
+                first = runs["configured"][0]
+                rows.append(
+                    {
+                        "system": plant.system,
+                        "scenario": name,
+                        "variant": variant,
+                        "rate_terms": velocity.rate_terms,
+                        "anti_windup_gain": velocity.anti_windup_gain,
+                        "max_output_change": _largest_change(frame, first, "y"),
+                        "max_input_change": _largest_change(frame, first, "u_plant"),
+                        **run_metrics(
+                            frame,
+                            sc.reference,
+                            sc.horizon,
+                            {},
+                            sc.saturation,
+                            settings.metrics.settling_band,
+                            settings.metrics.oscillation_window,
+                            status=info["status"],
+                            ended_at=info["ended_at"],
+                        ),
+                        **{k: v for k, v in conditions.items() if not k.startswith("p_")},
+                    }
+                )
+    table = pd.DataFrame(rows).drop(columns=["p_inside_P", "rho_inside_P"])
+    write_artifact(output, table, stage="tables", config={"velocity": settings.raw["velocity"]}, inputs=list(syntheses))
+    _write_renderings(table, Path(output))
+
+
+def _largest_change(frame, baseline, base: str) -> float:
+    """The largest difference of a signal's channels between two runs on the same time grid."""
+    names = [c for c in frame.columns if c == base or c.startswith(f"{base}[")]
+    n = min(len(frame), len(baseline))
+    return float(max(np.abs(frame[c].to_numpy()[:n] - baseline[c].to_numpy()[:n]).max() for c in names))
+
+
+def metrics_stage(config_path: str | Path, simulations, output: str | Path, scheduling: str | Path) -> None:
+    """The metrics of every run and output channel, and for each disturbed run how far its
+    plant input and output stray from the undisturbed run after the first reference step;
+    the scheduling table: the range of every p_i and rho_i of every run against P."""
+    import pandas as pd
+
+    settings = load_global_config(config_path)
+    runs = {}
+    for path in simulations:
+        artifact = read_artifact(path, stage="simulation")
+        info = artifact.meta["info"]
+        runs[info["system"], info["scenario"], info["kind"]] = (artifact.data, info)
+    rows, ranges = _metric_rows(runs, settings)
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=list(simulations))
+    _write_renderings(table, Path(output))
+    table = pd.DataFrame(ranges)
+    write_artifact(scheduling, table, stage="tables", inputs=list(simulations))
+    _write_renderings(table, Path(scheduling))
+
+
+def _metric_rows(runs: dict, settings) -> tuple[list, list]:
+    """The metrics rows and scheduling ranges of runs ``{(system, scenario, kind): (frame, info)}``."""
+    from ..loop.metrics import input_deviation, run_metrics, scheduling_ranges
+
+    rows, ranges = [], []
+    for (system, scenario, kind), (frame, info) in sorted(runs.items()):
+        reference = [(t, tuple(levels)) for t, levels in info["reference"]]
+        baseline = runs.get((system, "undisturbed", kind))
+        compare = scenario != "undisturbed" and baseline is not None and len(reference) > 1
+        for k, output_name in enumerate(info["outputs"]):
+            row = {
+                "system": system,
+                "scenario": scenario,
+                "kind": kind,
+                "output": output_name,
+                **run_metrics(
+                    frame,
+                    reference,
+                    info["horizon"],
+                    info["ranges"],
+                    info["saturation"],
+                    settings.metrics.settling_band,
+                    settings.metrics.oscillation_window,
+                    output=k,
+                    status=info["status"],
+                    ended_at=info["ended_at"],
+                ),
+                "wall_seconds": info["wall_seconds"],
+                "simulated_seconds_per_second": info["simulated_seconds_per_second"],
+            }
+            if "sampling_time" in info:  # a sampled-data run
+                row |= {"sampling_time": info["sampling_time"], "discretization": info["discretization"]}
+            if compare:
+                row |= input_deviation(
+                    frame,
+                    baseline[0],
+                    t_from=reference[1][0],
+                    output=k,
+                    statuses=(info["status"], baseline[1]["status"]),
+                )
+            rows.append(row)
+        ranges += [
+            {"system": system, "scenario": scenario, "kind": kind, **r}
+            for r in scheduling_ranges(frame, info["ranges"])
+        ]
+    return rows, ranges
+
+
+def sampling_point_stage(
+    config_path: str | Path, system: str, Ts: float, results: str | Path, output: str | Path
+) -> None:
+    """One point of the sampling-time study (``sampling_study`` in the config): every scenario
+    with the three controllers sampled at ``Ts`` (exact measurements, or with ``measurement:
+    system`` the system file's quantization and noise, where it declares them), each run's metrics, the claims of Section V on them, and per designed
+    kind the frozen discrete closed loop's largest gain at the vertices of P against γ ->
+    ``results/sampling_study/{system}/{Ts in µs}.csv``."""
+    import pandas as pd
+
+    from ..control.sampled import Sampling
+    from ..design.analysis import frozen_discrete_gains
+    from ..design.discretization import discretize
+    from .report import claim_results
+
+    settings, spec = _system(config_path, system)
+    study = settings.raw["sampling_study"]
+    measurement = spec.sampling if study.get("measurement", "ideal") == "system" else None
+    sampling = Sampling(
+        Ts=float(Ts),
+        method=study.get("method", "exact"),
+        resolution=measurement.resolution or None if measurement else None,
+        noise=(measurement.noise if measurement and any(measurement.noise) else None),
+        seed=measurement.seed if measurement else 0,
+    )
+    gain = read_artifact(artifact_path(results, "synthesis", system, "observer"), stage="observer").data["L"]
+    controllers = {
+        kind: load_controller(artifact_path(results, "synthesis", system, designed_kind(kind)))
+        for kind in CONTROLLER_KINDS
+    }
+    runs = _sampled_runs(spec, {kind: controllers[kind][0] for kind in CONTROLLER_KINDS}, gain, sampling, settings)
+    rows, ranges = _metric_rows(runs, settings)
+    table = pd.DataFrame(rows)
+    claims = claim_results(table, pd.DataFrame(ranges))
+    gains = {}
+    for kind in KINDS:
+        lpv, plant, meta = controllers[kind]
+        frozen = frozen_discrete_gains(plant, discretize(lpv, float(Ts), sampling.method), lpv.vertices)
+        gains[kind] = (frozen["gamma_frozen_max"], meta["info"]["gamma"])
+    table["Ts"] = float(Ts)
+    table["claims"] = len(claims)
+    table["claims_supported"] = sum(holds for *_, holds in claims)
+    table["frozen_discrete_gain"] = [gains.get(kind, (np.nan, np.nan))[0] for kind in table["kind"]]
+    table["gamma"] = [gains.get(designed_kind(kind), (np.nan, np.nan))[1] for kind in table["kind"]]
+    write_artifact(
+        output,
+        table,
+        stage="sampling_study",
+        config={"sampling_study": study, "system": spec.raw, "simulation": settings.raw["simulation"]},
+        inputs=[artifact_path(results, "synthesis", system, name) for name in ("standard", "incremental", "observer")],
+        info={"system": system, "Ts": float(Ts), "claims": [list(c) for c in claims]},
+    )
+
+
+def sampling_study_table_stage(points, output: str | Path, summary: str | Path) -> None:
+    """The sampling-time study's table (every point's rows) and its summary: per system and
+    controller kind, the largest Ts up to which every run of the kind completes and every
+    claim of the system holds (the claims say which runs must settle), and the frozen
+    discrete gain against γ there."""
+    import pandas as pd
+
+    table = pd.concat([read_artifact(p, stage="sampling_study").data for p in points], ignore_index=True)
+    table = table.sort_values(["system", "Ts", "kind", "scenario"]).reset_index(drop=True)
+    write_artifact(output, table, stage="tables", inputs=list(points))
+    _write_renderings(table, Path(output))
+    rows = []
+    for (system, kind), group in table.groupby(["system", "kind"]):
+        fine = True
+        largest = np.nan
+        for Ts, point in group.groupby("Ts"):
+            holds = bool(
+                (point["status"] == "completed").all() and (point["claims_supported"] == point["claims"]).all()
+            )
+            fine = fine and holds
+            if fine:
+                largest = Ts
+        at = group[group["Ts"] == largest]
+        rows.append(
+            {
+                "system": system,
+                "kind": kind,
+                "largest_Ts_all_claims": largest,
+                "frozen_discrete_gain_there": float(at["frozen_discrete_gain"].max()) if len(at) else np.nan,
+                "gamma": float(group["gamma"].iloc[0]),
+                "points": int(group["Ts"].nunique()),
+            }
+        )
+    frame = pd.DataFrame(rows)
+    write_artifact(summary, frame, stage="tables", inputs=list(points))
+    _write_renderings(frame, Path(summary))
+
+
+def embedding_table_stage(inputs, output: str | Path) -> None:
+    """One row per embedding artifact: scheduling map, P, attained range, checks."""
+    import pandas as pd
+
+    rows = []
+    for path in inputs:
+        meta = read_artifact(path, stage="embedding").meta
+        info = meta["info"]
+        for name, expr in info["scheduling"].items():
+            rows.append(
+                {
+                    "system": info["system"],
+                    "kind": info["kind"],
+                    "scheduling": name,
+                    "psi": expr,
+                    "psi_source": "system file" if info.get("derivation") is None else "derived",
+                    "P_min": info["range"][name][0],
+                    "P_max": info["range"][name][1],
+                    "attained_min": info["attained"][name][0],
+                    "attained_max": info["attained"][name][1],
+                    "inside_P": info["range_covered"],
+                    "symbolic_check": info["verification"]["symbolic"],
+                    "max_residual": info["verification"]["max_residual"],
+                    "rho_method": info["rho_methods"][name],
+                }
+            )
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=inputs)
+    _write_renderings(table, Path(output))
+
+
+def _write_renderings(table, output: Path) -> None:
+    """Markdown and LaTeX renderings beside a CSV table (derived files, no sidecar)."""
+    from .artifacts import atomic_write
+
+    atomic_write(output.with_suffix(".md"), (table.to_markdown(index=False, floatfmt=".6g") + "\n").encode())
+    atomic_write(output.with_suffix(".tex"), table.to_latex(index=False, float_format="%.6g").encode())
+
+
+# --------------------------------------------------------------------------- beyond the paper
+
+
+def incremental_gain_stage(
+    config_path: str | Path, system: str, kind: str, synthesis: str | Path, certificate: str | Path, output: str | Path
+) -> dict:
+    """The empirical incremental gain of one closed loop (inclpv.studies.incremental_gain) ->
+    ``results/incremental_gain/{system}/{kind}.csv``, one row per pair tried."""
+    import pandas as pd
+
+    from ..studies.incremental_gain import build_generalized_loop, frozen_peak, measure_incremental_gain
+
+    settings, spec = _system(config_path, system)
+    if spec.incremental_gain is None:
+        raise ConfigError(f"{spec.path}: no incremental_gain section (horizon, reference, disturbance, bandwidth)")
+    lpv, plant, meta = load_controller(synthesis)
+    if plant.kind != designed_kind(kind):
+        raise ConfigError(f"the {kind} loop's gain needs the {designed_kind(kind)} synthesis, not {synthesis}")
+    certified = read_artifact(certificate, stage="certificate").meta["info"]["gamma_certified"]
+    loop = build_generalized_loop(
+        spec,
+        kind,
+        lpv,
+        spec.incremental_gain.operating_point,
+        settings.embedding.quadrature_nodes,
+        velocity=settings.velocity,
+    )
+    peak = frozen_peak(plant, lpv, loop.psi(loop.x_star[None])[0])  # the frozen loop at psi(x*)
+    rows, local = measure_incremental_gain(
+        loop, spec.incremental_gain, settings.incremental_gain, chi_star_peak=peak if kind == "incremental" else None
+    )
+    table = pd.DataFrame(rows)
+    valid = table[table["valid"]]
+    worst = valid.loc[valid["ratio"].idxmax()] if len(valid) else None
+    gamma = meta["info"]["gamma"]
+    inside = [g for g in local if g["inside"]]
+    local_peak = max(inside, key=lambda g: g["gain"]) if inside else None
+    info = {
+        "system": system,
+        "kind": kind,
+        "gamma": gamma,
+        "gamma_certified": certified,
+        "operating_point": spec.incremental_gain.operating_point,
+        "pairs_tried": len(table),
+        "pairs_valid": len(valid),
+        "pairs_left_region": int((table["reason"] == "left the region").sum()),
+        "max_ratio": float(worst["ratio"]) if worst is not None else None,
+        "max_ratio_family": str(worst["family"]) if worst is not None else None,
+        "max_ratio_by_family": {f: float(g["ratio"].max()) for f, g in valid.groupby("family")},
+        "worst_pair": {
+            k: (worst[k] if isinstance(worst[k], str) else float(worst[k])) for k in ("r0", "d0", "w", "w_tilde")
+        }
+        if worst is not None
+        else None,
+        "exceeds_gamma_certified": bool(worst is not None and worst["ratio"] > certified),
+        "max_local_gain": local_peak["gain"] if local_peak else None,
+        "local_gain_at": {k: local_peak[k] for k in ("r", "d", "omega")} if local_peak else None,
+        "frozen_gain_at_chi_star": peak["gain"],
+        "frozen_peak_omega_at_chi_star": peak["omega"],
+        "local_gains": local,
+        "seconds": float(table["seconds"].sum()),
+    }
+    config = {
+        "system": spec.raw,
+        "incremental_gain": settings.raw["incremental_gain"],
+        "quadrature_nodes": settings.embedding.quadrature_nodes,
+    }
+    return write_artifact(
+        output, table, stage="incremental_gain", config=config, inputs=[synthesis, certificate], info=info
+    )
+
+
+def incremental_gain_table_stage(inputs, output: str | Path) -> None:
+    """One row per controller: the largest ratio found against gamma, and where."""
+    import pandas as pd
+
+    rows = []
+    for path in inputs:
+        info = read_artifact(path, stage="incremental_gain").meta["info"]
+        by_family = info["max_ratio_by_family"]
+        rows.append(
+            {
+                "system": info["system"],
+                "kind": info["kind"],
+                "gamma": info["gamma"],
+                "gamma_certified": info["gamma_certified"],
+                "max_ratio": info["max_ratio"],
+                "max_ratio_over_gamma": info["max_ratio"] / info["gamma_certified"] if info["max_ratio"] else None,
+                "exceeds_gamma": info["exceeds_gamma_certified"],
+                "max_ratio_family": info["max_ratio_family"],
+                "pairs_tried": info["pairs_tried"],
+                "pairs_valid": info["pairs_valid"],
+                "pairs_left_region": info["pairs_left_region"],
+                "max_random_ratio": max((v for k, v in by_family.items() if not k.startswith("search")), default=None),
+                "max_steady_state_ratio": by_family.get("steady_state"),
+                "max_chi_star_ratio": by_family.get("search_chi_star"),
+                "frozen_gain_at_chi_star": info["frozen_gain_at_chi_star"],
+                "max_local_gain": info["max_local_gain"],
+                "local_gain_r": (info["local_gain_at"] or {}).get("r"),
+                "local_gain_d": (info["local_gain_at"] or {}).get("d"),
+                "local_gain_omega": (info["local_gain_at"] or {}).get("omega"),
+                "worst_r0": (info["worst_pair"] or {}).get("r0"),
+                "worst_d0": (info["worst_pair"] or {}).get("d0"),
+                "worst_w": (info["worst_pair"] or {}).get("w"),
+                "worst_w_tilde": (info["worst_pair"] or {}).get("w_tilde"),
+                "seconds": info["seconds"],
+            }
+        )
+    table = pd.DataFrame(rows)
+    write_artifact(output, table, stage="tables", inputs=list(inputs))
+    _write_renderings(table.drop(columns=["worst_w", "worst_w_tilde"]), Path(output))
+
+
+def sweep_stage(
+    config_path: str | Path,
+    system: str,
+    kind: str,
+    chunk: int,
+    synthesis: str | Path,
+    output: str | Path,
+    observer: str | Path | None = None,
+) -> dict:
+    """One chunk of the disturbance/reference sweep (inclpv.studies.sweep) ->
+    ``results/sweep/{system}/{kind}/{chunk}.csv``, one row of metrics per point."""
+    import pandas as pd
+
+    from ..loop.simulation import build_closed_loop, simulate
+    from ..studies.sweep import scaled_scenario, sweep_row
+    from .config import check_sweep
+
+    settings, spec = _system(config_path, system)
+    check_sweep(settings.sweep, {system: spec}, only=system)
+    lpv, plant, _ = load_controller(synthesis)
+    if kind == VELOCITY:
+        velocity_conditions_of(settings, lpv, plant)
+    gain = read_artifact(observer, stage="observer").data["L"] if kind == "incremental" else None
+    base = spec.scenarios[settings.sweep.scenario]
+    ranges = _ranges(spec, designed_kind(kind))
+    rows = []
+    for point in settings.sweep.chunk(chunk):
+        scenario = scaled_scenario(base, point[1], point[2])
+        loop = build_closed_loop(
+            spec,
+            kind,
+            lpv,
+            scenario,
+            gain,
+            ideal_observer=scenario.observer == "ideal",
+            quadrature_nodes=settings.embedding.quadrature_nodes,
+            velocity=settings.velocity,
+        )
+        frame, record = simulate(loop, settings.simulation, spec)
+        rows.append(
+            {
+                "system": system,
+                "kind": kind,
+                **sweep_row(point, scenario, frame, ranges, settings.metrics, record, spec.n_outputs),
+            }
+        )
+    config = {
+        "system": spec.raw,
+        "sweep": settings.raw["sweep"],
+        "simulation": settings.raw["simulation"],
+        "metrics": settings.raw["metrics"],
+        "quadrature_nodes": settings.embedding.quadrature_nodes,
+    } | ({"velocity": settings.raw["velocity"]} if kind == VELOCITY else {})
+    inputs = [synthesis] + ([observer] if kind == "incremental" else [])
+    info = {"system": system, "kind": kind, "chunk": chunk, "scenario": settings.sweep.scenario, "points": len(rows)}
+    return write_artifact(output, pd.DataFrame(rows), stage="sweep", config=config, inputs=inputs, info=info)
+
+
+def sweep_table_stage(config_path: str | Path, chunks, output: str | Path, summary: str | Path) -> None:
+    """All sweep points in one table, and per system, kind and reference factor where the
+    runs start to fail (inclpv.studies.sweep.failure_onsets)."""
+    import pandas as pd
+
+    from ..studies.sweep import failure_onsets
+
+    settings = load_global_config(config_path)
+    table = pd.concat([read_artifact(path, stage="sweep").data for path in chunks], ignore_index=True)
+    table = table.sort_values(["system", "kind", "point"], ignore_index=True)
+    write_artifact(output, table, stage="tables", inputs=list(chunks))
+    _write_renderings(table, Path(output))
+    onsets = failure_onsets(table, settings.metrics.settling_band)
+    write_artifact(summary, onsets, stage="tables", inputs=[output])
+    _write_renderings(onsets, Path(summary))
