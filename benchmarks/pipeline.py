@@ -155,11 +155,11 @@ def planned_jobs(workdir: Path) -> list[list[str]]:
 
 
 def in_process(workdir: Path, jobs) -> dict[str, list[float]]:
-    """Seconds of each job run by ``inclpv.__main__.main`` in this process (imports paid by the
+    """Seconds of each job run by ``inclpv.workflow.cli.main`` in this process (imports paid by the
     first job of each stage are excluded: every stage runs once untimed first)."""
     sys.path.insert(0, str(workdir / "src"))
     os.chdir(workdir)
-    from inclpv.__main__ import main
+    from inclpv.workflow.cli import main
 
     def run(argv):
         with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
@@ -281,7 +281,7 @@ def main() -> None:
         from inclpv.workflow.jobserver import SERVED
 
         client = min(
-            _timed([sys.executable, "-c", "import inclpv.__main__, inclpv.workflow.jobserver"], workdir)
+            _timed([sys.executable, "-c", "import inclpv.workflow.cli, inclpv.workflow.jobserver"], workdir)
             for _ in range(3)
         )
         own = sum(startup[stage] * len(v) for stage, v in compute.items() if stage not in SERVED)

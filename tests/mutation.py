@@ -318,7 +318,7 @@ DEFECTS = [
     ),
     Defect(
         "stage_not_pinned",
-        "src/inclpv/__main__.py",
+        "src/inclpv/workflow/cli.py",
         "pin_kernels()  # before numpy is loaded",
         "pass  # before numpy is loaded",
         "python -m inclpv and the job server on the CPU's own kernels",

@@ -29,7 +29,7 @@ def test_a_simulation_job_loads_no_solver_no_plotting_and_no_signal_toolbox():
     M and the weights realized; cvxpy, python-control, scipy.signal (0.75 s) and matplotlib
     are not loaded, nor jsonschema's IRI parser (1.9 s)."""
     loaded = _modules_after(
-        "from inclpv import stages, simulation\n"
+        "from inclpv.workflow import stages\nfrom inclpv.loop import simulation\n"
         "from inclpv.workflow.config import load_system\n"
         "from inclpv.control.realization import LTIFilter\n"
         "spec = load_system('config/systems/scorletti.yaml')\n"
@@ -63,7 +63,7 @@ def test_a_refused_artifact_stops_a_stage_before_its_solvers_load(tmp_path):
     at once, not after the solvers' imports."""
     loaded = _modules_after(
         "import numpy as np\n"
-        "from inclpv.__main__ import main\n"
+        "from inclpv.workflow.cli import main\n"
         "from inclpv.workflow.artifacts import write_artifact\n"
         f"path = {str(tmp_path / 'incremental.npz')!r}\n"
         "write_artifact(path, {'A0': np.eye(2)}, stage='synthesis')\n"

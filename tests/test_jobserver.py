@@ -192,7 +192,7 @@ def test_the_server_stops_with_the_process_that_started_it(tmp_path):
             sys.executable,
             "-c",
             (
-                "import time\nfrom inclpv import jobserver\njobserver.start()\n"
+                "import time\nfrom inclpv.workflow import jobserver\njobserver.start()\n"
                 "print(jobserver._running['server'].pid, jobserver._running['directory'], flush=True)\n"
                 "time.sleep(600)"
             ),

@@ -44,7 +44,7 @@ def lint_imports(package_root: Path) -> subprocess.CompletedProcess:
     """``lint-imports`` on the package found under ``package_root`` (a ``src`` folder), with
     the repository's contracts."""
     return subprocess.run(
-        [str(LINT_IMPORTS), "--config", str(ROOT / "pyproject.toml"), "--no-cache"],
+        [str(LINT_IMPORTS), str(ROOT / "pyproject.toml"), "--no-cache"],
         cwd=package_root,
         env={"PYTHONPATH": str(package_root), "PATH": "/usr/bin:/bin"},
         capture_output=True,

@@ -2,8 +2,8 @@
 code inputs are complete and not hand-listed).
 
 A stage is a function of one module of the workflow layer (``"stages.synthesis_stage"``,
-``"figures.paper_figure_stage"``). It runs: the command line (``__main__`` and what it
-imports at module level), its own module with the module-level imports, the imports inside
+``"figures.paper_figure_stage"``). It runs: the command line (``__main__``, ``cli`` and
+``jobserver``, each with what it imports at module level), its own module with the module-level imports, the imports inside
 the function and inside the functions and classes of the same module it refers to, and, for
 every other module of the package so reached, everything that module imports anywhere
 (module level or inside a function); and the ``__init__`` of every package on the way.
@@ -25,6 +25,9 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 #: The subpackage whose modules define the stages.
 STAGE_PACKAGE = "workflow"
+#: The command line's modules: each runs with its module-level imports (the stage it
+#: dispatches to is the one asked for).
+COMMAND_LINE = ("__main__", "workflow.cli", "workflow.jobserver")
 
 
 def _file(module: str) -> Path | None:
@@ -127,10 +130,10 @@ def stage_sources(entry: str) -> list[str]:
     repository root (``src/inclpv/...``)."""
     name, function = entry.rsplit(".", 1)
     module = f"{STAGE_PACKAGE}.{name}"
-    direct = (
-        {"__main__", module} | _module_level("__main__") | _module_level(module) | _function_closure(module, function)
-    )
-    modules = set().union(*(_everything(m) if m not in ("__main__", module) else {m} for m in direct))
+    own = {*COMMAND_LINE, module}
+    direct = own | _module_level(module) | _function_closure(module, function)
+    direct |= set().union(*(_module_level(m) for m in COMMAND_LINE))
+    modules = set().union(*(_everything(m) if m not in own else {m} for m in direct))
     packages = {".".join(m.split(".")[:k]) for m in modules for k in range(m.count(".") + 1)}
     root = PACKAGE_DIR.parents[1]
     return sorted(str(_file(m).relative_to(root)) for m in modules | packages)
