@@ -11,6 +11,8 @@ configfile: "config/config.yaml"
 
 # common.smk validates the config against the schemas of src/inclpv/schemas/ and finds the systems
 include: "workflow/rules/common.smk"
+
+
 wildcard_constraints:
     system="|".join(ALL_SPECS),
     kind="|".join(KINDS),

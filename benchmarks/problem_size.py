@@ -104,9 +104,11 @@ def in_fresh_process(n_states: int, n_p: int) -> dict:
 def row(point: dict) -> str:
     if "error" in point:
         return f"| {point['states']} | {point['n_p']} | {2 ** point['n_p']} | failed: {point['error']} | | | | |"
+    certified = point["gamma_certified"]
     return (
         f"| {point['states']} | {point['n_p']} | {point['vertices']} | {point['gamma_opt']:.4f} | "
-        f"{'failed' if point['gamma_certified'] != point['gamma_certified'] else format(point['gamma_certified'], '.4f')} | {point['synthesis_s']:.1f} | {point['certificate_s']:.1f} | "
+        f"{'failed' if certified != certified else format(certified, '.4f')} | "
+        f"{point['synthesis_s']:.1f} | {point['certificate_s']:.1f} | "
         f"{point['peak_mb']:.0f} |"
     )
 

@@ -183,11 +183,8 @@ DEFECTS = [
     Defect(
         "fixed_modes_without_observability",
         "src/inclpv/design/synthesis.py",
-        """        for name, test in (("uncontrollable from u", np.hstack([shifted, plant.Bu])),
-                           ("unobservable from y", np.vstack([shifted, plant.Cy]))):
-            sv""",
-        """        for name, test in (("uncontrollable from u", np.hstack([shifted, plant.Bu])),):
-            sv""",
+        '            ("unobservable from y", np.vstack([shifted, plant.Cy])),\n',
+        "",
         "a mode that y does not see is not taken for fixed",
     ),
     Defect(
@@ -346,14 +343,14 @@ DEFECTS = [
     ),
     Defect(
         "generated_clip_limits_swapped",
-        "src/inclpv/loop/generated.py",
+        "src/inclpv/model/pointcode.py",
         'return f"min(max({self._print(value)}, {self._print(-limit)}), {self._print(limit)})"',
         'return f"max(min({self._print(value)}, {self._print(-limit)}), {self._print(limit)})"',
         "the generated saturation with its limits swapped (every input pinned at +limit)",
     ),
     Defect(
         "generated_floats_15_digits",
-        "src/inclpv/loop/generated.py",
+        "src/inclpv/model/pointcode.py",
         "return repr(value) if math.isfinite(value)",
         'return f"{value:.15g}" if math.isfinite(value)',
         "the generated code's numbers printed to sympy's 15 digits, not to round trip",
@@ -375,8 +372,8 @@ DEFECTS = [
     Defect(
         "simulation_lists_non_finite_accepted",
         "src/inclpv/loop/simulation.py",
-        "return finite(t, field.function(state.tolist(), r.tolist(), d.tolist())[:field.size])",
-        "return field.function(state.tolist(), r.tolist(), d.tolist())[:field.size]",
+        "return finite(t, field.function(state.tolist(), r.tolist(), d.tolist())[: field.size])",
+        "return field.function(state.tolist(), r.tolist(), d.tolist())[: field.size]",
         "a simulation step on lists whose generated vector field is not finite (or complex) taken unchecked",
     ),
     Defect(
@@ -396,8 +393,8 @@ DEFECTS = [
     Defect(
         "rho_small_step_branch_swapped",
         "src/inclpv/model/embedding.py",
-        "out.append(sp.Piecewise((self._quadrature_call(i)(*x, *x_star), small), (difference, True),",
-        "out.append(sp.Piecewise((difference, small), (self._quadrature_call(i)(*x, *x_star), True),",
+        "sp.Piecewise((self._quadrature_call(i)(*x, *x_star), small), (difference, True), evaluate=False)",
+        "sp.Piecewise((difference, small), (self._quadrature_call(i)(*x, *x_star), True), evaluate=False)",
         "the generated rho's divided difference taken where the step is small, the quadrature elsewhere",
     ),
     Defect(
@@ -474,8 +471,8 @@ DEFECTS = [
     Defect(
         "settling_band_20_percent",
         "src/inclpv/loop/metrics.py",
-        "band: float = 0.02,\n                window: float = 0.3, output: int = 0",
-        "band: float = 0.2,\n                window: float = 0.3, output: int = 0",
+        "def segment_metrics(frame, reference, band: float = 0.02,",
+        "def segment_metrics(frame, reference, band: float = 0.2,",
         "a 20 % settling band",
     ),
     Defect(
@@ -488,8 +485,8 @@ DEFECTS = [
     Defect(
         "gamma_misreported_10_percent",
         "src/inclpv/design/synthesis.py",
-        "return SynthesisResult(controller=result.controller, gamma=result.gamma,",
-        "return SynthesisResult(controller=result.controller, gamma=0.9 * result.gamma,",
+        "controller=result.controller, gamma=result.gamma, gamma_opt=gamma_opt,",
+        "controller=result.controller, gamma=0.9 * result.gamma, gamma_opt=gamma_opt,",
         "the delivered gamma reported 10 % below what the controller achieves",
     ),
     Defect(
@@ -537,8 +534,8 @@ DEFECTS = [
     Defect(
         "zero_observer_gain",
         "src/inclpv/control/realization.py",
-        "+ times(self.observer.L, innovation)",
-        "+ 0.0 * times(self.observer.L, innovation)",
+        "+ times(\n                self.observer.L, innovation\n            )",
+        "+ 0.0 * times(\n                self.observer.L, innovation\n            )",
         "the observer's correction term dropped",
     ),
     Defect(

@@ -14,9 +14,15 @@ import pytest
 import inclpv
 
 #: Every module that defines a public name, and the documented modules below the public API.
-MODULES = sorted({getattr(inclpv, name).__module__ for name in inclpv.__all__ if name != "__version__"}
-                 | {"inclpv.names", "inclpv.workflow.code_dependencies", "inclpv.workflow.snakemake_workarounds",
-                    "inclpv.design.solvers"})
+MODULES = sorted(
+    {getattr(inclpv, name).__module__ for name in inclpv.__all__ if name != "__version__"}
+    | {
+        "inclpv.names",
+        "inclpv.workflow.code_dependencies",
+        "inclpv.workflow.snakemake_workarounds",
+        "inclpv.design.solvers",
+    }
+)
 
 
 @pytest.mark.parametrize("name", MODULES)
@@ -42,7 +48,7 @@ def test_public_names_resolve_and_unknown_ones_fail_clearly():
     for name in inclpv.__all__:
         assert getattr(inclpv, name) is not None
     with pytest.raises(AttributeError, match="module 'inclpv' has no attribute 'nothing'"):
-        inclpv.nothing
+        _ = inclpv.nothing
 
 
 # --------------------------------------------------------------------------- the site

@@ -83,7 +83,8 @@ def test_a_workflow_parse_with_validated_systems_loads_no_sympy(tmp_path):
     (0.3 s of every Snakemake command)."""
     parse = (
         "import yaml\n"
-        "from inclpv.workflow.config import global_config_from_dict\nfrom inclpv.workflow.workflow_systems import workflow_systems\n"
+        "from inclpv.workflow.config import global_config_from_dict\n"
+        "from inclpv.workflow.workflow_systems import workflow_systems\n"
         "config = yaml.safe_load(open('config/config.yaml'))\n"
         "global_config_from_dict(config, 'config/config.yaml')\n"
         f"for folder in ('config/systems', 'config/examples'):\n"

@@ -384,7 +384,7 @@ def measured_state(systems):
     """The plants with the measurement replaced by the whole state (C_y = I, D_yw = 0)."""
     out = []
     for sys in systems:
-        n, n_w = sys.nstates, sys.ninputs - 2
+        n = sys.nstates
         C = np.vstack([np.asarray(sys.C)[:3], np.eye(n)])
         D = np.vstack([np.asarray(sys.D)[:3], np.zeros((n, sys.ninputs))])
         out.append(ct.ss(sys.A, sys.B, C, D))

@@ -117,7 +117,7 @@ def test_the_discrete_standard_loop_is_the_sample_by_sample_recursion(disk):
         m, k = Am @ m + Bm @ e, Ad @ k + Bd @ du
         v = np.clip(u + W3d, -10, 10)
         path = solve_ivp(
-            lambda _t, s: plant.f(s, v),
+            lambda _t, s: plant.f(s, v),  # noqa: B023 (integrated here)
             (t, t + Ts),
             x,
             t_eval=rows["t"].to_numpy()[1:],

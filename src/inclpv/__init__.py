@@ -30,7 +30,7 @@ from importlib.metadata import version as _version
 import lazy_loader as _lazy
 
 _load, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)
-__all__ = [*__all__, "__version__"]
+__all__ += ["__version__"]
 __version__ = _version("inclpv")
 
 

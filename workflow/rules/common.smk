@@ -23,8 +23,10 @@ try:  # schema + semantic validation; one readable message, no traceback
     EXAMPLE_SPECS = workflow_systems(config["examples_dir"], ".snakemake/inclpv") if config.get("examples_dir") else {}
     clash = sorted(set(SPECS) & set(EXAMPLE_SPECS))
     if clash:
-        raise ConfigError(f"{config['examples_dir']}: example systems {clash} have the names of systems in "
-                          f"{config['systems_dir']}")
+        raise ConfigError(
+            f"{config['examples_dir']}: example systems {clash} have the names of systems in "
+            f"{config['systems_dir']}"
+        )
     SYSTEMS = sorted(SPECS)
     EXAMPLES = sorted(EXAMPLE_SPECS)
     ALL_SPECS = {**SPECS, **EXAMPLE_SPECS}
@@ -55,8 +57,6 @@ else:
 
 RESULTS = config["results_dir"]
 SYSTEMS_DIR = config["systems_dir"]
-
-
 
 
 def code(stage):
@@ -90,15 +90,17 @@ def kind_settings(*sections):
 def artifacts(stage, systems=None):
     """One artifact per system (the paper's by default) and controller kind of a stage,
     e.g. results/synthesis/duffing/incremental.npz."""
-    return expand(f"{RESULTS}/{stage}/{{system}}/{{kind}}.npz", system=SYSTEMS if systems is None else systems,
-                  kind=KINDS)
+    return expand(
+        f"{RESULTS}/{stage}/{{system}}/{{kind}}.npz", system=SYSTEMS if systems is None else systems, kind=KINDS
+    )
 
 
 def design_outputs():
     """The artifacts rule design writes for one system ({system} left as the wildcard): the
     embedding, synthesis and certificates of each kind, and the observer, with their sidecars."""
-    files = [f"{RESULTS}/{stage}/{{system}}/{name}" for stage in ("embedding", "synthesis", "certificates")
-             for name in KINDS] + [f"{RESULTS}/synthesis/{{system}}/observer"]
+    files = [
+        f"{RESULTS}/{stage}/{{system}}/{name}" for stage in ("embedding", "synthesis", "certificates") for name in KINDS
+    ] + [f"{RESULTS}/synthesis/{{system}}/observer"]
     return [f"{file}{ext}" for file in files for ext in (".npz", ".meta.json")]
 
 
@@ -110,9 +112,12 @@ def runs(systems=None, kinds=KINDS, sampled=False):
     """Every simulation run: each system's scenarios, with each controller kind (the paper's two);
     ``sampled``: the sampled-data runs, under results/sampled/."""
     folder = f"{RESULTS}/sampled" if sampled else RESULTS
-    return [f"{folder}/simulation/{system}/{scenario}/{kind}.csv"
-            for system in (SYSTEMS if systems is None else systems) for scenario in ALL_SPECS[system].scenarios
-            for kind in kinds]
+    return [
+        f"{folder}/simulation/{system}/{scenario}/{kind}.csv"
+        for system in (SYSTEMS if systems is None else systems)
+        for scenario in ALL_SPECS[system].scenarios
+        for kind in kinds
+    ]
 
 
 #: The paper's systems whose file declares a sampling: the experiment twin (their sampled-data
@@ -134,8 +139,10 @@ VELOCITY_METRICS = f"{RESULTS}/tables/velocity_metrics.csv"
 #: The systems and controller kinds of each metrics table: the collections', and the velocity
 #: target's (the paper's systems with all three kinds).
 METRICS_RUNS = {prefix: (systems, KINDS, False) for prefix, systems in COLLECTIONS.items()} | {
-    "velocity_": (SYSTEMS, CONTROLLER_KINDS, False), "sampled_": (SAMPLED, CONTROLLER_KINDS, True),
-    "examples_sampled_": (SAMPLED_EXAMPLES, KINDS, True)}
+    "velocity_": (SYSTEMS, CONTROLLER_KINDS, False),
+    "sampled_": (SAMPLED, CONTROLLER_KINDS, True),
+    "examples_sampled_": (SAMPLED_EXAMPLES, KINDS, True),
+}
 
 
 def tables(name):
@@ -145,9 +152,12 @@ def tables(name):
 def table_outputs(name, in_report=True):
     """Named outputs of a table rule: the CSV (in the HTML report) and its renderings."""
     csv = f"{RESULTS}/tables/{name}.csv"
-    return {"csv": report(csv, caption="../report/table.rst", category="Tables") if in_report else csv,
-            "md": f"{RESULTS}/tables/{name}.md", "tex": f"{RESULTS}/tables/{name}.tex",
-            "meta": f"{RESULTS}/tables/{name}.meta.json"}
+    return {
+        "csv": report(csv, caption="../report/table.rst", category="Tables") if in_report else csv,
+        "md": f"{RESULTS}/tables/{name}.md",
+        "tex": f"{RESULTS}/tables/{name}.tex",
+        "meta": f"{RESULTS}/tables/{name}.meta.json",
+    }
 
 
 def designed(wildcards):
@@ -184,8 +194,10 @@ EXAMPLE_FIGURES = [f"{s}_{k}" for s in EXAMPLES for k in ("scheduling", "frozen_
 
 
 def figure_files(name, caption, category):
-    return {"png": report(f"{RESULTS}/figures/{name}.png", caption=f"../report/{caption}.rst", category=category),
-            "pdf": f"{RESULTS}/figures/{name}.pdf"}
+    return {
+        "png": report(f"{RESULTS}/figures/{name}.png", caption=f"../report/{caption}.rst", category=category),
+        "pdf": f"{RESULTS}/figures/{name}.pdf",
+    }
 
 
 def paper_figure_inputs(wildcards):
@@ -194,7 +206,9 @@ def paper_figure_inputs(wildcards):
 
 
 def all_figures(names=None):
-    return [f"{RESULTS}/figures/{name}.{ext}" for name in (FIGURES if names is None else names) for ext in ("pdf", "png")]
+    return [
+        f"{RESULTS}/figures/{name}.{ext}" for name in (FIGURES if names is None else names) for ext in ("pdf", "png")
+    ]
 
 
 def own_run_figures():
@@ -204,8 +218,12 @@ def own_run_figures():
 
 def run_figures(systems):
     """One figure per run pair (both controllers) of each system and scenario."""
-    return [f"{RESULTS}/figures/runs/{system}/{scenario}.{ext}" for system in systems
-            for scenario in ALL_SPECS[system].scenarios for ext in ("pdf", "png")]
+    return [
+        f"{RESULTS}/figures/runs/{system}/{scenario}.{ext}"
+        for system in systems
+        for scenario in ALL_SPECS[system].scenarios
+        for ext in ("pdf", "png")
+    ]
 
 
 # --- notebooks (workflow/rules/notebooks.smk): what each one reads
@@ -223,8 +241,12 @@ GAIN_SYSTEMS = list(SETTINGS.incremental_gain.systems)
 
 def sweep_chunks():
     """One CSV per sweep job: ``results/sweep/{system}/{kind}/{chunk}.csv``."""
-    return [f"{RESULTS}/sweep/{system}/{kind}/{chunk}.csv"
-            for system in SETTINGS.sweep.systems for kind in CONTROLLER_KINDS for chunk in range(SETTINGS.sweep.jobs)]
+    return [
+        f"{RESULTS}/sweep/{system}/{kind}/{chunk}.csv"
+        for system in SETTINGS.sweep.systems
+        for kind in CONTROLLER_KINDS
+        for chunk in range(SETTINGS.sweep.jobs)
+    ]
 
 
 # With `job_server: true` (config.yaml, the default) the jobs of a local run start in

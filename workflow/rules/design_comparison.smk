@@ -13,10 +13,16 @@ def design_points():
     if study is None:
         return []
     systems = [system for system in study["systems"] if system in SPECS and SPECS[system].sampled_design]
-    points = [f"{RESULTS}/design_comparison/{system}/ideal_{round(1e6 * ts)}us.csv" for system in systems
-              for ts in study["sampling_times"]]
-    return points + [f"{RESULTS}/design_comparison/{system}/twin_{round(1e6 * SPECS[system].sampling_time)}us.csv"
-                     for system in systems if SPECS[system].sampling]
+    points = [
+        f"{RESULTS}/design_comparison/{system}/ideal_{round(1e6 * ts)}us.csv"
+        for system in systems
+        for ts in study["sampling_times"]
+    ]
+    return points + [
+        f"{RESULTS}/design_comparison/{system}/twin_{round(1e6 * SPECS[system].sampling_time)}us.csv"
+        for system in systems
+        if SPECS[system].sampling
+    ]
 
 
 rule design_point:
@@ -26,12 +32,12 @@ rule design_point:
     output:
         data=f"{RESULTS}/design_comparison/{{system}}/{{measurement}}_{{us}}us.csv",
         meta=f"{RESULTS}/design_comparison/{{system}}/{{measurement}}_{{us}}us.meta.json",
-    wildcard_constraints:
-        us=r"\d+",
-        measurement="ideal|twin",
     log:
         run=f"{RESULTS}/logs/design_comparison/{{system}}/{{measurement}}_{{us}}us.log",
         resources=f"{RESULTS}/benchmarks/design_comparison/{{system}}/{{measurement}}_{{us}}us.tsv",
+    wildcard_constraints:
+        us=r"\d+",
+        measurement="ideal|twin",
     params:
         py=PY,
         ts=lambda wildcards: int(wildcards.us) * 1e-6,
@@ -72,7 +78,7 @@ rule design_comparison_figure:
         results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
         options=FIGURE_OPTIONS,
     shell:
-        "\"{params.py}\" -m inclpv figure --kind design-comparison --results {params.results} "
+        '"{params.py}" -m inclpv figure --kind design-comparison --results {params.results} '
         "--options '{params.options}' --output {output.pdf} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 

@@ -18,7 +18,7 @@ rule run_figure:
         results=lambda wildcards, output: os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(output.pdf)))),
         options=FIGURE_OPTIONS,
     shell:
-        "\"{params.py}\" -m inclpv figure --kind run --system {wildcards.system} --scenarios {wildcards.scenario} "
+        '"{params.py}" -m inclpv figure --kind run --system {wildcards.system} --scenarios {wildcards.scenario} '
         "--results {params.results} --options '{params.options}' --output {output.pdf} "
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 

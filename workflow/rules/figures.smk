@@ -10,24 +10,27 @@ rule paper_figure:
         code=code("figures.paper_figure_stage"),
     output:
         **figure_files("{name}", "paper_figure", "Paper figures"),
-    wildcard_constraints:
-        name="|".join(PRESENT_PAPER_FIGURES) or "^$",
     log:
         f"{RESULTS}/logs/figures/{{name}}.log",
+    wildcard_constraints:
+        name="|".join(PRESENT_PAPER_FIGURES) or "^$",
     params:
         py=PY,
         results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
         options=FIGURE_OPTIONS,
     shell:
-        "\"{params.py}\" -m inclpv figure --kind paper --name {wildcards.name} --results {params.results} "
+        '"{params.py}" -m inclpv figure --kind paper --name {wildcards.name} --results {params.results} '
         "--options '{params.options}' --output {output.pdf} > {log} 2>&1 "
         "|| {{ cat {log} >&2; exit 1; }}"
 
 
 rule scheduling_figure:
     input:
-        lambda wildcards: [f"{RESULTS}/simulation/{wildcards.system}/{scenario}/{kind}.csv"
-                           for scenario in ALL_SPECS[wildcards.system].scenarios for kind in KINDS],
+        lambda wildcards: [
+            f"{RESULTS}/simulation/{wildcards.system}/{scenario}/{kind}.csv"
+            for scenario in ALL_SPECS[wildcards.system].scenarios
+            for kind in KINDS
+        ],
         code=code("figures.scheduling_figure_stage"),
     output:
         **figure_files("{system}_scheduling", "scheduling", "Scheduling trajectories"),
@@ -39,7 +42,7 @@ rule scheduling_figure:
         options=FIGURE_OPTIONS,
         scenarios=lambda wildcards: " ".join(ALL_SPECS[wildcards.system].scenarios),
     shell:
-        "\"{params.py}\" -m inclpv figure --kind scheduling --system {wildcards.system} --scenarios {params.scenarios} "
+        '"{params.py}" -m inclpv figure --kind scheduling --system {wildcards.system} --scenarios {params.scenarios} '
         "--results {params.results} --options '{params.options}' --output {output.pdf} "
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
@@ -57,7 +60,7 @@ rule frozen_gain_figure:
         results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
         options=FIGURE_OPTIONS,
     shell:
-        "\"{params.py}\" -m inclpv figure --kind frozen-gain --system {wildcards.system} --results {params.results} "
+        '"{params.py}" -m inclpv figure --kind frozen-gain --system {wildcards.system} --results {params.results} '
         "--options '{params.options}' --output {output.pdf} "
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
@@ -109,8 +112,9 @@ rule replication:
     params:
         py=PY,
         velocity=lambda wildcards, input: f"--velocity-metrics {input.velocity}" if input.velocity else "",
-        sampled=lambda wildcards, input: f"--sampled-metrics {input.sampled[0]} --sampled-scheduling {input.sampled[1]}"
-        if input.sampled else "",
+        sampled=lambda wildcards, input: (
+            f"--sampled-metrics {input.sampled[0]} --sampled-scheduling {input.sampled[1]}" if input.sampled else ""
+        ),
     shell:
         '"{params.py}" -m inclpv replication --gamma {input.gamma} --metrics {input.metrics} --scheduling {input.scheduling} --output {output} '
         "{params.velocity} {params.sampled} {input.figures} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"

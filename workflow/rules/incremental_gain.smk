@@ -12,11 +12,11 @@ rule incremental_gain_pairs:
     output:
         data=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.csv",
         meta=f"{RESULTS}/incremental_gain/{{system}}/{{kind}}.meta.json",
-    wildcard_constraints:
-        kind="|".join(CONTROLLER_KINDS),
     log:
         run=f"{RESULTS}/logs/incremental_gain/{{system}}/{{kind}}.log",
         resources=f"{RESULTS}/benchmarks/incremental_gain/{{system}}/{{kind}}.tsv",
+    wildcard_constraints:
+        kind="|".join(CONTROLLER_KINDS),
     params:
         py=PY,
         settings=settings("incremental_gain", "embedding", "velocity"),
@@ -55,7 +55,7 @@ rule incremental_gain_figure:
         results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
         options=FIGURE_OPTIONS,
     shell:
-        "\"{params.py}\" -m inclpv figure --kind incremental-gain --results {params.results} "
+        '"{params.py}" -m inclpv figure --kind incremental-gain --results {params.results} '
         "--options '{params.options}' --output {output.pdf} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 

@@ -11,10 +11,10 @@ rule notebook:
     output:
         ipynb=f"{RESULTS}/notebooks/{{name}}.ipynb",
         html=report(f"{RESULTS}/notebooks/{{name}}.html", caption="../report/notebook.rst", category="Notebooks"),
-    wildcard_constraints:
-        name="|".join(NOTEBOOK_INPUTS),
     log:
         f"{RESULTS}/logs/notebooks/{{name}}.log",
+    wildcard_constraints:
+        name="|".join(NOTEBOOK_INPUTS),
     params:
         py=PY,
     shell:

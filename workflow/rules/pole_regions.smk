@@ -1,6 +1,5 @@
 import os
 
-
 # Beyond the paper: designs that fit the sampling time (inclpv.PoleRegion), for each system with
 # a `sampled_design` block. `pole_regions`: gamma_opt and the fastest poles of the design on the
 # system's weights, why its pole region is (not) reachable with them, and the design on the
@@ -62,7 +61,7 @@ rule sampled_design_figure:
         results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
         options=FIGURE_OPTIONS,
     shell:
-        "\"{params.py}\" -m inclpv figure --kind sampled-design --results {params.results} "
+        '"{params.py}" -m inclpv figure --kind sampled-design --results {params.results} '
         "--options '{params.options}' --output {output.pdf} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 

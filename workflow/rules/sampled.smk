@@ -8,7 +8,6 @@
 # as C99 for a target (inclpv.export_c), results/code/{system}/{system}_{kind}.c and .h.
 import os
 
-
 for _system, _kinds in SAMPLED_KINDS.items():
 
     rule:
@@ -19,8 +18,11 @@ for _system, _kinds in SAMPLED_KINDS.items():
             config=str(ALL_SPECS[_system].path),
             code=code("stages.simulations_stage"),
         output:
-            [f"{run[:-len('.csv')]}{ext}" for run in runs([_system], _kinds, sampled=True)
-             for ext in (".csv", ".meta.json")],
+            [
+                f"{run[:-len('.csv')]}{ext}"
+                for run in runs([_system], _kinds, sampled=True)
+                for ext in (".csv", ".meta.json")
+            ],
         log:
             run=f"{RESULTS}/logs/sampled_simulation/{_system}.log",
             resources=f"{RESULTS}/benchmarks/sampled_simulation/{_system}.tsv",
@@ -38,18 +40,26 @@ for _system, _kinds in SAMPLED_KINDS.items():
 
 def sampled_run_figures():
     """One figure per sampled run pair (the standard and the incremental controller)."""
-    return [f"{RESULTS}/sampled/figures/runs/{system}/{scenario}.{ext}" for system in SAMPLED
-            for scenario in ALL_SPECS[system].scenarios for ext in ("pdf", "png")]
+    return [
+        f"{RESULTS}/sampled/figures/runs/{system}/{scenario}.{ext}"
+        for system in SAMPLED
+        for scenario in ALL_SPECS[system].scenarios
+        for ext in ("pdf", "png")
+    ]
 
 
 rule sampled_run_figure:
     input:
-        lambda wildcards: [f"{RESULTS}/sampled/simulation/{wildcards.system}/{wildcards.scenario}/{kind}.csv"
-                           for kind in KINDS],
+        lambda wildcards: [
+            f"{RESULTS}/sampled/simulation/{wildcards.system}/{wildcards.scenario}/{kind}.csv" for kind in KINDS
+        ],
         code=code("figures.run_figure_stage"),
     output:
-        png=report(f"{RESULTS}/sampled/figures/runs/{{system}}/{{scenario}}.png", caption="../report/run_figure.rst",
-                   category="Experiment twin"),
+        png=report(
+            f"{RESULTS}/sampled/figures/runs/{{system}}/{{scenario}}.png",
+            caption="../report/run_figure.rst",
+            category="Experiment twin",
+        ),
         pdf=f"{RESULTS}/sampled/figures/runs/{{system}}/{{scenario}}.pdf",
     log:
         f"{RESULTS}/logs/figures/sampled/{{system}}/{{scenario}}.log",
@@ -58,7 +68,7 @@ rule sampled_run_figure:
         results=f"{RESULTS}/sampled",
         options=FIGURE_OPTIONS,
     shell:
-        "\"{params.py}\" -m inclpv figure --kind run --system {wildcards.system} --scenarios {wildcards.scenario} "
+        '"{params.py}" -m inclpv figure --kind run --system {wildcards.system} --scenarios {wildcards.scenario} '
         "--results {params.results} --options '{params.options}' --output {output.pdf} "
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
@@ -71,10 +81,10 @@ rule controller_code:
     output:
         source=f"{RESULTS}/code/{{system}}/{{system}}_{{kind}}.c",
         header=f"{RESULTS}/code/{{system}}/{{system}}_{{kind}}.h",
-    wildcard_constraints:
-        kind="|".join(CONTROLLER_KINDS),
     log:
         f"{RESULTS}/logs/code/{{system}}/{{kind}}.log",
+    wildcard_constraints:
+        kind="|".join(CONTROLLER_KINDS),
     params:
         py=PY,
         observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
@@ -87,8 +97,12 @@ rule controller_code:
 
 rule code:
     input:
-        [f"{RESULTS}/code/{system}/{system}_{kind}.{ext}" for system in SAMPLED for kind in CONTROLLER_KINDS
-         for ext in "ch"],
+        [
+            f"{RESULTS}/code/{system}/{system}_{kind}.{ext}"
+            for system in SAMPLED
+            for kind in CONTROLLER_KINDS
+            for ext in "ch"
+        ],
 
 
 rule sampled:

@@ -15,9 +15,14 @@ def sampling_points():
         return []
     unknown = [system for system in study["systems"] if system not in SPECS]
     if unknown:
-        raise WorkflowError(f"sampling_study.systems: no systems {unknown} in {SYSTEMS_DIR} (known: {', '.join(SPECS)})")
-    return [f"{RESULTS}/sampling_study/{system}/{round(1e6 * ts)}us.csv" for system in study["systems"]
-            for ts in study["sampling_times"]]
+        raise WorkflowError(
+            f"sampling_study.systems: no systems {unknown} in {SYSTEMS_DIR} (known: {', '.join(SPECS)})"
+        )
+    return [
+        f"{RESULTS}/sampling_study/{system}/{round(1e6 * ts)}us.csv"
+        for system in study["systems"]
+        for ts in study["sampling_times"]
+    ]
 
 
 rule sampling_point:
@@ -28,11 +33,11 @@ rule sampling_point:
     output:
         data=f"{RESULTS}/sampling_study/{{system}}/{{us}}us.csv",
         meta=f"{RESULTS}/sampling_study/{{system}}/{{us}}us.meta.json",
-    wildcard_constraints:
-        us=r"\d+",
     log:
         run=f"{RESULTS}/logs/sampling_study/{{system}}/{{us}}us.log",
         resources=f"{RESULTS}/benchmarks/sampling_study/{{system}}/{{us}}us.tsv",
+    wildcard_constraints:
+        us=r"\d+",
     params:
         py=PY,
         ts=lambda wildcards: int(wildcards.us) * 1e-6,
@@ -74,7 +79,7 @@ rule sampling_study_figure:
         results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
         options=FIGURE_OPTIONS,
     shell:
-        "\"{params.py}\" -m inclpv figure --kind sampling-study --results {params.results} "
+        '"{params.py}" -m inclpv figure --kind sampling-study --results {params.results} '
         "--options '{params.options}' --output {output.pdf} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 

@@ -26,7 +26,10 @@ rule scheduling_reduction_table:
         resources=f"{RESULTS}/benchmarks/tables/scheduling_reduction.tsv",
     params:
         py=PY,
-        settings=lambda wildcards: {**settings("synthesis", "embedding"), "scheduling_reduction": config["scheduling_reduction"]},
+        settings=lambda wildcards: {
+            **settings("synthesis", "embedding"),
+            "scheduling_reduction": config["scheduling_reduction"],
+        },
     shell:
         '"{params.py}" -m inclpv --resources {log.resources} scheduling-reduction --output {output.csv} '
         "> {log.run} 2>&1 || {{ cat {log.run} >&2; exit 1; }}"

@@ -11,12 +11,12 @@ rule sweep_chunk:
     output:
         data=f"{RESULTS}/sweep/{{system}}/{{kind}}/{{chunk}}.csv",
         meta=f"{RESULTS}/sweep/{{system}}/{{kind}}/{{chunk}}.meta.json",
-    wildcard_constraints:
-        chunk=r"\d+",
-        kind="|".join(CONTROLLER_KINDS),
     log:
         run=f"{RESULTS}/logs/sweep/{{system}}/{{kind}}/{{chunk}}.log",
         resources=f"{RESULTS}/benchmarks/sweep/{{system}}/{{kind}}/{{chunk}}.tsv",
+    wildcard_constraints:
+        chunk=r"\d+",
+        kind="|".join(CONTROLLER_KINDS),
     params:
         py=PY,
         observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
@@ -60,7 +60,7 @@ rule sweep_figure:
         results=lambda wildcards, output: os.path.dirname(os.path.dirname(output.pdf)),
         options=FIGURE_OPTIONS,
     shell:
-        "\"{params.py}\" -m inclpv figure --kind sweep --results {params.results} "
+        '"{params.py}" -m inclpv figure --kind sweep --results {params.results} '
         "--options '{params.options}' --output {output.pdf} > {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 
 

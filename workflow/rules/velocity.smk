@@ -38,7 +38,7 @@ rule velocity_figure:
         options=FIGURE_OPTIONS,
         scenarios=lambda wildcards: " ".join(ALL_SPECS[wildcards.system].scenarios),
     shell:
-        "\"{params.py}\" -m inclpv figure --kind velocity --system {wildcards.system} --scenarios {params.scenarios} "
+        '"{params.py}" -m inclpv figure --kind velocity --system {wildcards.system} --scenarios {params.scenarios} '
         "--results {params.results} --options '{params.options}' --output {output.pdf} "
         "> {log} 2>&1 || {{ cat {log} >&2; exit 1; }}"
 

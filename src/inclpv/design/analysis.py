@@ -660,7 +660,8 @@ def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
     --------
     >>> import inclpv
     >>> spec = inclpv.load_system("config/systems/duffing.yaml")
-    >>> gp = inclpv.build_generalized_plant(spec, inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard"))
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> round(frozen_lti_lower_bound(gp, parameter_grid([0.0], [2.0], 3))["gamma_lti_lower"], 3)
     0.729
     """

@@ -138,7 +138,10 @@ def synthesis_lmis(plant: GeneralizedPlant, X, Y, Ahat, Bhat, Chat, Dhat, gamma,
     n, nw, nz = A.shape[0], B1.shape[1], C1.shape[0]
     symbolic = any(isinstance(a, cp.Expression) for a in (X, Y, Ahat[0], Bhat[0], Chat[0], Dhat[0]))
     stack = cp.bmat if symbolic else np.block
-    t = lambda e: e.T
+
+    def t(e):
+        return e.T
+
     m11 = A @ Y + Y @ A.T + B2 @ Ch + t(B2 @ Ch)
     m21 = Ah + t(A + B2 @ Dh @ C2)
     m22 = A.T @ X + X @ A + Bh @ C2 + t(Bh @ C2)
@@ -1195,7 +1198,7 @@ def _synthesize_in_region(
         if gamma is not None
         else [(delivered_gamma(gamma_opt, backoff, settings), backoff) for backoff in backoffs]
     )
-    for target, backoff in targets:
+    for target, backoff in targets:  # noqa: B007 (the backoff that delivered goes in info)
         result = _deliver_in_region(plant, target, 2 * history[0], region, settings, what, solves, attempts)
         if result is not None:
             break

@@ -685,7 +685,7 @@ def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: Syst
             message = f"the controller's output is not finite at t = {t:.6g} s: the sampled loop diverged"
             break
         zc = K.update(plant, W3, saturate, zc, work, applied, y_measured, d)
-        inside = list(takewhile(lambda b: b < t + Ts - 1e-9 * Ts, upcoming))  # breakpoints within the sample
+        inside = list(takewhile(lambda b: b < t + Ts - 1e-9 * Ts, upcoming))  # noqa: B023 (consumed here)  # breakpoints within the sample
         edges = [t, *inside, t + Ts]
         for a, b in zip(edges[:-1], edges[1:]):  # d held over each piece (exact for piecewise-constant d)
             if a != t:  # a new input segment within the sample

@@ -377,7 +377,7 @@ def _attained_range(spec: SystemSpec, psi, grid_points: int):
         extremes = []
         for sign in (1.0, -1.0):
             start = grid[finite][np.argmin(sign * values[finite])]
-            res = minimize(lambda z: sign * fn(z)[0], start, method="L-BFGS-B", bounds=bounds)
+            res = minimize(lambda z: sign * fn(z)[0], start, method="L-BFGS-B", bounds=bounds)  # noqa: B023 (solved here)
             extremes.append(min(sign * values[finite].min(), float(res.fun)) * sign)
         lows.append(extremes[0])
         highs.append(extremes[1])
@@ -549,7 +549,7 @@ class PathScheduling:
         out = np.empty((len(x), len(self.psi)))
         for k, (a, b) in enumerate(zip(x, x_star)):
             for i in range(len(self.psi)):
-                integrand = lambda lam: self._psi_fn(b + lam * (a - b))[i]  # noqa: E731
+                integrand = lambda lam: self._psi_fn(b + lam * (a - b))[i]  # noqa: E731, B023 (integrated here)
                 out[k, i] = quad(integrand, 0.0, 1.0, epsabs=tol, epsrel=tol, limit=200)[0]
         return out
 

@@ -36,14 +36,14 @@ from .specs import EmbeddingSpec
 
 __all__ = ["DerivedScheduling", "derive_scheduling", "factor_range"]
 
+
 #: Odd functions ``F`` with ``F(0) = 0``: ``F(a) = a G(a)`` with ``G`` bounded at ``a = 0``.
-_ODD = {sp.sin: lambda a: sp.sinc(a)}
-_ODD.update(
-    {
-        F: (lambda F: lambda a: sp.Piecewise((F(a) / a, sp.Ne(a, 0)), (sp.Integer(1), True)))(F)
-        for F in (sp.tan, sp.sinh, sp.tanh, sp.asin, sp.atan, sp.asinh)
-    }
-)
+def _over_argument(F):
+    """``a -> F(a) / a``, 1 at ``a = 0`` (the odd ``F`` here all have ``F'(0) = 1``)."""
+    return lambda a: sp.Piecewise((F(a) / a, sp.Ne(a, 0)), (sp.Integer(1), True))
+
+
+_ODD = {sp.sin: sp.sinc, **{F: _over_argument(F) for F in (sp.tan, sp.sinh, sp.tanh, sp.asin, sp.atan, sp.asinh)}}
 
 #: The most combinations of per-term splits searched for the fewest variables.
 MAX_COMBINATIONS = 4096
@@ -190,7 +190,7 @@ def _splits(factor, states) -> list[tuple]:
                 g = sp.Piecewise(*[(sp.cancel(e / s), c) for e, c in part.args])
                 out.append((s, rest * g))
     if not out and factor.is_polynomial(*states):
-        for base, exponent in sp.factor_list(factor, *states)[1]:
+        for base, _exponent in sp.factor_list(factor, *states)[1]:
             if _linear_form(base, states):
                 out.append((base, sp.cancel(factor / base)))
     return out
@@ -254,7 +254,7 @@ def _primal_contributions(plant: NonlinearPlant) -> tuple[list, tuple]:
 
     def variables(combination) -> int:
         grouping = _Grouping(states)
-        for l, g in combination:
+        for _, g in combination:
             for _, f in _factors(g, states):
                 if f.free_symbols & set(states):
                     grouping.variable(f)

@@ -192,7 +192,8 @@ class SystemSpec:
 
     The dynamics are ``dx/dt = f(x, u)`` with ``f`` given per state as sympy expressions
     in which the parameters are already substituted by their values. Made by
-    :func:`~inclpv.workflow.config.load_system` or :func:`~inclpv.model.system_definition.system`, which validate every field.
+    :func:`~inclpv.workflow.config.load_system` or :func:`~inclpv.model.system_definition.system`,
+    which validate every field.
 
     Parameters
     ----------

@@ -713,15 +713,15 @@ def random_pairs(
         elif family == "step":
             t0 = float(rng.uniform(0.0, 0.5 * horizon))
             delta = Excitation(
-                each(n_r, lambda: Signal(steps=((t0, float(rng.uniform(-r_half, r_half))),))),
-                each(n_d, lambda: Signal(steps=((t0, float(rng.uniform(-d_half, d_half))),))),
+                each(n_r, lambda: Signal(steps=((t0, float(rng.uniform(-r_half, r_half))),))),  # noqa: B023 (called here)
+                each(n_d, lambda: Signal(steps=((t0, float(rng.uniform(-d_half, d_half))),))),  # noqa: B023
             )
         elif family == "ramp":
             t0 = float(rng.uniform(0.0, 0.4 * horizon))
             t1 = t0 + float(rng.uniform(0.05, 0.3)) * horizon
             delta = Excitation(
-                each(n_r, lambda: Signal(ramps=((t0, t1, float(rng.uniform(-r_half, r_half))),))),
-                each(n_d, lambda: Signal(ramps=((t0, t1, float(rng.uniform(-d_half, d_half))),))),
+                each(n_r, lambda: Signal(ramps=((t0, t1, float(rng.uniform(-r_half, r_half))),))),  # noqa: B023
+                each(n_d, lambda: Signal(ramps=((t0, t1, float(rng.uniform(-d_half, d_half))),))),  # noqa: B023
             )
         elif family == "noise":
             delta = Excitation(

@@ -3,10 +3,11 @@ code inputs are complete and not hand-listed).
 
 A stage is a function of one module of the workflow layer (``"stages.synthesis_stage"``,
 ``"figures.paper_figure_stage"``). It runs: the command line (``__main__``, ``cli`` and
-``jobserver``, each with what it imports at module level), its own module with the module-level imports, the imports inside
-the function and inside the functions and classes of the same module it refers to, and, for
-every other module of the package so reached, everything that module imports anywhere
-(module level or inside a function); and the ``__init__`` of every package on the way.
+``jobserver``, each with what it imports at module level), its own module with the module-level
+imports, the imports inside the function and inside the functions and classes of the same module
+it refers to, and, for every other module of the package so reached, everything that module
+imports anywhere (module level or inside a function); and the ``__init__`` of every package on
+the way.
 Only the package's own modules count (relative imports); the answer is a sorted list of
 paths.
 """
@@ -28,6 +29,9 @@ STAGE_PACKAGE = "workflow"
 #: The command line's modules: each runs with its module-level imports (the stage it
 #: dispatches to is the one asked for).
 COMMAND_LINE = ("__main__", "workflow.cli", "workflow.jobserver")
+#: The files beside a package's modules that a stage importing the package reads: the C
+#: templates of :mod:`inclpv.control.c`.
+TEMPLATES = "*.c"
 
 
 def _file(module: str) -> Path | None:
@@ -136,10 +140,12 @@ def stage_sources(entry: str) -> list[str]:
     modules = set().union(*(_everything(m) if m not in own else {m} for m in direct))
     packages = {".".join(m.split(".")[:k]) for m in modules for k in range(m.count(".") + 1)}
     root = PACKAGE_DIR.parents[1]
-    return sorted(str(_file(m).relative_to(root)) for m in modules | packages)
+    folders = {_file(m).parent for m in modules if _file(m).name == "__init__.py"}
+    templates = [path for folder in folders for path in folder.glob(TEMPLATES)]
+    return sorted(str(path.relative_to(root)) for path in [*(_file(m) for m in modules | packages), *templates])
 
 
-def package_digest(patterns: tuple[str, ...] = ("**/*.py",)) -> str:
+def package_digest(patterns: tuple[str, ...] = ("**/*.py", f"**/{TEMPLATES}")) -> str:
     """SHA-256 (16 hex digits) over the names and contents of the package's files that match
     ``patterns`` (relative to the package folder; by default its modules: what the answers
     of :func:`stage_sources` depend on)."""

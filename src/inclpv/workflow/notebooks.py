@@ -58,7 +58,7 @@ def execute_notebook(
     >>> execute_notebook(folder / "broken.py", folder / "out" / "broken.ipynb", folder)
     Traceback (most recent call last):
     ...
-    inclpv.workflow.notebooks.ArtifactError: ...broken.py: cell 2 (1 / 0) raised ZeroDivisionError: division by zero
+    inclpv.errors.ArtifactError: ...broken.py: cell 2 (1 / 0) raised ZeroDivisionError: division by zero
     """
     from ..model.system_definition import jsonschema_module
 

@@ -98,7 +98,8 @@ def claim_results(m, ranges) -> list[tuple[str, str, str, bool]]:
         claim(
             "Duffing, input disturbance: the standard controller oscillates, the incremental one keeps its "
             "smooth tracking (Fig. 6)",
-            f"peak-to-peak of y − r over the last 30 %: {d_std.oscillation_p2p:.3g} m vs {d_inc.oscillation_p2p:.3g} m; "
+            f"peak-to-peak of y − r over the last 30 %: {d_std.oscillation_p2p:.3g} m "
+            f"vs {d_inc.oscillation_p2p:.3g} m; "
             f"incremental y deviates from its undisturbed run by {d_inc.y_deviation:.2g} m",
             bool(d_std.oscillation_p2p > 100 * max(d_inc.oscillation_p2p, 1e-6)),
         )

@@ -42,8 +42,8 @@ def apply_workarounds(version: str | None = None, stream=None) -> bool:
     >>> out = io.StringIO()
     >>> apply_workarounds("10.0.0", out)
     False
-    >>> print(out.getvalue().strip())
-    inclpv: Snakemake 10.0.0 is not among the tested versions (9.27.*): its private scheduler methods are left as they are (a SIGTERM may deadlock the run; a finished run may wait a second before it exits)
+    >>> print(out.getvalue().split(":")[1].strip())
+    Snakemake 10.0.0 is not among the tested versions (9.27.*)
     """
     if version is None:
         import snakemake

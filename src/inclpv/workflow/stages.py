@@ -196,9 +196,10 @@ def explain_embedding(config_path: str | Path, system: str, kinds=("incremental"
 def scheduling_reduction_stage(config_path: str | Path, output: str | Path) -> None:
     """γ against the number of scheduling variables kept by :func:`~inclpv.reduce_scheduling`
     (``scheduling_reduction`` in the config): per kind, the design on ψ itself, then per number
-    of principal components kept the vertices, γ of the reduced design, the embedding error (bounded over the region and sampled), and the
-    largest frozen gain of the reduced design on the full model at states of the region
-    (the reduced γ is not a guarantee for the plant; that gain shows how far it holds)."""
+    of principal components kept the vertices, γ of the reduced design, the embedding error
+    (bounded over the region and sampled), and the largest frozen gain of the reduced design on
+    the full model at states of the region (the reduced γ is not a guarantee for the plant; that
+    gain shows how far it holds)."""
     import time
 
     import pandas as pd
@@ -1215,8 +1216,9 @@ def sampling_point_stage(
 ) -> None:
     """One point of the sampling-time study (``sampling_study`` in the config): every scenario
     with the three controllers sampled at ``Ts`` (exact measurements, or with ``measurement:
-    system`` the system file's quantization and noise, where it declares them), each run's metrics, the claims of Section V on them, and per designed
-    kind the frozen discrete closed loop's largest gain at the vertices of P against γ ->
+    system`` the system file's quantization and noise, where it declares them), each run's
+    metrics, the claims of Section V on them, and per designed kind the frozen discrete
+    closed loop's largest gain at the vertices of P against γ ->
     ``results/sampling_study/{system}/{Ts in µs}.csv``."""
     import pandas as pd
 

@@ -105,7 +105,7 @@ def _systems_cache_file(systems_dir, cache_dir) -> Path | None:
     """:func:`workflow_systems`' file for the folder's current files and the package's sources,
     ``systems-FOLDER-DIGEST.json``; None where the folder or a file cannot be read (then
     :func:`load_systems` says why)."""
-    digest = hashlib.sha256(package_digest(("**/*.py", "schemas/*")).encode())
+    digest = hashlib.sha256(package_digest(("**/*.py", "**/*.c", "schemas/*")).encode())
     try:
         for file in system_files(systems_dir):
             digest.update(file.name.encode() + b"\0" + file.read_bytes() + b"\0")
