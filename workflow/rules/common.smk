@@ -4,6 +4,8 @@
 import sys
 from pathlib import Path
 
+from snakemake.exceptions import WorkflowError
+
 from inclpv.workflow.code_dependencies import cached_stage_sources
 from inclpv.names import CONTROLLER_KINDS, VELOCITY, designed_kind
 from inclpv.workflow.config import KINDS, ConfigError, check_gain_systems, check_sweep, global_config_from_dict
@@ -82,7 +84,7 @@ def settings(*sections):
 
 
 def kind_settings(*sections):
-    """``settings`` of a rule whose jobs run one controller kind: the velocity form's jobs also
+    """``settings`` for the jobs that run one controller kind; the velocity form's jobs also
     read the velocity section and the analysis grid (its conditions on P)."""
     return lambda wildcards: settings(*sections, *(("velocity", "analysis") if wildcards.kind == VELOCITY else ()))
 
@@ -96,7 +98,7 @@ def artifacts(stage, systems=None):
 
 
 def design_outputs():
-    """The artifacts rule design writes for one system ({system} left as the wildcard): the
+    """The artifacts of the design job of one system ({system} left as the wildcard): the
     embedding, synthesis and certificates of each kind, and the observer, with their sidecars."""
     files = [
         f"{RESULTS}/{stage}/{{system}}/{name}" for stage in ("embedding", "synthesis", "certificates") for name in KINDS
@@ -266,3 +268,65 @@ onsuccess:
 
 onerror:
     jobserver.stop()
+
+
+# --- beyond the paper: the studies' points (scheduling_reduction, sampled, sampling_study,
+# design_comparison .smk)
+def reduction_system():
+    """The system of the config's scheduling_reduction section (one message if there is none)."""
+    if "scheduling_reduction" not in config:
+        raise WorkflowError("the scheduling_reduction target needs a scheduling_reduction section in config.yaml")
+    name = config["scheduling_reduction"]["system"]
+    if name not in ALL_SPECS:
+        raise WorkflowError(f"scheduling_reduction.system: no system {name!r} (known: {', '.join(ALL_SPECS)})")
+    return name
+
+
+def sampled_run_figures():
+    """One figure per sampled run pair (the standard and the incremental controller)."""
+    return [
+        f"{RESULTS}/sampled/figures/runs/{system}/{scenario}.{ext}"
+        for system in SAMPLED
+        for scenario in ALL_SPECS[system].scenarios
+        for ext in ("pdf", "png")
+    ]
+
+
+def sampling_points():
+    study = config.get("sampling_study")
+    if study is None:
+        return []
+    unknown = [system for system in study["systems"] if system not in SPECS]
+    if unknown:
+        raise WorkflowError(
+            f"sampling_study.systems: no systems {unknown} in {SYSTEMS_DIR} (known: {', '.join(SPECS)})"
+        )
+    return [
+        f"{RESULTS}/sampling_study/{system}/{round(1e6 * ts)}us.csv"
+        for system in study["systems"]
+        for ts in study["sampling_times"]
+    ]
+
+
+def design_points():
+    study = config.get("sampling_study")
+    if study is None:
+        return []
+    systems = [system for system in study["systems"] if system in SPECS and SPECS[system].sampled_design]
+    points = [
+        f"{RESULTS}/design_comparison/{system}/ideal_{round(1e6 * ts)}us.csv"
+        for system in systems
+        for ts in study["sampling_times"]
+    ]
+    return points + [
+        f"{RESULTS}/design_comparison/{system}/twin_{round(1e6 * SPECS[system].sampling_time)}us.csv"
+        for system in systems
+        if SPECS[system].sampling
+    ]
+
+
+def results_root(wildcards, output):
+    """The results folder as a job's first output names it (behind the local copies' prefix
+    where the outputs are in remote storage)."""
+    head, _, _ = str(output[0]).partition(f"{RESULTS}/")
+    return head + RESULTS

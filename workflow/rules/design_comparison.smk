@@ -8,23 +8,6 @@
 import os
 
 
-def design_points():
-    study = config.get("sampling_study")
-    if study is None:
-        return []
-    systems = [system for system in study["systems"] if system in SPECS and SPECS[system].sampled_design]
-    points = [
-        f"{RESULTS}/design_comparison/{system}/ideal_{round(1e6 * ts)}us.csv"
-        for system in systems
-        for ts in study["sampling_times"]
-    ]
-    return points + [
-        f"{RESULTS}/design_comparison/{system}/twin_{round(1e6 * SPECS[system].sampling_time)}us.csv"
-        for system in systems
-        if SPECS[system].sampling
-    ]
-
-
 rule design_point:
     input:
         config=system_config,

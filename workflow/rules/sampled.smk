@@ -30,22 +30,12 @@ for _system, _kinds in SAMPLED_KINDS.items():
             py=PY,
             system=_system,
             kinds=" ".join(_kinds),
-            results=RESULTS,
+            results=results_root,
             settings=settings("simulation", "embedding", "velocity", "analysis"),
         shell:
             '"{params.py}" -m inclpv --resources {log.resources} simulations --system {params.system} '
             "--kinds {params.kinds} --results {params.results} --sampled > {log.run} 2>&1 || "
             "{{ cat {log.run} >&2; exit 1; }}"
-
-
-def sampled_run_figures():
-    """One figure per sampled run pair (the standard and the incremental controller)."""
-    return [
-        f"{RESULTS}/sampled/figures/runs/{system}/{scenario}.{ext}"
-        for system in SAMPLED
-        for scenario in ALL_SPECS[system].scenarios
-        for ext in ("pdf", "png")
-    ]
 
 
 rule sampled_run_figure:
@@ -65,7 +55,7 @@ rule sampled_run_figure:
         f"{RESULTS}/logs/figures/sampled/{{system}}/{{scenario}}.log",
     params:
         py=PY,
-        results=f"{RESULTS}/sampled",
+        results=lambda wildcards, output: f"{results_root(wildcards, output)}/sampled",
         options=FIGURE_OPTIONS,
     shell:
         '"{params.py}" -m inclpv figure --kind run --system {wildcards.system} --scenarios {wildcards.scenario} '

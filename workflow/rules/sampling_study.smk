@@ -6,24 +6,6 @@
 # `snakemake --cores 2 sampling_study`; not part of `rule all`.
 import os
 
-from snakemake.exceptions import WorkflowError
-
-
-def sampling_points():
-    study = config.get("sampling_study")
-    if study is None:
-        return []
-    unknown = [system for system in study["systems"] if system not in SPECS]
-    if unknown:
-        raise WorkflowError(
-            f"sampling_study.systems: no systems {unknown} in {SYSTEMS_DIR} (known: {', '.join(SPECS)})"
-        )
-    return [
-        f"{RESULTS}/sampling_study/{system}/{round(1e6 * ts)}us.csv"
-        for system in study["systems"]
-        for ts in study["sampling_times"]
-    ]
-
 
 rule sampling_point:
     input:
@@ -41,7 +23,7 @@ rule sampling_point:
     params:
         py=PY,
         ts=lambda wildcards: int(wildcards.us) * 1e-6,
-        results=RESULTS,
+        results=results_root,
         settings=settings("sampling_study", "simulation", "metrics", "embedding", "velocity"),
     shell:
         '"{params.py}" -m inclpv --resources {log.resources} sampling-point --system {wildcards.system} '

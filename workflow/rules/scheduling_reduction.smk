@@ -2,17 +2,6 @@
 # gamma and the embedding error against the number kept, for the system and kinds of
 # `scheduling_reduction` in the config. Not part of `rule all`:
 # `snakemake --cores 2 scheduling_reduction`.
-from snakemake.exceptions import WorkflowError
-
-
-def reduction_system():
-    """The system of the config's scheduling_reduction section (one message if there is none)."""
-    if "scheduling_reduction" not in config:
-        raise WorkflowError("the scheduling_reduction target needs a scheduling_reduction section in config.yaml")
-    name = config["scheduling_reduction"]["system"]
-    if name not in ALL_SPECS:
-        raise WorkflowError(f"scheduling_reduction.system: no system {name!r} (known: {', '.join(ALL_SPECS)})")
-    return name
 
 
 rule scheduling_reduction_table:

@@ -24,7 +24,7 @@ for _system in ALL_SPECS:
                 py=PY,
                 system=_system,
                 kinds=" ".join(_kinds),
-                results=RESULTS,
+                results=results_root,
                 settings=settings("simulation", "embedding", *(("velocity", "analysis") if VELOCITY in _kinds else ())),
             shell:
                 '"{params.py}" -m inclpv --resources {log.resources} simulations --system {params.system} '

@@ -18,7 +18,7 @@ rule design:
         resources=f"{RESULTS}/benchmarks/design/{{system}}.tsv",
     params:
         py=PY,
-        results=RESULTS,
+        results=results_root,
         settings=settings("embedding", "synthesis", "analysis"),
     shell:
         '"{params.py}" -m inclpv --resources {log.resources} design --system {wildcards.system} '
