@@ -11,7 +11,7 @@ CORES  ?= 2
 # pipeline run (started in the background by the first worker) last.
 XDIST  := -n $(CORES) --dist loadfile --no-loadscope-reorder
 
-.PHONY: replicate test test-fast test-all test-cluster test-browser lab mutation regression docs env lock clean
+.PHONY: replicate test test-fast test-all test-cluster test-browser lab mutation regression docs lint env lock clean
 
 replicate: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
@@ -59,6 +59,16 @@ regression: $(STAMP)
 # include the tables and figures of results/ where a pipeline run made them.
 docs: $(STAMP)
 	$(BIN)/sphinx-build -W --keep-going -q -b html docs build/docs
+
+# The code's shape: ruff (lint and format), import-linter (the layers of pyproject.toml),
+# snakefmt and snakemake --lint on the Snakefile and the rule files (every lint but the
+# per-rule conda environment, which the locked .venv replaces: inclpv.workflow.rule_lint).
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports --no-cache
+	$(BIN)/snakefmt --check Snakefile workflow
+	$(BIN)/python -m inclpv.workflow.rule_lint
 
 env: $(STAMP)
 
