@@ -1,5 +1,5 @@
 """The closed loop's vector field away from the steady state, block by block, against the
-formulas computed independently here (issue: tests that pin the mechanism). Random states
+formulas computed independently here, pinning the mechanism. Random states
 x != x*, random controller, filter and observer states, a random affine LPV controller and
 observer gain: the loop must schedule the incremental controller on rho(x, x*) (Corollary 1),
 the standard one on psi_s(x), and assemble plant, filter, controller, observer and

@@ -1,5 +1,5 @@
-"""Consistency of the shared pipeline run's artifacts with the method (issue: tests that pin
-the mechanism): every logged scheduling signal recomputed from the logged states, the plant
+"""Consistency of the shared pipeline run's artifacts with the method, pinning
+the mechanism: every logged scheduling signal recomputed from the logged states, the plant
 input from the controller output, and the order of the gains in the gain table."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Beyond the paper's three systems: several inputs and outputs, several scheduling
-variables, a synthesis that recovers, and loops that diverge (issue: any plant the method
-covers). The plants are the examples of config/examples and tests/data/runaway_systems."""
+variables, a synthesis that recovers, and loops that diverge: any plant the method
+covers. The plants are the examples of config/examples and tests/data/runaway_systems."""
 
 from __future__ import annotations
 

@@ -162,3 +162,31 @@ def test_make_clean_removes_everything_a_run_wrote(tmp_path):
     _make(workdir, "clean")
     assert [p.name for p in results.iterdir()] == ["README.md"]
     assert not (workdir / ".snakemake").exists() and not (workdir / "build").exists()
+
+
+def test_one_version_the_changelog_and_the_license_agree():
+    """The installed package's version (from its metadata) is pyproject.toml's and the
+    latest CHANGELOG entry's; the LICENSE file is the license pyproject.toml names."""
+    import tomllib
+    from importlib.metadata import version
+
+    import inclpv
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    latest = re.search(r"^## (\S+)", (ROOT / "CHANGELOG.md").read_text(), re.M).group(1)
+    assert inclpv.__version__ == version("inclpv") == project["version"] == latest
+    assert project["license"] == "MIT" and project["license-files"] == ["LICENSE"]
+    assert (ROOT / "LICENSE").read_text().startswith("MIT License\n")
+
+
+def test_no_test_cites_an_issue():
+    """A test says what it checks, not which ticket asked for it."""
+    cites = re.compile(r"\(issue\b|\bissue:|\bthe \w+ issue\b", re.IGNORECASE)
+    hits = [
+        f"{path.name}:{number}"
+        for path in sorted((ROOT / "tests").glob("*.py"))
+        if path.name != "test_repository.py"
+        for number, line in enumerate(path.read_text().splitlines(), 1)
+        if cites.search(line)
+    ]
+    assert hits == []

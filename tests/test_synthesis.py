@@ -126,7 +126,7 @@ def test_controller_is_affine_and_exported(syntheses):
 
 
 def test_gamma_targets_of_the_paper(syntheses, specs):
-    """The bands of the synthesis issue: within 5 % for Duffing and Scorletti; for the disk
+    """The paper's gammas (the systems' targets) within 5 % for Duffing and Scorletti; for the disk
     at most 5 % above the paper (an accurate solve may land below a less converged one)."""
     for name, kind in KEYS:
         result = syntheses[name, kind]

@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 
 from .reproducibility import pin_kernels
 
@@ -19,7 +21,329 @@ pin_kernels()  # before numpy is loaded: the x86-64 baseline kernels (inclpv.wor
 from ..names import CONTROLLER_KINDS  # noqa: E402
 
 
-def main(argv=None, *, process: str = "own process") -> int:
+@dataclass(frozen=True)
+class Command:
+    """One subcommand: its name and help, what it runs on the parsed arguments, and its
+    arguments (``(flags, options)`` pairs for :meth:`argparse.ArgumentParser.add_argument`)."""
+
+    name: str
+    help: str
+    run: Callable[[argparse.Namespace], object]
+    arguments: tuple[tuple[tuple[str, ...], dict], ...] = ()
+
+
+def _arg(*flags: str, **options) -> tuple[tuple[str, ...], dict]:
+    return flags, options
+
+
+@dataclass(frozen=True)
+class StageCall:
+    """``inclpv.workflow.<function>`` (``"module.name"``) called on the named fields of the
+    parsed arguments, its module imported only then."""
+
+    function: str
+    fields: tuple[str, ...]
+
+    def target(self) -> Callable:
+        """The function called."""
+        module, _, name = self.function.rpartition(".")
+        # __import__ rather than importlib.import_module: the import statement's machinery,
+        # which ``python -X importtime`` times (the job server's tests read it)
+        return getattr(__import__(f"inclpv.workflow.{module}", fromlist=[name]), name)
+
+    def __call__(self, args: argparse.Namespace) -> object:
+        return self.target()(*(getattr(args, field) for field in self.fields))
+
+
+def _call(function: str, *fields: str) -> StageCall:
+    return StageCall(function, fields)
+
+
+def _check_config(args: argparse.Namespace) -> None:
+    from .config import load_global_config, load_systems
+
+    settings = load_global_config(args.config)
+    names = list(load_systems(settings.systems_dir))
+    print(f"config OK: {args.config} and systems {', '.join(names)}")
+
+
+def _embedding(args: argparse.Namespace) -> None:
+    from . import stages
+
+    if args.explain:
+        kinds = (args.kind,) if args.kind else ("incremental", "standard")
+        print(stages.explain_embedding(args.config, args.system, kinds))
+        return
+    if args.kind is None or args.output is None:
+        from ..errors import ConfigError
+
+        raise ConfigError("embedding: give --kind and --output (or --explain)")
+    stages.embedding_stage(args.config, args.system, args.kind, args.output)
+
+
+#: The figure kinds and the arguments of their ``figures.<kind>_figure_stage`` before
+#: ``(options, output)``; ``scenario`` is the first of ``--scenarios``.
+FIGURES = {
+    "paper": ("results", "name"),
+    "run": ("results", "system", "scenario"),
+    "scheduling": ("results", "system", "scenarios"),
+    "frozen-gain": ("results", "system"),
+    "incremental-gain": ("results",),
+    "sweep": ("results",),
+    "velocity": ("results", "system", "scenarios"),
+    "sampling-study": ("results",),
+    "sampled-design": ("results",),
+    "design-comparison": ("results",),
+}
+
+
+def _figure(args: argparse.Namespace) -> None:
+    """One figure (no sympy, no solver: the figures module only)."""
+    import json
+    from pathlib import Path
+
+    from . import figures
+
+    values = {**vars(args), "scenarios": list(args.scenarios), "scenario": (args.scenarios or [None])[0]}
+    stage = getattr(figures, f"{args.kind.replace('-', '_')}_figure_stage")
+    stage(*(values[field] for field in FIGURES[args.kind]), json.loads(args.options), Path(args.output).with_suffix(""))
+
+
+OUTPUT = _arg("--output", required=True)
+SYSTEM = _arg("--system", required=True)
+INPUTS = _arg("inputs", nargs="+")
+SUMMARY = _arg("--summary", required=True)
+KIND = _arg("--kind", required=True, choices=CONTROLLER_KINDS)
+SYNTHESIS = _arg("--synthesis", required=True)
+OBSERVER = _arg("--observer")
+TS = _arg("--ts", required=True, type=float, help="the sampling time, s")
+
+#: Every subcommand, in the order of ``--help``.
+COMMANDS = (
+    Command("check-config", "validate config.yaml and every system file", _check_config),
+    Command(
+        "embedding",
+        "LPV embedding + generalized plant of one system and kind; "
+        "--explain: how its scheduling maps are (or would be) derived",
+        _embedding,
+        (
+            _arg("--system", required=True, help="a system of the config, or (with --explain) a system file"),
+            _arg("--kind", choices=("standard", "incremental"), help="required without --explain"),
+            _arg("--output", help="the artifact (required without --explain)"),
+            _arg(
+                "--explain",
+                action="store_true",
+                help="print the derivation of psi and P from the dynamics (the Jacobian or the primal "
+                "factorisation, the variables, their ranges and how they were bounded) and exit",
+            ),
+        ),
+    ),
+    Command(
+        "scheduling-reduction",
+        "gamma against the number of scheduling variables kept",
+        _call("stages.scheduling_reduction_stage", "config", "output"),
+        (OUTPUT,),
+    ),
+    Command(
+        "pole-regions",
+        "the price of the designs that fit the sampling time (pole regions)",
+        _call("stages.pole_regions_stage", "config", "output"),
+        (OUTPUT,),
+    ),
+    Command(
+        "sampled-design",
+        "the continuous and the sampled design in the experiment twin",
+        _call("stages.sampled_design_stage", "config", "output"),
+        (OUTPUT,),
+    ),
+    Command(
+        "sampling-point",
+        "one point of the sampling-time study (one system, one Ts)",
+        _call("stages.sampling_point_stage", "config", "system", "ts", "results", "output"),
+        (SYSTEM, TS, _arg("--results", required=True, help="the results directory with the syntheses"), OUTPUT),
+    ),
+    Command(
+        "design-point",
+        "one point of the design comparison (one system, one Ts)",
+        _call("stages.design_comparison_point_stage", "config", "system", "ts", "measurement", "output"),
+        (SYSTEM, TS, _arg("--measurement", required=True, choices=("ideal", "twin")), OUTPUT),
+    ),
+    Command(
+        "design-comparison-table",
+        "the design comparison's table and summary",
+        _call("stages.design_comparison_table_stage", "inputs", "output", "summary"),
+        (OUTPUT, SUMMARY, INPUTS),
+    ),
+    Command(
+        "sampling-study-table",
+        "the sampling-time study's table and summary",
+        _call("stages.sampling_study_table_stage", "inputs", "output", "summary"),
+        (OUTPUT, SUMMARY, INPUTS),
+    ),
+    Command(
+        "controller-code",
+        "the C99 code of one sampled controller (inclpv.export_c)",
+        _call("stages.controller_code_stage", "config", "system", "kind", "synthesis", "output", "observer"),
+        (
+            SYSTEM,
+            KIND,
+            SYNTHESIS,
+            OBSERVER,
+            _arg("--output", required=True, help="the source file, NAME.c (the header goes beside it)"),
+        ),
+    ),
+    Command(
+        "derived-scheduling",
+        "derived against hand-written scheduling maps: psi, P, gamma",
+        _call("stages.derived_scheduling_stage", "config", "output"),
+        (OUTPUT,),
+    ),
+    Command(
+        "embedding-table",
+        "summary table of embedding artifacts",
+        _call("stages.embedding_table_stage", "inputs", "output"),
+        (OUTPUT, INPUTS),
+    ),
+    Command(
+        "synthesis",
+        "LPV controller synthesis on one generalized plant",
+        _call("stages.synthesis_stage", "config", "embedding", "output"),
+        (_arg("--embedding", required=True), OUTPUT),
+    ),
+    Command(
+        "certificate",
+        "independent certificates of one controller",
+        _call("stages.certificate_stage", "config", "synthesis", "output"),
+        (SYNTHESIS, OUTPUT),
+    ),
+    Command(
+        "observer",
+        "disturbance observer (Theorem 9) of one system",
+        _call("stages.observer_stage", "config", "system", "output"),
+        (SYSTEM, OUTPUT),
+    ),
+    Command(
+        "design",
+        "one system's embeddings, syntheses, certificates and observer (one job)",
+        _call("stages.design_stage", "config", "system", "results"),
+        (SYSTEM, _arg("--results", required=True, help="the results directory the artifacts are written under")),
+    ),
+    Command(
+        "simulations",
+        "every scenario of one system with the given controller kinds (one job)",
+        _call("stages.simulations_stage", "config", "system", "kinds", "results", "sampled"),
+        (
+            SYSTEM,
+            _arg("--kinds", nargs="+", required=True, choices=CONTROLLER_KINDS),
+            _arg("--results", required=True, help="the results directory with the syntheses; runs go under it"),
+            _arg(
+                "--sampled",
+                action="store_true",
+                help="the sampled-data runs of the system file's sampling (under RESULTS/sampled/simulation)",
+            ),
+        ),
+    ),
+    Command(
+        "gamma-table",
+        "the gain table",
+        _call("stages.gamma_table_stage", "config", "synthesis", "certificate", "output"),
+        (OUTPUT, _arg("--synthesis", nargs="+", required=True), _arg("--certificate", nargs="+", required=True)),
+    ),
+    Command(
+        "simulation",
+        "one closed-loop run of a scenario",
+        _call("stages.simulation_stage", "config", "system", "scenario", "kind", "synthesis", "output", "observer"),
+        (SYSTEM, _arg("--scenario", required=True), KIND, SYNTHESIS, OBSERVER, OUTPUT),
+    ),
+    Command(
+        "velocity-variants",
+        "the velocity controller's variants (rate terms, anti-windup)",
+        _call("stages.velocity_variants_stage", "config", "syntheses", "output"),
+        (OUTPUT, _arg("syntheses", nargs="+", help="incremental synthesis artifacts")),
+    ),
+    Command(
+        "metrics",
+        "the metrics and scheduling tables of simulation runs",
+        _call("stages.metrics_stage", "config", "inputs", "output", "scheduling"),
+        (OUTPUT, _arg("--scheduling", required=True, help="the scheduling-range table (CSV)"), INPUTS),
+    ),
+    Command(
+        "incremental-gain",
+        "empirical incremental gain of one closed loop",
+        _call("stages.incremental_gain_stage", "config", "system", "kind", "synthesis", "certificate", "output"),
+        (SYSTEM, KIND, SYNTHESIS, _arg("--certificate", required=True), OUTPUT),
+    ),
+    Command(
+        "incremental-gain-table",
+        "the incremental-gain table",
+        _call("stages.incremental_gain_table_stage", "inputs", "output"),
+        (OUTPUT, INPUTS),
+    ),
+    Command(
+        "sweep",
+        "one chunk of the disturbance/reference sweep",
+        _call("stages.sweep_stage", "config", "system", "kind", "chunk", "synthesis", "output", "observer"),
+        (SYSTEM, KIND, _arg("--chunk", required=True, type=int), SYNTHESIS, OBSERVER, OUTPUT),
+    ),
+    Command(
+        "sweep-table",
+        "the sweep table and its failure onsets",
+        _call("stages.sweep_table_stage", "config", "inputs", "output", "summary"),
+        (OUTPUT, SUMMARY, INPUTS),
+    ),
+    Command(
+        "figure",
+        "one figure from the artifacts (never recomputes a stage)",
+        _figure,
+        (
+            _arg("--kind", required=True, choices=tuple(FIGURES)),
+            _arg("--name", help="paper figure name, e.g. duffing_disturbed"),
+            _arg("--system"),
+            _arg("--scenarios", nargs="*", default=()),
+            _arg("--results", default="results"),
+            _arg("--options", default="{}", help="plotting options as JSON (config.yaml figures:)"),
+            _arg("--output", required=True, help="the PDF to write; the PNG is written beside it"),
+        ),
+    ),
+    Command(
+        "notebook",
+        "execute a notebook on the results: NAME.ipynb and NAME.html",
+        _call("notebooks.execute_notebook", "source", "output"),
+        (
+            _arg("--source", required=True, help="a jupytext notebook of notebooks/"),
+            _arg("--output", required=True, help="the executed .ipynb (the .html is written beside it)"),
+        ),
+    ),
+    Command(
+        "table-one",
+        "Table I of the paper (disk parameters) from a system file",
+        _call("report.table_one_stage", "system_file", "output"),
+        (_arg("--system-file", required=True), OUTPUT),
+    ),
+    Command(
+        "replication",
+        "the replication summary results/replication.md",
+        _call(
+            "report.replication_stage",
+            *("gamma", "metrics", "scheduling", "figures", "output"),
+            *("velocity_metrics", "sampled_metrics", "sampled_scheduling"),
+        ),
+        (
+            _arg("--gamma", required=True),
+            _arg("--metrics", required=True),
+            _arg("--scheduling", required=True),
+            _arg("--velocity-metrics", help="the velocity target's metrics table, when it exists"),
+            _arg("--sampled-metrics", help="the experiment twin's metrics table (sampled-data runs)"),
+            _arg("--sampled-scheduling", help="the experiment twin's scheduling table"),
+            OUTPUT,
+            _arg("figures", nargs="*"),
+        ),
+    ),
+)
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line's parser: the global options and one subparser per :data:`COMMANDS` row."""
     parser = argparse.ArgumentParser(prog="python -m inclpv", description=__doc__.splitlines()[0])
     parser.add_argument(
         "--config",
@@ -34,197 +358,31 @@ def main(argv=None, *, process: str = "own process") -> int:
         "here (the workflow's results/benchmarks/ records)",
     )
     sub = parser.add_subparsers(dest="stage", required=True)
+    for command in COMMANDS:
+        p = sub.add_parser(command.name, help=command.help)
+        for flags, options in command.arguments:
+            p.add_argument(*flags, **options)
+        p.set_defaults(run=command.run)
+    return parser
 
-    p = sub.add_parser("check-config", help="validate config.yaml and every system file")
 
-    p = sub.add_parser(
-        "embedding",
-        help="LPV embedding + generalized plant of one system and kind; "
-        "--explain: how its scheduling maps are (or would be) derived",
-    )
-    p.add_argument("--system", required=True, help="a system of the config, or (with --explain) a system file")
-    p.add_argument("--kind", choices=("standard", "incremental"), help="required without --explain")
-    p.add_argument("--output", help="the artifact (required without --explain)")
-    p.add_argument(
-        "--explain",
-        action="store_true",
-        help="print the derivation of psi and P from the dynamics (the Jacobian or the primal "
-        "factorisation, the variables, their ranges and how they were bounded) and exit",
-    )
-
-    p = sub.add_parser("scheduling-reduction", help="gamma against the number of scheduling variables kept")
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("pole-regions", help="the price of the designs that fit the sampling time (pole regions)")
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("sampled-design", help="the continuous and the sampled design in the experiment twin")
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("sampling-point", help="one point of the sampling-time study (one system, one Ts)")
-    p.add_argument("--system", required=True)
-    p.add_argument("--ts", required=True, type=float, help="the sampling time, s")
-    p.add_argument("--results", required=True, help="the results directory with the syntheses")
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("design-point", help="one point of the design comparison (one system, one Ts)")
-    p.add_argument("--system", required=True)
-    p.add_argument("--ts", required=True, type=float, help="the sampling time, s")
-    p.add_argument("--measurement", required=True, choices=("ideal", "twin"))
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("design-comparison-table", help="the design comparison's table and summary")
-    p.add_argument("--output", required=True)
-    p.add_argument("--summary", required=True)
-    p.add_argument("inputs", nargs="+")
-
-    p = sub.add_parser("sampling-study-table", help="the sampling-time study's table and summary")
-    p.add_argument("--output", required=True)
-    p.add_argument("--summary", required=True)
-    p.add_argument("inputs", nargs="+")
-
-    p = sub.add_parser("controller-code", help="the C99 code of one sampled controller (inclpv.export_c)")
-    p.add_argument("--system", required=True)
-    p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS)
-    p.add_argument("--synthesis", required=True)
-    p.add_argument("--observer")
-    p.add_argument("--output", required=True, help="the source file, NAME.c (the header goes beside it)")
-
-    p = sub.add_parser("derived-scheduling", help="derived against hand-written scheduling maps: psi, P, gamma")
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("embedding-table", help="summary table of embedding artifacts")
-    p.add_argument("--output", required=True)
-    p.add_argument("inputs", nargs="+")
-
-    p = sub.add_parser("synthesis", help="LPV controller synthesis on one generalized plant")
-    p.add_argument("--embedding", required=True)
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("certificate", help="independent certificates of one controller")
-    p.add_argument("--synthesis", required=True)
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("observer", help="disturbance observer (Theorem 9) of one system")
-    p.add_argument("--system", required=True)
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("design", help="one system's embeddings, syntheses, certificates and observer (one job)")
-    p.add_argument("--system", required=True)
-    p.add_argument("--results", required=True, help="the results directory the artifacts are written under")
-
-    p = sub.add_parser("simulations", help="every scenario of one system with the given controller kinds (one job)")
-    p.add_argument("--system", required=True)
-    p.add_argument("--kinds", nargs="+", required=True, choices=CONTROLLER_KINDS)
-    p.add_argument("--results", required=True, help="the results directory with the syntheses; runs go under it")
-    p.add_argument(
-        "--sampled",
-        action="store_true",
-        help="the sampled-data runs of the system file's sampling (under RESULTS/sampled/simulation)",
-    )
-
-    p = sub.add_parser("gamma-table", help="the gain table")
-    p.add_argument("--output", required=True)
-    p.add_argument("--synthesis", nargs="+", required=True)
-    p.add_argument("--certificate", nargs="+", required=True)
-
-    p = sub.add_parser("simulation", help="one closed-loop run of a scenario")
-    p.add_argument("--system", required=True)
-    p.add_argument("--scenario", required=True)
-    p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS)
-    p.add_argument("--synthesis", required=True)
-    p.add_argument("--observer")
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("velocity-variants", help="the velocity controller's variants (rate terms, anti-windup)")
-    p.add_argument("--output", required=True)
-    p.add_argument("syntheses", nargs="+", help="incremental synthesis artifacts")
-
-    p = sub.add_parser("metrics", help="the metrics and scheduling tables of simulation runs")
-    p.add_argument("--output", required=True)
-    p.add_argument("--scheduling", required=True, help="the scheduling-range table (CSV)")
-    p.add_argument("inputs", nargs="+")
-
-    p = sub.add_parser("incremental-gain", help="empirical incremental gain of one closed loop")
-    p.add_argument("--system", required=True)
-    p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS)
-    p.add_argument("--synthesis", required=True)
-    p.add_argument("--certificate", required=True)
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("incremental-gain-table", help="the incremental-gain table")
-    p.add_argument("--output", required=True)
-    p.add_argument("inputs", nargs="+")
-
-    p = sub.add_parser("sweep", help="one chunk of the disturbance/reference sweep")
-    p.add_argument("--system", required=True)
-    p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS)
-    p.add_argument("--chunk", required=True, type=int)
-    p.add_argument("--synthesis", required=True)
-    p.add_argument("--observer")
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("sweep-table", help="the sweep table and its failure onsets")
-    p.add_argument("--output", required=True)
-    p.add_argument("--summary", required=True)
-    p.add_argument("inputs", nargs="+")
-
-    p = sub.add_parser("figure", help="one figure from the artifacts (never recomputes a stage)")
-    p.add_argument(
-        "--kind",
-        required=True,
-        choices=(
-            "paper",
-            "run",
-            "scheduling",
-            "frozen-gain",
-            "incremental-gain",
-            "sweep",
-            "velocity",
-            "sampling-study",
-            "sampled-design",
-            "design-comparison",
-        ),
-    )
-    p.add_argument("--name", help="paper figure name, e.g. duffing_disturbed")
-    p.add_argument("--system")
-    p.add_argument("--scenarios", nargs="*", default=())
-    p.add_argument("--results", default="results")
-    p.add_argument("--options", default="{}", help="plotting options as JSON (config.yaml figures:)")
-    p.add_argument("--output", required=True, help="the PDF to write; the PNG is written beside it")
-
-    p = sub.add_parser("notebook", help="execute a notebook on the results: NAME.ipynb and NAME.html")
-    p.add_argument("--source", required=True, help="a jupytext notebook of notebooks/")
-    p.add_argument("--output", required=True, help="the executed .ipynb (the .html is written beside it)")
-
-    p = sub.add_parser("table-one", help="Table I of the paper (disk parameters) from a system file")
-    p.add_argument("--system-file", required=True)
-    p.add_argument("--output", required=True)
-
-    p = sub.add_parser("replication", help="the replication summary results/replication.md")
-    p.add_argument("--gamma", required=True)
-    p.add_argument("--metrics", required=True)
-    p.add_argument("--scheduling", required=True)
-    p.add_argument("--velocity-metrics", help="the velocity target's metrics table, when it exists")
-    p.add_argument("--sampled-metrics", help="the experiment twin's metrics table (sampled-data runs)")
-    p.add_argument("--sampled-scheduling", help="the experiment twin's scheduling table")
-    p.add_argument("--output", required=True)
-    p.add_argument("figures", nargs="*")
-
-    args = parser.parse_args(argv)
+def main(argv=None, *, process: str = "own process") -> int:
+    """Run one subcommand; an :class:`~inclpv.errors.InclpvError` ends it with one line on
+    standard error and exit status 1."""
+    args = parser().parse_args(argv)
     import time
 
     from ..errors import InclpvError
 
     started = time.perf_counter()
     try:
-        code = _run(args)
+        args.run(args)
     except InclpvError as err:
         print(f"inclpv {args.stage}: error: {err}", file=sys.stderr)
         return 1
     if args.resources:
         _write_resources(args.resources, time.perf_counter() - started, process)
-    return code
+    return 0
 
 
 def _write_resources(path: str, seconds: float, process: str) -> None:
@@ -245,126 +403,3 @@ def _write_resources(path: str, seconds: float, process: str) -> None:
             f"{usage.ru_maxrss / 1024:.2f}\t{process}\n"
         ).encode(),
     )
-
-
-def _run(args) -> int:
-    if args.stage == "figure":  # light path: no sympy, no solver
-        import json
-        from pathlib import Path
-
-        from . import figures
-
-        options = json.loads(args.options)
-        args.output = Path(args.output).with_suffix("")
-        if args.kind == "paper":
-            figures.paper_figure_stage(args.results, args.name, options, args.output)
-        elif args.kind == "run":
-            figures.run_figure_stage(args.results, args.system, args.scenarios[0], options, args.output)
-        elif args.kind == "scheduling":
-            figures.scheduling_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
-        elif args.kind == "incremental-gain":
-            figures.incremental_gain_figure_stage(args.results, options, args.output)
-        elif args.kind == "sweep":
-            figures.sweep_figure_stage(args.results, options, args.output)
-        elif args.kind == "sampling-study":
-            figures.sampling_study_figure_stage(args.results, options, args.output)
-        elif args.kind == "sampled-design":
-            figures.sampled_design_figure_stage(args.results, options, args.output)
-        elif args.kind == "design-comparison":
-            figures.design_comparison_figure_stage(args.results, options, args.output)
-        elif args.kind == "velocity":
-            figures.velocity_figure_stage(args.results, args.system, list(args.scenarios), options, args.output)
-        else:
-            figures.frozen_gain_figure_stage(args.results, args.system, options, args.output)
-        return 0
-    if args.stage == "notebook":  # no stage imports: the kernel imports what the notebook needs
-        from .notebooks import execute_notebook
-
-        execute_notebook(args.source, args.output)
-        return 0
-    if args.stage in ("table-one", "replication"):
-        from . import report
-
-        if args.stage == "table-one":
-            report.table_one_stage(args.system_file, args.output)
-        else:
-            report.replication_stage(
-                args.gamma,
-                args.metrics,
-                args.scheduling,
-                args.figures,
-                args.output,
-                args.velocity_metrics,
-                args.sampled_metrics,
-                args.sampled_scheduling,
-            )
-        return 0
-    from . import stages
-
-    if args.stage == "check-config":
-        from .config import load_global_config, load_systems
-
-        settings = load_global_config(args.config)
-        names = list(load_systems(settings.systems_dir))
-        print(f"config OK: {args.config} and systems {', '.join(names)}")
-    elif args.stage == "embedding" and args.explain:
-        print(
-            stages.explain_embedding(
-                args.config, args.system, (args.kind,) if args.kind else ("incremental", "standard")
-            )
-        )
-    elif args.stage == "embedding":
-        if args.kind is None or args.output is None:
-            raise stages.ConfigError("embedding: give --kind and --output (or --explain)")
-        stages.embedding_stage(args.config, args.system, args.kind, args.output)
-    elif args.stage == "scheduling-reduction":
-        stages.scheduling_reduction_stage(args.config, args.output)
-    elif args.stage == "pole-regions":
-        stages.pole_regions_stage(args.config, args.output)
-    elif args.stage == "sampled-design":
-        stages.sampled_design_stage(args.config, args.output)
-    elif args.stage == "sampling-point":
-        stages.sampling_point_stage(args.config, args.system, args.ts, args.results, args.output)
-    elif args.stage == "sampling-study-table":
-        stages.sampling_study_table_stage(args.inputs, args.output, args.summary)
-    elif args.stage == "design-point":
-        stages.design_comparison_point_stage(args.config, args.system, args.ts, args.measurement, args.output)
-    elif args.stage == "design-comparison-table":
-        stages.design_comparison_table_stage(args.inputs, args.output, args.summary)
-    elif args.stage == "controller-code":
-        stages.controller_code_stage(args.config, args.system, args.kind, args.synthesis, args.output, args.observer)
-    elif args.stage == "derived-scheduling":
-        stages.derived_scheduling_stage(args.config, args.output)
-    elif args.stage == "embedding-table":
-        stages.embedding_table_stage(args.inputs, args.output)
-    elif args.stage == "synthesis":
-        stages.synthesis_stage(args.config, args.embedding, args.output)
-    elif args.stage == "certificate":
-        stages.certificate_stage(args.config, args.synthesis, args.output)
-    elif args.stage == "design":
-        stages.design_stage(args.config, args.system, args.results)
-    elif args.stage == "simulations":
-        stages.simulations_stage(args.config, args.system, args.kinds, args.results, args.sampled)
-    elif args.stage == "observer":
-        stages.observer_stage(args.config, args.system, args.output)
-    elif args.stage == "simulation":
-        stages.simulation_stage(
-            args.config, args.system, args.scenario, args.kind, args.synthesis, args.output, args.observer
-        )
-    elif args.stage == "velocity-variants":
-        stages.velocity_variants_stage(args.config, args.syntheses, args.output)
-    elif args.stage == "metrics":
-        stages.metrics_stage(args.config, args.inputs, args.output, args.scheduling)
-    elif args.stage == "incremental-gain":
-        stages.incremental_gain_stage(
-            args.config, args.system, args.kind, args.synthesis, args.certificate, args.output
-        )
-    elif args.stage == "incremental-gain-table":
-        stages.incremental_gain_table_stage(args.inputs, args.output)
-    elif args.stage == "sweep":
-        stages.sweep_stage(args.config, args.system, args.kind, args.chunk, args.synthesis, args.output, args.observer)
-    elif args.stage == "sweep-table":
-        stages.sweep_table_stage(args.config, args.inputs, args.output, args.summary)
-    elif args.stage == "gamma-table":
-        stages.gamma_table_stage(args.config, args.synthesis, args.certificate, args.output)
-    return 0
