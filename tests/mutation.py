@@ -98,7 +98,7 @@ DEFECTS = [
     ),
     Defect(
         "compiled_integrator_wrong_weight",
-        "src/inclpv/control/compiled.py",
+        "src/inclpv/control/c/plant.c",
         "b3 = 500.0 / 1113",
         "b3 = 500.0 / 1112",
         "the compiled Dormand-Prince step has a wrong weight (the method loses its order)",
@@ -189,14 +189,14 @@ DEFECTS = [
     ),
     Defect(
         "exported_expm_not_squared",
-        "src/inclpv/control/export.py",
+        "src/inclpv/control/c/helpers.c",
         "    for (int k = 0; k < s; ++k) { mat_mul(n, n, n, U, U, T); memcpy(U, T, sizeof(double) * n * n); }\n",
         "",
         "the exported matrix exponential skips the squaring after its scaling",
     ),
     Defect(
         "exported_tustin_feedthrough_uncorrected",
-        "src/inclpv/control/export.py",
+        "src/inclpv/control/c/helpers.c",
         "    for (int i = 0; i < p * m; ++i) Dd[i] = D[i] + 0.5 * CB[i];",
         "    for (int i = 0; i < p * m; ++i) Dd[i] = D[i];",
         "the exported Tustin discretization keeps D instead of D + C Bd / 2",

@@ -95,7 +95,7 @@ def test_loop_linearized_at_chi_star_is_the_frozen_lpv_loop(loops, system, kind)
     loop, plant, lpv, certified = loops[system, kind]
     local = loop.local_gain(0.0, 0.0)
     p = np.atleast_1d(loop.psi(loop.x_star))
-    frozen = frozen_gains(plant, lpv, p[None, :])["gains"][0]
+    frozen = frozen_gains(plant, lpv, p[None, :]).gains[0]
     assert local["stable"] and local["inside"]
     assert local["gain"] == pytest.approx(frozen, rel=1e-4)
     assert local["gain"] <= certified

@@ -11,16 +11,16 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from inclpv.design.analysis import lti_optimum, parameter_grid
+from inclpv.design.analysis import frozen_gains, lti_optimum, parameter_grid
+from inclpv.design.controller import DiscretePolytopicController
 from inclpv.design.discrete_synthesis import (
     delta_bounded_real_lmi,
     discrete_bounded_real_lmi,
     discrete_closed_loop,
-    discrete_frozen_gains,
     discretize_plant,
     synthesize_discrete,
 )
-from inclpv.design.discretization import DiscretePolytopicController, box_coordinates
+from inclpv.design.discretization import box_coordinates
 from inclpv.design.generalized_plant import GeneralizedPlant
 from inclpv.design.synthesis import synthesize
 from inclpv.errors import ConfigError
@@ -147,9 +147,9 @@ def test_the_controller_is_the_polytope_of_its_vertex_controllers(carts, carts_d
     middle = carts.vertices.mean(axis=0)
     assert np.allclose(K.matrices(middle)[0], K.Ak.mean(axis=0))
     assert np.allclose(box_coordinates(carts.vertices, carts.vertices[2]), np.eye(4)[2])
-    gains = discrete_frozen_gains(carts, K, parameter_grid(*carts.box, 5))
-    assert gains["all_stable"]
-    assert gains["gamma_frozen_max"] < 1.02 * carts_design.gamma
+    gains = frozen_gains(carts, K, parameter_grid(*carts.box, 5))
+    assert gains.all_stable
+    assert gains.gamma_frozen_max < 1.02 * carts_design.gamma
 
 
 def test_the_discrete_optimum_is_above_the_continuous_and_approaches_it(carts, carts_design):

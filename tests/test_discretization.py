@@ -125,3 +125,43 @@ def test_an_overflowing_matrix_exponential_is_refused():
     )
     with pytest.raises(ConfigError, match=r"overflows at p = \[0.0\].*1e\+03 rad/s"):
         discretize(fast, 1.0, "exact").matrices([0.0])
+
+
+def _designed(Ts: float = 0.01):
+    """A controller designed at ``Ts`` (two vertices, two states, two inputs, one output)."""
+    from inclpv.design.controller import DiscretePolytopicController
+
+    Ak = np.array([[[0.5, 0.1], [0.0, 0.6]], [[0.7, 0.0], [0.2, 0.8]]])
+    return DiscretePolytopicController(
+        np.array([[0.0], [1.0]]), Ts, Ak, np.ones((2, 2, 2)), np.array([[1.0, 0.5]]), np.array([[0.1, 0.0]])
+    )
+
+
+def test_every_controller_follows_the_one_protocol():
+    """Continuous, discretized and designed in discrete time: the same attributes, and the
+    frozen python-control system carries the controller's own dt."""
+    from inclpv.design.controller import Controller
+
+    K = controller()
+    for candidate, dt, method in (
+        (K, 0.0, "continuous"),
+        (K.discretize(0.02, "tustin"), 0.02, "tustin"),
+        (_designed(), 0.01, "designed"),
+    ):
+        assert isinstance(candidate, Controller)
+        assert (candidate.dt, candidate.method) == (dt, method)
+        assert (candidate.n_states, candidate.n_inputs, candidate.n_outputs) == (2, 2, 1)
+        frozen = candidate.at([0.4])
+        assert frozen.dt == dt and np.array_equal(frozen.A, candidate.matrices([0.4])[0])
+        np.testing.assert_array_equal(candidate.vertices, [[0.0], [1.0]])
+
+
+def test_discretize_runs_each_controller_at_a_sampling_time_or_says_why_not():
+    K, designed = controller(), _designed(0.01)
+    Kd = K.discretize(0.01)
+    assert Kd.discretize(0.01) is Kd and discretize(Kd, 0.01, "exact") is Kd
+    resampled = Kd.discretize(0.02, "euler")  # the continuous design discretized anew
+    assert resampled.continuous is K and (resampled.Ts, resampled.method) == (0.02, "euler")
+    assert designed.discretize(0.01, "tustin") is designed  # discrete already: the method does not apply
+    with pytest.raises(ConfigError, match=r"designed for Ts = 0.01 s and cannot run at Ts = 0.02 s"):
+        discretize(designed, 0.02)

@@ -117,7 +117,7 @@ def test_synthesis_is_certified(designs, settings, name, kind):
     assert certificate["gamma_certified"] <= result.gamma * (1 + 1e-6)
     grid = parameter_grid(gp.vertices.min(0), gp.vertices.max(0), 5, 16, 0)
     frozen = frozen_gains(gp, result.controller, grid)
-    assert frozen["all_stable"] and frozen["gamma_frozen_max"] <= certificate["gamma_certified"] * (1 + 1e-6)
+    assert frozen.all_stable and frozen.gamma_frozen_max <= certificate["gamma_certified"] * (1 + 1e-6)
 
 
 def test_two_masses_tracks_both_references_and_rejects_both_disturbances(designs, settings):

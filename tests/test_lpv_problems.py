@@ -190,7 +190,7 @@ def test_the_synthesis_certifies_a_plant_whose_performance_output_depends_on_p()
     assert max(vertex_optima) <= result.gamma_opt <= robust
     grid = parameter_grid(*plant.box, 5)
     gains = frozen_gains(plant, result.controller, grid)
-    assert gains["stable"].all() and gains["gains"].max() <= certified * (1 + 1e-6)
+    assert gains.stable.all() and gains.gains.max() <= certified * (1 + 1e-6)
     for p in grid[::6]:  # against python-control's own frozen plant, built independently of the affine form
         loop = at(*p).lft(result.controller.at(p), nu=2, ny=1)
         assert ct.norm(loop, "inf") <= certified * (1 + 1e-6)
@@ -358,7 +358,12 @@ def test_an_infeasible_observer_says_which_rate_is_attainable(mass_chain):
         assert "infeasible" in str(err) or "solver CLARABEL failed" in str(err)
     else:
         assert above < 1.02 * attainable
-    with pytest.raises(SolverError, match="infeasible for decay rate"):  # well above: infeasible, said so
+    # well above: infeasible, or a solve the solver cannot finish, said so with the attainable rate
+    with pytest.raises(
+        SolverError,
+        match=rf"(infeasible for decay rate {1.5 * attainable:g}|solver CLARABEL failed.*at decay rate "
+        rf"{1.5 * attainable:g}; the LMI of Theorem 9:) the largest rate it certifies is {attainable:.4g} 1/s",
+    ):
         design_observer(model, spec.static_W3(), 1.5 * attainable)
     assert design_observer(model, spec.static_W3(), attainable).certified_decay_rate >= attainable
 
@@ -405,7 +410,7 @@ def test_state_feedback_is_certified_and_reaches_the_output_feedback_optimum():
     assert certified <= result.gamma * (1 + 1e-6)
     grid = parameter_grid(*plant.box, 5)
     gains = frozen_gains(plant, result.controller, grid)
-    assert gains["stable"].all() and gains["gains"].max() <= certified * (1 + 1e-6)
+    assert gains.stable.all() and gains.gains.max() <= certified * (1 + 1e-6)
     output_feedback = synthesize(plant)
     assert result.gamma_opt == pytest.approx(output_feedback.gamma_opt, rel=2e-3)
 

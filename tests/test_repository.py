@@ -190,3 +190,12 @@ def test_no_test_cites_an_issue():
         if cites.search(line)
     ]
     assert hits == []
+
+
+def test_every_mutation_defect_applies_to_the_code_it_names():
+    """A defect whose text is no longer in its file would pass ``make mutation`` unseen."""
+    from tests.mutation import DEFECTS
+
+    counts = {defect.name: (ROOT / defect.path).read_text().count(defect.old) for defect in DEFECTS}
+    assert {name: count for name, count in counts.items() if count != 1} == {}
+    assert len(counts) == len(DEFECTS)  # names are unique

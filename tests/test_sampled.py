@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from inclpv.control.sampled import Sampling
-from inclpv.design.discretization import DiscreteLPVController, discrete_matrices
+from inclpv.design.controller import DiscreteLPVController
+from inclpv.design.discretization import discrete_matrices
 from inclpv.design.observer import design_observer
 from inclpv.errors import ConfigError
 from inclpv.loop.simulation import build_closed_loop, simulate

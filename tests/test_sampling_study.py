@@ -8,8 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inclpv.design.analysis import frozen_discrete_gains, frozen_gains
-from inclpv.design.discretization import discretize
+from inclpv.design.analysis import frozen_gains
 from inclpv.workflow.artifacts import read_artifact, write_artifact
 from inclpv.workflow.stages import sampling_study_table_stage
 
@@ -58,11 +57,11 @@ def test_the_frozen_discrete_gain_is_the_continuous_one_at_small_ts_and_infinite
     poles (about 1000 rad/s) outside the unit circle: infinite gain, not stable."""
     plant = generalized["duffing", "incremental"]
     lpv = syntheses["duffing", "incremental"].controller
-    continuous = frozen_gains(plant, lpv, lpv.vertices)["gains"]
-    fine = frozen_discrete_gains(plant, discretize(lpv, 1e-5, "exact"), lpv.vertices)
-    np.testing.assert_allclose(fine["gains"], continuous, rtol=5e-3)
-    coarse = frozen_discrete_gains(plant, discretize(lpv, 5e-3, "euler"), lpv.vertices)
-    assert not coarse["all_stable"] and np.isinf(coarse["gamma_frozen_max"])
+    continuous = frozen_gains(plant, lpv, lpv.vertices).gains
+    fine = frozen_gains(plant, lpv.discretize(1e-5, "exact"), lpv.vertices)
+    np.testing.assert_allclose(fine.gains, continuous, rtol=5e-3)
+    coarse = frozen_gains(plant, lpv.discretize(5e-3, "euler"), lpv.vertices)
+    assert not coarse.all_stable and np.isinf(coarse.gamma_frozen_max)
 
 
 @pytest.mark.pipeline

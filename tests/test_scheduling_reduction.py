@@ -76,7 +76,7 @@ def test_a_lifted_controller_is_the_reduced_controller_and_the_reduced_design_ha
     x = state_samples(full, spec.state_region, 20, seed=3)
     for a, b in zip(lifted.matrices(full.scheduling(x)), result.controller.matrices(reduced.model.scheduling(x))):
         np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
-    assert frozen_gains(inclpv.build_generalized_plant(spec, full), lifted, full.scheduling(x))["all_stable"]
+    assert frozen_gains(inclpv.build_generalized_plant(spec, full), lifted, full.scheduling(x)).all_stable
 
 
 def test_a_number_of_variables_out_of_range_is_refused(friction):

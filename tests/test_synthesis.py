@@ -69,9 +69,9 @@ def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(
     assert certificate["gamma_certified"] <= 1.05 * result.gamma
     assert certificate["gamma_certified"] >= lower  # no controller beats the frozen LTI optimum
     frozen = frozen_gains(plant, result.controller, parameter_grid(plant.vertices.min(0), plant.vertices.max(0), 41))
-    assert frozen["all_stable"]
-    assert frozen["gamma_frozen_max"] <= result.gamma
-    assert frozen["gamma_frozen_max"] <= certificate["gamma_certified"] * (1 + 1e-6)
+    assert frozen.all_stable
+    assert frozen.gamma_frozen_max <= result.gamma
+    assert frozen.gamma_frozen_max <= certificate["gamma_certified"] * (1 + 1e-6)
 
 
 def test_analysis_certificate_is_a_real_certificate(generalized, syntheses, certificates):

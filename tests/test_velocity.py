@@ -49,7 +49,7 @@ def test_the_linearization_at_every_rest_point_is_the_frozen_design(designs, spe
         np.testing.assert_allclose(plant_output(spec, x0), r, atol=1e-9)  # at rest on the reference
         p0 = loop.psi(x0[None])[0]
         psis.add(round(float(p0[0]), 9))
-        frozen = frozen_gains(plant, lpv, p0[None])["gains"][0]
+        frozen = frozen_gains(plant, lpv, p0[None]).gains[0]
         assert local["gain"] == pytest.approx(frozen, rel=1e-6), (r, d, p0)
         assert local["gain"] <= certified
     assert len(psis) >= 3  # the grid visits distinct scheduling points, not one equilibrium
@@ -70,7 +70,7 @@ def test_the_usual_scheduling_is_not_the_frozen_design(designs, specs):
     loop = build_generalized_loop(spec, "incremental", lpv, spec.incremental_gain.operating_point)
     local = loop.local_gain(0.9, 0.0)
     p0 = loop.psi(local["state"][loop.slices["x"]][None])[0]
-    assert abs(local["gain"] - frozen_gains(plant, lpv, p0[None])["gains"][0]) > 1e-3
+    assert abs(local["gain"] - frozen_gains(plant, lpv, p0[None]).gains[0]) > 1e-3
 
 
 def test_dropping_the_passive_modes_keeps_the_transfer_function():

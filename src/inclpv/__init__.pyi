@@ -15,6 +15,7 @@ from .control.realization import velocity_conditions as velocity_conditions
 from .control.sampled import (
     Sampling as Sampling,
 )
+from .design.analysis import FrozenGains as FrozenGains
 from .design.analysis import certify_polytopic as certify_polytopic
 from .design.analysis import frozen_gains as frozen_gains
 from .design.analysis import frozen_lti_lower_bound as frozen_lti_lower_bound
@@ -22,16 +23,14 @@ from .design.analysis import parameter_grid as parameter_grid
 from .design.analysis import sampled_data_gain as sampled_data_gain
 from .design.analysis import sampled_data_gains as sampled_data_gains
 from .design.analysis import sampled_data_lifting as sampled_data_lifting
-from .design.controller import (
-    LPVController as LPVController,
-)
+from .design.controller import Controller as Controller
+from .design.controller import DiscreteLPVController as DiscreteLPVController
+from .design.controller import DiscretePolytopicController as DiscretePolytopicController
+from .design.controller import LPVController as LPVController
 from .design.discrete_synthesis import DiscreteGeneralizedPlant as DiscreteGeneralizedPlant
 from .design.discrete_synthesis import DiscreteSynthesisResult as DiscreteSynthesisResult
-from .design.discrete_synthesis import discrete_frozen_gains as discrete_frozen_gains
 from .design.discrete_synthesis import discretize_plant as discretize_plant
 from .design.discrete_synthesis import synthesize_discrete as synthesize_discrete
-from .design.discretization import DiscreteLPVController as DiscreteLPVController
-from .design.discretization import DiscretePolytopicController as DiscretePolytopicController
 from .design.discretization import discretize as discretize
 from .design.generalized_plant import GeneralizedPlant as GeneralizedPlant
 from .design.generalized_plant import build_generalized_plant as build_generalized_plant
@@ -81,10 +80,8 @@ from .model.settings import VelocitySettings as VelocitySettings
 from .model.specs import EmbeddingSpec as EmbeddingSpec
 from .model.specs import ScenarioSpec as ScenarioSpec
 from .model.specs import SystemSpec as SystemSpec
-from .model.system_definition import (
-    system as system,
-)
-from .workflow.config import load_system as load_system
-from .workflow.config import load_systems as load_systems
+from .model.system_definition import load_system as load_system
+from .model.system_definition import load_systems as load_systems
+from .model.system_definition import system as system
 
 __version__: str

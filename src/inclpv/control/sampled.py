@@ -30,7 +30,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ..design.discretization import METHODS, DiscreteLPVController, designed_in_discrete_time, discrete_matrices
+from ..design.controller import DiscreteLPVController
+from ..design.discretization import METHODS, designed_in_discrete_time, discrete_matrices
 from ..errors import ConfigError
 from .realization import IncrementalController, LTIFilter, StandardController, VelocityController
 
@@ -134,17 +135,10 @@ class Sampling:
 
 
 def _discrete(lpv, sampling: Sampling):
-    """The LPV controller at the sample: a continuous one discretized by the sampling's
-    method, a discrete design (:class:`~inclpv.design.discretization.DiscretePolytopicController`)
-    as it is, if it was designed for this sampling time."""
-    if not designed_in_discrete_time(lpv):
-        return DiscreteLPVController(lpv, sampling.Ts, sampling.method)
-    if not np.isclose(lpv.Ts, sampling.Ts, rtol=1e-12, atol=0.0):
-        raise ConfigError(
-            f"the controller was designed for Ts = {lpv.Ts:g} s and cannot run at "
-            f"Ts = {sampling.Ts:g} s; design it again for that sampling time"
-        )
-    return lpv
+    """The LPV controller at the sample (:meth:`~inclpv.design.controller.Controller.discretize`):
+    a continuous one discretized by the sampling's method, a design at a sampling time as it
+    is, if that is the sampling's."""
+    return lpv.discretize(sampling.Ts, sampling.method)
 
 
 def _filter(F: LTIFilter, Ts: float, method: str) -> LTIFilter:

@@ -7,9 +7,10 @@ Independent of the synthesis code path: the closed loops are formed by python-co
 1. :func:`certify_polytopic`: the closed-loop L2-gain analysis LMI with one constant
    Lyapunov matrix over all vertices, in the dual form (``Q = P^-1``), which solves
    reliably on these loops (docs/explanation/synthesis.md): ``gamma_certified``.
-2. :func:`frozen_gains`: the frozen-parameter closed-loop H-infinity norm on a grid of P;
-   every frozen loop must be stable, and the maximum ``gamma_frozen_max`` is a lower bound
-   of any L2 gain over P.
+2. :func:`frozen_gains`: the frozen-parameter closed-loop H-infinity norm on a grid of P
+   (of a discrete controller, the ℓ2 norm of the discrete frozen loop); every frozen loop
+   must be stable, and the maximum ``gamma_frozen_max`` is a lower bound of any L2 gain
+   over P.
 3. :func:`frozen_lti_lower_bound`: the optimal LTI gamma (python-control ``hinfsyn``,
    slycot) at each frozen p, maximised over the grid: ``gamma_lti_lower``. No LPV
    controller can do better.
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import itertools
 import time
+from dataclasses import dataclass
 
 import control as ct
 import cvxpy as cp
@@ -30,7 +32,7 @@ from .generalized_plant import GeneralizedPlant
 from .solvers import solve_with_retry, with_defaults
 
 __all__ = [
-    "frozen_discrete_gains",
+    "FrozenGains",
     "sampled_data_gain",
     "sampled_data_gains",
     "sampled_data_lifting",
@@ -276,21 +278,89 @@ def _sym(m):
     return (m + m.T) / 2
 
 
-def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> dict:
-    """Frozen-parameter closed-loop H-infinity norms on a grid of P (python-control).
+@dataclass(frozen=True)
+class FrozenGains:
+    """The frozen-parameter closed-loop gains of a controller on a grid of P
+    (:func:`frozen_gains`).
+
+    Attributes
+    ----------
+    grid : ndarray, shape (N, n_p)
+        The frozen points.
+    gains : ndarray, shape (N,)
+        The H-infinity (continuous) or ℓ2 (discrete) norm of each frozen closed loop; inf
+        where it is unstable.
+    stable : ndarray of bool, shape (N,)
+        Whether each frozen loop is stable.
+    spectral_abscissa : ndarray, shape (N,)
+        The largest real part of the frozen loop's poles, in 1/s (of a discrete loop:
+        ``log|z| / dt`` of its largest pole, the continuous-time equivalent); negative where
+        stable.
+    dt : float
+        The closed loop's sampling time (0 in continuous time).
+
+    Examples
+    --------
+    See :func:`frozen_gains`.
+    """
+
+    grid: np.ndarray
+    gains: np.ndarray
+    stable: np.ndarray
+    spectral_abscissa: np.ndarray
+    dt: float = 0.0
+
+    @property
+    def gamma_frozen_max(self) -> float:
+        """The largest frozen gain: a lower bound of any L2 gain over P."""
+        return float(self.gains.max())
+
+    @property
+    def p_worst(self) -> list[float]:
+        """The grid point of the largest frozen gain."""
+        return self.grid[int(np.argmax(self.gains))].tolist()
+
+    @property
+    def all_stable(self) -> bool:
+        return bool(self.stable.all())
+
+    def to_frame(self):
+        """One row per grid point: ``p0 ... p{n_p-1}``, ``gain``, ``stable``, ``spectral_abscissa``."""
+        import pandas as pd
+
+        frame = pd.DataFrame(np.atleast_2d(self.grid), columns=[f"p{i}" for i in range(np.shape(self.grid)[-1])])
+        return frame.assign(gain=self.gains, stable=self.stable, spectral_abscissa=self.spectral_abscissa)
+
+
+def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> FrozenGains:
+    """Frozen-parameter closed-loop gains on a grid of P (python-control), in the
+    controller's time domain (its ``dt``, :class:`~inclpv.design.controller.Controller`).
+
+    A continuous controller closes the loop with the plant frozen at each point: the
+    H-infinity norms, whose maximum is a lower bound of any L2 gain over P. A discrete
+    controller closes it with the plant frozen and discretized at ``dt``: by the zero-order
+    hold if the controller was designed at ``dt`` (the plant of that design), else by Tustin
+    (which keeps the plant's frequency response, warped): an indicator of what sampling does
+    to the design, not a sampled-data gain (that would keep the plant and its weights
+    continuous: :func:`sampled_data_gain`).
 
     Parameters
     ----------
     plant : GeneralizedPlant
-    controller : LPVController
+        The continuous generalized plant.
+    controller : Controller
+        Any LPV controller: continuous, discretized or designed at a sampling time.
     grid : ndarray, shape (N, n_p)
         Frozen points, e.g. :func:`parameter_grid`.
 
     Returns
     -------
-    dict
-        ``gains`` (inf where a frozen loop is unstable), ``stable``, ``spectral_abscissa``,
-        ``gamma_frozen_max`` (a lower bound of any L2 gain over P), ``p_worst``, ``all_stable``.
+    FrozenGains
+
+    Raises
+    ------
+    SolverError
+        A frozen closed loop that python-control cannot form (an ill-posed feedback).
 
     Examples
     --------
@@ -300,79 +370,42 @@ def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> dict:
     >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> result = inclpv.synthesize(gp)
     >>> gains = frozen_gains(gp, result.controller, parameter_grid([0.0], [2.0], 5))
-    >>> gains["all_stable"], gains["gamma_frozen_max"] <= result.gamma
+    >>> gains.all_stable, gains.gamma_frozen_max <= result.gamma
     (True, True)
+
+    Sampled fast, the discrete loop's gains approach the continuous ones:
+
+    >>> fine = frozen_gains(gp, result.controller.discretize(1e-4), parameter_grid([0.0], [2.0], 3))
+    >>> continuous = frozen_gains(gp, result.controller, parameter_grid([0.0], [2.0], 3))
+    >>> fine.dt, bool(abs(fine.gamma_frozen_max / continuous.gamma_frozen_max - 1) < 0.01)
+    (0.0001, True)
     """
+    grid = np.atleast_2d(grid)
+    dt = float(controller.dt)
     gains, stable, abscissa = [], [], []
     for p in grid:
-        cl = closed_loop(plant, controller, p)
-        poles = cl.poles()
-        abscissa.append(float(poles.real.max()))
-        stable.append(bool(poles.real.max() < 0))
+        if dt == 0:
+            cl = closed_loop(plant, controller, p)
+            largest = float(cl.poles().real.max())
+        else:
+            cl = _discrete_closed_loop(plant, controller, p)
+            largest = float(np.log(max(np.abs(cl.poles()).max(), np.finfo(float).tiny)) / dt)
+        abscissa.append(largest)
+        stable.append(largest < 0)
         gains.append(float(ct.linfnorm(cl, tol=1e-8)[0]) if stable[-1] else np.inf)
-    gains = np.array(gains)
-    return {
-        "grid": grid,
-        "gains": gains,
-        "stable": np.array(stable),
-        "spectral_abscissa": np.array(abscissa),
-        "gamma_frozen_max": float(gains.max()),
-        "p_worst": grid[int(np.argmax(gains))].tolist(),
-        "all_stable": bool(all(stable)),
-    }
+    return FrozenGains(grid, np.array(gains), np.array(stable), np.array(abscissa), dt)
 
 
-def frozen_discrete_gains(plant: GeneralizedPlant, discrete_controller, grid: np.ndarray) -> dict:
-    """Frozen-parameter ℓ2 gains of the discrete closed loop: at each point of ``grid`` the
-    generalized plant discretized by Tustin (which keeps its frequency response, warped) in
-    feedback with the discrete controller (:class:`~inclpv.design.discretization.DiscreteLPVController`)
-    at that point. An indicator of what sampling does to the design, not a sampled-data gain
-    (that would keep the plant and its weights continuous).
-
-    Parameters
-    ----------
-    plant : GeneralizedPlant
-    discrete_controller : DiscreteLPVController
-    grid : ndarray, shape (N, n_p)
-
-    Returns
-    -------
-    dict
-        ``gains`` (inf where a frozen loop is unstable: a pole on or outside the unit
-        circle), ``gamma_frozen_max`` and ``all_stable``.
-
-    Examples
-    --------
-    >>> import inclpv
-    >>> from inclpv.design.discretization import discretize
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
-    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
-    >>> gp = inclpv.build_generalized_plant(spec, model)
-    >>> result = inclpv.synthesize(gp)
-    >>> fine = frozen_discrete_gains(gp, discretize(result.controller, 1e-4), parameter_grid([0.0], [2.0], 3))
-    >>> continuous = frozen_gains(gp, result.controller, parameter_grid([0.0], [2.0], 3))
-    >>> bool(abs(fine["gamma_frozen_max"] / continuous["gamma_frozen_max"] - 1) < 0.01)
-    True
-    """
-    Ts = discrete_controller.Ts
-    gains = []
-    for p in np.atleast_2d(grid):
-        K = discrete_controller.at(p)
-        try:
-            cl = ct.c2d(plant.at(p), Ts, "tustin").lft(K, nu=plant.n_u, ny=plant.n_y)
-        except ValueError as err:
-            raise SolverError(
-                f"{plant.system} ({plant.kind}): the discrete closed loop at p = {np.asarray(p).tolist()}: {err}"
-            ) from None
-        stable = bool(np.abs(cl.poles()).max() < 1)
-        gains.append(float(ct.linfnorm(cl, tol=1e-8)[0]) if stable else np.inf)
-    gains = np.array(gains)
-    return {
-        "grid": grid,
-        "gains": gains,
-        "gamma_frozen_max": float(gains.max()),
-        "all_stable": bool(np.isfinite(gains).all()),
-    }
+def _discrete_closed_loop(plant: GeneralizedPlant, controller, p) -> ct.StateSpace:
+    """The plant frozen at p and discretized at the controller's ``dt`` (zero-order hold for a
+    design at that sampling time, else Tustin), in feedback with the frozen controller."""
+    method = "zoh" if controller.method == "designed" else "tustin"
+    try:
+        return ct.c2d(plant.at(p), controller.dt, method).lft(controller.at(p), nu=plant.n_u, ny=plant.n_y)
+    except ValueError as err:
+        raise SolverError(
+            f"{plant.system} ({plant.kind}): the discrete closed loop at p = {np.asarray(p).tolist()}: {err}"
+        ) from None
 
 
 def sampled_data_gain(P, K, n_y: int, n_u: int, fast: int = 32, anti_aliasing=None) -> float:
@@ -546,7 +579,7 @@ def sampled_data_gains(
     plant: GeneralizedPlant, discrete_controller, grid: np.ndarray, fast: int = 32, anti_aliasing=None
 ) -> dict:
     """:func:`sampled_data_gain` of the generalized plant (continuous, weights included) and
-    the discrete controller (:class:`~inclpv.design.discretization.DiscreteLPVController`) frozen at
+    the discrete controller (:class:`~inclpv.design.controller.DiscreteLPVController`) frozen at
     each point of ``grid``, and how much each moved from ``fast / 2`` steps per period.
 
     Parameters

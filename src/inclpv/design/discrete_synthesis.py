@@ -1,7 +1,7 @@
 """Polytopic ℓ2-gain LPV synthesis in discrete time: the generalized plant discretized at Ts
 (zero-order hold of u and w, exact at each vertex of P), the discrete bounded-real lemma at
 the vertices with constant Lyapunov matrices X, Y, and a controller that runs at Ts as it
-was designed (:class:`~inclpv.design.discretization.DiscretePolytopicController`).
+was designed (:class:`~inclpv.design.controller.DiscretePolytopicController`).
 
 The lemma is posed in the delta operator (Middleton & Goodwin, *Digital Control and
 Estimation: A Unified Approach*, 1990): ``x[k+1] = x + Ts (A_δ x + B_δ w)``, with
@@ -33,8 +33,8 @@ and ``Chat``, ``Dhat`` constant, so that the LMI at p is the convex combination 
 LMIs (nothing in it multiplies a plant matrix that varies by a controller variable that
 varies): holding at the vertices, it holds on the whole polytope, and the reconstructed
 controller is ``sum_v lambda_v(p) K[v]`` with constant ``Ck``, ``Dk``. The frozen discrete
-gains on a grid of the box (:func:`discrete_frozen_gains`) measure the interior, where the
-plant is ``exp(A(p) Ts)`` itself.
+gains on a grid of the box (:func:`~inclpv.design.analysis.frozen_gains` of the design)
+measure the interior, where the plant is ``exp(A(p) Ts)`` itself.
 
 A sampled-data loop is not its ZOH discretization with w held: w varies within a sample and
 z is continuous. :func:`~inclpv.design.analysis.sampled_data_gains` measures that.
@@ -51,7 +51,8 @@ from scipy.linalg import block_diag
 
 from ..errors import ConfigError, InfeasibleError, SolverError
 from ..model.settings import SynthesisSettings
-from .discretization import DiscretePolytopicController, box_coordinates
+from .controller import DiscretePolytopicController
+from .discretization import box_coordinates
 from .generalized_plant import GeneralizedPlant
 from .scaling import balance_plant
 from .synthesis import (
@@ -72,7 +73,6 @@ __all__ = [
     "delta_bounded_real_lmi",
     "synthesize_discrete",
     "discrete_closed_loop",
-    "discrete_frozen_gains",
 ]
 
 #: A mode of the discretized plant counts as not asymptotically stable where ``|z| > 1 - this``
@@ -712,48 +712,3 @@ def _reconstruct(plant: DiscreteGeneralizedPlant, point: dict, gamma: float, set
             f"over the vertices {spread:.3g}); I - XY is too ill-conditioned"
         )
     return controller, Xcl, float(worst)
-
-
-def discrete_frozen_gains(plant: GeneralizedPlant, controller: DiscretePolytopicController, grid: np.ndarray) -> dict:
-    """Frozen ℓ2 gains of the discrete closed loop on ``grid``: the continuous plant frozen
-    at each point and discretized exactly (ZOH, not the polytopic model), with the discrete
-    controller at that point.
-
-    Parameters
-    ----------
-    plant : GeneralizedPlant
-        The continuous generalized plant.
-    controller : DiscretePolytopicController
-    grid : ndarray, shape (N, n_p)
-
-    Returns
-    -------
-    dict
-        ``gains`` (inf where a frozen loop is unstable), ``gamma_frozen_max``, ``all_stable``.
-
-    Examples
-    --------
-    See the tests (tests/test_discrete_synthesis.py); on the Duffing incremental design at
-    5 ms the largest frozen gain on 9 points is below the delivered γ.
-    """
-    import control as ct
-
-    gains, Ts = [], controller.Ts
-    for p in np.atleast_2d(grid):
-        Bw, Cz, Dzw = plant.performance_matrices(p)
-        A, B = _delta_zoh(
-            plant.state_matrix(p), np.hstack([Bw, plant.Bu]), Ts, f"{plant.system} ({plant.kind}), p = {list(p)}"
-        )
-        A, B = np.eye(len(A)) + Ts * A, Ts * B
-        loop = _loop(
-            A, B[:, : plant.n_w], B[:, plant.n_w :], Cz, Dzw, plant.Cy, plant.Dyw, plant.Dzu, *controller.matrices(p)
-        )
-        stable = np.abs(np.linalg.eigvals(loop[0])).max() < 1
-        gains.append(float(ct.linfnorm(ct.ss(*loop, Ts), tol=1e-8)[0]) if stable else np.inf)
-    gains = np.array(gains)
-    return {
-        "grid": grid,
-        "gains": gains,
-        "gamma_frozen_max": float(gains.max()),
-        "all_stable": bool(np.isfinite(gains).all()),
-    }

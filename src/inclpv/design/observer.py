@@ -304,16 +304,26 @@ def design_observer(
                 f"{what}: the largest decay rate the LMI of Theorem 9 certifies is "
                 f"{decay_rate:.4g}, below the minimum {minimum_decay_rate:g}"
             )
-    problem, L, Pv, certified, retried = _solve_rate(Ae, Ce, decay_rate, solver, solver_options, retries, margin, what)
-    if L is None:
+
+    def attainable_hint() -> str:
         attainable = largest_decay_rate(model, W3, solver, solver_options, margin, retries)
-        hint = (
+        return (
             f"the largest rate it certifies is {attainable:.4g} 1/s (bisection): lower the decay rate, or ask "
             "for decay_rate: max"
             if attainable > 0
             else "it certifies no rate: the disturbances are not observable from the measured outputs"
         )
-        raise SolverError(f"{what}: the LMI of Theorem 9 is infeasible for decay rate {decay_rate:g}; {hint}")
+
+    try:
+        problem, L, Pv, certified, retried = _solve_rate(
+            Ae, Ce, decay_rate, solver, solver_options, retries, margin, what
+        )
+    except SolverError as err:  # near or beyond the boundary the solver may fail instead of proving infeasibility
+        raise SolverError(f"{err}, at decay rate {decay_rate:g}; the LMI of Theorem 9: {attainable_hint()}") from None
+    if L is None:
+        raise SolverError(
+            f"{what}: the LMI of Theorem 9 is infeasible for decay rate {decay_rate:g}; {attainable_hint()}"
+        )
     if certified < decay_rate:
         raise SolverError(
             f"{what}: the solver's point certifies decay rate {certified:.6g}, below the requested {decay_rate:g}"

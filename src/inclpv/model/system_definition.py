@@ -25,7 +25,16 @@ from .specs import EmbeddingSpec, GainExcitation, SampledDesignSpec, SamplingSpe
 if TYPE_CHECKING:  # sympy (and the expression parser) load when a system is built
     import sympy as sp
 
-__all__ = ["system", "build_system", "validate_schema", "SCHEMA_DIR"]
+__all__ = [
+    "system",
+    "load_system",
+    "load_systems",
+    "system_files",
+    "read_yaml",
+    "build_system",
+    "validate_schema",
+    "SCHEMA_DIR",
+]
 
 #: The JSON schemas (YAML) of config.yaml and of a system file, shipped inside the package.
 SCHEMA_DIR = resources.files("inclpv") / "schemas"
@@ -559,3 +568,81 @@ def _mismatch(what: str, missing, extra) -> str:
     if extra:
         parts.append(f"unknown {what} {extra}")
     return "; ".join(parts)
+
+
+def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
+    """Load every ``*.yaml`` system file of ``systems_dir``, sorted by name.
+
+    Parameters
+    ----------
+    systems_dir : str or pathlib.Path
+        A folder of system files.
+
+    Returns
+    -------
+    dict of str to SystemSpec
+        The systems by name.
+
+    Examples
+    --------
+    >>> sorted(load_systems("config/systems"))
+    ['disk', 'duffing', 'scorletti']
+    """
+    return {spec.name: spec for spec in map(load_system, system_files(systems_dir))}
+
+
+def system_files(systems_dir: str | Path) -> list[Path]:
+    """The ``*.yaml`` files of a systems folder, sorted; a missing or empty folder is a ConfigError."""
+    systems_dir = Path(systems_dir)
+    if not systems_dir.is_dir():
+        raise ConfigError(f"{systems_dir}: the systems folder does not exist")
+    files = sorted(systems_dir.glob("*.yaml"))
+    if not files:
+        raise ConfigError(f"{systems_dir}: no system files (*.yaml) found")
+    return files
+
+
+def load_system(path: str | Path) -> SystemSpec:
+    """Load and validate one system file (schema, then names, expressions and intervals).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A system YAML file (see ``config/systems/`` and docs/reference/system-file.md).
+
+    Returns
+    -------
+    SystemSpec
+        The validated system.
+
+    Raises
+    ------
+    ConfigError
+        With one message naming the file and key of the first problem.
+
+    Examples
+    --------
+    >>> spec = load_system("config/examples/two_masses.yaml")
+    >>> spec.input_names, spec.output_names, spec.weights["W3"]
+    (('F1', 'F2'), ('q1', 'q2'), (((1.0,), (1.0,)), ((1.0,), (1.0,))))
+    """
+    path = Path(path)
+    raw = read_yaml(path)
+    validate_schema(raw, "system.schema.yaml", path)
+    return build_system(path, raw)
+
+
+def read_yaml(path: Path) -> dict:
+    """The mapping at the top of a YAML file; a missing file, invalid YAML or another top level is a ConfigError."""
+    if not path.is_file():
+        raise ConfigError(f"{path}: file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        problem = getattr(err, "problem", None) or str(err)
+        raise ConfigError(f"{path}: not valid YAML{where}: {problem}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    return data

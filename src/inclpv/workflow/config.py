@@ -12,8 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
 from ..errors import ConfigError
 from ..model.settings import (
     AnalysisSettings,
@@ -27,7 +25,7 @@ from ..model.settings import (
     VelocitySettings,
 )
 from ..model.specs import SystemSpec
-from ..model.system_definition import build_system, validate_schema
+from ..model.system_definition import load_system, load_systems, read_yaml, system_files, validate_schema
 from ..names import KINDS
 from .artifacts import config_hash
 
@@ -93,7 +91,7 @@ def load_global_config(path: str | Path = "config/config.yaml") -> GlobalConfig:
     ('CLARABEL', 'systems')
     """
     path = Path(path)
-    return global_config_from_dict(_read_yaml(path), path)
+    return global_config_from_dict(read_yaml(path), path)
 
 
 def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") -> GlobalConfig:
@@ -132,68 +130,6 @@ def global_config_from_dict(raw: dict, path: str | Path = "config/config.yaml") 
     )
 
 
-def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
-    """Load every ``*.yaml`` system file of ``systems_dir``, sorted by name.
-
-    Parameters
-    ----------
-    systems_dir : str or pathlib.Path
-        A folder of system files.
-
-    Returns
-    -------
-    dict of str to SystemSpec
-        The systems by name.
-
-    Examples
-    --------
-    >>> sorted(load_systems("config/systems"))
-    ['disk', 'duffing', 'scorletti']
-    """
-    return {spec.name: spec for spec in map(load_system, system_files(systems_dir))}
-
-
-def system_files(systems_dir: str | Path) -> list[Path]:
-    """The ``*.yaml`` files of a systems folder, sorted; a missing or empty folder is a ConfigError."""
-    systems_dir = Path(systems_dir)
-    if not systems_dir.is_dir():
-        raise ConfigError(f"{systems_dir}: the systems folder does not exist")
-    files = sorted(systems_dir.glob("*.yaml"))
-    if not files:
-        raise ConfigError(f"{systems_dir}: no system files (*.yaml) found")
-    return files
-
-
-def load_system(path: str | Path) -> SystemSpec:
-    """Load and validate one system file (schema, then names, expressions and intervals).
-
-    Parameters
-    ----------
-    path : str or pathlib.Path
-        A system YAML file (see ``config/systems/`` and docs/reference/system-file.md).
-
-    Returns
-    -------
-    SystemSpec
-        The validated system.
-
-    Raises
-    ------
-    ConfigError
-        With one message naming the file and key of the first problem.
-
-    Examples
-    --------
-    >>> spec = load_system("config/examples/two_masses.yaml")
-    >>> spec.input_names, spec.output_names, spec.weights["W3"]
-    (('F1', 'F2'), ('q1', 'q2'), (((1.0,), (1.0,)), ((1.0,), (1.0,))))
-    """
-    path = Path(path)
-    raw = _read_yaml(path)
-    validate_schema(raw, "system.schema.yaml", path)
-    return build_system(path, raw)
-
-
 def check_gain_systems(gain: GainSettings, specs: dict[str, SystemSpec]) -> None:
     """The measured systems (SystemSpec or workflow_systems' entries) exist and have an ``incremental_gain`` section."""
     for name in gain.systems:
@@ -220,18 +156,3 @@ def check_sweep(sweep: SweepSettings, specs: dict[str, SystemSpec], only: str | 
 def _resolve(root: Path, value: str) -> Path:
     p = Path(value)
     return p if p.is_absolute() else root / p
-
-
-def _read_yaml(path: Path) -> dict:
-    if not path.is_file():
-        raise ConfigError(f"{path}: file not found")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        problem = getattr(err, "problem", None) or str(err)
-        raise ConfigError(f"{path}: not valid YAML{where}: {problem}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
-    return data

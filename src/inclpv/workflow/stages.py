@@ -230,8 +230,8 @@ def scheduling_reduction_stage(config_path: str | Path, output: str | Path) -> N
             "error_bound": error[0],
             "error_sampled": error[1],
             "singular_value_dropped": dropped,
-            "frozen_gain_on_full_model": frozen["gamma_frozen_max"],
-            "frozen_all_stable": frozen["all_stable"],
+            "frozen_gain_on_full_model": frozen.gamma_frozen_max,
+            "frozen_all_stable": frozen.all_stable,
             "solve_seconds": seconds,
         }
 
@@ -566,12 +566,12 @@ def _design_numbers(plant, design: tuple, sampling) -> dict:
     import control as ct
 
     from ..design.analysis import sampled_data_gains
-    from ..design.discretization import designed_in_discrete_time, discretize
+    from ..design.discretization import designed_in_discrete_time
 
     controller, gamma, gamma_opt = design
     Ts = sampling.Ts
     designed = designed_in_discrete_time(controller)
-    discrete = controller if designed else discretize(controller, Ts, sampling.method)
+    discrete = controller.discretize(Ts, sampling.method)
     nyquist = np.pi / Ts
     gains = sampled_data_gains(plant, discrete, plant.vertices, anti_aliasing=ct.tf([nyquist], [1, nyquist]))
     if designed:
@@ -874,13 +874,13 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
     frozen = frozen_gains(plant, controller, grid)
     gamma = meta["info"]["gamma"]
     arrays = {
-        "grid": frozen["grid"],
-        "gains": frozen["gains"],
-        "stable": frozen["stable"],
-        "spectral_abscissa": frozen["spectral_abscissa"],
+        "grid": frozen.grid,
+        "gains": frozen.gains,
+        "stable": frozen.stable,
+        "spectral_abscissa": frozen.spectral_abscissa,
         "gamma": np.float64(gamma),
         "gamma_certified": np.float64(certificate["gamma_certified"]),
-        "gamma_frozen_max": np.float64(frozen["gamma_frozen_max"]),
+        "gamma_frozen_max": np.float64(frozen.gamma_frozen_max),
         "Q": Q,
     }
     info = {
@@ -888,11 +888,11 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
         "kind": plant.kind,
         "gamma": gamma,
         **certificate,
-        "gamma_frozen_max": frozen["gamma_frozen_max"],
-        "p_frozen_worst": frozen["p_worst"],
-        "all_stable": frozen["all_stable"],
+        "gamma_frozen_max": frozen.gamma_frozen_max,
+        "p_frozen_worst": frozen.p_worst,
+        "all_stable": frozen.all_stable,
         "certified_within_5_percent": certificate["gamma_certified"] <= (1 + CERTIFIED_WITHIN) * gamma,
-        "frozen_below_gamma": frozen["gamma_frozen_max"] <= gamma,
+        "frozen_below_gamma": frozen.gamma_frozen_max <= gamma,
     }
     config = {"analysis": settings.raw["analysis"]} | _solver_config(settings)
     return write_artifact(output, arrays, stage="certificate", config=config, inputs=[synthesis], info=info)
@@ -1223,8 +1223,7 @@ def sampling_point_stage(
     import pandas as pd
 
     from ..control.sampled import Sampling
-    from ..design.analysis import frozen_discrete_gains
-    from ..design.discretization import discretize
+    from ..design.analysis import frozen_gains
     from .report import claim_results
 
     settings, spec = _system(config_path, system)
@@ -1249,8 +1248,8 @@ def sampling_point_stage(
     gains = {}
     for kind in KINDS:
         lpv, plant, meta = controllers[kind]
-        frozen = frozen_discrete_gains(plant, discretize(lpv, float(Ts), sampling.method), lpv.vertices)
-        gains[kind] = (frozen["gamma_frozen_max"], meta["info"]["gamma"])
+        frozen = frozen_gains(plant, lpv.discretize(float(Ts), sampling.method), lpv.vertices)
+        gains[kind] = (frozen.gamma_frozen_max, meta["info"]["gamma"])
     table["Ts"] = float(Ts)
     table["claims"] = len(claims)
     table["claims_supported"] = sum(holds for *_, holds in claims)
