@@ -20,14 +20,17 @@ source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "_generated"]
 myst_enable_extensions = ["colon_fence"]
 myst_heading_anchors = 3
-html_theme = "alabaster"
+html_theme = "pydata_sphinx_theme"  # the theme of NumPy, SciPy and pandas
+html_title = "inclpv"
 html_theme_options = {
-    "description": "incremental LPV control for nonlinear plants",
-    "fixed_sidebar": True,
-    "page_width": "1240px",
-    "body_max_width": "none",
+    "navigation_with_keys": False,
+    "show_toc_level": 2,
+    "header_links_before_dropdown": 6,
+    "secondary_sidebar_items": ["page-toc"],
+    "footer_start": ["copyright"],
+    "footer_end": [],
 }
-html_sidebars = {"**": ["about.html", "navigation.html", "searchbox.html"]}
+html_sidebars = {"index": [], "results": [], "benchmarks": []}
 html_static_path = ["_static"]
 html_css_files = ["inclpv.css"]
 autodoc_member_order = "bysource"
@@ -38,4 +41,6 @@ numpydoc_class_members_toctree = False
 # ones), a Returns section for functions, an Examples section.
 numpydoc_validation_checks = {"GL08", "PR01", "PR02", "RT01", "EX01"}
 # Methods and attributes of the classes are documented, but validated only as part of their class.
-numpydoc_validation_exclude = {r"\.[A-Z]\w*\.\w+$"}
+# A typing.Protocol's signature is the (*args, **kwargs) of Protocol itself: its attributes
+# are documented instead.
+numpydoc_validation_exclude = {r"\.[A-Z]\w*\.\w+$", r"^inclpv\.Controller$"}

@@ -413,3 +413,29 @@ def test_the_howtos_example_writes_code_that_compiles(compiler, tmp_path, monkey
         text=True,
     )
     assert run.returncode == 0, run.stderr
+
+
+def test_the_layers_page_lists_every_module_under_its_layer():
+    """The development page's table, generated from the layers contract: every module of
+    every subpackage has its row, under its subpackage, with its docstring's summary."""
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    try:
+        import inclpv_docs
+    finally:
+        sys.path.pop(0)
+    page = inclpv_docs.layers_page()
+    rows = [line.split("|")[1:3] for line in page.splitlines() if line.startswith("| ")][1:]
+    layer, placed = None, {}
+    for first, second in rows:
+        layer = first.strip(" `") or layer
+        if second.strip():
+            placed[f"{layer}.{second.strip(' `')}"] = True
+    package = ROOT / "src" / "inclpv"
+    expected = {
+        f"inclpv.{path.parent.relative_to(package).parts[0]}.{path.stem}"
+        for path in package.glob("*/*.py")
+        if path.name != "__init__.py"
+    }
+    assert expected and expected <= set(placed)
+    assert "controller` | The LPV controller of the synthesis stage" in page
+    assert page.index("inclpv.workflow\n") < page.index("inclpv.model\n")  # top imports bottom

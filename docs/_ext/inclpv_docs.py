@@ -5,13 +5,16 @@
   and its meaning);
 * the command line, from ``python -m inclpv STAGE --help``;
 * the results, from what a pipeline run left under ``results/`` (the replication summary,
-  the tables, the figures), or a note that none has run yet.
+  the tables, the figures), or a note that none has run yet;
+* the package's layers, from import-linter's layers contract in ``pyproject.toml``, and
+  every module of ``src/inclpv/`` with the first line of its docstring.
 
 They are written under ``docs/_generated/`` (git-ignored) when the build starts.
 """
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -231,6 +234,44 @@ def results_page(results: Path) -> str:
     return text
 
 
+# --------------------------------------------------------------------------- the layers
+
+
+def _summary(path: Path) -> str:
+    """The summary (first paragraph) of a module's docstring (or of a package's ``__init__.py``)."""
+    import ast
+
+    doc = ast.get_docstring(ast.parse(path.read_text())) or ""
+    summary = " ".join(doc.split("\n\n")[0].split()).replace("|", "\\|")
+    return re.sub(r":(\w+):`", r"{\1}`", summary)  # reST roles in MyST
+
+
+def layers_page() -> str:
+    """The layers contract as a diagram (top imports bottom, never the reverse) and a table
+    of every module, grouped by layer."""
+    import tomllib
+
+    contracts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"]
+    (layers,) = [contract["layers"] for contract in contracts if contract["type"] == "layers"]
+    package = ROOT / "src" / "inclpv"
+    lines = [", ".join(f"inclpv.{name.strip()}" for name in layer.split("|")) for layer in layers]
+    diagram = ["```text", "\n    ↓ imports\n".join(lines), "```"]
+    rows = ["| layer | module | what it holds |", "|---|---|---|"]
+    for layer in layers:
+        for name in (part.strip() for part in layer.split("|")):
+            target = package / name
+            if target.is_dir():
+                rows.append(f"| `inclpv.{name}` | | {_summary(target / '__init__.py')} |")
+                modules = sorted(p for p in target.glob("*.py") if p.name != "__init__.py")
+                modules += sorted(p / "__init__.py" for p in target.iterdir() if (p / "__init__.py").is_file())
+                for module in modules:
+                    stem = module.parent.name if module.name == "__init__.py" else module.stem
+                    rows.append(f"| | `{stem}` | {_summary(module)} |")
+            else:
+                rows.append(f"| `inclpv.{name}` | | {_summary(target.with_suffix('.py'))} |")
+    return "\n".join(diagram) + "\n\n" + "\n".join(rows) + "\n"
+
+
 def generate(app=None) -> None:
     if app is not None and not app.config.inclpv_generated_pages:
         return
@@ -239,6 +280,7 @@ def generate(app=None) -> None:
     (OUT / "system-keys.md").write_text(schema_reference("system.schema.yaml", None))
     (OUT / "command-line.md").write_text(command_line())
     (OUT / "results.md").write_text(results_page(ROOT / "results"))
+    (OUT / "layers.md").write_text(layers_page())
 
 
 def setup(app):

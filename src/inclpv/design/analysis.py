@@ -283,7 +283,7 @@ class FrozenGains:
     """The frozen-parameter closed-loop gains of a controller on a grid of P
     (:func:`frozen_gains`).
 
-    Attributes
+    Parameters
     ----------
     grid : ndarray, shape (N, n_p)
         The frozen points.
