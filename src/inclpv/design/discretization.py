@@ -1,8 +1,9 @@
 """The discretization of LPV controllers at a sampling time Ts (the controller objects are
-in :mod:`inclpv.design.controller`), with the scheduling read at each sample and held over it (as a controller that reads p at the sample has it), by the three
-kinds of LPV-SS discretization that Tóth, Heuberger and Van den Hof compare ("Discretisation
-of linear parameter-varying state-space representations", IET Control Theory &
-Applications 4(10), 2010). With p held, each is the LTI discretization of the frozen
+in :mod:`inclpv.design.controller`), with the scheduling read at each sample and held over it
+(as a controller that reads p at the sample has it), by the three kinds of LPV-SS
+discretization that Tóth, Heuberger and Van den Hof compare ("Discretisation of linear
+parameter-varying state-space representations", IET Control Theory & Applications 4(10),
+2010). With p held, each is the LTI discretization of the frozen
 controller:
 
 * ``exact``, their *complete* (zero-order-hold) discretization: ``Ad(p) = exp(A(p) Ts)``,
