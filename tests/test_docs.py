@@ -26,8 +26,11 @@ MODULES = sorted(
 
 
 @pytest.mark.parametrize("name", MODULES)
-def test_docstring_examples_run(name, monkeypatch, request):
-    monkeypatch.chdir(__import__("pathlib").Path(__file__).resolve().parents[1])  # examples name repository files
+def test_docstring_examples_run(name, monkeypatch, request, tmp_path):
+    """Every example runs in an empty folder: the library's examples need no checkout (the
+    shipped systems by name); the workflow's name the repository's configuration."""
+    workflow = name.startswith("inclpv.workflow.")
+    monkeypatch.chdir(__import__("pathlib").Path(__file__).resolve().parents[1] if workflow else tmp_path)
     if name == "inclpv.control.compiled":  # its examples compile C: the system compiler, installed where missing
         request.getfixturevalue("compiler")
     module = importlib.import_module(name)

@@ -1,6 +1,7 @@
 """The package stands on its own: a wheel built from pyproject.toml carries its data (the
-schemas, ``py.typed``), requires only what the library needs, and works in a fresh virtual
-environment outside the repository with no extras installed."""
+schemas, the shipped systems, the C templates, ``py.typed`` and the stub), requires only what
+the library needs, and works in a fresh virtual environment outside the repository with no
+extras installed: the shipped systems by name, every docstring example of the library."""
 
 import re
 import shutil
@@ -29,6 +30,8 @@ EXTRAS_ONLY = (
     "sphinx",
     "numpydoc",
     "myst_parser",
+    "importlinter",
+    "snakefmt",
 )
 
 
@@ -97,13 +100,21 @@ def _run(python, cwd, *args):
 def test_the_wheel_ships_its_data_and_requires_no_extra(wheel):
     archive = zipfile.ZipFile(wheel)
     names = archive.namelist()
-    assert {"inclpv/py.typed", "inclpv/schemas/system.schema.yaml", "inclpv/schemas/config.schema.yaml"} <= set(names)
+    assert {
+        "inclpv/py.typed",
+        "inclpv/__init__.pyi",
+        "inclpv/schemas/system.schema.yaml",
+        "inclpv/schemas/config.schema.yaml",
+        "inclpv/systems/duffing.yaml",
+        "inclpv/examples/two_masses.yaml",
+        "inclpv/control/c/helpers.c",
+    } <= set(names)
     metadata = archive.read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()
     required = [line.split(":", 1)[1].strip() for line in metadata.splitlines() if line.startswith("Requires-Dist:")]
     unconditional = {re.split(r"[<>=!;\[ ]", r)[0].lower().replace("-", "_") for r in required if "extra ==" not in r}
     assert unconditional and not unconditional & set(EXTRAS_ONLY), unconditional
     extras = {re.search(r'extra == "(\w+)"', r).group(1) for r in required if "extra ==" in r}
-    assert extras == {"workflow", "lab", "docs", "test"}
+    assert extras == {"workflow", "lab", "docs", "test", "lint"}
 
 
 def test_the_fresh_environment_has_no_extra(fresh, tmp_path):
@@ -144,3 +155,43 @@ def test_the_readme_library_example_runs_in_the_fresh_environment(fresh, tmp_pat
     assert tracking.startswith("run completed: |y - r| <= ")
     assert float(tracking.split("<= ")[1].split()[0]) < 1e-3  # tracks the 0.8 rad step under the disturbance
     assert tracking.endswith("d_hat -> 4.0000")  # the observer found d_i
+
+
+def test_the_installed_wheel_ships_the_systems_by_name(fresh, tmp_path):
+    script = (
+        "import inclpv; spec = inclpv.load_system('duffing'); "
+        "print(spec.name, spec.path.parent.name, sorted(inclpv.load_systems()), len(inclpv.shipped_systems()))"
+    )
+    run = _run(fresh, tmp_path, "-c", script)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "duffing systems ['disk', 'duffing', 'scorletti'] 7"
+
+
+#: Doctests of the library (every layer below the workflow) run from the installed wheel.
+WHEEL_DOCTESTS = """
+import doctest, importlib, shutil, sys
+import inclpv
+modules = sorted({getattr(inclpv, n).__module__ for n in inclpv.__all__ if n != "__version__"} | {"inclpv.names"})
+failed = []
+for name in modules:
+    if name == "inclpv.control.compiled" and shutil.which("cc") is None:
+        continue  # its examples compile C
+    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    print(name, result.attempted, result.failed)
+    failed += [name] * result.failed
+sys.exit(1 if failed else 0)
+"""
+
+
+def test_every_docstring_example_runs_from_the_installed_wheel(fresh, tmp_path):
+    """In an empty folder, with the system's compiler on the path (the compiled loop's examples)."""
+    run = subprocess.run(
+        [str(fresh), "-W", "ignore", "-c", WHEEL_DOCTESTS],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env={"PATH": "/usr/bin:/bin", "HOME": str(tmp_path)},
+    )
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    counts = {line.split()[0]: int(line.split()[1]) for line in run.stdout.splitlines()}
+    assert "inclpv.model.system_definition" in counts and sum(counts.values()) > 100

@@ -4,7 +4,7 @@ Control"), and the reproducible replication of that paper.
 
 The objects of the method, from a plant to a simulated closed loop::
 
-    spec = inclpv.load_system("config/systems/duffing.yaml")      # or inclpv.system(...)
+    spec = inclpv.load_system("duffing")      # a shipped system, a system file, or inclpv.system(...)
     plant = inclpv.NonlinearPlant.from_spec(spec)
     model = inclpv.derive_embedding(plant, "incremental")          # differential embedding
     result = inclpv.synthesize(inclpv.build_generalized_plant(spec, model))

@@ -82,6 +82,7 @@ from .model.specs import ScenarioSpec as ScenarioSpec
 from .model.specs import SystemSpec as SystemSpec
 from .model.system_definition import load_system as load_system
 from .model.system_definition import load_systems as load_systems
+from .model.system_definition import shipped_systems as shipped_systems
 from .model.system_definition import system as system
 
 __version__: str

@@ -62,10 +62,10 @@ class ConfigError(InclpvError, ValueError):
     Examples
     --------
     >>> import inclpv
-    >>> inclpv.load_system("config/systems/nothing.yaml")
+    >>> inclpv.load_system("systems/nothing.yaml")
     Traceback (most recent call last):
     ...
-    inclpv.errors.ConfigError: config/systems/nothing.yaml: file not found
+    inclpv.errors.ConfigError: systems/nothing.yaml: file not found
     """
 
 

@@ -356,7 +356,7 @@ def export_c(loop, directory: str | Path, name: str = "controller", design: dict
     Examples
     --------
     >>> import tempfile, inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
     >>> loop = inclpv.build_closed_loop(spec, "standard", lpv, spec.scenarios["disturbed"],

@@ -144,7 +144,7 @@ class StandardController:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> plant = inclpv.NonlinearPlant.from_spec(spec)
     >>> model = inclpv.derive_embedding(plant, "standard")
     >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
@@ -210,7 +210,7 @@ class IncrementalController:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> plant = inclpv.NonlinearPlant.from_spec(spec)
     >>> model = inclpv.derive_embedding(plant, "incremental")
     >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
@@ -354,7 +354,7 @@ class VelocityController:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> plant = inclpv.NonlinearPlant.from_spec(spec)
     >>> model = inclpv.derive_embedding(plant, "incremental")
     >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
@@ -677,7 +677,7 @@ def steady_state_generator(spec: SystemSpec, plant: NonlinearPlant, prefilter=No
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/examples/two_masses.yaml")
+    >>> spec = inclpv.load_system("two_masses")
     >>> generator = steady_state_generator(spec, inclpv.NonlinearPlant.from_spec(spec))
     >>> x_star, u_star, _ = generator.evaluate([], [0.1, 0.2])
     >>> generator.method, len(x_star), len(u_star)

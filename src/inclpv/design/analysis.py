@@ -194,7 +194,7 @@ def certify_polytopic(
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> result = inclpv.synthesize(gp)
@@ -365,7 +365,7 @@ def frozen_gains(plant: GeneralizedPlant, controller, grid: np.ndarray) -> Froze
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> result = inclpv.synthesize(gp)
@@ -615,7 +615,7 @@ def sampled_data_gains(
     >>> import control as ct
     >>> import inclpv
     >>> from inclpv.design.discretization import discretize
-    >>> spec = inclpv.load_system("config/systems/disk.yaml")
+    >>> spec = inclpv.load_system("disk")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> result = inclpv.synthesize(gp)
@@ -692,7 +692,7 @@ def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> round(frozen_lti_lower_bound(gp, parameter_grid([0.0], [2.0], 3))["gamma_lti_lower"], 3)

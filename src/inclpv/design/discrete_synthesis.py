@@ -109,7 +109,7 @@ class DiscreteGeneralizedPlant:
     Examples
     --------
     >>> import control as ct, inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> dp = discretize_plant(gp, 0.005)
@@ -445,7 +445,7 @@ def synthesize_discrete(
     Examples
     --------
     >>> import dataclasses, inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> spec = dataclasses.replace(spec, weights=spec.sampled_design.weights)  # W2's pole at 280 rad/s
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
     >>> result = synthesize_discrete(inclpv.build_generalized_plant(spec, model), 0.005)

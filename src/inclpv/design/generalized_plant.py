@@ -146,7 +146,7 @@ class GeneralizedPlant:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = build_generalized_plant(spec, model)
     >>> frozen = gp.at([1.0])  # a python-control StateSpace
@@ -638,7 +638,7 @@ def build_generalized_plant(spec: SystemSpec, model: LPVModel) -> GeneralizedPla
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
     >>> gp = build_generalized_plant(spec, model)
     >>> gp.state_names, gp.vertices.ravel().tolist(), (gp.n_u, gp.n_y)

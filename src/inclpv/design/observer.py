@@ -62,7 +62,7 @@ class DisturbanceObserver:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
     >>> observer = design_observer(model, spec.static_W3(), decay_rate=10.0)
     >>> bool((observer.error_poles().real < -10.0).all())
@@ -197,7 +197,7 @@ def largest_decay_rate(
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
     >>> largest_decay_rate(model, spec.static_W3()) > spec.observer_decay_rate
     True
@@ -284,7 +284,7 @@ def design_observer(
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/examples/two_masses.yaml")
+    >>> spec = inclpv.load_system("two_masses")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
     >>> observer = design_observer(model, spec.static_W3(), decay_rate=10.0)
     >>> observer.L.shape, observer.certified_decay_rate >= 10.0

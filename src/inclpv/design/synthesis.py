@@ -90,7 +90,7 @@ class SynthesisResult:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> result = synthesize(gp)
@@ -608,7 +608,7 @@ def synthesize_at(
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> round(synthesize_at(gp, 1.0).gamma, 6)
@@ -823,7 +823,7 @@ def synthesize(
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
     >>> result = synthesize(inclpv.build_generalized_plant(spec, model))
     >>> round(result.gamma_opt, 3), result.gamma > result.gamma_opt, result.info["recovered"]
@@ -939,7 +939,7 @@ def fixed_modes(plant: GeneralizedPlant, vertex) -> list[tuple[complex, str, str
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/disk.yaml")
+    >>> spec = inclpv.load_system("disk")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> [(round(m.real, 2), why, state) for m, why, state in fixed_modes(gp, gp.vertices[0])]

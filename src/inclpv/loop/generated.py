@@ -62,7 +62,7 @@ class GeneratedField:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> result = inclpv.synthesize(inclpv.build_generalized_plant(spec, model))
     >>> loop = inclpv.build_closed_loop(spec, "standard", result.controller, spec.scenarios["disturbed"])

@@ -47,7 +47,7 @@ def plant_iosystem(plant, W3, saturation=None, name: str = "plant"):
     Examples
     --------
     >>> import inclpv
-    >>> plant = inclpv.NonlinearPlant.from_spec(inclpv.load_system("config/systems/duffing.yaml"))
+    >>> plant = inclpv.NonlinearPlant.from_spec(inclpv.load_system("duffing"))
     >>> P = plant_iosystem(plant, W3=1.0, saturation=[1.0])
     >>> P.input_labels, P.output_labels
     (['u', 'd_i'], ['y', 'q', 'v'])
@@ -101,7 +101,7 @@ def controller_iosystem(controller, plant, W3, saturation=None, name: str = "K")
     Connected by signal name with the plant, as python-control users do:
 
     >>> import control as ct, numpy as np, inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> plant = inclpv.NonlinearPlant.from_spec(spec)
     >>> model = inclpv.derive_embedding(plant, "incremental")
     >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller

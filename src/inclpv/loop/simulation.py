@@ -99,7 +99,7 @@ class ClosedLoop:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> plant = inclpv.NonlinearPlant.from_spec(spec)
     >>> model = inclpv.derive_embedding(plant, "incremental")
     >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
@@ -570,7 +570,7 @@ def simulate(
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> plant = inclpv.NonlinearPlant.from_spec(spec)
     >>> model = inclpv.derive_embedding(plant, "incremental")
     >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
@@ -939,7 +939,7 @@ def build_closed_loop(
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> plant = inclpv.NonlinearPlant.from_spec(spec)
     >>> model = inclpv.derive_embedding(plant, "incremental")
     >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller

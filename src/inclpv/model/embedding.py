@@ -83,7 +83,7 @@ class LPVModel:
     Examples
     --------
     >>> import inclpv
-    >>> plant = inclpv.NonlinearPlant.from_spec(inclpv.load_system("config/systems/duffing.yaml"))
+    >>> plant = inclpv.NonlinearPlant.from_spec(inclpv.load_system("duffing"))
     >>> model = derive_embedding(plant, "standard")
     >>> model.psi, model.range_covered, model.state_matrix([1.0])[1].tolist()
     ((q**2,), True, [-5.5, -0.2])
@@ -151,7 +151,7 @@ def derive_embedding(plant: NonlinearPlant, kind: str, settings: EmbeddingSettin
     Examples
     --------
     >>> import inclpv
-    >>> plant = inclpv.NonlinearPlant.from_spec(inclpv.load_system("config/systems/duffing.yaml"))
+    >>> plant = inclpv.NonlinearPlant.from_spec(inclpv.load_system("duffing"))
     >>> model = derive_embedding(plant, "incremental")  # d/dq of -k1 q - k2 q^3 is -0.5 - 15 p, p = q^2
     >>> model.A0[1].round(12).tolist(), model.A[0, 1].round(12).tolist(), model.verification["symbolic"]
     ([-0.5, -0.2], [-15.0, 0.0], True)

@@ -92,7 +92,7 @@ class NonlinearPlant:
     Examples
     --------
     >>> import inclpv
-    >>> plant = NonlinearPlant.from_spec(inclpv.load_system("config/systems/duffing.yaml"))
+    >>> plant = NonlinearPlant.from_spec(inclpv.load_system("duffing"))
     >>> plant.jacobian[1, 0]
     -15.0*q**2 - 0.5
     >>> plant.f([1.0, 0.0], [2.0]).tolist()  # -k1 q - k2 q^3 + F at q = 1
@@ -130,7 +130,7 @@ class NonlinearPlant:
         Examples
         --------
         >>> from inclpv import load_system
-        >>> plant = NonlinearPlant.from_spec(load_system("config/examples/two_masses.yaml"))
+        >>> plant = NonlinearPlant.from_spec(load_system("two_masses"))
         >>> plant.B.shape, plant.C.tolist()
         ((4, 2), [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
         >>> plant.f([0.1, 0.0, -0.1, 0.0], [0.0, 0.0]).round(4).tolist()  # kc (q1 - q2)^3 couples them

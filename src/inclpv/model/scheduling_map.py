@@ -72,7 +72,7 @@ class DerivedScheduling:
     Examples
     --------
     >>> import inclpv
-    >>> derived = derive_scheduling(NonlinearPlant.from_spec(inclpv.load_system("config/systems/duffing.yaml")))
+    >>> derived = derive_scheduling(NonlinearPlant.from_spec(inclpv.load_system("duffing")))
     >>> print(derived.explain())
     incremental embedding derived from df/dx:
       p = q**2  in [0, 2]  (exact)
@@ -425,7 +425,7 @@ def derive_scheduling(plant: NonlinearPlant, kind: str = "incremental") -> Deriv
     Examples
     --------
     >>> import inclpv
-    >>> plant = NonlinearPlant.from_spec(inclpv.load_system("config/examples/softening_pendulum.yaml"))
+    >>> plant = NonlinearPlant.from_spec(inclpv.load_system("softening_pendulum"))
     >>> derived = derive_scheduling(plant)
     >>> derived.embedding.scheduling, derived.methods
     ({'p1': cos(q), 'p2': q**2}, {'p1': 'exact', 'p2': 'exact'})

@@ -69,7 +69,7 @@ class ScheduleReduction:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/examples/three_scheduling.yaml")
+    >>> spec = inclpv.load_system("three_scheduling")
     >>> full = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
     >>> reduced = reduce_scheduling(full, 2, spec.state_region)
     >>> reduced.model.n_p, len(reduced.model.vertices()), bool(reduced.error_sampled < reduced.error_bound)
@@ -163,7 +163,7 @@ def reduce_scheduling(
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/examples/friction_oscillator.yaml")
+    >>> spec = inclpv.load_system("friction_oscillator")
     >>> full = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
     >>> [round(reduce_scheduling(full, n, spec.state_region).error_bound, 4) for n in (4, 3, 1)]
     [0.0, 0.0007, 1.4291]

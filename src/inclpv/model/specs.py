@@ -58,7 +58,7 @@ class EmbeddingSpec:
     Examples
     --------
     >>> import inclpv
-    >>> embedding = inclpv.load_system("config/systems/disk.yaml").embeddings["incremental"]
+    >>> embedding = inclpv.load_system("disk").embeddings["incremental"]
     >>> embedding.names, embedding.scheduling["p"], embedding.range["p"]
     (('p',), cos(theta), (-1.0, 1.0))
     """
@@ -99,7 +99,7 @@ class ScenarioSpec:
     Examples
     --------
     >>> import inclpv
-    >>> step = inclpv.load_system("config/systems/duffing.yaml").scenarios["undisturbed"]
+    >>> step = inclpv.load_system("duffing").scenarios["undisturbed"]
     >>> step.step_times[:2], step.disturbance
     ((0.0, 5.0), (0.0,))
     """
@@ -139,7 +139,7 @@ class SamplingSpec:
     Examples
     --------
     >>> import inclpv
-    >>> inclpv.load_system("config/systems/disk.yaml").sampling.Ts
+    >>> inclpv.load_system("disk").sampling.Ts
     0.005
     """
 
@@ -174,7 +174,7 @@ class SampledDesignSpec:
     Examples
     --------
     >>> import inclpv
-    >>> design = inclpv.load_system("config/systems/disk.yaml").sampled_design
+    >>> design = inclpv.load_system("disk").sampled_design
     >>> design.region.describe(), design.replaced
     ('|s| < 314.2 rad/s', ('W2',))
     """
@@ -243,7 +243,7 @@ class SystemSpec:
     Examples
     --------
     >>> import inclpv
-    >>> spec = inclpv.load_system("config/systems/duffing.yaml")
+    >>> spec = inclpv.load_system("duffing")
     >>> spec.states, spec.input_names, spec.n_outputs, sorted(spec.embeddings)
     (('q', 'v'), ('F',), 1, ['incremental', 'standard'])
     """

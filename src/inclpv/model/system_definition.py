@@ -29,6 +29,7 @@ __all__ = [
     "system",
     "load_system",
     "load_systems",
+    "shipped_systems",
     "system_files",
     "read_yaml",
     "build_system",
@@ -570,13 +571,44 @@ def _mismatch(what: str, missing, extra) -> str:
     return "; ".join(parts)
 
 
-def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
+#: The system files shipped with the package: the paper's three systems (``systems/``, the
+#: pipeline's ``config/systems``) and the further examples (``examples/``, ``config/examples``).
+SHIPPED = resources.files("inclpv")
+
+
+def shipped_systems() -> dict[str, Path]:
+    """The system files shipped with the package, by system name: the paper's three, then
+    the further examples.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        Each shipped system's file.
+
+    Examples
+    --------
+    >>> systems = shipped_systems()
+    >>> [name for name in ("duffing", "disk", "scorletti", "two_masses") if name in systems]
+    ['duffing', 'disk', 'scorletti', 'two_masses']
+    >>> systems["duffing"].name
+    'duffing.yaml'
+    """
+    return {
+        path.stem: Path(str(path))
+        for folder in ("systems", "examples")
+        for path in sorted((SHIPPED / folder).iterdir(), key=lambda path: path.name)
+        if path.name.endswith(".yaml")
+    }
+
+
+def load_systems(systems_dir: str | Path | None = None) -> dict[str, SystemSpec]:
     """Load every ``*.yaml`` system file of ``systems_dir``, sorted by name.
 
     Parameters
     ----------
-    systems_dir : str or pathlib.Path
-        A folder of system files.
+    systems_dir : str or pathlib.Path, optional
+        A folder of system files; by default the paper's three systems shipped with the
+        package.
 
     Returns
     -------
@@ -585,10 +617,12 @@ def load_systems(systems_dir: str | Path) -> dict[str, SystemSpec]:
 
     Examples
     --------
-    >>> sorted(load_systems("config/systems"))
-    ['disk', 'duffing', 'scorletti']
+    >>> specs = load_systems()
+    >>> specs["disk"].input_names, specs["duffing"].states
+    (('V',), ('q', 'v'))
     """
-    return {spec.name: spec for spec in map(load_system, system_files(systems_dir))}
+    folder = Path(str(SHIPPED / "systems")) if systems_dir is None else systems_dir
+    return {spec.name: spec for spec in map(load_system, system_files(folder))}
 
 
 def system_files(systems_dir: str | Path) -> list[Path]:
@@ -602,13 +636,15 @@ def system_files(systems_dir: str | Path) -> list[Path]:
     return files
 
 
-def load_system(path: str | Path) -> SystemSpec:
+def load_system(source: str | Path) -> SystemSpec:
     """Load and validate one system file (schema, then names, expressions and intervals).
 
     Parameters
     ----------
-    path : str or pathlib.Path
-        A system YAML file (see ``config/systems/`` and docs/reference/system-file.md).
+    source : str or pathlib.Path
+        A system YAML file (docs/reference/system-file.md), or the name of a system shipped
+        with the package (:func:`shipped_systems`: ``"duffing"``, ``"disk"``, ``"scorletti"``
+        and the examples such as ``"two_masses"``).
 
     Returns
     -------
@@ -618,15 +654,25 @@ def load_system(path: str | Path) -> SystemSpec:
     Raises
     ------
     ConfigError
-        With one message naming the file and key of the first problem.
+        With one message naming the file and key of the first problem, or the shipped
+        systems if ``source`` is neither a file nor one of their names.
 
     Examples
     --------
-    >>> spec = load_system("config/examples/two_masses.yaml")
+    >>> spec = load_system("two_masses")
     >>> spec.input_names, spec.output_names, spec.weights["W3"]
     (('F1', 'F2'), ('q1', 'q2'), (((1.0,), (1.0,)), ((1.0,), (1.0,))))
+    >>> load_system("duffing").path.name
+    'duffing.yaml'
     """
-    path = Path(path)
+    path = Path(source)
+    if isinstance(source, str) and path.suffix == "" and len(path.parts) == 1 and not path.exists():
+        shipped = shipped_systems()
+        if source not in shipped:
+            raise ConfigError(
+                f"{source!r}: neither a system file nor a system shipped with inclpv ({', '.join(shipped)})"
+            )
+        path = shipped[source]
     raw = read_yaml(path)
     validate_schema(raw, "system.schema.yaml", path)
     return build_system(path, raw)
