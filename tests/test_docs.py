@@ -21,6 +21,7 @@ MODULES = sorted(
         "inclpv.workflow.code_dependencies",
         "inclpv.workflow.snakemake_workarounds",
         "inclpv.design.solvers",
+        "inclpv.studies.pole_regions",
     }
 )
 
@@ -301,10 +302,23 @@ def test_the_sampling_time_guide_runs_and_fits():
 
 
 @pytest.mark.integration
+def test_the_pole_region_study_runs_from_the_guides_script():
+    """docs/howto/fit-sampling-time.md's study from a script: both kinds of the disk, the
+    region's price at least 1, the incremental design's region unreachable on the paper's weights."""
+    block = _python_blocks("howto/fit-sampling-time.md")[1]
+    *table, design = _run_script(block, ROOT).strip().splitlines()
+    assert table[0].split() == ["kind", "gamma_opt_fitted_weights", "gamma_opt_in_region", "price_of_region"]
+    rows = {line.split()[1]: [float(x) for x in line.split()[2:]] for line in table[1:]}
+    assert sorted(rows) == ["incremental", "standard"]
+    assert all(price >= 1 - 1e-6 and fitted <= region for fitted, region, price in rows.values())
+    assert design.startswith("incremental ") and "no: the mode -4000 of W2_x0" in design
+
+
+@pytest.mark.integration
 def test_the_discrete_design_guide_runs_and_tracks():
     """docs/howto/fit-sampling-time.md's discrete design: certified, above its optimum, and
     in the twin at 5 ms it completes the disturbed run on the 0.5 m step."""
-    block = _python_blocks("howto/fit-sampling-time.md")[1]
+    block = _python_blocks("howto/fit-sampling-time.md")[2]
     design, run = _run_script(block, ROOT).strip().splitlines()
     gamma_opt, gamma, certificate = (float(x) for x in design.split())
     assert gamma > gamma_opt and certificate < 0

@@ -343,3 +343,26 @@ def test_the_sampled_design_figure_draws_what_the_table_says():
     assert sorted(round(p.get_height(), 6) for p in bottom.patches if p.get_facecolor()[3] > 0) == [1.25, 1.25, 1.5]
     assert [t.get_text() for t in bottom.texts] == ["unstable"]  # the continuous standard design's
     assert sum(bool(p.get_hatch()) for p in bottom.patches) == 2
+
+
+def test_the_pole_region_study_runs_from_a_script_and_keeps_its_designs():
+    """The study without Snakemake, on the shipped Duffing file: each row is its designs'
+    numbers (the region's price is their gamma_opt ratio; the region holds the in-region
+    design's closed-loop poles at the vertices), and the designs come back as objects."""
+    import inclpv
+    from inclpv.design.analysis import closed_loop_matrices
+    from inclpv.studies.pole_regions import pole_region_study
+
+    spec = inclpv.load_system("duffing")
+    study = pole_region_study([spec])
+    frame = study.to_frame()
+    assert list(frame.kind) == ["incremental", "standard"] and len(study.designs) == 2
+    for design, row in zip(study.designs, frame.itertuples(), strict=True):
+        assert row.price_of_region == design.in_region.gamma_opt / design.on_fitted.gamma_opt
+        assert row.gamma_opt == design.on_system.gamma_opt
+        for v in design.fitted.vertices:
+            poles = np.linalg.eigvals(closed_loop_matrices(design.fitted, design.in_region.controller, v)[0])
+            assert spec.sampled_design.region.contains(poles, tolerance=1e-6)
+        assert row.region_with_system_weights.startswith("no: the mode -5e+04 of W2_x0")
+    with pytest.raises(inclpv.ConfigError, match="no system given"):
+        pole_region_study([])

@@ -1,2 +1,3 @@
-"""Studies beyond one design: the measured incremental gain of a closed loop and the
-disturbance sweep."""
+"""Studies beyond one design, each a library function from plain objects to a result: the
+measured incremental gain of a closed loop, the disturbance sweep, and the price of a pole
+region (designs that fit a sampling time)."""

@@ -267,58 +267,16 @@ def scheduling_reduction_stage(config_path: str | Path, output: str | Path) -> N
 
 
 def pole_regions_stage(config_path: str | Path, output: str | Path) -> None:
-    """The price of a design that fits the sampling time: per system with a ``sampled_design``
-    (of systems_dir) and kind, gamma_opt and the fastest closed-loop and controller poles of
-    the design on the system's weights, why its pole region is or is not reachable with them
-    (:func:`~inclpv.design.synthesis.fixed_modes`), and the same on the design's weights without and
-    with the region (:func:`~inclpv.synthesize` with ``region=``)."""
-    import time
-    from dataclasses import replace
-
-    import pandas as pd
-
-    from ..design.generalized_plant import build_generalized_plant
-    from ..design.synthesis import synthesize
-    from ..model.embedding import derive_embedding
-    from ..model.nonlinear_plant import NonlinearPlant
+    """The pole-region study (:func:`inclpv.studies.pole_regions.pole_region_study`) on every
+    system of systems_dir with a ``sampled_design`` block: its table."""
+    from ..studies.pole_regions import pole_region_study
     from .config import load_systems
 
     settings = load_global_config(config_path)
     specs = {name: spec for name, spec in load_systems(settings.systems_dir).items() if spec.sampled_design}
     if not specs:
         raise ConfigError(f"{config_path}: no system of {settings.systems_dir} has a sampled_design block")
-    rows = []
-    for spec in specs.values():
-        design = spec.sampled_design
-        for kind in sorted(spec.embeddings):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
-                model = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
-            plant = build_generalized_plant(spec, model)
-            fitted = build_generalized_plant(replace(spec, weights=design.weights), model)
-            start = time.perf_counter()
-            on_system, on_fitted = synthesize(plant, settings.synthesis), synthesize(fitted, settings.synthesis)
-            reachable = _region_reachable(plant, design.region, settings.synthesis)
-            in_region = synthesize(fitted, settings.synthesis, region=design.region)
-            rows.append(
-                {
-                    "system": spec.name,
-                    "kind": kind,
-                    "region": design.region.describe(),
-                    "weights_replaced": ", ".join(design.replaced) or "none",
-                    "gamma_opt": on_system.gamma_opt,
-                    **_fastest_poles("", plant, on_system.controller),
-                    "region_with_system_weights": reachable,
-                    "gamma_opt_fitted_weights": on_fitted.gamma_opt,
-                    **_fastest_poles("_fitted_weights", fitted, on_fitted.controller),
-                    "gamma_opt_in_region": in_region.gamma_opt,
-                    "gamma_in_region": in_region.gamma,
-                    **_fastest_poles("_in_region", fitted, in_region.controller),
-                    "price_of_region": in_region.gamma_opt / on_fitted.gamma_opt,
-                    "solve_seconds": time.perf_counter() - start,
-                }
-            )
-    table = pd.DataFrame(rows)
+    table = pole_region_study(specs.values(), settings.embedding, settings.synthesis).to_frame()
     write_artifact(output, table, stage="tables", config={"systems": {n: s.raw for n, s in specs.items()}})
     _write_renderings(table, Path(output))
 
@@ -567,6 +525,7 @@ def _design_numbers(plant, design: tuple, sampling) -> dict:
 
     from ..design.analysis import sampled_data_gains
     from ..design.discretization import designed_in_discrete_time
+    from ..studies.pole_regions import fastest_poles
 
     controller, gamma, gamma_opt = design
     Ts = sampling.Ts
@@ -580,7 +539,7 @@ def _design_numbers(plant, design: tuple, sampling) -> dict:
             for v in plant.vertices
         )
     else:
-        fastest = _fastest_poles("", plant, controller)["fastest_controller_pole"]
+        fastest = fastest_poles(plant, controller)["fastest_controller_pole"]
     return {
         "gamma": gamma,
         "gamma_opt": gamma_opt,
@@ -648,32 +607,6 @@ def _sampled_runs(spec, controllers: dict, observer_gain, sampling, settings) ->
             }
             runs[spec.name, scenario_name, kind] = (frame, info)
     return runs
-
-
-def _region_reachable(plant, region, settings) -> str:
-    """``yes``, or why no controller puts the closed-loop poles in the region: the first
-    fixed mode outside it, or the LMIs' infeasibility."""
-    from ..design.synthesis import fixed_mode_outside, synthesize
-    from ..errors import InfeasibleError
-
-    blocking = fixed_mode_outside(plant, region)
-    if blocking is not None:
-        mode, why, state, _ = blocking
-        return f"no: the mode {mode.real:.4g} of {state} is {why}"
-    try:
-        synthesize(plant, settings, region=region)
-    except InfeasibleError:
-        return "no: the LMIs are infeasible"
-    return "yes"
-
-
-def _fastest_poles(suffix: str, plant, controller) -> dict:
-    """The largest pole moduli over the vertices: of the closed loop and of the controller."""
-    from ..design.analysis import closed_loop_matrices
-
-    loop = max(np.abs(np.linalg.eigvals(closed_loop_matrices(plant, controller, v)[0])).max() for v in plant.vertices)
-    own = max(np.abs(np.linalg.eigvals(controller.matrices(v)[0])).max() for v in plant.vertices)
-    return {f"fastest_loop_pole{suffix}": float(loop), f"fastest_controller_pole{suffix}": float(own)}
 
 
 def derived_scheduling_stage(config_path: str | Path, output: str | Path) -> None:
