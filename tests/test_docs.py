@@ -22,6 +22,8 @@ MODULES = sorted(
         "inclpv.workflow.snakemake_workarounds",
         "inclpv.design.solvers",
         "inclpv.studies.pole_regions",
+        "inclpv.studies.scheduling_variables",
+        "inclpv.studies.derived_scheduling",
     }
 )
 

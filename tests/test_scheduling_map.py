@@ -242,3 +242,20 @@ def test_embedding_auto_in_a_system_file_and_in_python(tmp_path, settings):
     standard = {"scheduling": {"p": "x**2"}, "range": {"p": (0, 1)}}
     with pytest.raises(ConfigError, match="embedding.incremental: auto: the dynamics are linear in the states"):
         inclpv.system("linear", embedding={"incremental": "auto", "standard": standard}, **linear)
+
+
+def test_the_derived_scheduling_study_compares_each_hand_written_embedding():
+    """The study from a script on the shipped Duffing file: one comparison per kind written
+    by hand, gamma_hand the design on the file's own embedding, the row its numbers."""
+    import inclpv
+    from inclpv.studies.derived_scheduling import derived_scheduling_study
+
+    spec = inclpv.load_system("duffing")
+    study = derived_scheduling_study([spec])
+    assert [c.kind for c in study.comparisons] == ["standard", "incremental"]
+    for comparison, row in zip(study.comparisons, study.to_frame().itertuples(), strict=True):
+        model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), comparison.kind)
+        own = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).gamma
+        assert comparison.gamma_hand == pytest.approx(own, rel=1e-9)
+        assert comparison.hand is spec.embeddings[comparison.kind]
+        assert row.gamma_change_pct == pytest.approx(100 * (row.gamma_derived / row.gamma_hand - 1))

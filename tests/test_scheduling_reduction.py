@@ -84,3 +84,23 @@ def test_a_number_of_variables_out_of_range_is_refused(friction):
     for n in (0, 5):
         with pytest.raises(ConfigError, match=f"cannot keep {n} of 4 scheduling variables"):
             reduce_scheduling(models["standard"], n, spec.state_region)
+
+
+def test_the_reduction_study_runs_from_a_script_with_its_designs():
+    """The study without Snakemake on a plant of our own (two masses, two inputs): one design
+    on psi, then one per number of principal components; the full-rank reduction embeds
+    exactly, the frozen gains of the design on psi are a lower bound of its gamma, and each
+    row is its design's numbers."""
+    import inclpv
+    from inclpv.studies.scheduling_variables import scheduling_reduction_study
+
+    spec = inclpv.load_system("two_masses")
+    study = scheduling_reduction_study(spec, kinds=["standard"], frozen_points=10, samples=256)
+    frame = study.to_frame()
+    n_p = study.designs[0].n_p
+    assert list(frame.variables) == ["psi"] + ["principal components"] * n_p
+    assert list(frame.n_p) == [n_p, *range(n_p, 0, -1)]
+    psi, full_rank = study.designs[:2]
+    assert psi.frozen_all_stable and psi.frozen_gain_on_full_model <= psi.result.gamma
+    assert full_rank.error_bound < 1e-9 and full_rank.singular_value_dropped == 0.0
+    assert list(frame.gamma) == [design.result.gamma for design in study.designs]

@@ -194,74 +194,25 @@ def explain_embedding(config_path: str | Path, system: str, kinds=("incremental"
 
 
 def scheduling_reduction_stage(config_path: str | Path, output: str | Path) -> None:
-    """γ against the number of scheduling variables kept by :func:`~inclpv.reduce_scheduling`
-    (``scheduling_reduction`` in the config): per kind, the design on ψ itself, then per number
-    of principal components kept the vertices, γ of the reduced design, the embedding error
-    (bounded over the region and sampled), and the largest frozen gain of the reduced design on
-    the full model at states of the region (the reduced γ is not a guarantee for the plant; that
-    gain shows how far it holds)."""
-    import time
-
-    import pandas as pd
-
-    from ..design.analysis import frozen_gains
-    from ..design.generalized_plant import build_generalized_plant
-    from ..design.synthesis import synthesize
-    from ..model.embedding import derive_embedding
-    from ..model.nonlinear_plant import NonlinearPlant
-    from ..model.scheduling_reduction import SAMPLES, reduce_scheduling, state_samples
+    """γ against the number of scheduling variables kept
+    (:func:`inclpv.studies.scheduling_variables.scheduling_reduction_study` on the config's
+    ``scheduling_reduction`` section): its table."""
+    from ..model.scheduling_reduction import SAMPLES
+    from ..studies.scheduling_variables import scheduling_reduction_study
 
     settings = load_global_config(config_path)
     study = settings.raw.get("scheduling_reduction")
     if study is None:
         raise ConfigError(f"{config_path}: no scheduling_reduction section")
     spec = load_system(settings.system_file(study["system"]))
-    rows = []
-
-    def row(kind, variables, n, model, controller_on_full, result, seconds, error=(0.0, 0.0), dropped=0.0):
-        frozen = frozen_gains(full_plant, controller_on_full, points)
-        return {
-            "system": spec.name,
-            "kind": kind,
-            "variables": variables,
-            "n_p": n,
-            "vertices": 2**n,
-            "gamma": result.gamma,
-            "error_bound": error[0],
-            "error_sampled": error[1],
-            "singular_value_dropped": dropped,
-            "frozen_gain_on_full_model": frozen.gamma_frozen_max,
-            "frozen_all_stable": frozen.all_stable,
-            "solve_seconds": seconds,
-        }
-
-    for kind in study["kinds"]:
-        full = derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding)
-        full_plant = build_generalized_plant(spec, full)
-        points = full.scheduling(state_samples(full, spec.state_region, study.get("frozen_points", 40), seed=1))
-        start = time.perf_counter()
-        result = synthesize(full_plant, settings.synthesis)
-        rows.append(row(kind, "psi", full.n_p, full, result.controller, result, time.perf_counter() - start))
-        for n in range(full.n_p, 0, -1):
-            reduction = reduce_scheduling(full, n, spec.state_region, study.get("samples", SAMPLES))
-            start = time.perf_counter()
-            result = synthesize(build_generalized_plant(spec, reduction.model), settings.synthesis)
-            seconds = time.perf_counter() - start
-            dropped = float(reduction.singular_values[n]) if n < full.n_p else 0.0
-            rows.append(
-                row(
-                    kind,
-                    "principal components",
-                    n,
-                    reduction.model,
-                    reduction.lift(result.controller),
-                    result,
-                    seconds,
-                    (reduction.error_bound, reduction.error_sampled),
-                    dropped,
-                )
-            )
-    table = pd.DataFrame(rows)
+    table = scheduling_reduction_study(
+        spec,
+        study["kinds"],
+        settings.embedding,
+        settings.synthesis,
+        study.get("frozen_points", 40),
+        study.get("samples", SAMPLES),
+    ).to_frame()
     write_artifact(output, table, stage="tables", config={"scheduling_reduction": study, "system": spec.raw})
     _write_renderings(table, Path(output))
 
@@ -610,17 +561,10 @@ def _sampled_runs(spec, controllers: dict, observer_gain, sampling, settings) ->
 
 
 def derived_scheduling_stage(config_path: str | Path, output: str | Path) -> None:
-    """Per system (the paper's and the examples) and kind with a hand-written embedding: its
-    ψ, P and γ beside those of :func:`~inclpv.derive_scheduling` (``embedding: auto``)."""
-    from dataclasses import replace
-
-    import pandas as pd
-
-    from ..design.generalized_plant import build_generalized_plant
-    from ..design.synthesis import synthesize
-    from ..model.embedding import derive_embedding
-    from ..model.nonlinear_plant import NonlinearPlant
-    from ..model.scheduling_map import derive_scheduling
+    """Derived against hand-written scheduling maps
+    (:func:`inclpv.studies.derived_scheduling.derived_scheduling_study`) on the systems and the
+    examples of the config: its table."""
+    from ..studies.derived_scheduling import derived_scheduling_study
     from .config import load_systems
 
     settings = load_global_config(config_path)
@@ -628,44 +572,7 @@ def derived_scheduling_stage(config_path: str | Path, output: str | Path) -> Non
         **load_systems(settings.systems_dir),
         **(load_systems(settings.examples_dir) if settings.examples_dir else {}),
     }
-    rows = []
-    for spec in specs.values():
-        plant = NonlinearPlant.from_spec(spec)
-        for kind in KINDS:
-            hand = spec.embeddings[kind]
-            if hand.derivation is not None:  # already auto: nothing written by hand to compare with
-                continue
-            derived = derive_scheduling(plant, kind)
-            gammas = []
-            for embedding in (hand, derived.embedding):
-                model = derive_embedding(
-                    NonlinearPlant.from_spec(replace(spec, embeddings={**spec.embeddings, kind: embedding})),
-                    kind,
-                    settings.embedding,
-                )
-                gammas.append(synthesize(build_generalized_plant(spec, model), settings.synthesis).gamma)
-
-            def text(embedding):
-                return "; ".join(
-                    f"{n} = {e} in [{embedding.range[n][0]:.4g}, {embedding.range[n][1]:.4g}]"
-                    for n, e in embedding.scheduling.items()
-                )
-
-            rows.append(
-                {
-                    "system": spec.name,
-                    "kind": kind,
-                    "n_p_hand": len(hand.names),
-                    "n_p_derived": len(derived.embedding.names),
-                    "psi_hand": text(hand),
-                    "psi_derived": text(derived.embedding),
-                    "range_methods": "; ".join(derived.methods.values()),
-                    "gamma_hand": gammas[0],
-                    "gamma_derived": gammas[1],
-                    "gamma_change_pct": 100 * (gammas[1] / gammas[0] - 1),
-                }
-            )
-    table = pd.DataFrame(rows)
+    table = derived_scheduling_study(specs.values(), settings.embedding, settings.synthesis).to_frame()
     write_artifact(
         output,
         table,
