@@ -85,6 +85,22 @@ class Controller(Protocol):
 CONTROLLER_ARRAYS = ("vertices", "Ak", "Bk", "Ck", "Dk", "Ak0", "Akp", "Bk0", "Bkp", "Ck0", "Ckp", "Dk0", "Dkp")
 
 
+def frozen_system(controller: Controller, p):
+    """The controller frozen at p as a python-control ``StateSpace`` with the controller's
+    ``dt``, input ytilde, output u, named ``K`` (continuous) or ``Kd`` (discrete)."""
+    import control as ct
+
+    from ..names import columns
+
+    return ct.ss(
+        *controller.matrices(p),
+        controller.dt,
+        inputs=columns("ytilde", controller.n_inputs),
+        outputs=columns("u", controller.n_outputs),
+        name="Kd" if controller.dt else "K",
+    )
+
+
 @dataclass(frozen=True)
 class LPVController:
     """Affine LPV controller ``dxk = Ak(p) xk + Bk(p) uk``, ``yk = Ck(p) xk + Dk(p) uk``
@@ -184,14 +200,7 @@ class LPVController:
 
     def at(self, p):
         """The frozen controller at p as a python-control ``StateSpace`` (input ytilde, output u)."""
-        import control as ct
-
-        from ..names import columns
-
-        A, B, C, D = self.matrices(p)
-        return ct.ss(
-            A, B, C, D, inputs=columns("ytilde", self.n_inputs), outputs=columns("u", self.n_outputs), name="K"
-        )
+        return frozen_system(self, p)
 
     def discretize(self, Ts: float, method: str = "exact"):
         """The controller at sampling time ``Ts`` by ``method``: a
@@ -293,17 +302,7 @@ class DiscreteLPVController:
 
     def at(self, p):
         """The frozen discrete controller at p as a python-control ``StateSpace`` (``dt = Ts``)."""
-        import control as ct
-
-        from ..names import columns
-
-        return ct.ss(
-            *self.matrices(p),
-            self.Ts,
-            inputs=columns("ytilde", self.n_inputs),
-            outputs=columns("u", self.n_outputs),
-            name="Kd",
-        )
+        return frozen_system(self, p)
 
 
 @dataclass(frozen=True)
@@ -399,14 +398,4 @@ class DiscretePolytopicController:
 
     def at(self, p):
         """The frozen controller at p as a python-control ``StateSpace`` (``dt = Ts``)."""
-        import control as ct
-
-        from ..names import columns
-
-        return ct.ss(
-            *self.matrices(p),
-            self.Ts,
-            inputs=columns("ytilde", self.n_inputs),
-            outputs=columns("u", self.n_outputs),
-            name="Kd",
-        )
+        return frozen_system(self, p)
