@@ -15,6 +15,7 @@ from ..model.scheduling_map import DerivedScheduling, derive_scheduling
 from ..model.settings import EmbeddingSettings, SynthesisSettings
 from ..model.specs import EmbeddingSpec
 from ..names import KINDS
+from .tables import frame_of
 
 __all__ = ["SchedulingComparison", "DerivedSchedulingStudy", "derived_scheduling_study"]
 
@@ -87,9 +88,7 @@ class DerivedSchedulingStudy:
 
     def to_frame(self):
         """One row per system and kind (``SchedulingComparison.row``)."""
-        import pandas as pd
-
-        return pd.DataFrame([comparison.row() for comparison in self.comparisons])
+        return frame_of(self.comparisons)
 
 
 def derived_scheduling_study(

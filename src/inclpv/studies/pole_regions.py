@@ -27,6 +27,7 @@ from ..model.nonlinear_plant import NonlinearPlant
 from ..model.regions import PoleRegion
 from ..model.settings import EmbeddingSettings, SynthesisSettings
 from ..model.specs import SystemSpec
+from .tables import frame_of
 
 __all__ = ["PoleRegionDesign", "PoleRegionStudy", "fastest_poles", "pole_region_study", "region_reachable"]
 
@@ -175,9 +176,7 @@ class PoleRegionStudy:
 
     def to_frame(self):
         """One row per system and kind (``PoleRegionDesign.row``)."""
-        import pandas as pd
-
-        return pd.DataFrame([design.row() for design in self.designs])
+        return frame_of(self.designs)
 
 
 def pole_region_study(

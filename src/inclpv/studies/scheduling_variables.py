@@ -18,6 +18,7 @@ from ..model.nonlinear_plant import NonlinearPlant
 from ..model.scheduling_reduction import SAMPLES, reduce_scheduling, state_samples
 from ..model.settings import EmbeddingSettings, SynthesisSettings
 from ..model.specs import SystemSpec
+from .tables import frame_of
 
 __all__ = ["ReducedDesign", "ReductionStudy", "scheduling_reduction_study"]
 
@@ -101,9 +102,7 @@ class ReductionStudy:
 
     def to_frame(self):
         """One row per design (``ReducedDesign.row``)."""
-        import pandas as pd
-
-        return pd.DataFrame([design.row() for design in self.designs])
+        return frame_of(self.designs)
 
 
 def scheduling_reduction_study(
