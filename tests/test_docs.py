@@ -91,10 +91,11 @@ def _sphinx(source, out, *extra):
 
 
 def site_sources(target, results=None):
-    """A copy of what the site is built from (docs, the package, config) in ``target``, with
-    ``results`` as its results/ (none: no pipeline run yet)."""
+    """A copy of what the site is built from (docs, the package, config, pyproject.toml's
+    layers contract) in ``target``, with ``results`` as its results/ (none: no pipeline run yet)."""
     for item in ("docs", "src", "config"):
         shutil.copytree(ROOT / item, target / item, ignore=shutil.ignore_patterns("_generated", "__pycache__"))
+    shutil.copy2(ROOT / "pyproject.toml", target / "pyproject.toml")
     if results is not None:
         shutil.copytree(results, target / "results")
     return target / "docs"

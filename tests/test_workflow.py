@@ -101,12 +101,12 @@ def _planned_stages(copy) -> set[str]:
 @pytest.mark.parametrize(
     "module, runs, not_runs",
     [
-        # synthesis.py is run by the design job (and what reads its artifacts), not by Table I
-        ("synthesis", {"design"}, {"table-one"}),
-        # simulation.py by the simulation jobs, not by the design jobs they read
-        ("simulation", {"simulations"}, {"design", "table-one"}),
-        # metrics.py only by the metrics stage (and what reads its table)
-        ("metrics", {"metrics", "replication"}, {"design", "simulations", "embedding-table", "gamma-table"}),
+        # design/synthesis.py is run by the design job (and what reads its artifacts), not by Table I
+        ("design/synthesis", {"design"}, {"table-one"}),
+        # loop/simulation.py by the simulation jobs, not by the design jobs they read
+        ("loop/simulation", {"simulations"}, {"design", "table-one"}),
+        # loop/metrics.py only by the metrics stage (and what reads its table)
+        ("loop/metrics", {"metrics", "replication"}, {"design", "simulations", "embedding-table", "gamma-table"}),
     ],
 )
 def test_editing_a_module_reruns_exactly_the_stages_that_run_it(workdir, tmp_path, module, runs, not_runs):
@@ -120,6 +120,7 @@ def test_editing_a_module_reruns_exactly_the_stages_that_run_it(workdir, tmp_pat
     copy = copy_of_the_run(workdir, tmp_path)
     time.sleep(1.1)
     path = copy / "src" / "inclpv" / f"{module}.py"
+    assert path.is_file(), path
     path.write_text(path.read_text() + "\n# edited\n")
     planned = _planned_stages(copy)
     assert runs <= planned and not planned & not_runs, planned
