@@ -78,7 +78,7 @@ def measure(n_states: int, n_p: int) -> dict:
     synthesis = time.perf_counter() - start
     start = time.perf_counter()
     try:
-        certified = certify_polytopic(plant, result.controller)["gamma_certified"]
+        certified = certify_polytopic(plant, result.controller).gamma_certified
     except InclpvError:  # reported as not certified
         certified = float("nan")
     certify = time.perf_counter() - start

@@ -36,7 +36,7 @@ def design(spec):
     model = inclpv.derive_embedding(plant, "incremental")
     generalized = inclpv.build_generalized_plant(spec, model)
     result = inclpv.synthesize(generalized)
-    certified = inclpv.certify_polytopic(generalized, result.controller)["gamma_certified"]
+    certified = inclpv.certify_polytopic(generalized, result.controller).gamma_certified
     observer = inclpv.design_observer(model, spec.static_W3(), spec.observer_decay_rate)
     return result, certified, observer
 

@@ -114,10 +114,10 @@ def test_synthesis_is_certified(designs, settings, name, kind):
     gp, result, certificate = d["generalized"], d["result"], d["certificate"]
     assert result.controller.n_inputs == gp.n_y and result.controller.n_outputs == gp.n_u
     assert result.gamma_opt <= result.gamma <= result.gamma_opt * (1 + max(settings.synthesis.recovery.backoffs))
-    assert certificate["gamma_certified"] <= result.gamma * (1 + 1e-6)
+    assert certificate.gamma_certified <= result.gamma * (1 + 1e-6)
     grid = parameter_grid(gp.vertices.min(0), gp.vertices.max(0), 5, 16, 0)
     frozen = frozen_gains(gp, result.controller, grid)
-    assert frozen.all_stable and frozen.gamma_frozen_max <= certificate["gamma_certified"] * (1 + 1e-6)
+    assert frozen.all_stable and frozen.gamma_frozen_max <= certificate.gamma_certified * (1 + 1e-6)
 
 
 def test_two_masses_tracks_both_references_and_rejects_both_disturbances(designs, settings):
@@ -209,7 +209,7 @@ def test_the_bounded_strategy_recovers_when_the_first_attempt_fails(generalized,
     assert result.info["controller_strategy"] == "bounded"
     assert result.gamma == pytest.approx(result.gamma_opt * (1 + settings.synthesis.backoff))
     cert = certify_polytopic(generalized["duffing", "standard"], result.controller, **certify_options(settings))
-    assert cert["gamma_certified"] <= result.gamma * (1 + 1e-6)  # the recovered controller is certified too
+    assert cert.gamma_certified <= result.gamma * (1 + 1e-6)  # the recovered controller is certified too
 
 
 def test_a_larger_backoff_is_tried_when_every_strategy_fails(generalized, settings, monkeypatch):
@@ -534,7 +534,7 @@ def test_two_masses_pair_in_the_worst_direction_approaches_the_frozen_gain(desig
     one_channel = Excitation((sines[0], Signal()), (Signal(), Signal()))
     single = measure_pair(loop, local["state"], zero, one_channel, 30.0, rtol=1e-9, atol=1e-13)
     assert single.valid and single.ratio < result.ratio
-    assert local["gain"] <= d["certificate"]["gamma_certified"]
+    assert local["gain"] <= d["certificate"].gamma_certified
 
 
 @pytest.mark.parametrize("kind", ["standard", "incremental", "velocity"])
@@ -559,7 +559,7 @@ def test_two_masses_measured_incremental_gain(designs, settings, kind):
     )
     assert {row["family"] for row in rows} >= set(FAMILIES)
     assert all(len(g["r"]) == 2 and len(g["d"]) == 2 for g in local)
-    certified = d["certificate"]["gamma_certified"]
+    certified = d["certificate"].gamma_certified
     valid = [row for row in rows if row["valid"]]
     assert valid and all(len(Excitation.from_json(row["w_tilde"]).r) == 2 for row in valid)
     from_rest = [row["ratio"] for row in valid if row["family"] in ("steady_state", "search_chi_star")]

@@ -58,7 +58,7 @@ def test_an_lti_problem_reaches_hinfsyns_optimum_and_is_certified(make, name):
     loop = P.lft(result.controller.at([]), nu=1, ny=1)
     assert loop.poles().real.max() < 0
     norm = ct.norm(loop, "inf")
-    certified = certify_polytopic(plant, result.controller)["gamma_certified"]
+    certified = certify_polytopic(plant, result.controller).gamma_certified
     assert norm <= certified * (1 + 1e-6) and certified <= result.gamma * (1 + 1e-6)
     assert result.gamma_opt <= norm * (1 + 1e-6)  # no controller does better than the optimum
 
@@ -76,7 +76,7 @@ def test_a_singular_problem_that_the_riccati_formulas_cannot_take():
     loop = singular.lft(result.controller.at([]), nu=1, ny=1)
     assert loop.poles().real.max() < 0
     norm = ct.norm(loop, "inf")
-    certified = certify_polytopic(lti(singular, "sgc97_noise_free"), result.controller)["gamma_certified"]
+    certified = certify_polytopic(lti(singular, "sgc97_noise_free"), result.controller).gamma_certified
     assert result.gamma_opt <= norm * (1 + 1e-6) <= certified * (1 + 2e-6) <= result.gamma * (1 + 3e-6)
 
     near = sgc97_example7(d21=0.01)
@@ -166,7 +166,7 @@ def test_the_synthesis_certifies_a_plant_whose_performance_output_depends_on_p()
     at, box, systems = two_parameter_plant()
     plant = GeneralizedPlant.from_vertex_systems(systems, n_u=2, n_y=1, box=box, system="two_parameter")
     result = synthesize(plant)
-    certified = certify_polytopic(plant, result.controller)["gamma_certified"]
+    certified = certify_polytopic(plant, result.controller).gamma_certified
     assert certified <= result.gamma * (1 + 1e-6)
     vertex_optima = [ct.hinfsyn(sys, 1, 2)[2] for sys in systems]
     assert max(vertex_optima) <= result.gamma_opt * (1 + 1e-5)
@@ -186,7 +186,7 @@ def test_the_synthesis_certifies_a_plant_whose_performance_output_depends_on_p()
         Dk0=K.D,
         Dkp=np.zeros((n_p, 2, 1)),
     )
-    robust = certify_polytopic(plant, constant)["gamma_certified"]
+    robust = certify_polytopic(plant, constant).gamma_certified
     assert max(vertex_optima) <= result.gamma_opt <= robust
     grid = parameter_grid(*plant.box, 5)
     gains = frozen_gains(plant, result.controller, grid)
@@ -406,7 +406,7 @@ def test_state_feedback_is_certified_and_reaches_the_output_feedback_optimum():
     plant = GeneralizedPlant.from_vertex_systems(measured_state(systems), n_u=2, n_y=2, box=box, system="msd_state")
     result = synthesize_state_feedback(plant)
     assert result.controller.n_states == 0 and result.gamma > result.gamma_opt
-    certified = certify_polytopic(plant, result.controller)["gamma_certified"]
+    certified = certify_polytopic(plant, result.controller).gamma_certified
     assert certified <= result.gamma * (1 + 1e-6)
     grid = parameter_grid(*plant.box, 5)
     gains = frozen_gains(plant, result.controller, grid)
@@ -468,4 +468,4 @@ def test_a_problem_whose_optimum_is_zero_gets_a_controller_at_the_floor():
     assert result.gamma == pytest.approx(GAMMA_FLOOR_MARGINS * 1e-4)  # the shipped backoff_margin
     loop = P.lft(result.controller.at([]), nu=1, ny=1)
     assert loop.poles().real.max() < 0 and ct.norm(loop, "inf") <= result.gamma
-    assert certify_polytopic(plant, result.controller)["gamma_certified"] <= result.gamma
+    assert certify_polytopic(plant, result.controller).gamma_certified <= result.gamma

@@ -187,7 +187,7 @@ def test_a_design_in_a_region_keeps_its_poles_there_at_every_point_and_its_gamma
     its gamma (the polytopic bounded-real certificate of the closed loop)."""
     result = designs[region]
     assert region.contains(_poles_on_a_grid(carts, result.controller), tolerance=1e-9)
-    certified = certify_polytopic(carts, result.controller)["gamma_certified"]
+    certified = certify_polytopic(carts, result.controller).gamma_certified
     assert certified <= result.gamma * (1 + 1e-6)
     assert result.info["pole_region"] == region.describe()
 

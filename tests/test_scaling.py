@@ -89,7 +89,7 @@ def test_an_lpv_plant_whose_poles_span_six_decades_in_any_units():
     assert results[1].gamma_opt == pytest.approx(results[0].gamma_opt, rel=1e-5)
     for plant, result in zip((own, other), results):
         certificate = certify_polytopic(plant, result.controller)
-        assert certificate["gamma_certified"] <= result.gamma * (1 + 1e-6)
+        assert certificate.gamma_certified <= result.gamma * (1 + 1e-6)
 
 
 def test_state_feedback_in_other_units_keeps_gamma_and_measures_the_state():
@@ -107,7 +107,7 @@ def test_state_feedback_in_other_units_keeps_gamma_and_measures_the_state():
     results = [synthesize_state_feedback(p) for p in (own, other)]
     assert results[1].info["scaling"]["applied"] and not results[0].info["scaling"]["applied"]
     assert results[1].gamma_opt == pytest.approx(results[0].gamma_opt, rel=1e-5)
-    certified = certify_polytopic(other, results[1].controller)["gamma_certified"]
+    certified = certify_polytopic(other, results[1].controller).gamma_certified
     assert certified <= results[1].gamma * (1 + 1e-6)
 
 

@@ -69,9 +69,8 @@ def test_a_lifted_controller_is_the_reduced_controller_and_the_reduced_design_ha
     reduced = reduce_scheduling(full, 2, spec.state_region)
     plant = inclpv.build_generalized_plant(spec, reduced.model)
     result = inclpv.synthesize(plant, settings.synthesis)
-    assert certify_polytopic(plant, result.controller, **certify_options(settings))[
-        "gamma_certified"
-    ] <= result.gamma * (1 + 1e-6)
+    certified = certify_polytopic(plant, result.controller, **certify_options(settings)).gamma_certified
+    assert certified <= result.gamma * (1 + 1e-6)
     lifted = reduced.lift(result.controller)
     x = state_samples(full, spec.state_region, 20, seed=3)
     for a, b in zip(lifted.matrices(full.scheduling(x)), result.controller.matrices(reduced.model.scheduling(x))):

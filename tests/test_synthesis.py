@@ -65,13 +65,13 @@ def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(
     assert lower < result.gamma_opt < result.gamma
     assert result.gamma == pytest.approx(result.gamma_opt * (1 + settings.synthesis.backoff))
     certificate = certificates[key]
-    assert certificate["max_relative_eigenvalue"] <= settings.analysis.certificate_tolerance
-    assert certificate["gamma_certified"] <= 1.05 * result.gamma
-    assert certificate["gamma_certified"] >= lower  # no controller beats the frozen LTI optimum
+    assert certificate.max_relative_eigenvalue <= settings.analysis.certificate_tolerance
+    assert certificate.gamma_certified <= 1.05 * result.gamma
+    assert certificate.gamma_certified >= lower  # no controller beats the frozen LTI optimum
     frozen = frozen_gains(plant, result.controller, parameter_grid(plant.vertices.min(0), plant.vertices.max(0), 41))
     assert frozen.all_stable
     assert frozen.gamma_frozen_max <= result.gamma
-    assert frozen.gamma_frozen_max <= certificate["gamma_certified"] * (1 + 1e-6)
+    assert frozen.gamma_frozen_max <= certificate.gamma_certified * (1 + 1e-6)
 
 
 def test_analysis_certificate_is_a_real_certificate(generalized, syntheses, certificates):
@@ -80,11 +80,11 @@ def test_analysis_certificate_is_a_real_certificate(generalized, syntheses, cert
     for key in (("duffing", "incremental"), ("disk", "standard")):
         plant, result = generalized[key], syntheses[key]
         certificate = certificates[key]
-        P = np.linalg.inv(certificate["Q"])
+        P = np.linalg.inv(certificate.Q)
         assert np.linalg.eigvalsh((P + P.T) / 2).min() > 0
         for vertex in plant.vertices:
             A, B, C, D = closed_loop_matrices(plant, result.controller, vertex)
-            lmi = bounded_real_lmi(A, B, C, D, (P + P.T) / 2, certificate["gamma_certified"] * 1.001)
+            lmi = bounded_real_lmi(A, B, C, D, (P + P.T) / 2, certificate.gamma_certified * 1.001)
             assert np.linalg.eigvalsh(lmi).max() < 0
 
 
@@ -94,9 +94,9 @@ def test_the_certificate_re_solves_until_gamma_has_converged(key, certificates, 
     less than the tolerance: the last solve confirms the returned gamma, and no more solves
     than that were spent (the cap of six is not reached on the paper's systems)."""
     certificate, tolerance = certificates[key], settings.analysis.certificate_tolerance
-    history = certificate["gamma_history"]
+    history = certificate.gamma_history
     assert 2 <= len(history) < 6
-    assert certificate["gamma_certified"] * (1 - tolerance) <= history[-1]  # the stopping solve did not improve
+    assert certificate.gamma_certified * (1 - tolerance) <= history[-1]  # the stopping solve did not improve
 
 
 def test_single_point_P_agrees_with_hinfsyn(generalized, settings):

@@ -26,7 +26,7 @@ def designs(generalized, syntheses, certificates):
         name: (
             generalized[name, "incremental"],
             syntheses[name, "incremental"].controller,
-            certificates[name, "incremental"]["gamma_certified"],
+            certificates[name, "incremental"].gamma_certified,
         )
         for name in SYSTEM_NAMES
     }

@@ -15,6 +15,7 @@ from .control.realization import velocity_conditions as velocity_conditions
 from .control.sampled import (
     Sampling as Sampling,
 )
+from .design.analysis import Certificate as Certificate
 from .design.analysis import FrozenGains as FrozenGains
 from .design.analysis import certify_polytopic as certify_polytopic
 from .design.analysis import frozen_gains as frozen_gains

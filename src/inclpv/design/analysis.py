@@ -32,6 +32,7 @@ from .generalized_plant import GeneralizedPlant
 from .solvers import solve_with_retry, with_defaults
 
 __all__ = [
+    "Certificate",
     "FrozenGains",
     "sampled_data_gain",
     "sampled_data_gains",
@@ -142,6 +143,56 @@ def _starting_scalings(loops) -> list[tuple[str, object]]:
     return [("matrix_balance", balance), ("controllability_gramian", gramian)]
 
 
+@dataclass(frozen=True)
+class Certificate:
+    """The closed-loop L2-gain certificate of :func:`certify_polytopic`: one ``Q > 0`` that
+    satisfies the dual bounded-real LMI at every vertex of P with ``gamma_certified``.
+
+    Parameters
+    ----------
+    gamma_certified : float
+        The certified L2-gain bound.
+    status : str
+        The solver's status at the returned point.
+    max_relative_eigenvalue : float
+        The largest eigenvalue of the vertex LMIs at the point, relative to their scale.
+    min_eig_Q, cond_Q : float
+        The smallest eigenvalue and the condition number of ``Q``.
+    Q : ndarray
+        The certificate, in the closed loop's coordinates (plant state, controller state).
+    start : str
+        The starting scaling the point was found from.
+    gamma_history : list of float
+        Every solve's gamma.
+    starts : list of dict
+        Each starting scaling tried, with its solver failures.
+    retries : int
+        The re-solves of solves that the solver ended in error.
+    seconds : float
+        The wall time.
+
+    Examples
+    --------
+    See :func:`certify_polytopic`.
+    """
+
+    gamma_certified: float
+    status: str
+    max_relative_eigenvalue: float
+    min_eig_Q: float
+    cond_Q: float
+    Q: np.ndarray
+    start: str
+    gamma_history: list
+    starts: list
+    retries: int
+    seconds: float
+
+    def record(self) -> dict:
+        """Everything but ``Q``, for an artifact's record (JSON)."""
+        return {name: value for name, value in self.__dict__.items() if name != "Q"}
+
+
 def certify_polytopic(
     plant: GeneralizedPlant,
     controller,
@@ -152,7 +203,7 @@ def certify_polytopic(
     margin: float = 1e-9,
     iterations: int = 6,
     retries=None,
-) -> dict:
+) -> Certificate:
     """Minimise gamma such that one ``Q > 0`` satisfies the dual bounded-real LMI at every
     vertex of P; the closed loop is affine in p (constant B_u, C_y), so the vertex LMIs
     certify the whole box. Each re-solve is posed in closed-loop coordinates in which the
@@ -187,9 +238,8 @@ def certify_polytopic(
 
     Returns
     -------
-    dict
-        ``gamma_certified``, the certificate ``Q`` and the record (``starts``: each
-        starting scaling with its solver failures).
+    Certificate
+        ``gamma_certified``, the certificate ``Q`` and how it was found.
 
     Examples
     --------
@@ -199,7 +249,7 @@ def certify_polytopic(
     >>> gp = inclpv.build_generalized_plant(spec, model)
     >>> result = inclpv.synthesize(gp)
     >>> certificate = certify_polytopic(gp, result.controller)
-    >>> result.gamma_opt <= certificate["gamma_certified"] <= result.gamma
+    >>> result.gamma_opt <= certificate.gamma_certified <= result.gamma
     True
     """
     solver_options, retries = with_defaults(solver_options, retries)
@@ -241,7 +291,7 @@ def certify_polytopic(
             history.append(g)
             passes = worst <= tolerance and q_min > 0
             converged = passes and best is not None and g > best["gamma_certified"] * (1 - tolerance)
-            if passes and (best is None or g < best["gamma_certified"]):
+            if passes and (best is None or g < best["gamma_certified"]):  # the best point so far
                 best = {
                     "gamma_certified": g,
                     "status": problem.status,
@@ -266,12 +316,9 @@ def certify_polytopic(
             f"{plant.system} ({plant.kind}): the closed-loop analysis LMI gave no point that passes "
             f"the eigenvalue check (gammas tried: {history}; {tried})"
         )
-    return best | {
-        "gamma_history": history,
-        "starts": starts,
-        "retries": retried,
-        "seconds": time.perf_counter() - start,
-    }
+    return Certificate(
+        **best, gamma_history=history, starts=starts, retries=retried, seconds=time.perf_counter() - start
+    )
 
 
 def _sym(m):

@@ -709,7 +709,6 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
     from ..design.analysis import certify_polytopic, frozen_gains
 
     certificate = certify_polytopic(plant, controller, **certify_options(settings))
-    Q = certificate.pop("Q")
     grid = _grid(plant, settings.analysis, settings.analysis.frozen_grid)
     frozen = frozen_gains(plant, controller, grid)
     gamma = meta["info"]["gamma"]
@@ -719,19 +718,19 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
         "stable": frozen.stable,
         "spectral_abscissa": frozen.spectral_abscissa,
         "gamma": np.float64(gamma),
-        "gamma_certified": np.float64(certificate["gamma_certified"]),
+        "gamma_certified": np.float64(certificate.gamma_certified),
         "gamma_frozen_max": np.float64(frozen.gamma_frozen_max),
-        "Q": Q,
+        "Q": certificate.Q,
     }
     info = {
         "system": plant.system,
         "kind": plant.kind,
         "gamma": gamma,
-        **certificate,
+        **certificate.record(),
         "gamma_frozen_max": frozen.gamma_frozen_max,
         "p_frozen_worst": frozen.p_worst,
         "all_stable": frozen.all_stable,
-        "certified_within_5_percent": certificate["gamma_certified"] <= (1 + CERTIFIED_WITHIN) * gamma,
+        "certified_within_5_percent": certificate.gamma_certified <= (1 + CERTIFIED_WITHIN) * gamma,
         "frozen_below_gamma": frozen.gamma_frozen_max <= gamma,
     }
     config = {"analysis": settings.raw["analysis"]} | _solver_config(settings)
