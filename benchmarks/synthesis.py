@@ -58,7 +58,7 @@ def main() -> None:
             plant = load_generalized_plant(ROOT / "results" / "embedding" / system / f"{kind}.npz")
             grid = parameter_grid(plant.vertices.min(0), plant.vertices.max(0), settings.analysis.lti_grid)
             t = time.perf_counter()
-            lower = frozen_lti_lower_bound(plant, grid)["gamma_lti_lower"]
+            lower = frozen_lti_lower_bound(plant, grid).gamma_lti_lower
             t_lower = time.perf_counter() - t
             t = time.perf_counter()
             result = synthesize(plant, settings.synthesis, lower)

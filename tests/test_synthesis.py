@@ -61,7 +61,7 @@ def test_gamma_is_bracketed_by_the_lower_bound_and_the_certificates(
     key, generalized, syntheses, lower_bounds, settings, certificates
 ):
     plant, result = generalized[key], syntheses[key]
-    lower = lower_bounds[key]["gamma_lti_lower"]
+    lower = lower_bounds[key].gamma_lti_lower
     assert lower < result.gamma_opt < result.gamma
     assert result.gamma == pytest.approx(result.gamma_opt * (1 + settings.synthesis.backoff))
     certificate = certificates[key]
@@ -152,7 +152,7 @@ def test_unstabilizable_plant_is_infeasible(generalized, settings):
 
 def test_impossible_gamma_ceiling_is_infeasible(generalized, lower_bounds, settings):
     plant = generalized["duffing", "standard"]
-    too_small = 0.5 * lower_bounds["duffing", "standard"]["gamma_lti_lower"]
+    too_small = 0.5 * lower_bounds["duffing", "standard"].gamma_lti_lower
     with pytest.raises(SolverError, match="infeasible|no affine controller"):
         synthesize_at(plant, too_small, settings.synthesis)
 
@@ -314,6 +314,6 @@ def test_the_warm_started_lti_optimum_is_hinfsyn_s(generalized, settings):
     grid = parameter_grid(plant.vertices.min(0), plant.vertices.max(0), 5)
     lower = frozen_lti_lower_bound(plant, grid)
     reference = np.array([ct.hinfsyn(plant.at(p), plant.n_y, plant.n_u)[2] for p in grid])
-    assert np.allclose(lower["gamma_lti"], reference, rtol=1e-6, atol=0)
+    assert np.allclose(lower.gamma_lti, reference, rtol=1e-6, atol=0)
     below = 0.5 * reference[0]
     assert lti_optimum(plant.at(grid[0]), plant.n_y, plant.n_u, start=below) == pytest.approx(reference[0], rel=1e-6)

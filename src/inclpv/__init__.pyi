@@ -17,6 +17,7 @@ from .control.sampled import (
 )
 from .design.analysis import Certificate as Certificate
 from .design.analysis import FrozenGains as FrozenGains
+from .design.analysis import LTILowerBound as LTILowerBound
 from .design.analysis import certify_polytopic as certify_polytopic
 from .design.analysis import frozen_gains as frozen_gains
 from .design.analysis import frozen_lti_lower_bound as frozen_lti_lower_bound

@@ -34,6 +34,7 @@ from .solvers import solve_with_retry, with_defaults
 __all__ = [
     "Certificate",
     "FrozenGains",
+    "LTILowerBound",
     "sampled_data_gain",
     "sampled_data_gains",
     "sampled_data_lifting",
@@ -720,7 +721,37 @@ def lti_optimum(P, n_y: int, n_u: int, start: float = HINFSYN_GAMMA_START) -> fl
     return optimum(HINFSYN_GAMMA_START)
 
 
-def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
+@dataclass(frozen=True)
+class LTILowerBound:
+    """The frozen LTI optima of :func:`frozen_lti_lower_bound` on a grid of P.
+
+    Parameters
+    ----------
+    grid : ndarray, shape (N, n_p)
+        The frozen points.
+    gamma_lti : ndarray, shape (N,)
+        The optimal LTI H-infinity gamma at each point.
+
+    Examples
+    --------
+    See :func:`frozen_lti_lower_bound`.
+    """
+
+    grid: np.ndarray
+    gamma_lti: np.ndarray
+
+    @property
+    def gamma_lti_lower(self) -> float:
+        """The largest frozen optimum: no LPV controller does better over P."""
+        return float(self.gamma_lti.max())
+
+    @property
+    def p_worst(self) -> list[float]:
+        """The grid point of the largest frozen optimum."""
+        return self.grid[int(np.argmax(self.gamma_lti))].tolist()
+
+
+def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> LTILowerBound:
     """The optimal LTI H-infinity gamma at each frozen p (``hinfsyn``, with the plant's n_y
     measurements and n_u controls), maximised over the grid: no LPV controller does better.
 
@@ -733,7 +764,7 @@ def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
 
     Returns
     -------
-    dict
+    LTILowerBound
         ``gamma_lti`` per point, ``gamma_lti_lower`` (the maximum), ``p_worst``.
 
     Examples
@@ -742,7 +773,7 @@ def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
     >>> spec = inclpv.load_system("duffing")
     >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     >>> gp = inclpv.build_generalized_plant(spec, model)
-    >>> round(frozen_lti_lower_bound(gp, parameter_grid([0.0], [2.0], 3))["gamma_lti_lower"], 3)
+    >>> round(frozen_lti_lower_bound(gp, parameter_grid([0.0], [2.0], 3)).gamma_lti_lower, 3)
     0.729
     """
     values, start = [], LTI_GAMMA_START
@@ -752,10 +783,4 @@ def frozen_lti_lower_bound(plant: GeneralizedPlant, grid: np.ndarray) -> dict:
         except Exception as err:
             raise SolverError(f"{plant.system} ({plant.kind}): hinfsyn failed at p = {p.tolist()}: {err}") from None
         start = LTI_GAMMA_START_FACTOR * values[-1]  # neighbouring points have similar optima
-    values = np.array(values)
-    return {
-        "grid": grid,
-        "gamma_lti": values,
-        "gamma_lti_lower": float(values.max()),
-        "p_worst": grid[int(np.argmax(values))].tolist(),
-    }
+    return LTILowerBound(grid, np.array(values))

@@ -647,7 +647,7 @@ def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str 
 
     grid = _grid(plant, settings.analysis, settings.analysis.lti_grid)
     lower = frozen_lti_lower_bound(plant, grid)
-    result = synthesize(plant, settings.synthesis, lower["gamma_lti_lower"])
+    result = synthesize(plant, settings.synthesis, lower.gamma_lti_lower)
     arrays = (
         plant.arrays()
         | result.controller.arrays()
@@ -658,9 +658,9 @@ def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str 
             "Dk": result.controller.Dk,
             "gamma": np.float64(result.gamma),
             "gamma_opt": np.float64(result.gamma_opt),
-            "gamma_lti_lower": np.float64(lower["gamma_lti_lower"]),
-            "lti_grid": lower["grid"],
-            "gamma_lti": lower["gamma_lti"],
+            "gamma_lti_lower": np.float64(lower.gamma_lti_lower),
+            "lti_grid": lower.grid,
+            "gamma_lti": lower.gamma_lti,
             "X": result.X,
             "Y": result.Y,
         }
@@ -672,8 +672,8 @@ def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str 
         "plant_states": list(plant.state_names),
         "gamma": result.gamma,
         "gamma_opt": result.gamma_opt,
-        "gamma_lti_lower": lower["gamma_lti_lower"],
-        "p_lti_worst": lower["p_worst"],
+        "gamma_lti_lower": lower.gamma_lti_lower,
+        "p_lti_worst": lower.p_worst,
     } | result.info
     config = {"synthesis": settings.raw["synthesis"], "lti_grid": settings.analysis.lti_grid}
     return write_artifact(output, arrays, stage="synthesis", config=config, inputs=[embedding], info=info)
