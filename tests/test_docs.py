@@ -216,14 +216,15 @@ def test_the_site_renders_in_a_real_browser(pipeline, chromium, tmp_path):
         )
         page = browser.new_page(viewport={"width": 1280, "height": 900})
         page.goto((html / "index.html").as_uri())
-        assert page.locator("div.body h1").first.inner_text().strip().startswith("inclpv")
+        article = "article.bd-article"  # the page's content in pydata-sphinx-theme
+        assert page.locator(f"{article} h1").first.inner_text().strip().startswith("inclpv")
         captions = page.locator(".caption-text").all_inner_texts()
         assert {"Learn", "How-to guides", "Explanation", "Reference"} <= set(captions), captions
         page.screenshot(path=str(tmp_path / "index.png"), full_page=True)
-        page.locator("a", has_text="Tutorial: a first plant").first.click()
+        page.locator(f"{article} a", has_text="Tutorial: a first plant").first.click()
         page.wait_for_load_state()
         assert page.url.endswith("tutorial/first-plant.html")
-        assert "from its equations to a certified controller" in page.locator("div.body h1").first.inner_text()
+        assert "from its equations to a certified controller" in page.locator(f"{article} h1").first.inner_text()
         assert page.locator("div.highlight-python pre").count() >= 1
         assert page.locator("div.highlight-yaml pre").count() >= 1
         assert page.locator("div.highlight-python pre span").count() > 50  # highlighted, not plain text
