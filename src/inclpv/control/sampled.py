@@ -31,7 +31,7 @@ from functools import cached_property
 import numpy as np
 
 from ..design.controller import DiscreteLPVController
-from ..design.discretization import METHODS, designed_in_discrete_time, discrete_matrices
+from ..design.discretization import METHODS, check_sampling_time, designed_in_discrete_time, discrete_matrices
 from ..errors import ConfigError
 from .realization import IncrementalController, LTIFilter, StandardController, VelocityController
 
@@ -95,8 +95,7 @@ class Sampling:
         )
 
     def __post_init__(self):
-        if not (isinstance(self.Ts, (int, float, np.floating)) and np.isfinite(self.Ts) and self.Ts > 0):
-            raise ConfigError(f"the sampling time must be a positive number of seconds, not {self.Ts!r}")
+        check_sampling_time(self.Ts)
         if self.method not in METHODS:
             raise ConfigError(f"unknown discretization method {self.method!r}; expected one of {list(METHODS)}")
         if self.delay not in (0, 1):
