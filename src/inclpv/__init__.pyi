@@ -76,6 +76,7 @@ from .model.settings import AnalysisSettings as AnalysisSettings
 from .model.settings import EmbeddingSettings as EmbeddingSettings
 from .model.settings import MetricsSettings as MetricsSettings
 from .model.settings import RecoverySettings as RecoverySettings
+from .model.settings import Settings as Settings
 from .model.settings import SimulationSettings as SimulationSettings
 from .model.settings import SynthesisSettings as SynthesisSettings
 from .model.settings import VelocitySettings as VelocitySettings

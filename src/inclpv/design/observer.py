@@ -28,7 +28,13 @@ from ..errors import SolverError
 from ..model.embedding import LPVModel
 from .solvers import solve_with_retry, with_defaults
 
-__all__ = ["DisturbanceObserver", "design_observer", "certified_decay_rate", "largest_decay_rate"]
+__all__ = [
+    "DisturbanceObserver",
+    "design_observer",
+    "system_observer",
+    "certified_decay_rate",
+    "largest_decay_rate",
+]
 
 
 @dataclass(frozen=True)
@@ -346,4 +352,45 @@ def design_observer(
             "cond_P": float(np.linalg.cond(Pv)),
             "maximised": maximised,
         },
+    )
+
+
+def system_observer(model: LPVModel, spec, synthesis=None, decay_rate=None) -> DisturbanceObserver:
+    """The disturbance observer of a system: :func:`design_observer` with the system's
+    static W3, decay rate and minimum decay rate, and the solver settings of a synthesis.
+
+    Parameters
+    ----------
+    model : LPVModel
+        The system's incremental embedding.
+    spec : SystemSpec
+        The system.
+    synthesis : SynthesisSettings, optional
+        Its solver, options and retries (default the shipped ones).
+    decay_rate : float or "max", optional
+        The decay rate (None: the system file's ``observer.decay_rate``).
+
+    Returns
+    -------
+    DisturbanceObserver
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("duffing")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
+    >>> system_observer(model, spec).decay_rate == spec.observer_decay_rate
+    True
+    """
+    from ..model.settings import SynthesisSettings
+
+    synthesis = synthesis or SynthesisSettings()
+    return design_observer(
+        model,
+        spec.static_W3(),
+        spec.observer_decay_rate if decay_rate is None else decay_rate,
+        synthesis.solver,
+        synthesis.solver_options,
+        retries=synthesis.recovery.solver_retries,
+        minimum_decay_rate=spec.observer_minimum_decay_rate,
     )

@@ -15,7 +15,14 @@ import numpy as np
 
 from ..names import COMPLETED, columns
 
-__all__ = ["segment_metrics", "run_metrics", "input_deviation", "scheduling_ranges", "END_ERROR_SHARE"]
+__all__ = [
+    "segment_metrics",
+    "run_metrics",
+    "input_deviation",
+    "scheduling_ranges",
+    "run_tables",
+    "END_ERROR_SHARE",
+]
 
 #: The end error of a segment is the mean |y - r| over this last share of its samples.
 END_ERROR_SHARE = 0.05
@@ -224,3 +231,59 @@ def input_deviation(disturbed, undisturbed, t_from: float, output: int = 0, stat
         "u_plant_deviation": float(np.abs(a[u_cols].to_numpy() - b[u_cols].to_numpy()).max() / scale),
         "y_deviation": float(np.abs(a[y_col] - b[y_col]).max()),
     }
+
+
+def run_tables(runs: dict, metrics=None) -> tuple[list[dict], list[dict]]:
+    """The metrics rows (one per run and output channel, :func:`run_metrics`; a disturbed run
+    also with :func:`input_deviation` from the undisturbed run of its kind after the first
+    reference step) and the scheduling ranges (:func:`scheduling_ranges`) of the runs
+    ``{(system, scenario, kind): (frame, info)}``, the info of
+    :func:`~inclpv.loop.simulation.simulate` completed with the scenario's ``reference``,
+    ``horizon``, ``saturation``, the box P (``ranges``) and the ``outputs``' names.
+    ``metrics``: :class:`~inclpv.model.settings.MetricsSettings` (default the shipped ones).
+    """
+    from ..model.settings import MetricsSettings
+
+    metrics = metrics or MetricsSettings()
+    rows, ranges = [], []
+    for (system, scenario, kind), (frame, info) in sorted(runs.items()):
+        reference = [(t, tuple(levels)) for t, levels in info["reference"]]
+        baseline = runs.get((system, "undisturbed", kind))
+        compare = scenario != "undisturbed" and baseline is not None and len(reference) > 1
+        for k, output_name in enumerate(info["outputs"]):
+            row = {
+                "system": system,
+                "scenario": scenario,
+                "kind": kind,
+                "output": output_name,
+                **run_metrics(
+                    frame,
+                    reference,
+                    info["horizon"],
+                    info["ranges"],
+                    info["saturation"],
+                    metrics.settling_band,
+                    metrics.oscillation_window,
+                    output=k,
+                    status=info["status"],
+                    ended_at=info["ended_at"],
+                ),
+                "wall_seconds": info["wall_seconds"],
+                "simulated_seconds_per_second": info["simulated_seconds_per_second"],
+            }
+            if "sampling_time" in info:  # a sampled-data run
+                row |= {"sampling_time": info["sampling_time"], "discretization": info["discretization"]}
+            if compare:
+                row |= input_deviation(
+                    frame,
+                    baseline[0],
+                    t_from=reference[1][0],
+                    output=k,
+                    statuses=(info["status"], baseline[1]["status"]),
+                )
+            rows.append(row)
+        ranges += [
+            {"system": system, "scenario": scenario, "kind": kind, **r}
+            for r in scheduling_ranges(frame, info["ranges"])
+        ]
+    return rows, ranges

@@ -25,6 +25,7 @@ __all__ = [
     "GainSettings",
     "FactorRange",
     "SweepSettings",
+    "Settings",
 ]
 
 
@@ -326,3 +327,40 @@ class SweepSettings:
         if not 0 <= index < self.jobs:
             raise ConfigError(f"sweep: no chunk {index} (have 0 .. {self.jobs - 1})")
         return self.points()[index * self.points_per_job : (index + 1) * self.points_per_job]
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The settings of every step a study runs: embedding, synthesis, analysis, simulation,
+    velocity form and metrics (the pipeline's ``config.yaml`` gives them as
+    ``load_global_config(...).settings``).
+
+    Parameters
+    ----------
+    embedding : EmbeddingSettings
+        The embeddings'.
+    synthesis : SynthesisSettings
+        The syntheses' and every LMI's solver.
+    analysis : AnalysisSettings
+        The certificates' grids and tolerances.
+    simulation : SimulationSettings
+        The integrator's.
+    velocity : VelocitySettings
+        The velocity-form controller's.
+    metrics : MetricsSettings
+        The runs' metrics'.
+
+    Examples
+    --------
+    >>> Settings().synthesis.solver
+    'CLARABEL'
+    >>> Settings(simulation=SimulationSettings(method="LSODA")).simulation.method
+    'LSODA'
+    """
+
+    embedding: EmbeddingSettings = field(default_factory=EmbeddingSettings)
+    synthesis: SynthesisSettings = field(default_factory=SynthesisSettings)
+    analysis: AnalysisSettings = field(default_factory=AnalysisSettings)
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    velocity: VelocitySettings = field(default_factory=VelocitySettings)
+    metrics: MetricsSettings = field(default_factory=MetricsSettings)

@@ -50,6 +50,9 @@ __all__ = [
     "worst_case_search",
     "measure_incremental_gain",
     "build_generalized_loop",
+    "IncrementalGain",
+    "incremental_gain_study",
+    "summary_row",
     "FAMILIES",
 ]
 
@@ -1005,3 +1008,186 @@ def build_generalized_loop(
         equilibrium=equilibrium if kind == VELOCITY else None,
         extrapolate=kind == VELOCITY,
     )
+
+
+# --------------------------------------------------------------------------- the study
+
+
+@dataclass(frozen=True)
+class IncrementalGain:
+    """The measured incremental gain of one closed loop (:func:`incremental_gain_study`).
+
+    Parameters
+    ----------
+    system, kind : str
+        The system and the controller kind.
+    gamma, gamma_certified : float
+        The design's γ and its certificate's.
+    operating_point : float
+        r* of the rest point the pairs start from.
+    table : pandas.DataFrame
+        One row per pair tried (:func:`measure_incremental_gain`).
+    local_gains : list of dict
+        The linearized loop's H-infinity norm at the rest points of the grid.
+    frozen_peak_at_chi_star : dict
+        :func:`frozen_peak` of the frozen loop at psi(x*): ``gain`` and ``omega``.
+
+    Examples
+    --------
+    See :func:`incremental_gain_study`.
+    """
+
+    system: str
+    kind: str
+    gamma: float
+    gamma_certified: float
+    operating_point: float
+    table: object
+    local_gains: list
+    frozen_peak_at_chi_star: dict
+
+    def to_frame(self):
+        """The pairs tried, one row each."""
+        return self.table
+
+    def summary(self) -> dict:
+        """The measurement in numbers: the largest valid ratio (and its pair and family, per
+        family), whether it exceeds the certified γ, the largest linearized gain inside the
+        region and where, the frozen gain at psi(x*), and the pairs tried, valid and left."""
+        table = self.table
+        valid = table[table["valid"]]
+        worst = valid.loc[valid["ratio"].idxmax()] if len(valid) else None
+        inside = [g for g in self.local_gains if g["inside"]]
+        local_peak = max(inside, key=lambda g: g["gain"]) if inside else None
+        pair = ("r0", "d0", "w", "w_tilde")
+        return {
+            "system": self.system,
+            "kind": self.kind,
+            "gamma": self.gamma,
+            "gamma_certified": self.gamma_certified,
+            "operating_point": self.operating_point,
+            "pairs_tried": len(table),
+            "pairs_valid": len(valid),
+            "pairs_left_region": int((table["reason"] == "left the region").sum()),
+            "max_ratio": float(worst["ratio"]) if worst is not None else None,
+            "max_ratio_family": str(worst["family"]) if worst is not None else None,
+            "max_ratio_by_family": {f: float(g["ratio"].max()) for f, g in valid.groupby("family")},
+            "worst_pair": {k: (worst[k] if isinstance(worst[k], str) else float(worst[k])) for k in pair}
+            if worst is not None
+            else None,
+            "exceeds_gamma_certified": bool(worst is not None and worst["ratio"] > self.gamma_certified),
+            "max_local_gain": local_peak["gain"] if local_peak else None,
+            "local_gain_at": {k: local_peak[k] for k in ("r", "d", "omega")} if local_peak else None,
+            "frozen_gain_at_chi_star": self.frozen_peak_at_chi_star["gain"],
+            "frozen_peak_omega_at_chi_star": self.frozen_peak_at_chi_star["omega"],
+            "local_gains": self.local_gains,
+            "seconds": float(table["seconds"].sum()),
+        }
+
+
+def incremental_gain_study(
+    spec,
+    kind: str,
+    lpv,
+    plant,
+    gamma: float,
+    gamma_certified: float,
+    settings,
+    quadrature_nodes: int = 16,
+    velocity=None,
+) -> IncrementalGain:
+    """The empirical incremental gain of the closed loop of ``spec`` with the controller
+    ``lpv`` of ``kind`` (designed on the generalized ``plant``), as the system file's
+    ``incremental_gain`` block sets it up (horizon, operating point, ranges of r and d_i).
+
+    Parameters
+    ----------
+    spec : SystemSpec
+        A system with an ``incremental_gain`` block.
+    kind : str
+        ``standard``, ``incremental`` or ``velocity``.
+    lpv : LPVController
+        The controller (the incremental synthesis' for ``velocity``).
+    plant : GeneralizedPlant
+        Its generalized plant.
+    gamma, gamma_certified : float
+        Its design's γ and certified γ (the measured ratios are held against the latter).
+    settings : GainSettings
+        Pairs, seed, search and integrator (``config.yaml``'s ``incremental_gain``).
+    quadrature_nodes : int
+        Of the incremental controller's path integral.
+    velocity : VelocitySettings, optional
+        The velocity-form controller's settings.
+
+    Returns
+    -------
+    IncrementalGain
+
+    Raises
+    ------
+    ConfigError
+        The system has no ``incremental_gain`` block.
+
+    Examples
+    --------
+    The standard Duffing loop's gain (minutes: a hundred pairs of 10 s runs and two
+    searches)::
+
+        gain = incremental_gain_study(spec, "standard", result.controller, plant, result.gamma,
+                                      certificate.gamma_certified, settings.incremental_gain)
+        gain.summary()["max_ratio"], gain.summary()["exceeds_gamma_certified"]
+    """
+    import pandas as pd
+
+    from ..errors import ConfigError
+
+    if spec.incremental_gain is None:
+        raise ConfigError(f"{spec.path}: no incremental_gain section (horizon, reference, disturbance, bandwidth)")
+    excitation = spec.incremental_gain
+    loop = build_generalized_loop(spec, kind, lpv, excitation.operating_point, quadrature_nodes, velocity=velocity)
+    peak = frozen_peak(plant, lpv, loop.psi(loop.x_star[None])[0])  # the frozen loop at psi(x*)
+    rows, local = measure_incremental_gain(
+        loop, excitation, settings, chi_star_peak=peak if kind == "incremental" else None
+    )
+    return IncrementalGain(
+        system=spec.name,
+        kind=kind,
+        gamma=gamma,
+        gamma_certified=gamma_certified,
+        operating_point=excitation.operating_point,
+        table=pd.DataFrame(rows),
+        local_gains=local,
+        frozen_peak_at_chi_star=peak,
+    )
+
+
+def summary_row(summary: dict) -> dict:
+    """The incremental-gain table's row of one loop from its :meth:`IncrementalGain.summary`
+    (as the artifact's sidecar keeps it): the largest ratio against γ, per family, and where."""
+    by_family = summary["max_ratio_by_family"]
+    return {
+        "system": summary["system"],
+        "kind": summary["kind"],
+        "gamma": summary["gamma"],
+        "gamma_certified": summary["gamma_certified"],
+        "max_ratio": summary["max_ratio"],
+        "max_ratio_over_gamma": summary["max_ratio"] / summary["gamma_certified"] if summary["max_ratio"] else None,
+        "exceeds_gamma": summary["exceeds_gamma_certified"],
+        "max_ratio_family": summary["max_ratio_family"],
+        "pairs_tried": summary["pairs_tried"],
+        "pairs_valid": summary["pairs_valid"],
+        "pairs_left_region": summary["pairs_left_region"],
+        "max_random_ratio": max((v for k, v in by_family.items() if not k.startswith("search")), default=None),
+        "max_steady_state_ratio": by_family.get("steady_state"),
+        "max_chi_star_ratio": by_family.get("search_chi_star"),
+        "frozen_gain_at_chi_star": summary["frozen_gain_at_chi_star"],
+        "max_local_gain": summary["max_local_gain"],
+        "local_gain_r": (summary["local_gain_at"] or {}).get("r"),
+        "local_gain_d": (summary["local_gain_at"] or {}).get("d"),
+        "local_gain_omega": (summary["local_gain_at"] or {}).get("omega"),
+        "worst_r0": (summary["worst_pair"] or {}).get("r0"),
+        "worst_d0": (summary["worst_pair"] or {}).get("d0"),
+        "worst_w": (summary["worst_pair"] or {}).get("w"),
+        "worst_w_tilde": (summary["worst_pair"] or {}).get("w_tilde"),
+        "seconds": summary["seconds"],
+    }

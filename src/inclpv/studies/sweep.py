@@ -14,9 +14,10 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..model.settings import Settings
 from ..model.specs import ScenarioSpec
 
-__all__ = ["scaled_scenario", "sweep_row", "failure_onsets"]
+__all__ = ["scaled_scenario", "sweep_row", "sweep_points", "failure_onsets"]
 
 
 def scaled_scenario(scenario: ScenarioSpec, disturbance_factor: float, reference_factor: float) -> ScenarioSpec:
@@ -115,6 +116,68 @@ def sweep_row(point, scenario: ScenarioSpec, frame, ranges, metrics_settings, in
         **combined,
         "wall_seconds": info["wall_seconds"],
     }
+
+
+def sweep_points(
+    spec, kind: str, controller, observer_gain, scenario: ScenarioSpec, points, settings: Settings | None = None
+):
+    """One closed-loop run per sweep point, reduced to its metrics.
+
+    Parameters
+    ----------
+    spec : SystemSpec
+        The system.
+    kind : str
+        The controller kind (``standard``, ``incremental``, ``velocity``).
+    controller : Controller
+        The LPV controller it realizes.
+    observer_gain : ndarray or None
+        The disturbance observer's gain (the incremental kind's).
+    scenario : ScenarioSpec
+        The scenario the points scale (:func:`scaled_scenario`).
+    points : iterable of tuple
+        ``(index, disturbance factor, reference factor)`` (``SweepSettings.chunk``).
+    settings : Settings, optional
+        Simulation, metrics, velocity and quadrature settings (default the shipped ones).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point (:func:`sweep_row`), with the system and the kind.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("duffing")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> result = inclpv.synthesize(inclpv.build_generalized_plant(spec, model))
+    >>> rows = sweep_points(spec, "standard", result.controller, None, spec.scenarios["undisturbed"], [(0, 0.0, 0.5)])
+    >>> rows.settled_all_steps.tolist(), rows.status.tolist()
+    ([True], ['completed'])
+    """
+    import pandas as pd
+
+    from ..loop.simulation import build_closed_loop, simulate
+    from .sampled_runs import box_of
+
+    settings = settings or Settings()
+    rows = []
+    for point in points:
+        scaled = scaled_scenario(scenario, point[1], point[2])
+        loop = build_closed_loop(
+            spec,
+            kind,
+            controller,
+            scaled,
+            observer_gain,
+            ideal_observer=scaled.observer == "ideal",
+            quadrature_nodes=settings.embedding.quadrature_nodes,
+            velocity=settings.velocity,
+        )
+        frame, record = simulate(loop, settings.simulation, spec)
+        row = sweep_row(point, scaled, frame, box_of(spec, kind), settings.metrics, record, spec.n_outputs)
+        rows.append({"system": spec.name, "kind": kind, **row})
+    return pd.DataFrame(rows)
 
 
 def failure_onsets(table, tolerance: float):

@@ -19,6 +19,7 @@ from ..model.settings import (
     FactorRange,
     GainSettings,
     MetricsSettings,
+    Settings,
     SimulationSettings,
     SweepSettings,
     SynthesisSettings,
@@ -60,6 +61,18 @@ class GlobalConfig:
     sweep: SweepSettings
     raw: dict = field(repr=False)
     examples_dir: Path | None = None
+
+    @property
+    def settings(self) -> Settings:
+        """The library's settings of every step (what the studies take)."""
+        return Settings(
+            embedding=self.embedding,
+            synthesis=self.synthesis,
+            analysis=self.analysis,
+            simulation=self.simulation,
+            velocity=self.velocity,
+            metrics=self.metrics,
+        )
 
     def system_file(self, name: str) -> Path:
         """The file of system ``name``: in ``systems_dir``, else in ``examples_dir``."""

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, InclpvError
-from ..names import CONTROLLER_KINDS, VELOCITY, columns, designed_kind
+from ..names import VELOCITY, columns, designed_kind
 from .artifacts import read_artifact, write_artifact
 from .config import KINDS
 from .config import load_global_config as _load_global_config
@@ -233,24 +233,10 @@ def pole_regions_stage(config_path: str | Path, output: str | Path) -> None:
 
 
 def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
-    """The designs in the experiment twin: per system with a ``sampling`` and a
-    ``sampled_design`` block, the system's continuous design and the sampled design (its
-    weights, its pole region and its observer decay rate), each run in every scenario with
-    the three controllers sampled as the system file says (:mod:`inclpv.control.sampled`): the runs'
-    metrics, the claims of Section V on each design's runs, and per designed kind γ, the
-    fastest controller pole and the sampled-data gain at the vertices of P (:func:`~inclpv.
-    sampled_data_gains`, on the sampled design's weights, y through a first-order filter at the
-    Nyquist frequency)."""
-    from dataclasses import replace
-
-    import pandas as pd
-
-    from ..control.sampled import Sampling
-    from ..design.generalized_plant import build_generalized_plant
-    from ..design.synthesis import synthesize
-    from ..model.embedding import derive_embedding
-    from ..model.nonlinear_plant import NonlinearPlant
-    from ..model.specs import SamplingSpec
+    """The designs in the experiment twin (:func:`inclpv.studies.sampled_design.sampled_design_study`)
+    of every system with a ``sampled_design`` block that has a sampling time: the table of their
+    runs, with the claims of Section V on each design's runs in the sidecar."""
+    from ..studies.sampled_design import sampled_design_study
     from .config import load_systems
 
     settings = load_global_config(config_path)
@@ -264,300 +250,52 @@ def sampled_design_stage(config_path: str | Path, output: str | Path) -> None:
             f"{config_path}: no system of {settings.systems_dir} has a sampled_design block with a "
             "sampling time (its own, or the sampling block's)"
         )
-    tables, claims = [], []
-    for spec in specs.values():
-        design = spec.sampled_design
-        m = spec.sampling or SamplingSpec(Ts=design.sampling_time)
-        sampling = Sampling(
-            Ts=m.Ts,
-            method=m.method,
-            delay=m.delay,
-            resolution=m.resolution or None,
-            noise=m.noise if any(m.noise) else None,
-            seed=m.seed,
-            intersample=m.intersample,
-        )
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
-            models = {
-                kind: derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding) for kind in KINDS
-            }
-        fitted_spec = replace(spec, weights=design.weights)
-        evaluation = {kind: build_generalized_plant(fitted_spec, models[kind]) for kind in KINDS}
-        for name, weights_of, region, rate in (
-            ("continuous", spec, None, spec.observer_decay_rate),
-            ("sampled", fitted_spec, design.region, design.observer_decay_rate or spec.observer_decay_rate),
-        ):
-            results = {
-                kind: synthesize(build_generalized_plant(weights_of, models[kind]), settings.synthesis, region=region)
-                for kind in KINDS
-            }
-            observer = _observer(models["incremental"], spec, rate, settings)
-            lpv = {kind: results[designed_kind(kind)].controller for kind in CONTROLLER_KINDS}
-            rows, ranges = _metric_rows(_sampled_runs(spec, lpv, observer.L, sampling, settings), settings)
-            table = pd.DataFrame(rows)
-            found = _claims_of(table, ranges)
-            claims += [[spec.name, name, text, evidence, holds] for _, text, evidence, holds in found]
-            per_kind = {kind: _design_numbers(evaluation[kind], _triples(results)[kind], sampling) for kind in results}
-            table.insert(1, "design", name)
-            for column in ("gamma", "sampled_data_gain", "fastest_controller_pole"):
-                table[column] = [per_kind[kind][column] if kind in per_kind else np.nan for kind in table["kind"]]
-            table["observer_decay_rate"] = float(observer.decay_rate)
-            table["claims_supported"] = f"{sum(holds for *_, holds in found)} of {len(found)}"
-            tables.append(table)
-    table = pd.concat(tables, ignore_index=True)
+    study = sampled_design_study(specs.values(), settings.settings)
+    table = study.to_frame()
     write_artifact(
-        output, table, stage="tables", config={"systems": {n: s.raw for n, s in specs.items()}}, info={"claims": claims}
+        output,
+        table,
+        stage="tables",
+        config={"systems": {n: s.raw for n, s in specs.items()}},
+        info={"claims": study.claims},
     )
     _write_renderings(table, Path(output))
-
-
-#: The designs of the comparison at a sampling time: (design, discretization in the twin).
-COMPARED_DESIGNS = (
-    ("continuous", "exact"),
-    ("continuous", "tustin"),
-    ("continuous", "euler"),
-    ("pole region", "exact"),
-    ("discrete", "designed"),
-)
 
 
 def design_comparison_point_stage(
     config_path: str | Path, system: str, Ts: float, measurement: str, output: str | Path
 ) -> None:
-    """One point of the design comparison: at sampling time ``Ts``, the system's continuous
-    design discretized by each method, the pole-region design (the ``sampled_design`` block's
-    weights and region, the region's radius scaled to this Ts) and the discrete-time design
-    (:func:`~inclpv.design.discrete_synthesis.synthesize_discrete` on the block's weights), each run in
-    every scenario with the standard and the incremental controller sampled at Ts (``measurement``:
-    ``ideal``, the state measured exactly, or ``twin``, the system file's quantization and
-    noise), with the block's observer for all; per design and kind γ, the sampled-data gain at
-    the vertices (on the block's weights, y through a first-order filter at the Nyquist
-    frequency), the fastest controller pole, the runs' metrics and the claims of Section V.
-    A design that does not exist at this Ts (a fixed mode outside the region, an infeasible
-    LMI) is a row that says why."""
-    from dataclasses import replace
+    """One point of the design comparison
+    (:func:`inclpv.studies.design_comparison.design_comparison_point`): its table, with the
+    claims of Section V on every design's runs in the sidecar."""
+    from ..studies.design_comparison import design_comparison_point
 
-    import pandas as pd
-
-    from ..control.sampled import Sampling
-    from ..design.generalized_plant import build_generalized_plant
-    from ..model.embedding import derive_embedding
-    from ..model.nonlinear_plant import NonlinearPlant
-    from .config import load_systems
-
-    settings = load_global_config(config_path)
-    specs = load_systems(settings.systems_dir)
-    if system not in specs or specs[system].sampled_design is None:
-        raise ConfigError(f"{config_path}: the design comparison needs a sampled_design block in system {system!r}")
-    if measurement not in ("ideal", "twin"):
-        raise ConfigError(f"the design comparison's measurement is ideal or twin, not {measurement!r}")
-    spec = specs[system]
-    block = spec.sampled_design
-    m = spec.sampling if measurement == "twin" else None
-    if measurement == "twin" and m is None:
-        raise ConfigError(f"{system} has no sampling block: no twin measurement to compare with")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
-        models = {kind: derive_embedding(NonlinearPlant.from_spec(spec), kind, settings.embedding) for kind in KINDS}
-    fitted = {kind: build_generalized_plant(replace(spec, weights=block.weights), models[kind]) for kind in KINDS}
-    observer = _observer(models["incremental"], spec, block.observer_decay_rate or spec.observer_decay_rate, settings)
-    designs = _compared_designs(spec, models, fitted, block, float(Ts), settings)
-    tables, claims = [], []
-    for (design, method), (controllers, why) in designs.items():
-        sampling = Sampling(
-            Ts=float(Ts),
-            method="exact" if method == "designed" else method,
-            resolution=(m.resolution or None) if m else None,
-            noise=(m.noise if m and any(m.noise) else None),
-            seed=m.seed if m else 0,
-        )
-        per_kind = {
-            kind: _design_numbers(fitted[kind], controllers[kind], sampling) if controllers else {} for kind in KINDS
-        }
-        if controllers:
-            runs = _sampled_runs(spec, {kind: controllers[kind][0] for kind in KINDS}, observer.L, sampling, settings)
-            rows, ranges = _metric_rows(runs, settings)
-            table = pd.DataFrame(rows)
-            found = _claims_of(table, ranges)
-        else:
-            table, found = pd.DataFrame({"system": [system] * len(KINDS), "kind": list(KINDS)}), []
-        claims += [[design, method, text, evidence, holds] for _, text, evidence, holds in found]
-        table.insert(1, "design", design)
-        table["discretization"] = method  # the runs' own column says "exact" for a discrete design
-        table["why_not"] = why
-        for column in ("gamma", "gamma_opt", "sampled_data_gain", "fastest_controller_pole"):
-            table[column] = [
-                per_kind[kind].get(column, np.nan) if kind in per_kind else np.nan for kind in table["kind"]
-            ]
-        table["claims"] = len(found)
-        table["claims_supported"] = sum(holds for *_, holds in found)
-        tables.append(table)
-    table = pd.concat(tables, ignore_index=True)
-    table["Ts"] = float(Ts)
-    table["measurement"] = measurement
-    table["observer_decay_rate"] = float(observer.decay_rate)
+    settings, spec = _system(config_path, system)
+    point = design_comparison_point(spec, float(Ts), measurement, settings.settings)
     write_artifact(
         output,
-        table,
+        point.to_frame(),
         stage="design_comparison",
         config={"system": spec.raw, "synthesis": settings.raw["synthesis"], "simulation": settings.raw["simulation"]},
-        info={"system": system, "Ts": float(Ts), "measurement": measurement, "claims": claims},
+        info={"system": system, "Ts": float(Ts), "measurement": measurement, "claims": point.claims},
     )
-
-
-def _claims_of(table, ranges) -> list:
-    """:func:`~inclpv.workflow.report.claim_results` on a metrics table and its ranges' rows."""
-    import pandas as pd
-
-    from .report import claim_results
-
-    return claim_results(table, pd.DataFrame(ranges))
-
-
-def _observer(model, spec, rate: float, settings):
-    """The disturbance observer of the incremental embedding at ``rate``."""
-    from ..design.observer import design_observer
-
-    return design_observer(
-        model,
-        spec.static_W3(),
-        rate,
-        settings.synthesis.solver,
-        settings.synthesis.solver_options,
-        retries=settings.synthesis.recovery.solver_retries,
-        minimum_decay_rate=spec.observer_minimum_decay_rate,
-    )
-
-
-def _compared_designs(spec, models, fitted, block, Ts: float, settings) -> dict:
-    """``{(design, discretization): ({kind: (controller, gamma, gamma_opt)} or None, why not)}``
-    for the designs of :data:`COMPARED_DESIGNS`."""
-    from dataclasses import replace
-
-    from ..design.discrete_synthesis import synthesize_discrete
-    from ..design.generalized_plant import build_generalized_plant
-    from ..design.synthesis import fixed_mode_outside, synthesize
-    from ..errors import ConfigError, SolverError
-
-    continuous = {kind: synthesize(build_generalized_plant(spec, models[kind]), settings.synthesis) for kind in KINDS}
-    region = block.region
-    if region.max_modulus is not None and block.sampling_time:  # the region in proportion to the Nyquist frequency
-        region = replace(region, max_modulus=region.max_modulus * block.sampling_time / Ts)
-    designs = {(d, m): (_triples(continuous), "") for d, m in COMPARED_DESIGNS if d == "continuous"}
-    blocked = [fixed_mode_outside(fitted[kind], region) for kind in KINDS]
-    if any(blocked):
-        mode, why, state, _ = next(b for b in blocked if b)
-        designs["pole region", "exact"] = (None, f"{region.describe()}: the mode {mode.real:.4g} of {state} is {why}")
-    else:
-        try:
-            results = {kind: synthesize(fitted[kind], settings.synthesis, region=region) for kind in KINDS}
-            designs["pole region", "exact"] = (_triples(results), "")
-        except SolverError as err:  # infeasible, or the solver failed: the table says which
-            designs["pole region", "exact"] = (None, f"{region.describe()}: {err}")
-    try:
-        results = {kind: synthesize_discrete(fitted[kind], Ts, settings.synthesis) for kind in KINDS}
-        designs["discrete", "designed"] = (_triples(results), "")
-    except (ConfigError, SolverError) as err:
-        designs["discrete", "designed"] = (None, str(err))
-    return designs
-
-
-def _triples(results: dict) -> dict:
-    """``{kind: (controller, gamma, gamma_opt)}`` of the synthesis results of each kind."""
-    return {kind: (r.controller, r.gamma, r.gamma_opt) for kind, r in results.items()}
-
-
-def _design_numbers(plant, design: tuple, sampling) -> dict:
-    """γ, γ_opt, the sampled-data gain at the vertices (y through a first-order filter at the
-    Nyquist frequency) and the fastest controller pole (rad/s; of a discrete controller,
-    ``|log z| / Ts``) of one design of a kind."""
-    import control as ct
-
-    from ..design.analysis import sampled_data_gains
-    from ..design.discretization import designed_in_discrete_time
-    from ..studies.pole_regions import fastest_poles
-
-    controller, gamma, gamma_opt = design
-    Ts = sampling.Ts
-    designed = designed_in_discrete_time(controller)
-    discrete = controller.discretize(Ts, sampling.method)
-    nyquist = np.pi / Ts
-    gains = sampled_data_gains(plant, discrete, plant.vertices, anti_aliasing=ct.tf([nyquist], [1, nyquist]))
-    if designed:
-        fastest = max(
-            float(np.abs(np.log(np.linalg.eigvals(controller.matrices(v)[0]).astype(complex))).max()) / Ts
-            for v in plant.vertices
-        )
-    else:
-        fastest = fastest_poles(plant, controller)["fastest_controller_pole"]
-    return {
-        "gamma": gamma,
-        "gamma_opt": gamma_opt,
-        "sampled_data_gain": gains["gamma_max"],
-        "fastest_controller_pole": fastest,
-    }
 
 
 def design_comparison_table_stage(points, output: str | Path, summary: str | Path) -> None:
-    """The design comparison's table (every point's rows) and its summary: per system,
-    measurement, Ts, design and kind, γ, the sampled-data gain, the fastest controller pole,
-    how many of the kind's runs completed, the claims held with the design, and why a design
-    does not exist there."""
+    """The design comparison's table (every point's rows) and its summary
+    (:func:`inclpv.studies.design_comparison.design_comparison_summary`)."""
     import pandas as pd
+
+    from ..studies.design_comparison import design_comparison_summary
 
     table = pd.concat([read_artifact(p, stage="design_comparison").data for p in points], ignore_index=True)
     keys = ["system", "measurement", "Ts", "design", "discretization", "kind"]
     table = table.sort_values([*keys, "scenario"], na_position="first").reset_index(drop=True)
     write_artifact(output, table, stage="tables", inputs=list(points))
     _write_renderings(table, Path(output))
-    frame = (
-        table.groupby(keys, sort=False, dropna=False)
-        .agg(
-            gamma=("gamma", "first"),
-            sampled_data_gain=("sampled_data_gain", "first"),
-            fastest_controller_pole=("fastest_controller_pole", "first"),
-            runs_completed=("status", lambda s: f"{int((s == 'completed').sum())} of {int(s.notna().sum())}"),
-            claims_held=("claims_supported", "first"),
-            claims=("claims", "first"),
-            why_not=("why_not", "first"),
-        )
-        .reset_index()
-    )
+    frame = design_comparison_summary(table)
     write_artifact(summary, frame, stage="tables", inputs=list(points))
     _write_renderings(frame, Path(summary))
-
-
-def _sampled_runs(spec, controllers: dict, observer_gain, sampling, settings) -> dict:
-    """Every scenario of ``spec`` with each controller kind (``controllers[kind]``: the LPV
-    controller it realizes) sampled by ``sampling``: ``{(system, scenario, kind): (frame, info)}``,
-    the info completed for :func:`_metric_rows`."""
-    from ..loop.simulation import build_closed_loop, simulate
-
-    runs = {}
-    for scenario_name, scenario in spec.scenarios.items():
-        for kind, controller in controllers.items():
-            loop = build_closed_loop(
-                spec,
-                kind,
-                controller,
-                scenario,
-                observer_gain,
-                ideal_observer=scenario.observer == "ideal",
-                quadrature_nodes=settings.embedding.quadrature_nodes,
-                velocity=settings.velocity,
-                sampling=sampling,
-            )
-            frame, info = simulate(loop, settings.simulation, spec)
-            info |= {
-                "reference": [[t, list(levels)] for t, levels in scenario.reference],
-                "horizon": scenario.horizon,
-                "saturation": None if scenario.saturation is None else list(scenario.saturation),
-                "ranges": _ranges(spec, designed_kind(kind)),
-                "outputs": list(spec.output_names),
-            }
-            runs[spec.name, scenario_name, kind] = (frame, info)
-    return runs
 
 
 def derived_scheduling_stage(config_path: str | Path, output: str | Path) -> None:
@@ -756,24 +494,15 @@ def certify_options(settings) -> dict:
 
 def observer_stage(config_path: str | Path, system: str, output: str | Path) -> dict:
     """Disturbance observer of Theorem 9 on the incremental embedding over P."""
-    from ..design.observer import design_observer
+    from ..design.observer import system_observer
     from ..model.embedding import derive_embedding
     from ..model.nonlinear_plant import NonlinearPlant
 
     settings, spec = _system(config_path, system)
-    W3 = spec.static_W3()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
         model = derive_embedding(NonlinearPlant.from_spec(spec), "incremental", settings.embedding)
-    observer = design_observer(
-        model,
-        W3,
-        spec.observer_decay_rate,
-        settings.synthesis.solver,
-        settings.synthesis.solver_options,
-        retries=settings.synthesis.recovery.solver_retries,
-        minimum_decay_rate=spec.observer_minimum_decay_rate,
-    )
+    observer = system_observer(model, spec, settings.synthesis)
     poles = observer.error_poles()
     info = {
         "system": system,
@@ -821,11 +550,6 @@ def gamma_table_stage(config_path: str | Path, syntheses, certificates, output: 
     _write_renderings(table, Path(output))
 
 
-def _ranges(spec, kind: str) -> dict[str, list[float]]:
-    """The box P of a controller kind, by scheduling variable."""
-    return {name: list(interval) for name, interval in spec.embeddings[kind].range.items()}
-
-
 def simulation_stage(
     config_path: str | Path,
     system: str,
@@ -841,6 +565,7 @@ def simulation_stage(
     A run that diverges is written with its status (``info["status"]``), not raised."""
     from ..control.sampled import Sampling
     from ..loop.simulation import build_closed_loop, simulate
+    from ..studies.sampled_runs import box_of
 
     settings, spec = _system(config_path, system)
     if sampled and spec.sampling is None:
@@ -882,7 +607,7 @@ def simulation_stage(
         "disturbance": list(sc.disturbance),
         "saturation": None if sc.saturation is None else list(sc.saturation),
         "states": list(spec.states),
-        "ranges": _ranges(spec, designed_kind(kind)),
+        "ranges": box_of(spec, kind),
         "velocity_conditions": conditions,
         "outputs": list(spec.output_names),
         "inputs": list(spec.input_names),
@@ -987,13 +712,15 @@ def metrics_stage(config_path: str | Path, simulations, output: str | Path, sche
     the scheduling table: the range of every p_i and rho_i of every run against P."""
     import pandas as pd
 
+    from ..loop.metrics import run_tables
+
     settings = load_global_config(config_path)
     runs = {}
     for path in simulations:
         artifact = read_artifact(path, stage="simulation")
         info = artifact.meta["info"]
         runs[info["system"], info["scenario"], info["kind"]] = (artifact.data, info)
-    rows, ranges = _metric_rows(runs, settings)
+    rows, ranges = run_tables(runs, settings.metrics)
     table = pd.DataFrame(rows)
     write_artifact(output, table, stage="tables", inputs=list(simulations))
     _write_renderings(table, Path(output))
@@ -1002,142 +729,48 @@ def metrics_stage(config_path: str | Path, simulations, output: str | Path, sche
     _write_renderings(table, Path(scheduling))
 
 
-def _metric_rows(runs: dict, settings) -> tuple[list, list]:
-    """The metrics rows and scheduling ranges of runs ``{(system, scenario, kind): (frame, info)}``."""
-    from ..loop.metrics import input_deviation, run_metrics, scheduling_ranges
-
-    rows, ranges = [], []
-    for (system, scenario, kind), (frame, info) in sorted(runs.items()):
-        reference = [(t, tuple(levels)) for t, levels in info["reference"]]
-        baseline = runs.get((system, "undisturbed", kind))
-        compare = scenario != "undisturbed" and baseline is not None and len(reference) > 1
-        for k, output_name in enumerate(info["outputs"]):
-            row = {
-                "system": system,
-                "scenario": scenario,
-                "kind": kind,
-                "output": output_name,
-                **run_metrics(
-                    frame,
-                    reference,
-                    info["horizon"],
-                    info["ranges"],
-                    info["saturation"],
-                    settings.metrics.settling_band,
-                    settings.metrics.oscillation_window,
-                    output=k,
-                    status=info["status"],
-                    ended_at=info["ended_at"],
-                ),
-                "wall_seconds": info["wall_seconds"],
-                "simulated_seconds_per_second": info["simulated_seconds_per_second"],
-            }
-            if "sampling_time" in info:  # a sampled-data run
-                row |= {"sampling_time": info["sampling_time"], "discretization": info["discretization"]}
-            if compare:
-                row |= input_deviation(
-                    frame,
-                    baseline[0],
-                    t_from=reference[1][0],
-                    output=k,
-                    statuses=(info["status"], baseline[1]["status"]),
-                )
-            rows.append(row)
-        ranges += [
-            {"system": system, "scenario": scenario, "kind": kind, **r}
-            for r in scheduling_ranges(frame, info["ranges"])
-        ]
-    return rows, ranges
-
-
 def sampling_point_stage(
     config_path: str | Path, system: str, Ts: float, results: str | Path, output: str | Path
 ) -> None:
-    """One point of the sampling-time study (``sampling_study`` in the config): every scenario
-    with the three controllers sampled at ``Ts`` (exact measurements, or with ``measurement:
-    system`` the system file's quantization and noise, where it declares them), each run's
-    metrics, the claims of Section V on them, and per designed kind the frozen discrete
-    closed loop's largest gain at the vertices of P against γ ->
-    ``results/sampling_study/{system}/{Ts in µs}.csv``."""
-    import pandas as pd
-
-    from ..control.sampled import Sampling
-    from ..design.analysis import frozen_gains
-    from .report import claim_results
+    """One point of the sampling-time study (``sampling_study`` in the config;
+    :func:`inclpv.studies.sampling_time.sampling_time_point`) on the system's designs and
+    observer: exact measurements, or with ``measurement: system`` the system file's
+    quantization and noise -> ``results/sampling_study/{system}/{Ts in µs}.csv``."""
+    from ..studies.sampling_time import Design, sampling_time_point
 
     settings, spec = _system(config_path, system)
     study = settings.raw["sampling_study"]
-    measurement = spec.sampling if study.get("measurement", "ideal") == "system" else None
-    sampling = Sampling(
-        Ts=float(Ts),
-        method=study.get("method", "exact"),
-        resolution=measurement.resolution or None if measurement else None,
-        noise=(measurement.noise if measurement and any(measurement.noise) else None),
-        seed=measurement.seed if measurement else 0,
-    )
     gain = read_artifact(artifact_path(results, "synthesis", system, "observer"), stage="observer").data["L"]
-    controllers = {
-        kind: load_controller(artifact_path(results, "synthesis", system, designed_kind(kind)))
-        for kind in CONTROLLER_KINDS
-    }
-    runs = _sampled_runs(spec, {kind: controllers[kind][0] for kind in CONTROLLER_KINDS}, gain, sampling, settings)
-    rows, ranges = _metric_rows(runs, settings)
-    table = pd.DataFrame(rows)
-    claims = claim_results(table, pd.DataFrame(ranges))
-    gains = {}
+    designs = {}
     for kind in KINDS:
-        lpv, plant, meta = controllers[kind]
-        frozen = frozen_gains(plant, lpv.discretize(float(Ts), sampling.method), lpv.vertices)
-        gains[kind] = (frozen.gamma_frozen_max, meta["info"]["gamma"])
-    table["Ts"] = float(Ts)
-    table["claims"] = len(claims)
-    table["claims_supported"] = sum(holds for *_, holds in claims)
-    table["frozen_discrete_gain"] = [gains.get(kind, (np.nan, np.nan))[0] for kind in table["kind"]]
-    table["gamma"] = [gains.get(designed_kind(kind), (np.nan, np.nan))[1] for kind in table["kind"]]
+        lpv, plant, meta = load_controller(artifact_path(results, "synthesis", system, kind))
+        designs[kind] = Design(lpv, plant, meta["info"]["gamma"])
+    measurement = spec.sampling if study.get("measurement", "ideal") == "system" else None
+    point = sampling_time_point(
+        spec, designs, gain, float(Ts), study.get("method", "exact"), measurement, settings.settings
+    )
     write_artifact(
         output,
-        table,
+        point.to_frame(),
         stage="sampling_study",
         config={"sampling_study": study, "system": spec.raw, "simulation": settings.raw["simulation"]},
         inputs=[artifact_path(results, "synthesis", system, name) for name in ("standard", "incremental", "observer")],
-        info={"system": system, "Ts": float(Ts), "claims": [list(c) for c in claims]},
+        info={"system": system, "Ts": float(Ts), "claims": [list(c) for c in point.claims]},
     )
 
 
 def sampling_study_table_stage(points, output: str | Path, summary: str | Path) -> None:
-    """The sampling-time study's table (every point's rows) and its summary: per system and
-    controller kind, the largest Ts up to which every run of the kind completes and every
-    claim of the system holds (the claims say which runs must settle), and the frozen
-    discrete gain against γ there."""
+    """The sampling-time study's table (every point's rows) and its summary
+    (:func:`inclpv.studies.sampling_time.sampling_time_summary`)."""
     import pandas as pd
+
+    from ..studies.sampling_time import sampling_time_summary
 
     table = pd.concat([read_artifact(p, stage="sampling_study").data for p in points], ignore_index=True)
     table = table.sort_values(["system", "Ts", "kind", "scenario"]).reset_index(drop=True)
     write_artifact(output, table, stage="tables", inputs=list(points))
     _write_renderings(table, Path(output))
-    rows = []
-    for (system, kind), group in table.groupby(["system", "kind"]):
-        fine = True
-        largest = np.nan
-        for Ts, point in group.groupby("Ts"):
-            holds = bool(
-                (point["status"] == "completed").all() and (point["claims_supported"] == point["claims"]).all()
-            )
-            fine = fine and holds
-            if fine:
-                largest = Ts
-        at = group[group["Ts"] == largest]
-        rows.append(
-            {
-                "system": system,
-                "kind": kind,
-                "largest_Ts_all_claims": largest,
-                "frozen_discrete_gain_there": float(at["frozen_discrete_gain"].max()) if len(at) else np.nan,
-                "gamma": float(group["gamma"].iloc[0]),
-                "points": int(group["Ts"].nunique()),
-            }
-        )
-    frame = pd.DataFrame(rows)
+    frame = sampling_time_summary(table)
     write_artifact(summary, frame, stage="tables", inputs=list(points))
     _write_renderings(frame, Path(summary))
 
@@ -1187,69 +820,40 @@ def _write_renderings(table, output: Path) -> None:
 def incremental_gain_stage(
     config_path: str | Path, system: str, kind: str, synthesis: str | Path, certificate: str | Path, output: str | Path
 ) -> dict:
-    """The empirical incremental gain of one closed loop (inclpv.studies.incremental_gain) ->
-    ``results/incremental_gain/{system}/{kind}.csv``, one row per pair tried."""
-    import pandas as pd
-
-    from ..studies.incremental_gain import build_generalized_loop, frozen_peak, measure_incremental_gain
+    """The empirical incremental gain of one closed loop
+    (:func:`inclpv.studies.incremental_gain.incremental_gain_study`) ->
+    ``results/incremental_gain/{system}/{kind}.csv``, one row per pair tried, its summary in
+    the sidecar."""
+    from ..studies.incremental_gain import incremental_gain_study
 
     settings, spec = _system(config_path, system)
-    if spec.incremental_gain is None:
-        raise ConfigError(f"{spec.path}: no incremental_gain section (horizon, reference, disturbance, bandwidth)")
     lpv, plant, meta = load_controller(synthesis)
     if plant.kind != designed_kind(kind):
         raise ConfigError(f"the {kind} loop's gain needs the {designed_kind(kind)} synthesis, not {synthesis}")
     certified = read_artifact(certificate, stage="certificate").meta["info"]["gamma_certified"]
-    loop = build_generalized_loop(
+    gain = incremental_gain_study(
         spec,
         kind,
         lpv,
-        spec.incremental_gain.operating_point,
+        plant,
+        meta["info"]["gamma"],
+        certified,
+        settings.incremental_gain,
         settings.embedding.quadrature_nodes,
         velocity=settings.velocity,
     )
-    peak = frozen_peak(plant, lpv, loop.psi(loop.x_star[None])[0])  # the frozen loop at psi(x*)
-    rows, local = measure_incremental_gain(
-        loop, spec.incremental_gain, settings.incremental_gain, chi_star_peak=peak if kind == "incremental" else None
-    )
-    table = pd.DataFrame(rows)
-    valid = table[table["valid"]]
-    worst = valid.loc[valid["ratio"].idxmax()] if len(valid) else None
-    gamma = meta["info"]["gamma"]
-    inside = [g for g in local if g["inside"]]
-    local_peak = max(inside, key=lambda g: g["gain"]) if inside else None
-    info = {
-        "system": system,
-        "kind": kind,
-        "gamma": gamma,
-        "gamma_certified": certified,
-        "operating_point": spec.incremental_gain.operating_point,
-        "pairs_tried": len(table),
-        "pairs_valid": len(valid),
-        "pairs_left_region": int((table["reason"] == "left the region").sum()),
-        "max_ratio": float(worst["ratio"]) if worst is not None else None,
-        "max_ratio_family": str(worst["family"]) if worst is not None else None,
-        "max_ratio_by_family": {f: float(g["ratio"].max()) for f, g in valid.groupby("family")},
-        "worst_pair": {
-            k: (worst[k] if isinstance(worst[k], str) else float(worst[k])) for k in ("r0", "d0", "w", "w_tilde")
-        }
-        if worst is not None
-        else None,
-        "exceeds_gamma_certified": bool(worst is not None and worst["ratio"] > certified),
-        "max_local_gain": local_peak["gain"] if local_peak else None,
-        "local_gain_at": {k: local_peak[k] for k in ("r", "d", "omega")} if local_peak else None,
-        "frozen_gain_at_chi_star": peak["gain"],
-        "frozen_peak_omega_at_chi_star": peak["omega"],
-        "local_gains": local,
-        "seconds": float(table["seconds"].sum()),
-    }
     config = {
         "system": spec.raw,
         "incremental_gain": settings.raw["incremental_gain"],
         "quadrature_nodes": settings.embedding.quadrature_nodes,
     }
     return write_artifact(
-        output, table, stage="incremental_gain", config=config, inputs=[synthesis, certificate], info=info
+        output,
+        gain.to_frame(),
+        stage="incremental_gain",
+        config=config,
+        inputs=[synthesis, certificate],
+        info=gain.summary(),
     )
 
 
@@ -1257,38 +861,9 @@ def incremental_gain_table_stage(inputs, output: str | Path) -> None:
     """One row per controller: the largest ratio found against gamma, and where."""
     import pandas as pd
 
-    rows = []
-    for path in inputs:
-        info = read_artifact(path, stage="incremental_gain").meta["info"]
-        by_family = info["max_ratio_by_family"]
-        rows.append(
-            {
-                "system": info["system"],
-                "kind": info["kind"],
-                "gamma": info["gamma"],
-                "gamma_certified": info["gamma_certified"],
-                "max_ratio": info["max_ratio"],
-                "max_ratio_over_gamma": info["max_ratio"] / info["gamma_certified"] if info["max_ratio"] else None,
-                "exceeds_gamma": info["exceeds_gamma_certified"],
-                "max_ratio_family": info["max_ratio_family"],
-                "pairs_tried": info["pairs_tried"],
-                "pairs_valid": info["pairs_valid"],
-                "pairs_left_region": info["pairs_left_region"],
-                "max_random_ratio": max((v for k, v in by_family.items() if not k.startswith("search")), default=None),
-                "max_steady_state_ratio": by_family.get("steady_state"),
-                "max_chi_star_ratio": by_family.get("search_chi_star"),
-                "frozen_gain_at_chi_star": info["frozen_gain_at_chi_star"],
-                "max_local_gain": info["max_local_gain"],
-                "local_gain_r": (info["local_gain_at"] or {}).get("r"),
-                "local_gain_d": (info["local_gain_at"] or {}).get("d"),
-                "local_gain_omega": (info["local_gain_at"] or {}).get("omega"),
-                "worst_r0": (info["worst_pair"] or {}).get("r0"),
-                "worst_d0": (info["worst_pair"] or {}).get("d0"),
-                "worst_w": (info["worst_pair"] or {}).get("w"),
-                "worst_w_tilde": (info["worst_pair"] or {}).get("w_tilde"),
-                "seconds": info["seconds"],
-            }
-        )
+    from ..studies.incremental_gain import summary_row
+
+    rows = [summary_row(read_artifact(path, stage="incremental_gain").meta["info"]) for path in inputs]
     table = pd.DataFrame(rows)
     write_artifact(output, table, stage="tables", inputs=list(inputs))
     _write_renderings(table.drop(columns=["worst_w", "worst_w_tilde"]), Path(output))
@@ -1305,10 +880,8 @@ def sweep_stage(
 ) -> dict:
     """One chunk of the disturbance/reference sweep (inclpv.studies.sweep) ->
     ``results/sweep/{system}/{kind}/{chunk}.csv``, one row of metrics per point."""
-    import pandas as pd
 
-    from ..loop.simulation import build_closed_loop, simulate
-    from ..studies.sweep import scaled_scenario, sweep_row
+    from ..studies.sweep import sweep_points
     from .config import check_sweep
 
     settings, spec = _system(config_path, system)
@@ -1317,29 +890,8 @@ def sweep_stage(
     if kind == VELOCITY:
         velocity_conditions_of(settings, lpv, plant)
     gain = read_artifact(observer, stage="observer").data["L"] if kind == "incremental" else None
-    base = spec.scenarios[settings.sweep.scenario]
-    ranges = _ranges(spec, designed_kind(kind))
-    rows = []
-    for point in settings.sweep.chunk(chunk):
-        scenario = scaled_scenario(base, point[1], point[2])
-        loop = build_closed_loop(
-            spec,
-            kind,
-            lpv,
-            scenario,
-            gain,
-            ideal_observer=scenario.observer == "ideal",
-            quadrature_nodes=settings.embedding.quadrature_nodes,
-            velocity=settings.velocity,
-        )
-        frame, record = simulate(loop, settings.simulation, spec)
-        rows.append(
-            {
-                "system": system,
-                "kind": kind,
-                **sweep_row(point, scenario, frame, ranges, settings.metrics, record, spec.n_outputs),
-            }
-        )
+    scenario = spec.scenarios[settings.sweep.scenario]
+    table = sweep_points(spec, kind, lpv, gain, scenario, settings.sweep.chunk(chunk), settings.settings)
     config = {
         "system": spec.raw,
         "sweep": settings.raw["sweep"],
@@ -1348,8 +900,8 @@ def sweep_stage(
         "quadrature_nodes": settings.embedding.quadrature_nodes,
     } | ({"velocity": settings.raw["velocity"]} if kind == VELOCITY else {})
     inputs = [synthesis] + ([observer] if kind == "incremental" else [])
-    info = {"system": system, "kind": kind, "chunk": chunk, "scenario": settings.sweep.scenario, "points": len(rows)}
-    return write_artifact(output, pd.DataFrame(rows), stage="sweep", config=config, inputs=inputs, info=info)
+    info = {"system": system, "kind": kind, "chunk": chunk, "scenario": settings.sweep.scenario, "points": len(table)}
+    return write_artifact(output, table, stage="sweep", config=config, inputs=inputs, info=info)
 
 
 def sweep_table_stage(config_path: str | Path, chunks, output: str | Path, summary: str | Path) -> None:
