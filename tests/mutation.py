@@ -203,7 +203,7 @@ DEFECTS = [
     ),
     Defect(
         "sampling_summary_ignores_earlier_failures",
-        "src/inclpv/workflow/stages.py",
+        "src/inclpv/studies/sampling_time.py",
         "            fine = fine and holds",
         "            fine = holds",
         "the study's largest Ts counts a sampling time at which everything holds after a smaller one that failed",

@@ -11,6 +11,7 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
+import inclpv
 from inclpv.design.analysis import frozen_gains, lti_optimum, parameter_grid
 from inclpv.design.controller import DiscretePolytopicController
 from inclpv.design.discrete_synthesis import (
@@ -259,17 +260,21 @@ def test_a_discrete_design_runs_only_where_it_was_designed(duffing_at_5ms):
 
 
 @pytest.mark.integration
-def test_the_comparison_at_20_ms_tells_each_design_apart(tmp_path):
+def test_the_comparison_at_20_ms_tells_each_design_apart():
     """The disk at 20 ms, the state measured exactly: forward Euler makes the continuous
     design's fast modes unstable (its sampled-data gain infinite, every run stopped there); the
     pole region |s| < 78.5 rad/s cannot be met with W2's pole at -300 (named); the discrete
     design is certified and its runs complete; each design's gain is on the same weights, and
-    the continuous design's is several times its γ."""
-    from inclpv.workflow.artifacts import read_artifact
-    from inclpv.workflow.stages import design_comparison_point_stage
+    the continuous design's is several times its γ. The study is a library function: no
+    config file, no artifacts."""
+    from inclpv.studies.design_comparison import COMPARED_DESIGNS, design_comparison_point
 
-    design_comparison_point_stage("config/config.yaml", "disk", 0.02, "ideal", tmp_path / "point.csv")
-    table = read_artifact(tmp_path / "point.csv", stage="design_comparison").data
+    point = design_comparison_point(inclpv.load_system("disk"), 0.02, "ideal")
+    assert [(d.design, d.discretization) for d in point.designs] == list(COMPARED_DESIGNS)
+    missing = [d for d in point.designs if d.results is None]
+    assert [(d.design, "-300 of W2_x0" in d.why_not) for d in missing] == [("pole region", True)]
+    assert point.observer_decay_rate == 30.0  # the sampled_design block's observer, for every design
+    table = point.to_frame()
     by = {name: rows for name, rows in table.groupby(["design", "discretization"])}
     assert set(by) == {
         ("continuous", "exact"),

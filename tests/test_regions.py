@@ -301,6 +301,57 @@ def test_the_sampled_design_overshoots_in_the_twin_as_the_continuous_loop_does(t
     assert incremental.observer_decay_rate.tolist() == [100.0, 30.0]
 
 
+@pytest.mark.integration
+def test_the_sampled_design_is_an_artifact_that_the_simulation_and_the_export_take(tmp_path):
+    """The disk's sampled design written as design artifacts: its certificate certifies γ and
+    finds every frozen closed-loop pole inside the region (the same check finds the paper's
+    design outside it, W2's pole at -4000); the simulation stage runs it, with its own observer,
+    to the horizon, and the C export names it."""
+    from dataclasses import asdict
+
+    import inclpv
+    from inclpv.workflow.artifacts import read_artifact
+    from inclpv.workflow.stages import (
+        _region_check,
+        controller_code_stage,
+        load_controller,
+        region_design_stage,
+        simulation_stage,
+    )
+
+    region_design_stage("config/config.yaml", "disk", tmp_path)
+    folder = tmp_path / "region_design" / "disk"
+    region = inclpv.load_system("disk").sampled_design.region
+    for kind in ("standard", "incremental"):
+        info = read_artifact(folder / f"{kind}_certificate.npz", stage="certificate").meta["info"]
+        assert info["poles_in_region"] and info["region_violation"] < 0, info
+        assert info["gamma_certified"] <= 1.05 * info["gamma"] and info["all_stable"]
+        lpv, plant, meta = load_controller(folder / f"{kind}.npz")
+        assert meta["info"]["pole_region"] == asdict(region)
+        for v in plant.vertices:  # independently of the certificate: the loop's poles at the vertices
+            assert region.contains(np.linalg.eigvals(closed_loop_matrices(plant, lpv, v)[0]))
+    observer = read_artifact(folder / "observer.npz", stage="observer").meta["info"]
+    assert observer["decay_rate"] == 30.0
+
+    spec = inclpv.load_system("disk")
+    model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "incremental")
+    paper_plant = inclpv.build_generalized_plant(spec, model)
+    paper = synthesize(paper_plant)
+    outside = _region_check(paper_plant, paper.controller, asdict(region), paper_plant.vertices)
+    assert not outside["poles_in_region"] and outside["region_violation"] > 0.9  # (4000 - 314) / 4000
+
+    synthesis, gain = folder / "incremental.npz", folder / "observer.npz"
+    run = tmp_path / "run.csv"
+    simulation_stage("config/config.yaml", "disk", "disturbed", "incremental", synthesis, run, gain)
+    assert read_artifact(run, stage="simulation").meta["info"]["status"] == "completed"
+    controller_code_stage("config/config.yaml", "disk", "incremental", synthesis, tmp_path / "disk_incremental.c", gain)
+    source = (tmp_path / "disk_incremental.c").read_text()
+    assert (
+        "incremental.npz (sha256" in source
+        and f"{read_artifact(synthesis, stage='synthesis').meta['info']['gamma']:.6g}" in source
+    )
+
+
 def test_the_sampled_design_figure_draws_what_the_table_says():
     """One system: each undisturbed run's overshoot is a bar of that height (the sampled
     design's hatched), a stopped run an open bar marked "stopped", and the designed kinds'

@@ -5,8 +5,12 @@ import os
 # system's weights, why its pole region is (not) reachable with them, and the design on the
 # block's weights without and with the region (the region's price in gamma). `sampled_design`
 # (systems with a `sampling` block too): the continuous and the sampled design in the experiment
-# twin, their runs' metrics, the claims and the sampled-data gains. Not part of `rule all`:
-# `snakemake --cores 2 pole_regions sampled_design`.
+# twin, their runs' metrics, the claims and the sampled-data gains. `region_designs`: each such
+# system's sampled design as artifacts like the paper's designs (synthesis, certificates, observer
+# under results/region_design/{system}/), which the simulation, sampled and controller-code stages
+# take. Not part of `rule all`: `snakemake --cores 2 pole_regions sampled_design region_designs`.
+
+REGION_DESIGN_SYSTEMS = [name for name, spec in SPECS.items() if spec.sampled_design]
 
 
 rule pole_regions_table:
@@ -69,3 +73,30 @@ rule sampled_design:
     input:
         tables("sampled_design"),
         all_figures(["sampled_design"]),
+
+
+rule region_design:
+    input:
+        config=system_config,
+        code=code("stages.region_design_stage"),
+    output:
+        [
+            f"{RESULTS}/region_design/{{system}}/{name}{ext}"
+            for name in (*KINDS, *(f"{kind}_certificate" for kind in KINDS), "observer")
+            for ext in (".npz", ".meta.json")
+        ],
+    log:
+        run=f"{RESULTS}/logs/region_design/{{system}}.log",
+        resources=f"{RESULTS}/benchmarks/region_design/{{system}}.tsv",
+    params:
+        py=PY,
+        results=results_root,
+        settings=settings("embedding", "synthesis", "analysis"),
+    shell:
+        '"{params.py}" -m inclpv --resources {log.resources} region-design --system {wildcards.system} '
+        "--results {params.results} > {log.run} 2>&1 || {{ cat {log.run} >&2; exit 1; }}"
+
+
+rule region_designs:
+    input:
+        expand(f"{RESULTS}/region_design/{{system}}/{{kind}}.npz", system=REGION_DESIGN_SYSTEMS, kind=KINDS),

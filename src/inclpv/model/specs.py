@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import ConfigError
+from ..names import designed_kind
 from .regions import PoleRegion
 
 if TYPE_CHECKING:  # sympy loads when a system is built, not when a spec's module is imported
@@ -293,6 +294,18 @@ class SystemSpec:
     @property
     def n_outputs(self) -> int:
         return len(self.outputs)
+
+    def box(self, kind: str) -> dict[str, list[float]]:
+        """The box P of a controller kind (of the embedding it is realized from), by
+        scheduling variable.
+
+        Examples
+        --------
+        >>> import inclpv
+        >>> inclpv.load_system("duffing").box("velocity")
+        {'p': [0.0, 2.0]}
+        """
+        return {name: list(interval) for name, interval in self.embeddings[designed_kind(kind)].range.items()}
 
     def static_W3(self) -> np.ndarray:
         """The diagonal W3 as a vector of gains; a dynamic W3 is refused (the observer and

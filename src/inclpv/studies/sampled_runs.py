@@ -12,7 +12,6 @@ import numpy as np
 
 from ..control.sampled import Sampling
 from ..model.settings import Settings
-from ..names import designed_kind
 
 __all__ = [
     "SampledRuns",
@@ -20,7 +19,6 @@ __all__ = [
     "measured_sampling",
     "DesignNumbers",
     "design_numbers",
-    "box_of",
     "system_embeddings",
 ]
 
@@ -52,11 +50,6 @@ class SampledRuns:
     def claims_supported(self) -> int:
         """How many of the claims hold."""
         return sum(holds for *_, holds in self.claims)
-
-
-def box_of(spec, kind: str) -> dict[str, list[float]]:
-    """The box P of a controller kind's embedding, by scheduling variable."""
-    return {name: list(interval) for name, interval in spec.embeddings[designed_kind(kind)].range.items()}
 
 
 def system_embeddings(spec, embedding=None) -> dict:
@@ -152,7 +145,7 @@ def run_sampled(spec, controllers: dict, observer_gain, sampling: Sampling, sett
                 "reference": [[t, list(levels)] for t, levels in scenario.reference],
                 "horizon": scenario.horizon,
                 "saturation": None if scenario.saturation is None else list(scenario.saturation),
-                "ranges": box_of(spec, kind),
+                "ranges": spec.box(kind),
                 "outputs": list(spec.output_names),
             }
             runs[spec.name, scenario_name, kind] = (frame, info)

@@ -158,7 +158,6 @@ def sweep_points(
     import pandas as pd
 
     from ..loop.simulation import build_closed_loop, simulate
-    from .sampled_runs import box_of
 
     settings = settings or Settings()
     rows = []
@@ -175,7 +174,7 @@ def sweep_points(
             velocity=settings.velocity,
         )
         frame, record = simulate(loop, settings.simulation, spec)
-        row = sweep_row(point, scaled, frame, box_of(spec, kind), settings.metrics, record, spec.n_outputs)
+        row = sweep_row(point, scaled, frame, spec.box(kind), settings.metrics, record, spec.n_outputs)
         rows.append({"system": spec.name, "kind": kind, **row})
     return pd.DataFrame(rows)
 

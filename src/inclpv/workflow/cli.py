@@ -229,6 +229,12 @@ COMMANDS = (
         (SYSTEM, _arg("--results", required=True, help="the results directory the artifacts are written under")),
     ),
     Command(
+        "region-design",
+        "one system's sampled design (its sampled_design block) as design artifacts, with certificates",
+        _call("stages.region_design_stage", "config", "system", "results"),
+        (SYSTEM, _arg("--results", required=True, help="the results directory the artifacts are written under")),
+    ),
+    Command(
         "simulations",
         "every scenario of one system with the given controller kinds (one job)",
         _call("stages.simulations_stage", "config", "system", "kinds", "results", "sampled"),

@@ -35,6 +35,8 @@ __all__ = [
 
 #: The certificate's sidecar flags a certified gamma more than this (relative) above the delivered one.
 CERTIFIED_WITHIN = 0.05
+#: A frozen closed-loop pole counts as in its design's region up to this relative distance outside.
+REGION_TOLERANCE = 1e-6
 
 
 def _stamp(path: str | Path) -> tuple:
@@ -380,12 +382,22 @@ def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str 
     frozen-parameter LTI lower bound -> ``results/synthesis/{system}/{kind}.npz``."""
     settings = load_global_config(config_path)
     plant = load_generalized_plant(embedding)  # a bad artifact is refused before the solvers are imported
+    config = {"synthesis": settings.raw["synthesis"], "lti_grid": settings.analysis.lti_grid}
+    return _write_design(output, plant, settings, config, inputs=[embedding])
+
+
+def _write_design(output, plant, settings, config: dict, inputs, region=None) -> dict:
+    """Synthesize on ``plant`` (in the pole ``region``, if given) with the frozen LTI lower bound,
+    and write the design as a synthesis artifact: the plant's and the controller's arrays, γ,
+    the lower bound's grid, X and Y."""
+    from dataclasses import asdict
+
     from ..design.analysis import frozen_lti_lower_bound
     from ..design.synthesis import synthesize
 
     grid = _grid(plant, settings.analysis, settings.analysis.lti_grid)
     lower = frozen_lti_lower_bound(plant, grid)
-    result = synthesize(plant, settings.synthesis, lower.gamma_lti_lower)
+    result = synthesize(plant, settings.synthesis, lower.gamma_lti_lower, region=region)
     arrays = (
         plant.arrays()
         | result.controller.arrays()
@@ -413,8 +425,40 @@ def synthesis_stage(config_path: str | Path, embedding: str | Path, output: str 
         "gamma_lti_lower": lower.gamma_lti_lower,
         "p_lti_worst": lower.p_worst,
     } | result.info
-    config = {"synthesis": settings.raw["synthesis"], "lti_grid": settings.analysis.lti_grid}
-    return write_artifact(output, arrays, stage="synthesis", config=config, inputs=[embedding], info=info)
+    if region is not None:
+        info["pole_region"] = asdict(region)
+    return write_artifact(output, arrays, stage="synthesis", config=config, inputs=inputs, info=info)
+
+
+def region_design_stage(config_path: str | Path, system: str, results: str | Path) -> None:
+    """The system's sampled design (its ``sampled_design`` block: the block's weights, every
+    closed-loop pole in its region, its observer) as artifacts like the paper's designs, so that
+    the simulations, the sampled runs and the C export take it: per kind the synthesis and its
+    certificates (which check the frozen closed-loop poles against the region too), then the
+    observer -> ``results/region_design/{system}/{kind}.npz``, ``{kind}_certificate.npz`` and
+    ``observer.npz``."""
+    from dataclasses import replace
+
+    from ..design.generalized_plant import build_generalized_plant
+    from ..design.observer import system_observer
+    from ..studies.sampled_runs import system_embeddings
+
+    settings, spec = _system(config_path, system)
+    block = spec.sampled_design
+    if block is None:
+        raise ConfigError(f"{spec.path}: sampled_design: missing (the region design needs its region and weights)")
+    models = system_embeddings(spec, settings.embedding)
+    config = {"system": spec.raw, "synthesis": settings.raw["synthesis"], "lti_grid": settings.analysis.lti_grid}
+    for kind in KINDS:
+        plant = build_generalized_plant(replace(spec, weights=block.weights), models[kind])
+        synthesis = artifact_path(results, "region_design", system, kind)
+        _write_design(synthesis, plant, settings, config, inputs=[spec.path], region=block.region)
+        certificate_stage(
+            config_path, synthesis, artifact_path(results, "region_design", system, f"{kind}_certificate")
+        )
+    rate = block.observer_decay_rate or spec.observer_decay_rate
+    observer = system_observer(models["incremental"], spec, settings.synthesis, rate)
+    _write_observer(artifact_path(results, "region_design", system, "observer"), observer, spec, settings)
 
 
 def _grid(plant, analysis, points: int):
@@ -471,8 +515,25 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
         "certified_within_5_percent": certificate.gamma_certified <= (1 + CERTIFIED_WITHIN) * gamma,
         "frozen_below_gamma": frozen.gamma_frozen_max <= gamma,
     }
+    if "pole_region" in meta["info"]:  # a design in a pole region: its frozen closed-loop poles on the grid
+        info |= _region_check(plant, controller, meta["info"]["pole_region"], grid)
     config = {"analysis": settings.raw["analysis"]} | _solver_config(settings)
     return write_artifact(output, arrays, stage="certificate", config=config, inputs=[synthesis], info=info)
+
+
+def _region_check(plant, controller, region: dict, grid) -> dict:
+    """How far the frozen closed loop's poles on ``grid`` lie outside the design's pole region
+    (relative, :meth:`~inclpv.model.regions.PoleRegion.violation`; <= 0: inside)."""
+    from ..design.analysis import closed_loop_matrices
+    from ..model.regions import PoleRegion
+
+    region = PoleRegion(**region)
+    violation = max(region.violation(np.linalg.eigvals(closed_loop_matrices(plant, controller, p)[0])) for p in grid)
+    return {
+        "pole_region": region.describe(),
+        "region_violation": violation,
+        "poles_in_region": bool(violation <= REGION_TOLERANCE),
+    }
 
 
 def _solver_config(settings) -> dict:
@@ -503,9 +564,14 @@ def observer_stage(config_path: str | Path, system: str, output: str | Path) -> 
         warnings.simplefilter("ignore")  # a documented range excess was reported by the embedding stage
         model = derive_embedding(NonlinearPlant.from_spec(spec), "incremental", settings.embedding)
     observer = system_observer(model, spec, settings.synthesis)
+    return _write_observer(output, observer, spec, settings)
+
+
+def _write_observer(output, observer, spec, settings) -> dict:
+    """The observer artifact: its arrays, its error poles and its solver record."""
     poles = observer.error_poles()
     info = {
-        "system": system,
+        "system": spec.name,
         "decay_rate": observer.decay_rate,
         "certified_decay_rate": observer.certified_decay_rate,
         "error_poles_real": poles.real.tolist(),
@@ -565,7 +631,6 @@ def simulation_stage(
     A run that diverges is written with its status (``info["status"]``), not raised."""
     from ..control.sampled import Sampling
     from ..loop.simulation import build_closed_loop, simulate
-    from ..studies.sampled_runs import box_of
 
     settings, spec = _system(config_path, system)
     if sampled and spec.sampling is None:
@@ -607,7 +672,7 @@ def simulation_stage(
         "disturbance": list(sc.disturbance),
         "saturation": None if sc.saturation is None else list(sc.saturation),
         "states": list(spec.states),
-        "ranges": box_of(spec, kind),
+        "ranges": spec.box(kind),
         "velocity_conditions": conditions,
         "outputs": list(spec.output_names),
         "inputs": list(spec.input_names),
