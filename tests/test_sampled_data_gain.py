@@ -127,9 +127,9 @@ def test_an_anti_aliasing_filter_bounds_the_gain_and_a_transparent_one_changes_n
     Ts = 0.001
     controller = discretize(inclpv.synthesize(plant).controller, Ts)
     gains = [
-        sampled_data_gains(plant, controller, plant.vertices, fast=16, anti_aliasing=ct.tf([width], [1, width]))[
-            "gamma_max"
-        ]
+        sampled_data_gains(
+            plant, controller, plant.vertices, fast=16, anti_aliasing=ct.tf([width], [1, width])
+        ).gamma_max
         for width in (np.pi / Ts, 10 * np.pi / Ts)
     ]
     assert np.isfinite(gains).all() and gains[1] > 1.5 * gains[0], gains

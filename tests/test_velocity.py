@@ -172,7 +172,7 @@ def test_the_conditions_are_checked_with_a_clear_error():
         )
 
     grid = np.array([[0.0], [1.0]])
-    assert velocity_conditions(controller(-1.0), grid)["min_dc_singular_ratio"] > 0.1
+    assert velocity_conditions(controller(-1.0), grid).min_dc_singular_ratio > 0.1
     with pytest.raises(ConfigError, match="A_k\\(p\\) Hurwitz.*spectral abscissa is 1"):
         velocity_conditions(controller(1.0), grid, system="test")
     with pytest.raises(ConfigError, match="nonsingular"):  # det [-1 1; 1 -1] = 0

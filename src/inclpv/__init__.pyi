@@ -9,6 +9,7 @@ from .control.export import (
 )
 from .control.realization import IncrementalController as IncrementalController
 from .control.realization import StandardController as StandardController
+from .control.realization import VelocityConditions as VelocityConditions
 from .control.realization import VelocityController as VelocityController
 from .control.realization import steady_state_generator as steady_state_generator
 from .control.realization import velocity_conditions as velocity_conditions
@@ -18,6 +19,7 @@ from .control.sampled import (
 from .design.analysis import Certificate as Certificate
 from .design.analysis import FrozenGains as FrozenGains
 from .design.analysis import LTILowerBound as LTILowerBound
+from .design.analysis import SampledDataGains as SampledDataGains
 from .design.analysis import certify_polytopic as certify_polytopic
 from .design.analysis import frozen_gains as frozen_gains
 from .design.analysis import frozen_lti_lower_bound as frozen_lti_lower_bound

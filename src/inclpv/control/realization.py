@@ -21,7 +21,7 @@ on its increment ``e - e* = y* - y``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from functools import cached_property
 
 import numpy as np
@@ -41,6 +41,7 @@ __all__ = [
     "IncrementalController",
     "VelocityController",
     "velocity_conditions",
+    "VelocityConditions",
     "integral_filter",
     "SteadyState",
     "steady_state_generator",
@@ -423,6 +424,40 @@ class VelocityController:
         return u, derivatives, signals
 
 
+@dataclass(frozen=True)
+class VelocityConditions:
+    """The velocity realization's conditions on a grid of P (:func:`velocity_conditions`).
+
+    Parameters
+    ----------
+    max_spectral_abscissa : float
+        The largest real part of A_k's eigenvalues over the grid (negative: Hurwitz).
+    p_max_spectral_abscissa : list of float
+        Where.
+    min_dc_singular_ratio : float
+        The smallest ratio of the smallest to the largest singular value of
+        ``[A_k B_k; C_k D_k]`` over the grid.
+    p_min_dc_singular_ratio : list of float
+        Where.
+    points : int
+        The grid's size.
+
+    Examples
+    --------
+    See :func:`velocity_conditions`.
+    """
+
+    max_spectral_abscissa: float
+    p_max_spectral_abscissa: list
+    min_dc_singular_ratio: float
+    p_min_dc_singular_ratio: list
+    points: int
+
+    def record(self) -> dict:
+        """The conditions as an artifact's sidecar keeps them."""
+        return asdict(self)
+
+
 def velocity_conditions(lpv: LPVController, grid, tolerance: float = 1e-9, system: str = "") -> dict:
     """The conditions of the velocity realization on frozen points of P
     (docs/explanation/velocity-form.md): A_k(p) Hurwitz (so nonsingular: zeta = 0 at rest) and the DC matrix
@@ -441,9 +476,7 @@ def velocity_conditions(lpv: LPVController, grid, tolerance: float = 1e-9, syste
 
     Returns
     -------
-    dict
-        ``max_spectral_abscissa`` of A_k, ``min_dc_singular_ratio`` (smallest over largest
-        singular value of the DC matrix), the worst points, ``points``.
+    VelocityConditions
 
     Raises
     ------
@@ -456,7 +489,7 @@ def velocity_conditions(lpv: LPVController, grid, tolerance: float = 1e-9, syste
     >>> K = LPVController(vertices=np.array([[0.0], [1.0]]), Ak0=-np.eye(1), Akp=-np.eye(1)[None],
     ...                   Bk0=np.ones((1, 1)), Bkp=np.zeros((1, 1, 1)), Ck0=np.ones((1, 1)),
     ...                   Ckp=np.zeros((1, 1, 1)), Dk0=np.zeros((1, 1)), Dkp=np.zeros((1, 1, 1)))
-    >>> velocity_conditions(K, np.array([[0.0], [0.5], [1.0]]))["max_spectral_abscissa"]
+    >>> velocity_conditions(K, np.array([[0.0], [0.5], [1.0]])).max_spectral_abscissa
     -1.0
     """
     grid = np.atleast_2d(np.asarray(grid, float))
@@ -464,22 +497,22 @@ def velocity_conditions(lpv: LPVController, grid, tolerance: float = 1e-9, syste
     abscissa = np.array([np.linalg.eigvals(a).real.max() for a in Ak])
     singular = [np.linalg.svd(np.block([[a, b], [c, dd]]), compute_uv=False) for a, b, c, dd in zip(Ak, Bk, Ck, Dk)]
     ratio = np.array([s[-1] / s[0] for s in singular])
-    result = {
-        "max_spectral_abscissa": float(abscissa.max()),
-        "p_max_spectral_abscissa": grid[abscissa.argmax()].tolist(),
-        "min_dc_singular_ratio": float(ratio.min()),
-        "p_min_dc_singular_ratio": grid[ratio.argmin()].tolist(),
-        "points": len(grid),
-    }
-    if not result["max_spectral_abscissa"] < 0:
+    result = VelocityConditions(
+        max_spectral_abscissa=float(abscissa.max()),
+        p_max_spectral_abscissa=grid[abscissa.argmax()].tolist(),
+        min_dc_singular_ratio=float(ratio.min()),
+        p_min_dc_singular_ratio=grid[ratio.argmin()].tolist(),
+        points=len(grid),
+    )
+    if not result.max_spectral_abscissa < 0:
         raise ConfigError(
             f"{system}: the velocity controller needs A_k(p) Hurwitz on P; at p = "
-            f"{result['p_max_spectral_abscissa']} its spectral abscissa is {abscissa.max():.3g}"
+            f"{result.p_max_spectral_abscissa} its spectral abscissa is {abscissa.max():.3g}"
         )
-    if not result["min_dc_singular_ratio"] >= tolerance:
+    if not result.min_dc_singular_ratio >= tolerance:
         raise ConfigError(
             f"{system}: the velocity controller needs [A_k B_k; C_k D_k] nonsingular on P; at p = "
-            f"{result['p_min_dc_singular_ratio']} its singular values' ratio is {ratio.min():.3g} "
+            f"{result.p_min_dc_singular_ratio} its singular values' ratio is {ratio.min():.3g} "
             f"< {tolerance:g}"
         )
     return result

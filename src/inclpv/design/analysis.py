@@ -35,6 +35,7 @@ __all__ = [
     "Certificate",
     "FrozenGains",
     "LTILowerBound",
+    "SampledDataGains",
     "sampled_data_gain",
     "sampled_data_gains",
     "sampled_data_lifting",
@@ -623,9 +624,46 @@ def sampled_data_lifting(P, K, n_y: int, n_u: int, fast: int = 32):
     return ct.ss(A_L, B_L, C_L, D_L, Ts)
 
 
+@dataclass(frozen=True)
+class SampledDataGains:
+    """The sampled-data gains of a discrete controller on the continuous plant, frozen at
+    points of P (:func:`sampled_data_gains`).
+
+    Parameters
+    ----------
+    grid : ndarray, shape (N, n_p)
+        The frozen points.
+    gains : ndarray, shape (N,)
+        The sampled-data L2 gain at each (inf where the loop is unstable).
+    fast : int
+        Steps per sampling period of the computation.
+    convergence : float
+        The largest relative change of a finite gain from ``fast / 2`` to ``fast`` steps.
+
+    Examples
+    --------
+    See :func:`sampled_data_gains`.
+    """
+
+    grid: np.ndarray
+    gains: np.ndarray
+    fast: int
+    convergence: float
+
+    @property
+    def gamma_max(self) -> float:
+        """The largest gain over the points."""
+        return float(self.gains.max())
+
+    @property
+    def all_stable(self) -> bool:
+        """Whether the sampled-data loop is stable at every point."""
+        return bool(np.isfinite(self.gains).all())
+
+
 def sampled_data_gains(
     plant: GeneralizedPlant, discrete_controller, grid: np.ndarray, fast: int = 32, anti_aliasing=None
-) -> dict:
+) -> SampledDataGains:
     """:func:`sampled_data_gain` of the generalized plant (continuous, weights included) and
     the discrete controller (:class:`~inclpv.design.controller.DiscreteLPVController`) frozen at
     each point of ``grid``, and how much each moved from ``fast / 2`` steps per period.
@@ -645,9 +683,7 @@ def sampled_data_gains(
 
     Returns
     -------
-    dict
-        ``gains``, ``gamma_max``, ``all_stable``, ``fast`` and ``convergence`` (the largest
-        relative change of a finite gain from ``fast / 2`` to ``fast`` steps).
+    SampledDataGains
 
     Raises
     ------
@@ -669,7 +705,7 @@ def sampled_data_gains(
     >>> result = inclpv.synthesize(gp)
     >>> gains = sampled_data_gains(gp, discretize(result.controller, 0.005), gp.vertices, fast=16,
     ...                            anti_aliasing=ct.tf([628.3], [1, 628.3]))
-    >>> bool(gains["all_stable"] and gains["gamma_max"] > 2 * result.gamma)
+    >>> bool(gains.all_stable and gains.gamma_max > 2 * result.gamma)
     True
     """
     gains, halves = [], []
@@ -683,14 +719,7 @@ def sampled_data_gains(
     gains, halves = np.array(gains), np.array(halves)
     finite = np.isfinite(gains) & np.isfinite(halves)
     change = float(np.max(np.abs(gains[finite] / halves[finite] - 1))) if finite.any() else float("nan")
-    return {
-        "grid": grid,
-        "gains": gains,
-        "gamma_max": float(gains.max()),
-        "all_stable": bool(np.isfinite(gains).all()),
-        "fast": fast,
-        "convergence": change,
-    }
+    return SampledDataGains(grid=np.atleast_2d(grid), gains=gains, fast=fast, convergence=change)
 
 
 #: Where the gamma iteration of the LTI optimum starts (first grid point), and at how many

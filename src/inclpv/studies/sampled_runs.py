@@ -213,6 +213,6 @@ def design_numbers(plant, result, sampling: Sampling) -> DesignNumbers:
     return DesignNumbers(
         gamma=float(result.gamma),
         gamma_opt=float(result.gamma_opt),
-        sampled_data_gain=float(gains["gamma_max"]),
+        sampled_data_gain=gains.gamma_max,
         fastest_controller_pole=float(fastest),
     )

@@ -673,7 +673,7 @@ def simulation_stage(
         "saturation": None if sc.saturation is None else list(sc.saturation),
         "states": list(spec.states),
         "ranges": spec.box(kind),
-        "velocity_conditions": conditions,
+        "velocity_conditions": conditions.record() if conditions else None,
         "outputs": list(spec.output_names),
         "inputs": list(spec.input_names),
         "units": {"outputs": list(spec.output_units), "inputs": list(spec.input_units)},
@@ -689,7 +689,7 @@ def simulation_stage(
     return write_artifact(output, frame, stage="simulation", config=config, inputs=inputs, info=info)
 
 
-def velocity_conditions_of(settings, lpv, plant) -> dict:
+def velocity_conditions_of(settings, lpv, plant):
     """The velocity realization's conditions on the frozen grid of P (raises if one fails)."""
     from ..control.realization import velocity_conditions
 
@@ -756,7 +756,7 @@ def velocity_variants_stage(config_path: str | Path, syntheses, output: str | Pa
                             status=info["status"],
                             ended_at=info["ended_at"],
                         ),
-                        **{k: v for k, v in conditions.items() if not k.startswith("p_")},
+                        **{k: v for k, v in conditions.record().items() if not k.startswith("p_")},
                     }
                 )
     table = pd.DataFrame(rows).drop(columns=["p_inside_P", "rho_inside_P"])
