@@ -211,3 +211,24 @@ def _standard_artifact(tmp_path):
     synthesis = tmp_path / "synthesis.npz"
     synthesis_stage("config/config.yaml", embedding, synthesis)
     return synthesis
+
+
+def test_the_variant_study_switches_one_setting_per_variant(specs, syntheses, settings):
+    """The disk (its scenarios saturate at 10 V): each scenario runs the configured form, the
+    rate terms switched and the anti-windup switched; each variant's settings are the ones it
+    names, its run moves away from the configured one, and the realization's conditions sit
+    beside every row. A library function: no config file, no artifacts."""
+    from inclpv.studies.velocity_variants import velocity_variant_study
+
+    spec, lpv = specs["disk"], syntheses["disk", "incremental"].controller
+    conditions = velocity_conditions(lpv, lpv.vertices)
+    table = velocity_variant_study(spec, lpv, conditions, settings.settings)
+    base = settings.velocity
+    for scenario, rows in table.groupby("scenario"):
+        by = rows.set_index("variant")
+        assert set(by.index) == {"configured", "rate_terms", "anti_windup"}, scenario
+        assert by.loc["rate_terms", "rate_terms"] == (not base.rate_terms)
+        assert (by.loc["anti_windup", "anti_windup_gain"] == 0.0) == (base.anti_windup_gain > 0)
+        assert by.loc["configured", "max_output_change"] == 0.0
+        assert by.loc["anti_windup", "max_input_change"] > 1e-6, scenario  # the switch reached the loop
+    assert (table.max_spectral_abscissa == conditions.max_spectral_abscissa).all()

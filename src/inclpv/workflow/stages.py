@@ -702,73 +702,23 @@ def velocity_conditions_of(settings, lpv, plant):
 
 
 def velocity_variants_stage(config_path: str | Path, syntheses, output: str | Path) -> None:
-    """The velocity controller's variants against its configured form, every scenario of
-    each system (``syntheses``: the incremental synthesis artifacts): the conditions, and
-    the rate terms kept, and the anti-windup off (scenarios with saturation) or on (without
-    it) -> ``results/tables/velocity_variants.csv`` (one row per run: the metrics, and how far
-    the output and plant input move from the configured form's)."""
-    import dataclasses
-
+    """The velocity controller's variants against its configured form
+    (:func:`inclpv.studies.velocity_variants.velocity_variant_study`) for each system
+    (``syntheses``: the incremental synthesis artifacts) -> ``results/tables/velocity_variants.csv``."""
     import pandas as pd
 
-    from ..loop.metrics import run_metrics
-    from ..loop.simulation import build_closed_loop, simulate
-    from ..model.settings import VelocitySettings
+    from ..studies.velocity_variants import velocity_variant_study
 
     settings = load_global_config(config_path)
-    base = settings.velocity
-    switched_gain = 0.0 if base.anti_windup_gain else VelocitySettings().anti_windup_gain  # off, or the default on
-    variants = {
-        "configured": base,
-        "rate_terms": dataclasses.replace(base, rate_terms=not base.rate_terms),
-        "anti_windup": dataclasses.replace(base, anti_windup_gain=switched_gain),
-    }
-    rows = []
+    tables = []
     for path in syntheses:
         lpv, plant, _ = load_controller(path)
         spec = load_system(settings.system_file(plant.system))
         conditions = velocity_conditions_of(settings, lpv, plant)
-        for name, sc in spec.scenarios.items():
-            runs = {}
-            for variant, velocity in variants.items():
-                if variant == "anti_windup" and sc.saturation is None:
-                    continue
-                loop = build_closed_loop(spec, VELOCITY, lpv, sc, velocity=velocity)
-                runs[variant] = frame, info = simulate(loop, settings.simulation, spec)
-                first = runs["configured"][0]
-                rows.append(
-                    {
-                        "system": plant.system,
-                        "scenario": name,
-                        "variant": variant,
-                        "rate_terms": velocity.rate_terms,
-                        "anti_windup_gain": velocity.anti_windup_gain,
-                        "max_output_change": _largest_change(frame, first, "y"),
-                        "max_input_change": _largest_change(frame, first, "u_plant"),
-                        **run_metrics(
-                            frame,
-                            sc.reference,
-                            sc.horizon,
-                            {},
-                            sc.saturation,
-                            settings.metrics.settling_band,
-                            settings.metrics.oscillation_window,
-                            status=info["status"],
-                            ended_at=info["ended_at"],
-                        ),
-                        **{k: v for k, v in conditions.record().items() if not k.startswith("p_")},
-                    }
-                )
-    table = pd.DataFrame(rows).drop(columns=["p_inside_P", "rho_inside_P"])
+        tables.append(velocity_variant_study(spec, lpv, conditions, settings.settings))
+    table = pd.concat(tables, ignore_index=True)
     write_artifact(output, table, stage="tables", config={"velocity": settings.raw["velocity"]}, inputs=list(syntheses))
     _write_renderings(table, Path(output))
-
-
-def _largest_change(frame, baseline, base: str) -> float:
-    """The largest difference of a signal's channels between two runs on the same time grid."""
-    names = [c for c in frame.columns if c == base or c.startswith(f"{base}[")]
-    n = min(len(frame), len(baseline))
-    return float(max(np.abs(frame[c].to_numpy()[:n] - baseline[c].to_numpy()[:n]).max() for c in names))
 
 
 def metrics_stage(config_path: str | Path, simulations, output: str | Path, scheduling: str | Path) -> None:
