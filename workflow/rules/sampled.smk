@@ -8,34 +8,32 @@
 # as C99 for a target (inclpv.export_c), results/code/{system}/{system}_{kind}.c and .h.
 import os
 
-for _system, _kinds in SAMPLED_KINDS.items():
+# one job per run (system, scenario, controller kind): the runs are independent, and each is
+# long enough (the sampled loop steps every sample) that start-up is a small share of it
 
-    rule:
-        name:
-            f"sampled_simulation_{_system}"
-        input:
-            **simulation_inputs(_system, _kinds),
-            config=str(ALL_SPECS[_system].path),
-            code=code("stages.simulations_stage"),
-        output:
-            [
-                f"{run[:-len('.csv')]}{ext}"
-                for run in runs([_system], _kinds, sampled=True)
-                for ext in (".csv", ".meta.json")
-            ],
-        log:
-            run=f"{RESULTS}/logs/sampled_simulation/{_system}.log",
-            resources=f"{RESULTS}/benchmarks/sampled_simulation/{_system}.tsv",
-        params:
-            py=PY,
-            system=_system,
-            kinds=" ".join(_kinds),
-            results=results_root,
-            settings=settings("simulation", "embedding", "velocity", "analysis"),
-        shell:
-            '"{params.py}" -m inclpv --resources {log.resources} simulations --system {params.system} '
-            "--kinds {params.kinds} --results {params.results} --sampled > {log.run} 2>&1 || "
-            "{{ cat {log.run} >&2; exit 1; }}"
+
+rule sampled_simulation:
+    input:
+        unpack(controller_inputs),
+        config=system_config,
+        code=code("stages.simulation_stage"),
+    output:
+        data=f"{RESULTS}/sampled/simulation/{{system}}/{{scenario}}/{{kind}}.csv",
+        meta=f"{RESULTS}/sampled/simulation/{{system}}/{{scenario}}/{{kind}}.meta.json",
+    log:
+        run=f"{RESULTS}/logs/sampled_simulation/{{system}}/{{scenario}}/{{kind}}.log",
+        resources=f"{RESULTS}/benchmarks/sampled_simulation/{{system}}/{{scenario}}/{{kind}}.tsv",
+    wildcard_constraints:
+        system="|".join(SAMPLED_KINDS),
+        kind="|".join(CONTROLLER_KINDS),
+    params:
+        py=PY,
+        observer=lambda wildcards, input: f"--observer {input.observer}" if wildcards.kind == "incremental" else "",
+        settings=settings("simulation", "embedding", "velocity", "analysis"),
+    shell:
+        '"{params.py}" -m inclpv --resources {log.resources} simulation --system {wildcards.system} '
+        "--scenario {wildcards.scenario} --kind {wildcards.kind} --synthesis {input.synthesis} {params.observer} "
+        "--sampled --output {output.data} > {log.run} 2>&1 || {{ cat {log.run} >&2; exit 1; }}"
 
 
 rule sampled_run_figure:

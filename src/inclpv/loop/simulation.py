@@ -635,12 +635,22 @@ def simulate(
 
 
 def _simulate_sampled(loop: ClosedLoop, settings: SimulationSettings, spec: SystemSpec, inputs: LoopInputs):
-    """The sampled-data run (:mod:`inclpv.control.sampled`): at each sample the state is measured,
-    the discrete controller computes u, the plant is integrated to the next sample with the
-    applied input held (scipy's LSODA, ``odeint``, at the run's tolerances; or compiled, by
-    :func:`inclpv.compile_loop`). Logged at the
-    samples, and ``sampling.intersample`` times between two (the plant's states and outputs, the
-    reference; the controller's signals held): the continuous run's columns."""
+    """The sampled-data run (:mod:`inclpv.control.sampled`), with BLAS on one thread: its linear
+    algebra is on matrices of a few rows (the controller's discretization at each sample), where
+    waking BLAS threads costs far more than the product (on a busy 2-core machine, 4 ms instead of
+    0.05 ms for one matrix exponential); the numbers are the same."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _sampled_run(loop, settings, spec, inputs)
+
+
+def _sampled_run(loop: ClosedLoop, settings: SimulationSettings, spec: SystemSpec, inputs: LoopInputs):
+    """At each sample the state is measured, the discrete controller computes u, the plant is
+    integrated to the next sample with the applied input held (scipy's LSODA, ``odeint``, at the
+    run's tolerances; or compiled, by :func:`inclpv.compile_loop`). Logged at the samples, and
+    ``sampling.intersample`` times between two (the plant's states and outputs, the reference; the
+    controller's signals held): the continuous run's columns."""
     plant, K, sampling = loop.plant, loop.discrete, loop.sampling
     Ts, horizon = sampling.Ts, inputs.horizon
     steps = int(np.floor(horizon / Ts + 1e-9))

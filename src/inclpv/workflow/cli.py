@@ -258,8 +258,26 @@ COMMANDS = (
     Command(
         "simulation",
         "one closed-loop run of a scenario",
-        _call("stages.simulation_stage", "config", "system", "scenario", "kind", "synthesis", "output", "observer"),
-        (SYSTEM, _arg("--scenario", required=True), KIND, SYNTHESIS, OBSERVER, OUTPUT),
+        _call(
+            "stages.simulation_stage",
+            "config",
+            "system",
+            "scenario",
+            "kind",
+            "synthesis",
+            "output",
+            "observer",
+            "sampled",
+        ),
+        (
+            SYSTEM,
+            _arg("--scenario", required=True),
+            KIND,
+            SYNTHESIS,
+            OBSERVER,
+            OUTPUT,
+            _arg("--sampled", action="store_true", help="the sampled-data run of the system file's sampling"),
+        ),
     ),
     Command(
         "velocity-variants",
