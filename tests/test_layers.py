@@ -37,6 +37,7 @@ REQUIREMENTS = {
     "yaml",
     "jsonschema",
     "lazy_loader",
+    "threadpoolctl",
 }
 
 
