@@ -45,6 +45,7 @@ __all__ = [
     "LoopInputs",
     "simulate",
     "build_closed_loop",
+    "run_scenario",
     "state_layout",
 ]
 
@@ -996,3 +997,56 @@ def build_closed_loop(
         lpv=lpv, rho=rho, M=M, steady=steady, observer=Observer(L=L, ideal=ideal_observer)
     )
     return ClosedLoop(plant=plant, controller=controller, W3=W3, scenario=scenario, sampling=sampling)
+
+
+def run_scenario(spec: SystemSpec, kind: str, controller, scenario, observer_gain=None, settings=None, sampling=None):
+    """One run of a scenario: :func:`build_closed_loop` with the settings' quadrature and
+    velocity form (the observer ideal where the scenario says so), then :func:`simulate`.
+
+    Parameters
+    ----------
+    spec : SystemSpec
+        The system.
+    kind : str
+        ``standard``, ``incremental`` or ``velocity``.
+    controller : Controller
+        The LPV controller the kind realizes.
+    scenario : ScenarioSpec
+        The scenario.
+    observer_gain : ndarray, optional
+        The disturbance observer's gain (the incremental kind's).
+    settings : Settings, optional
+        Embedding, velocity and simulation settings (default the shipped ones).
+    sampling : Sampling, optional
+        A sampled-data run.
+
+    Returns
+    -------
+    tuple of (pandas.DataFrame, dict)
+        The run's signals and its record (:func:`simulate`).
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("duffing")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> result = inclpv.synthesize(inclpv.build_generalized_plant(spec, model))
+    >>> frame, info = run_scenario(spec, "standard", result.controller, spec.scenarios["undisturbed"])
+    >>> info["status"]
+    'completed'
+    """
+    from ..model.settings import Settings
+
+    settings = settings or Settings()
+    loop = build_closed_loop(
+        spec,
+        kind,
+        controller,
+        scenario,
+        observer_gain,
+        ideal_observer=scenario.observer == "ideal",
+        quadrature_nodes=settings.embedding.quadrature_nodes,
+        velocity=settings.velocity,
+        sampling=sampling,
+    )
+    return simulate(loop, settings.simulation, spec)

@@ -122,25 +122,14 @@ def run_sampled(spec, controllers: dict, observer_gain, sampling: Sampling, sett
     import pandas as pd
 
     from ..loop.metrics import run_tables
-    from ..loop.simulation import build_closed_loop, simulate
+    from ..loop.simulation import run_scenario
     from .claims import claim_results
 
     settings = settings or Settings()
     runs = {}
     for scenario_name, scenario in spec.scenarios.items():
         for kind, controller in controllers.items():
-            loop = build_closed_loop(
-                spec,
-                kind,
-                controller,
-                scenario,
-                observer_gain,
-                ideal_observer=scenario.observer == "ideal",
-                quadrature_nodes=settings.embedding.quadrature_nodes,
-                velocity=settings.velocity,
-                sampling=sampling,
-            )
-            frame, info = simulate(loop, settings.simulation, spec)
+            frame, info = run_scenario(spec, kind, controller, scenario, observer_gain, settings, sampling)
             info |= {
                 "reference": [[t, list(levels)] for t, levels in scenario.reference],
                 "horizon": scenario.horizon,

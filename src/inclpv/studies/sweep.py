@@ -157,23 +157,13 @@ def sweep_points(
     """
     import pandas as pd
 
-    from ..loop.simulation import build_closed_loop, simulate
+    from ..loop.simulation import run_scenario
 
     settings = settings or Settings()
     rows = []
     for point in points:
         scaled = scaled_scenario(scenario, point[1], point[2])
-        loop = build_closed_loop(
-            spec,
-            kind,
-            controller,
-            scaled,
-            observer_gain,
-            ideal_observer=scaled.observer == "ideal",
-            quadrature_nodes=settings.embedding.quadrature_nodes,
-            velocity=settings.velocity,
-        )
-        frame, record = simulate(loop, settings.simulation, spec)
+        frame, record = run_scenario(spec, kind, controller, scaled, observer_gain, settings)
         row = sweep_row(point, scaled, frame, spec.box(kind), settings.metrics, record, spec.n_outputs)
         rows.append({"system": spec.name, "kind": kind, **row})
     return pd.DataFrame(rows)

@@ -630,7 +630,7 @@ def simulation_stage(
     ``sampled``: the sampled-data run of the system file's ``sampling`` (:mod:`inclpv.control.sampled`).
     A run that diverges is written with its status (``info["status"]``), not raised."""
     from ..control.sampled import Sampling
-    from ..loop.simulation import build_closed_loop, simulate
+    from ..loop.simulation import run_scenario
 
     settings, spec = _system(config_path, system)
     if sampled and spec.sampling is None:
@@ -650,18 +650,7 @@ def simulation_stage(
             raise ConfigError("the incremental controller needs the observer artifact (--observer)")
         gain = read_artifact(observer, stage="observer").data["L"]
     sc = spec.scenarios[scenario]
-    loop = build_closed_loop(
-        spec,
-        kind,
-        lpv,
-        sc,
-        gain,
-        ideal_observer=sc.observer == "ideal",
-        quadrature_nodes=settings.embedding.quadrature_nodes,
-        velocity=settings.velocity,
-        sampling=sampling,
-    )
-    frame, record = simulate(loop, settings.simulation, spec)
+    frame, record = run_scenario(spec, kind, lpv, sc, gain, settings.settings, sampling)
     info = {
         "system": system,
         "scenario": scenario,
