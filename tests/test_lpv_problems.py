@@ -361,7 +361,7 @@ def test_an_infeasible_observer_says_which_rate_is_attainable(mass_chain):
     # well above: infeasible, or a solve the solver cannot finish, said so with the attainable rate
     with pytest.raises(
         SolverError,
-        match=rf"(infeasible for decay rate {1.5 * attainable:g}|solver CLARABEL failed.*at decay rate "
+        match=rf"(infeasible for decay rate {1.5 * attainable:g};|solver CLARABEL failed.*at decay rate "
         rf"{1.5 * attainable:g}; the LMI of Theorem 9:) the largest rate it certifies is {attainable:.4g} 1/s",
     ):
         design_observer(model, spec.static_W3(), 1.5 * attainable)
