@@ -55,6 +55,7 @@ SERVED = {
         "inclpv.design.observer",
     ),
     "simulations": ("inclpv.workflow.stages", "inclpv.loop.simulation", "inclpv.loop.metrics", "pandas", "sksundae"),
+    "simulation": ("inclpv.workflow.stages", "inclpv.loop.simulation", "inclpv.control.sampled", "pandas", "sksundae"),
     "velocity-variants": (
         "inclpv.workflow.stages",
         "inclpv.loop.simulation",
