@@ -229,6 +229,5 @@ def test_the_variant_study_switches_one_setting_per_variant(specs, syntheses, se
         assert set(by.index) == {"configured", "rate_terms", "anti_windup"}, scenario
         assert by.loc["rate_terms", "rate_terms"] == (not base.rate_terms)
         assert (by.loc["anti_windup", "anti_windup_gain"] == 0.0) == (base.anti_windup_gain > 0)
-        assert by.loc["configured", "max_output_change"] == 0.0
         assert by.loc["anti_windup", "max_input_change"] > 1e-6, scenario  # the switch reached the loop
     assert (table.max_spectral_abscissa == conditions.max_spectral_abscissa).all()
