@@ -43,10 +43,12 @@ synthesis:
   check_tolerance: 1.0e-7
   # the reconstructed closed loop must satisfy the bounded-real LMI to this (relative eigenvalue)
   reconstruction_tolerance: 1.0e-6
-  # re-solves in the geometry of the last point; stop after `patience` solves that improve
-  # gamma by less than improvement_tolerance (relative)
+  # the first solve is re-posed in the coordinates of its point; then a re-solve only where the
+  # last one moved gamma by more than improvement_tolerance (relative) and the solver called it
+  # inaccurate or it was posed at a point more than 1 % away (inclpv.design.synthesis.refinement_reason);
+  # at most max_refinements, and `patience` re-solves that improve gamma by less than that
   max_refinements: 8
-  improvement_tolerance: 1.0e-6
+  improvement_tolerance: 1.0e-5
   patience: 2
   # the delivered controller: gamma = (1 + backoff) gamma_opt, X and Y of least size with a
   # margin on the scaled LMIs and [[X, mu I], [mu I, Y]] >= 0 for mu = coupling_ratio
@@ -89,6 +91,9 @@ simulation:
   # a run that leaves the state region scaled by this factor about its centre stops there
   # and is recorded with status left_region (a diverging loop is a result, not a crash)
   divergence_bound: 10
+  # a sampled-data run (the experiment twin): auto = the controller's exported C and the plant
+  # compiled where a C compiler is found (inclpv.compile_loop), else the Python loop; python; compiled
+  sampled_loop: auto
 
 velocity:
   # the velocity-form controller (target `velocity`; docs/explanation/velocity-form.md): realized from the

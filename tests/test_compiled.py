@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 
 from inclpv.control.compiled import compile_loop, find_compiler
 from inclpv.control.sampled import Sampling
-from inclpv.errors import ExportError
+from inclpv.errors import ConfigError, ExportError
 from inclpv.loop.simulation import LEFT_REGION, build_closed_loop, simulate
 from inclpv.model.settings import SimulationSettings
 
@@ -97,3 +97,31 @@ def test_what_compile_loop_cannot_do_gets_one_message(disk):
         find_compiler("no-such-compiler")
     with pytest.raises(ExportError, match="needs a sampled-data loop"):
         compile_loop(build_closed_loop(spec, "standard", lpv["standard"], spec.scenarios["disturbed"]))
+
+
+def test_run_scenario_runs_the_loop_the_setting_asks_for(compiler, disk, monkeypatch):
+    """``simulation.sampled_loop``: auto compiles where a compiler is found (the record names
+    the compiled controller), python keeps the Python loop; without a compiler, auto falls
+    back to Python and says why, compiled stops with the compiler's message."""
+    import inclpv.control.compiled as compiled
+    from inclpv.loop.simulation import run_scenario, sampled_loop
+    from inclpv.model.settings import Settings
+
+    spec, lpv, _ = disk
+    scenario = replace(spec.scenarios["undisturbed"], horizon=1.0)
+    sampling = Sampling.from_spec(spec.sampling)
+
+    def run(choice):
+        settings = Settings(simulation=SimulationSettings(sampled_loop=choice))
+        return run_scenario(spec, "standard", lpv["standard"], scenario, None, settings, sampling)[1]
+
+    assert run("auto")["controller"] == "compiled C"
+    assert run("python")["controller"] == "python"
+    monkeypatch.setattr(compiled, "find_compiler", lambda compiler=None: find_compiler("no-such-compiler"))
+    fallback = run("auto")
+    assert fallback["controller"] == "python"
+    assert "no C compiler found" in fallback["compiled_loop_unavailable"]
+    with pytest.raises(ExportError, match="no C compiler found"):
+        run("compiled")
+    with pytest.raises(ConfigError, match="sampled_loop"):
+        sampled_loop(None, "fastest")

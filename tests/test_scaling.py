@@ -146,3 +146,24 @@ def test_auto_keeps_a_well_scaled_plant_as_written():
     assert not balance_plant(other, "auto").is_identity and balance_plant(other, "none").is_identity
     with pytest.raises(SolverError, match="unknown synthesis.scaling 'units'"):
         synthesize(own, SynthesisSettings(scaling="units"))
+
+
+def test_the_closed_loop_lyapunov_matrix_is_returned_in_the_plants_own_units():
+    """On a plant solved in balanced units, the synthesis' closed-loop Lyapunov matrix is
+    restored with the controller: in the plant's own units it satisfies the bounded-real LMI
+    at γ at every vertex, and the certificate started from it agrees with the one from its
+    own starts."""
+    from inclpv.design.analysis import bounded_real_lmi, closed_loop_matrices
+
+    plant = six_decades(UNITS[0])
+    result = synthesize(plant, SynthesisSettings(scaling="balance"))
+    assert result.info["scaling"]["applied"]
+    for vertex in plant.vertices:
+        lmi = bounded_real_lmi(
+            *closed_loop_matrices(plant, result.controller, vertex), result.closed_loop_lyapunov, result.gamma
+        )
+        assert np.linalg.eigvalsh(lmi)[-1] <= 1e-7 * np.abs(lmi).max()
+    seeded = certify_polytopic(plant, result.controller, lyapunov=result.closed_loop_lyapunov)
+    assert seeded.gamma_certified == pytest.approx(
+        certify_polytopic(plant, result.controller).gamma_certified, rel=1e-5
+    )

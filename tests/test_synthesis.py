@@ -99,6 +99,49 @@ def test_the_certificate_re_solves_until_gamma_has_converged(key, certificates, 
     assert certificate.gamma_certified * (1 - tolerance) <= history[-1]  # the stopping solve did not improve
 
 
+@pytest.mark.parametrize("key", KEYS)
+def test_gamma_opt_takes_few_solves_and_is_the_converged_optimum(key, generalized, syntheses, settings, monkeypatch):
+    """The γ minimisation stops where refinement_reason finds no reason to re-solve: two or
+    three solves on the paper's systems, each recorded with why it ran, and its γ_opt is the
+    one that re-solving until γ moves by less than 1e-9 reaches (to 1e-5, the regression
+    values' tolerance)."""
+    from inclpv.design import synthesis
+
+    minimisation = [s for s in syntheses[key].info["solves"] if "reason" in s]
+    assert 2 <= len(minimisation) <= 3
+    assert minimisation[0]["reason"] == synthesis.FIRST_SOLVE
+    assert minimisation[1]["reason"] in (synthesis.REPOSE, synthesis.REFINE_UNCHECKED)
+    monkeypatch.setattr(synthesis, "NEAR_POINT", 0.0)  # an optimal point stops only once converged
+    tight = replace(settings.synthesis, improvement_tolerance=1e-9, patience=4, max_refinements=12)
+    (converged, _, _), history, _ = synthesis._min_gamma(generalized[key], tight, "converged")
+    assert len(history) > len(minimisation)
+    assert syntheses[key].gamma_opt == pytest.approx(converged, rel=1e-5)
+
+
+@pytest.mark.parametrize("key", [("duffing", "incremental"), ("disk", "standard")])
+def test_a_certificate_from_the_synthesis_lyapunov_matrix_is_one_solve_and_its_own(
+    key, generalized, syntheses, certificates
+):
+    """The synthesis' closed-loop Lyapunov matrix satisfies the bounded-real LMI at γ at
+    every vertex; started from it, the certificate takes one solve and gives the γ the
+    certificate from its own starts gives. Only its coordinates are used: the same start
+    for another controller gives that controller's certificate, not the synthesis'."""
+    from inclpv.design.analysis import certify_polytopic
+
+    plant, result = generalized[key], syntheses[key]
+    P = result.closed_loop_lyapunov
+    for vertex in plant.vertices:
+        lmi = bounded_real_lmi(*closed_loop_matrices(plant, result.controller, vertex), P, result.gamma)
+        assert np.linalg.eigvalsh(lmi)[-1] <= 1e-7 * np.abs(lmi).max()
+    seeded = certify_polytopic(plant, result.controller, lyapunov=P)
+    assert (seeded.start, len(seeded.gamma_history)) == ("given_lyapunov", 1)
+    assert seeded.gamma_certified == pytest.approx(certificates[key].gamma_certified, rel=1e-6)
+    detuned = replace(result.controller, Dk0=0.9 * result.controller.Dk0, Ck0=0.9 * result.controller.Ck0)
+    own = certify_polytopic(plant, detuned).gamma_certified
+    assert certify_polytopic(plant, detuned, lyapunov=P).gamma_certified == pytest.approx(own, rel=1e-6)
+    assert abs(own / seeded.gamma_certified - 1) > 1e-3
+
+
 def test_single_point_P_agrees_with_hinfsyn(generalized, settings):
     """LPV synthesis on a one-point P is LTI H-infinity synthesis: within 1 % of Riccati."""
     for key, p in (

@@ -27,7 +27,7 @@ import cvxpy as cp
 import numpy as np
 from scipy.linalg import matrix_balance
 
-from ..errors import SolverError
+from ..errors import ConfigError, SolverError
 from .generalized_plant import GeneralizedPlant
 from .solvers import solve_with_retry, with_defaults
 
@@ -145,6 +145,16 @@ def _starting_scalings(loops) -> list[tuple[str, object]]:
     return [("matrix_balance", balance), ("controllability_gramian", gramian)]
 
 
+def _given_start(lyapunov, n: int) -> list[tuple[str, object]]:
+    """The coordinates of a given closed-loop storage matrix P (``Q = P^-1`` the identity)."""
+    if lyapunov is None:
+        return []
+    P = np.asarray(lyapunov, dtype=float)
+    if P.shape != (n, n):
+        raise ConfigError(f"certify_polytopic: lyapunov has shape {P.shape}; the closed loop has {n} states")
+    return [("given_lyapunov", lambda: np.linalg.cholesky(_sym(np.linalg.inv(P))))]
+
+
 @dataclass(frozen=True)
 class Certificate:
     """The closed-loop L2-gain certificate of :func:`certify_polytopic`: one ``Q > 0`` that
@@ -172,6 +182,9 @@ class Certificate:
         The re-solves of solves that the solver ended in error.
     seconds : float
         The wall time.
+    solver_seconds : float
+        The solver's own time, summed over the solves (the rest: cvxpy's compilation, the
+        checks).
 
     Examples
     --------
@@ -189,6 +202,7 @@ class Certificate:
     starts: list
     retries: int
     seconds: float
+    solver_seconds: float = 0.0
 
     def record(self) -> dict:
         """Everything but ``Q``, for an artifact's record (JSON)."""
@@ -205,6 +219,7 @@ def certify_polytopic(
     margin: float = 1e-9,
     iterations: int = 6,
     retries=None,
+    lyapunov=None,
 ) -> Certificate:
     """Minimise gamma such that one ``Q > 0`` satisfies the dual bounded-real LMI at every
     vertex of P; the closed loop is affine in p (constant B_u, C_y), so the vertex LMIs
@@ -215,6 +230,13 @@ def certify_polytopic(
     counts. The re-solves stop at the first passing point that improves on the best one by
     less than ``tolerance`` (relative): gamma has converged to the accuracy asked for, and
     further re-solves only move it within the solver's own gap.
+
+    With ``lyapunov``, a storage matrix that satisfies the LMI of this loop at some gamma
+    (the synthesis' :attr:`~inclpv.design.synthesis.SynthesisResult.closed_loop_lyapunov`),
+    the first solve is posed in the coordinates in which its inverse is the identity: the
+    LMIs are then well scaled and a passing point the solver calls optimal ends the
+    certificate in one solve. Only the coordinates come from it: Q is the solver's, and the
+    check uses the closed loop of ``plant`` and ``controller`` alone.
 
     Parameters
     ----------
@@ -237,6 +259,9 @@ def certify_polytopic(
     retries : sequence of dict, optional
         Option sets for the re-solves of a solve the solver ends in error
         (:func:`~inclpv.design.solvers.solve_with_retry`); default ``synthesis.recovery.solver_retries``.
+    lyapunov : ndarray, optional
+        A closed-loop storage matrix ``P`` (``x_cl' P x_cl``; the state: plant state, then
+        controller state) whose coordinates the first solve is posed in.
 
     Returns
     -------
@@ -253,12 +278,19 @@ def certify_polytopic(
     >>> certificate = certify_polytopic(gp, result.controller)
     >>> result.gamma_opt <= certificate.gamma_certified <= result.gamma
     True
+
+    From the synthesis' closed-loop Lyapunov matrix, in one solve, to the same gamma:
+
+    >>> seeded = certify_polytopic(gp, result.controller, lyapunov=result.closed_loop_lyapunov)
+    >>> len(seeded.gamma_history), abs(seeded.gamma_certified / certificate.gamma_certified - 1) < 1e-6
+    (1, True)
     """
     solver_options, retries = with_defaults(solver_options, retries)
     loops = [closed_loop_matrices(plant, controller, v) for v in plant.vertices]
     n = loops[0][0].shape[0]
     best, history, starts, retried, start = None, [], [], 0, time.perf_counter()
-    for name, scaling in _starting_scalings(loops):
+    solver_seconds = 0.0
+    for name, scaling in _given_start(lyapunov, n) + _starting_scalings(loops):
         failures = []
         try:
             T = scaling()
@@ -280,6 +312,7 @@ def certify_polytopic(
             except cp.error.SolverError as err:
                 failures.append(f"solver {solver} failed: {err}")
                 break
+            solver_seconds += problem.solver_stats.solve_time or 0.0
             if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
                 failures.append(f"solver status {problem.status!r}")
                 break
@@ -292,7 +325,10 @@ def certify_polytopic(
             q_min = float(np.linalg.eigvalsh(Qv)[0])
             history.append(g)
             passes = worst <= tolerance and q_min > 0
-            converged = passes and best is not None and g > best["gamma_certified"] * (1 - tolerance)
+            converged = passes and (
+                (best is not None and g > best["gamma_certified"] * (1 - tolerance))
+                or (name == "given_lyapunov" and not history[:-1] and problem.status == cp.OPTIMAL)
+            )
             if passes and (best is None or g < best["gamma_certified"]):  # the best point so far
                 best = {
                     "gamma_certified": g,
@@ -319,7 +355,12 @@ def certify_polytopic(
             f"the eigenvalue check (gammas tried: {history}; {tried})"
         )
     return Certificate(
-        **best, gamma_history=history, starts=starts, retries=retried, seconds=time.perf_counter() - start
+        **best,
+        gamma_history=history,
+        starts=starts,
+        retries=retried,
+        seconds=time.perf_counter() - start,
+        solver_seconds=solver_seconds,
     )
 
 

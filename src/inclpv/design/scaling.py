@@ -163,6 +163,12 @@ class PlantScaling:
         ti, t = 1.0 / self.states, self.states
         return ti[:, None] * X * ti[None, :], t[:, None] * Y * t[None, :]
 
+    def restore_closed_loop(self, P: np.ndarray) -> np.ndarray:
+        """A closed-loop storage matrix ``P`` (plant state, then the controller's, which keeps
+        its own coordinates) in the original plant coordinates: ``D P D``, ``D = diag(T^-1, I)``."""
+        d = np.concatenate([1.0 / self.states, np.ones(len(P) - len(self.states))])
+        return d[:, None] * P * d[None, :]
+
     def scale_lyapunov(self, X: np.ndarray, Y: np.ndarray):
         """The inverse of :meth:`restore_lyapunov`: ``T X T`` and ``T^-1 Y T^-1``."""
         ti, t = 1.0 / self.states, self.states

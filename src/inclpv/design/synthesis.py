@@ -86,6 +86,11 @@ class SynthesisResult:
         The Lyapunov matrices of the synthesis (Theorem 6's LMIs).
     info : dict
         Solver statuses, refinements, checks, conditioning, recovery attempts, timings.
+    closed_loop_lyapunov : ndarray or None
+        The closed loop's Lyapunov matrix ``X_cl`` (storage ``x_cl' X_cl x_cl``, the state
+        (plant state, controller state)) built from X, Y in the controller's coordinates
+        (:func:`closed_loop_lyapunov`); it satisfies the bounded-real LMI with ``gamma`` at
+        every vertex. :func:`~inclpv.design.analysis.certify_polytopic` can start from it.
 
     Examples
     --------
@@ -104,6 +109,7 @@ class SynthesisResult:
     X: np.ndarray
     Y: np.ndarray
     info: dict = field(default_factory=dict)
+    closed_loop_lyapunov: np.ndarray | None = None
 
 
 # --------------------------------------------------------------------------- the LMIs
@@ -200,7 +206,8 @@ def _sym(expr):
 def _solve(problem: cp.Problem, settings: SynthesisSettings, what: str) -> dict:
     """Solve (a solve the solver ends in error is re-solved with
     ``settings.recovery.solver_retries``: :func:`~inclpv.design.solvers.solve_with_retry`);
-    the record counts the retries."""
+    the record: status, wall seconds, the solver's own seconds and cvxpy's compilation's (of
+    the last attempt), iterations and retries."""
     start = time.perf_counter()
     try:
         retries = solve_with_retry(problem, settings.solver, settings.solver_options, settings.recovery.solver_retries)
@@ -215,6 +222,8 @@ def _solve(problem: cp.Problem, settings: SynthesisSettings, what: str) -> dict:
     return {
         "status": status,
         "seconds": round(seconds, 4),
+        "solver_seconds": round(problem.solver_stats.solve_time or 0.0, 4),
+        "compile_seconds": round(problem.compilation_time or 0.0, 4),
         "iterations": problem.solver_stats.num_iters,
         "retries": retries,
     }
@@ -319,59 +328,123 @@ def _reduced_problem(plant, geometry: _Geometry, gamma, margin: float, mu: float
     constraints = []
     for vertex in plant.vertices:
         lx, ly, coupling = geometry.reduced_lmis(plant, Xs, Ys, gamma, vertex, mu)
-        constraints += [
-            _sym(lx) << -margin * np.eye(lx.shape[0]),
-            _sym(ly) << -margin * np.eye(ly.shape[0]),
-            _sym(coupling) >> margin * np.eye(2 * n),
-        ]
+        constraints += [_sym(lx) << -margin * np.eye(lx.shape[0]), _sym(ly) << -margin * np.eye(ly.shape[0])]
+    constraints.append(_sym(coupling) >> margin * np.eye(2 * n))  # the same at every vertex: once
     return Xs, Ys, constraints
 
 
-def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
-    """Minimise gamma over the reduced LMIs, re-solving in the geometry of the last point;
-    returns the best checked (gamma, X, Y), the gamma history and the solver records."""
-    geometry = _Geometry.identity(plant.n_states)
-    best, history, solves, stale = None, [], [], 0
+#: Why the γ minimisation solves (each solve's ``reason``, :func:`refinement_reason`).
+FIRST_SOLVE = "minimise gamma"
+REPOSE = "re-posed in the coordinates of the first point"
+REFINE_INACCURATE = "the solver reported an inaccurate solution"
+REFINE_UNCHECKED = "the point failed the LMI check"
+REFINE_FAR = "posed in the coordinates of a point more than 1 % above it"
+
+#: A re-solve is well scaled when it is posed in the coordinates of a point whose γ lies within
+#: this ratio of its own (:func:`refinement_reason`).
+NEAR_POINT = 0.01
+
+
+def refinement_reason(record: dict, previous: float | None, tolerance: float = 1e-5) -> str | None:
+    """Why the γ minimisation solves again after the solve of ``record`` (its ``status``,
+    ``checked`` and ``gamma``), posed in the coordinates of the point of γ ``previous`` (None
+    for the first solve, in the plant's own coordinates); None: it stops there. Each re-solve
+    is posed in coordinates in which the last point's X and Y are the identity.
+
+    The solver's tolerances are relative to the data as posed, and on badly scaled LMIs it
+    calls points optimal that lie percents above the optimum. So the first solve is always
+    re-posed; a checked point ends the minimisation where it moved by less than
+    ``tolerance`` (relative) from the point it was posed at (converged, whatever the
+    solver's status: on large problems the solver reports every point inaccurate), or where
+    the solver calls it optimal and it was posed at a point within :data:`NEAR_POINT` of it
+    (the LMIs were well scaled). Otherwise: an inaccurate point, or one posed far from its
+    own γ, or one that fails the LMI check, is solved again.
+
+    Examples
+    --------
+    >>> refinement_reason({"status": "optimal", "checked": True, "gamma": 1.0}, None)
+    're-posed in the coordinates of the first point'
+    >>> refinement_reason({"status": "optimal", "checked": True, "gamma": 1.0}, 1.001) is None
+    True
+    >>> refinement_reason({"status": "optimal", "checked": True, "gamma": 1.0}, 1.08)
+    'posed in the coordinates of a point more than 1 % above it'
+    >>> refinement_reason({"status": "optimal_inaccurate", "checked": True, "gamma": 1.0}, 1.001)
+    'the solver reported an inaccurate solution'
+    >>> refinement_reason({"status": "optimal_inaccurate", "checked": True, "gamma": 1.0}, 1.000001) is None
+    True
+    """
+    if not record["checked"]:
+        return REFINE_UNCHECKED
+    if previous is None:
+        return REPOSE
+    moved = abs(previous - record["gamma"]) / record["gamma"]
+    if moved <= tolerance:
+        return None
+    if record["status"] != cp.OPTIMAL:
+        return REFINE_INACCURATE
+    if moved > NEAR_POINT:
+        return REFINE_FAR
+    return None
+
+
+def _refined_minimum(solve, n: int, settings: SynthesisSettings, what: str):
+    """The γ minimisation's loop: ``solve(geometry) -> (record, gamma, X, Y, checked)``,
+    first in the identity's geometry, then in the last point's while
+    :func:`refinement_reason` gives a reason (``max_refinements`` re-solves at most, and no
+    more than ``patience`` checked ones that improve γ by less than ``improvement_tolerance``).
+    A failed re-solve ends it with the best checked point. Returns the best checked
+    (gamma, X, Y), the γ history and the solve records (each with its ``reason``)."""
+    geometry = _Geometry.identity(n)
+    best, history, solves, stale, reason = None, [], [], 0, FIRST_SOLVE
     for _ in range(settings.max_refinements + 1):
-        gamma = cp.Variable(nonneg=True)
-        Xs, Ys, constraints = _reduced_problem(plant, geometry, gamma, settings.lmi_margin)
         try:
-            record = _solve(cp.Problem(cp.Minimize(gamma), constraints), settings, f"{what}: minimising gamma")
-        except SolverError as err:
-            if best is None or isinstance(err, InfeasibleError):
+            record, value, X, Y, checked = solve(geometry)
+        except SolverError:
+            if best is None:
                 raise
+            retries = len(settings.recovery.solver_retries)  # every one of them failed too
             solves.append(
-                {
-                    "status": "solver_error",
-                    "seconds": 0.0,
-                    "iterations": 0,
-                    "retries": len(settings.recovery.solver_retries),
-                }
+                {"status": "solver_error", "seconds": 0.0, "iterations": 0, "retries": retries, "reason": reason}
             )
-            break  # a failed refinement: keep the best checked point
-        X, Y = (_sym(m) for m in geometry.unscale(Xs.value, Ys.value))
-        value = float(gamma.value)
-        record["gamma"] = value
-        record["checked"] = reduced_violation(plant, X, Y, value) <= settings.check_tolerance
-        solves.append(record)
+            break
+        solves.append(record | {"gamma": value, "checked": checked, "reason": reason})
         history.append(value)
-        improved = best is None or value < best[0] * (1 - settings.improvement_tolerance)
-        if record["checked"] and improved:
-            best, stale = (value, X, Y), 0
-        elif record["checked"]:  # an unchecked point says nothing about convergence: refine on
-            stale += 1
+        if checked:  # an unchecked point says nothing about convergence: refine on
+            progress = best is None or value < best[0] * (1 - settings.improvement_tolerance)
+            if best is None or value < best[0]:
+                best = (value, X, Y)
+            stale = 0 if progress else stale + 1
             if stale >= settings.patience:
                 break
+        reason = refinement_reason(
+            solves[-1], history[-2] if len(history) > 1 else None, settings.improvement_tolerance
+        )
+        if reason is None:
+            break
         try:
             geometry = _Geometry.around(X, Y)
         except np.linalg.LinAlgError:
             break  # X or Y not positive definite: no better geometry to offer
     if best is None:
         raise SolverError(
-            f"{what}: minimising gamma: no solver point passed the LMI check "
+            f"{what}: no solver point passed the LMI check "
             f"(tolerance {settings.check_tolerance:g}); gammas returned: {history}"
         )
     return best, history, solves
+
+
+def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
+    """Minimise gamma over the reduced LMIs (:func:`_refined_minimum`)."""
+
+    def solve(geometry):
+        gamma = cp.Variable(nonneg=True)
+        Xs, Ys, constraints = _reduced_problem(plant, geometry, gamma, settings.lmi_margin)
+        record = _solve(cp.Problem(cp.Minimize(gamma), constraints), settings, f"{what}: minimising gamma")
+        X, Y = (_sym(m) for m in geometry.unscale(Xs.value, Ys.value))
+        value = float(gamma.value)
+        return record, value, X, Y, reduced_violation(plant, X, Y, value) <= settings.check_tolerance
+
+    return _refined_minimum(solve, plant.n_states, settings, f"{what}: minimising gamma")
 
 
 def _conditioned_XY(plant: GeneralizedPlant, gamma: float, X, Y, settings: SynthesisSettings, what: str, solves: list):
@@ -567,7 +640,7 @@ def _controller_at(plant, gamma, X, Y, geometry, settings, what, solves, strateg
     }
     if region is not None:
         checks["region_max_relative_eigenvalue"] = _check_region(plant, controller, X, Y, M, N, region, settings, what)
-    return controller, X, Y, checks
+    return controller, X, Y, closed_loop_lyapunov(X, Y, M, N), checks
 
 
 def synthesize_at(
@@ -670,6 +743,9 @@ def _in_scaled_units(plant: GeneralizedPlant, settings: SynthesisSettings, solve
         controller=scaling.restore_controller(result.controller),
         X=X,
         Y=Y,
+        closed_loop_lyapunov=(
+            None if result.closed_loop_lyapunov is None else scaling.restore_closed_loop(result.closed_loop_lyapunov)
+        ),
         info={**result.info, "scaling": scaling.summary(plant)},
     )
 
@@ -726,7 +802,7 @@ def _from_start(plant, gamma, X0, Y0, start, settings, what, solves, attempts):
             continue
         for strategy in CONTROLLER_STRATEGIES:
             try:
-                controller, Xr, Yr, checks = _controller_at(
+                controller, Xr, Yr, Xcl, checks = _controller_at(
                     plant, gamma, Xc, Yc, geometry, settings, what, solves, strategy
                 )
             except SolverError as err:
@@ -758,7 +834,15 @@ def _from_start(plant, gamma, X0, Y0, start, settings, what, solves, attempts):
                 "fastest_controller_pole": float(poles.real.min()),
                 "slowest_controller_pole": float(poles.real.max()),
             }
-            return SynthesisResult(controller=controller, gamma=gamma, gamma_opt=float("nan"), X=Xr, Y=Yr, info=info)
+            return SynthesisResult(
+                controller=controller,
+                gamma=gamma,
+                gamma_opt=float("nan"),
+                X=Xr,
+                Y=Yr,
+                info=info,
+                closed_loop_lyapunov=Xcl,
+            )
     return None
 
 
@@ -912,7 +996,13 @@ def _synthesize(plant: GeneralizedPlant, settings: SynthesisSettings, gamma_lowe
     }
     info["statuses"] = [s["status"] for s in info["solves"]]
     return SynthesisResult(
-        controller=result.controller, gamma=result.gamma, gamma_opt=gamma_opt, X=result.X, Y=result.Y, info=info
+        controller=result.controller,
+        gamma=result.gamma,
+        gamma_opt=gamma_opt,
+        X=result.X,
+        Y=result.Y,
+        info=info,
+        closed_loop_lyapunov=result.closed_loop_lyapunov,
     )
 
 
@@ -1022,48 +1112,26 @@ def _region_infeasible(what: str, region: PoleRegion) -> InfeasibleError:
 
 
 def _min_gamma_in_region(plant: GeneralizedPlant, region: PoleRegion, settings: SynthesisSettings, what: str):
-    """Minimise gamma over the full synthesis LMIs and the region's, re-solving in the
-    geometry of the last point (as :func:`_min_gamma` does on the reduced LMIs, which a pole
-    region does not allow: it constrains the controller variables too)."""
-    geometry = _Geometry.identity(plant.n_states)
-    best, history, solves, stale = None, [], [], 0
-    for _ in range(settings.max_refinements + 1):
+    """Minimise gamma over the full synthesis LMIs and the region's (:func:`_refined_minimum`,
+    as :func:`_min_gamma` does on the reduced LMIs, which a pole region does not allow: it
+    constrains the controller variables too)."""
+
+    def solve(geometry):
         gamma = cp.Variable(nonneg=True)
         variables, _, _, constraints = _region_problem(plant, geometry, gamma, region, settings.lmi_margin)
-        try:
-            record = _solve(
-                cp.Problem(cp.Minimize(gamma), constraints), settings, f"{what}: minimising gamma in the pole region"
-            )
-        except InfeasibleError:
-            if best is None:
-                raise _region_infeasible(what, region) from None
-            break
-        except SolverError:
-            if best is None:
-                raise
-            break
-        point, value = _values(variables), float(gamma.value)
-        record["gamma"] = value
-        record["checked"] = _full_violation(plant, point, value, region) <= settings.check_tolerance
-        solves.append(record)
-        history.append(value)
-        improved = best is None or value < best[0] * (1 - settings.improvement_tolerance)
-        if record["checked"] and improved:
-            best, stale = (value, point["X"], point["Y"]), 0
-        elif record["checked"]:
-            stale += 1
-            if stale >= settings.patience:
-                break
-        try:
-            geometry = _Geometry.around(point["X"], point["Y"])
-        except np.linalg.LinAlgError:
-            break
-    if best is None:
-        raise SolverError(
-            f"{what}: minimising gamma in the pole region {region.describe()}: no solver point "
-            f"passed the LMI check (tolerance {settings.check_tolerance:g}); gammas: {history}"
+        record = _solve(
+            cp.Problem(cp.Minimize(gamma), constraints), settings, f"{what}: minimising gamma in the pole region"
         )
-    return best, history, solves
+        point, value = _values(variables), float(gamma.value)
+        checked = _full_violation(plant, point, value, region) <= settings.check_tolerance
+        return record, value, point["X"], point["Y"], checked
+
+    try:
+        return _refined_minimum(
+            solve, plant.n_states, settings, f"{what}: minimising gamma in the pole region {region.describe()}"
+        )
+    except InfeasibleError:
+        raise _region_infeasible(what, region) from None
 
 
 #: The region's X, Y at a fixed gamma are found along a path of gammas, each this ratio
@@ -1118,7 +1186,7 @@ def _deliver_in_region(plant, gamma, gamma_start, region, settings, what, solves
             continue
         for strategy in CONTROLLER_STRATEGIES:
             try:
-                controller, Xr, Yr, checks = _controller_at(
+                controller, Xr, Yr, Xcl, checks = _controller_at(
                     plant, gamma, Xc, Yc, geometry, settings, what, solves, strategy, region
                 )
             except SolverError as err:
@@ -1139,6 +1207,7 @@ def _deliver_in_region(plant, gamma, gamma_start, region, settings, what, solves
                 gamma_opt=float("nan"),
                 X=Xr,
                 Y=Yr,
+                closed_loop_lyapunov=Xcl,
                 info={
                     **checks,
                     **_pole_summary(plant, controller, region),

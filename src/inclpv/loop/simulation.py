@@ -30,7 +30,7 @@ from scipy.linalg import LinAlgWarning, get_lapack_funcs
 from ..control.realization import IncrementalController, Observer, StandardController
 from ..control.sampled import Sampling, sampled_controller
 from ..design.discretization import designed_in_discrete_time
-from ..errors import SimulationError
+from ..errors import ConfigError, ExportError, SimulationError
 from ..model.nonlinear_plant import NonlinearPlant
 from ..model.pointcode import POINT_ERRORS, clip
 from ..model.settings import SimulationSettings, VelocitySettings
@@ -46,6 +46,7 @@ __all__ = [
     "simulate",
     "build_closed_loop",
     "run_scenario",
+    "sampled_loop",
     "state_layout",
 ]
 
@@ -1049,4 +1050,62 @@ def run_scenario(spec: SystemSpec, kind: str, controller, scenario, observer_gai
         velocity=settings.velocity,
         sampling=sampling,
     )
-    return simulate(loop, settings.simulation, spec)
+    if sampling is None:
+        return simulate(loop, settings.simulation, spec)
+    loop, unavailable = sampled_loop(loop, settings.simulation.sampled_loop)
+    frame, info = simulate(loop, settings.simulation, spec)
+    return frame, info | ({"compiled_loop_unavailable": unavailable} if unavailable else {})
+
+
+#: The choices of ``simulation.sampled_loop`` (:func:`sampled_loop`).
+SAMPLED_LOOPS = ("auto", "python", "compiled")
+
+
+def sampled_loop(loop: ClosedLoop, choice: str = "auto"):
+    """The sampled-data loop to run and, where ``auto`` fell back to Python, why.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        A sampled-data loop (``build_closed_loop(..., sampling=...)``).
+    choice : str
+        ``"auto"``: compiled (:func:`inclpv.compile_loop`) where a C compiler is found and the
+        export covers the controller, else ``loop`` itself; ``"python"``: ``loop``;
+        ``"compiled"``: compiled, or the compiler's error.
+
+    Returns
+    -------
+    tuple of (ClosedLoop, str or None)
+        The loop and the reason the compiled one is not used (None if it is, or if
+        ``python`` was asked for).
+
+    Raises
+    ------
+    ConfigError
+        An unknown ``choice``.
+    ExportError
+        ``compiled`` asked for, and no compiler or no export for this controller.
+
+    Examples
+    --------
+    >>> import inclpv
+    >>> spec = inclpv.load_system("duffing")
+    >>> model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
+    >>> lpv = inclpv.synthesize(inclpv.build_generalized_plant(spec, model)).controller
+    >>> loop = inclpv.build_closed_loop(spec, "standard", lpv, spec.scenarios["disturbed"],
+    ...                                 sampling=inclpv.Sampling(0.005))
+    >>> sampled_loop(loop, "python") == (loop, None)
+    True
+    """
+    from ..control.compiled import compile_loop  # loads ctypes and the compiler's search only here
+
+    if choice not in SAMPLED_LOOPS:
+        raise ConfigError(f"simulation.sampled_loop: {choice!r} is not one of {SAMPLED_LOOPS}")
+    if choice == "python":
+        return loop, None
+    try:
+        return compile_loop(loop), None
+    except ExportError as err:
+        if choice == "compiled":
+            raise
+        return loop, str(err)

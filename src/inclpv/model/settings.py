@@ -116,9 +116,11 @@ class SynthesisSettings:
     reconstruction_tolerance : float
         Accuracy asked of the controller reconstructed from X, Y.
     max_refinements : int
-        Bisection-free refinements of gamma_opt.
+        Bisection-free refinements of gamma_opt (re-solves in the coordinates of the last
+        point, :func:`inclpv.design.synthesis.refinement_reason`).
     improvement_tolerance : float
-        Relative improvement below which a refinement counts as no progress.
+        Relative change of gamma below which a re-solve has converged (and an improvement
+        counts as no progress).
     patience : int
         Refinements without progress before stopping.
     backoff : float
@@ -157,7 +159,7 @@ class SynthesisSettings:
     check_tolerance: float = 1e-7
     reconstruction_tolerance: float = 1e-6
     max_refinements: int = 8
-    improvement_tolerance: float = 1e-6
+    improvement_tolerance: float = 1e-5
     patience: int = 2
     backoff: float = 0.03
     backoff_margin: float = 1e-4
@@ -216,6 +218,13 @@ class SimulationSettings:
         Samples per second of the written signals.
     divergence_bound : float
         A run stops as diverged when the state leaves the state region enlarged by this factor.
+    sampled_loop : str
+        How a sampled-data run of :func:`inclpv.loop.simulation.run_scenario` (the pipeline's
+        and the studies'; :func:`~inclpv.loop.simulation.simulate` runs the loop it is given)
+        steps: ``"auto"`` compiled (:func:`inclpv.compile_loop`, the
+        controller's exported C and the plant's drift) where a C compiler is found, else in
+        Python; ``"python"``: always the Python loop (the reference); ``"compiled"``: compiled
+        or an error. The run's record names the loop that ran (``controller``).
 
     Examples
     --------
@@ -228,6 +237,7 @@ class SimulationSettings:
     atol: float = 1e-10
     output_rate: float = 100
     divergence_bound: float = 10.0
+    sampled_loop: str = "auto"
 
 
 @dataclass(frozen=True)

@@ -86,6 +86,7 @@ properties:
         type: number
         exclusiveMinimum: 1
         description: a run stops as left_region when a plant state leaves the state region scaled by this about its centre
+      sampled_loop: {type: string, enum: [auto, python, compiled], description: "a sampled-data run: compiled where a C compiler is found (auto), always the Python loop, or compiled or an error"}
   velocity:
     description: "the velocity-form controller (target velocity)"
     type: object

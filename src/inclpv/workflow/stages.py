@@ -414,6 +414,7 @@ def _write_design(output, plant, settings, config: dict, inputs, region=None) ->
             "X": result.X,
             "Y": result.Y,
         }
+        | ({} if result.closed_loop_lyapunov is None else {"closed_loop_lyapunov": result.closed_loop_lyapunov})
     )
     info = {
         "system": plant.system,
@@ -490,7 +491,9 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
     controller, plant, meta = load_controller(synthesis)  # a bad artifact is refused before the solvers load
     from ..design.analysis import certify_polytopic, frozen_gains
 
-    certificate = certify_polytopic(plant, controller, **certify_options(settings))
+    # the synthesis' closed-loop Lyapunov matrix poses the first solve (its coordinates only)
+    start = read_artifact(synthesis, stage="synthesis").data.get("closed_loop_lyapunov")
+    certificate = certify_polytopic(plant, controller, **certify_options(settings), lyapunov=start)
     grid = _grid(plant, settings.analysis, settings.analysis.frozen_grid)
     frozen = frozen_gains(plant, controller, grid)
     gamma = meta["info"]["gamma"]
