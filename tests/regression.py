@@ -22,12 +22,12 @@ FILE = HERE / "data" / "regression.csv"
 
 #: (abs_tol, rel_tol, why) per reported quantity.
 TOLERANCES = {
-    # gains: Clarabel's gap tolerances (1e-8) on the scaled LMIs; the refinement stops once gamma
-    # improves by less than improvement_tolerance (1e-6) for `patience` solves, so gamma_opt is
-    # reproducible to about 1e-6 relative; 1e-5 leaves room for another BLAS
-    "gamma_opt": (0.0, 1e-5, "solver gap 1e-8, refinement stop 1e-6"),
+    # gains: Clarabel's gap tolerances (1e-8) on the scaled LMIs; the minimisation stops at an
+    # optimal point posed within 1 % of it, or once gamma moves by less than improvement_tolerance
+    # (1e-5), within 1e-5 of the converged optimum (a test); the same run reproduces it exactly
+    "gamma_opt": (0.0, 1e-5, "solver gap 1e-8, refinement stop 1e-5"),
     "gamma": (0.0, 1e-5, "(1 + backoff) gamma_opt"),
-    "gamma_certified": (0.0, 1e-5, "analysis LMI: solver gap 1e-8, re-solves until gamma moves by < 1e-6"),
+    "gamma_certified": (0.0, 1e-5, "analysis LMI: solver gap 1e-8, one solve in the synthesis' X_cl coordinates"),
     # simulations: the values of scipy's BDF at rtol 1e-6, atol 1e-8, signals logged at 100 Hz; the
     # tolerances are that integrator's (CVODE at rtol 1e-8 for the simulations: its values are
     # closer to a rtol 1e-10 reference than these, and inside their tolerances)
