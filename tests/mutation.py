@@ -485,9 +485,23 @@ DEFECTS = [
     Defect(
         "gamma_misreported_10_percent",
         "src/inclpv/design/synthesis.py",
-        "controller=result.controller, gamma=result.gamma, gamma_opt=gamma_opt,",
-        "controller=result.controller, gamma=0.9 * result.gamma, gamma_opt=gamma_opt,",
+        "        gamma=result.gamma,\n        gamma_opt=gamma_opt,",
+        "        gamma=0.9 * result.gamma,\n        gamma_opt=gamma_opt,",
         "the delivered gamma reported 10 % below what the controller achieves",
+    ),
+    Defect(
+        "gamma_minimisation_trusts_its_first_solve",
+        "src/inclpv/design/synthesis.py",
+        "    if previous is None:\n        return REPOSE",
+        "    if previous is None:\n        return None",
+        "the γ minimisation stops at its first solve, in the plant's own badly scaled coordinates",
+    ),
+    Defect(
+        "closed_loop_lyapunov_left_in_balanced_units",
+        "src/inclpv/design/scaling.py",
+        "        return d[:, None] * P * d[None, :]",
+        "        return P",
+        "the synthesis' closed-loop Lyapunov matrix returned in the balanced units it was solved in",
     ),
     Defect(
         "dropped_D_term_standard",
