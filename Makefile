@@ -16,8 +16,9 @@ XDIST  := -n $(CORES) --dist loadfile --no-loadscope-reorder
 replicate: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
 
+# (the slowest tests listed at the end: where the suite's time goes)
 test: $(STAMP)
-	$(BIN)/python -m pytest $(XDIST) -m "not cluster and not browser and not slow"
+	$(BIN)/python -m pytest $(XDIST) -m "not cluster and not browser and not slow" --durations=15
 
 # The unit tests: no pipeline run, no Snakemake, Sphinx or fresh environment, no design of the
 # example systems. Under a minute on 2 cores (benchmarks/pipeline.py --test-fast measures it).

@@ -167,6 +167,38 @@ BAD_SYSTEMS = [
     ),
     ("a negative saturation", _set("scenarios", "disturbed", "saturation", value=-1), "scenarios.disturbed.saturation"),
     ("a dynamic W3", _set("weights", "W3", value="1/(s + 1)"), None),
+    # what the check can decide before a design: singular dynamics, unstable weights, undefined terms
+    (
+        "a zero mass",
+        _set("parameters", "m", value=0.0),
+        "dynamics.v: '(-k1*q - k2*q**3 - d*v + F)/m' is not finite with the file's parameters: it divides by "
+        "zero (parameters equal to 0 in it: m)",
+    ),
+    (
+        "a weight with a right half-plane pole",
+        _set("weights", "W1", value="0.501*(s + 3)/(s - 2*pi)"),
+        "weights.W1: '0.501*(s + 3)/(s - 2*pi)' has a pole at 6.283, in the closed right half-plane",
+    ),
+    (
+        "a weight with an integrator",
+        _set("weights", "W2", value="(s + 50)/s"),
+        "weights.W2: '(s + 50)/s' has a pole at 0, in the closed right half-plane",
+    ),
+    (
+        "a reference model with an unstable pole",
+        _set("weights", "M", value="(s + 1)/(s - 1)"),
+        "weights.M: '(s + 1)/(s - 1)' has a pole at 1, in the open right half-plane",
+    ),
+    (
+        "a term undefined on the state region",
+        _set("dynamics", "v", value="(-k1/q - d*v + F)/m"),
+        "dynamics.v: 1.0*F - 0.2*v - 0.5/q is undefined at q = 0, v = 0",
+    ),
+    (
+        "an output undefined on the state region",
+        _set("outputs", value=[{"name": "y", "expression": "sqrt(q)"}]),
+        "outputs[0].expression: sqrt(q) is undefined at q = -1.41421, v = -10",
+    ),
 ]
 
 

@@ -272,7 +272,72 @@ class _Checker:
             num, den = parse_transfer_function(text, names)
         except ConfigError as err:
             raise self.fail(key, str(err)) from None
+        if not np.all(np.isfinite(num)) or not np.all(np.isfinite(den)):
+            raise self.fail(key, f"{text!r} has coefficients that are not finite with the file's parameters")
         return tuple(num), tuple(den)
+
+    def weight(self, key: str, text, names):
+        """A weight: proper (:meth:`tf`) and stable, its poles in the open left half-plane; the
+        reference model M (``weights.M``) may also have poles on the imaginary axis (an integrator)."""
+        num, den = self.tf(key, text, names)
+        poles = np.roots(den) if len(den) > 1 else np.array([])
+        model = key.split(".")[-1].startswith("M")
+        bad = poles[poles.real > 0] if model else poles[poles.real >= 0]
+        if bad.size:
+            where = "the closed right half-plane" if not model else "the open right half-plane"
+            raise self.fail(
+                key,
+                f"{text!r} has a pole at {_poles_text(bad)}, in {where}: a weight must be stable "
+                + ("(M may also have poles on the imaginary axis)" if model else "(poles with negative real part)"),
+            )
+        return num, den
+
+    def finite(self, key: str, expr: sp.Expr, text, parameters: dict) -> sp.Expr:
+        """``expr`` (parsed from ``text``) refused where the file's parameters make it infinite
+        or undefined (a division by a parameter that is 0)."""
+        import re
+
+        import sympy as sp
+
+        if expr.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
+            zero = [k for k, v in parameters.items() if float(v) == 0 and re.search(rf"\b{re.escape(k)}\b", str(text))]
+            named = f" (parameters equal to 0 in it: {', '.join(zero)})" if zero else ""
+            raise self.fail(key, f"{text!r} is not finite with the file's parameters: it divides by zero{named}")
+        return expr
+
+
+def _poles_text(poles) -> str:
+    return ", ".join(
+        f"{complex(p).real:.4g}{complex(p).imag:+.4g}j" if abs(p.imag) > 0 else f"{p.real:.4g}" for p in poles
+    )
+
+
+def _check_defined_on_region(check: _Checker, keys, exprs, states, region: dict, inputs) -> None:
+    """Each expression (``keys`` name them) finite at the centre and the corners of the state
+    region (the inputs 0): a term undefined there (1/q with q = 0 in the region, the root of a
+    negative number) is refused with the point."""
+    import itertools
+
+    import sympy as sp
+
+    points = [tuple(0.5 * (lo + hi) for lo, hi in region.values())]
+    if len(states) <= 8:
+        points += list(itertools.product(*region.values()))
+    for key, expr in zip(keys, exprs):
+        function = sp.lambdify([*states, *inputs], expr, modules="numpy")
+        for point in points:
+            with np.errstate(all="ignore"):
+                try:
+                    value = complex(function(*np.array(point), *np.zeros(len(inputs))))
+                except (ZeroDivisionError, ValueError, OverflowError):
+                    value = complex("nan")
+            if not (np.isfinite(value) and value.imag == 0):
+                at = ", ".join(f"{n} = {v:g}" for n, v in zip(region, point))
+                raise check.fail(
+                    key,
+                    f"{expr} is undefined at {at} (a point of state_region, the inputs 0): a term "
+                    "there divides by zero or leaves its domain",
+                )
 
 
 def build_system(path: Path, raw: dict) -> SystemSpec:
@@ -303,9 +368,23 @@ def build_system(path: Path, raw: dict) -> SystemSpec:
     extra = [n for n in raw["dynamics"] if n not in state_names]
     if missing or extra:
         raise check.fail("dynamics", _mismatch("states", missing, extra))
-    dynamics = tuple(check.expr(f"dynamics.{n}", raw["dynamics"][n], plant_scope) for n in state_names)
+    dynamics = tuple(
+        check.finite(
+            f"dynamics.{n}",
+            check.expr(f"dynamics.{n}", raw["dynamics"][n], plant_scope),
+            raw["dynamics"][n],
+            parameters,
+        )
+        for n in state_names
+    )
     outputs = tuple(
-        check.expr(f"outputs[{k}].expression", item["expression"], state_scope) for k, item in enumerate(raw["outputs"])
+        check.finite(
+            f"outputs[{k}].expression",
+            check.expr(f"outputs[{k}].expression", item["expression"], state_scope),
+            item["expression"],
+            parameters,
+        )
+        for k, item in enumerate(raw["outputs"])
     )
 
     missing = [n for n in state_names if n not in raw["state_region"]]
@@ -315,6 +394,9 @@ def build_system(path: Path, raw: dict) -> SystemSpec:
     region = {
         n: check.interval(f"state_region.{n}", raw["state_region"][n], parameters, strict=True) for n in state_names
     }
+    _check_defined_on_region(check, [f"dynamics.{n}" for n in state_names], dynamics, states, region, inputs)
+    keys = [f"outputs[{k}].expression" for k in range(len(outputs))]
+    _check_defined_on_region(check, keys, outputs, states, region, inputs)
 
     embeddings = {}
     derived = [kind for kind in ("standard", "incremental") if raw["embedding"][kind] == "auto"]
@@ -345,7 +427,7 @@ def build_system(path: Path, raw: dict) -> SystemSpec:
             f"weights.{w}",
             raw["weights"][w],
             channels[w],
-            check.tf,
+            check.weight,
             parameters,
             "outputs" if w in ("W1", "M") else "inputs",
         )
@@ -477,7 +559,7 @@ def _sampled_design(check: _Checker, raw: dict, weights: dict, channels: dict, p
             f"sampled_design.weights.{w}",
             value,
             channels[w],
-            check.tf,
+            check.weight,
             parameters,
             "outputs" if w in ("W1", "M") else "inputs",
         )
