@@ -834,16 +834,15 @@ def _from_start(plant, gamma, X0, Y0, start, settings, what, solves, attempts):
                 "fastest_controller_pole": float(poles.real.min()),
                 "slowest_controller_pole": float(poles.real.max()),
             }
-            return SynthesisResult(
-                controller=controller,
-                gamma=gamma,
-                gamma_opt=float("nan"),
-                X=Xr,
-                Y=Yr,
-                info=info,
-                closed_loop_lyapunov=Xcl,
-            )
+            return _delivered(controller, gamma, Xr, Yr, Xcl, info)
     return None
+
+
+def _delivered(controller, gamma: float, X, Y, Xcl, info: dict) -> SynthesisResult:
+    """The controller step's result at ``gamma`` (``gamma_opt`` is set by the caller)."""
+    return SynthesisResult(
+        controller=controller, gamma=gamma, gamma_opt=float("nan"), X=X, Y=Y, info=info, closed_loop_lyapunov=Xcl
+    )
 
 
 def _all_failed(what: str, attempts: list) -> SolverError:
@@ -1201,20 +1200,13 @@ def _deliver_in_region(plant, gamma, gamma_start, region, settings, what, solves
                 )
                 continue
             attempts.append({"gamma": gamma, "coupling_ratio": coupling, "strategy": strategy, "status": "ok"})
-            return SynthesisResult(
-                controller=controller,
-                gamma=gamma,
-                gamma_opt=float("nan"),
-                X=Xr,
-                Y=Yr,
-                closed_loop_lyapunov=Xcl,
-                info={
-                    **checks,
-                    **_pole_summary(plant, controller, region),
-                    "coupling_ratio_used": coupling,
-                    "controller_strategy": strategy,
-                },
-            )
+            info = {
+                **checks,
+                **_pole_summary(plant, controller, region),
+                "coupling_ratio_used": coupling,
+                "controller_strategy": strategy,
+            }
+            return _delivered(controller, gamma, Xr, Yr, Xcl, info)
     return None
 
 
