@@ -469,3 +469,33 @@ def test_a_problem_whose_optimum_is_zero_gets_a_controller_at_the_floor():
     loop = P.lft(result.controller.at([]), nu=1, ny=1)
     assert loop.poles().real.max() < 0 and ct.norm(loop, "inf") <= result.gamma
     assert certify_polytopic(plant, result.controller).gamma_certified <= result.gamma
+
+
+@pytest.mark.parametrize(
+    "names, message",
+    [
+        ({"system": "plant.v2"}, "system name 'plant.v2' is not a valid name: a letter or '_', then letters"),
+        ({"kind": "lpv 2"}, "kind 'lpv 2' is not a valid name"),
+        ({"box": {"p.1": (0.0, 1.0)}}, "scheduling variable 'p.1' is not a valid name"),
+        (
+            {"signals": {"w": ["d.1"], "z": ["e", "v"], "u": ["u"], "y": ["y"]}},
+            "w signal 'd.1' is not a valid name: a non-empty text without '.' (python-control's rule",
+        ),
+    ],
+)
+def test_a_name_no_consumer_accepts_is_refused_where_the_plant_is_made(names, message):
+    """A name with a "." passed the constructors and later broke python-control's systems (and
+    the message then blamed the controller's feedthrough): it is refused where it enters, with
+    the rule. The same plant with valid names builds."""
+    matrices = dict(
+        Bw=[[1.0]], Bu=[[1.0]], Cz=[[1.0], [0.0]], Dzw=[[0.0], [0.0]], Dzu=[[0.0], [1.0]], Cy=[[1.0]], Dyw=[[1.0]]
+    )
+    A = [[[-1.0]], [[0.1]]] if "box" in names else [[-1.0]]
+    with pytest.raises(ConfigError) as info:
+        GeneralizedPlant.from_matrices(A=A, **matrices, **names)
+    assert message in str(info.value)
+    valid = {"system": "plant_v2", "kind": "lpv_2", "box": {"p_1": (0.0, 1.0)}}
+    fixed = {key: valid.get(key, value) for key, value in names.items()}
+    if "signals" in fixed:
+        fixed["signals"] = {"w": ["d[1]"], "z": ["e", "v"], "u": ["u"], "y": ["y"]}
+    GeneralizedPlant.from_matrices(A=A, **matrices, **fixed).at(np.zeros(len(fixed.get("box", {}))))

@@ -96,11 +96,13 @@ def closed_loop(plant: GeneralizedPlant, controller, p) -> ct.StateSpace:
     K = controller.at(p)
     try:
         return plant.at(p).lft(K, nu=plant.n_u, ny=plant.n_y)
-    except ValueError as err:  # python-control's rank test of [[I, -D_yu], [-D_k, I]]
+    except ValueError as err:
+        # python-control's rank test of [[I, -D_yu], [-D_k, I]] says so; any other error keeps its own cause
+        ill_posed = "well-posed" in str(err)
         raise SolverError(
-            f"{plant.system} ({plant.kind}): the closed loop at p = {np.asarray(p).tolist()}: {err} "
-            f"(the controller's feedthrough reaches {np.abs(K.D).max():.3g})"
-        ) from None
+            f"{plant.system} ({plant.kind}): the closed loop at p = {np.asarray(p).tolist()}: {err}"
+            + (f" (the controller's feedthrough reaches {np.abs(K.D).max():.3g})" if ill_posed else "")
+        ) from err
 
 
 def closed_loop_matrices(plant: GeneralizedPlant, controller, p):

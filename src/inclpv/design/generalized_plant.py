@@ -21,6 +21,7 @@ the plain realization of W2 makes Clarabel fail).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -187,6 +188,7 @@ class GeneralizedPlant:
         for key, size in (("w", self.n_w), ("z", self.n_z), ("u", self.n_u), ("y", self.n_y)):
             if len(self.signals[key]) != size:
                 raise ConfigError(f"{self.system}: {len(self.signals[key])} names for {key}, which has {size} signals")
+        _check_names(self)
 
     @property
     def n_p(self) -> int:
@@ -592,6 +594,33 @@ def _partition(sys, n_u: int, n_y: int, system: str, what: str) -> dict[str, np.
 def _labels(sys, n_u: int, n_y: int) -> dict[str, list[str]]:
     inputs, outputs = list(sys.input_labels), list(sys.output_labels)
     return {"w": inputs[:-n_u], "u": inputs[-n_u:], "z": outputs[:-n_y], "y": outputs[-n_y:]}
+
+
+#: The names a plant is given (its system and kind, its scheduling variables) are file names,
+#: Snakemake wildcards, C identifiers and python-control system names: a letter or an underscore,
+#: then letters, digits and underscores.
+NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+#: A signal name is a python-control signal name: any non-empty text without a "." (which
+#: python-control refuses; ``y[0]`` names a channel of a vector signal).
+SIGNAL_NAME = re.compile(r"[^.]+")
+
+
+def _check_names(plant: GeneralizedPlant) -> None:
+    """Every name of ``plant`` that a downstream consumer takes, refused here with the rule
+    rather than where python-control, the C export or a file name would fail on it."""
+    given = [("system name", plant.system, NAME), ("kind", plant.kind, NAME)]
+    given += [("scheduling variable", n, NAME) for n in plant.scheduling_names]
+    given += [(f"{key} signal", n, SIGNAL_NAME) for key in ("w", "z", "u", "y") for n in plant.signals[key]]
+    for what, name, rule in given:
+        if not (isinstance(name, str) and rule.fullmatch(name)):
+            raise ConfigError(
+                f"{plant.system!r}: {what} {name!r} is not a valid name: "
+                + (
+                    "a non-empty text without '.' (python-control's rule for signal names)"
+                    if rule is SIGNAL_NAME
+                    else "a letter or '_', then letters, digits and '_' (it names files, C identifiers and systems)"
+                )
+            )
 
 
 def _assemble(system, kind, names, lower, upper, terms, constant, signals, state_names) -> GeneralizedPlant:
