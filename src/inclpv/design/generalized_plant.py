@@ -322,6 +322,14 @@ class GeneralizedPlant:
         GeneralizedPlant
             Affine in p on the box.
 
+        Raises
+        ------
+        ConfigError
+            Matrices of inconsistent sizes, or a name downstream consumers refuse: the system,
+            the kind and the scheduling variables must be identifiers (letters, digits and
+            ``_``, not starting with a digit: they name files, C code and python-control
+            systems), a signal name must not contain ``.`` (``NAME``, ``SIGNAL_NAME``).
+
         Examples
         --------
         A mass whose damping is the scheduling variable, ``p`` in [0.5, 2]:
