@@ -195,6 +195,12 @@ BAD_SYSTEMS = [
         "dynamics.v: 1.0*F - 0.2*v - 0.5/q is undefined at q = 0, v = 0",
     ),
     (
+        "a removable singularity on the state region",
+        _set("dynamics", "v", value="(-k1*sin(q)/q - d*v + F)/m"),
+        "is undefined at q = 0, v = 0 (a point of state_region, the inputs 0): a term there divides by zero or "
+        "leaves its domain (a removable singularity such as sin(q)/q is written sinc(q))",
+    ),
+    (
         "an output undefined on the state region",
         _set("outputs", value=[{"name": "y", "expression": "sqrt(q)"}]),
         "outputs[0].expression: sqrt(q) is undefined at q = -1.41421, v = -10",

@@ -336,7 +336,8 @@ def _check_defined_on_region(check: _Checker, keys, exprs, states, region: dict,
                 raise check.fail(
                     key,
                     f"{expr} is undefined at {at} (a point of state_region, the inputs 0): a term "
-                    "there divides by zero or leaves its domain",
+                    "there divides by zero or leaves its domain (a removable singularity such as "
+                    "sin(q)/q is written sinc(q))",
                 )
 
 
