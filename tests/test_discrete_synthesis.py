@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import inclpv
-from inclpv.design.analysis import frozen_gains, lti_optimum, parameter_grid
+from inclpv.design.analysis import discrete_lti_optimum, frozen_gains, lti_optimum, parameter_grid
 from inclpv.design.controller import DiscretePolytopicController
 from inclpv.design.discrete_synthesis import (
     delta_bounded_real_lmi,
@@ -27,6 +27,7 @@ from inclpv.design.synthesis import synthesize
 from inclpv.errors import ConfigError
 
 from .plants import two_carts_plant
+from .test_lpv_problems import sgc97_example7, skogestad_example_2_11
 
 s = ct.tf("s")
 #: A lightly damped oscillator, its error weighted by W1 (integral-like below 0.1 rad/s) and
@@ -67,6 +68,38 @@ def _bilinear_optimum(P, Ts: float) -> float:
 def test_an_lti_optimum_is_that_of_the_bilinear_transform(oscillator, Ts):
     result = synthesize_discrete(oscillator, Ts)
     assert result.gamma_opt == pytest.approx(_bilinear_optimum(OSCILLATOR, Ts), rel=1e-4)
+
+
+#: An unstable first-order plant, ``x' = x + w1 + u``, ``z = (x, u)``, ``y = x + w2``: time constant 1 s.
+UNSTABLE = ct.ss([[1.0]], [[1.0, 0, 1.0]], [[1.0], [0], [1.0]], [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+#: Sampling times from 1e-4 s to 3 times the slowest time constant of the plant (the
+#: oscillator's 10 s, Example 7's 1.8 s), 10 times (the unstable plant's 1 s), or once
+#: (Skogestad and Postlethwaite's Example 2.11 to 0.3 times G's 10 s; beyond, it is solved inexactly or stops
+#: with an error, see the explanation page on discrete-time synthesis).
+SWEEP = [
+    *[("oscillator", OSCILLATOR, Ts) for Ts in (1e-4, 1e-3, 1e-2, 0.1, 1.0, 3.0, 30.0)],
+    *[("unstable", UNSTABLE, Ts) for Ts in (1e-4, 1e-2, 0.1, 1.0, 3.0, 10.0)],
+    *[("sgc97_example7", sgc97_example7(), Ts) for Ts in (1e-4, 1e-2, 0.3, 1.0, 3.0)],
+    *[("skogestad_example_2_11", skogestad_example_2_11(), Ts) for Ts in (1e-4, 1e-3, 5e-3, 0.05, 0.3, 3.0)],
+]
+
+
+@pytest.mark.parametrize("name, P, Ts", SWEEP, ids=[f"{name}-{Ts:g}s" for name, _, Ts in SWEEP])
+def test_the_lti_optimum_is_slicots_across_sampling_times(name, P, Ts):
+    """With default settings, gamma_opt of the delta-operator LMIs equals SLICOT's SB10DD
+    optimum on the ZOH plant within 0.5 %, from 1e-4 s to slow sampling; where it lies
+    further below, the delivered controller proves SB10DD's answer too high (its loop's
+    norm is below it). The delivered controller stabilizes SB10DD's plant and meets its gamma."""
+    result = synthesize_discrete(GeneralizedPlant.from_vertex_systems([P], n_u=1, n_y=1, system=name), Ts)
+    assert result.info["formulation"] == "reduced" and result.info["scaling"]["applied"] in (True, False)
+    Pd = ct.c2d(P, Ts, "zoh")
+    loop = Pd.lft(result.controller.at([]), nu=1, ny=1)
+    assert np.abs(loop.poles()).max() < 1
+    achieved = ct.linfnorm(loop, tol=1e-10)[0]
+    assert result.gamma_opt * (1 - 1e-5) <= achieved <= result.gamma * (1 + 1e-6)
+    reference = discrete_lti_optimum(Pd, 1, 1)
+    assert result.gamma_opt <= reference * (1 + 5e-3)
+    assert result.gamma_opt >= reference * (1 - 5e-3) or achieved < reference
 
 
 def test_the_delivered_lti_controller_meets_its_gamma(oscillator):

@@ -40,6 +40,10 @@ from .design.generalized_plant import GeneralizedPlant as GeneralizedPlant
 from .design.generalized_plant import build_generalized_plant as build_generalized_plant
 from .design.observer import DisturbanceObserver as DisturbanceObserver
 from .design.observer import design_observer as design_observer
+from .design.rate_bounded import Basis as Basis
+from .design.rate_bounded import RateBoundedGain as RateBoundedGain
+from .design.rate_bounded import closed_loop_rate_bounded_gain as closed_loop_rate_bounded_gain
+from .design.rate_bounded import rate_bounded_gain as rate_bounded_gain
 from .design.scaling import PlantScaling as PlantScaling
 from .design.scaling import balance_plant as balance_plant
 from .design.synthesis import SynthesisResult as SynthesisResult

@@ -45,6 +45,7 @@ __all__ = [
     "certify_polytopic",
     "frozen_gains",
     "frozen_lti_lower_bound",
+    "discrete_lti_optimum",
     "parameter_grid",
 ]
 
@@ -791,6 +792,71 @@ def lti_optimum(P, n_y: int, n_u: int, start: float = HINFSYN_GAMMA_START) -> fl
         except Exception:
             pass
     return optimum(HINFSYN_GAMMA_START)
+
+
+#: The bisection of :func:`discrete_lti_optimum` stops where its bracket is this narrow (relative).
+DISCRETE_LTI_RTOL = 1e-5
+#: Its downward scan: steps of this ratio, ended by this many refusals in a row. SB10DD's
+#: refusals are not monotone in gamma: near the optimum of a plant sampled slowly it can
+#: refuse a band of gammas (its Z-Riccati equation "not solved") and accept lower ones.
+DISCRETE_LTI_STEP, DISCRETE_LTI_REFUSALS = 0.99, 15
+
+
+def discrete_lti_optimum(P, n_y: int, n_u: int, rtol: float = DISCRETE_LTI_RTOL) -> float:
+    """The optimal H-infinity gamma of the discrete-time LTI generalized plant ``P`` (a
+    python-control StateSpace with ``dt > 0``, its last ``n_y`` outputs measured, its last
+    ``n_u`` inputs controls) by SLICOT's SB10DD: a gamma counts as achievable where SB10DD
+    returns a controller and the loop with it is stable. From an achievable gamma, a downward
+    scan in steps of 1 % until :data:`DISCRETE_LTI_REFUSALS` refusals in a row, then a
+    bisection below the least achievable gamma scanned. The reference for
+    :func:`~inclpv.synthesize_discrete` on LTI plants (python-control wraps no discrete
+    synthesis); where SB10DD's Riccati equations fail near the optimum it lies above it.
+
+    Raises
+    ------
+    SolverError
+        SB10DD finds no stabilizing controller for any gamma up to 1e12.
+
+    Examples
+    --------
+    An unstable first-order plant, ``x' = x + w1 + u``, ``z = (x, u)``, ``y = x + w2``, held
+    and sampled at 0.1 s (its continuous optimum is 1 + sqrt(3)):
+
+    >>> import control as ct
+    >>> plant = ct.ss([[1.0]], [[1.0, 0, 1.0]], [[1.0], [0], [1.0]], [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> round(discrete_lti_optimum(ct.c2d(plant, 0.1), 1, 1), 4)
+    2.8898
+    """
+    from slycot import sb10dd
+
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (P.A, P.B, P.C, P.D))
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+
+    def achievable(gamma: float) -> bool:
+        try:
+            Ak, Bk, Ck, Dk = sb10dd(n, m, p, n_u, n_y, gamma, A, B, C, D)[1:5]
+        except Exception:  # SB10DD's "not admissible" and "not solved" both mean: not at this gamma
+            return False
+        loop = P.lft(ct.ss(Ak, Bk, Ck, Dk, P.dt), nu=n_u, ny=n_y)
+        return bool(np.abs(loop.poles()).max() < 1)
+
+    upper = 1.0
+    while not achievable(upper):
+        upper *= 2.0
+        if upper > 1e12:
+            raise SolverError("SB10DD finds no stabilizing controller for any gamma up to 1e12")
+    gamma, refusals = upper, 0
+    while refusals < DISCRETE_LTI_REFUSALS and gamma > 1e-12:
+        gamma *= DISCRETE_LTI_STEP
+        if achievable(gamma):
+            upper, refusals = gamma, 0
+        else:
+            refusals += 1
+    lower = upper * DISCRETE_LTI_STEP
+    while upper - lower > rtol * upper:
+        middle = (upper + lower) / 2.0
+        upper, lower = (middle, lower) if achievable(middle) else (upper, middle)
+    return upper
 
 
 @dataclass(frozen=True)

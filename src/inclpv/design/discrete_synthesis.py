@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
-from scipy.linalg import block_diag
+from scipy.linalg import block_diag, null_space
 
 from ..errors import ConfigError, InfeasibleError, SolverError
 from ..model.settings import SynthesisSettings
@@ -56,7 +56,12 @@ from .discretization import box_coordinates
 from .generalized_plant import GeneralizedPlant
 from .scaling import balance_plant
 from .synthesis import (
+    BOUNDED_MARGIN_FRACTION,
+    CONTROLLER_STRATEGIES,
+    _conditioned_XY,
     _Geometry,
+    _reduced_problem,
+    _refined_minimum,
     _solve,
     closed_loop_lyapunov,
     delivered_gamma,
@@ -71,6 +76,7 @@ __all__ = [
     "discrete_synthesis_lmi",
     "discrete_bounded_real_lmi",
     "delta_bounded_real_lmi",
+    "delta_reduced_lmis",
     "synthesize_discrete",
     "discrete_closed_loop",
 ]
@@ -80,6 +86,12 @@ __all__ = [
 UNIT_CIRCLE_MARGIN = 1e-9
 #: The PBH rank test's relative singular-value threshold.
 PBH_RANK = 1e-9
+#: Where ``scaling: auto`` balances in discrete time: the delta-operator matrices at Ts, where
+#: that reduces their system matrix's norm by this factor at all. The continuous synthesis asks
+#: for a tenfold reduction; at a slow sampling the delta matrices of a plant within a decade of
+#: balanced (Skogestad & Postlethwaite's Example 2.11: 2 to 8 times) defeat the solver, from
+#: Ts = 0.05 s to 3 s, where balanced they solve to SB10DD's optimum.
+DISCRETE_AUTO_GAIN = 1.01
 
 
 @dataclass(frozen=True)
@@ -247,6 +259,19 @@ def discretize_plant(plant: GeneralizedPlant, Ts: float) -> DiscreteGeneralizedP
     return discrete
 
 
+def delta_magnitudes(plant: DiscreteGeneralizedPlant) -> tuple:
+    """``(|A_δ|, |[Bw_δ, Bu_δ]|, |[Cz; Cy]|)`` summed over the vertices: what the discrete
+    synthesis balances (:func:`~inclpv.design.scaling.balance_plant`). At a slow sampling they
+    differ from the continuous plant's: a mode much faster than 1/Ts has ``A_δ ≈ -1/Ts`` and
+    a ``Bu_δ`` as small as its DC gain over Ts."""
+    Cy = np.broadcast_to(plant.Cy, (len(plant.vertices), *plant.Cy.shape))
+    return (
+        np.abs(plant.A_delta).sum(axis=0),
+        np.abs(np.concatenate([plant.Bw_delta, plant.Bu_delta], axis=2)).sum(axis=0),
+        np.abs(np.concatenate([plant.Cz, Cy], axis=1)).sum(axis=0),
+    )
+
+
 def _delta_zoh(A, B, Ts: float, where: str):
     """The zero-order hold in the delta operator, ``(Γ A, Γ B)`` with
     ``Γ = (1/Ts) int_0^Ts exp(A t) dt`` (so that ``exp(A Ts) = I + Ts Γ A``): one matrix
@@ -309,6 +334,55 @@ def discrete_synthesis_lmi(plant: DiscreteGeneralizedPlant, X, Y, Ahat, Bhat, Ch
         ]
     )
     return (lmi + lmi.T) / 2
+
+
+def delta_reduced_lmis(plant: DiscreteGeneralizedPlant, X, Y, gamma, v: int, geometry=None, mu: float = 1.0) -> list:
+    """The controller-free delta-operator LMIs at vertex ``v`` (projection lemma, as
+    Gahinet & Apkarian 1994 for the shift operator, with ``P_shift = P / Ts``), numpy or cvxpy:
+
+    - ``N_X' L_X N_X < 0``, ``L_X`` the delta-operator bounded-real LMI of
+      ``(A_δ, Bw_δ, Cz, Dzw)`` with ``P = X`` (:func:`delta_bounded_real_lmi`), ``N_X`` a basis of
+      ``ker [Cy, Dyw]`` (and the identity on z);
+    - ``N_Y' L_Y N_Y < 0``, ``L_Y = [[A_δ Y + Y A_δ' + Ts A_δ Y A_δ', (I + Ts A_δ) Y Cz', Bw_δ],
+      [*, -γI + Ts Cz Y Cz', Dzw], [*, *, -γI]]``, ``N_Y`` a basis of ``ker [Bu_δ', Dzu']`` (and
+      the identity on w);
+    - ``[[X, mu I], [mu I, Y]] > 0``.
+
+    As Ts -> 0 they become the continuous ones (:func:`~inclpv.design.synthesis.reduced_lmis`).
+    ``geometry`` poses them in scaled variables as the continuous synthesis does
+    (:meth:`~inclpv.design.synthesis._Geometry.reduced_lmis`): X, Y are then ``Xs``, ``Ys``.
+    They are exact where the controller variables may differ between vertices, i.e. where
+    ``Bu_δ`` is the same at every vertex (an LTI plant; A not scheduled)."""
+    geometry = _Geometry.identity(plant.n_states) if geometry is None else geometry
+    A, Bw, Bu, Cz, Dzw = plant.A_delta[v], plant.Bw_delta[v], plant.Bu_delta[v], plant.Cz[v], plant.Dzw[v]
+    Ts, n, n_w, n_z = plant.Ts, plant.n_states, Bw.shape[1], Cz.shape[0]
+    stack = cp.bmat if isinstance(X, cp.Expression) or isinstance(Y, cp.Expression) else np.block
+    I = np.eye(n)
+
+    def coordinates(T):
+        Ti = np.linalg.inv(T)
+        return Ti @ A @ T, Ti @ Bw, Ti @ Bu, Cz @ T, plant.Cy @ T
+
+    a, b1, _, c1, c2 = coordinates(geometry.Tx)
+    NX = block_diag(null_space(np.hstack([c2, plant.Dyw])), np.eye(n_z))
+    LX = stack(
+        [
+            [a.T @ X + X @ a + Ts * a.T @ X @ a, (I + Ts * a).T @ X @ b1, c1.T],
+            [b1.T @ X @ (I + Ts * a), -gamma * np.eye(n_w) + Ts * b1.T @ X @ b1, Dzw.T],
+            [c1, Dzw, -gamma * np.eye(n_z)],
+        ]
+    )
+    a, b1, b2, c1, _ = coordinates(geometry.Ty)
+    NY = block_diag(null_space(np.hstack([b2.T, plant.Dzu.T])), np.eye(n_w))
+    LY = stack(
+        [
+            [a @ Y + Y @ a.T + Ts * a @ Y @ a.T, (I + Ts * a) @ Y @ c1.T, b1],
+            [c1 @ Y @ (I + Ts * a).T, -gamma * np.eye(n_z) + Ts * c1 @ Y @ c1.T, Dzw],
+            [b1.T, Dzw.T, -gamma * np.eye(n_w)],
+        ]
+    )
+    K = mu * geometry.Tx.T @ np.linalg.inv(geometry.Ty).T
+    return [NX.T @ LX @ NX, NY.T @ LY @ NY, stack([[X, K], [K.T, Y]])]
 
 
 def delta_bounded_real_lmi(A, B, C, D, P, gamma, Ts: float):
@@ -455,11 +529,23 @@ def synthesize_discrete(
     settings = SynthesisSettings() if settings is None else settings
     what = f"{plant.system} ({plant.kind}) at Ts = {Ts:g} s"
     started = time.perf_counter()
-    scaling = balance_plant(plant, settings.scaling)
-    scaled = discretize_plant(plant if scaling.is_identity else scaling.apply(plant), Ts)
-    gamma_opt, points, solves = _min_gamma(scaled, settings, what)
-    gamma = delivered_gamma(gamma_opt, settings.backoff, settings)
-    point, controller, Xcl, certificate, attempts = _deliver(scaled, gamma, points, settings, what, solves)
+    unscaled = discretize_plant(plant, Ts)
+    scaling = balance_plant(
+        plant, settings.scaling, magnitudes=delta_magnitudes(unscaled), auto_gain=DISCRETE_AUTO_GAIN
+    )
+    scaled = unscaled if scaling.is_identity else discretize_plant(scaling.apply(plant), Ts)
+    formulation = "reduced" if reduced_is_exact(scaled) else "full"
+    if formulation == "reduced":
+        gamma_opt, optimum, solves = _min_gamma_reduced(scaled, settings, what)
+        gamma = delivered_gamma(gamma_opt, settings.backoff, settings)
+        starts = [("optimum", *optimum)]
+        conditioned = _reduced_route(scaled, gamma, settings, what, solves)
+    else:
+        gamma_opt, points, solves = _min_gamma(scaled, settings, what)
+        gamma = delivered_gamma(gamma_opt, settings.backoff, settings)
+        starts = [(f"point {k}", p["X"], p["Y"]) for k, p in enumerate(points)]
+        conditioned = _full_route(scaled, gamma, settings, what, solves)
+    point, controller, Xcl, certificate, attempts = _deliver(scaled, gamma, starts, conditioned, settings, what)
     X, Y = scaling.restore_lyapunov(point["X"], point["Y"])  # u and y are not scaled: the controller is the plant's
     t = scaling.states  # x = T xs: the closed-loop state (x, xk) in the plant's units has Xcl_s in diag(T^-1, I)
     restore = np.concatenate([1.0 / t, np.ones(controller.n_states)])
@@ -467,8 +553,8 @@ def synthesize_discrete(
     radius = max(
         np.abs(np.linalg.eigvals(discrete_closed_loop(scaled, controller, v)[0])).max() for v in scaled.vertices
     )
-    unscaled = discretize_plant(plant, Ts) if not scaling.is_identity else scaled
     info = {
+        "formulation": formulation,
         "solves": solves,
         "statuses": [s["status"] for s in solves],
         "attempts": attempts,
@@ -483,24 +569,24 @@ def synthesize_discrete(
 
 
 class _Problem:
-    """The LMIs at every vertex posed in the geometry of a previous point
+    """The LMIs at every vertex (with X, Y given as ``fixed``, or variables) posed in the geometry of a previous point
     (:class:`~inclpv.design.synthesis._Geometry`, as the continuous synthesis): ``X = Tx^-T Xs Tx^-1``,
     ``Y = Ty Ys Ty'``, the controller variables likewise, and each LMI's two state blocks
     congruence-scaled by ``diag(Ty^-T, Tx)``, so that near that point the variables are near
     identity and the LMI entries near unit size."""
 
-    def __init__(self, plant: DiscreteGeneralizedPlant, geometry: _Geometry, gamma, margin: float):
+    def __init__(self, plant: DiscreteGeneralizedPlant, geometry: _Geometry, gamma, margin, fixed=None):
         n, n_u, n_y, n_v = plant.n_states, plant.n_u, plant.n_y, len(plant.vertices)
         self.scaled = {
-            "X": cp.Variable((n, n), symmetric=True),
-            "Y": cp.Variable((n, n), symmetric=True),
             "Ahat": [cp.Variable((n, n)) for _ in range(n_v)],
             "Bhat": [cp.Variable((n, n_y)) for _ in range(n_v)],
             "Chat": cp.Variable((n_u, n)),
             "Dhat": cp.Variable((n_u, n_y)),
         }
+        if fixed is None:  # X, Y variables too; else the given X, Y (the controller step)
+            self.scaled |= {"X": cp.Variable((n, n), symmetric=True), "Y": cp.Variable((n, n), symmetric=True)}
         v, Txi_t, Ty = self.scaled, np.linalg.inv(geometry.Tx).T, geometry.Ty
-        X, Y = geometry.unscale(v["X"], v["Y"])
+        X, Y = geometry.unscale(v["X"], v["Y"]) if fixed is None else fixed
         self.point = {
             "X": X,
             "Y": Y,
@@ -519,10 +605,15 @@ class _Problem:
 
     def values(self) -> dict:
         """The point in the plant's coordinates (numpy)."""
-        return {
-            k: [e.value for e in v] if isinstance(v, list) else _sym(v.value) if k in "XY" else v.value
-            for k, v in self.point.items()
-        }
+
+        def value(k, v):
+            if isinstance(v, list):
+                return [e.value for e in v]
+            if isinstance(v, np.ndarray):  # a fixed X or Y
+                return v
+            return _sym(v.value) if k in "XY" else v.value
+
+        return {k: value(k, v) for k, v in self.point.items()}
 
 
 def _congruence(plant: DiscreteGeneralizedPlant, geometry: _Geometry) -> np.ndarray:
@@ -589,19 +680,16 @@ def _min_gamma(plant: DiscreteGeneralizedPlant, settings: SynthesisSettings, wha
     return best[0], [best[1], *[p for _, p in reversed(points) if p is not best[1]]], solves
 
 
-def _deliver(
-    plant: DiscreteGeneralizedPlant, gamma: float, points: list, settings: SynthesisSettings, what: str, solves: list
-):
-    """The delivered point, controller, Xcl and certificate: the well-conditioned X, Y at γ
-    sought in the geometry of each checked point of the γ minimisation in turn (the optimum's
-    first, then the earlier, less singular ones), then in the identity's, until one gives a
-    controller that checks. Near a singular optimum (X growing without bound, Y towards
-    singular) the optimum's geometry is too extreme for the solver."""
-    attempts = []
-    starts = [(f"point {k}", _Geometry.around(p["X"], p["Y"])) for k, p in enumerate(points)]
-    for start, geometry in [*starts, ("identity", _Geometry.identity(plant.n_states))]:
+def _deliver(plant: DiscreteGeneralizedPlant, gamma: float, starts: list, conditioned, settings, what: str):
+    """The delivered point, controller, Xcl and certificate: ``conditioned(X0, Y0)`` (the
+    well-conditioned point at γ sought in the geometry of ``X0, Y0``) from each start
+    ``(name, X0, Y0)`` in turn (the optimum's first), then from the identity, until one gives
+    a controller that checks. Near a singular optimum (X growing without bound, Y towards
+    singular) the optimum's geometry can be too extreme for the solver."""
+    attempts, n = [], plant.n_states
+    for start, X0, Y0 in [*starts, ("identity", np.eye(n), np.eye(n))]:
         try:
-            point = _conditioned_point(plant, gamma, geometry, settings, what, solves)
+            point = conditioned(X0, Y0)
             controller, Xcl, certificate = _reconstruct(plant, point, gamma, settings, what)
         except InfeasibleError:
             raise
@@ -614,6 +702,112 @@ def _deliver(
         f"{what}: no controller at gamma = {gamma:.6g}: "
         + "; ".join(f"from {a['start']}: {a['message']}" for a in attempts)
     )
+
+
+def _full_route(plant: DiscreteGeneralizedPlant, gamma: float, settings: SynthesisSettings, what: str, solves: list):
+    """``conditioned(X0, Y0)`` of the full LMIs: :func:`_conditioned_point` in the geometry of X0, Y0."""
+    return lambda X0, Y0: _conditioned_point(plant, gamma, _Geometry.around(X0, Y0), settings, what, solves)
+
+
+def _reduced_route(plant: DiscreteGeneralizedPlant, gamma: float, settings: SynthesisSettings, what: str, solves: list):
+    """``conditioned(X0, Y0)`` of the reduced LMIs: X, Y of least size at γ (the continuous
+    synthesis' conditioning, :func:`~inclpv.design.synthesis._conditioned_XY`, on
+    :func:`delta_reduced_lmis`), then the controller variables at those X, Y."""
+
+    def conditioned(X0, Y0):
+        try:
+            X, Y, geometry = _conditioned_XY(plant, gamma, X0, Y0, settings, what, solves, _reduced_lmis(plant))
+        except np.linalg.LinAlgError:
+            raise SolverError(
+                f"{what}: well-conditioned X, Y at gamma = {gamma:.6g}: X or Y not positive definite"
+            ) from None
+        failures = []
+        for strategy in CONTROLLER_STRATEGIES:
+            try:
+                return _controller_point(plant, X, Y, gamma, geometry, settings, what, solves, strategy)
+            except SolverError as err:
+                failures.append(str(err))
+        raise SolverError("; ".join(failures))
+
+    return conditioned
+
+
+def _reduced_lmis(plant: DiscreteGeneralizedPlant):
+    """:func:`delta_reduced_lmis` in the signature of the synthesis' reduced problem."""
+    return lambda geometry, Xs, Ys, gamma, k, mu: delta_reduced_lmis(plant, Xs, Ys, gamma, k, geometry, mu)
+
+
+def reduced_is_exact(plant: DiscreteGeneralizedPlant) -> bool:
+    """Whether the reduced LMIs (:func:`delta_reduced_lmis`) are exact for the polytope: one
+    vertex, or ``Bu_δ`` the same at every vertex (the controller variables may then differ
+    between vertices; where ``Bu_δ = Γ(A(p)) Bu`` varies, ``Chat``, ``Dhat`` must be constant
+    and the full LMIs are solved)."""
+    return bool(np.all(plant.Bu_delta == plant.Bu_delta[0]))
+
+
+def _reduced_violation(plant: DiscreteGeneralizedPlant, X, Y, gamma: float) -> float:
+    """The largest relative eigenvalue violation of the reduced LMIs over the vertices, in the
+    point's own geometry (where X, Y are identities); ``inf`` if X or Y is not positive definite."""
+    try:
+        geometry = _Geometry.around(X, Y)
+    except np.linalg.LinAlgError:
+        return float("inf")
+    I, worst = np.eye(plant.n_states), -np.inf
+    for k in range(len(plant.vertices)):
+        *inequalities, coupling = delta_reduced_lmis(plant, I, I, gamma, k, geometry)
+        for block, sign in [*((b, 1.0) for b in inequalities), (coupling, -1.0)]:
+            block = _sym(sign * block)
+            worst = max(worst, np.linalg.eigvalsh(block)[-1] / max(1.0, np.abs(block).max()))
+    return float(worst)
+
+
+def _min_gamma_reduced(plant: DiscreteGeneralizedPlant, settings: SynthesisSettings, what: str):
+    """γ_opt over the reduced LMIs, refined as the continuous synthesis' (:func:`_refined_minimum`):
+    the optimum, its (X, Y) and the solve records."""
+    lmis = _reduced_lmis(plant)
+
+    def solve(geometry):
+        gamma = cp.Variable(nonneg=True)
+        Xs, Ys, constraints = _reduced_problem(plant, geometry, gamma, settings.lmi_margin, lmis=lmis)
+        record = _solve(cp.Problem(cp.Minimize(gamma), constraints), settings, f"{what}: minimising gamma")
+        X, Y = (_sym(m) for m in geometry.unscale(Xs.value, Ys.value))
+        value = float(gamma.value)
+        return record, value, X, Y, _reduced_violation(plant, X, Y, value) <= settings.check_tolerance
+
+    (value, X, Y), _, solves = _refined_minimum(solve, plant.n_states, settings, f"{what}: minimising gamma")
+    return value, (X, Y), solves
+
+
+def _controller_point(
+    plant: DiscreteGeneralizedPlant, X, Y, gamma: float, geometry: _Geometry, settings, what, solves, strategy: str
+):
+    """The controller variables at fixed X, Y on the full LMIs, posed in ``geometry``, by one of
+    the continuous synthesis' strategies (:data:`~inclpv.design.synthesis.CONTROLLER_STRATEGIES`):
+    ``largest_margin`` (capped at ``backoff_margin``; once capped, the optimal set is unbounded,
+    which can stall the solver) or ``bounded`` (a fixed margin, the least scaled variables)."""
+    if strategy == "largest_margin":
+        margin = cp.Variable()
+        problem = _Problem(plant, geometry, gamma, margin, fixed=(X, Y))
+        objective, constraints = cp.Maximize(margin), [margin <= settings.backoff_margin]
+    else:
+        margin = cp.Constant(BOUNDED_MARGIN_FRACTION * settings.backoff_margin)
+        problem = _Problem(plant, geometry, gamma, margin, fixed=(X, Y))
+        v = problem.scaled
+        size = sum(cp.norm(m, "fro") for m in (*v["Ahat"], *v["Bhat"], v["Chat"], v["Dhat"]))
+        objective, constraints = cp.Minimize(size), []
+    solves.append(
+        _solve(
+            cp.Problem(objective, [*constraints, *problem.constraints]),
+            settings,
+            f"{what}: controller variables ({strategy}) at gamma = {gamma:.6g}",
+        )
+    )
+    if not margin.value > 0:
+        raise SolverError(
+            f"{what}: no controller reaches gamma = {gamma:.6g} with these X, Y (largest margin "
+            f"{margin.value:.3g}); increase synthesis.backoff"
+        )
+    return problem.values()
 
 
 def _conditioned_point(

@@ -56,13 +56,13 @@ def _system_matrix_norm(A, B, C, t) -> float:
     return float(np.abs(S).sum(axis=0).max())
 
 
-def _state_balancing(plant: GeneralizedPlant) -> tuple[np.ndarray, float]:
+def _state_balancing(plant: GeneralizedPlant, magnitudes=None) -> tuple[np.ndarray, float]:
     """The diagonal of T from SLICOT's TB01ID on the vertex magnitudes (all of A, B, C
-    involved), rounded to powers of two, and the factor by which it reduces the 1-norm of
-    the system matrix."""
+    involved; ``magnitudes`` = (|A|, |B|, |C|) where given, else the plant's), rounded to
+    powers of two, and the factor by which it reduces the 1-norm of the system matrix."""
     from slycot import tb01id
 
-    A, B, C = _vertex_magnitudes(plant)
+    A, B, C = _vertex_magnitudes(plant) if magnitudes is None else (np.asarray(m, dtype=float) for m in magnitudes)
     if plant.n_states == 0:
         return np.ones(0), 1.0
     # TB01ID needs at least one input and output column; zero ones do not change the balancing
@@ -224,7 +224,13 @@ AUTO_GAIN = 10.0
 SCALINGS = ("auto", "balance", "none")
 
 
-def balance_plant(plant: GeneralizedPlant, mode: str = "balance", state_measured: bool = False) -> PlantScaling:
+def balance_plant(
+    plant: GeneralizedPlant,
+    mode: str = "balance",
+    state_measured: bool = False,
+    magnitudes=None,
+    auto_gain: float = AUTO_GAIN,
+) -> PlantScaling:
     """The scaling of :class:`PlantScaling` for ``plant``.
 
     Parameters
@@ -233,12 +239,17 @@ def balance_plant(plant: GeneralizedPlant, mode: str = "balance", state_measured
         The plant to scale.
     mode : {"auto", "balance", "none"}
         ``balance``: T by TB01ID (powers of two); ``auto``: that T where it reduces the 1-norm
-        of the vertex system matrix by at least :data:`AUTO_GAIN`, else none; ``none``: no
+        of the vertex system matrix by at least ``auto_gain``, else none; ``none``: no
         scaling.
     state_measured : bool
         ``C_y = I`` (state feedback): ``Sy = T``, so that the scaled plant still measures its
         state. Otherwise u and y are not scaled: the gamma minimisation sees them only through
         the kernels of ``[C_y, D_yw]`` and ``[B_u', D_zu']``, which their units do not change.
+    magnitudes : tuple of ndarray, optional
+        ``(|A|, |[B_w, B_u]|, |[C_z; C_y]|)`` summed over the vertices, to balance in place of
+        the plant's own: the discrete synthesis passes its delta-operator matrices at Ts.
+    auto_gain : float
+        The reduction from which ``auto`` balances (default :data:`AUTO_GAIN`).
 
     Returns
     -------
@@ -257,8 +268,8 @@ def balance_plant(plant: GeneralizedPlant, mode: str = "balance", state_measured
     """
     if mode not in SCALINGS:
         raise ValueError(f"{plant.system}: unknown scaling {mode!r}; expected one of {SCALINGS}")
-    t, gain = _state_balancing(plant)
-    if mode == "none" or (mode == "auto" and gain < AUTO_GAIN):
+    t, gain = _state_balancing(plant, magnitudes)
+    if mode == "none" or (mode == "auto" and gain < auto_gain):
         t = np.ones(plant.n_states)
     return PlantScaling(
         states=t,

@@ -322,12 +322,20 @@ def reduced_lmis(plant: GeneralizedPlant, X, Y, gamma, vertex) -> list:
     return _Geometry.identity(plant.n_states).reduced_lmis(plant, X, Y, gamma, vertex)
 
 
-def _reduced_problem(plant, geometry: _Geometry, gamma, margin: float, mu: float = 1.0):
+def _reduced_problem(plant, geometry: _Geometry, gamma, margin: float, mu: float = 1.0, lmis=None):
+    """The scaled variables Xs, Ys and the constraints of the controller-free LMIs at every
+    vertex, ``lmis(geometry, Xs, Ys, gamma, k, mu)`` at vertex index k (default: the continuous
+    ones, :meth:`_Geometry.reduced_lmis`) returning the X and the Y inequality and the coupling."""
     n = plant.n_states
     Xs, Ys = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True)
+    if lmis is None:
+
+        def lmis(geometry, Xs, Ys, gamma, k, mu):
+            return geometry.reduced_lmis(plant, Xs, Ys, gamma, plant.vertices[k], mu)
+
     constraints = []
-    for vertex in plant.vertices:
-        lx, ly, coupling = geometry.reduced_lmis(plant, Xs, Ys, gamma, vertex, mu)
+    for k in range(len(plant.vertices)):
+        lx, ly, coupling = lmis(geometry, Xs, Ys, gamma, k, mu)
         constraints += [_sym(lx) << -margin * np.eye(lx.shape[0]), _sym(ly) << -margin * np.eye(ly.shape[0])]
     constraints.append(_sym(coupling) >> margin * np.eye(2 * n))  # the same at every vertex: once
     return Xs, Ys, constraints
@@ -430,7 +438,22 @@ def _refined_minimum(solve, n: int, settings: SynthesisSettings, what: str):
             f"{what}: no solver point passed the LMI check "
             f"(tolerance {settings.check_tolerance:g}); gammas returned: {history}"
         )
+    _check_converged(best[0], solves, what)
     return best, history, solves
+
+
+def _check_converged(best: float, solves: list, what: str) -> None:
+    """A minimum not established: the best checked point came from a solve the solver called
+    inaccurate, and a later point more than :data:`NEAR_POINT` below it failed the LMI check
+    (with no geometry in which to solve again)."""
+    source = next(s for s in solves if s.get("checked") and s["gamma"] == best)
+    below = [s["gamma"] for s in solves if s.get("checked") is False and s["gamma"] < best * (1 - NEAR_POINT)]
+    if source["status"] != cp.OPTIMAL and below:
+        raise SolverError(
+            f"{what}: the minimisation did not converge: the best point that passes the LMI check has "
+            f"gamma = {best:.6g} (solver status {source['status']!r}), and a point at gamma = {min(below):.6g} "
+            "failed the check; the problem is too badly conditioned for the solver as posed"
+        )
 
 
 def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
@@ -447,15 +470,18 @@ def _min_gamma(plant: GeneralizedPlant, settings: SynthesisSettings, what: str):
     return _refined_minimum(solve, plant.n_states, settings, f"{what}: minimising gamma")
 
 
-def _conditioned_XY(plant: GeneralizedPlant, gamma: float, X, Y, settings: SynthesisSettings, what: str, solves: list):
+def _conditioned_XY(plant, gamma: float, X, Y, settings: SynthesisSettings, what: str, solves: list, lmis=None):
     """X, Y at a fixed (backed-off) gamma, with a strictness margin on the scaled LMIs and
     ``[[X, mu I], [mu I, Y]] >= 0``, of least size: starting in the geometry of the optimum
     (X, Y), each solve minimises ``trace(Xs) + trace(Ys)`` in the geometry of the previous
     one, which shrinks the directions in which X, Y grew without bound near the optimum
-    while every solve stays well scaled. Returns X, Y and the geometry they were found in."""
+    while every solve stays well scaled. Returns X, Y and the geometry they were found in.
+    ``lmis`` as for :func:`_reduced_problem` (the discrete synthesis passes its own)."""
     geometry = _Geometry.around(X, Y)
     for _ in range(settings.conditioning_iterations):
-        Xs, Ys, constraints = _reduced_problem(plant, geometry, gamma, settings.backoff_margin, settings.coupling_ratio)
+        Xs, Ys, constraints = _reduced_problem(
+            plant, geometry, gamma, settings.backoff_margin, settings.coupling_ratio, lmis
+        )
         solves.append(
             _solve(
                 cp.Problem(cp.Minimize(cp.trace(Xs) + cp.trace(Ys)), constraints),
