@@ -812,6 +812,20 @@ def discrete_lti_optimum(P, n_y: int, n_u: int, rtol: float = DISCRETE_LTI_RTOL)
     :func:`~inclpv.synthesize_discrete` on LTI plants (python-control wraps no discrete
     synthesis); where SB10DD's Riccati equations fail near the optimum it lies above it.
 
+    Parameters
+    ----------
+    P : control.StateSpace
+        The discrete generalized plant (e.g. ``control.c2d(plant, Ts)``).
+    n_y, n_u : int
+        Number of measurements and of controls.
+    rtol : float
+        The bisection's relative width at the end.
+
+    Returns
+    -------
+    float
+        The least gamma SB10DD achieves.
+
     Raises
     ------
     SolverError

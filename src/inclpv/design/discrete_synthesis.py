@@ -352,7 +352,43 @@ def delta_reduced_lmis(plant: DiscreteGeneralizedPlant, X, Y, gamma, v: int, geo
     ``geometry`` poses them in scaled variables as the continuous synthesis does
     (:meth:`~inclpv.design.synthesis._Geometry.reduced_lmis`): X, Y are then ``Xs``, ``Ys``.
     They are exact where the controller variables may differ between vertices, i.e. where
-    ``Bu_δ`` is the same at every vertex (an LTI plant; A not scheduled)."""
+    ``Bu_δ`` is the same at every vertex (an LTI plant; A not scheduled).
+
+    Parameters
+    ----------
+    plant : DiscreteGeneralizedPlant
+        The discretized plant.
+    X, Y : ndarray or cvxpy.Expression
+        The Lyapunov matrices (the scaled ones where ``geometry`` is given).
+    gamma : float or cvxpy.Expression
+        The gain bound.
+    v : int
+        The vertex index.
+    geometry : _Geometry, optional
+        Coordinates to pose them in (identity by default).
+    mu : float
+        The coupling's off-diagonal (1: the LMI; above 1: away from singular I - XY).
+
+    Returns
+    -------
+    list
+        The X inequality and the Y inequality (negative definite) and the coupling (positive definite).
+
+    Examples
+    --------
+    The optimum of an LTI plant's reduced LMIs is SLICOT's:
+
+    >>> import control as ct
+    >>> from inclpv.design.analysis import discrete_lti_optimum
+    >>> from inclpv.design.generalized_plant import GeneralizedPlant
+    >>> P = ct.ss([[1.0]], [[1.0, 0, 1.0]], [[1.0], [0], [1.0]], [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> result = synthesize_discrete(GeneralizedPlant.from_vertex_systems([P], n_u=1, n_y=1), 0.1)
+    >>> result.info["formulation"], round(result.gamma_opt, 4), round(discrete_lti_optimum(ct.c2d(P, 0.1), 1, 1), 4)
+    ('reduced', 2.8898, 2.8898)
+    >>> lx, ly, coupling = delta_reduced_lmis(result.plant, result.X, result.Y, result.gamma, 0)
+    >>> bool(np.linalg.eigvalsh(lx)[-1] < 0 and np.linalg.eigvalsh(ly)[-1] < 0 and np.linalg.eigvalsh(coupling)[0] > 0)
+    True
+    """
     geometry = _Geometry.identity(plant.n_states) if geometry is None else geometry
     A, Bw, Bu, Cz, Dzw = plant.A_delta[v], plant.Bw_delta[v], plant.Bu_delta[v], plant.Cz[v], plant.Dzw[v]
     Ts, n, n_w, n_z = plant.Ts, plant.n_states, Bw.shape[1], Cz.shape[0]

@@ -158,6 +158,10 @@ class RateBoundedGain:
         positive definite at a check point.
     solves : list of dict
         The solver records.
+
+    Examples
+    --------
+    See :func:`rate_bounded_gain`.
     """
 
     gamma: float
@@ -297,6 +301,8 @@ def rate_bounded_gain(
         ``grid`` per variable over its bounding box.
     settings : SynthesisSettings, optional
         The solver and its options.
+    what : str
+        What the messages name.
 
     Returns
     -------
@@ -403,6 +409,27 @@ def closed_loop_rate_bounded_gain(
     :class:`~inclpv.design.generalized_plant.GeneralizedPlant`) and ``controller`` on a grid of
     ``points`` per variable of the plant's box (its vertices included), the scheduling
     variables named as the plant's.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+        The generalized plant.
+    controller : Controller
+        An LPV controller of it (e.g. :func:`~inclpv.synthesize`'s).
+    rates : array_like, shape (n_p, 2), optional
+        As for :func:`rate_bounded_gain`.
+    basis : {"constant", "affine", "quadratic"} or Basis
+        The functions of P(p).
+    points : int
+        Grid points per scheduling variable.
+    check_grid : array_like, optional
+        As for :func:`rate_bounded_gain`.
+    settings : SynthesisSettings, optional
+        The solver and its options.
+
+    Returns
+    -------
+    RateBoundedGain
 
     Examples
     --------
