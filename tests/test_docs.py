@@ -460,3 +460,15 @@ def test_the_layers_page_lists_every_module_under_its_layer():
     assert expected and expected <= set(placed)
     assert "controller` | The LPV controller of the synthesis stage" in page
     assert page.index("inclpv.workflow\n") < page.index("inclpv.model\n")  # top imports bottom
+
+
+@pytest.mark.integration
+def test_the_rate_bound_guide_runs_and_orders_the_gains():
+    """docs/howto/rate-bounds.md as written: the constant-matrix bound on top, the gain at rate 0
+    lowest, growing with the rate and checked on the denser grid."""
+    (block,) = _python_blocks("howto/rate-bounds.md")
+    constant, *rows = _run_script(block, ROOT).strip().splitlines()
+    top = float(constant.split()[1])
+    gammas = [float(row.split()[1]) for row in rows]
+    assert [row.split()[2] for row in rows] == ["True"] * 3
+    assert gammas[0] < gammas[1] < gammas[2] <= top * (1 + 1e-6)
