@@ -44,6 +44,7 @@ FAST_TESTS = [
     "tests/test_compiled.py",
     "tests/test_sampled_data_gain.py",
     "tests/test_rate_bounded.py",
+    "tests/test_hostile_files.py",
     "tests/test_regions.py",
     "tests/test_discrete_synthesis.py",
     "tests/test_sampling_study.py::test_the_summary_takes_the_largest_ts_before_the_first_failure",
@@ -201,6 +202,13 @@ DEFECTS = [
         "                row[i] += p[j]\n                row[j] += p[i]",
         "                row[i] += p[j]",
         "the gradient of p_i p_j forgets its p_i term (half the derivative of p_i squared)",
+    ),
+    Defect(
+        "weight_pole_on_the_axis_accepted",
+        "src/inclpv/model/system_definition.py",
+        "        bad = poles[poles.real > 0] if model else poles[poles.real >= 0]",
+        "        bad = poles[poles.real > 0]",
+        "a weight W1, W2 with a pole on the imaginary axis (an integrator) passes the check",
     ),
     Defect(
         "box_coordinates_of_the_lower_corner",
