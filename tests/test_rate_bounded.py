@@ -139,6 +139,7 @@ def test_a_constant_lyapunov_matrix_gives_the_polytopic_certificate():
     assert gridded.gamma <= design.gamma * (1 + 1e-6) and gridded.holds_on_check_grid
 
 
+@pytest.mark.slow  # a minute: 9 grid points, 4 rate vertices, a 12-state loop
 def test_two_scheduling_variables_with_rate_bounds():
     """Two carts with two scheduling variables: an affine P(p) with rate bounds certifies at
     most the constant-matrix bound and at least the largest frozen norm, on the check grid too."""
