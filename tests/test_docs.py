@@ -466,9 +466,20 @@ def test_the_layers_page_lists_every_module_under_its_layer():
 def test_the_rate_bound_guide_runs_and_orders_the_gains():
     """docs/howto/rate-bounds.md as written: the constant-matrix bound on top, the gain at rate 0
     lowest, growing with the rate and checked on the denser grid."""
-    (block,) = _python_blocks("howto/rate-bounds.md")
+    block = _python_blocks("howto/rate-bounds.md")[0]
     constant, *rows = _run_script(block, ROOT).strip().splitlines()
     top = float(constant.split()[1])
     gammas = [float(row.split()[1]) for row in rows]
     assert [row.split()[2] for row in rows] == ["True"] * 3
     assert gammas[0] < gammas[1] < gammas[2] <= top * (1 + 1e-6)
+
+
+@pytest.mark.integration
+def test_the_gridded_model_guide_reads_its_mat_file_and_certifies(tmp_path):
+    """docs/howto/rate-bounds.md's MATLAB grid: read back from the .mat file, certified at two
+    rates, the faster one costing more; on the denser grid the same P supports a bound at or
+    a little above the grid's."""
+    block = _python_blocks("howto/rate-bounds.md")[1]
+    rows = [[float(x) for x in line.split()] for line in _run_script(block, tmp_path).strip().splitlines()]
+    assert rows[0][1] < rows[1][1]
+    assert all(gamma <= check <= 1.05 * gamma for _, gamma, check in rows)

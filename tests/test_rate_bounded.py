@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 
 import inclpv
 from inclpv.design.analysis import certify_polytopic, closed_loop, parameter_grid
-from inclpv.design.rate_bounded import Basis, closed_loop_rate_bounded_gain, rate_bounded_gain
+from inclpv.design.rate_bounded import Basis, GriddedLPV, closed_loop_rate_bounded_gain, rate_bounded_gain
 from inclpv.design.synthesis import synthesize
 from inclpv.errors import ConfigError, InfeasibleError
 
@@ -57,6 +57,7 @@ def test_rate_bounds_order_the_gains_from_the_frozen_norm_up():
 
 def test_the_certificate_holds_on_a_denser_grid_and_is_positive(slow):
     assert slow.holds_on_check_grid and len(slow.check_grid) > len(slow.grid)
+    assert slow.gamma_check == slow.gamma
     for p in slow.check_grid:
         assert np.linalg.eigvalsh(slow.lyapunov(p))[0] > 0
 
@@ -182,3 +183,57 @@ def test_a_basis_of_user_functions():
     assert 1 / DAMPING * (1 - 1e-6) <= result.gamma
     on_grid = rate_bounded_gain(oscillator, GRID, rates=[[-0.1, 0.1]], basis=trig, check_grid=GRID)
     assert on_grid.holds_on_check_grid and np.isfinite(result.check_max_relative_eigenvalue)
+
+
+def test_a_gridded_system_is_its_frozen_models_at_the_points_and_multilinear_between():
+    def spinning(p):
+        return [[-1.0 - 0.5 * np.cos(p[0]), p[1]], [-p[1], -1.0]], [[1.0], [0.0]], [[0.0, 1.0]], [[0.0]]
+
+    axes = [np.linspace(0, np.pi, 4), np.array([0.0, 1.0, 3.0])]
+    lpv = GriddedLPV.from_function(["angle", "speed"], axes, spinning)
+    assert lpv.A.shape == (4, 3, 2, 2) and lpv.points.shape == (12, 2)
+    for p in lpv.points:
+        assert np.array_equal(lpv.matrices(p)[0], np.array(spinning(p)[0]))
+    corners = [lpv.matrices([a, b])[0] for a in axes[0][1:3] for b in axes[1][1:3]]
+    centre = [axes[0][1:3].mean(), axes[1][1:3].mean()]
+    assert np.allclose(lpv.matrices(centre)[0], np.mean(corners, axis=0), rtol=0, atol=1e-14)
+    with pytest.raises(ConfigError, match=r"lies outside the grid"):
+        lpv.matrices([0.0, 3.5])
+
+
+def test_a_gridded_system_gives_the_function_s_gain():
+    """The oscillator given as frozen models on GRID: the same gain as from the function."""
+    lpv = GriddedLPV.from_function(["p"], [GRID[:, 0]], oscillator)
+    gridded = rate_bounded_gain(lpv, lpv.points, rates=[[-0.1, 0.1]], variables=lpv.names)
+    direct = rate_bounded_gain(oscillator, GRID, rates=[[-0.1, 0.1]])
+    assert gridded.gamma == pytest.approx(direct.gamma, rel=1e-6)
+    assert gridded.basis.names == ("1", "p")
+
+
+@pytest.mark.parametrize(
+    "axes, A, message",
+    [
+        ([np.array([0.0, 0.0])], np.zeros((2, 1, 1)), r"strictly increasing"),
+        ([np.array([0.0, 1.0])], np.zeros((3, 1, 1)), r"A has shape \(3, 1, 1\); expected \(2,\) \+ \(rows, columns\)"),
+        ([np.array([0.0, 1.0])], np.full((2, 1, 1), np.nan), r"A is not finite"),
+    ],
+)
+def test_a_malformed_grid_is_refused(axes, A, message):
+    B, C, D = np.ones((2, 1, 1)), np.ones((2, 1, 1)), np.zeros((2, 1, 1))
+    with pytest.raises(ConfigError, match=message):
+        GriddedLPV(("p",), tuple(axes), A, B, C, D)
+
+
+def test_a_coarse_grid_s_bound_is_raised_to_what_the_check_grid_supports():
+    """Three grid points and a quadratic P at |dp/dt| <= 1: between the points the LMIs fail at
+    the grid's gamma; gamma_check is the least gamma with which the same P(p) passes at every
+    point of the 25-point check grid (just below it, it does not)."""
+    from inclpv.design.rate_bounded import CHECK_TOLERANCE, _rate_vertices, _worst
+
+    check = parameter_grid([0.0], [3.0], 25)
+    coarse = rate_bounded_gain(oscillator, GRID[::3], rates=[[-1.0, 1.0]], basis="quadratic", check_grid=check)
+    assert not coarse.holds_on_check_grid and coarse.gamma_check > coarse.gamma
+    loops = [oscillator(p) for p in check]
+    vertices = _rate_vertices(coarse.rates, 1)
+    assert _worst(loops, check, vertices, coarse.basis, coarse.P, coarse.gamma_check) <= CHECK_TOLERANCE
+    assert _worst(loops, check, vertices, coarse.basis, coarse.P, coarse.gamma_check * (1 - 1e-3)) > CHECK_TOLERANCE

@@ -41,6 +41,7 @@ from .design.generalized_plant import build_generalized_plant as build_generaliz
 from .design.observer import DisturbanceObserver as DisturbanceObserver
 from .design.observer import design_observer as design_observer
 from .design.rate_bounded import Basis as Basis
+from .design.rate_bounded import GriddedLPV as GriddedLPV
 from .design.rate_bounded import RateBoundedGain as RateBoundedGain
 from .design.rate_bounded import closed_loop_rate_bounded_gain as closed_loop_rate_bounded_gain
 from .design.rate_bounded import rate_bounded_gain as rate_bounded_gain

@@ -35,7 +35,7 @@ from ..model.settings import SynthesisSettings
 from .analysis import _starting_scalings, closed_loop_matrices, parameter_grid
 from .synthesis import FIRST_SOLVE, _solve, refinement_reason
 
-__all__ = ["Basis", "RateBoundedGain", "rate_bounded_gain", "closed_loop_rate_bounded_gain"]
+__all__ = ["Basis", "GriddedLPV", "RateBoundedGain", "rate_bounded_gain", "closed_loop_rate_bounded_gain"]
 
 #: The LMI must lie this margin below zero (P(p) >= 0 then follows strictly: where P(p) x = 0,
 #: x'(A'P + PA)x = 0 could not be negative).
@@ -138,6 +138,112 @@ class Basis:
 
 
 @dataclass(frozen=True)
+class GriddedLPV:
+    """An LPV system given by its frozen models on a tensor grid of the scheduling variables,
+    as LPVTools' ``pss`` on an ``rgrid`` holds it (any dependence on p: cos p, tabulated data).
+    Between grid points it is the multilinear interpolation of the matrices (exact at the points).
+
+    Parameters
+    ----------
+    names : tuple of str
+        The scheduling variables.
+    axes : tuple of ndarray
+        Each variable's grid values, strictly increasing.
+    A, B, C, D : ndarray
+        The matrices at the grid points, shape ``(*grid_shape, rows, columns)`` with
+        ``grid_shape = tuple(len(axis) for axis in axes)`` (the first variable first).
+
+    Examples
+    --------
+    A first-order system whose pole is ``-(2 + cos p)``, on 9 points of ``p`` in ``[0, 2 pi]``:
+
+    >>> angle = np.linspace(0, 2 * np.pi, 9)
+    >>> lpv = GriddedLPV.from_function(["p"], [angle], lambda p: (
+    ...     [[-2.0 - np.cos(p[0])]], [[1.0]], [[1.0]], [[0.0]]))
+    >>> lpv.points.shape, bool(lpv.matrices([angle[3]])[0][0, 0] == -2.0 - np.cos(angle[3]))
+    ((9, 1), True)
+
+    Its frozen gains ``1 / (2 + cos p)`` peak at 1 (p = pi), which a rate-bounded P(p) certifies:
+
+    >>> result = rate_bounded_gain(lpv, lpv.points, rates=[[-1.0, 1.0]], variables=lpv.names)
+    >>> round(result.gamma, 4), result.holds_on_check_grid
+    (1.0, True)
+    """
+
+    names: tuple[str, ...]
+    axes: tuple[np.ndarray, ...]
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    def __post_init__(self):
+        shape = tuple(len(axis) for axis in self.axes)
+        if len(self.names) != len(self.axes):
+            raise ConfigError(f"gridded LPV system: {len(self.names)} names for {len(self.axes)} grid axes")
+        for axis in self.axes:
+            if axis.ndim != 1 or len(axis) < 1 or np.any(np.diff(axis) <= 0) or not np.isfinite(axis).all():
+                raise ConfigError(f"gridded LPV system: a grid axis must be finite and strictly increasing, not {axis}")
+        for label, matrix in zip("ABCD", (self.A, self.B, self.C, self.D)):
+            if matrix.shape[: len(shape)] != shape or matrix.ndim != len(shape) + 2:
+                raise ConfigError(
+                    f"gridded LPV system: {label} has shape {matrix.shape}; expected {shape} + (rows, columns)"
+                )
+            if not np.isfinite(matrix).all():
+                raise ConfigError(f"gridded LPV system: {label} is not finite at some grid point")
+        n, m, q = self.A.shape[-1], self.B.shape[-1], self.C.shape[-2]
+        if self.A.shape[-2] != n or self.B.shape[-2] != n or self.C.shape[-1] != n or self.D.shape[-2:] != (q, m):
+            raise ConfigError(
+                f"gridded LPV system: A {self.A.shape[-2:]}, B {self.B.shape[-2:]}, C {self.C.shape[-2:]}, "
+                f"D {self.D.shape[-2:]} do not fit together"
+            )
+
+    @classmethod
+    def from_function(cls, names, axes, function) -> GriddedLPV:
+        """The frozen models ``function(p) -> (A, B, C, D)`` at every point of the grid ``axes``."""
+        axes = tuple(np.asarray(axis, dtype=float) for axis in axes)
+        shape = tuple(len(axis) for axis in axes)
+        frozen = [
+            tuple(np.atleast_2d(np.asarray(m, dtype=float)) for m in function(np.array(p)))
+            for p in itertools.product(*axes)
+        ]
+        stacked = [np.array([f[k] for f in frozen]) for k in range(4)]
+        return cls(tuple(names), axes, *(m.reshape(*shape, *m.shape[1:]) for m in stacked))
+
+    @property
+    def points(self) -> np.ndarray:
+        """Every grid point, shape ``(N, n_p)`` (the first variable slowest)."""
+        return np.array(list(itertools.product(*self.axes)), dtype=float).reshape(-1, len(self.axes))
+
+    def matrices(self, p) -> tuple:
+        """``(A, B, C, D)`` at p: multilinear interpolation in the grid cell that holds p; a p
+        outside the grid is refused."""
+        p = np.asarray(p, dtype=float).reshape(len(self.axes))
+        corners, weights = [], []
+        for value, axis in zip(p, self.axes):
+            if not axis[0] - 1e-12 * max(1.0, abs(axis[0])) <= value <= axis[-1] + 1e-12 * max(1.0, abs(axis[-1])):
+                raise ConfigError(f"gridded LPV system: p = {p.tolist()} lies outside the grid")
+            if len(axis) == 1:
+                corners.append((0, 0))
+                weights.append(1.0)
+                continue
+            k = int(np.clip(np.searchsorted(axis, value, side="right") - 1, 0, len(axis) - 2))
+            corners.append((k, k + 1))
+            weights.append(float((value - axis[k]) / (axis[k + 1] - axis[k])))
+        result = [0.0, 0.0, 0.0, 0.0]
+        for choice in itertools.product((0, 1), repeat=len(self.axes)):
+            weight = np.prod([w if c else 1.0 - w for c, w in zip(choice, weights)])
+            if weight == 0:
+                continue
+            index = tuple(corner[c] for corner, c in zip(corners, choice))
+            for k, matrix in enumerate((self.A, self.B, self.C, self.D)):
+                result[k] = result[k] + weight * matrix[index]
+        return tuple(result)
+
+    __call__ = matrices
+
+
+@dataclass(frozen=True)
 class RateBoundedGain:
     """The result of :func:`rate_bounded_gain`.
 
@@ -156,6 +262,9 @@ class RateBoundedGain:
         The largest eigenvalue of the LMIs (over the check grid and the rate vertices, relative
         to each LMI's largest entry; negative: they hold there), ``inf`` if P(p) is not
         positive definite at a check point.
+    gamma_check : float
+        The least γ with which the same P(p) satisfies the LMIs at every check point and rate
+        vertex (at least ``gamma``; ``inf`` where no γ does): the bound the denser grid supports.
     solves : list of dict
         The solver records.
 
@@ -171,6 +280,7 @@ class RateBoundedGain:
     grid: np.ndarray
     check_grid: np.ndarray
     check_max_relative_eigenvalue: float
+    gamma_check: float
     solves: list
 
     @property
@@ -366,7 +476,31 @@ def rate_bounded_gain(
     check = np.atleast_2d(np.asarray(check_grid, dtype=float))
     loops = [tuple(np.asarray(m, float) for m in system(p)) for p in check]
     worst = _worst(loops, check, vertices, basis, best[1], best[0])
-    return RateBoundedGain(best[0], best[1], basis, rates, grid, check, worst, solves)
+    gamma_check = _least_gamma(loops, check, vertices, basis, best[1], best[0]) if worst > CHECK_TOLERANCE else best[0]
+    return RateBoundedGain(best[0], best[1], basis, rates, grid, check, worst, gamma_check, solves)
+
+
+#: The bisection of :func:`_least_gamma` stops at this relative width.
+GAMMA_CHECK_RTOL = 1e-6
+
+
+def _least_gamma(frozen, grid, vertices, basis: Basis, P, gamma: float) -> float:
+    """The least γ' >= γ with which the fixed P(p) passes the check at every point of ``grid``
+    (bisection; the LMI is monotone in γ'), ``inf`` where even a large γ' does not."""
+
+    def passes(value):
+        return _worst(frozen, grid, vertices, basis, P, value) <= CHECK_TOLERANCE
+
+    upper = 2.0 * gamma
+    while not passes(upper):
+        upper *= 2.0
+        if upper > 1e6 * gamma:
+            return float("inf")
+    lower = gamma
+    while upper - lower > GAMMA_CHECK_RTOL * upper:
+        middle = 0.5 * (lower + upper)
+        lower, upper = (lower, middle) if passes(middle) else (middle, upper)
+    return float(upper)
 
 
 def _refined(frozen, grid, vertices, basis: Basis, T, settings, what: str, solves: list, start: str):
