@@ -32,6 +32,9 @@ synthesis:
   # so that gamma does not depend on the units the plant is written in; balance: always;
   # none: on the plant as written
   scaling: auto
+  # wall seconds that all the solves of one synthesis share: beyond, the design stops with an
+  # error that says so instead of running on (null: no limit)
+  time_limit: 900
   solver: CLARABEL
   # passed to the solver through cvxpy (Clarabel's option names); max_threads: 1 because
   # Clarabel's default (as many threads as cores) is slower on LMIs of this size and

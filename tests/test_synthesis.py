@@ -360,3 +360,22 @@ def test_the_warm_started_lti_optimum_is_hinfsyn_s(generalized, settings):
     assert np.allclose(lower.gamma_lti, reference, rtol=1e-6, atol=0)
     below = 0.5 * reference[0]
     assert lti_optimum(plant.at(grid[0]), plant.n_y, plant.n_u, start=below) == pytest.approx(reference[0], rel=1e-6)
+
+
+def test_a_synthesis_stops_at_its_time_limit_and_says_so(generalized, settings):
+    """synthesis.time_limit bounds the wall time that every solve of one synthesis shares:
+    spent, the design ends in one SolverError naming the limit and the key; the discrete
+    synthesis keeps the same budget; without a limit the same design completes."""
+    from inclpv.design.discrete_synthesis import synthesize_discrete
+    from inclpv.design.solvers import remaining_seconds
+
+    plant = generalized[("duffing", "incremental")]
+    tight = replace(settings.synthesis, time_limit=0.05)
+    message = r"stopped at its time limit of 0.05 s \(synthesis.time_limit\)"
+    with pytest.raises(SolverError, match=message):
+        synthesize(plant, tight)
+    with pytest.raises(SolverError, match=message):
+        synthesize_discrete(plant, 0.005, tight)
+    assert remaining_seconds() is None  # the budget ends with the synthesis
+    assert settings.synthesis.time_limit == 900  # config.yaml
+    assert synthesize(plant, replace(settings.synthesis, time_limit=None)).gamma > 0

@@ -55,6 +55,7 @@ from .controller import DiscretePolytopicController
 from .discretization import box_coordinates
 from .generalized_plant import GeneralizedPlant
 from .scaling import balance_plant
+from .solvers import time_budget
 from .synthesis import (
     BOUNDED_MARGIN_FRACTION,
     CONTROLLER_STRATEGIES,
@@ -563,6 +564,11 @@ def synthesize_discrete(
     (0.005, True, True)
     """
     settings = SynthesisSettings() if settings is None else settings
+    with time_budget(settings.time_limit):
+        return _synthesize_discrete(plant, Ts, settings)
+
+
+def _synthesize_discrete(plant: GeneralizedPlant, Ts: float, settings: SynthesisSettings) -> DiscreteSynthesisResult:
     what = f"{plant.system} ({plant.kind}) at Ts = {Ts:g} s"
     started = time.perf_counter()
     unscaled = discretize_plant(plant, Ts)

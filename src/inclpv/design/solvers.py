@@ -7,13 +7,56 @@ BLAS kernel (:mod:`inclpv.workflow.reproducibility`) and with harmless option ch
 through on the disk's observer LMI). :func:`solve_with_retry` re-solves with each option set
 of ``synthesis.recovery.solver_retries`` in turn (more static regularization, then shorter
 steps); with them every kernel measured gave every controller and observer.
+
+:func:`time_budget` bounds the wall time of every solve inside it together
+(``synthesis.time_limit``): :func:`remaining_seconds` tells a solve how long it may take.
 """
 
 from __future__ import annotations
 
+import time
+from contextlib import contextmanager
+from contextvars import ContextVar
+
 import cvxpy as cp
 
-__all__ = ["solve_with_retry", "with_defaults"]
+__all__ = ["solve_with_retry", "with_defaults", "time_budget", "remaining_seconds"]
+
+#: The deadline (``time.perf_counter()``) and the limit (s) of the innermost budget, if any.
+_BUDGET: ContextVar[tuple[float, float] | None] = ContextVar("inclpv_solver_budget", default=None)
+
+
+@contextmanager
+def time_budget(seconds: float | None):
+    """Every solve of the block shares ``seconds`` of wall time (None: no limit). A budget
+    inside another keeps the earlier deadline.
+
+    Examples
+    --------
+    >>> with time_budget(60.0):
+    ...     0 < remaining_seconds()[0] <= 60.0
+    True
+    >>> remaining_seconds() is None
+    True
+    """
+    if seconds is None:
+        yield
+        return
+    deadline, outer = time.perf_counter() + float(seconds), _BUDGET.get()
+    limit = float(seconds)
+    if outer is not None and outer[0] < deadline:
+        deadline, limit = outer
+    token = _BUDGET.set((deadline, limit))
+    try:
+        yield
+    finally:
+        _BUDGET.reset(token)
+
+
+def remaining_seconds() -> tuple[float, float] | None:
+    """``(seconds left, the limit)`` of the innermost :func:`time_budget`, or None outside one."""
+    budget = _BUDGET.get()
+    return None if budget is None else (budget[0] - time.perf_counter(), budget[1])
 
 
 def with_defaults(solver_options=None, retries=None) -> tuple[dict, tuple]:

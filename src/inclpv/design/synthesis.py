@@ -51,7 +51,7 @@ from ..model.settings import SynthesisSettings
 from .controller import LPVController
 from .generalized_plant import GeneralizedPlant
 from .scaling import SCALINGS, balance_plant, conditioning
-from .solvers import solve_with_retry
+from .solvers import remaining_seconds, solve_with_retry, time_budget
 
 __all__ = [
     "LPVController",
@@ -208,11 +208,19 @@ def _solve(problem: cp.Problem, settings: SynthesisSettings, what: str) -> dict:
     ``settings.recovery.solver_retries``: :func:`~inclpv.design.solvers.solve_with_retry`);
     the record: status, wall seconds, the solver's own seconds and cvxpy's compilation's (of
     the last attempt), iterations and retries."""
-    start = time.perf_counter()
+    start, options, budget = time.perf_counter(), settings.solver_options, remaining_seconds()
+    if budget is not None:
+        _check_budget(budget, what)
+        if settings.solver == "CLARABEL":  # the solver stops itself at the deadline
+            options = options | {"time_limit": max(budget[0], 1e-3)}
     try:
-        retries = solve_with_retry(problem, settings.solver, settings.solver_options, settings.recovery.solver_retries)
+        retries = solve_with_retry(problem, settings.solver, options, settings.recovery.solver_retries)
     except cp.error.SolverError as err:
+        if budget is not None:
+            _check_budget(remaining_seconds(), what)
         raise SolverError(f"{what}: solver {settings.solver} failed: {err}") from None
+    if budget is not None:
+        _check_budget(remaining_seconds(), what)
     seconds = time.perf_counter() - start
     status = problem.status
     if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
@@ -227,6 +235,16 @@ def _solve(problem: cp.Problem, settings: SynthesisSettings, what: str) -> dict:
         "iterations": problem.solver_stats.num_iters,
         "retries": retries,
     }
+
+
+def _check_budget(budget: tuple[float, float], what: str) -> None:
+    """A :class:`~inclpv.errors.SolverError` once the time budget is spent."""
+    left, limit = budget
+    if left <= 0:
+        raise SolverError(
+            f"{what}: stopped at its time limit of {limit:g} s (synthesis.time_limit): the problem is "
+            "too large or too badly conditioned to solve in that time; raise the limit, or simplify the plant"
+        )
 
 
 def _violation(lmis, plant, X, Y, gamma) -> float:
@@ -748,7 +766,8 @@ def _in_scaled_units(plant: GeneralizedPlant, settings: SynthesisSettings, solve
     scaling = balance_plant(plant, settings.scaling, state_measured)
     scaled = plant if scaling.is_identity else scaling.apply(plant)
     try:
-        result = solve(scaled, scaling)
+        with time_budget(settings.time_limit):
+            result = solve(scaled, scaling)
     except InfeasibleError:
         raise
     except SolverError as err:  # say how the data are conditioned, and what scaling would do

@@ -138,6 +138,9 @@ class SynthesisSettings:
         (:func:`inclpv.design.scaling.balance_plant`) where that reduces the size of its data by a decade
         or more, so that gamma does not depend on the units chosen; ``"balance"``: always;
         ``"none"``: on the plant as written.
+    time_limit : float or None
+        Wall seconds that all the solves of one synthesis share (None: no limit); beyond, it
+        stops with a :class:`~inclpv.errors.SolverError` that says so.
 
     Examples
     --------
@@ -167,6 +170,7 @@ class SynthesisSettings:
     conditioning_iterations: int = 3
     recovery: RecoverySettings = field(default_factory=RecoverySettings)
     scaling: str = "auto"
+    time_limit: float | None = 900.0
 
     def __post_init__(self):
         if isinstance(self.recovery, dict):

@@ -32,9 +32,10 @@ properties:
     additionalProperties: false
     required: [solver, solver_options, lmi_margin, check_tolerance, reconstruction_tolerance, max_refinements,
                improvement_tolerance, patience, backoff, backoff_margin, coupling_ratio,
-               conditioning_iterations, recovery, scaling]
+               conditioning_iterations, recovery, scaling, time_limit]
     properties:
-      scaling: {type: string, enum: [auto, balance, none], description: "auto: the LMIs are posed on the plant in balanced state units where that reduces the size of its data by a decade or more, so that gamma does not depend on the units chosen; balance: always; none: on the plant as written"}
+      scaling: {type: string, enum: [auto, balance, none], description: "auto: the LMIs are posed on the plant in balanced state units where that reduces the size of its data by a decade or more, so that gamma does not depend on the units chosen (in discrete time: the delta-operator matrices at Ts, wherever balancing reduces them at all); balance: always; none: on the plant as written"}
+      time_limit: {type: [number, "null"], exclusiveMinimum: 0, description: "wall seconds that all the solves of one synthesis share; beyond, it stops with an error that says so (null: no limit)"}
       solver: {type: string, enum: [CLARABEL, SCS, CVXOPT, MOSEK], description: "the cvxpy solver of the LMIs (Clarabel: the others were not accurate on these LMIs)"}
       solver_options: {type: object, description: "options passed to the solver through cvxpy, by the solver's own names"}
       lmi_margin: {type: number, minimum: 0, description: "strictness margin of the scaled LMIs when minimising gamma (M >= margin I for M > 0)"}
