@@ -232,7 +232,8 @@ def test_a_run_serves_its_jobs_and_leaves_no_server(tmp_path):
     workdir = copy_repository(tmp_path / "repo")
     target = "results/tables/table1_disk_parameters.csv"
     log = workdir / "results" / "logs" / "tables" / "table1.log"
-    before = set(Path(tempfile.gettempdir()).glob("inclpv-jobs-*"))
+    private = tmp_path / "tmp"  # the runs' own temporary folder: other processes' servers stay out of it
+    private.mkdir()
     logs = {}
     for hooks in ((), ("--config", "job_server=False"), ("--no-hooks",)):
         command, env = _snakemake_command(workdir, target, "--cores", "2", "--quiet", *hooks, "--forcerun", target)
@@ -243,14 +244,14 @@ def test_a_run_serves_its_jobs_and_leaves_no_server(tmp_path):
             text=True,
             timeout=300,
             check=False,
-            env={**env, "PYTHONPROFILEIMPORTTIME": "1"},
+            env={**env, "PYTHONPROFILEIMPORTTIME": "1", "TMPDIR": str(private)},
         )
         assert run.returncode == 0, run.stderr[-3000:]
         logs[hooks] = log.read_text()
     assert imported(logs[()], "inclpv.workflow.jobserver") and not imported(logs[()], "inclpv.workflow.report")
     assert imported(logs[("--config", "job_server=False")], "inclpv.workflow.report")
     assert imported(logs[("--no-hooks",)], "inclpv.workflow.report")
-    assert set(Path(tempfile.gettempdir()).glob("inclpv-jobs-*")) == before
+    assert not list(private.glob("inclpv-jobs-*"))
     assert not [p for p in Path("/proc").glob("[0-9]*") if _is_server_of(p, workdir)]
 
 
