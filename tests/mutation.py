@@ -283,8 +283,8 @@ DEFECTS = [
     Defect(
         "library_imports_the_workflow",
         "src/inclpv/design/synthesis.py",
-        "from .solvers import solve_with_retry\n",
-        "from .solvers import solve_with_retry\nfrom .artifacts import atomic_write  # noqa: F401\n",
+        "from .controller import LPVController\n",
+        "from .controller import LPVController\nfrom .artifacts import atomic_write  # noqa: F401\n",
         "the synthesis (library) imports the artifacts module (workflow layer)",
     ),
     Defect(
