@@ -129,14 +129,18 @@ def test_a_one_sided_rate_bound_certifies_the_direction_it_names():
 
 def test_a_constant_lyapunov_matrix_gives_the_polytopic_certificate():
     """On the paper's Duffing design, the constant-basis gain on a grid that contains the box's
-    vertices equals certify_polytopic's (the dual LMI at the vertices, another formulation)."""
+    vertices equals certify_polytopic's (the dual LMI at the vertices, another formulation), on
+    a grid of 3 points as of 9: a check that let large entries hide a violation accepted points
+    10 % below (0.835)."""
     spec = inclpv.load_system("duffing")
     model = inclpv.derive_embedding(inclpv.NonlinearPlant.from_spec(spec), "standard")
     plant = inclpv.build_generalized_plant(spec, model)
     design = synthesize(plant)
     gridded = closed_loop_rate_bounded_gain(plant, design.controller, basis="constant", points=3)
+    finer = closed_loop_rate_bounded_gain(plant, design.controller, basis="constant", points=9)
     polytopic = certify_polytopic(plant, design.controller)
     assert gridded.gamma == pytest.approx(polytopic.gamma_certified, rel=1e-3)
+    assert finer.gamma == pytest.approx(gridded.gamma, rel=1e-3)  # the vertices decide, not the grid
     assert gridded.gamma <= design.gamma * (1 + 1e-6) and gridded.holds_on_check_grid
 
 
@@ -237,3 +241,17 @@ def test_a_coarse_grid_s_bound_is_raised_to_what_the_check_grid_supports():
     vertices = _rate_vertices(coarse.rates, 1)
     assert _worst(loops, check, vertices, coarse.basis, coarse.P, coarse.gamma_check) <= CHECK_TOLERANCE
     assert _worst(loops, check, vertices, coarse.basis, coarse.P, coarse.gamma_check * (1 - 1e-3)) > CHECK_TOLERANCE
+
+
+def test_the_gain_does_not_depend_on_the_state_coordinates(slow):
+    """The oscillator in units six decades apart (x = T xs, T = diag(1e3, 1e-3)): the same gain
+    to 1e-4, holding on the check grid: the check measures each LMI where P(p) is the identity,
+    so large entries cannot hide a violation behind its relative tolerance."""
+    t = np.array([1e3, 1e-3])
+
+    def rescaled(p):
+        A, B, C, D = oscillator(p)
+        return A * t[None, :] / t[:, None], B / t[:, None], C * t[None, :], D
+
+    result = rate_bounded_gain(rescaled, GRID, rates=[[-0.1, 0.1]], basis="affine")
+    assert result.gamma == pytest.approx(slow.gamma, rel=1e-4) and result.holds_on_check_grid

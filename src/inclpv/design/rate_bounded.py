@@ -365,14 +365,22 @@ def _solve_once(frozen, grid, vertices, basis: Basis, T, settings: SynthesisSett
 
 def _worst(frozen, grid, vertices, basis: Basis, P, gamma: float) -> float:
     """The largest relative eigenvalue of the LMIs at the points of ``grid`` (``inf`` where
-    P(p) is not positive definite)."""
+    P(p) is not positive definite), each measured in the coordinates in which P(p) is the
+    identity (``T' P(p) T = I``): entries of very different size cannot hide a violation
+    behind the relative tolerance."""
     worst = -np.inf
     for p, (A, B, C, D) in zip(grid, frozen):
         Pp = np.tensordot(basis.values(p), P, axes=1)
-        if np.linalg.eigvalsh(Pp)[0] <= 0:
+        try:
+            T = np.linalg.inv(np.linalg.cholesky((Pp + Pp.T) / 2)).T
+        except np.linalg.LinAlgError:
             return float("inf")
+        Ti = np.linalg.inv(T)
+        a, b, c = Ti @ A @ T, Ti @ B, C @ T  # the loop in coordinates x = T xs
+        identity = np.eye(len(Pp))
         for rate in vertices:
-            lmi = bounded_rate_lmi(A, B, C, D, Pp, np.tensordot(basis.gradients(p) @ rate, P, axes=1), gamma)
+            rate_term = T.T @ np.tensordot(basis.gradients(p) @ rate, P, axes=1) @ T
+            lmi = bounded_rate_lmi(a, b, c, D, identity, rate_term, gamma)
             worst = max(worst, np.linalg.eigvalsh(lmi)[-1] / max(1.0, np.abs(lmi).max()))
     return float(worst)
 
