@@ -473,10 +473,14 @@ def _grid(plant, analysis, points: int):
 
 def load_controller(path: str | Path):
     """``(LPVController, GeneralizedPlant, meta)`` from a synthesis artifact."""
+    return _controller_of(read_artifact(path, stage="synthesis"))
+
+
+def _controller_of(artifact):
+    """``(LPVController, GeneralizedPlant, meta)`` of a synthesis artifact already read."""
     from ..design.controller import LPVController
     from ..design.generalized_plant import GeneralizedPlant
 
-    artifact = read_artifact(path, stage="synthesis")
     info = artifact.meta["info"]
     plant = GeneralizedPlant.from_arrays(
         artifact.data, info["system"], info["kind"], info["scheduling"], info["plant_states"]
@@ -488,11 +492,12 @@ def certificate_stage(config_path: str | Path, synthesis: str | Path, output: st
     """Independent certificates of a delivered controller (inclpv.design.analysis): the
     closed-loop analysis LMI and the frozen-parameter H-infinity norms over P."""
     settings = load_global_config(config_path)
-    controller, plant, meta = load_controller(synthesis)  # a bad artifact is refused before the solvers load
+    artifact = read_artifact(synthesis, stage="synthesis")  # a bad artifact is refused before the solvers load
+    controller, plant, meta = _controller_of(artifact)
     from ..design.analysis import certify_polytopic, frozen_gains
 
     # the synthesis' closed-loop Lyapunov matrix poses the first solve (its coordinates only)
-    start = read_artifact(synthesis, stage="synthesis").data.get("closed_loop_lyapunov")
+    start = artifact.data.get("closed_loop_lyapunov")
     certificate = certify_polytopic(plant, controller, **certify_options(settings), lyapunov=start)
     grid = _grid(plant, settings.analysis, settings.analysis.frozen_grid)
     frozen = frozen_gains(plant, controller, grid)
