@@ -356,7 +356,7 @@ def _solve_once(frozen, grid, vertices, basis: Basis, T, settings: SynthesisSett
         )
         for rate in vertices:
             slope = gradient @ rate
-            P_rate = sum(slope[k] * P_k[k] for k in range(basis.size) if slope[k] != 0) if np.any(slope) else 0
+            P_rate = sum((slope[k] * P_k[k] for k in range(basis.size) if slope[k] != 0), start=np.zeros((n, n)))
             lmi = congruence.T @ bounded_rate_lmi(A, B, C, D, P, P_rate, gamma) @ congruence
             constraints.append((lmi + lmi.T) / 2 << -LYAPUNOV_MARGIN * np.eye(lmi.shape[0]))
     record = _solve(cp.Problem(cp.Minimize(gamma), constraints), settings, f"{what}: minimising gamma")
@@ -590,7 +590,7 @@ def closed_loop_rate_bounded_gain(
         grid,
         rates=rates,
         basis=basis,
-        variables=getattr(plant, "scheduling_names", None),
+        variables=plant.scheduling_names,
         check_grid=check_grid,
         settings=settings,
         what=f"{plant.system} ({plant.kind}): rate-bounded gain",
